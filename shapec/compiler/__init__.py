@@ -1,0 +1,1 @@
+"""The compiler: AST -> Organism IR -> lowerings (DAM plans, symbol sequence, goal cluster)."""

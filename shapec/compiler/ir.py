@@ -1,0 +1,159 @@
+"""The Organism IR: a tree of modules on the integer lattice, ids in recruitment order.
+
+Conventions (../shared/DESIGN.md, "Lattice conventions"): headings 0 = +y, 1 = +x, 2 = -y,
+3 = -x; sides F = 0, R = 1, B = 2, L = 3 clockwise. The seed sits at (0, 0) with heading 0 and
+has sides F, R, B, L; every other module docks with its front to its parent and offers L, M, R,
+where M is its back (B) and continues away from the parent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+from shapec.errors import Note, SourceError, Span
+
+Cell = tuple[int, int]
+Heading = int
+
+SEED_SIDES: tuple[str, ...] = ("F", "R", "B", "L")
+CHILD_SIDES: tuple[str, ...] = ("L", "M", "R")
+#: Side letter -> clockwise index from the module's front. A child's M is its back.
+SIDE_INDEX: dict[str, int] = {"F": 0, "R": 1, "B": 2, "L": 3, "M": 2}
+#: Unit step of each world direction (heading numbering).
+DIRECTIONS: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
+#: Largest organism the compiler accepts.
+MAX_MODULES = 100_000
+
+
+def child_pose(parent_cell: Cell, parent_heading: Heading, side: str) -> tuple[Cell, Heading]:
+    """Cell and heading of the module docked with its front to ``side`` of a parent."""
+    d = (parent_heading + SIDE_INDEX[side]) % 4
+    dx, dy = DIRECTIONS[d]
+    return (parent_cell[0] + dx, parent_cell[1] + dy), (d + 2) % 4
+
+
+@dataclass(frozen=True)
+class Module:
+    """One module of an organism. ``side`` is the parent's side it docks to (None for the seed)."""
+
+    id: int
+    parent: int | None
+    side: str | None
+    cell: Cell
+    heading: Heading
+    span: Span | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class Organism:
+    """A compiled organism: ``modules[i].id == i``; the seed is module 0."""
+
+    name: str
+    modules: tuple[Module, ...]
+    description: str | None = None
+    children: tuple[tuple[int, ...], ...] = field(default=(), compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not self.children:
+            kids: list[list[int]] = [[] for _ in self.modules]
+            for m in self.modules[1:]:
+                assert m.parent is not None
+                kids[m.parent].append(m.id)
+            object.__setattr__(self, "children", tuple(tuple(k) for k in kids))
+
+    def __len__(self) -> int:
+        return len(self.modules)
+
+    def __iter__(self) -> Iterator[Module]:
+        return iter(self.modules)
+
+    @property
+    def seed(self) -> Module:
+        return self.modules[0]
+
+    def cells(self) -> list[Cell]:
+        """Lattice cells of all modules, by id."""
+        return [m.cell for m in self.modules]
+
+    def subtree(self, root: int) -> list[int]:
+        """Ids of ``root`` and all modules below it, depth first in written order."""
+        out, stack = [], [root]
+        while stack:
+            m = stack.pop()
+            out.append(m)
+            stack.extend(reversed(self.children[m]))
+        return out
+
+
+@dataclass(frozen=True)
+class TreeNode:
+    """A module as written: its children in written (recruitment) order, with source spans.
+
+    The DSL front end expands pieces and chains into this plain tree; ``build`` lays it out.
+    """
+
+    children: tuple[tuple[str, TreeNode], ...] = ()
+    span: Span | None = None
+    side_spans: tuple[Span | None, ...] = ()
+
+
+def _err(message: str, span: Span | None, notes: list[Note] | None = None) -> SourceError:
+    return SourceError(message, span or Span(1, 1), notes=notes)
+
+
+def _check_sides(node: TreeNode, is_seed: bool) -> None:
+    allowed = SEED_SIDES if is_seed else CHILD_SIDES
+    seen: dict[str, Span | None] = {}
+    for k, (side, _) in enumerate(node.children):
+        span = node.side_spans[k] if k < len(node.side_spans) else node.span
+        if side not in allowed:
+            what = "the seed" if is_seed else "a non-seed module"
+            raise _err(
+                f"side {side!r} does not exist on {what}; its sides are {', '.join(allowed)}",
+                span,
+            )
+        if side in seen:
+            raise _err(
+                f"side {side!r} used twice on one module",
+                span,
+                [Note(seen[side] or Span(1, 1), "first used here")],
+            )
+        seen[side] = span
+
+
+def build(name: str, root: TreeNode, description: str | None = None) -> Organism:
+    """Lay a written tree out on the lattice; ids follow the DAM recruitment order.
+
+    Recruitment order (the thesis' token): a module holding the token recruits on all its
+    sides in written order, then hands the token to each child in turn, depth first. Raises
+    ``SourceError`` (without a file; the caller attaches it) on bad sides, overlaps and size.
+    """
+    modules: list[Module] = [Module(0, None, None, (0, 0), 0, root.span)]
+    occupied: dict[Cell, Module] = {(0, 0): modules[0]}
+    nodes: list[TreeNode] = [root]
+    stack: list[int] = [0]  # modules still to receive the token, next on top
+    while stack:
+        k = stack.pop()
+        node, parent = nodes[k], modules[k]
+        _check_sides(node, is_seed=k == 0)
+        first_child = len(modules)
+        for j, (side, child) in enumerate(node.children):
+            cell, heading = child_pose(parent.cell, parent.heading, side)
+            span = child.span or (node.side_spans[j] if j < len(node.side_spans) else None)
+            mod = Module(len(modules), k, side, cell, heading, span)
+            if cell in occupied:
+                other = occupied[cell]
+                raise _err(
+                    f"two modules in lattice cell {cell}",
+                    span,
+                    [Note(other.span or Span(1, 1), "the other module in that cell")],
+                )
+            if len(modules) >= MAX_MODULES:
+                raise _err(f"organism has more than {MAX_MODULES:,} modules (the size cap)", span)
+            occupied[cell] = mod
+            modules.append(mod)
+            nodes.append(child)
+        # Hand the token to the children in written order: push them reversed.
+        stack.extend(range(len(modules) - 1, first_child - 1, -1))
+    return Organism(name=name, modules=tuple(modules), description=description)
