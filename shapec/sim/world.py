@@ -1,0 +1,484 @@
+"""The physical world of a DAM run: a pymunk space seen from above, with vectorised access.
+
+Robots are unit squares driven by the thesis' differential-drive model (r = l = 1): wheel speeds
+v1, v2 give a forward speed v1 + v2 along the heading and a turn rate v1 - v2. Each robot body is
+tied to an invisible kinematic *control body* by a PivotJoint and a GearJoint with no position
+bias and bounded force (the pattern of pymunk's tank example): the control body carries the
+commanded velocity, and the joints act like wheel traction, so robots accelerate, push, block
+and get stuck physically while overlapping only by a few hundredths of a unit (LIBRARY-NOTES:
+setting ``body.velocity`` directly let robots overlap by up to 0.6 units).
+
+Everything per step is done on numpy arrays over all robots: velocities go in and poses,
+velocities and contacts come out through ``pymunk.batch``, one call each, instead of a Python
+loop over bodies. The arena spans [0, width] x [0, height]; walls are thick boxes outside it.
+pymunk stays inside ``shapec.sim``: nothing outside this package imports it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pymunk
+import pymunk.autogeometry
+import pymunk.batch as pb
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
+
+#: Average drive speed of the thesis' robots (Table 3.4: about 0.17 m/s = 1.7 sizes/s).
+CRUISE_SPEED = 1.7
+#: Hard cap on forward speed: the thesis' longest runs need about 3 sizes/s for short spells.
+MAX_SPEED = 3.0
+#: Hard cap on turn rate [rad/s].
+MAX_TURN = math.pi
+
+_ROBOT_TYPE = 1
+_WALL_TYPE = 2
+_OBSTACLE_TYPE = 3
+_WALL_THICKNESS = 2.0
+
+_READ_FIELDS = (
+    pb.BodyFields.ANGLE
+    | pb.BodyFields.POSITION
+    | pb.BodyFields.VELOCITY
+    | pb.BodyFields.ANGULAR_VELOCITY
+)
+_WRITE_FIELDS = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
+_ARBITER_FIELDS = (
+    pb.ArbiterFields.BODY_A_ID
+    | pb.ArbiterFields.BODY_B_ID
+    | pb.ArbiterFields.NORMAL
+    | pb.ArbiterFields.CONTACT_COUNT
+    | pb.ArbiterFields.DISTANCE_1
+    | pb.ArbiterFields.DISTANCE_2
+)
+
+
+def _wrap(angle: np.ndarray | float) -> np.ndarray | float:
+    """Angles into [-pi, pi)."""
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _is_convex(points: np.ndarray) -> bool:
+    """Whether a simple polygon's vertices turn one way only."""
+    d = np.roll(points, -1, axis=0) - points
+    cross = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
+    return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
+
+
+def _convex_parts(points: np.ndarray) -> list[list[tuple[float, float]]]:
+    """A polygon as convex pieces pymunk can collide (Poly takes the convex hull otherwise)."""
+    pts = [(float(x), float(y)) for x, y in points]
+    if _is_convex(points):
+        return [pts]
+    closed = [*pts, pts[0]]
+    if pymunk.area_for_poly(closed) < 0:
+        closed = closed[::-1]  # convex_decomposition wants the other winding
+    return [
+        list(map(tuple, part)) for part in pymunk.autogeometry.convex_decomposition(closed, 0.0)
+    ]
+
+
+class World:
+    """A pymunk space seen from above: walls, static obstacles, square robots, the organism.
+
+    Robots are indexed 0..N-1 in the order they were added. Docked robots are static bodies at
+    their exact lattice pose: other robots collide with them but cannot move them.
+    """
+
+    def __init__(
+        self,
+        width: float,
+        height: float,
+        *,
+        dt: float = 0.05,
+        obstacles: Sequence[np.ndarray] = (),
+        max_speed: float = MAX_SPEED,
+        max_turn: float = MAX_TURN,
+        cruise_speed: float = CRUISE_SPEED,
+        traction: float = 60.0,
+        friction: float = 0.3,
+        iterations: int = 5,
+        substeps: int = 2,
+        skin: float = 0.02,
+    ) -> None:
+        """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert (the
+        joints' max_force): at 60 a robot reaches 3 sizes/s within one 0.05 s step, and two
+        robots driven head on into each other stall rather than push through."""
+        if width <= 0 or height <= 0:
+            raise ValueError(f"arena must have a positive size, got {width} x {height}")
+        if dt <= 0:
+            raise ValueError(f"dt must be positive, got {dt}")
+        self.width = float(width)
+        self.height = float(height)
+        self.dt = float(dt)
+        self.max_speed = float(max_speed)
+        self.max_turn = float(max_turn)
+        self.cruise_speed = float(cruise_speed)
+        self.traction = float(traction)
+        self.friction = float(friction)
+        self.substeps = int(substeps)
+        self.skin = float(skin)
+        self.time = 0.0
+        self.steps = 0
+        self.obstacles: list[np.ndarray] = [np.asarray(p, dtype=float) for p in obstacles]
+
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        space.iterations = int(iterations)
+        # Chipmunk's default slop (0.1) lets shapes rest 0.1 units inside each other.
+        space.collision_slop = 0.005
+        space.collision_bias = pow(1.0 - 0.3, 60.0)
+        self._space = space
+        self._add_walls()
+        self._add_obstacles()
+
+        self._bodies: list[pymunk.Body] = []
+        self._controls: list[pymunk.Body] = []
+        self._joints: list[tuple[pymunk.Constraint, pymunk.Constraint]] = []
+        self._pose = np.zeros((0, 3))
+        self._vel = np.zeros((0, 3))
+        self._v = np.zeros(0)
+        self._w = np.zeros(0)
+        self._docked = np.zeros(0, dtype=bool)
+        self._dist = np.zeros(0)
+        self._contacts: tuple[np.ndarray, np.ndarray] | None = None
+        self._contact_cache: tuple[np.ndarray, np.ndarray] | None = None
+        self._max_overlap = 0.0
+        self._max_overlap_time = 0.0
+        self._tree = None  # cKDTree over the current poses, built lazily
+
+        self._read = pb.Buffer()
+        self._arb = pb.Buffer()
+        self._write = pb.Buffer()
+        self._dirty = True  # body set or types changed: rebuild the row layout
+
+    # ------------------------------------------------------------------ construction
+    def _add_walls(self) -> None:
+        w, h, t = self.width, self.height, _WALL_THICKNESS
+        body = self._space.static_body
+        boxes = (
+            ((-t, -t), (0.0, h + t)),
+            ((w, -t), (w + t, h + t)),
+            ((-t, -t), (w + t, 0.0)),
+            ((-t, h), (w + t, h + t)),
+        )
+        for (x0, y0), (x1, y1) in boxes:
+            shape = pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+            shape.friction = self.friction
+            shape.collision_type = _WALL_TYPE
+            self._space.add(shape)
+
+    def _add_obstacles(self) -> None:
+        body = self._space.static_body
+        for poly in self.obstacles:
+            if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
+                raise ValueError(f"an obstacle must be a (k >= 3, 2) polygon, got {poly.shape}")
+            for part in _convex_parts(poly):
+                shape = pymunk.Poly(body, part)
+                shape.friction = self.friction
+                shape.collision_type = _OBSTACLE_TYPE
+                self._space.add(shape)
+
+    def add_robot(self, x: float, y: float, phi: float) -> int:
+        """Put a free robot (centre x, y, heading phi) into the world; returns its index."""
+        body = pymunk.Body()
+        body.position = (float(x), float(y))
+        body.angle = float(phi)
+        # The square with a thin rounded skin: contacts start a little before the squares
+        # touch, which keeps the squares' own overlap small at speed (see max_overlap).
+        shape = pymunk.Poly.create_box(body, (1.0, 1.0), radius=self.skin)
+        shape.mass = 1.0
+        shape.friction = self.friction
+        shape.collision_type = _ROBOT_TYPE
+        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        control.position = body.position
+        self._space.add(body, shape, control)
+        joints = self._make_joints(control, body)
+        self._space.add(*joints)
+        self._bodies.append(body)
+        self._controls.append(control)
+        self._joints.append(joints)
+
+        self._pose = np.vstack([self._pose, [x, y, float(_wrap(phi))]])
+        self._vel = np.vstack([self._vel, np.zeros(3)])
+        self._v = np.append(self._v, 0.0)
+        self._w = np.append(self._w, 0.0)
+        self._docked = np.append(self._docked, False)
+        self._dist = np.append(self._dist, 0.0)
+        self._contacts = None
+        self._contact_cache = None
+        self._dirty = True
+        self._tree = None
+        return len(self._bodies) - 1
+
+    def _make_joints(
+        self, control: pymunk.Body, body: pymunk.Body
+    ) -> tuple[pymunk.Constraint, pymunk.Constraint]:
+        """Wheel traction: velocity-only joints (max_bias 0) with bounded force."""
+        pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
+        pivot.max_bias = 0.0
+        pivot.max_force = self.traction
+        gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+        gear.max_bias = 0.0
+        # Torque for the same angular response: I = 1/6 for a unit square of mass 1.
+        gear.max_force = self.traction / 6.0 * 2.0
+        return pivot, gear
+
+    # ------------------------------------------------------------------ reading
+    @property
+    def n(self) -> int:
+        """Number of robots."""
+        return len(self._bodies)
+
+    def poses(self) -> np.ndarray:
+        """(N, 3) x, y, phi with phi in [-pi, pi) (a fresh array)."""
+        return self._pose.copy()
+
+    def positions(self) -> np.ndarray:
+        """(N, 2) robot centres (a fresh array)."""
+        return self._pose[:, :2].copy()
+
+    def velocities(self) -> np.ndarray:
+        """(N, 3) measured vx, vy, angular velocity after the last step (a fresh array)."""
+        return self._vel.copy()
+
+    def commands(self) -> tuple[np.ndarray, np.ndarray]:
+        """The clipped (forward speed, turn rate) in force, each (N,)."""
+        return self._v.copy(), self._w.copy()
+
+    def bumped(self) -> np.ndarray:
+        """(N,) bool: touched a robot, wall or obstacle during the last step."""
+        return self._contact_summary()[0].copy()
+
+    def bump_normals(self) -> np.ndarray:
+        """(N, 2) world-frame unit vector from the robot toward what it touched in the last step
+        (mean over its contacts, normalised), zeros where it touched nothing."""
+        return self._contact_summary()[1].copy()
+
+    def docked(self) -> np.ndarray:
+        """(N,) bool: part of the organism (static)."""
+        return self._docked.copy()
+
+    def distance_travelled(self) -> np.ndarray:
+        """(N,) cumulative path length of each robot's centre."""
+        return self._dist.copy()
+
+    def max_overlap(self) -> float:
+        """Largest penetration depth between any two bodies seen so far (for the validator)."""
+        return self._max_overlap
+
+    def max_overlap_time(self) -> float:
+        """Simulated time at which ``max_overlap`` was seen."""
+        return self._max_overlap_time
+
+    def inside_arena(self, tol: float = 0.05) -> np.ndarray:
+        """(N,) bool: every corner of the robot's square lies inside the arena (within tol)."""
+        corners = self.corners()
+        x, y = corners[..., 0], corners[..., 1]
+        ok = (x >= -tol) & (x <= self.width + tol) & (y >= -tol) & (y <= self.height + tol)
+        return ok.all(axis=1)
+
+    def corners(self) -> np.ndarray:
+        """(N, 4, 2) the corners of every robot's square."""
+        x, y, phi = self._pose[:, 0:1], self._pose[:, 1:2], self._pose[:, 2:3]
+        c, s = np.cos(phi), np.sin(phi)
+        lx = np.array([0.5, -0.5, -0.5, 0.5])
+        ly = np.array([0.5, 0.5, -0.5, -0.5])
+        return np.stack([x + lx * c - ly * s, y + lx * s + ly * c], axis=-1)
+
+    def _kdtree(self) -> cKDTree:
+        if self._tree is None:
+            from scipy.spatial import cKDTree
+
+            self._tree = cKDTree(self._pose[:, :2])
+        return self._tree
+
+    def neighbours(self, radius: float) -> list[np.ndarray]:
+        """For each robot, the indices of other robots whose centres lie within radius."""
+        if self.n == 0:
+            return []
+        found = self._kdtree().query_ball_point(self._pose[:, :2], float(radius))
+        return [
+            np.array([j for j in sorted(lst) if j != i], dtype=np.intp)
+            for i, lst in enumerate(found)
+        ]
+
+    def neighbour_pairs(self, radius: float) -> np.ndarray:
+        """(k, 2) int pairs i < j of robots whose centres are within radius, sorted."""
+        if self.n < 2:
+            return np.zeros((0, 2), dtype=np.intp)
+        pairs = self._kdtree().query_pairs(float(radius), output_type="ndarray")
+        if len(pairs) == 0:
+            return np.zeros((0, 2), dtype=np.intp)
+        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+        return pairs[order].astype(np.intp)
+
+    # ------------------------------------------------------------------ driving
+    def set_wheels(self, v1: np.ndarray, v2: np.ndarray) -> None:
+        """Wheel speeds of the thesis model (r = l = 1): forward speed v1 + v2, turn rate
+        v1 - v2, clipped to max_speed / max_turn. Docked robots ignore them."""
+        v1 = np.asarray(v1, dtype=float)
+        v2 = np.asarray(v2, dtype=float)
+        self.set_velocity(v1 + v2, v1 - v2)
+
+    def set_velocity(self, v: np.ndarray, w: np.ndarray) -> None:
+        """Forward speed and turn rate directly (each (N,) or a scalar), clipped likewise."""
+        np.clip(v, -self.max_speed, self.max_speed, out=self._v)
+        np.clip(w, -self.max_turn, self.max_turn, out=self._w)
+
+    def step(self) -> None:
+        """Advance the physics by dt; collisions are physical."""
+        if self._dirty:
+            self._relayout()
+        n = self.n
+        phi = self._pose[:, 2]
+        v = np.where(self._docked, 0.0, self._v)
+        w = np.where(self._docked, 0.0, self._w)
+        out = self._out
+        out[:] = self._rows[:, 3:6]
+        ctrl = self._ctrl_rows
+        out[ctrl, 0] = v * np.cos(phi)
+        out[ctrl, 1] = v * np.sin(phi)
+        out[ctrl, 2] = w
+        pb.set_space_bodies(self._space, _WRITE_FIELDS, self._write)
+        h = self.dt / self.substeps
+        for _ in range(self.substeps):
+            self._space.step(h)
+        self.time += self.dt
+        self.steps += 1
+        if n:
+            self._read_bodies()
+            self._read_contacts()
+        self._tree = None
+
+    def _relayout(self) -> None:
+        """Map batch rows to robots after bodies were added or changed type (the native body
+        order changes then)."""
+        buf = pb.Buffer()
+        pb.get_space_bodies(self._space, pb.BodyFields.BODY_ID, buf)
+        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
+        row_of = {int(b): r for r, b in enumerate(ids)}
+        self._body_rows = np.array([row_of[b.id] for b in self._bodies], dtype=np.intp)
+        self._ctrl_rows = np.array([row_of[c.id] for c in self._controls], dtype=np.intp)
+        robot_ids = np.array([b.id for b in self._bodies], dtype=np.uintp)
+        order = np.argsort(robot_ids)
+        self._sorted_ids = robot_ids[order]
+        self._sorted_robot = order.astype(np.intp)
+        self._out = np.zeros((len(ids), 3))
+        self._write = pb.Buffer()
+        self._write.set_float_buf(self._out.reshape(-1))
+        self._nrows = len(ids)
+        self._read_bodies()
+        self._dirty = False
+
+    def _read_bodies(self) -> None:
+        self._read.clear()
+        pb.get_space_bodies(self._space, _READ_FIELDS, self._read)
+        rows = np.frombuffer(self._read.float_buf(), dtype=np.float64).reshape(self._nrows, 6)
+        self._rows = rows
+        mine = rows[self._body_rows]
+        old = self._pose[:, :2]
+        moved = np.hypot(mine[:, 1] - old[:, 0], mine[:, 2] - old[:, 1])
+        self._dist += np.where(self._docked, 0.0, moved)
+        self._pose[:, 0] = mine[:, 1]
+        self._pose[:, 1] = mine[:, 2]
+        self._pose[:, 2] = _wrap(mine[:, 0])
+        self._vel[:] = mine[:, 3:6]
+
+    def _read_contacts(self) -> None:
+        """Keep this step's contacts as raw rows (robot a, robot b, normal) and track the
+        deepest penetration; bumps and normals are derived from the rows when asked for."""
+        self._arb.clear()
+        pb.get_space_arbiters(self._space, _ARBITER_FIELDS, self._arb)
+        ints = np.frombuffer(self._arb.int_buf(), dtype=np.uintp)
+        self._contact_cache = None
+        if len(ints) == 0:
+            self._contacts = None
+            return
+        ints = ints.reshape(-1, 3)
+        floats = np.frombuffer(self._arb.float_buf(), dtype=np.float64).reshape(-1, 4)
+        # Robot index of both bodies; walls, obstacles and the like map to row n.
+        ids = ints[:, :2].ravel()
+        pos = np.minimum(np.searchsorted(self._sorted_ids, ids), self.n - 1)
+        hit = (self._sorted_ids[pos] == ids).reshape(-1, 2)
+        who = np.where(hit.ravel(), self._sorted_robot[pos], self.n).reshape(-1, 2)
+        # Penetration of the squares themselves: the skins (a Minkowski sum with a disc of
+        # radius skin) add exactly skin per robot to the shapes' penetration depth.
+        depth = np.where(ints[:, 2] > 1, np.minimum(floats[:, 2], floats[:, 3]), floats[:, 2])
+        overlap = -depth - self.skin * hit.sum(axis=1)
+        deepest = float(overlap.max())
+        if deepest > self._max_overlap:
+            self._max_overlap = deepest
+            self._max_overlap_time = self.time
+        self._contacts = (who, floats[:, 0:2].copy())
+
+    def _contact_summary(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._contact_cache is None:
+            n = self.n
+            bumped = np.zeros(n, dtype=bool)
+            normals = np.zeros((n, 2))
+            if self._contacts is not None:
+                who, normal = self._contacts
+                # The normal points from body a toward body b: a touched along +normal, b along
+                # -normal.
+                idx = who.T.ravel()
+                nx = np.concatenate([normal[:, 0], -normal[:, 0]])
+                ny = np.concatenate([normal[:, 1], -normal[:, 1]])
+                sx = np.bincount(idx, weights=nx, minlength=n + 1)[:n]
+                sy = np.bincount(idx, weights=ny, minlength=n + 1)[:n]
+                bumped = np.bincount(idx, minlength=n + 1)[:n] > 0
+                norm = np.hypot(sx, sy)
+                safe = np.where(norm > 0, norm, 1.0)
+                normals = np.stack([sx / safe, sy / safe], axis=1)
+            self._contact_cache = (bumped, normals)
+        return self._contact_cache
+
+    def contacts(self) -> np.ndarray:
+        """(k, 2) pairs (i, j) of bodies in contact during the last step, sorted: robot pairs
+        as i < j, and (i, -1) for robot i touching a wall, an obstacle or anything else."""
+        if self._contacts is None:
+            return np.zeros((0, 2), dtype=np.intp)
+        who = self._contacts[0]
+        lo, hi = who.min(axis=1), who.max(axis=1)
+        pairs = np.stack([lo, np.where(hi == self.n, -1, hi)], axis=1).astype(np.intp)
+        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+    # ------------------------------------------------------------------ organism
+    def dock(self, i: int, x: float, y: float, phi: float) -> None:
+        """Fix robot i at this exact pose as part of the organism (static, exact lattice pose)."""
+        body = self._bodies[i]
+        if not self._docked[i]:
+            self._space.remove(*self._joints[i])
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+            body.body_type = pymunk.Body.STATIC
+        body.position = (float(x), float(y))
+        body.angle = float(phi)
+        self._space.reindex_shapes_for_body(body)
+        self._controls[i].velocity = (0.0, 0.0)
+        self._controls[i].angular_velocity = 0.0
+        self._docked[i] = True
+        self._pose[i] = (x, y, float(_wrap(phi)))
+        self._vel[i] = 0.0
+        self._v[i] = 0.0
+        self._w[i] = 0.0
+        self._dirty = True
+        self._tree = None
+
+    def undock(self, i: int) -> None:
+        """Free robot i again (dynamic, at rest, wheels stopped)."""
+        if not self._docked[i]:
+            return
+        body = self._bodies[i]
+        body.body_type = pymunk.Body.DYNAMIC
+        body.mass = 1.0
+        body.moment = pymunk.moment_for_box(1.0, (1.0, 1.0))
+        body.velocity = (0.0, 0.0)
+        body.angular_velocity = 0.0
+        self._space.add(*self._joints[i])
+        self._docked[i] = False
+        self._dirty = True

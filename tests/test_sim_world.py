@@ -1,0 +1,180 @@
+"""The pymunk world: driving, collisions, walls, docking, neighbours, bookkeeping."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from shapec.sim.world import World
+
+OVERLAP_TOL = 0.1
+
+
+def run(world: World, seconds: float) -> None:
+    for _ in range(round(seconds / world.dt)):
+        world.step()
+
+
+def test_straight_drive_moves_v_times_t() -> None:
+    w = World(30, 10)
+    w.add_robot(2.0, 5.0, 0.0)
+    w.set_wheels(np.array([0.85]), np.array([0.85]))  # forward speed 1.7
+    run(w, 4.0)
+    x, y, phi = w.poses()[0]
+    # One step of acceleration lag at most.
+    assert x - 2.0 == pytest.approx(1.7 * 4.0, abs=1.7 * w.dt + 1e-6)
+    assert y == pytest.approx(5.0, abs=1e-6)
+    assert phi == pytest.approx(0.0, abs=1e-6)
+    assert w.distance_travelled()[0] == pytest.approx(x - 2.0, rel=1e-9)
+    assert not w.bumped()[0]
+
+
+def test_turn_rate_and_heading_wrap() -> None:
+    w = World(10, 10)
+    w.add_robot(5.0, 5.0, 3.0)
+    w.set_wheels(np.array([0.5]), np.array([-0.5]))  # turn rate 1 rad/s, no translation
+    run(w, 1.0)
+    x, y, phi = w.poses()[0]
+    expected = (3.0 + 1.0 + math.pi) % (2 * math.pi) - math.pi
+    assert phi == pytest.approx(expected, abs=0.06)
+    assert -math.pi <= phi < math.pi
+    assert (x, y) == pytest.approx((5.0, 5.0), abs=1e-6)
+
+
+def test_wheel_speeds_are_clipped() -> None:
+    w = World(60, 10, max_speed=2.0)
+    w.add_robot(2.0, 5.0, 0.0)
+    w.set_wheels(np.array([5.0]), np.array([5.0]))
+    assert w.commands()[0][0] == 2.0
+    run(w, 2.0)
+    assert w.poses()[0, 0] - 2.0 <= 2.0 * 2.0 + 1e-9
+
+
+def test_head_on_robots_block_without_overlap() -> None:
+    w = World(20, 10)
+    w.add_robot(4.0, 5.0, 0.0)
+    w.add_robot(10.0, 5.1, math.pi)
+    w.set_velocity(np.array([3.0, 3.0]), np.zeros(2))
+    run(w, 3.0)
+    p = w.poses()
+    assert p[0, 0] < p[1, 0]  # nobody passed through
+    assert p[1, 0] - p[0, 0] > 1.0 - OVERLAP_TOL
+    assert w.max_overlap() < OVERLAP_TOL
+    assert w.bumped().all()
+    normals = w.bump_normals()
+    assert normals[0, 0] > 0.9 and normals[1, 0] < -0.9  # each points toward the other
+    assert {tuple(c) for c in w.contacts()} == {(0, 1)}
+
+
+def test_moving_robot_pushes_a_free_one() -> None:
+    w = World(20, 10)
+    w.add_robot(4.0, 5.0, 0.0)
+    w.add_robot(6.0, 5.0, 0.0)
+    # Robot 1 drives slowly ahead; robot 0 catches up and they move on together.
+    w.set_velocity(np.array([2.0, 0.5]), np.zeros(2))
+    run(w, 3.0)
+    p = w.poses()
+    assert p[1, 0] > 6.0 + 0.5 * 3.0 + 0.3  # robot 0 pushed it faster than it drove
+    assert w.max_overlap() < OVERLAP_TOL
+
+
+def test_docked_robot_stays_exactly_put_under_pushes() -> None:
+    w = World(20, 20)
+    seed = w.add_robot(10.3, 9.8, 0.4)
+    w.dock(seed, 10.0, 10.0, 0.0)
+    for x, y, phi in ((7.0, 10.0, 0.0), (13.0, 10.2, math.pi), (10.0, 7.0, math.pi / 2)):
+        w.add_robot(x, y, phi)
+    w.set_velocity(np.full(4, 3.0), np.zeros(4))
+    run(w, 4.0)
+    assert tuple(w.poses()[seed]) == (10.0, 10.0, 0.0)
+    assert w.docked().tolist() == [True, False, False, False]
+    assert w.distance_travelled()[seed] == 0.0
+    assert w.max_overlap() < OVERLAP_TOL
+    assert w.bumped()[seed]
+
+
+def test_undocked_robot_drives_again() -> None:
+    w = World(20, 20)
+    w.add_robot(5.0, 5.0, 0.0)
+    w.dock(0, 5.0, 5.0, 0.0)
+    w.set_velocity(np.array([1.0]), np.zeros(1))
+    run(w, 1.0)
+    assert w.poses()[0, 0] == 5.0
+    w.undock(0)
+    w.set_velocity(np.array([1.0]), np.zeros(1))
+    run(w, 1.0)
+    assert w.poses()[0, 0] == pytest.approx(6.0, abs=0.06)
+    assert not w.docked()[0]
+
+
+def test_walls_contain_robots() -> None:
+    w = World(8, 6)
+    rng = np.random.default_rng(3)
+    for k in range(6):
+        w.add_robot(1.5 + 2.0 * (k % 3), 2.0 + 2.0 * (k // 3), float(rng.uniform(-3.0, 3.0)))
+    for _ in range(30):
+        w.set_velocity(rng.uniform(1.0, 3.0, 6), rng.uniform(-1.0, 1.0, 6))
+        run(w, 0.5)
+        assert w.inside_arena(tol=OVERLAP_TOL).all()
+    assert w.max_overlap() < OVERLAP_TOL
+
+
+def test_obstacle_polygon_blocks() -> None:
+    wall = np.array([[6.0, 0.0], [7.0, 0.0], [7.0, 10.0], [6.0, 10.0]])
+    w = World(20, 10, obstacles=[wall])
+    w.add_robot(3.0, 5.0, 0.0)
+    w.set_velocity(np.array([2.0]), np.zeros(1))
+    run(w, 3.0)
+    assert w.poses()[0, 0] == pytest.approx(5.5, abs=OVERLAP_TOL)
+    assert w.bumped()[0]
+    assert w.contacts().tolist() == [[0, -1]]
+
+
+def test_concave_obstacle_is_decomposed() -> None:
+    ell = np.array([[5, 5], [9, 5], [9, 6], [6, 6], [6, 9], [5, 9]], dtype=float)
+    w = World(15, 15, obstacles=[ell])
+    # Into the notch of the L: a convex hull would block it at x = 9 - 0.5 ... it must get in.
+    w.add_robot(12.0, 8.0, math.pi)
+    w.set_velocity(np.array([2.0]), np.zeros(1))
+    run(w, 4.0)
+    assert w.poses()[0, 0] == pytest.approx(6.5, abs=OVERLAP_TOL)
+
+
+def test_neighbours_match_brute_force() -> None:
+    w = World(20, 20)
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(1, 19, (40, 2))
+    for x, y in pts:
+        w.add_robot(x, y, 0.0)
+    got = w.neighbours(3.0)
+    d = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+    for i in range(40):
+        expect = [j for j in range(40) if j != i and d[i, j] <= 3.0]
+        assert got[i].tolist() == expect
+    pairs = w.neighbour_pairs(3.0)
+    assert pairs.tolist() == [[i, j] for i in range(40) for j in range(i + 1, 40) if d[i, j] <= 3]
+
+
+def test_same_inputs_same_run_bit_for_bit() -> None:
+    def once() -> np.ndarray:
+        w = World(15, 15)
+        rng = np.random.default_rng(7)
+        for k in range(12):
+            w.add_robot(2 + (k % 4) * 3, 2 + (k // 4) * 3, rng.uniform(-3, 3))
+        w.dock(5, 5.0, 5.0, 0.0)
+        for s in range(200):
+            if s % 10 == 0:
+                w.set_wheels(rng.uniform(-0.3, 1.2, 12), rng.uniform(-0.3, 1.2, 12))
+            w.step()
+        return np.hstack([w.poses(), w.distance_travelled()[:, None]])
+
+    assert np.array_equal(once(), once())
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(ValueError):
+        World(0, 5)
+    with pytest.raises(ValueError):
+        World(5, 5, obstacles=[np.zeros((2, 2))])
