@@ -1,0 +1,193 @@
+"""``shapec sweep``: many seeded runs (TOML spec, preset or flags) on worker processes or Dask.
+
+Thin: builds the SweepSpec, shows a progress bar, calls ``shapec.experiments.sweep.run_sweep``
+and writes the sweep folder's report.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from shapec.errors import OptionError
+
+DEFAULT_SWEEPS_DIR = Path("runs") / "sweeps"
+
+
+def sweep(
+    spec_file: Annotated[
+        Path | None, typer.Argument(help="Sweep spec (.toml); or use --preset or the flags.")
+    ] = None,
+    preset: Annotated[
+        str | None,
+        typer.Option("--preset", help="A shipped sweep: dam-robots, dam-starts, ... (--list)."),
+    ] = None,
+    list_presets: Annotated[
+        bool, typer.Option("--list", help="List the presets and exit.")
+    ] = False,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="Sweep folder (results.csv); default runs/sweeps/NAME."),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option("--workers", help="Worker processes (default: all cores; 0: this process)."),
+    ] = None,
+    cluster: Annotated[
+        str | None,
+        typer.Option("--cluster", help="Dask scheduler address, e.g. tcp://host:8786."),
+    ] = None,
+    record: Annotated[
+        bool, typer.Option("--record", help="Write one recording per run (recordings/).")
+    ] = False,
+    retry_failed: Annotated[
+        bool, typer.Option("--retry-failed", help="Run crashed and timed-out runs again.")
+    ] = False,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="Print the runs (and which are done); run nothing.")
+    ] = False,
+    no_report: Annotated[
+        bool, typer.Option("--no-report", help="Do not write report.md after the sweep.")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    name: Annotated[str | None, typer.Option("--name", help="Sweep name (folder).")] = None,
+    organism: Annotated[
+        list[str] | None,
+        typer.Option("--organism", help="Organism (.org path or example name); repeatable."),
+    ] = None,
+    robots: Annotated[
+        str | None, typer.Option("--robots", help="Robot counts: 10,20,30 or 10:30:5; 0 = Five.")
+    ] = None,
+    seeds: Annotated[
+        str | None, typer.Option("--seeds", help="Seeds: a count (40 = 0..39) or 1,2,3 or 0:39.")
+    ] = None,
+    algo: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--algo", help="NAME[:K=V,...], a|b varies, e.g. astar:heuristic=euclid|manhattan."
+        ),
+    ] = None,
+    start: Annotated[str | None, typer.Option("--start", help="Starts, comma list.")] = None,
+    seed_at: Annotated[
+        str | None, typer.Option("--seed-at", help="DAM seed places, comma list.")
+    ] = None,
+    at: Annotated[str | None, typer.Option("--at", help="A* goal cells X,Y;X,Y.")] = None,
+    rotate: Annotated[
+        str | None, typer.Option("--rotate", help="A* rotations, comma list.")
+    ] = None,
+    from_org: Annotated[
+        str | None, typer.Option("--from", help="Reconfigure from these organisms, comma list.")
+    ] = None,
+    run_timeout: Annotated[
+        float | None, typer.Option("--run-timeout", help="Wall seconds per run (then: timeout).")
+    ] = None,
+) -> None:
+    """Run a sweep; each finished run is one row of SWEEP/results.csv at once.
+
+    Example: shapec sweep --preset dam-starts --workers 2
+    """
+    from shapec.experiments import presets
+    from shapec.experiments.spec import AxisFlags, apply_flags, load_spec
+
+    if list_presets:
+        _print_presets()
+        return
+    if spec_file is not None and preset is not None:
+        raise OptionError("--preset", "give a SPEC file or a --preset, not both")
+    if workers is not None and workers < 0:
+        raise OptionError("--workers", "must be >= 0")
+    if cluster is not None and workers is not None:
+        raise OptionError("--workers", "not used with --cluster (the cluster has its workers)")
+    base = spec_file.parent if spec_file is not None else Path.cwd()
+    spec = load_spec(spec_file) if spec_file is not None else None
+    if preset is not None:
+        spec = presets.load_preset(preset)
+    placement = {
+        k: v
+        for k, v in (("start", start), ("seed_at", seed_at), ("at", at), ("rotate", rotate),
+                     ("from", from_org))
+        if v is not None
+    }  # fmt: skip
+    flags = AxisFlags(
+        name=name, organisms=organism, robots=robots, seeds=seeds, algos=algo,
+        placement=placement, run_timeout=run_timeout,
+    )  # fmt: skip
+    spec = apply_flags(spec, flags, Path.cwd() if spec is None else base)
+    out_dir = out if out is not None else DEFAULT_SWEEPS_DIR / spec.name
+    if dry_run:
+        _dry_run(spec, out_dir)
+        return
+    summary = _run(spec, out_dir, workers, cluster, record, retry_failed, quiet)
+    report_note = ""
+    if not no_report:
+        from shapec.experiments.report import write_report
+
+        report_note = f"; report {write_report(out_dir, out_dir)}"
+    counts = ", ".join(f"{n} {s}" for s, n in sorted(summary.counts.items())) or "nothing new"
+    typer.echo(
+        f"sweep {spec.name}: {summary.total} runs, {summary.skipped} already done, "
+        f"{counts}; table {summary.table}{report_note}"
+    )
+
+
+def _run(spec, out_dir, workers, cluster, record, retry_failed, quiet):  # type: ignore[no-untyped-def]
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from shapec.experiments.sweep import run_sweep
+
+    if quiet:
+        return run_sweep(spec, out_dir, workers=workers, cluster=cluster, record=record,
+                         retry_failed=retry_failed)  # fmt: skip
+    progress = Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+        TextColumn("{task.fields[counts]}"), TimeElapsedColumn(), TextColumn("left"),
+        TimeRemainingColumn(), transient=False,
+    )  # fmt: skip
+    counts: dict[str, int] = {}
+    task_box: list[int] = []
+
+    def on_start(todo: int, skipped: int) -> None:
+        label = f"{spec.name}" + (f" ({skipped} done before)" if skipped else "")
+        task_box.append(progress.add_task(label, total=todo, counts=""))
+
+    def on_row(row: dict) -> None:  # type: ignore[type-arg]
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
+        text = " ".join(f"{s}:{n}" for s, n in sorted(counts.items()))
+        progress.update(task_box[0], advance=1, counts=text)
+
+    with progress:
+        return run_sweep(spec, out_dir, workers=workers, cluster=cluster, record=record,
+                         retry_failed=retry_failed, on_start=on_start, on_row=on_row)  # fmt: skip
+
+
+def _dry_run(spec, out_dir: Path) -> None:  # type: ignore[no-untyped-def]
+    from shapec.experiments.spec import expand
+    from shapec.experiments.table import read_rows
+
+    runs = expand(spec)
+    table = out_dir / "results.csv"
+    done = {r["key"] for r in read_rows(table)} if table.is_file() else set()
+    for run in runs:
+        mark = "done" if run.key in done else "todo"
+        typer.echo(f"{mark}  {run.key}  {run.algo_label}  placement={dict(run.placement)}")
+    typer.echo(f"{len(runs)} runs, {sum(r.key in done for r in runs)} done, into {table}")
+
+
+def _print_presets() -> None:
+    from shapec.experiments.presets import load_preset, preset_names
+
+    for preset_name in preset_names():
+        typer.echo(f"{preset_name:20s} {load_preset(preset_name).description}")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("sweep")(sweep)

@@ -1,0 +1,545 @@
+"""Sweep specifications: a TOML file or CLI flags -> a deterministic list of run specs.
+
+A sweep is the product organisms x robot counts x algorithms (each with options, and ``vary``
+lists expanded) x placements x seeds. Every run spec has a stable key: a hash of the parameters
+that decide its result (organism as written, module cut, robots, seed, algorithm, options,
+placement), never of paths, wall-time limits or whether it is recorded, so the same sweep on
+another machine or a Dask cluster names its runs the same way.
+
+TOML layout (every key but ``organisms`` and ``algorithms`` optional)::
+
+    name = "my-sweep"
+    description = "..."
+    organisms = ["cross", "shapes/lizard.org", { name = "tshape", modules = [3, 4, 5] }]
+    robots = [10, 20, 0]          # 0: rule Five (DAM); "default": the former's default
+    seeds = 40                    # or [1, 2, 3] or { start = 100, count = 40 }
+    run_timeout = 120             # wall seconds per run (crashed/timeout rows, never a hang)
+
+    [[algorithms]]
+    name = "astar"                # a registered algorithm, or any name with runner = "mod:fn"
+    options = { planner = "joint", timeout = 300 }
+    vary = { heuristic = ["euclid", "manhattan"] }
+
+    [[placements]]
+    start = "vertical"
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import re
+import tomllib
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from shapec.errors import OptionError, ShapecError, SourceError, Span
+from shapec.experiments.algorithms import ALGORITHMS, lookup
+from shapec.runs import slug
+
+Scalar = str | int | float | bool
+Params = tuple[tuple[str, Scalar], ...]
+
+_TOP_KEYS = frozenset(
+    {"name", "description", "organisms", "robots", "seeds", "run_timeout", "algorithms",
+     "placements", "report"}
+)  # fmt: skip
+_ALGO_KEYS = frozenset({"name", "options", "vary", "runner", "label"})
+_EXAMPLES_DIR = Path(__file__).resolve().parents[2] / "examples"
+
+
+class SpecError(ShapecError):
+    """A sweep specification that cannot be used; the message names the file and the key."""
+
+    exit_code = 2
+
+
+@dataclass(frozen=True)
+class OrganismRef:
+    """An organism as the spec names it, the file it resolves to and an optional module cut."""
+
+    label: str
+    path: str
+    modules: int | None = None  # keep only the first N modules in recruitment order
+
+    @property
+    def name(self) -> str:
+        return self.label if self.modules is None else f"{self.label}[{self.modules}]"
+
+
+@dataclass(frozen=True)
+class AlgoSpec:
+    """One algorithm entry after ``vary`` expansion: fixed options and a runner."""
+
+    name: str
+    runner: str
+    options: Params = ()
+    label: str = ""
+
+    @property
+    def display(self) -> str:
+        if self.label:
+            return self.label
+        if not self.options:
+            return self.name
+        return f"{self.name}(" + ",".join(f"{k}={v}" for k, v in self.options) + ")"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: a pure function of these fields (the seed drives every random choice)."""
+
+    organism: str  # label as written in the spec
+    organism_path: str
+    modules: int | None
+    robots: int | None
+    seed: int
+    algo: str
+    algo_label: str
+    runner: str
+    options: Params = ()
+    placement: Params = ()
+    run_timeout: float | None = None
+
+    @property
+    def organism_name(self) -> str:
+        return self.organism if self.modules is None else f"{self.organism}[{self.modules}]"
+
+    def identity(self) -> dict[str, Any]:
+        """The parameters that decide the result (what the key hashes)."""
+        return {
+            "organism": self.organism,
+            "modules": self.modules,
+            "robots": self.robots,
+            "seed": self.seed,
+            "algo": self.algo,
+            "options": dict(self.options),
+            "placement": dict(self.placement),
+        }
+
+    @property
+    def key(self) -> str:
+        digest = hashlib.sha256(canonical_json(self.identity()).encode()).hexdigest()[:12]
+        return f"{slug(self.organism_name)}-{slug(self.algo)}-r{self.robots}-s{self.seed}-{digest}"
+
+    def params(self) -> dict[str, Scalar]:
+        """Options and placement merged: what a run function reads."""
+        return {**dict(self.options), **dict(self.placement)}
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A whole sweep before expansion."""
+
+    name: str
+    organisms: tuple[OrganismRef, ...]
+    algorithms: tuple[AlgoSpec, ...]
+    robots: tuple[int | None, ...] = (None,)
+    seeds: tuple[int, ...] = (0,)
+    placements: tuple[Params, ...] = ((),)
+    run_timeout: float | None = None
+    description: str = ""
+    report: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-able description (written beside the results table)."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "organisms": [
+                {"label": o.label, "path": o.path, "modules": o.modules} for o in self.organisms
+            ],
+            "algorithms": [
+                {"name": a.name, "runner": a.runner, "options": dict(a.options), "label": a.label}
+                for a in self.algorithms
+            ],
+            "robots": list(self.robots),
+            "seeds": list(self.seeds),
+            "placements": [dict(p) for p in self.placements],
+            "run_timeout": self.run_timeout,
+            "report": dict(self.report),
+        }
+
+
+def canonical_json(value: Any) -> str:
+    """JSON with sorted keys and no spaces: equal values, equal text."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"))
+
+
+def expand(spec: SweepSpec) -> list[RunSpec]:
+    """Every run of the sweep in a fixed order (seeds innermost); duplicates dropped."""
+    runs: list[RunSpec] = []
+    seen: set[str] = set()
+    axes = itertools.product(spec.organisms, spec.robots, spec.algorithms, spec.placements)
+    for org, robots, algo, placement in axes:
+        for seed in spec.seeds:
+            run = RunSpec(
+                organism=org.label, organism_path=org.path, modules=org.modules, robots=robots,
+                seed=seed, algo=algo.name, algo_label=algo.display, runner=algo.runner,
+                options=algo.options, placement=placement, run_timeout=spec.run_timeout,
+            )  # fmt: skip
+            if run.key not in seen:
+                seen.add(run.key)
+                runs.append(run)
+    return runs
+
+
+# ---------------------------------------------------------------- loading from TOML
+
+
+def load_spec(path: Path) -> SweepSpec:
+    """Read a sweep TOML file; errors name ``FILE:LINE:COL`` (syntax) or the key (content)."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise SpecError(f"error: cannot read sweep spec {path}: {err.strerror}") from err
+    return parse_spec(text, path)
+
+
+def parse_spec(text: str, path: Path) -> SweepSpec:
+    """Parse TOML text that came from ``path`` (relative organism paths start at its folder)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise _toml_error(err, path, text) from err
+    return spec_from_mapping(data, source=str(path), base=path.parent)
+
+
+def _toml_error(err: tomllib.TOMLDecodeError, path: Path, text: str) -> ShapecError:
+    msg = str(err)
+    m = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
+    if m is None:
+        return SpecError(f"{path}: error: {msg}")
+    return SourceError(msg[: m.start()], Span(int(m[1]), int(m[2])), path=path, text=text)
+
+
+def spec_from_mapping(data: Mapping[str, Any], *, source: str, base: Path) -> SweepSpec:
+    """Build a SweepSpec from decoded TOML (or an equivalent dict), checking every key."""
+    where = _Where(source)
+    where.unknown(data, _TOP_KEYS, "")
+    if "organisms" not in data:
+        raise where.error("organisms", "missing: list the organisms to form")
+    if "algorithms" not in data:
+        raise where.error("algorithms", "missing: list at least one [[algorithms]] entry")
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str) or not name:
+        raise where.error("name", "must be a non-empty string")
+    timeout = data.get("run_timeout")
+    if timeout is not None and (not _is_number(timeout) or timeout <= 0):
+        raise where.error("run_timeout", "must be a positive number of seconds")
+    report = data.get("report", {})
+    if not isinstance(report, dict):
+        raise where.error("report", "must be a table")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise where.error("description", "must be a string")
+    return SweepSpec(
+        name=name,
+        description=description,
+        organisms=_organisms(data["organisms"], where, base),
+        algorithms=_algorithms(data["algorithms"], where),
+        robots=_robots(data.get("robots", ["default"]), where),
+        seeds=_seeds(data.get("seeds", 1), where),
+        placements=_placements(data.get("placements", [{}]), where),
+        run_timeout=float(timeout) if timeout is not None else None,
+        report=report,
+    )
+
+
+@dataclass
+class _Where:
+    source: str
+
+    def error(self, key: str, message: str) -> SpecError:
+        return SpecError(f"{self.source}: error: {key}: {message}")
+
+    def unknown(self, table: Mapping[str, Any], allowed: Iterable[str], prefix: str) -> None:
+        allowed = set(allowed)
+        for key in table:
+            if key not in allowed:
+                raise self.error(prefix + key, f"unknown key (known: {', '.join(sorted(allowed))})")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def resolve_organism(label: str, base: Path) -> Path | None:
+    """A spec's organism: a path (relative to ``base``) or a bare name from ``examples/``."""
+    looks_like_path = label.endswith(".org") or "/" in label or "\\" in label
+    candidates = [base / label] if looks_like_path else []
+    if not looks_like_path:
+        candidates += [
+            base / f"{label}.org",
+            Path.cwd() / "examples" / f"{label}.org",
+            _EXAMPLES_DIR / f"{label}.org",
+        ]
+    return next((c.resolve() for c in candidates if c.is_file()), None)
+
+
+def _organisms(value: Any, where: _Where, base: Path) -> tuple[OrganismRef, ...]:
+    if not isinstance(value, list) or not value:
+        raise where.error("organisms", "must be a non-empty list")
+    refs: list[OrganismRef] = []
+    for i, item in enumerate(value):
+        key = f"organisms[{i}]"
+        cuts: list[int | None] = [None]
+        if isinstance(item, dict):
+            where.unknown(item, {"name", "modules"}, key + ".")
+            label, modules = item.get("name"), item.get("modules")
+            if modules is not None:
+                cuts = list(modules) if isinstance(modules, list) else [modules]
+                if not all(isinstance(c, int) and not isinstance(c, bool) and c >= 1 for c in cuts):
+                    raise where.error(key + ".modules", "must be positive integers")
+        else:
+            label = item
+        if not isinstance(label, str) or not label:
+            raise where.error(key, "must be a name or a path (string)")
+        path = resolve_organism(label, base)
+        if path is None:
+            raise where.error(
+                key, f"organism {label!r} not found (a .org path, or a name in examples/)"
+            )
+        refs += [OrganismRef(label=label, path=str(path), modules=c) for c in cuts]
+    return tuple(refs)
+
+
+def _algorithms(value: Any, where: _Where) -> tuple[AlgoSpec, ...]:
+    if isinstance(value, dict):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        raise where.error("algorithms", "must be a non-empty list of tables")
+    out: list[AlgoSpec] = []
+    for i, item in enumerate(value):
+        key = f"algorithms[{i}]"
+        if isinstance(item, str):
+            item = {"name": item}
+        if not isinstance(item, dict):
+            raise where.error(key, "must be a table with a name")
+        where.unknown(item, _ALGO_KEYS, key + ".")
+        out += _algo_entries(item, key, where)
+    return tuple(out)
+
+
+def _algo_entries(item: Mapping[str, Any], key: str, where: _Where) -> list[AlgoSpec]:
+    name = item.get("name")
+    if not isinstance(name, str) or not name:
+        raise where.error(key + ".name", "missing or not a string")
+    runner = item.get("runner")
+    algo = lookup(name)
+    if runner is None:
+        if algo is None:
+            known = ", ".join(sorted(ALGORITHMS))
+            raise where.error(key + ".name", f"unknown algorithm {name!r} (known: {known})")
+        runner = algo.runner
+    elif not isinstance(runner, str) or not re.fullmatch(r"[\w.]+:\w+", runner):
+        raise where.error(key + ".runner", "must be 'module:function'")
+    options = _scalars(item.get("options", {}), key + ".options", where)
+    vary = item.get("vary", {})
+    if not isinstance(vary, dict):
+        raise where.error(key + ".vary", "must be a table of lists")
+    for opt, values in vary.items():
+        if not isinstance(values, list) or not values:
+            raise where.error(f"{key}.vary.{opt}", "must be a non-empty list")
+        for v in values:
+            _scalars({opt: v}, f"{key}.vary", where)
+    accepted = algo.options if (algo is not None and item.get("runner") is None) else None
+    for opt in list(options) + list(vary):
+        if accepted is not None and opt not in accepted:
+            known = ", ".join(sorted(accepted))
+            raise where.error(f"{key}.options.{opt}", f"unknown option of {name} (known: {known})")
+    label = item.get("label", "")
+    if not isinstance(label, str):
+        raise where.error(key + ".label", "must be a string")
+    entries = []
+    for combo in itertools.product(*vary.values()):
+        opts = {**options, **dict(zip(vary, combo, strict=True))}
+        entries.append(
+            AlgoSpec(name=name, runner=runner, options=tuple(sorted(opts.items())), label=label)
+        )
+    return entries
+
+
+def _scalars(value: Any, key: str, where: _Where) -> dict[str, Scalar]:
+    if not isinstance(value, dict):
+        raise where.error(key, "must be a table of NAME = VALUE")
+    for opt, v in value.items():
+        if not isinstance(v, str | int | float | bool):
+            raise where.error(f"{key}.{opt}", "must be a string, number or boolean")
+    return dict(value)
+
+
+def _robots(value: Any, where: _Where) -> tuple[int | None, ...]:
+    items = value if isinstance(value, list) else [value]
+    out: list[int | None] = []
+    for v in items:
+        if v == "default":
+            out.append(None)
+        elif isinstance(v, int) and not isinstance(v, bool) and v >= 0:
+            out.append(v)
+        else:
+            raise where.error("robots", f"{v!r}: use counts >= 0 (0 = rule Five) or 'default'")
+    if not out:
+        raise where.error("robots", "must not be empty")
+    return tuple(out)
+
+
+def _seeds(value: Any, where: _Where) -> tuple[int, ...]:
+    if isinstance(value, bool):
+        raise where.error("seeds", "must be a count, a list or {start, count}")
+    if isinstance(value, int):
+        seeds = list(range(value))
+    elif isinstance(value, list):
+        seeds = value
+    elif isinstance(value, dict):
+        where.unknown(value, {"start", "count"}, "seeds.")
+        start, count = value.get("start", 0), value.get("count")
+        if not isinstance(start, int) or not isinstance(count, int):
+            raise where.error("seeds", "{start, count} must be integers")
+        seeds = list(range(start, start + count))
+    else:
+        raise where.error("seeds", "must be a count, a list or {start, count}")
+    if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
+        raise where.error("seeds", "must be a non-empty set of integers")
+    return tuple(dict.fromkeys(seeds))
+
+
+def _placements(value: Any, where: _Where) -> tuple[Params, ...]:
+    if isinstance(value, dict):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        raise where.error("placements", "must be a non-empty list of tables")
+    out = []
+    for i, item in enumerate(value):
+        scal = _scalars(item, f"placements[{i}]", where)
+        out.append(tuple(sorted(scal.items())))
+    return tuple(dict.fromkeys(out))
+
+
+# ---------------------------------------------------------------- CLI flags
+
+
+def parse_value(text: str) -> Scalar:
+    """A flag value: true/false, an int, a float, else the text itself."""
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return low == "true"
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return text.strip()
+
+
+def parse_int_list(option: str, text: str) -> list[int]:
+    """``10,20,30`` or ``10:30:5`` (inclusive) or a mix; errors name the option."""
+    out: list[int] = []
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        try:
+            if ":" in part:
+                bits = [int(b) for b in part.split(":")]
+                if len(bits) not in (2, 3) or (len(bits) == 3 and bits[2] <= 0):
+                    raise ValueError(part)
+                lo, hi, step = bits[0], bits[1], bits[2] if len(bits) == 3 else 1
+                out += list(range(lo, hi + 1, step))
+            else:
+                out.append(int(part))
+        except ValueError:
+            raise OptionError(option, f"{part!r} is not an integer, list or LO:HI[:STEP]") from None
+    if not out:
+        raise OptionError(option, "empty list")
+    return out
+
+
+def parse_algo_flag(text: str) -> dict[str, Any]:
+    """``NAME`` or ``NAME:K=V,K=V`` (a value ``a|b|c`` varies over several) -> a spec entry."""
+    name, _, rest = text.partition(":")
+    entry: dict[str, Any] = {"name": name.strip(), "options": {}, "vary": {}}
+    for part in filter(None, (p.strip() for p in rest.split(","))):
+        k, eq, v = part.partition("=")
+        if not eq or not k.strip():
+            raise OptionError("--algo", f"{part!r}: options are K=V, e.g. astar:heuristic=euclid")
+        k = k.strip().replace("-", "_")
+        if "|" in v:
+            entry["vary"][k] = [parse_value(x) for x in v.split("|")]
+        else:
+            entry["options"][k] = parse_value(v)
+    return entry
+
+
+@dataclass
+class AxisFlags:
+    """The sweep axes as given on the command line; None means "not given"."""
+
+    name: str | None = None
+    organisms: list[str] | None = None
+    robots: str | None = None
+    seeds: str | None = None
+    algos: list[str] | None = None
+    placement: dict[str, str] = field(default_factory=dict)  # key -> comma list
+    run_timeout: float | None = None
+
+
+def apply_flags(spec: SweepSpec | None, flags: AxisFlags, base: Path) -> SweepSpec:
+    """The spec with every axis given as a flag replaced (or a spec from flags alone)."""
+    data: dict[str, Any] = {}
+    if flags.organisms:
+        data["organisms"] = flags.organisms
+    if flags.algos:
+        data["algorithms"] = [parse_algo_flag(a) for a in flags.algos]
+    if flags.robots is not None:
+        data["robots"] = parse_int_list("--robots", flags.robots)
+    if flags.seeds is not None:
+        data["seeds"] = _seed_flag(flags.seeds)
+    if flags.placement:
+        data["placements"] = _placement_product(flags.placement)
+    if spec is None:
+        for need, flag in (("organisms", "--organism"), ("algorithms", "--algo")):
+            if need not in data:
+                raise OptionError(flag, "required when no SPEC file or --preset is given")
+        data["name"] = flags.name or "sweep"
+        if flags.run_timeout is not None:
+            data["run_timeout"] = flags.run_timeout
+        return spec_from_mapping(data, source="command line", base=base)
+    return _merge(spec, data, flags, base)
+
+
+def _merge(spec: SweepSpec, data: dict[str, Any], flags: AxisFlags, base: Path) -> SweepSpec:
+    where = _Where("command line")
+    changes: dict[str, Any] = {}
+    if "organisms" in data:
+        changes["organisms"] = _organisms(data["organisms"], where, base)
+    if "algorithms" in data:
+        changes["algorithms"] = _algorithms(data["algorithms"], where)
+    if "robots" in data:
+        changes["robots"] = _robots(data["robots"], where)
+    if "seeds" in data:
+        changes["seeds"] = _seeds(data["seeds"], where)
+    if "placements" in data:
+        changes["placements"] = _placements(data["placements"], where)
+    if flags.run_timeout is not None:
+        changes["run_timeout"] = flags.run_timeout
+    if flags.name:
+        changes["name"] = flags.name
+    return replace(spec, **changes)
+
+
+def _seed_flag(text: str) -> list[int] | int:
+    """``--seeds 40`` is 0..39; ``--seeds 1,5,9`` or ``100:139`` lists them."""
+    if text.strip().isdigit():
+        return int(text)
+    return parse_int_list("--seeds", text)
+
+
+def _placement_product(axes: Mapping[str, str]) -> list[dict[str, Scalar]]:
+    keys = list(axes)
+    values: list[Sequence[Scalar]] = []
+    for k in keys:
+        # X,Y cells contain a comma, so a list of cells is separated by ';'
+        sep = ";" if (";" in axes[k] or k == "at") else ","
+        values.append([parse_value(v) for v in axes[k].split(sep) if v.strip()])
+    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*values)]

@@ -1,0 +1,226 @@
+"""Drive a sweep: skip runs already in the table, run the rest, append each row as it lands.
+
+Backends (each yields rows as runs finish, in any order):
+- ``inline``: this process, one run after another (``--workers 0``; handy under a debugger);
+- ``local``: a ``ProcessPoolExecutor`` with the spawn start method (the default, all cores);
+  a worker process that dies takes the runs in flight with it, so those are run again one by
+  one in a fresh process, and the one that kills its process again is a ``crashed`` row;
+- ``dask``: an existing ``distributed`` scheduler (``--cluster ADDRESS``); the scheduler
+  reschedules runs of lost workers itself, a run it gives up on is a ``crashed`` row.
+The parent process is the table's only writer, so rows never interleave.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import closing, nullcontext
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from shapec.errors import ShapecError
+from shapec.experiments.algorithms import lookup
+from shapec.experiments.spec import RunSpec, SweepSpec, canonical_json, expand
+from shapec.experiments.table import ResultsTable, table_columns
+from shapec.experiments.worker import Row, crashed_row, execute_run
+from shapec.runs import atomic_write_text
+
+RESULTS_NAME = "results.csv"
+SPEC_NAME = "sweep.json"
+
+
+class SweepInterrupted(ShapecError):
+    """Ctrl-C (or SIGTERM) during a sweep: the rows written so far are kept."""
+
+    exit_code = 130
+
+
+@dataclass
+class SweepSummary:
+    """What a sweep did."""
+
+    table: Path
+    total: int
+    skipped: int
+    counts: dict[str, int] = field(default_factory=dict)  # status -> rows written now
+
+    @property
+    def written(self) -> int:
+        return sum(self.counts.values())
+
+
+ProgressHook = Callable[[Row], None]
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out_dir: Path,
+    *,
+    workers: int | None = None,
+    cluster: str | None = None,
+    record: bool = False,
+    retry_failed: bool = False,
+    on_start: Callable[[int, int], None] | None = None,
+    on_row: ProgressHook | None = None,
+) -> SweepSummary:
+    """Run every run of ``spec`` not yet in ``out_dir/results.csv``; returns the counts."""
+    runs = expand(spec)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out_dir / SPEC_NAME, canonical_json(spec.to_json()) + "\n", force=True)
+    columns = table_columns(_stat_columns(spec))
+    with ResultsTable.open(out_dir / RESULTS_NAME, columns) as table:
+        done = table.done_keys(retry_failed=retry_failed)
+        todo = [r for r in runs if r.key not in done]
+        summary = SweepSummary(table=table.path, total=len(runs), skipped=len(runs) - len(todo))
+        if on_start is not None:
+            on_start(len(todo), summary.skipped)
+        record_dir = (out_dir / "recordings").resolve() if record else None
+        if record_dir is not None:
+            record_dir.mkdir(exist_ok=True)
+        rows = _backend(todo, workers=workers, cluster=cluster, record_dir=record_dir)
+        with closing(rows), _terminate_as_interrupt():
+            try:
+                for row in rows:
+                    row["recording"] = _relative(row.get("recording"), out_dir)
+                    table.append(row)
+                    summary.counts[row["status"]] = summary.counts.get(row["status"], 0) + 1
+                    if on_row is not None:
+                        on_row(row)
+            except KeyboardInterrupt:
+                raise SweepInterrupted(
+                    f"interrupted: {summary.written} new rows are in {table.path}; "
+                    "run the same command again to finish the sweep"
+                ) from None
+    return summary
+
+
+def _stat_columns(spec: SweepSpec) -> list[str]:
+    cols: list[str] = []
+    for a in spec.algorithms:
+        algo = lookup(a.name)
+        if algo is not None and algo.runner == a.runner:
+            cols += algo.stats
+    return cols
+
+
+def _relative(recording: Any, out_dir: Path) -> str | None:
+    if not recording:
+        return None
+    path = Path(recording)
+    try:
+        return str(path.resolve().relative_to(out_dir.resolve()))
+    except ValueError:
+        return str(path)
+
+
+def _record_path(run: RunSpec, record_dir: Path | None) -> str | None:
+    return str(record_dir / f"{run.key}.rrd") if record_dir is not None else None
+
+
+def _backend(
+    runs: Sequence[RunSpec], *, workers: int | None, cluster: str | None, record_dir: Path | None
+) -> Iterator[Row]:
+    if cluster is not None:
+        from shapec.experiments.cluster import dask_rows
+
+        return dask_rows(runs, cluster, lambda r: _record_path(r, record_dir))
+    if workers == 0:
+        return (execute_run(r, _record_path(r, record_dir)) for r in runs)
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    return local_rows(runs, n, lambda r: _record_path(r, record_dir))
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C reaches the whole process group; only the parent handles it (and stops workers).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def local_rows(
+    runs: Sequence[RunSpec], workers: int, record_path: Callable[[RunSpec], str | None]
+) -> Iterator[Row]:
+    """Rows of ``runs`` computed on ``workers`` spawned processes, as they finish."""
+    pending = deque(runs)
+    while pending:
+        suspects: list[RunSpec] = []
+        yield from _pool_session(pending, workers, record_path, suspects)
+        # The pool broke: retry each run that was in flight alone, to find the one to blame.
+        for run in suspects:
+            lost: list[RunSpec] = []
+            rows = list(_pool_session(deque([run]), 1, record_path, lost))
+            yield from rows if rows else [crashed_row(run, "worker process died during the run")]
+
+
+def _pool_session(
+    pending: deque[RunSpec],
+    workers: int,
+    record_path: Callable[[RunSpec], str | None],
+    suspects: list[RunSpec],
+) -> Iterator[Row]:
+    """Run from ``pending`` until it is empty or the pool breaks (then fill ``suspects``)."""
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_ignore_sigint)
+    inflight: dict[Future[Row], RunSpec] = {}
+    try:
+        while pending or inflight:
+            # A short queue per worker: when a worker dies, few runs are in doubt.
+            while pending and len(inflight) < 2 * workers:
+                run = pending.popleft()
+                try:
+                    inflight[pool.submit(execute_run, run, record_path(run))] = run
+                except BrokenProcessPool:
+                    pending.appendleft(run)
+                    suspects.extend(inflight.values())
+                    return
+            done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+            broken = False
+            for fut in done:
+                run = inflight.pop(fut)
+                try:
+                    yield fut.result()
+                except BrokenProcessPool:
+                    suspects.append(run)
+                    broken = True
+            if broken:
+                suspects.extend(inflight.values())
+                inflight.clear()
+                return
+    finally:
+        _stop_pool(pool)
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Shut the pool down without waiting for runs still going (interrupt or break)."""
+    procs = list(getattr(pool, "_processes", {}).values())  # no public handle on the workers
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in procs:
+        proc.join(timeout=5)
+
+
+def _terminate_as_interrupt() -> Any:
+    """Treat SIGTERM like Ctrl-C in the main thread, so a killed sweep stops cleanly."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return nullcontext()
+    return _SigtermGuard()
+
+
+class _SigtermGuard:
+    def __enter__(self) -> None:
+        self._previous = signal.signal(signal.SIGTERM, self._raise)
+
+    @staticmethod
+    def _raise(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exc: object) -> None:
+        signal.signal(signal.SIGTERM, self._previous)
