@@ -1,0 +1,254 @@
+"""The DAM former's one typed configuration: every parameter of the model, with its default.
+
+Units: robot side = 1 (10 cm on the thesis' robots), seconds, degrees where the name says so.
+Defaults come from DESIGN.md's DAM table and the calibration documented in docs/dam.md. Every
+field can be overridden from the command line with ``--param NAME=VALUE``
+(:func:`apply_params`); bad names and values raise ``OptionError`` naming the option.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from shapec.errors import OptionError
+
+RecruitMode = Literal["sequential", "parallel"]
+ApproachMode = Literal["ompl", "pcontrol"]
+StartMode = Literal["random", "lines"]
+LockAvoidance = Literal["id"]
+
+#: Named seed places; any other value must be ``X,Y`` in arena units.
+SEED_PLACES: tuple[str, ...] = (
+    "center",
+    "left",
+    "right",
+    "top",
+    "bottom",
+    "left-top",
+    "right-bottom",
+)
+
+
+@dataclass(frozen=True)
+class DamConfig:
+    """All parameters of a DAM run. Field comments give the unit and where the value comes from."""
+
+    # --- the swarm and the arena
+    robots: int = 0  # swarm size; 0 = rule Five (5 x modules)
+    arena_width: float = 0.0  # sizes; 0 = auto (calibrated base, grown with the swarm)
+    arena_height: float = 0.0  # sizes; 0 = auto
+    arena_base: float = 30.0  # auto arena side for up to arena_base_robots robots (calibrated)
+    arena_base_robots: int = 35  # above this the auto arena grows to keep the density
+    seed_at: str = "center"  # center|left|right|top|bottom|left-top|right-bottom|X,Y
+    seed_wall_margin: float = 3.0  # sizes from the wall to the organism for named places
+    start: StartMode = "random"  # random | lines (the thesis' two vertical lines)
+    start_clearance: float = 1.6  # sizes: minimum centre distance between random starts
+    timeout: float = 400.0  # simulated seconds (the thesis' run limit)
+    robot_size_m: float = 0.1  # metres per robot size (reported distances in metres)
+
+    # --- time
+    dt: float = 0.05  # physics step [s]
+    control_period: float = 0.1  # controller tick [s] (ARGoS' default 10 ticks/s)
+    sample_period: float = 0.2  # trace sampling [s]
+
+    # --- motion
+    flock_speed: float = 1.7  # cruise speed in Flocking [sizes/s] (DESIGN.md calibration)
+    max_speed: float = 3.0  # speed limit of every controller [sizes/s]
+    max_turn: float = 3.0  # turn-rate limit [rad/s]
+    flock_turn: float = 1.2  # largest random turn rate in Flocking [rad/s]
+    flock_turn_change: float = 1.0  # mean time between random turn changes [s]
+    recover_min: float = 0.4  # Recover turns at least this long [s]
+    recover_max: float = 2.5  # and at most this long before trying Flocking again [s]
+    recover_speed: float = 0.2  # forward speed while turning away [sizes/s]
+    gain_v: float = 0.5  # P-controller: v = gain_v * Px'
+    gain_w: float = 0.9  # P-controller: w = gain_w * Py'
+    min_speed: float = 0.5  # OMPL following: speed floor so the approach does not crawl
+    lookahead: float = 3.0  # OMPL following: carrot distance along the path [sizes]
+    align_speed: float = 1.0  # axis-aligned moves and the final docking drive [sizes/s]
+
+    # --- sensing and messages
+    recruit_range: float = 7.0  # beacon range [sizes]
+    recruit_half_angle_deg: float = 90.0  # beacon sector half angle around the side normal
+    reaction_distance: float = 2.5  # robots react to each other centre to centre [sizes]
+    wall_reaction: float = 1.2  # distance to a wall that makes a robot turn away [sizes]
+    comm_range: float = 12.0  # range of the other swarm messages [sizes]
+    expel_range: float = 4.0  # MSG-Expelling pushes Flocking robots within this [sizes]
+    sense_range: float = 7.0  # robots a recruit plans around lie within this [sizes]
+
+    # --- recruitment and docking
+    recruit: RecruitMode = "sequential"  # sequential (thesis) | parallel (Liu and Winfield)
+    approach: ApproachMode = "ompl"  # ompl (planned path) | pcontrol (thesis' controller)
+    lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID
+    recruit_wait: float = 3.0  # recruiter waits after a failed recruit [s]
+    invite_timeout: float = 0.5  # an invited robot that does not answer is dropped [s]
+    approach_timeout: float = 60.0  # a recruit gives up after this long [s]
+    approach_gap: float = 1.0  # goal: this many sizes in front of the docking side
+    nav_switch_distance: float = 2.5  # pcontrol: navigation mode ends this far from the goal
+    align_tolerance: float = 0.08  # position tolerance of the alignment moves [sizes]
+    dock_tolerance: float = 0.12  # the docking units lock within this distance [sizes]
+    dock_angle_tolerance_deg: float = 5.0  # and within this heading error
+    max_replans: int = 6  # OMPL: replans before a recruit gives up
+    replan_interval: float = 0.5  # OMPL: at most one replan per this long [s]
+    plan_time_limit: float = 0.05  # OMPL: seconds per query
+    path_clearance: float = 1.1  # OMPL: a sensed robot this close to the path blocks it
+
+    # --- disassembly (reconfiguration)
+    leave_distance: float = 1.5  # a leaving module backs off this far before it is free
+    leave_speed: float = 1.0  # [sizes/s]
+
+    # --- validation
+    overlap_tolerance: float = 0.25  # largest body penetration the validator accepts [sizes]
+
+    @property
+    def recruit_half_angle(self) -> float:
+        return math.radians(self.recruit_half_angle_deg)
+
+    @property
+    def dock_angle_tolerance(self) -> float:
+        return math.radians(self.dock_angle_tolerance_deg)
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-serialisable dictionary of every field."""
+        return dataclasses.asdict(self)
+
+    def robots_for(self, modules: int) -> int:
+        """The swarm size for an organism of ``modules`` modules (rule Five when robots is 0)."""
+        return 5 * modules if self.robots == 0 else self.robots
+
+    def arena_for(self, robots: int) -> tuple[float, float]:
+        """The arena size: the given one, or the calibrated base grown to keep the density."""
+        side = self.arena_base * math.sqrt(max(1.0, robots / self.arena_base_robots))
+        w = self.arena_width or side
+        h = self.arena_height or side
+        return float(w), float(h)
+
+
+#: Fields that must be strictly positive.
+_POSITIVE = {
+    "arena_base",
+    "arena_base_robots",
+    "timeout",
+    "robot_size_m",
+    "dt",
+    "control_period",
+    "sample_period",
+    "flock_speed",
+    "max_speed",
+    "max_turn",
+    "flock_turn_change",
+    "recover_max",
+    "gain_v",
+    "gain_w",
+    "lookahead",
+    "align_speed",
+    "recruit_range",
+    "recruit_half_angle_deg",
+    "reaction_distance",
+    "comm_range",
+    "sense_range",
+    "approach_timeout",
+    "approach_gap",
+    "nav_switch_distance",
+    "align_tolerance",
+    "dock_tolerance",
+    "dock_angle_tolerance_deg",
+    "plan_time_limit",
+    "leave_distance",
+    "leave_speed",
+    "invite_timeout",
+    "overlap_tolerance",
+}
+
+
+def _hints() -> dict[str, Any]:
+    return typing.get_type_hints(DamConfig)
+
+
+def field_names() -> list[str]:
+    return [f.name for f in dataclasses.fields(DamConfig)]
+
+
+def _convert(option: str, name: str, text: str, hint: Any) -> Any:
+    """Parse one value for field ``name`` by its type hint."""
+    if typing.get_origin(hint) is Literal:
+        choices = typing.get_args(hint)
+        if text not in choices:
+            raise OptionError(option, f"{name} must be one of {', '.join(choices)}; got {text!r}")
+        return text
+    if hint is bool:
+        low = text.lower()
+        if low in ("1", "true", "yes", "on"):
+            return True
+        if low in ("0", "false", "no", "off"):
+            return False
+        raise OptionError(option, f"{name} expects true or false, got {text!r}")
+    if hint is int:
+        try:
+            return int(text)
+        except ValueError:
+            raise OptionError(option, f"{name} expects a whole number, got {text!r}") from None
+    if hint is float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise OptionError(option, f"{name} expects a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise OptionError(option, f"{name} must be finite, got {text!r}")
+        return value
+    return text
+
+
+def parse_seed_at(text: str, option: str = "--seed-at") -> str | tuple[float, float]:
+    """A named seed place, or an ``X,Y`` pair of numbers."""
+    if text in SEED_PLACES:
+        return text
+    parts = text.split(",")
+    if len(parts) == 2:
+        try:
+            return float(parts[0]), float(parts[1])
+        except ValueError:
+            pass
+    raise OptionError(option, f"expected one of {', '.join(SEED_PLACES)} or X,Y; got {text!r}")
+
+
+def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
+    """Check ranges that a type alone does not express; returns ``cfg``."""
+    for name in _POSITIVE:
+        if not getattr(cfg, name) > 0:
+            raise OptionError(option, f"{name} must be positive, got {getattr(cfg, name)}")
+    for name in ("robots", "arena_width", "arena_height", "seed_wall_margin", "start_clearance",
+                 "recover_min", "recover_speed", "min_speed", "wall_reaction", "expel_range",
+                 "recruit_wait", "max_replans", "replan_interval", "path_clearance"):  # fmt: skip
+        if getattr(cfg, name) < 0:
+            raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
+    if cfg.recruit_half_angle_deg > 180:
+        raise OptionError(option, "recruit_half_angle_deg must be at most 180")
+    if cfg.control_period < cfg.dt - 1e-12:
+        raise OptionError(option, f"control_period ({cfg.control_period}) must be >= dt ({cfg.dt})")
+    ratio = cfg.control_period / cfg.dt
+    if abs(ratio - round(ratio)) > 1e-6:
+        raise OptionError(option, "control_period must be a whole multiple of dt")
+    if cfg.recover_min > cfg.recover_max:
+        raise OptionError(option, "recover_min must not exceed recover_max")
+    parse_seed_at(cfg.seed_at, option if option != "--param" else "--seed-at")
+    return cfg
+
+
+def apply_params(cfg: DamConfig, params: list[str], option: str = "--param") -> DamConfig:
+    """``cfg`` with each ``NAME=VALUE`` applied in order, then validated."""
+    hints = _hints()
+    changes: dict[str, Any] = {}
+    for item in params:
+        name, sep, text = item.partition("=")
+        name = name.strip().replace("-", "_")
+        if not sep or not name:
+            raise OptionError(option, f"expected NAME=VALUE, got {item!r}")
+        if name not in hints:
+            known = ", ".join(field_names())
+            raise OptionError(option, f"unknown parameter {name!r}; known: {known}")
+        changes[name] = _convert(option, name, text.strip(), hints[name])
+    return validate(dataclasses.replace(cfg, **changes), option)

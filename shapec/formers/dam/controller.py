@@ -1,0 +1,411 @@
+"""The robots' controllers: each robot's own DAM finite state machine (thesis Figs. 2.3, 3.2).
+
+States: Flocking, LocateBeacon, Alignment, Docking, Recruitment, InOrganism, Disassembly,
+Recover. Row i of every array here is robot i's controller; a controller reads only its own
+sensor row (``SensorFrame``), the messages delivered to it, and its own random stream, never the
+world. The common states (Flocking, Recover, InOrganism) are evaluated over all their robots at
+once with numpy (each row from that robot's inputs only); the rare ones run per robot:
+``RecruitBrain`` (LocateBeacon, Alignment, Docking), ``ModuleBrain`` (Recruitment, InOrganism
+bookkeeping) and the Disassembly drive.
+
+Transitions:
+  Flocking --beacon heard--> (answers MSG-Candidate) --invited--> LocateBeacon (MSG-InRange)
+  Flocking --robot/wall ahead within the reaction distance, or a bump, or MSG-Expelling--> Recover
+  Recover --front clear (after recover_min) or recover_max--> Flocking
+  LocateBeacon --close to the goal--> Alignment (emits MSG-Expelling) --on the goal--> Docking
+  LocateBeacon/Alignment --collision / no path / time-out--> Recover (MSG-Restart to the recruiter)
+  Docking --in position: MSG-DockingReady; the recruiter locks--> InOrganism (welcome)
+  InOrganism --token or branch with sides to recruit--> Recruitment --all sides done--> InOrganism
+  InOrganism --told to leave, at most one docked neighbour--> Disassembly --clear,
+  MSG-UnDocked--> Flocking
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.messages import BusKind, BusMessage, Cell, Kind, SwarmMessage
+from shapec.formers.dam.organism import Effects, ModuleBrain
+from shapec.formers.dam.recruit import Planner, RecruitBrain
+from shapec.formers.dam.streams import Streams
+
+
+class State(IntEnum):
+    FLOCKING = 0
+    LOCATE_BEACON = 1
+    ALIGNMENT = 2
+    DOCKING = 3
+    RECRUITMENT = 4
+    IN_ORGANISM = 5
+    DISASSEMBLY = 6
+    RECOVER = 7
+
+
+STATE_NAMES: list[str] = [
+    "Flocking",
+    "LocateBeacon",
+    "Alignment",
+    "Docking",
+    "Recruitment",
+    "InOrganism",
+    "Disassembly",
+    "Recover",
+]
+#: States the thesis counts as "recruiting" (drawn black).
+RECRUITING = (State.LOCATE_BEACON, State.ALIGNMENT, State.DOCKING)
+
+
+@dataclass
+class SensorFrame:
+    """Every robot's own sensor readings for one tick (row i belongs to robot i).
+
+    Bearings are in the robot's frame (0 ahead, positive to the left). ``scan(i, r)`` is robot
+    i's range sensor: the centres of the other robots within r of it.
+    """
+
+    pose: np.ndarray  # (N, 3) own pose (positioning sensor)
+    near_dist: np.ndarray  # (N,) nearest other robot, centre to centre (inf if none sensed)
+    near_bearing: np.ndarray  # (N,)
+    wall_dist: np.ndarray  # (N,) nearest wall or obstacle
+    wall_bearing: np.ndarray  # (N,)
+    bumped: np.ndarray  # (N,) bool: touched something in the last tick
+    bump_bearing: np.ndarray  # (N,)
+    locked: np.ndarray  # (N, 4) bool: own docking units F R B L locked to a neighbour
+    scan: Callable[[int, float], np.ndarray]
+
+
+@dataclass
+class Actions:
+    """What the controllers ask for in one tick."""
+
+    v: np.ndarray  # (N,) forward speed
+    w: np.ndarray  # (N,) turn rate
+    swarm: list[SwarmMessage] = field(default_factory=list)
+    bus: list[BusMessage] = field(default_factory=list)
+    locks: list[tuple[int, int, int, Cell, int]] = field(default_factory=list)
+    unlocks: list[int] = field(default_factory=list)
+    events: list[tuple[int, str, str, str]] = field(default_factory=list)  # robot kind text lvl
+    planned: list[tuple[int, np.ndarray]] = field(default_factory=list)
+
+
+@dataclass
+class Leaver:
+    """A module in Disassembly: backing away from its former parent."""
+
+    parent: int | None
+    t0: float
+    x0: float
+    y0: float
+
+
+class SwarmController:
+    """The N robots' controllers, their common states vectorised."""
+
+    def __init__(
+        self, n: int, cfg: DamConfig, streams: Streams, planner: Planner | None = None
+    ) -> None:
+        self.n, self.cfg, self.streams, self.planner = n, cfg, streams, planner
+        self.state = np.full(n, State.FLOCKING, dtype=np.int8)
+        self.turn = np.zeros(n)
+        self.recover_dir = np.ones(n)
+        self.recover_t0 = np.zeros(n)
+        self.recruits: dict[int, RecruitBrain] = {}
+        self.modules: dict[int, ModuleBrain] = {}
+        self.leavers: dict[int, Leaver] = {}
+        self.formed = False
+        self.recruit_attempts = 0  # counted by the recruits (each LocateBeacon entry)
+        self.failed_recruits = 0
+
+    # ------------------------------------------------------------------ setup
+    def add_module(self, brain: ModuleBrain) -> None:
+        self.modules[brain.robot] = brain
+        self.state[brain.robot] = State.IN_ORGANISM
+
+    def seed_sequential(self, brain: ModuleBrain, plan: tuple[tuple[int, str], ...]) -> Effects:
+        """The seed starts in Recruitment with the token and the whole plan."""
+        self.add_module(brain)
+        fx = Effects()
+        brain.take_token(0, plan, 0.0, fx)
+        self._module_state(brain)
+        return fx
+
+    def seed_parallel(self, brain: ModuleBrain, sequence: tuple[str, ...]) -> Effects:
+        self.add_module(brain)
+        fx = Effects()
+        brain.start_branch(sequence, 0.0, fx)
+        self._module_state(brain)
+        return fx
+
+    def seed_reconfigure(
+        self, brain: ModuleBrain, leaving: frozenset[int], renumber: tuple[tuple[int, int], ...]
+    ) -> Effects:
+        """The seed of a pre-assembled organism orders the modules the target lacks to leave."""
+        fx = Effects()
+        brain.leave_pending = set(leaving)
+        fx.bus.append(BusMessage(BusKind.LEAVE, brain.robot, None, leaving=leaving,
+                                 renumber=renumber))  # fmt: skip
+        brain.on_bus(BusMessage(BusKind.LEAVE, brain.robot, None, leaving=leaving,
+                                renumber=renumber), 0.0, fx)  # fmt: skip
+        fx.events.append(("disassembly", f"{len(leaving)} modules must leave", "INFO"))
+        if not leaving:
+            brain.start_growth(0.0, fx)
+        self._module_state(brain)
+        return fx
+
+    def _module_state(self, brain: ModuleBrain) -> None:
+        if brain.robot in self.leavers:
+            self.state[brain.robot] = State.DISASSEMBLY
+        else:
+            self.state[brain.robot] = State.RECRUITMENT if brain.recruiting else State.IN_ORGANISM
+
+    # ------------------------------------------------------------------ one tick
+    def step(
+        self,
+        t: float,
+        tick: int,
+        sensors: SensorFrame,
+        swarm_inbox: dict[int, list[SwarmMessage]],
+        bus_inbox: dict[int, list[BusMessage]],
+    ) -> Actions:
+        n = self.n
+        act = Actions(v=np.zeros(n), w=np.zeros(n))
+        for i in sorted(swarm_inbox):
+            self._on_swarm(i, swarm_inbox[i], t, sensors, act)
+        for i in sorted(bus_inbox):
+            self._on_bus(i, bus_inbox[i], t, sensors, act)
+        for i in sorted(self.modules):
+            self._tick_module(self.modules[i], t, sensors, act)
+        for i in sorted(self.recruits):
+            self._tick_recruit(i, t, sensors, act)
+        for i in sorted(self.leavers):
+            self._tick_leaver(i, t, sensors, act)
+        self._flock_and_recover(t, tick, sensors, act)
+        return act
+
+    # --- messages
+    def _on_swarm(
+        self, i: int, msgs: list[SwarmMessage], t: float, sensors: SensorFrame, act: Actions
+    ) -> None:
+        st = self.state[i]
+        if i in self.modules:
+            brain = self.modules[i]
+            fx = Effects()
+            for m in msgs:
+                brain.on_swarm(m, t, fx)
+            self._apply(i, fx, act)
+            self._module_state(brain)
+            return
+        if i in self.recruits:
+            brain_r = self.recruits[i]
+            for m in msgs:
+                if m.kind == Kind.RESTART and m.to == i and m.recruiter == brain_r.beacon.recruiter:
+                    self._recruit_failed(i, t, "recruiter aborted", act, tell=False)
+                    return
+            return
+        if st != State.FLOCKING:
+            return
+        invites = [m for m in msgs if m.kind == Kind.RECRUITMENT and m.to == i]
+        if invites:
+            m = min(invites, key=lambda m: (m.sender, m.side or 0))
+            assert m.beacon is not None
+            self.recruits[i] = RecruitBrain(i, m.beacon, self.cfg, t, self.planner)
+            self.state[i] = State.LOCATE_BEACON
+            self.recruit_attempts += 1
+            act.swarm.append(
+                SwarmMessage(Kind.IN_RANGE, i, _xy(sensors, i), self.cfg.comm_range,
+                             recruiter=m.sender, side=m.beacon.side)
+            )  # fmt: skip
+            act.events.append((i, "recruit", f"robot {i} recruited by {m.sender}", "INFO"))
+            return
+        expel = [m for m in msgs if m.kind == Kind.EXPELLING]
+        if expel:
+            x, y, phi = sensors.pose[i]
+            ox, oy = expel[0].origin
+            bearing = _wrap(math.atan2(oy - y, ox - x) - phi)
+            self.state[i] = State.RECOVER
+            self.recover_dir[i] = -1.0 if bearing >= 0 else 1.0
+            self.recover_t0[i] = t
+            return
+        beacons = [m for m in msgs if m.kind == Kind.RECRUITMENT and m.to is None]
+        if beacons:
+            x, y = sensors.pose[i, 0], sensors.pose[i, 1]
+            m = min(beacons, key=lambda m: (math.hypot(m.origin[0] - x, m.origin[1] - y),
+                                            m.sender))  # fmt: skip
+            act.swarm.append(
+                SwarmMessage(Kind.CANDIDATE, i, (x, y), self.cfg.comm_range, to=m.sender,
+                             recruiter=m.sender, side=m.beacon.side if m.beacon else None)
+            )  # fmt: skip
+
+    def _on_bus(
+        self, i: int, msgs: list[BusMessage], t: float, sensors: SensorFrame, act: Actions
+    ) -> None:
+        for m in msgs:
+            if m.kind == BusKind.WELCOME and i not in self.modules:
+                self._welcome(i, m, t, sensors, act)
+                continue
+            if m.kind == BusKind.COMPLETE:
+                self.formed = True
+            brain = self.modules.get(i)
+            if brain is None:
+                continue
+            fx = Effects()
+            brain.on_bus(m, t, fx)
+            self._apply(i, fx, act)
+            self._module_state(brain)
+
+    def _welcome(self, i: int, m: BusMessage, t: float, sensors: SensorFrame, act: Actions) -> None:
+        """A docked recruit becomes an organism member."""
+        assert m.org_id is not None and m.cell is not None and m.heading is not None
+        self.recruits.pop(i, None)
+        x, y, phi = sensors.pose[i]
+        brain = ModuleBrain(
+            robot=i, org_id=m.org_id, cell=m.cell, heading=m.heading, cfg=self.cfg,
+            pose=(float(x), float(y), float(phi)), parent=m.parent,
+            members=dict(m.cells),
+        )  # fmt: skip
+        brain.members[m.cell] = m.org_id
+        self.add_module(brain)
+        if self.cfg.recruit == "parallel":
+            fx = Effects()
+            brain.start_branch(m.branch, t, fx)
+            self._apply(i, fx, act)
+        self._module_state(brain)
+
+    def _apply(self, i: int, fx: Effects, act: Actions) -> None:
+        act.swarm.extend(fx.swarm)
+        act.bus.extend(fx.bus)
+        act.locks.extend(fx.locks)
+        if fx.unlock:
+            act.unlocks.append(i)
+        for kind, text, level in fx.events:
+            if kind == "finished":
+                self.formed = True
+            act.events.append((i, kind, text, level))
+
+    # --- organism members
+    def _tick_module(
+        self, brain: ModuleBrain, t: float, sensors: SensorFrame, act: Actions
+    ) -> None:
+        i = brain.robot
+        if i in self.leavers:
+            return
+        fx = Effects()
+        for side, sess in list(brain.sessions.items()):
+            # The lock asked for in an earlier tick shows in this tick's docking sensors.
+            if sess.phase == "locking" and sess.invitee is not None and sess.since < t:
+                brain.confirm_lock(side, sess.invitee, bool(sensors.locked[i, side]), t, fx)
+        if brain.leaving and int(np.count_nonzero(sensors.locked[i])) <= 1 and not brain.is_seed:
+            x, y, _ = sensors.pose[i]
+            self.leavers[i] = Leaver(brain.parent, t, float(x), float(y))
+            fx.unlock = True
+            fx.events.append(("undocking", f"module {brain.org_id} leaves", "INFO"))
+        else:
+            brain.tick(t, fx)
+        self._apply(i, fx, act)
+        self._module_state(brain)
+
+    # --- recruits
+    def _tick_recruit(self, i: int, t: float, sensors: SensorFrame, act: Actions) -> None:
+        brain = self.recruits[i]
+        pose = (float(sensors.pose[i, 0]), float(sensors.pose[i, 1]), float(sensors.pose[i, 2]))
+        step = brain.tick(t, pose, bool(sensors.bumped[i]), lambda r: sensors.scan(i, r))
+        if step.planned is not None:
+            act.planned.append((i, step.planned))
+        if step.outcome == "fail":
+            self._recruit_failed(i, t, step.reason, act, tell=True)
+            return
+        act.v[i], act.w[i] = step.v, step.w
+        self.state[i] = State[brain.fsm_state]
+        b = brain.beacon
+        if step.outcome == "ready":
+            act.swarm.append(
+                SwarmMessage(Kind.DOCKING_READY, i, pose[:2], self.cfg.comm_range,
+                             to=b.recruiter, recruiter=b.recruiter, side=b.side)
+            )  # fmt: skip
+        elif self.state[i] == State.ALIGNMENT:
+            act.swarm.append(SwarmMessage(Kind.EXPELLING, i, pose[:2], self.cfg.expel_range))
+
+    def _recruit_failed(self, i: int, t: float, why: str, act: Actions, *, tell: bool) -> None:
+        brain = self.recruits.pop(i)
+        self.failed_recruits += 1
+        b = brain.beacon
+        if tell:
+            act.swarm.append(
+                SwarmMessage(Kind.RESTART, i, b.point, self.cfg.comm_range, to=b.recruiter,
+                             recruiter=b.recruiter, side=b.side)
+            )  # fmt: skip
+        act.events.append((i, "collision", f"robot {i} restarts: {why}", "WARN"))
+        self.state[i] = State.RECOVER
+        self.recover_dir[i] = 1.0 if self.streams.rng(i).random() < 0.5 else -1.0
+        self.recover_t0[i] = t
+
+    # --- Disassembly
+    def _tick_leaver(self, i: int, t: float, sensors: SensorFrame, act: Actions) -> None:
+        c = self.cfg
+        lv = self.leavers[i]
+        x, y, _ = sensors.pose[i]
+        gone = math.hypot(x - lv.x0, y - lv.y0) >= c.leave_distance
+        late = t - lv.t0 > c.leave_distance / c.leave_speed + 2.0
+        if gone or late:
+            del self.leavers[i]
+            brain = self.modules.pop(i)
+            act.swarm.append(
+                SwarmMessage(Kind.UNDOCKED, i, (float(x), float(y)), c.comm_range, to=lv.parent)
+            )
+            act.events.append((i, "undocked", f"module {brain.org_id} left", "INFO"))
+            self.state[i] = State.FLOCKING
+            return
+        self.state[i] = State.DISASSEMBLY
+        act.v[i] = -c.leave_speed  # the front faces the parent: back away from it
+        act.w[i] = 0.0
+
+    # --- the common states, vectorised
+    def _flock_and_recover(self, t: float, tick: int, sensors: SensorFrame, act: Actions) -> None:
+        c = self.cfg
+        st = self.state
+        col = self.streams.column(tick)
+        flock = st == State.FLOCKING
+        change = flock & (col[:, 0] < c.control_period / c.flock_turn_change)
+        self.turn = np.where(change, (2.0 * col[:, 1] - 1.0) * c.flock_turn, self.turn)
+        robot_ahead = (sensors.near_dist < c.reaction_distance) & (
+            np.abs(sensors.near_bearing) < np.pi / 2
+        )
+        wall_ahead = (sensors.wall_dist < c.wall_reaction) & (
+            np.abs(sensors.wall_bearing) < np.pi / 2
+        )
+        threat = robot_ahead | wall_ahead
+        enter = flock & (threat | sensors.bumped)
+        if enter.any():
+            b = np.where(
+                robot_ahead,
+                sensors.near_bearing,
+                np.where(wall_ahead, sensors.wall_bearing, sensors.bump_bearing),
+            )
+            self.recover_dir = np.where(enter, np.where(b >= 0, -1.0, 1.0), self.recover_dir)
+            self.recover_t0 = np.where(enter, t, self.recover_t0)
+            st[enter] = State.RECOVER
+            flock &= ~enter
+        rec = st == State.RECOVER
+        if rec.any():
+            elapsed = t - self.recover_t0
+            done = rec & (((elapsed >= c.recover_min) & ~threat) | (elapsed >= c.recover_max))
+            st[done] = State.FLOCKING
+            rec &= ~done
+        act.v = np.where(flock, c.flock_speed, act.v)
+        act.w = np.where(flock, self.turn, act.w)
+        act.v = np.where(rec, c.recover_speed, act.v)
+        act.w = np.where(rec, self.recover_dir * c.max_turn * 0.8, act.w)
+
+
+def _xy(sensors: SensorFrame, i: int) -> tuple[float, float]:
+    return float(sensors.pose[i, 0]), float(sensors.pose[i, 1])
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi

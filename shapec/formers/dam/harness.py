@@ -1,0 +1,569 @@
+"""The DAM loop functions: own the world, sense, deliver messages, dock, collect, decide the end.
+
+Like ARGoS' loop functions, the harness is the only part that sees the world
+(``shapec.sim.world.World``). Each control tick it reads the poses, builds every robot's own
+sensor readings (``SensorFrame``), delivers the messages sent in the previous tick (swarm
+messages by range, the beacon only inside its half disc, bus messages to organism members),
+runs the controllers, locks docking units (a docked robot is fixed at its exact lattice pose
+relative to the seed), drives the wheels, steps the physics, and samples the trace and the
+statistics. The run ends when the seed announces the organism complete (``formed``) or at the
+time limit (``timeout``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from shapec.compiler.dam import plan_list, sequence
+from shapec.compiler.ir import SIDE_INDEX, Cell, Organism
+from shapec.errors import InfeasibleError, OptionError
+from shapec.formers.dam.config import DamConfig, parse_seed_at
+from shapec.formers.dam.controller import (
+    RECRUITING,
+    STATE_NAMES,
+    SensorFrame,
+    State,
+    SwarmController,
+)
+from shapec.formers.dam.geometry import heading_angle, wrap_array
+from shapec.formers.dam.messages import BusMessage, Kind, SwarmMessage
+from shapec.formers.dam.organism import ModuleBrain
+from shapec.formers.dam.reconfig import common_subtree
+from shapec.formers.dam.streams import Streams
+from shapec.sim import sensing
+from shapec.sim.world import World
+from shapec.trace import Event, SimTrace
+
+#: Pairwise distances are cheaper than a k-d tree below this many robots.
+_PAIRWISE_MAX = 96
+
+
+@dataclass
+class DamResult:
+    """A finished run: status, statistics, the trace, and what the validator needs."""
+
+    status: str  # formed | timeout
+    organism: Organism
+    config: DamConfig
+    seed: int
+    robots: int
+    sim_time: float
+    wall_s: float
+    trace: SimTrace
+    robot_stats: list[dict[str, Any]]
+    organism_stats: dict[str, Any]
+    final_cells: list[Cell]  # organism cells relative to the seed (lattice)
+    max_overlap: float
+    inside_arena: bool
+    seed_pose: tuple[float, float, float]
+    source: Organism | None = None  # --from organism, if a reconfiguration
+    kept: int = 0  # modules of the source that stayed
+
+    @property
+    def recruit_attempts(self) -> int:
+        return int(self.organism_stats["recruit_attempts"])
+
+
+def _seed_place(
+    cfg: DamConfig, cells: list[Cell], width: float, height: float
+) -> tuple[float, float]:
+    """Seed centre for the configured place; named places keep the organism's bounding box
+    ``seed_wall_margin`` sizes from the nearest wall(s)."""
+    place = parse_seed_at(cfg.seed_at)
+    xs = [c[0] for c in cells]
+    ys = [c[1] for c in cells]
+    m = cfg.seed_wall_margin + 0.5
+    if isinstance(place, tuple):
+        x, y = place
+    else:
+        x, y = width / 2.0, height / 2.0
+        if "left" in place:
+            x = m - min(xs)
+        if "right" in place:
+            x = width - m - max(xs)
+        if "top" in place:
+            y = height - m - max(ys)
+        if "bottom" in place:
+            y = m - min(ys)
+    for cx, cy in cells:
+        if not (0.5 <= x + cx <= width - 0.5 and 0.5 <= y + cy <= height - 0.5):
+            raise OptionError(
+                "--seed-at",
+                f"the organism does not fit in the {width:g} x {height:g} arena with the seed at "
+                f"({x:g}, {y:g})",
+            )
+    return float(x), float(y)
+
+
+class Harness:
+    """One DAM run: build with the organism and config, then ``run()``."""
+
+    def __init__(
+        self,
+        org: Organism,
+        cfg: DamConfig,
+        seed: int = 0,
+        *,
+        source: Organism | None = None,
+        planner_factory: Callable[[float, float, int], Any] | None = None,
+    ) -> None:
+        self.org, self.cfg, self.seed, self.source = org, cfg, seed, source
+        n = cfg.robots_for(len(org))
+        need = max(len(org), len(source) if source else 0)
+        if n < need:
+            raise InfeasibleError(
+                f"error: {n} robots cannot form {org.name!r} ({len(org)} modules"
+                + (f", starting from {len(source)}" if source else "")
+                + ")"
+            )
+        self.n = n
+        self.width, self.height = cfg.arena_for(n)
+        cells = list(org.cells()) + (list(source.cells()) if source else [])
+        sx, sy = _seed_place(cfg, cells, self.width, self.height)
+        self.seed_pose = (sx, sy, math.pi / 2)
+        rng = np.random.default_rng(seed)
+        start_rng, stream_rng = rng.spawn(2)
+        self.streams = Streams(stream_rng, n)
+        self.world = World(
+            self.width, self.height, dt=cfg.dt, max_speed=cfg.max_speed, max_turn=cfg.max_turn
+        )
+        self.locked = np.zeros((n, 4), dtype=bool)
+        self.links: dict[tuple[int, int], tuple[int, int]] = {}
+        planner = None
+        if cfg.approach == "ompl":
+            planner = (planner_factory or _default_planner)(self.width, self.height, seed)
+        self.ctrl = SwarmController(n, cfg, self.streams, planner)
+        self._place_robots(start_rng, cells)
+        self._outbox: tuple[list[SwarmMessage], list[BusMessage]] = ([], [])
+        self.events: list[Event] = []
+        self.kept = 0
+        self._start_organism()
+        self._init_stats()
+
+    # ------------------------------------------------------------------ setup
+    def _lattice_pose(self, cell: Cell, heading: int) -> tuple[float, float, float]:
+        sx, sy, _ = self.seed_pose
+        return sx + cell[0], sy + cell[1], heading_angle(heading)
+
+    def _place_robots(self, rng: np.random.Generator, cells: list[Cell]) -> None:
+        cfg = self.cfg
+        sx, sy, _ = self.seed_pose
+        occupied = np.array([(sx + cx, sy + cy) for cx, cy in cells], dtype=float)
+        start_cells = self.source.cells() if self.source else [(0, 0)]
+        n_fixed = len(start_cells)
+        for k, cell in enumerate(start_cells):
+            # the modules of the start organism: robots 0..k, docked at their lattice poses
+            heading = self.source.modules[k].heading if self.source else 0
+            x, y, phi = self._lattice_pose(cell, heading)
+            self.world.add_robot(x, y, phi)
+        free = self.n - n_fixed
+        starts = (
+            self._line_starts(free, occupied)
+            if cfg.start == "lines"
+            else self._random_starts(rng, free, occupied)
+        )
+        for x, y, phi in starts:
+            self.world.add_robot(x, y, phi)
+        for k, cell in enumerate(start_cells):
+            heading = self.source.modules[k].heading if self.source else 0
+            self.world.dock(k, *self._lattice_pose(cell, heading))
+        if self.source:
+            for m in self.source.modules[1:]:
+                assert m.parent is not None and m.side is not None
+                self._link(m.parent, SIDE_INDEX[m.side], m.id)
+
+    def _random_starts(
+        self, rng: np.random.Generator, k: int, occupied: np.ndarray
+    ) -> list[tuple[float, float, float]]:
+        cfg = self.cfg
+        margin = 1.0
+        pts: list[tuple[float, float]] = []
+        out = []
+        tries = 0
+        while len(out) < k:
+            tries += 1
+            if tries > 200_000:
+                raise InfeasibleError(
+                    f"error: cannot place {k} robots in a {self.width:g} x {self.height:g} arena"
+                    " (set a larger arena_width/arena_height)"
+                )
+            x = rng.uniform(margin, self.width - margin)
+            y = rng.uniform(margin, self.height - margin)
+            if len(occupied) and np.min(np.hypot(*(occupied - (x, y)).T)) < 2.0:
+                continue
+            if pts and np.min(np.hypot(*(np.array(pts) - (x, y)).T)) < cfg.start_clearance:
+                continue
+            pts.append((x, y))
+            out.append((x, y, float(rng.uniform(-math.pi, math.pi))))
+        return out
+
+    def _line_starts(self, k: int, occupied: np.ndarray) -> list[tuple[float, float, float]]:
+        """The thesis' two vertical lines, one near each side wall, facing inward; more
+        columns (moving inward) when a line is full."""
+        spacing = max(self.cfg.start_clearance, 1.6)
+        per_line = max(1, int((self.height - 2.0) // spacing))
+        out: list[tuple[float, float, float]] = []
+        col = 0
+        while len(out) < k:
+            left = col % 2 == 0
+            depth = col // 2
+            x = 1.5 + depth * spacing if left else self.width - 1.5 - depth * spacing
+            count = min(per_line, k - len(out))
+            span = (count - 1) * spacing
+            y0 = self.height / 2 - span / 2
+            for j in range(count):
+                y = y0 + j * spacing
+                if len(occupied) and np.min(np.hypot(*(occupied - (x, y)).T)) < 2.0:
+                    continue
+                out.append((x, y, 0.0 if left else math.pi))
+                if len(out) == k:
+                    break
+            col += 1
+            if col > 200:
+                raise InfeasibleError("error: the robots do not fit into start lines")
+        return out
+
+    def _link(self, parent: int, side: int, child: int) -> None:
+        self.locked[parent, side] = True
+        self.locked[child, 0] = True
+        self.links[(parent, side)] = (child, 0)
+        self.links[(child, 0)] = (parent, side)
+
+    def _unlink_all(self, robot: int) -> None:
+        for side in range(4):
+            other = self.links.pop((robot, side), None)
+            if other is not None:
+                self.links.pop(other, None)
+                self.locked[other[0], other[1]] = False
+            self.locked[robot, side] = False
+
+    def _start_organism(self) -> None:
+        cfg, ctrl = self.cfg, self.ctrl
+        target_plan = tuple(plan_list(self.org))
+        target_seq = tuple(sequence(self.org))
+        if self.source is None:
+            brain = self._brain(0, 0, (0, 0), 0, None)
+            brain.members = {(0, 0): 0}
+            if cfg.recruit == "sequential":
+                fx = ctrl.seed_sequential(brain, target_plan)
+            else:
+                fx = ctrl.seed_parallel(brain, target_seq)
+        else:
+            src = self.source
+            kept = common_subtree(src, self.org)
+            self.kept = len(kept)
+            members = {m.cell: m.id for m in src.modules}
+            brains = []
+            for m in src.modules:
+                parent = m.parent
+                brain = self._brain(m.id, m.id, m.cell, m.heading, parent)
+                brain.members = dict(members)
+                for c in src.children[m.id]:
+                    side = SIDE_INDEX[src.modules[c].side or "F"]
+                    brain.children[side] = c
+                ctrl.add_module(brain)
+                brains.append(brain)
+            seed = brains[0]
+            seed.target_plan, seed.target_sequence = target_plan, target_seq
+            leaving = frozenset(m.id for m in src.modules if m.id not in kept)
+            renumber = tuple(sorted(kept.items()))
+            fx = ctrl.seed_reconfigure(seed, leaving, renumber)
+        self._outbox = (list(fx.swarm), list(fx.bus))
+        for kind, text, level in fx.events:
+            self.events.append(Event(0.0, kind, text, 0, level))
+
+    def _brain(
+        self, robot: int, org_id: int, cell: Cell, heading: int, parent: int | None
+    ) -> ModuleBrain:
+        x, y, phi = self._lattice_pose(cell, heading)
+        return ModuleBrain(robot, org_id, cell, heading, self.cfg, (x, y, phi), parent=parent)
+
+    def _init_stats(self) -> None:
+        n = self.n
+        self.time_flock = np.zeros(n)
+        self.time_recruit = np.zeros(n)
+        self.dist_flock = np.zeros(n)
+        self.dist_recruit = np.zeros(n)
+        self._last_dist = self.world.distance_travelled()
+        self._bumped = np.zeros(n, dtype=bool)
+        self._samples_t: list[float] = []
+        self._samples_pose: list[np.ndarray] = []
+        self._samples_state: list[np.ndarray] = []
+        self._samples_target: list[tuple[float, float]] = []
+        self._series: dict[str, list[float]] = {"modules_docked": [], "recruit_attempts": []}
+        for name in STATE_NAMES:
+            self._series[f"state/{name}"] = []
+        self.approach_paths: list[tuple[float, int, np.ndarray]] = []
+
+    # ------------------------------------------------------------------ sensing
+    def _nearest(self, poses: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        n = len(poses)
+        if n > _PAIRWISE_MAX:
+            _, d, b = sensing.nearest(poses, radius)
+            return d, b
+        dx = poses[None, :, 0] - poses[:, None, 0]
+        dy = poses[None, :, 1] - poses[:, None, 1]
+        d2 = dx * dx + dy * dy
+        np.fill_diagonal(d2, np.inf)
+        j = np.argmin(d2, axis=1)
+        rows = np.arange(n)
+        d = np.sqrt(d2[rows, j])
+        b = wrap_array(np.arctan2(dy[rows, j], dx[rows, j]) - poses[:, 2])
+        far = d > radius
+        return np.where(far, np.inf, d), np.where(far, 0.0, b)
+
+    def _sense(self, poses: np.ndarray) -> SensorFrame:
+        cfg = self.cfg
+        near_d, near_b = self._nearest(poses, cfg.reaction_distance)
+        wall_d, wall_b = sensing.wall_distance(poses, self.width, self.height)
+        if self.world.obstacles:
+            od, ob = sensing.obstacle_distance(poses, self.world.obstacles)
+            closer = od < wall_d
+            wall_d, wall_b = np.where(closer, od, wall_d), np.where(closer, ob, wall_b)
+        normals = self.world.bump_normals()
+        bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
+        xy = poses[:, :2]
+
+        def scan(i: int, radius: float) -> np.ndarray:
+            d = np.hypot(xy[:, 0] - xy[i, 0], xy[:, 1] - xy[i, 1])
+            d[i] = np.inf
+            return xy[d <= radius].copy()
+
+        return SensorFrame(
+            pose=poses, near_dist=near_d, near_bearing=near_b, wall_dist=wall_d,
+            wall_bearing=wall_b, bumped=self._bumped.copy(), bump_bearing=bump_b,
+            locked=self.locked.copy(), scan=scan,
+        )  # fmt: skip
+
+    # ------------------------------------------------------------------ messages
+    def _deliver(
+        self, poses: np.ndarray
+    ) -> tuple[dict[int, list[SwarmMessage]], dict[int, list[BusMessage]]]:
+        swarm, bus = self._outbox
+        self._outbox = ([], [])
+        s_in: dict[int, list[SwarmMessage]] = {}
+        b_in: dict[int, list[BusMessage]] = {}
+        xy = poses[:, :2]
+        docked = self.world.docked()
+        cfg = self.cfg
+        for m in swarm:
+            if m.to is not None:
+                if math.hypot(xy[m.to, 0] - m.origin[0], xy[m.to, 1] - m.origin[1]) <= m.range:
+                    s_in.setdefault(m.to, []).append(m)
+                continue
+            if m.kind == Kind.RECRUITMENT and m.beacon is not None:
+                hit = sensing.in_beacon_sector(
+                    xy, m.beacon.point, m.beacon.normal, m.range, cfg.recruit_half_angle
+                )
+                hit &= ~docked  # the IR beacon shines outward; members sit behind it
+            else:
+                hit = np.hypot(xy[:, 0] - m.origin[0], xy[:, 1] - m.origin[1]) <= m.range
+            hit[m.sender] = False
+            for r in np.flatnonzero(hit):
+                s_in.setdefault(int(r), []).append(m)
+        for m in bus:
+            if m.to is not None:
+                if docked[m.to]:
+                    b_in.setdefault(m.to, []).append(m)
+                continue
+            for r in np.flatnonzero(docked):
+                if r != m.sender:
+                    b_in.setdefault(int(r), []).append(m)
+        return s_in, b_in
+
+    # ------------------------------------------------------------------ docking
+    def _lock(self, t: float, robot: int, recruiter: int, side: int, cell: Cell, heading: int):
+        x, y, phi = self._lattice_pose(cell, heading)
+        px, py, pphi = self.world.poses()[robot]
+        err = math.hypot(px - x, py - y)
+        ang = abs((pphi - phi + math.pi) % (2 * math.pi) - math.pi)
+        if self.world.docked()[robot] or err > 0.45 or ang > math.radians(15):
+            self.events.append(
+                Event(t, "lock_refused", f"robot {robot} is {err:.2f} from the dock pose", robot,
+                      "ERROR")
+            )  # fmt: skip
+            return
+        self.world.dock(robot, x, y, phi)
+        self._link(recruiter, side, robot)
+
+    # ------------------------------------------------------------------ the loop
+    def run(self, progress: Callable[[float, int], None] | None = None) -> DamResult:
+        """Run to formation or the time limit; ``progress(sim_time, modules)`` now and then."""
+        cfg = self.cfg
+        wall0 = time.perf_counter()
+        substeps = round(cfg.control_period / cfg.dt)
+        max_ticks = math.ceil(cfg.timeout / cfg.control_period - 1e-9)
+        sample_every = max(1, round(cfg.sample_period / cfg.control_period))
+        status = "timeout"
+        tick = 0
+        t = 0.0
+        self._sample(0.0)
+        for tick in range(max_ticks):
+            t = tick * cfg.control_period
+            self._tick(t, tick, substeps)
+            t_end = (tick + 1) * cfg.control_period
+            if (tick + 1) % sample_every == 0:
+                self._sample(t_end)
+            if progress is not None and tick % 50 == 0:
+                progress(t_end, int(self.world.docked().sum()))
+            if self.ctrl.formed:
+                status = "formed"
+                t = t_end
+                break
+        else:
+            t = max_ticks * cfg.control_period
+        if not self._samples_t or self._samples_t[-1] < t - 1e-9:
+            self._sample(t)
+        kind = "finished" if status == "formed" else "timeout"
+        self.events.append(Event(t, kind, f"run {status} at {t:.1f} s", None,
+                                 "INFO" if status == "formed" else "WARN"))  # fmt: skip
+        if progress is not None:
+            progress(t, int(self.world.docked().sum()))
+        return self._result(status, t, time.perf_counter() - wall0)
+
+    def _tick(self, t: float, tick: int, substeps: int) -> None:
+        poses = self.world.poses()
+        sensors = self._sense(poses)
+        s_in, b_in = self._deliver(poses)
+        act = self.ctrl.step(t, tick, sensors, s_in, b_in)
+        self._outbox = (act.swarm, act.bus)
+        for robot, kind, text, level in act.events:
+            self.events.append(Event(t, kind, text, robot, level))
+        for robot, path in act.planned:
+            self.approach_paths.append((t, robot, path))
+        for robot, recruiter, side, cell, heading in act.locks:
+            self._lock(t, robot, recruiter, side, cell, heading)
+        for robot in act.unlocks:
+            self._unlink_all(robot)
+            self.world.undock(robot)
+        st = self.ctrl.state
+        flock = st == State.FLOCKING
+        recruiting = (st == State.LOCATE_BEACON) | (st == State.ALIGNMENT) | (st == State.DOCKING)
+        cp = self.cfg.control_period
+        self.time_flock += flock * cp
+        self.time_recruit += recruiting * cp
+        self.world.set_velocity(act.v, act.w)
+        bumped = np.zeros(self.n, dtype=bool)
+        for _ in range(substeps):
+            self.world.step()
+            bumped |= self.world.bumped()
+        self._bumped = bumped
+        dist = self.world.distance_travelled()
+        inc = dist - self._last_dist
+        self._last_dist = dist
+        self.dist_flock += inc * flock
+        self.dist_recruit += inc * recruiting
+
+    def _sample(self, t: float) -> None:
+        self._samples_t.append(t)
+        self._samples_pose.append(self.world.poses())
+        states = self.ctrl.state.copy()
+        self._samples_state.append(states)
+        target = (math.nan, math.nan)
+        for i in sorted(self.ctrl.modules):
+            goal = self.ctrl.modules[i].beacon_target()
+            if goal is not None:
+                target = goal
+                break
+        self._samples_target.append(target)
+        counts = np.bincount(states, minlength=len(STATE_NAMES))
+        for k, name in enumerate(STATE_NAMES):
+            self._series[f"state/{name}"].append(float(counts[k]))
+        self._series["modules_docked"].append(float(self.world.docked().sum()))
+        self._series["recruit_attempts"].append(float(self.ctrl.recruit_attempts))
+
+    # ------------------------------------------------------------------ results
+    def final_cells(self) -> list[Cell]:
+        """Lattice cells (relative to the seed) of every docked robot."""
+        sx, sy, _ = self.seed_pose
+        poses = self.world.poses()
+        out = []
+        for i in np.flatnonzero(self.world.docked()):
+            out.append((round(poses[i, 0] - sx), round(poses[i, 1] - sy)))
+        return sorted(out)
+
+    def _result(self, status: str, t: float, wall: float) -> DamResult:
+        cfg = self.cfg
+        poses = self.world.poses()
+        dist = self.world.distance_travelled()
+        m = cfg.robot_size_m
+        org_ids = {b.robot: b.org_id for b in self.ctrl.modules.values()}
+        robots = []
+        for i in range(self.n):
+            robots.append({
+                "id": i,
+                "x": float(poses[i, 0]),
+                "y": float(poses[i, 1]),
+                "angle_deg": float(math.degrees(poses[i, 2])),
+                "organism_id": org_ids.get(i, -1),
+                "state": STATE_NAMES[int(self.ctrl.state[i])],
+                "distance_m": float(dist[i] * m),
+                "distance_flocking_m": float(self.dist_flock[i] * m),
+                "distance_recruiting_m": float(self.dist_recruit[i] * m),
+                "time_flocking_s": float(self.time_flock[i]),
+                "time_recruiting_s": float(self.time_recruit[i]),
+            })  # fmt: skip
+        attempts = self.ctrl.recruit_attempts
+        needed = len(self.org) - (self.kept if self.source else 1)
+        docked_events = sum(1 for e in self.events if e.kind == "docked")
+        org_stats = {
+            "name": self.org.name,
+            "modules": len(self.org),
+            "recruit_attempts": attempts,
+            "successful_recruits": docked_events,
+            "failed_recruits": attempts - docked_events,
+            "redundant_recruits": attempts - needed,
+            "time_flocking_s": float(self.time_flock.sum()),
+            "time_recruiting_s": float(self.time_recruit.sum()),
+            "total_time_s": float(t),
+            "status": status,
+        }
+        trace = SimTrace(
+            times=np.array(self._samples_t),
+            poses=np.stack(self._samples_pose),
+            states=np.stack(self._samples_state).astype(np.int64),
+            state_names=list(STATE_NAMES),
+            arena=(self.width, self.height),
+            obstacles=list(self.world.obstacles),
+            goal_cells=[self._lattice_pose(c, 0)[:2] for c in self.org.cells()],
+            goal_headings=[heading_angle(mm.heading) for mm in self.org.modules],
+            approach_paths=self.approach_paths,
+            recruit_target=np.array(self._samples_target, dtype=float),
+            events=list(self.events),
+            series={k: np.array(v) for k, v in self._series.items()},
+        )
+        return DamResult(
+            status=status, organism=self.org, config=cfg, seed=self.seed, robots=self.n,
+            sim_time=float(t), wall_s=wall, trace=trace, robot_stats=robots,
+            organism_stats=org_stats, final_cells=self.final_cells(),
+            max_overlap=self.world.max_overlap(),
+            inside_arena=bool(self.world.inside_arena().all()),
+            seed_pose=self.seed_pose, source=self.source, kept=self.kept,
+        )  # fmt: skip
+
+
+def _default_planner(width: float, height: float, seed: int) -> Any:
+    from shapec.sim.approach import ApproachPlanner
+
+    return ApproachPlanner(width, height, seed=seed)
+
+
+def run_dam(
+    org: Organism,
+    cfg: DamConfig,
+    seed: int = 0,
+    *,
+    source: Organism | None = None,
+    progress: Callable[[float, int], None] | None = None,
+) -> DamResult:
+    """Form ``org`` with the DAM former (from ``source`` when reconfiguring)."""
+    return Harness(org, cfg, seed, source=source).run(progress)
+
+
+__all__ = ["RECRUITING", "DamResult", "Harness", "run_dam"]

@@ -1,0 +1,392 @@
+"""A docked robot's own logic: Recruitment sessions, the token, branches, Disassembly.
+
+One ``ModuleBrain`` per organism member. It knows its organism id, its lattice cell and heading,
+its parent and children (robot ids), the organism map it learned from welcome and joined notices,
+and what it must still recruit:
+
+* sequential (the thesis): the token carries the edited plan ``(recruiter org id, side)``; the
+  holder recruits its own entries one after another, then hands each child the part of the plan
+  for the child's subtree (computed from the plan alone) and waits for the child's DONE;
+* parallel (Liu and Winfield): a module splits its symbol-sequence branch at its top-level pairs
+  and recruits on all those sides at once, handing each new child its branch.
+
+A recruitment session on one side: CALLING (the beacon is on; candidates answer), INVITED (the
+smallest candidate ID was asked), ENGAGED (the recruit answered MSG-InRange and approaches; the
+beacon is off), LOCKING (MSG-DockingReady came; the docking units lock), WAITING (after a failed
+recruit, ``recruit_wait`` seconds of silence).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from shapec.compiler.dam import ZERO, split_branches
+from shapec.compiler.ir import DIRECTIONS, SIDE_INDEX, child_pose
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.geometry import direction_of, side_geometry
+from shapec.formers.dam.messages import (
+    Beacon,
+    BusKind,
+    BusMessage,
+    Cell,
+    Kind,
+    SwarmMessage,
+)
+
+PlanEntry = tuple[int, str]
+
+CALLING, INVITED, ENGAGED, LOCKING, WAITING = "calling", "invited", "engaged", "locking", "waiting"
+
+
+@dataclass
+class Session:
+    """Recruiting one module on one side."""
+
+    side: int  # own side index 0..3
+    letter: str  # plan side letter (F R B L for the seed, L M R for others)
+    new_org: int  # organism id the recruited module will get
+    branch: tuple[str, ...] = ()  # parallel: what the new module receives
+    phase: str = CALLING
+    since: float = 0.0
+    invitee: int | None = None
+    candidates: set[int] = field(default_factory=set)
+
+
+@dataclass
+class Effects:
+    """What a module asks of the world and the channels in one tick."""
+
+    swarm: list[SwarmMessage] = field(default_factory=list)
+    bus: list[BusMessage] = field(default_factory=list)
+    locks: list[tuple[int, int, int, Cell, int]] = field(default_factory=list)
+    unlock: bool = False
+    events: list[tuple[str, str, str]] = field(default_factory=list)  # kind, text, level
+
+
+@dataclass
+class ModuleBrain:
+    robot: int
+    org_id: int
+    cell: Cell
+    heading: int
+    cfg: DamConfig
+    pose: tuple[float, float, float]
+    parent: int | None = None
+    children: dict[int, int] = field(default_factory=dict)  # own side -> child robot id
+    child_org: dict[int, int] = field(default_factory=dict)  # child org id -> robot id
+    members: dict[Cell, int] = field(default_factory=dict)  # lattice cell -> org id
+    sessions: dict[int, Session] = field(default_factory=dict)
+    # sequential
+    has_token: bool = False
+    plan_start: int = 0
+    plan: tuple[PlanEntry, ...] = ()
+    todo: list[tuple[str, int]] = field(default_factory=list)  # own (letter, new org id)
+    child_queue: list[tuple[int, int, tuple[PlanEntry, ...]]] | None = None
+    waiting_child: int | None = None
+    # parallel
+    branch: tuple[str, ...] = ()
+    open_children: set[int] = field(default_factory=set)  # robots whose DONE is awaited
+    parallel_started: bool = False
+    # reconfiguration
+    leaving: bool = False
+    leave_pending: set[int] = field(default_factory=set)  # org ids the seed waits to leave
+    target_plan: tuple[PlanEntry, ...] | None = None
+    target_sequence: tuple[str, ...] | None = None
+    complete: bool = False
+    attempts: int = 0
+    successes: int = 0
+
+    def __post_init__(self) -> None:
+        self.members.setdefault(self.cell, self.org_id)
+
+    @property
+    def is_seed(self) -> bool:
+        return self.parent is None
+
+    @property
+    def recruiting(self) -> bool:
+        return bool(self.sessions)
+
+    def letter_side(self, letter: str) -> int:
+        return SIDE_INDEX[letter]
+
+    def organism_points(self) -> tuple[tuple[float, float], ...]:
+        """World centres of the organism's modules, from the map and the own pose."""
+        x, y = self.pose[0], self.pose[1]
+        cx, cy = self.cell
+        return tuple((x + mx - cx, y + my - cy) for (mx, my) in self.members)
+
+    # ------------------------------------------------------------------ starting work
+    def take_token(self, plan_start: int, plan: tuple[PlanEntry, ...], t: float, fx: Effects):
+        """Sequential: receive the token with the edited plan."""
+        self.has_token = True
+        self.plan_start, self.plan = plan_start, plan
+        self.todo = []
+        for entry in plan:
+            if entry[0] != self.org_id:
+                break
+            self.todo.append((entry[1], plan_start + len(self.todo) + 1))
+        self.child_queue = None
+        fx.events.append(("token", f"module {self.org_id} holds the token", "INFO"))
+        self._proceed_sequential(t, fx)
+
+    def start_branch(self, branch: tuple[str, ...], t: float, fx: Effects) -> None:
+        """Parallel: split the received branch and recruit on every side at once."""
+        self.branch = branch
+        self.parallel_started = True
+        inner = list(branch) if self.is_seed else list(branch[1:-1])
+        pos = 0
+        for sub in split_branches(inner):
+            letter = sub[0]
+            if not self.is_seed and letter == "B":
+                letter = "M"
+            nonzero_before = sum(1 for s in inner[:pos] if s != ZERO)
+            new_org = self.org_id + 1 + nonzero_before
+            side = self.letter_side(letter)
+            pos += len(sub)
+            if side in self.children:  # kept module already there: pass its branch on
+                child = self.children[side]
+                self.open_children.add(child)
+                fx.bus.append(
+                    BusMessage(BusKind.WELCOME, self.robot, child, org_id=new_org,
+                               branch=tuple(sub), parent=self.robot)
+                )  # fmt: skip
+                continue
+            self.sessions[side] = Session(side, letter, new_org, tuple(sub), since=t)
+        self._check_parallel_done(fx)
+
+    def _check_parallel_done(self, fx: Effects) -> None:
+        if self.parallel_started and not self.sessions and not self.open_children:
+            self._subtree_done(fx)
+
+    def _subtree_done(self, fx: Effects) -> None:
+        if self.complete:
+            return
+        self.complete = True
+        if self.parent is None:
+            fx.bus.append(BusMessage(BusKind.COMPLETE, self.robot))
+            fx.events.append(("finished", "organism complete", "INFO"))
+        else:
+            fx.bus.append(BusMessage(BusKind.DONE, self.robot, self.parent, org_id=self.org_id))
+
+    def _proceed_sequential(self, t: float, fx: Effects) -> None:
+        if self.sessions or self.waiting_child is not None:
+            return
+        while self.todo:
+            letter, new_org = self.todo.pop(0)
+            side = self.letter_side(letter)
+            if side in self.children:  # kept in a reconfiguration
+                self.child_org[new_org] = self.children[side]
+                continue
+            self.sessions[side] = Session(side, letter, new_org, since=t)
+            return
+        if self.child_queue is None:
+            self.child_queue = self._split_children()
+        while self.child_queue:
+            child_org, start, entries = self.child_queue.pop(0)
+            if not entries:
+                continue
+            robot = self.child_org[child_org]
+            self.waiting_child = robot
+            self.has_token = False
+            fx.bus.append(
+                BusMessage(BusKind.TOKEN, self.robot, robot, plan_start=start, plan=entries)
+            )
+            fx.events.append(("token", f"token to module {child_org}", "INFO"))
+            return
+        self.has_token = False
+        self._subtree_done(fx)
+
+    def _split_children(self) -> list[tuple[int, int, tuple[PlanEntry, ...]]]:
+        """The plan after the own entries, cut into each child's contiguous subtree part."""
+        own = [self.plan_start + k + 1 for k in range(len(self.plan)) if k < len(self.plan)]
+        n_own = 0
+        for entry in self.plan:
+            if entry[0] != self.org_id:
+                break
+            n_own += 1
+        kids = own[:n_own]
+        out: list[tuple[int, int, tuple[PlanEntry, ...]]] = []
+        k = n_own
+        for child in kids:
+            subtree = {child}
+            start = k
+            while k < len(self.plan) and self.plan[k][0] in subtree:
+                subtree.add(self.plan_start + k + 1)
+                k += 1
+            out.append((child, self.plan_start + start, tuple(self.plan[start:k])))
+        return out
+
+    # ------------------------------------------------------------------ messages
+    def on_swarm(self, msg: SwarmMessage, t: float, fx: Effects) -> None:
+        if msg.kind == Kind.UNDOCKED:
+            self._child_left(msg.sender, fx)
+            return
+        if msg.recruiter != self.robot or msg.side is None:
+            return
+        sess = self.sessions.get(msg.side)
+        if sess is None:
+            return
+        if msg.kind == Kind.CANDIDATE:
+            if sess.phase == CALLING:
+                sess.candidates.add(msg.sender)
+            return
+        if msg.sender != sess.invitee:
+            return
+        if msg.kind == Kind.IN_RANGE and sess.phase == INVITED:
+            sess.phase, sess.since = ENGAGED, t
+            self.attempts += 1
+            fx.events.append(
+                ("recruit_started", f"robot {msg.sender} approaches side {sess.letter}", "INFO")
+            )
+        elif msg.kind == Kind.RESTART and sess.phase in (ENGAGED, LOCKING):
+            self._fail(sess, t, fx, f"robot {msg.sender} gave up")
+        elif msg.kind == Kind.DOCKING_READY and sess.phase == ENGAGED:
+            cell, heading = child_pose(self.cell, self.heading, sess.letter)
+            fx.locks.append((msg.sender, self.robot, sess.side, cell, heading))
+            sess.phase, sess.since = LOCKING, t
+
+    def _child_left(self, robot: int, fx: Effects) -> None:
+        """MSG-UnDocked from a former child: forget it and tell the organism."""
+        for side, child in list(self.children.items()):
+            if child != robot:
+                continue
+            del self.children[side]
+            d = direction_of(self.heading, side)
+            cell = (self.cell[0] + DIRECTIONS[d][0], self.cell[1] + DIRECTIONS[d][1])
+            org = self.members.pop(cell, None)
+            fx.bus.append(BusMessage(BusKind.LEFT, self.robot, None, org_id=org, cell=cell))
+            if self.is_seed:
+                self._module_left(org, 0.0, fx)
+
+    def _fail(self, sess: Session, t: float, fx: Effects, why: str) -> None:
+        fx.events.append(("restart", f"recruit on side {sess.letter} failed: {why}", "WARN"))
+        sess.phase, sess.since, sess.invitee = WAITING, t, None
+        sess.candidates.clear()
+
+    def on_bus(self, msg: BusMessage, t: float, fx: Effects) -> None:
+        if msg.kind == BusKind.TOKEN:
+            self.take_token(msg.plan_start, msg.plan, t, fx)
+        elif msg.kind == BusKind.DONE:
+            if self.cfg.recruit == "sequential" and msg.sender == self.waiting_child:
+                self.waiting_child = None
+                self.has_token = True
+                self._proceed_sequential(t, fx)
+            elif msg.sender in self.open_children:
+                self.open_children.discard(msg.sender)
+                self._check_parallel_done(fx)
+        elif msg.kind == BusKind.JOINED and msg.cell is not None and msg.org_id is not None:
+            self.members[msg.cell] = msg.org_id
+        elif msg.kind == BusKind.LEFT and msg.cell is not None:
+            self.members.pop(msg.cell, None)
+            if self.is_seed:
+                self._module_left(msg.org_id, t, fx)
+        elif msg.kind == BusKind.LEAVE:
+            if self.org_id in msg.leaving:
+                self.leaving = True
+            elif msg.renumber:
+                self.org_id = dict(msg.renumber).get(self.org_id, self.org_id)
+                self.child_org = {}
+            if msg.renumber:
+                old_to_new = dict(msg.renumber)
+                self.members = {
+                    c: old_to_new[o] for c, o in self.members.items() if o in old_to_new
+                }
+        elif msg.kind == BusKind.WELCOME and msg.branch:
+            self.org_id = msg.org_id if msg.org_id is not None else self.org_id
+            self.start_branch(msg.branch, t, fx)
+
+    def _module_left(self, org: int | None, t: float, fx: Effects) -> None:
+        if org in self.leave_pending:
+            self.leave_pending.discard(org)
+            if not self.leave_pending:
+                self.start_growth(t, fx)
+
+    def start_growth(self, t: float, fx: Effects) -> None:
+        """The seed starts (re)growing the target organism."""
+        fx.events.append(("token", "growth starts", "INFO"))
+        if self.cfg.recruit == "sequential":
+            assert self.target_plan is not None
+            self.take_token(0, self.target_plan, t, fx)
+        else:
+            assert self.target_sequence is not None
+            self.start_branch(self.target_sequence, t, fx)
+
+    def confirm_lock(self, side: int, robot: int, ok: bool, t: float, fx: Effects) -> None:
+        """The docking units on ``side`` reported whether the lock to ``robot`` held."""
+        sess = self.sessions.get(side)
+        if sess is None or sess.phase != LOCKING:
+            return
+        if not ok:
+            fx.swarm.append(
+                SwarmMessage(Kind.RESTART, self.robot, self.pose[:2], self.cfg.comm_range,
+                             to=robot, recruiter=self.robot)
+            )  # fmt: skip
+            self._fail(sess, t, fx, "lock failed")
+            return
+        cell, heading = child_pose(self.cell, self.heading, sess.letter)
+        self.successes += 1
+        self.children[side] = robot
+        self.child_org[sess.new_org] = robot
+        self.members[cell] = sess.new_org
+        del self.sessions[side]
+        known = tuple((c, o) for c, o in self.members.items())
+        fx.bus.append(
+            BusMessage(BusKind.WELCOME, self.robot, robot, org_id=sess.new_org, cell=cell,
+                       heading=heading, parent=self.robot, branch=sess.branch, cells=known)
+        )  # fmt: skip
+        fx.bus.append(BusMessage(BusKind.JOINED, self.robot, None, org_id=sess.new_org, cell=cell))
+        fx.events.append(("docked", f"robot {robot} docked as module {sess.new_org}", "INFO"))
+        if self.cfg.recruit == "sequential":
+            self._proceed_sequential(t, fx)
+        else:
+            self.open_children.add(robot)
+
+    # ------------------------------------------------------------------ tick
+    def tick(self, t: float, fx: Effects) -> None:
+        """Run the recruitment sessions: beacons, invitations, time-outs."""
+        c = self.cfg
+        for sess in list(self.sessions.values()):
+            if sess.phase == WAITING:
+                if t - sess.since < c.recruit_wait:
+                    continue
+                sess.phase, sess.since = CALLING, t
+            if sess.phase == INVITED and t - sess.since > c.invite_timeout:
+                sess.phase, sess.since, sess.invitee = CALLING, t, None
+            if sess.phase == ENGAGED and t - sess.since > c.approach_timeout + 2.0:
+                self._fail(sess, t, fx, "approach never finished")
+                continue
+            if sess.phase == LOCKING:
+                continue
+            if sess.phase == CALLING and sess.candidates:
+                sess.invitee = min(sess.candidates)  # lock avoidance "id": smallest ID first
+                sess.candidates.clear()
+                sess.phase, sess.since = INVITED, t
+            if sess.phase in (CALLING, INVITED):
+                fx.swarm.append(self._beacon_message(sess))
+
+    def _beacon_message(self, sess: Session) -> SwarmMessage:
+        c = self.cfg
+        x, y, _ = self.pose
+        face, normal, goal, dock = side_geometry(x, y, self.heading, sess.side, c.approach_gap)
+        cell, heading = child_pose(self.cell, self.heading, sess.letter)
+        beacon = Beacon(
+            recruiter=self.robot, side=sess.side, point=face, normal=normal, goal=goal,
+            dock=dock, cell=cell, heading=heading, organism=self.organism_points(),
+        )  # fmt: skip
+        if sess.phase == INVITED:
+            return SwarmMessage(Kind.RECRUITMENT, self.robot, face, c.comm_range,
+                                to=sess.invitee, recruiter=self.robot, beacon=beacon)  # fmt: skip
+        return SwarmMessage(
+            Kind.RECRUITMENT, self.robot, face, c.recruit_range, recruiter=self.robot, beacon=beacon
+        )
+
+    def beacon_target(self) -> tuple[float, float] | None:
+        """The approach goal of the first engaged session (the thesis' black cross)."""
+        for sess in self.sessions.values():
+            if sess.phase in (ENGAGED, LOCKING, INVITED):
+                _, _, goal, _ = side_geometry(
+                    self.pose[0], self.pose[1], self.heading, sess.side, self.cfg.approach_gap
+                )
+                return goal[0], goal[1]
+        return None

@@ -1,0 +1,322 @@
+"""A recruited robot's own approach: LocateBeacon -> Alignment -> Docking (or a failure).
+
+One ``RecruitBrain`` per robot being recruited (rare, so plain per-robot Python). It sees only
+its own pose, bump sensor, the robots its range sensor reports, and the recruiter's beacon.
+
+* ``pcontrol`` (the thesis): turn to the goal, navigate with the P-controller until
+  ``nav_switch_distance`` from it, then axis-aligned moves (x, then y), turn the front to the
+  docking side, drive in. Any bump before Docking is a collision: the robot gives up.
+* ``ompl``: plan a collision-free path with the approach planner around the organism and the
+  robots it senses, follow it with the P-controller (carrot point, speed floor), replan when
+  blocked (a bump, or a sensed robot on the path ahead), give up after ``max_replans``; then a
+  straight fine alignment to the goal, turn, drive in.
+
+Docking is the one state without Recover (thesis): bumps are ignored there; only the approach
+time-out ends it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.geometry import Pose, p_control, to_robot_frame, wrap
+from shapec.formers.dam.messages import Beacon
+
+
+class Planner(Protocol):
+    def plan(
+        self,
+        start: tuple[float, float, float],
+        goal: tuple[float, float, float],
+        *,
+        blocked_cells: list[tuple[float, float]] | tuple[()] = (),
+        robots: np.ndarray | None = None,
+        time_limit: float = 0.05,
+    ) -> np.ndarray | None: ...
+
+
+# Phases, grouped by the FSM state they belong to.
+LOCATE_PHASES = ("turn", "navigate", "follow")
+ALIGN_PHASES = ("align_x", "align_y", "align")
+DOCK_PHASES = ("face", "drive_in", "wait_lock")
+
+TURN_GAIN = 3.0
+
+
+@dataclass
+class Step:
+    """What one tick of a recruit produced."""
+
+    v: float
+    w: float
+    outcome: str | None = None  # None, "ready" (send DockingReady), "fail"
+    reason: str = ""
+    planned: np.ndarray | None = None  # a fresh approach path, for the trace
+
+
+@dataclass
+class RecruitBrain:
+    robot: int
+    beacon: Beacon
+    cfg: DamConfig
+    t_start: float
+    planner: Planner | None = None
+    phase: str = ""
+    path: np.ndarray | None = None
+    replans: int = 0
+    last_plan: float = -1e9
+    ready_since: float = -1.0
+    phase_since: float = 0.0
+    drive_dir: float = 0.0
+    plan_failures: int = 0
+    queries: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.phase = "follow" if self.cfg.approach == "ompl" else "turn"
+        self.phase_since = self.t_start
+
+    @property
+    def fsm_state(self) -> str:
+        if self.phase in LOCATE_PHASES:
+            return "LOCATE_BEACON"
+        if self.phase in ALIGN_PHASES:
+            return "ALIGNMENT"
+        return "DOCKING"
+
+    def _goto(self, phase: str, t: float) -> None:
+        self.phase, self.phase_since = phase, t
+
+    # ------------------------------------------------------------------ helpers
+    def _turn_to(self, phi: float, target: float) -> float:
+        return float(np.clip(TURN_GAIN * wrap(target - phi), -self.cfg.max_turn, self.cfg.max_turn))
+
+    def _limit(self, v: float, w: float) -> tuple[float, float]:
+        c = self.cfg
+        return float(np.clip(v, -c.max_speed, c.max_speed)), float(
+            np.clip(w, -c.max_turn, c.max_turn)
+        )
+
+    # ------------------------------------------------------------------ tick
+    def tick(
+        self,
+        t: float,
+        pose: Pose,
+        bumped: bool,
+        scan: Callable[[float], np.ndarray],
+    ) -> Step:
+        """One control tick. ``scan(radius)`` returns the (k, 2) robot centres the robot senses."""
+        c = self.cfg
+        if t - self.t_start > c.approach_timeout:
+            return Step(0.0, 0.0, "fail", "approach timed out")
+        if self.phase in LOCATE_PHASES + ALIGN_PHASES and bumped:
+            if c.approach == "pcontrol":
+                return Step(0.0, 0.0, "fail", f"collision in {self.fsm_state}")
+            self.replans += 1
+            if self.replans > c.max_replans:
+                return Step(0.0, 0.0, "fail", "blocked: too many replans")
+            self.path = None
+            self._goto("follow", t)
+        handler = getattr(self, f"_{self.phase}")
+        return handler(t, pose, scan)
+
+    # --- thesis' controller (pcontrol)
+    def _turn(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        gx, gy, _ = self.beacon.goal
+        bearing = wrap(math.atan2(gy - pose[1], gx - pose[0]) - pose[2])
+        if abs(bearing) < 0.1:
+            self._goto("navigate", t)
+            return self._navigate(t, pose, scan)
+        return Step(0.0, self._turn_to(0.0, bearing))
+
+    def _navigate(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        c = self.cfg
+        gx, gy, _ = self.beacon.goal
+        if math.hypot(gx - pose[0], gy - pose[1]) < c.nav_switch_distance:
+            self._goto("align_x", t)
+            return self._align_x(t, pose, scan)
+        v, w = p_control(pose, gx, gy, c.gain_v, c.gain_w)
+        return Step(*self._limit(v, w))
+
+    def _axis_move(self, t: float, pose: Pose, err: float, axis_angle: float, nxt: str) -> Step:
+        """Drive along a world axis until ``err`` (signed goal offset on it) is within tolerance."""
+        c = self.cfg
+        if abs(err) < c.align_tolerance:
+            self._goto(nxt, t)
+            return Step(0.0, 0.0)
+        target = axis_angle if err > 0 else wrap(axis_angle + math.pi)
+        heading_err = wrap(target - pose[2])
+        if abs(heading_err) > 0.06:
+            return Step(0.0, self._turn_to(pose[2], target))
+        v = min(c.align_speed, max(0.15, 1.5 * abs(err)))
+        return Step(v, self._turn_to(pose[2], target))
+
+    def _align_x(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        return self._axis_move(t, pose, self.beacon.goal[0] - pose[0], 0.0, "align_y")
+
+    def _align_y(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        return self._axis_move(t, pose, self.beacon.goal[1] - pose[1], math.pi / 2, "face")
+
+    # --- planned approach (ompl)
+    def _plan(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> np.ndarray | None:
+        c = self.cfg
+        assert self.planner is not None
+        self.last_plan = t
+        self.queries += 1
+        others = scan(c.sense_range)
+        if len(others):
+            # Robots overlapping the organism squares are modules: the cells cover them.
+            org = np.asarray(self.beacon.organism, dtype=float).reshape(-1, 2)
+            if len(org):
+                d = np.min(np.hypot(*(others[:, None, :] - org[None, :, :]).transpose(2, 0, 1)), 1)
+                others = others[d > 0.3]
+        gx, gy, gphi = self.beacon.goal
+        path = self.planner.plan(
+            (pose[0], pose[1], wrap(pose[2])),
+            (gx, gy, wrap(gphi)),
+            blocked_cells=list(self.beacon.organism),
+            robots=others if len(others) else None,
+            time_limit=c.plan_time_limit,
+        )
+        return path
+
+    def _blocked_ahead(self, pose: Pose, scan: Callable[[float], np.ndarray]) -> bool:
+        """A sensed robot lies on the next part of the path (within path_clearance of it)."""
+        if self.path is None or len(self.path) < 2:
+            return False
+        others = scan(4.0)
+        if not len(others):
+            return False
+        pts = _resample(self.path, 0.25)
+        d0 = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
+        k = int(np.argmin(d0))
+        ahead = pts[k : k + 12]
+        ahead = ahead[np.hypot(ahead[:, 0] - pose[0], ahead[:, 1] - pose[1]) > 0.6]
+        if not len(ahead):
+            return False
+        d = np.hypot(ahead[:, None, 0] - others[None, :, 0], ahead[:, None, 1] - others[None, :, 1])
+        return bool(d.min() < self.cfg.path_clearance)
+
+    def _follow(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        c = self.cfg
+        planned = None
+        if self.path is None or (
+            t - self.last_plan >= c.replan_interval and self._blocked_ahead(pose, scan)
+        ):
+            if t - self.last_plan < c.replan_interval:
+                return Step(0.0, 0.0)
+            if self.path is not None:
+                self.replans += 1
+                if self.replans > c.max_replans:
+                    return Step(0.0, 0.0, "fail", "blocked: too many replans")
+            path = self._plan(t, pose, scan)
+            if path is None:
+                self.plan_failures += 1
+                self.path = None
+                if self.plan_failures > c.max_replans:
+                    return Step(0.0, 0.0, "fail", "no approach path")
+                return Step(0.0, 0.0)
+            self.path = np.asarray(path, dtype=float)
+            planned = self.path
+        assert self.path is not None
+        gx, gy, _ = self.beacon.goal
+        dist = math.hypot(gx - pose[0], gy - pose[1])
+        if dist < 0.5:
+            self._goto("align", t)
+            step = self._align(t, pose, scan)
+            step.planned = planned
+            return step
+        cx, cy = _carrot(self.path, pose, c.lookahead)
+        fx, fy = to_robot_frame(pose, cx, cy)
+        bearing = math.atan2(fy, fx)
+        if abs(bearing) > 0.9:
+            return Step(0.0, self._turn_to(0.0, bearing), planned=planned)
+        v = max(c.min_speed, c.gain_v * fx)
+        w = c.gain_w * fy
+        v, w = self._limit(v, w)
+        return Step(v, w, planned=planned)
+
+    def _align(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        """Straight fine alignment onto the goal point (ompl)."""
+        c = self.cfg
+        gx, gy, _ = self.beacon.goal
+        dist = math.hypot(gx - pose[0], gy - pose[1])
+        if dist < c.align_tolerance:
+            self._goto("face", t)
+            return Step(0.0, 0.0)
+        fx, fy = to_robot_frame(pose, gx, gy)
+        bearing = math.atan2(fy, fx)
+        if abs(bearing) > 0.35:
+            if abs(bearing) > math.pi - 0.35 and dist < 0.3:
+                # Just past the goal: back up instead of turning around.
+                return Step(-max(0.1, min(c.align_speed, 1.2 * dist)), 0.0)
+            return Step(0.0, self._turn_to(0.0, bearing))
+        v = max(0.1, min(c.align_speed, 1.2 * dist))
+        return Step(v, self._turn_to(0.0, bearing))
+
+    # --- docking
+    def _face(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        target = self.beacon.dock[2]
+        err = wrap(target - pose[2])
+        if abs(err) < self.cfg.dock_angle_tolerance * 0.5:
+            self._goto("drive_in", t)
+            return self._drive_in(t, pose, scan)
+        return Step(0.0, self._turn_to(pose[2], target))
+
+    def _drive_in(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        c = self.cfg
+        dx, dy, dphi = self.beacon.dock
+        along, lateral = to_robot_frame(pose, dx, dy)
+        err = wrap(dphi - pose[2])
+        close = abs(lateral) <= c.dock_tolerance and abs(err) <= c.dock_angle_tolerance
+        if close and abs(along) <= c.dock_tolerance:
+            self._goto("wait_lock", t)
+            self.ready_since = t
+            return Step(0.0, 0.0, "ready")
+        v = float(np.clip(1.5 * along, -c.align_speed, c.align_speed))
+        if abs(v) < 0.15:
+            v = math.copysign(0.15, along)
+        w = self._turn_to(pose[2], dphi) + c.gain_w * lateral * (1.0 if along > 0 else -1.0)
+        return Step(*self._limit(v, w))
+
+    def _wait_lock(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        if t - self.ready_since > 1.0:
+            return Step(0.0, 0.0, "fail", "docking units did not lock")
+        return Step(0.0, 0.0)
+
+
+def _resample(path: np.ndarray, step: float) -> np.ndarray:
+    """Points every ``step`` along a polyline (its vertices included at the ends)."""
+    seg = np.diff(path, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    s = np.concatenate([[0.0], np.cumsum(length)])
+    if s[-1] <= 0:
+        return path[:1].copy()
+    q = np.arange(0.0, s[-1], step)
+    q = np.append(q, s[-1])
+    return np.stack([np.interp(q, s, path[:, 0]), np.interp(q, s, path[:, 1])], axis=1)
+
+
+def _carrot(path: np.ndarray, pose: Pose, lookahead: float) -> tuple[float, float]:
+    """The point ``lookahead`` along the path beyond the robot's nearest point on it."""
+    seg = np.diff(path, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    s = np.concatenate([[0.0], np.cumsum(length)])
+    if s[-1] <= 1e-9:
+        return float(path[-1, 0]), float(path[-1, 1])
+    p = np.array(pose[:2])
+    a = path[:-1]
+    safe = np.where(length > 1e-12, length, 1.0)
+    u = np.clip(np.einsum("ij,ij->i", p - a, seg) / safe**2, 0.0, 1.0)
+    proj = a + seg * u[:, None]
+    k = int(np.argmin(np.hypot(*(proj - p).T)))
+    target = s[k] + u[k] * length[k] + lookahead
+    if target >= s[-1]:
+        return float(path[-1, 0]), float(path[-1, 1])
+    return float(np.interp(target, s, path[:, 0])), float(np.interp(target, s, path[:, 1]))
