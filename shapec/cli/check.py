@@ -1,0 +1,40 @@
+"""``shapec check``: validate many organism files, one line each; exit 0 only if all pass."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from shapec.compiler.load import compile_file
+from shapec.errors import ShapecError
+
+
+def check_line(path: Path) -> tuple[bool, str]:
+    """(passed, the one line to print) for one file."""
+    try:
+        org = compile_file(path)
+    except ShapecError as err:
+        return False, err.render().splitlines()[0]
+    return True, f"{path}: ok ({len(org.modules):,} modules)"
+
+
+def check(
+    files: Annotated[list[Path], typer.Argument(help="Organism source files (.org).")],
+) -> None:
+    """Check organism files: one line per file, exit status 1 if any fails.
+
+    Example: shapec check examples/*.org
+    """
+    failed = 0
+    for path in files:
+        ok, line = check_line(path)
+        failed += not ok
+        typer.echo(line)
+    if failed:
+        raise typer.Exit(1)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("check")(check)

@@ -1,0 +1,44 @@
+"""``shapec compile``: an organism's IR, DAM plans, symbol sequence and goal cluster."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from shapec.compiler.load import compile_file
+from shapec.compiler.report import dumps, json_report, text_report
+from shapec.runs import atomic_write_text
+
+
+class Format(StrEnum):
+    text = "text"
+    json = "json"
+
+
+def compile_cmd(
+    file: Annotated[Path, typer.Argument(help="Organism source file (.org).")],
+    fmt: Annotated[
+        Format, typer.Option("--format", "-f", help="text (for people) or json (for tools).")
+    ] = Format.text,
+    out: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Write here (atomically), not stdout.")
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing -o file.")] = False,
+) -> None:
+    """Compile an organism: modules, DAM plan and symbol sequence, A* goal cluster.
+
+    Example: shapec compile examples/cross.org --format json -o cross.json
+    """
+    org = compile_file(file)
+    text = dumps(json_report(org)) if fmt is Format.json else text_report(org)
+    if out is None:
+        typer.echo(text, nl=False)
+    else:
+        atomic_write_text(out, text, force=force)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("compile")(compile_cmd)

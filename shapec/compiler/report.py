@@ -1,0 +1,186 @@
+"""What ``shapec compile`` prints: a text report for people and a JSON object for tools.
+
+JSON keys (stable; other tools read them): ``name``, ``description``, ``modules`` (``{id,
+parent, side, cell: [x, y], heading}``), ``dam`` (``plan``: ``[[recruiter, side], ...]``;
+``edited_plans``: per module id the half-open slice ``[start, end]`` of ``plan`` it receives
+with the token; ``sequence``: side letters joined by spaces; ``symbols``: the 4-character
+symbols joined by spaces; ``branches``: per module id, one ``[start, end]`` slice of the
+sequence tokens per child, in recruitment order) and ``goal_cluster`` (``[[x, y], ...]`` by
+id). Slices keep the JSON linear in the organism's size (lists would be quadratic for long
+chains).
+"""
+
+from __future__ import annotations
+
+import json
+
+from shapec.compiler import dam
+from shapec.compiler.cluster import goal_cluster
+from shapec.compiler.ir import Organism
+
+ARROWS = "^>v<"  # heading 0..3: the way a module's front faces
+#: Above these sizes the text report abbreviates (the JSON always has everything).
+MAX_PICTURE_WIDTH = 120
+MAX_LIST_LINES = 40
+MAX_TOKENS = 600
+
+
+def branch_slices(org: Organism) -> list[list[tuple[int, int]]]:
+    """For each module, the ``[start, end)`` token range of each child's branch in the sequence.
+
+    Child c's branch runs from the symbol that enters it to its pairing zero; module m's
+    received sequence is its own branch (the whole sequence for the seed).
+    """
+    n = len(org.modules)
+    enter, leave = [0] * n, [0] * n
+    pos = 0
+    stack: list[tuple[bool, int]] = [(True, c) for c in reversed(org.children[0])]
+    while stack:
+        entering, mid = stack.pop()
+        if entering:
+            enter[mid] = pos
+            stack.append((False, mid))
+            stack.extend((True, c) for c in reversed(org.children[mid]))
+        else:
+            leave[mid] = pos
+        pos += 1
+    return [[(enter[c], leave[c] + 1) for c in org.children[m]] for m in range(n)]
+
+
+def json_report(org: Organism) -> dict:
+    """The organism and its lowerings as plain JSON-ready data."""
+    seq = dam.sequence(org)
+    return {
+        "name": org.name,
+        "description": org.description,
+        "modules": [
+            {
+                "id": m.id,
+                "parent": m.parent,
+                "side": m.side,
+                "cell": [m.cell[0], m.cell[1]],
+                "heading": m.heading,
+            }
+            for m in org.modules
+        ],
+        "dam": {
+            "plan": [[p, s] for p, s in dam.plan_list(org)],
+            "edited_plans": [[a, b] for a, b in dam.edited_plan_slices(org)],
+            "sequence": " ".join(seq),
+            "symbols": " ".join(dam.symbols(seq)),
+            "branches": [[[a, b] for a, b in kids] for kids in branch_slices(org)],
+        },
+        "goal_cluster": [[x, y] for x, y in goal_cluster(org)],
+    }
+
+
+def dumps(report: dict) -> str:
+    """The JSON text of a report: one module per line, so diffs of golden files stay readable."""
+
+    def one(value: object) -> str:
+        return json.dumps(value, separators=(", ", ": "), ensure_ascii=False)
+
+    def members(obj: dict, indent: str) -> list[str]:
+        lines = []
+        for key, value in obj.items():
+            if key == "modules":
+                rows = [f"{indent}  {one(m)}" for m in value]
+                body = "[\n" + ",\n".join(rows) + f"\n{indent} ]" if rows else "[]"
+            elif isinstance(value, dict):
+                body = "{\n" + ",\n".join(members(value, indent + " ")) + f"\n{indent} }}"
+            else:
+                body = one(value)
+            lines.append(f"{indent} {one(key)}: {body}")
+        return lines
+
+    return "{\n" + ",\n".join(members(report, "")) + "\n}\n"
+
+
+def picture(org: Organism) -> list[str]:
+    """An ASCII picture, north up: ids with an arrow for the front, ``*`` on the seed.
+
+    Too wide for a terminal: one character per cell instead, ``@`` the seed, ``#`` others.
+    """
+    cells = {m.cell: m for m in org.modules}
+    xs = [x for x, _ in cells]
+    ys = [y for _, y in cells]
+    x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
+    width = len(str(len(org.modules) - 1)) + 3  # "*12^" plus a space
+    if (x1 - x0 + 1) * width > MAX_PICTURE_WIDTH:
+        rows = []
+        for y in range(y1, y0 - 1, -1):
+            row = "".join(
+                "." if (x, y) not in cells else "@" if cells[(x, y)].id == 0 else "#"
+                for x in range(x0, x1 + 1)
+            )
+            rows.append(row.rstrip("."))
+        return rows
+    rows = []
+    for y in range(y1, y0 - 1, -1):
+        row = ""
+        for x in range(x0, x1 + 1):
+            m = cells.get((x, y))
+            tag = "." if m is None else f"{'*' if m.id == 0 else ''}{m.id}{ARROWS[m.heading]}"
+            row += tag.rjust(width)
+        rows.append(row.rstrip())
+    return rows
+
+
+def _tokens(items: list[str], indent: str = "  ", width: int = 96) -> list[str]:
+    """Items wrapped into lines; cut after MAX_TOKENS with a note."""
+    shown = items[:MAX_TOKENS]
+    lines, line = [], indent
+    for item in shown:
+        if len(line) + len(item) + 1 > width and line.strip():
+            lines.append(line.rstrip())
+            line = indent
+        line += item + " "
+    if line.strip():
+        lines.append(line.rstrip())
+    if len(items) > len(shown):
+        lines.append(f"{indent}... {len(items) - len(shown):,} more (see --format json)")
+    return lines or [indent + "-"]
+
+
+MAX_ROW = 160
+
+
+def _per_module(rows: list[str], what: str) -> list[str]:
+    rows = [r if len(r) <= MAX_ROW else r[: MAX_ROW - 4] + " ..." for r in rows]
+    if len(rows) <= MAX_LIST_LINES:
+        return rows
+    more = len(rows) - MAX_LIST_LINES
+    return [*rows[:MAX_LIST_LINES], f"  ... {more:,} more {what} (see --format json)"]
+
+
+def text_report(org: Organism) -> str:
+    """The report ``shapec compile`` prints by default."""
+    seq = dam.sequence(org)
+    plan = dam.plan_list(org)
+    entries = [f"{p}:{s}" for p, s in plan]
+    out = [f"organism {org.name}" + (f": {org.description}" if org.description else "")]
+    out.append(f"{len(org.modules):,} modules; the seed is module 0 at (0, 0) facing north")
+    out += ["", "picture (north up; id, then an arrow for the module's front; * the seed):"]
+    out += ["  " + row for row in picture(org)]
+    out += ["", "plan (recruiter:side; entry i recruits module i + 1):", *_tokens(entries)]
+    out += ["", "edited plans (the part of the plan each recruiter receives with the token):"]
+    rows = [
+        f"  {m}: " + " ".join(entries[a:b])
+        for m, (a, b) in enumerate(dam.edited_plan_slices(org))
+        if b > a
+    ]
+    out += _per_module(rows, "recruiters")
+    out += ["", "sequence (side letters; a child's M is written B; 0 pairs a symbol):"]
+    out += _tokens(seq)
+    out += ["", "symbols (parent type, parent side, child type, child side):"]
+    out += _tokens(dam.symbols(seq))
+    out += ["", "branches (each recruiter's received sequence, split one per child):"]
+    rows = [
+        f"  {m}: " + " | ".join(" ".join(seq[a:b]) for a, b in kids)
+        for m, kids in enumerate(branch_slices(org))
+        if kids
+    ]
+    out += _per_module(rows, "recruiters")
+    out += ["", "goal cluster (cells relative to the seed, by id):"]
+    out += _tokens([f"({x},{y})" for x, y in goal_cluster(org)])
+    return "\n".join(out) + "\n"
