@@ -1,0 +1,197 @@
+"""The thesis' joint A* (section 3.2): one search over the set of all robots' cells.
+
+A state is the sorted tuple of the robots' flat cell indices (robots are interchangeable, so
+the thesis' element-by-element ``isSameCluster`` becomes one hash lookup). A move takes one
+robot one cell up, down, left or right into a free, unoccupied cell and costs 0.2. The open
+list is a binary heap keyed (f, h, -insertion): on equal f the deeper node (larger g, smaller
+h) and then the newest one wins, so with an exact heuristic the search walks straight down
+the plan. Closed states are never reopened (the thesis' step 3); with a consistent heuristic
+(``heuristics.ADMISSIBLE``, weight 1) the first goal popped is optimal and the status is
+EXACT, otherwise SOLVED. A deadline gives TIMEOUT with the statistics so far.
+"""
+
+from __future__ import annotations
+
+import bisect
+import heapq
+import time
+
+import numpy as np
+
+from shapec.formers.astar import heuristics
+from shapec.formers.astar.problem import GridProblem, PlanResult, Status, diagnose
+from shapec.trace import Event
+
+State = tuple[int, ...]
+#: Check the clock every this many expansions.
+CLOCK_EVERY = 64
+#: Stop (TIMEOUT, "state limit") when this many states have been generated.
+MAX_STATES = 4_000_000
+
+
+def _neighbours(problem: GridProblem) -> list[tuple[int, ...]]:
+    grid, w = problem.grid, problem.grid.width
+    out: list[tuple[int, ...]] = []
+    for k in range(grid.width * grid.height):
+        y, x = divmod(k, w)
+        nb = []
+        # Order: up, right, down, left (map rows count down, so "up" is y - 1).
+        for dx, dy in ((0, -1), (1, 0), (0, 1), (-1, 0)):
+            if grid.free((x + dx, y + dy)):
+                nb.append((y + dy) * w + x + dx)
+        out.append(tuple(nb) if grid.free((x, y)) else ())
+    return out
+
+
+class _Series:
+    """Search statistics sampled every ``stride`` expansions; thinned to stay small."""
+
+    LIMIT = 2048
+
+    def __init__(self) -> None:
+        self.stride = 16
+        self.rows: list[tuple[int, int, int, float, float]] = []
+
+    def sample(self, expansions: int, open_size: int, closed: int, f: float, t: float) -> None:
+        self.rows.append((expansions, open_size, closed, f, t))
+        if len(self.rows) > self.LIMIT:
+            self.rows = self.rows[::2]
+            self.stride *= 2
+
+    def arrays(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        if not self.rows:
+            return {}
+        a = np.array(self.rows, dtype=np.float64)
+        x = a[:, 0].astype(np.int64)
+        return {
+            "search/open_size": (x, a[:, 1]),
+            "search/closed_size": (x, a[:, 2]),
+            "search/f": (x, a[:, 3]),
+            "search/time_s": (x, a[:, 4]),
+        }
+
+
+def plan(
+    problem: GridProblem,
+    *,
+    heuristic: str = "assignment",
+    deadline: float | None = None,
+    weight: float = 1.0,
+    max_expansions: int | None = None,
+    rng: np.random.Generator | None = None,
+) -> PlanResult:
+    """Search the joint state space; ``deadline`` is a ``time.perf_counter()`` value.
+
+    ``rng`` is accepted for the former interface and unused: the search is deterministic.
+    """
+    del rng
+    t0 = time.perf_counter()
+    bad = diagnose(problem)
+    if bad is not None:
+        return PlanResult(bad[0], "joint", None, 0.0, heuristic, message=bad[1])
+    h = heuristics.make(heuristic, problem)
+    start: State = tuple(sorted(problem.index(c) for c in problem.starts))
+    goal: State = tuple(sorted(problem.index(c) for c in problem.goals))
+    nbrs = _neighbours(problem)
+    table = h.table
+    h0 = h.of_state(start)
+    g_best: dict[State, int] = {start: 0}
+    parent: dict[State, tuple[State, int, int] | None] = {start: None}
+    h_of: dict[State, float] = {start: h0}
+    closed: set[State] = set()
+    counter = 0
+    heap: list[tuple[float, float, int, int, State]] = [(weight * h0, h0, 0, 0, start)]
+    expansions = generated = 0
+    series = _Series()
+    status, message, found = Status.TIMEOUT, "", False
+    while heap:
+        f, hs, _, g, state = heapq.heappop(heap)
+        if state in closed or g > g_best[state]:
+            continue
+        if state == goal:
+            found = True
+            break
+        closed.add(state)
+        expansions += 1
+        if expansions % series.stride == 0:
+            series.sample(expansions, len(heap), len(closed), f, time.perf_counter() - t0)
+        clock = expansions % CLOCK_EVERY == 0 and deadline is not None
+        if clock and time.perf_counter() > deadline:
+            message = "the planning deadline passed"
+            break
+        if max_expansions is not None and expansions >= max_expansions:
+            message = f"the expansion limit ({max_expansions}) was reached"
+            break
+        if len(g_best) > MAX_STATES:
+            message = f"the state limit ({MAX_STATES:,} states) was reached"
+            break
+        occupied = set(state)
+        g2 = g + 1
+        for k, c in enumerate(state):
+            rest = state[:k] + state[k + 1 :]
+            for nb in nbrs[c]:
+                if nb in occupied:
+                    continue
+                s = list(rest)
+                bisect.insort(s, nb)
+                child: State = tuple(s)
+                if child in closed or g_best.get(child, g2 + 1) <= g2:
+                    continue
+                generated += 1
+                if table is not None:
+                    hc = hs - float(table[c]) + float(table[nb])
+                else:
+                    hc = h_of.get(child)
+                    if hc is None:
+                        hc = h.of_state(child)
+                        h_of[child] = hc
+                g_best[child] = g2
+                parent[child] = (state, c, nb)
+                counter -= 1
+                heapq.heappush(heap, (g2 + weight * hc, hc, counter, g2, child))
+    elapsed = time.perf_counter() - t0
+    if found:
+        exact = heuristic in heuristics.ADMISSIBLE and weight == 1.0
+        status = Status.EXACT if exact else Status.SOLVED
+    elif not heap and not message:
+        status, message = Status.INFEASIBLE, "the search space was exhausted without a plan"
+    series.sample(expansions, len(heap), len(closed), 0.0, elapsed)
+    paths, events = _reconstruct(problem, parent, goal) if found else (None, [])
+    events.insert(0, Event(0, "search_started", f"joint A*, heuristic {heuristic}"))
+    end = Event(
+        0 if paths is None else paths.shape[0] - 1,
+        "finished" if found else "timeout" if status is Status.TIMEOUT else "infeasible",
+        f"{status}: {expansions} expansions in {elapsed:.3f} s"
+        + (f" ({message})" if message else ""),
+        level="INFO" if found else "WARN",
+    )
+    events.append(end)
+    return PlanResult(
+        status, "joint", paths, elapsed, heuristic, expansions, generated, message,
+        sequential=True, events=events, series=series.arrays(),
+    )  # fmt: skip
+
+
+def _reconstruct(
+    problem: GridProblem, parent: dict[State, tuple[State, int, int] | None], goal: State
+) -> tuple[np.ndarray, list[Event]]:
+    """Walk the parents back to the start and replay the moves with robot identities."""
+    moves: list[tuple[int, int]] = []
+    s = goal
+    while (link := parent[s]) is not None:
+        s, a, b = link
+        moves.append((a, b))
+    moves.reverse()
+    robot_at = {problem.index(c): i for i, c in enumerate(problem.starts)}
+    cur = [list(c) for c in problem.starts]
+    frames = [np.array(cur, dtype=np.int64)]
+    events: list[Event] = []
+    for t, (a, b) in enumerate(moves, start=1):
+        i = robot_at.pop(a)
+        robot_at[b] = i
+        cur[i] = list(problem.cell(b))
+        frames.append(np.array(cur, dtype=np.int64))
+        events.append(
+            Event(t, "move", f"robot {i} {problem.cell(a)} -> {problem.cell(b)}", robot=i)
+        )
+    return np.stack(frames), events

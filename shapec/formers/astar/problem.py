@@ -1,0 +1,292 @@
+"""The grid formation problem: a map, interchangeable robots' start cells, the goal cluster.
+
+Shared by both planners (``joint``, ``scalable``): the result type with its status enum, the
+feasibility diagnosis done before any search, true grid distances (BFS from each goal cell),
+the two lower bounds (assignment for sum of costs, bottleneck assignment for makespan), goal
+placement (organism lattice, y up -> map cells, y = row from the top; see ``shapec.maps``) and
+the start layouts (the thesis' lines, seeded random cells).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+from scipy import ndimage, sparse
+from scipy.optimize import linear_sum_assignment
+from scipy.sparse.csgraph import maximum_bipartite_matching, shortest_path
+
+from shapec.compiler.cluster import rotate
+from shapec.errors import InfeasibleError
+from shapec.maps import GridMap
+from shapec.trace import Event, GridTrace
+
+Cell = tuple[int, int]
+#: Cost of one unit move, as in the thesis.
+STEP_COST = 0.2
+#: Distance value of a cell that a goal cannot reach.
+UNREACHABLE = np.iinfo(np.int32).max // 4
+
+
+class Status(StrEnum):
+    """How a planner ended. EXACT: provably optimal plan; SOLVED: a valid plan."""
+
+    EXACT = "EXACT"
+    SOLVED = "SOLVED"
+    TIMEOUT = "TIMEOUT"
+    INFEASIBLE = "INFEASIBLE"
+    INVALID_START = "INVALID_START"
+    FAILED = "FAILED"
+
+    @property
+    def solved(self) -> bool:
+        return self in (Status.EXACT, Status.SOLVED)
+
+
+@dataclass(frozen=True, eq=False)
+class GridProblem:
+    """Robots (interchangeable) on ``starts`` must end on exactly the cells ``goals``."""
+
+    grid: GridMap
+    starts: tuple[Cell, ...]
+    goals: tuple[Cell, ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.starts)
+
+    def index(self, cell: Cell) -> int:
+        """Flat cell index ``y * width + x``."""
+        return cell[1] * self.grid.width + cell[0]
+
+    def cell(self, index: int) -> Cell:
+        y, x = divmod(int(index), self.grid.width)
+        return x, y
+
+
+@dataclass
+class PlanResult:
+    """What a planner returns: a status, the plan (if any) and its search statistics.
+
+    ``paths[t, i]`` is robot i's (x, y) cell at step t, robot i starting on ``starts[i]``.
+    ``sequential`` plans (the thesis' joint A*) move exactly one robot per step.
+    """
+
+    status: Status
+    planner: str
+    paths: np.ndarray | None
+    plan_time_s: float
+    heuristic: str | None = None
+    expansions: int = 0
+    generated: int = 0
+    message: str = ""
+    sequential: bool = False
+    events: list[Event] = field(default_factory=list)
+    series: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    def trace(self, problem: GridProblem) -> GridTrace:
+        """The run trace for the recorder (start cells only when there is no plan)."""
+        paths = self.paths
+        if paths is None:
+            paths = np.asarray(problem.starts, dtype=np.int64).reshape(1, problem.n, 2)
+        return GridTrace(
+            paths=paths,
+            width=problem.grid.width,
+            height=problem.grid.height,
+            obstacles=problem.grid.obstacle_cells(),
+            goal_cells=list(problem.goals),
+            events=list(self.events),
+            search_series=dict(self.series),
+        )
+
+
+def diagnose(problem: GridProblem) -> tuple[Status, str] | None:
+    """Why the problem cannot be solved (status, message), or None when it may be.
+
+    Checks cells on the map and free, distinct cells, equal counts, and that every free-space
+    component holds as many robots as goal cells (robots cannot leave their component).
+    """
+    grid = problem.grid
+    for what, cells, status in (
+        ("start", problem.starts, Status.INVALID_START),
+        ("goal", problem.goals, Status.INFEASIBLE),
+    ):
+        for c in cells:
+            if not grid.inside(c):
+                return status, f"{what} cell {c} is off the {grid.width}x{grid.height} map"
+            if not grid.free(c):
+                return status, f"{what} cell {c} is on an obstacle"
+        if len(set(cells)) != len(cells):
+            dup = next(c for c in cells if cells.count(c) > 1)
+            return status, f"two {what} cells coincide at {dup}"
+    if len(problem.starts) < len(problem.goals):
+        return Status.INFEASIBLE, (
+            f"too few robots: {len(problem.starts)} for {len(problem.goals)} goal cells"
+        )
+    if len(problem.starts) > len(problem.goals):
+        return Status.INFEASIBLE, (
+            f"{len(problem.starts)} robots for {len(problem.goals)} goal cells: every robot "
+            "must take a goal cell (give as many robots as the organism has modules)"
+        )
+    labels, _ = ndimage.label(~grid.blocked)
+    s_lab = np.bincount([labels[y, x] for x, y in problem.starts], minlength=labels.max() + 1)
+    g_lab = np.bincount([labels[y, x] for x, y in problem.goals], minlength=labels.max() + 1)
+    bad = np.nonzero(s_lab != g_lab)[0]
+    if bad.size:
+        k = int(bad[0])
+        return Status.INFEASIBLE, (
+            f"goal region unreachable: a connected part of the free space holds {s_lab[k]} "
+            f"robots but {g_lab[k]} goal cells"
+        )
+    return None
+
+
+def adjacency(grid: GridMap) -> sparse.csr_matrix:
+    """The 4-connected free-cell graph over flat indices (blocked cells have no edges)."""
+    h, w = grid.height, grid.width
+    free = ~grid.blocked
+    idx = np.arange(h * w).reshape(h, w)
+    rows, cols = [], []
+    right = free[:, :-1] & free[:, 1:]
+    rows.append(idx[:, :-1][right])
+    cols.append(idx[:, 1:][right])
+    down = free[:-1, :] & free[1:, :]
+    rows.append(idx[:-1, :][down])
+    cols.append(idx[1:, :][down])
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    data = np.ones(2 * r.size, dtype=np.int8)
+    return sparse.csr_matrix((data, (np.r_[r, c], np.r_[c, r])), shape=(h * w, h * w))
+
+
+def neighbour_table(problem: GridProblem) -> np.ndarray:
+    """(cells, 4) flat indices of the free 4-neighbours, -1 where none."""
+    grid, w, h = problem.grid, problem.grid.width, problem.grid.height
+    idx = np.arange(w * h).reshape(h, w)
+    free = ~grid.blocked
+    out = np.full((h, w, 4), -1, dtype=np.int64)
+    out[1:, :, 0] = np.where(free[:-1, :], idx[:-1, :], -1)  # up (row - 1)
+    out[:, :-1, 1] = np.where(free[:, 1:], idx[:, 1:], -1)  # right
+    out[:-1, :, 2] = np.where(free[1:, :], idx[1:, :], -1)  # down
+    out[:, 1:, 3] = np.where(free[:, :-1], idx[:, :-1], -1)  # left
+    out[~free] = -1
+    return out.reshape(w * h, 4)
+
+
+def goal_distances(problem: GridProblem) -> np.ndarray:
+    """True grid distance from each goal cell to every cell: shape (goals, width * height)."""
+    goals = [problem.index(g) for g in problem.goals]
+    d = shortest_path(adjacency(problem.grid), unweighted=True, directed=False, indices=goals)
+    d = np.atleast_2d(d)
+    out = np.full(d.shape, UNREACHABLE, dtype=np.int32)
+    finite = np.isfinite(d)
+    out[finite] = d[finite].astype(np.int32)
+    return out
+
+
+def cost_matrix(problem: GridProblem, dist: np.ndarray) -> np.ndarray:
+    """``C[i, j]`` = distance from robot i's start to goal j."""
+    starts = np.array([problem.index(s) for s in problem.starts], dtype=np.int64)
+    return dist[:, starts].T.copy()
+
+
+def assignment(cost: np.ndarray) -> tuple[int, np.ndarray]:
+    """Minimum-sum assignment of robots to goals: (total, goal of each robot)."""
+    rows, cols = linear_sum_assignment(cost)
+    goal_of = np.empty(cost.shape[0], dtype=np.int64)
+    goal_of[rows] = cols
+    return int(cost[rows, cols].sum()), goal_of
+
+
+def bottleneck(cost: np.ndarray) -> int:
+    """The smallest B such that every robot can take a distinct goal at distance <= B."""
+    n = cost.shape[0]
+    values = np.unique(cost[cost < UNREACHABLE])
+    lo, hi = 0, values.size - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        ok = sparse.csr_matrix(cost <= values[mid])
+        match = maximum_bipartite_matching(ok, perm_type="column")
+        if int((match >= 0).sum()) == n:
+            hi = mid
+        else:
+            lo = mid + 1
+    return int(values[lo]) if values.size else 0
+
+
+def bottleneck_assignment(cost: np.ndarray) -> tuple[int, int, np.ndarray]:
+    """Min-sum assignment among those with the least possible maximum distance.
+
+    Returns (bottleneck B, total distance, goal of each robot): the makespan lower bound is
+    met by the assignment, and its sum is the least any such assignment can have.
+    """
+    b = bottleneck(cost)
+    capped = np.where(cost <= b, cost, cost.max() * cost.shape[0] + 1)
+    _, goal_of = assignment(capped)
+    return b, int(cost[np.arange(cost.shape[0]), goal_of].sum()), goal_of
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Lower bounds: sum of costs (min-sum assignment), makespan (bottleneck assignment)."""
+
+    soc: int
+    makespan: int
+
+
+def lower_bounds(cost: np.ndarray) -> Bounds:
+    soc, _ = assignment(cost)
+    return Bounds(soc=soc, makespan=bottleneck(cost))
+
+
+# -- goal placement and start layouts -----------------------------------------------------
+
+
+def place_goal(cluster: list[Cell], at: Cell, rotation: int = 0) -> list[Cell]:
+    """Organism lattice cells (y up) rotated about the seed and put on map cell ``at``.
+
+    The lattice's +y becomes the map's -y (rows count down), so the shape keeps its look.
+    """
+    out = []
+    for c in cluster:
+        rx, ry = rotate(c, rotation)
+        out.append((at[0] + rx, at[1] - ry))
+    return out
+
+
+def default_arena(n: int, goal_extent: int, line_start: bool) -> GridMap:
+    """The empty arena used without ``--map``: room for the goal, the starts and a margin."""
+    side = max(16, math.ceil(math.sqrt(6 * n)) + 4, goal_extent + 6)
+    if line_start:
+        side = max(side, n + 4)
+    return GridMap.empty(side, side)
+
+
+def line_starts(kind: str, n: int, grid: GridMap, through: Cell) -> list[Cell]:
+    """The thesis' start lines: ``vertical`` (top to bottom) or ``horizontal``, through a cell."""
+    cx, cy = through
+    first = -(n // 2)
+    if kind == "vertical":
+        cells = [(cx, cy + first + k) for k in range(n)]
+    elif kind == "horizontal":
+        cells = [(cx + first + k, cy) for k in range(n)]
+    else:
+        raise ValueError(kind)
+    for c in cells:
+        if not grid.free(c):
+            raise InfeasibleError(
+                f"error: a {kind} line of {n} robots through {through} does not fit: cell {c} "
+                "is off the map or blocked"
+            )
+    return cells
+
+
+def random_starts(n: int, grid: GridMap, rng: np.random.Generator) -> list[Cell]:
+    """``n`` distinct free cells drawn uniformly with ``rng``."""
+    ys, xs = np.nonzero(~grid.blocked)
+    if xs.size < n:
+        raise InfeasibleError(f"error: {n} robots do not fit in {xs.size} free cells")
+    pick = rng.choice(xs.size, size=n, replace=False)
+    return [(int(xs[k]), int(ys[k])) for k in pick]
