@@ -202,6 +202,12 @@ def _convert(option: str, name: str, text: str, hint: Any) -> Any:
     return text
 
 
+def choice(option: str, name: str, text: str) -> str:
+    """A value for the Literal field ``name``, checked against its choices for ``option``."""
+    value = _convert(option, name, text, _hints()[name])
+    return str(value)
+
+
 def parse_seed_at(text: str, option: str = "--seed-at") -> str | tuple[float, float]:
     """A named seed place, or an ``X,Y`` pair of numbers."""
     if text in SEED_PLACES:

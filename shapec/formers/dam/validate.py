@@ -1,0 +1,60 @@
+"""Independent validator of a DAM run: the organism built, no overlaps, everyone in the arena.
+
+It reads only the result's final lattice cells, the world's overlap and arena records and the
+compiled organism, never the controllers' beliefs: a formed run must have exactly the goal
+cluster's cells (relative to the seed), connected through the seed; a run that timed out may
+hold only goal cells; no two bodies may ever have overlapped beyond the tolerance; every robot
+must lie inside the arena.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from shapec.compiler.cluster import goal_cluster
+from shapec.compiler.ir import DIRECTIONS, Cell
+from shapec.formers.dam.harness import DamResult
+
+
+@dataclass(frozen=True)
+class Validation:
+    valid: bool
+    problems: list[str] = field(default_factory=list)
+
+
+def _connected(cells: set[Cell]) -> bool:
+    if (0, 0) not in cells:
+        return False
+    seen, stack = {(0, 0)}, [(0, 0)]
+    while stack:
+        x, y = stack.pop()
+        for dx, dy in DIRECTIONS:
+            nb = (x + dx, y + dy)
+            if nb in cells and nb not in seen:
+                seen.add(nb)
+                stack.append(nb)
+    return seen == cells
+
+
+def validate(result: DamResult) -> Validation:
+    """Check a finished run; ``problems`` says what is wrong."""
+    problems: list[str] = []
+    goal = set(goal_cluster(result.organism))
+    final = list(result.final_cells)
+    cells = set(final)
+    if len(cells) != len(final):
+        problems.append("two docked robots share a lattice cell")
+    if result.status == "formed" and cells != goal:
+        missing = sorted(goal - cells)
+        extra = sorted(cells - goal)
+        problems.append(f"final cells differ from the goal (missing {missing}, extra {extra})")
+    elif result.status != "formed" and not cells <= goal:
+        problems.append(f"cells outside the goal: {sorted(cells - goal)}")
+    if cells and not _connected(cells):
+        problems.append("the organism is not connected through the seed")
+    tol = result.config.overlap_tolerance
+    if result.max_overlap > tol:
+        problems.append(f"bodies overlapped by {result.max_overlap:.3f} (tolerance {tol})")
+    if not result.inside_arena:
+        problems.append("a robot left the arena")
+    return Validation(not problems, problems)
