@@ -1,0 +1,49 @@
+"""``shapec fmt``: print (or write) the canonical source of an organism file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from shapec.dsl.format import format_source
+from shapec.dsl.parser import read_source
+from shapec.runs import atomic_write_text
+
+
+def fmt(
+    file: Annotated[Path, typer.Argument(help="Organism source file (.org).")],
+    out: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Write here (atomically), not stdout.")
+    ] = None,
+    write: Annotated[
+        bool, typer.Option("--write", "-w", help="Rewrite FILE in place (atomically).")
+    ] = False,
+    check: Annotated[
+        bool, typer.Option("--check", help="Print nothing; exit 1 if FILE is not canonical.")
+    ] = False,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing -o file.")] = False,
+) -> None:
+    """Print the canonical form of an organism file (comments kept; same IR).
+
+    Example: shapec fmt examples/lizard.org -o lizard.org
+    """
+    text = read_source(file)
+    canonical = format_source(text, str(file))
+    if check:
+        if canonical != text:
+            typer.echo(f"{file}: not in canonical form (run: shapec fmt -w {file})", err=True)
+            raise typer.Exit(1)
+        return
+    if write:
+        if canonical != text:
+            atomic_write_text(file, canonical, force=True)
+    elif out is not None:
+        atomic_write_text(out, canonical, force=force)
+    else:
+        typer.echo(canonical, nl=False)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("fmt")(fmt)

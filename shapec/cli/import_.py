@@ -1,0 +1,39 @@
+"""``shapec import``: an ASCII bitmap of ``#`` cells -> organism source."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from shapec.dsl.bitmap import import_bitmap
+from shapec.dsl.parser import read_source
+from shapec.runs import atomic_write_text
+
+
+def import_cmd(
+    bitmap: Annotated[
+        Path, typer.Argument(help="Text file: '#' a module, '@' the seed (optional), '.' empty.")
+    ],
+    out: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Write here (atomically), not stdout.")
+    ] = None,
+    name: Annotated[
+        str | None, typer.Option("--name", help="Organism name (default: from the file name).")
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing -o file.")] = False,
+) -> None:
+    """Turn a drawing into organism source: a central seed and a breadth-first tree.
+
+    Example: shapec import examples/gear.txt -o gear.org
+    """
+    source = import_bitmap(read_source(bitmap), bitmap, name)
+    if out is None:
+        typer.echo(source, nl=False)
+    else:
+        atomic_write_text(out, source, force=force)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("import")(import_cmd)

@@ -1,0 +1,165 @@
+"""ASCII bitmap -> organism source: draw a shape with ``#``, get a module tree for it.
+
+``#`` is a module, ``@`` a module that is the seed (optional), ``.`` or a space is empty;
+north is up. Without ``@`` the seed is a central cell (least BFS eccentricity among the
+cells nearest the centroid). The tree is a breadth-first spanning tree from the seed, so
+every module's branch is as short as the shape allows; among equally short parents a
+module prefers the one it continues straight from, which keeps runs long (``chain k``).
+"""
+
+from __future__ import annotations
+
+import re
+from collections import deque
+from pathlib import Path
+
+from shapec.compiler.ir import DIRECTIONS, Cell, TreeNode
+from shapec.dsl.check import KEYWORDS
+from shapec.dsl.format import format_ast
+from shapec.dsl.fromtree import file_from_tree
+from shapec.errors import SourceError, Span
+
+MODULE, SEED, EMPTY = "#", "@", ". "
+SEED_LETTERS = "FRBL"  # side index 0..3 on the seed
+CHILD_LETTERS = {1: "R", 2: "M", 3: "L"}  # side index on a docked module (0 is its front)
+#: Written (recruitment) order of a module's children: left to right.
+ORDER = {"F": 0, "R": 1, "B": 2, "L": 3}
+CHILD_ORDER = {"L": 0, "M": 1, "R": 2}
+CANDIDATES = 16  # cells near the centroid tried as the seed
+
+
+def read_bitmap(text: str, path: str | Path) -> tuple[dict[Cell, Span], Cell | None]:
+    """The drawn cells (x right, y up) with their places in the file, and the ``@`` cell."""
+    cells: dict[Cell, Span] = {}
+    seed: Cell | None = None
+    for row, line in enumerate(text.splitlines()):
+        for col, ch in enumerate(line.rstrip("\r")):
+            span = Span(row + 1, col + 1, row + 1, col + 2)
+            if ch in EMPTY:
+                continue
+            if ch not in MODULE + SEED:
+                raise SourceError(
+                    f"unexpected character {ch!r}: draw modules with '#', the seed (optional) "
+                    "with '@', and leave empty cells as '.' or spaces",
+                    span,
+                ).with_source(path, text)
+            cell = (col, -row)
+            if ch == SEED:
+                if seed is not None:
+                    raise SourceError("a second '@': mark at most one seed", span).with_source(
+                        path, text
+                    )
+                seed = cell
+            cells[cell] = span
+    if not cells:
+        raise SourceError("the bitmap has no '#' cells", Span(1, 1), path=path, text=text)
+    return cells, seed
+
+
+def _neighbours(cell: Cell) -> list[tuple[int, Cell]]:
+    return [(d, (cell[0] + dx, cell[1] + dy)) for d, (dx, dy) in enumerate(DIRECTIONS)]
+
+
+def _distances(cells: dict[Cell, Span] | set[Cell], start: Cell) -> dict[Cell, int]:
+    dist = {start: 0}
+    queue = deque([start])
+    while queue:
+        c = queue.popleft()
+        for _, n in _neighbours(c):
+            if n in cells and n not in dist:
+                dist[n] = dist[c] + 1
+                queue.append(n)
+    return dist
+
+
+def central_cell(cells: dict[Cell, Span]) -> Cell:
+    """A cell of least eccentricity among the few nearest the centroid (ties: top-left)."""
+    cx = sum(x for x, _ in cells) / len(cells)
+    cy = sum(y for _, y in cells) / len(cells)
+    near = sorted(cells, key=lambda c: ((c[0] - cx) ** 2 + (c[1] - cy) ** 2, -c[1], c[0]))
+    best = near[0]
+    best_ecc = max(_distances(cells, best).values())
+    for cand in near[1:CANDIDATES]:
+        ecc = max(_distances(cells, cand).values())
+        if ecc < best_ecc:
+            best, best_ecc = cand, ecc
+    return best
+
+
+def _components(cells: set[Cell]) -> int:
+    left, count = set(cells), 0
+    while left:
+        count += 1
+        left -= set(_distances(left, next(iter(left))))
+    return count
+
+
+def spanning_tree(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: str) -> TreeNode:
+    """The BFS spanning tree from ``seed`` as a ``TreeNode`` (children left to right)."""
+    heading = {seed: 0}
+    entered: dict[Cell, int | None] = {seed: None}  # world direction each cell was entered by
+    parent: dict[Cell, tuple[Cell, str]] = {}
+    order = [seed]
+    layer = [seed]
+    while layer:
+        nxt: dict[Cell, list[tuple[int, Cell]]] = {}
+        for p in layer:
+            for d, c in _neighbours(p):
+                if c in cells and c not in heading:
+                    nxt.setdefault(c, []).append((d, p))
+        for c, options in sorted(nxt.items(), key=lambda kv: (-kv[0][1], kv[0][0])):
+            # Prefer continuing straight (a run on M), else the first parent found.
+            d, p = next(((d, p) for d, p in options if entered[p] == d), options[0])
+            side = (d - heading[p]) % 4
+            letter = SEED_LETTERS[side] if p == seed else CHILD_LETTERS[side]
+            parent[c] = (p, letter)
+            heading[c] = (d + 2) % 4
+            entered[c] = d
+            order.append(c)
+        layer = sorted(nxt, key=lambda c: (-c[1], c[0]))
+    if len(order) < len(cells):
+        lost = min(set(cells) - set(heading), key=lambda c: (-c[1], c[0]))
+        seed_at = cells[seed]
+        raise SourceError(
+            f"the bitmap is not connected ({_components(set(cells))} separate pieces): this "
+            f"cell cannot be reached from the seed at line {seed_at.line}, column "
+            f"{seed_at.column}",
+            cells[lost],
+        ).with_source(path, text)
+    kids: dict[Cell, list[tuple[str, TreeNode]]] = {c: [] for c in order}
+    node: dict[Cell, TreeNode] = {}
+    for c in reversed(order):
+        rank = ORDER if c == seed else CHILD_ORDER
+        children = tuple(sorted(kids[c], key=lambda sc: rank[sc[0]]))
+        node[c] = TreeNode(children=children)
+        if c in parent:
+            p, letter = parent[c]
+            kids[p].append((letter, node[c]))
+    return node[seed]
+
+
+def identifier(stem: str) -> str:
+    """An organism name made from a file name."""
+    name = re.sub(r"[^A-Za-z0-9_]+", "_", stem).strip("_") or "shape"
+    if name[0].isdigit():
+        name = "shape_" + name
+    return name + "_shape" if name in KEYWORDS else name
+
+
+def import_bitmap(text: str, path: str | Path, name: str | None = None) -> str:
+    """Organism source (canonical form) for a bitmap drawing."""
+    cells, seed = read_bitmap(text, path)
+    if seed is None:
+        seed = central_cell(cells)
+    root = spanning_tree(cells, seed, path, text)
+    where = cells[seed]
+    file = file_from_tree(
+        name or identifier(Path(path).stem),
+        root,
+        f"{len(cells)} modules drawn in {Path(path).name}",
+    )
+    head = (
+        f"# Imported from {Path(path).name} by `shapec import`: {len(cells)} modules, the seed"
+        f" is the cell at line {where.line}, column {where.column}; a breadth-first tree.\n"
+    )
+    return head + format_ast(file)
