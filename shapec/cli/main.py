@@ -12,7 +12,7 @@ from shapec import __version__
 from shapec.errors import ShapecError
 
 #: Command modules under shapec.cli; each exposes ``register(app)``.
-COMMAND_MODULES: tuple[str, ...] = ("form", "show", "sweep", "compile", "check")
+COMMAND_MODULES: tuple[str, ...] = ("form", "show", "sweep", "compile", "check", "replay")
 
 app = typer.Typer(
     name="shapec",

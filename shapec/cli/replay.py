@@ -1,0 +1,136 @@
+"""``shapec replay FILE.rrd``: open a recording in the rerun viewer that ships with rerun-sdk.
+
+Without a display the native viewer cannot start; the command says so in one line and points
+at ``--web``, which serves the web viewer on 127.0.0.1 and prints its address.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from typing import Annotated
+from urllib.parse import quote
+
+import typer
+
+from shapec.errors import OptionError, ShapecError
+
+LOOPBACK = "127.0.0.1"
+
+
+def rerun_command() -> list[str]:
+    """How to run the rerun CLI of this environment: the executable beside this Python, else
+    one on PATH, else ``python -m rerun``."""
+    beside = Path(sys.executable).with_name("rerun")
+    if beside.is_file() and os.access(beside, os.X_OK):
+        return [str(beside)]
+    found = shutil.which("rerun")
+    return [found] if found else [sys.executable, "-m", "rerun"]
+
+
+def check_recording(path: Path) -> None:
+    """Raise ShapecError unless ``path`` is a readable rerun recording."""
+    if not path.exists():
+        raise ShapecError(f"error: {path}: no such file")
+    if not path.is_file():
+        raise ShapecError(f"error: {path}: not a file")
+    from rerun.chunk import RrdReader  # only this command pays for importing rerun
+
+    try:
+        recordings = RrdReader(path).recordings()
+    except (RuntimeError, ValueError, OSError) as err:
+        raise ShapecError(f"error: {path}: not a rerun recording ({err})") from None
+    if not recordings:
+        raise ShapecError(f"error: {path}: the file holds no recording")
+
+
+def has_display(env: dict[str, str] | os._Environ[str]) -> bool:
+    """Whether a native window can be opened (an X11 or Wayland display is set)."""
+    return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
+
+
+def web_url(web_port: int, grpc_port: int) -> str:
+    """The address of the served web viewer, already pointed at the recording's gRPC proxy."""
+    proxy = quote(f"rerun+http://{LOOPBACK}:{grpc_port}/proxy", safe="")
+    return f"http://{LOOPBACK}:{web_port}/?url={proxy}"
+
+
+def _check_port(option: str, port: int) -> None:
+    if not 1 <= port <= 65535:
+        raise OptionError(option, f"a port lies in 1..65535, got {port}")
+
+
+def serve_web(path: Path, web_port: int, grpc_port: int) -> int:
+    """Serve the web viewer with the recording on the loopback address until interrupted."""
+    _check_port("--port", web_port)
+    _check_port("--grpc-port", grpc_port)
+    cmd = [
+        *rerun_command(),
+        str(path),
+        "--web-viewer",
+        "--bind",
+        LOOPBACK,
+        "--web-viewer-port",
+        str(web_port),
+        "--port",
+        str(grpc_port),
+    ]
+    print(f"serving {path} to the web viewer: open {web_url(web_port, grpc_port)}")
+    print("press Ctrl-C to stop")
+    try:
+        code = subprocess.run(cmd, stdin=subprocess.DEVNULL, check=False).returncode
+    except KeyboardInterrupt:
+        return 0
+    if code:
+        raise ShapecError(
+            f"error: the rerun web viewer stopped with exit code {code} "
+            f"(is port {web_port} or {grpc_port} taken? try --port / --grpc-port)"
+        )
+    return 0
+
+
+def open_native(path: Path) -> int:
+    """Open the native viewer on the recording and wait until its window closes."""
+    hint = f"serve it to a browser instead: shapec replay {path} --web"
+    if not has_display(os.environ):
+        raise ShapecError(
+            "error: no display for the rerun viewer (neither DISPLAY nor WAYLAND_DISPLAY is "
+            f"set); {hint}"
+        )
+    try:
+        code = subprocess.run(
+            [*rerun_command(), str(path)], stdin=subprocess.DEVNULL, check=False
+        ).returncode
+    except KeyboardInterrupt:
+        return 0
+    if code:
+        raise ShapecError(f"error: the rerun viewer failed to start (exit code {code}); {hint}")
+    return 0
+
+
+def replay(
+    file: Annotated[Path, typer.Argument(help="Recording (.rrd) written by shapec form.")],
+    web: Annotated[
+        bool,
+        typer.Option("--web", help=f"Serve the web viewer on {LOOPBACK} instead of a window."),
+    ] = False,
+    port: Annotated[int, typer.Option("--port", help="--web: the web viewer's HTTP port.")] = 9090,
+    grpc_port: Annotated[
+        int, typer.Option("--grpc-port", help="--web: the port the recording is streamed on.")
+    ] = 9876,
+) -> None:
+    """Replay a recorded run in the rerun viewer.
+
+    Example: shapec replay runs/cross-dam/recording.rrd   (or --web without a display)
+    """
+    check_recording(file)
+    code = serve_web(file, port, grpc_port) if web else open_native(file)
+    if code:
+        raise typer.Exit(code)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("replay")(replay)

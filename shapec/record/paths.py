@@ -1,0 +1,62 @@
+"""Every entity path and timeline name the recorder writes, in one place.
+
+The arena lives under ``ARENA``; its child ``WORLD`` carries the y-flip transform (rerun's 2D
+views are y-down, shapec's world is y-up), so everything drawn in world coordinates sits below
+``WORLD``. Tests and the blueprint refer to these names, never to string literals.
+"""
+
+from __future__ import annotations
+
+#: Timeline of physics runs: seconds of simulated time (stored as integer nanoseconds).
+SIM_TIME = "sim_time"
+#: Timeline of grid plans: the plan's step index.
+STEP = "step"
+#: Timeline of the A* search series: the expansion count at which a value was sampled.
+EXPANSIONS = "expansions"
+
+ARENA = "arena"
+WORLD = f"{ARENA}/world"
+BOUNDS = f"{WORLD}/bounds"
+OBSTACLES = f"{WORLD}/obstacles"
+GOAL_CELLS = f"{WORLD}/goal/cells"
+GOAL_OUTLINE = f"{WORLD}/goal/outline"
+ROBOTS = f"{WORLD}/robots"
+TRAILS = f"{WORLD}/trails"
+APPROACH = f"{WORLD}/approach"
+PLAN_PATHS = f"{WORLD}/plan_paths"
+RECRUIT_TARGET = f"{WORLD}/recruit_target"
+
+EVENTS = "events"
+SERIES = "series"
+ROBOTS_PER_STATE = f"{SERIES}/robots_per_state"
+SEARCH = "search"
+
+CONFIG = "docs/config"
+PLAN = "docs/plan"
+STATISTICS = "docs/statistics"
+
+
+def robot(i: int) -> str:
+    """The entity of robot ``i`` in a physics run (its outline, moved by a transform)."""
+    return f"{ROBOTS}/{i}"
+
+
+def approach(i: int) -> str:
+    """The entity holding robot ``i``'s current planned approach path."""
+    return f"{APPROACH}/{i}"
+
+
+def series(name: str) -> str:
+    """The entity of a named scalar series of a physics run or grid plan."""
+    return f"{SERIES}/{_clean(name)}"
+
+
+def search(name: str) -> str:
+    """The entity of a named A* search series; a leading ``search/`` is not repeated."""
+    return f"{SEARCH}/{_clean(name.removeprefix('search/'))}"
+
+
+def _clean(name: str) -> str:
+    """A series name as entity path parts: '/' keeps its meaning, other odd characters go."""
+    parts = [p for p in name.split("/") if p]
+    return "/".join("".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in p) for p in parts)

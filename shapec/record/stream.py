@@ -1,0 +1,189 @@
+"""A deterministic rerun recording stream saved atomically, and the parts both run kinds log.
+
+Determinism: the recording id is a uuid5 of the run's canonical parameters; times are integer
+nanoseconds or steps; log time and log tick are off and no wall-clock properties are sent, so
+the same run gives the same recording content (``rerun rrd compare --unordered`` agrees; the
+bytes differ, since rerun stamps chunk ids).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import uuid
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from shapec.errors import ShapecError
+from shapec.record import paths
+from shapec.trace import Event, RunInfo
+
+APPLICATION_ID = "shapec"
+_ID_NAMESPACE = uuid.uuid5(uuid.NAMESPACE_URL, "shapec/recording")
+
+
+def _jsonable(obj: object) -> Any:
+    """JSON form of the few non-JSON types a configuration may hold."""
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, set | frozenset):
+        return sorted(obj, key=repr)
+    raise TypeError(f"configuration value {obj!r} ({type(obj).__name__}) is not JSON-serialisable")
+
+
+def canonical_json(obj: object, *, indent: int | None = None) -> str:
+    """Key-sorted JSON: equal values give equal text."""
+    separators = (",", ":") if indent is None else (",", ": ")
+    return json.dumps(obj, sort_keys=True, indent=indent, separators=separators, default=_jsonable)
+
+
+def recording_id(info: RunInfo) -> str:
+    """The recording id of a run: a uuid5 of its algorithm, organism, seed and configuration."""
+    key = {"algo": info.algo, "organism": info.organism, "seed": info.seed, "config": info.config}
+    return str(uuid.uuid5(_ID_NAMESPACE, canonical_json(key)))
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """A named timeline and how its values are stored (durations in ns, or sequence numbers)."""
+
+    name: str
+    seconds: bool  # True: values are seconds, stored as integer nanoseconds
+
+    def ticks(self, values: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Values as the integers rerun stores (nanoseconds or steps)."""
+        arr = np.asarray(values, dtype=np.float64)
+        return np.rint(arr * 1e9 if self.seconds else arr).astype(np.int64)
+
+    def column(self, values: Sequence[float] | np.ndarray) -> rr.TimeColumn:
+        """A time column for ``send_columns``."""
+        ticks = self.ticks(values)
+        if self.seconds:
+            return rr.TimeColumn(self.name, duration=ticks.astype("timedelta64[ns]"))
+        return rr.TimeColumn(self.name, sequence=ticks)
+
+
+SIM_TIME = Timeline(paths.SIM_TIME, seconds=True)
+STEP = Timeline(paths.STEP, seconds=False)
+EXPANSIONS = Timeline(paths.EXPANSIONS, seconds=False)
+
+
+def _check_target(out: Path, force: bool) -> None:
+    if out.is_dir():
+        raise ShapecError(f"error: {out} is a folder, not a recording file")
+    if out.exists() and not force:
+        raise ShapecError(f"error: {out} exists; use --force to overwrite it")
+
+
+@contextmanager
+def saved_recording(
+    info: RunInfo, out: Path, blueprint: rrb.Blueprint, *, force: bool = False
+) -> Iterator[rr.RecordingStream]:
+    """A recording stream whose content lands in ``out`` when the block ends without error.
+
+    The stream writes to a temporary file beside ``out``, closed with its footer and renamed
+    over ``out`` at the end; on an error the temporary file is removed and ``out`` untouched.
+    """
+    _check_target(out, force)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(info), send_properties=False)
+    rec.set_log_time_enabled(False)
+    rec.set_log_tick_enabled(False)
+    try:
+        rec.save(tmp, default_blueprint=blueprint)
+        rec.send_recording_start_time_nanos(0)
+        rec.send_recording_name(f"{info.organism} {info.algo} seed {info.seed}")
+        yield rec
+        rec.disconnect()  # flushes and writes the footer rerun rrd verify wants
+        _check_target(out, force)  # someone may have written it meanwhile
+        os.replace(tmp, out)
+    except BaseException:
+        rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def log_documents(rec: rr.RecordingStream, info: RunInfo) -> None:
+    """The run's configuration, compiled plan and final statistics as static text documents."""
+    rec.log(paths.CONFIG, _json_document(info.config), static=True)
+    plan = info.plan_text or "(no compiled plan was given for this run)"
+    rec.log(paths.PLAN, rr.TextDocument(plan, media_type=rr.MediaType.TEXT), static=True)
+    rec.log(paths.STATISTICS, _json_document(info.statistics), static=True)
+
+
+def _json_document(value: object) -> rr.TextDocument:
+    body = canonical_json(value, indent=2)
+    return rr.TextDocument(f"```json\n{body}\n```", media_type=rr.MediaType.MARKDOWN)
+
+
+def event_line(event: Event) -> str:
+    """The text log line of an event: its kind, the robot it concerns, its text."""
+    who = f" [robot {event.robot}]" if event.robot is not None else ""
+    return f"{event.kind}{who}: {event.text}"
+
+
+def log_events(rec: rr.RecordingStream, events: Sequence[Event], timeline: Timeline) -> None:
+    """Every event as one text log row at its time, in one columnar send."""
+    if not events:
+        return
+    ordered = sorted(events, key=lambda e: e.time)  # stable: same-time events keep their order
+    rec.send_columns(
+        paths.EVENTS,
+        indexes=[timeline.column([e.time for e in ordered])],
+        columns=rr.TextLog.columns(
+            text=[event_line(e) for e in ordered], level=[e.level.upper() for e in ordered]
+        ),
+    )
+
+
+def log_series(
+    rec: rr.RecordingStream,
+    entity: str,
+    timeline: Timeline,
+    x: np.ndarray,
+    y: np.ndarray,
+) -> None:
+    """One scalar series: value ``y[k]`` at time ``x[k]``."""
+    xs, ys = np.asarray(x), np.asarray(y, dtype=np.float64)
+    if xs.shape != ys.shape or xs.ndim != 1:
+        raise ValueError(f"series {entity}: x {xs.shape} and y {ys.shape} must be equal 1-D shapes")
+    if len(xs):
+        rec.send_columns(
+            entity, indexes=[timeline.column(xs)], columns=rr.Scalars.columns(scalars=ys)
+        )
+
+
+def log_state_counts(
+    rec: rr.RecordingStream,
+    timeline: Timeline,
+    times: np.ndarray,
+    states: np.ndarray,
+    names: Sequence[str],
+    colours: Sequence[tuple[int, int, int]],
+) -> None:
+    """Robots per state at every sample: one multi-line series named after the states."""
+    steps, _ = states.shape
+    k = len(names)
+    flat = (states.astype(np.int64) + k * np.arange(steps)[:, None]).ravel()
+    counts = np.bincount(flat, minlength=steps * k).reshape(steps, k).astype(np.float64)
+    rec.log(paths.ROBOTS_PER_STATE, rr.SeriesLines(names=list(names), colors=colours), static=True)
+    rec.send_columns(
+        paths.ROBOTS_PER_STATE,
+        indexes=[timeline.column(times)],
+        columns=rr.Scalars.columns(scalars=counts.ravel()).partition(np.full(steps, k)),
+    )
