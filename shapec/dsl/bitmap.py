@@ -159,7 +159,8 @@ def import_bitmap(text: str, path: str | Path, name: str | None = None) -> str:
         f"{len(cells)} modules drawn in {Path(path).name}",
     )
     head = (
-        f"# Imported from {Path(path).name} by `shapec import`: {len(cells)} modules, the seed"
-        f" is the cell at line {where.line}, column {where.column}; a breadth-first tree.\n"
+        f"# Imported from {Path(path).name} by `shapec import`: {len(cells)} modules, a\n"
+        f"# breadth-first tree from the seed, the cell at line {where.line}, column"
+        f" {where.column}.\n"
     )
     return head + format_ast(file)
