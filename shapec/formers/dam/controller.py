@@ -356,7 +356,14 @@ class SwarmController:
             del self.leavers[i]
             brain = self.modules.pop(i)
             act.swarm.append(
-                SwarmMessage(Kind.UNDOCKED, i, (float(x), float(y)), c.comm_range, to=lv.parent)
+                SwarmMessage(
+                    Kind.UNDOCKED,
+                    i,
+                    (float(x), float(y)),
+                    c.comm_range,
+                    to=lv.parent,
+                    org_id=brain.org_id,
+                )
             )
             act.events.append((i, "undocked", f"module {brain.org_id} left", "INFO"))
             self.state[i] = State.FLOCKING

@@ -60,6 +60,7 @@ class SwarmMessage:
     to: int | None = None
     recruiter: int | None = None  # the recruitment this message is about
     side: int | None = None  # and the recruiter's side it is about
+    org_id: int | None = None  # UnDocked: the organism id the sender had
     beacon: Beacon | None = None  # Recruitment only
 
 

@@ -220,7 +220,7 @@ class ModuleBrain:
     # ------------------------------------------------------------------ messages
     def on_swarm(self, msg: SwarmMessage, t: float, fx: Effects) -> None:
         if msg.kind == Kind.UNDOCKED:
-            self._child_left(msg.sender, fx)
+            self._child_left(msg.sender, msg.org_id, t, fx)
             return
         if msg.recruiter != self.robot or msg.side is None:
             return
@@ -230,6 +230,13 @@ class ModuleBrain:
         if msg.kind == Kind.CANDIDATE:
             if sess.phase == CALLING:
                 sess.candidates.add(msg.sender)
+            return
+        if msg.kind == Kind.IN_RANGE and (msg.sender != sess.invitee or sess.phase != INVITED):
+            # A late answer to an invitation already dropped: call that robot off.
+            fx.swarm.append(
+                SwarmMessage(Kind.RESTART, self.robot, self.pose[:2], self.cfg.comm_range,
+                             to=msg.sender, recruiter=self.robot, side=sess.side)
+            )  # fmt: skip
             return
         if msg.sender != sess.invitee:
             return
@@ -246,7 +253,7 @@ class ModuleBrain:
             fx.locks.append((msg.sender, self.robot, sess.side, cell, heading))
             sess.phase, sess.since = LOCKING, t
 
-    def _child_left(self, robot: int, fx: Effects) -> None:
+    def _child_left(self, robot: int, org: int | None, t: float, fx: Effects) -> None:
         """MSG-UnDocked from a former child: forget it and tell the organism."""
         for side, child in list(self.children.items()):
             if child != robot:
@@ -254,10 +261,10 @@ class ModuleBrain:
             del self.children[side]
             d = direction_of(self.heading, side)
             cell = (self.cell[0] + DIRECTIONS[d][0], self.cell[1] + DIRECTIONS[d][1])
-            org = self.members.pop(cell, None)
+            self.members.pop(cell, None)
             fx.bus.append(BusMessage(BusKind.LEFT, self.robot, None, org_id=org, cell=cell))
             if self.is_seed:
-                self._module_left(org, 0.0, fx)
+                self._module_left(org, t, fx)
 
     def _fail(self, sess: Session, t: float, fx: Effects, why: str) -> None:
         fx.events.append(("restart", f"recruit on side {sess.letter} failed: {why}", "WARN"))
@@ -289,9 +296,8 @@ class ModuleBrain:
                 self.child_org = {}
             if msg.renumber:
                 old_to_new = dict(msg.renumber)
-                self.members = {
-                    c: old_to_new[o] for c, o in self.members.items() if o in old_to_new
-                }
+                # Leaving modules stay on the map (id -1) until they are gone.
+                self.members = {c: old_to_new.get(o, -1) for c, o in self.members.items()}
         elif msg.kind == BusKind.WELCOME and msg.branch:
             self.org_id = msg.org_id if msg.org_id is not None else self.org_id
             self.start_branch(msg.branch, t, fx)

@@ -220,7 +220,9 @@ class RecruitBrain:
                 self.plan_failures += 1
                 self.path = None
                 if self.plan_failures > c.max_replans:
-                    return Step(0.0, 0.0, "fail", "no approach path")
+                    status = getattr(self.planner, "last_status", None)
+                    why = getattr(status, "name", "none").lower()
+                    return Step(0.0, 0.0, "fail", f"no approach path ({why})")
                 return Step(0.0, 0.0)
             self.path = np.asarray(path, dtype=float)
             planned = self.path
