@@ -101,7 +101,7 @@ class World:
         cruise_speed: float = CRUISE_SPEED,
         traction: float = 60.0,
         friction: float = 0.3,
-        iterations: int = 5,
+        iterations: int = 4,
         substeps: int = 2,
         skin: float = 0.02,
     ) -> None:
@@ -139,8 +139,11 @@ class World:
         self._bodies: list[pymunk.Body] = []
         self._controls: list[pymunk.Body] = []
         self._joints: list[tuple[pymunk.Constraint, pymunk.Constraint]] = []
-        self._pose = np.zeros((0, 3))
-        self._vel = np.zeros((0, 3))
+        # Per robot (angle, x, y, vx, vy, w) as read after the last step; angle unwrapped.
+        self._state = np.zeros((0, 6))
+        self._pose_cache: np.ndarray | None = None
+        self._any_docked = False
+        self._free = np.zeros(0)
         self._v = np.zeros(0)
         self._w = np.zeros(0)
         self._docked = np.zeros(0, dtype=bool)
@@ -203,11 +206,12 @@ class World:
         self._controls.append(control)
         self._joints.append(joints)
 
-        self._pose = np.vstack([self._pose, [x, y, float(_wrap(phi))]])
-        self._vel = np.vstack([self._vel, np.zeros(3)])
+        self._state = np.vstack([self._state, [float(phi), x, y, 0.0, 0.0, 0.0]])
+        self._pose_cache = None
         self._v = np.append(self._v, 0.0)
         self._w = np.append(self._w, 0.0)
         self._docked = np.append(self._docked, False)
+        self._free = np.append(self._free, 1.0)
         self._dist = np.append(self._dist, 0.0)
         self._contacts = None
         self._contact_cache = None
@@ -234,17 +238,28 @@ class World:
         """Number of robots."""
         return len(self._bodies)
 
+    @property
+    def _pose(self) -> np.ndarray:
+        """(N, 3) x, y, wrapped phi, computed once per step (callers must not modify it)."""
+        if self._pose_cache is None:
+            st = self._state
+            pose = np.empty((len(st), 3))
+            pose[:, 0:2] = st[:, 1:3]
+            pose[:, 2] = _wrap(st[:, 0])
+            self._pose_cache = pose
+        return self._pose_cache
+
     def poses(self) -> np.ndarray:
         """(N, 3) x, y, phi with phi in [-pi, pi) (a fresh array)."""
         return self._pose.copy()
 
     def positions(self) -> np.ndarray:
         """(N, 2) robot centres (a fresh array)."""
-        return self._pose[:, :2].copy()
+        return self._state[:, 1:3].copy()
 
     def velocities(self) -> np.ndarray:
         """(N, 3) measured vx, vy, angular velocity after the last step (a fresh array)."""
-        return self._vel.copy()
+        return self._state[:, 3:6].copy()
 
     def commands(self) -> tuple[np.ndarray, np.ndarray]:
         """The clipped (forward speed, turn rate) in force, each (N,)."""
@@ -329,31 +344,33 @@ class World:
         """Forward speed and turn rate directly (each (N,) or a scalar), clipped likewise."""
         np.clip(v, -self.max_speed, self.max_speed, out=self._v)
         np.clip(w, -self.max_turn, self.max_turn, out=self._w)
+        if self._any_docked:
+            self._v[self._docked] = 0.0
+            self._w[self._docked] = 0.0
 
     def step(self) -> None:
-        """Advance the physics by dt; collisions are physical."""
+        """Advance the physics by dt; collisions are physical.
+
+        The hot loop of every run: a handful of numpy operations over all robots, one batch
+        write, the pymunk steps, one batch read of bodies and one of contacts."""
         if self._dirty:
             self._relayout()
-        n = self.n
-        phi = self._pose[:, 2]
-        v = np.where(self._docked, 0.0, self._v)
-        w = np.where(self._docked, 0.0, self._w)
+        phi = self._state[:, 0]
         out = self._out
-        out[:] = self._rows[:, 3:6]
-        ctrl = self._ctrl_rows
+        out[:] = self._rows[:, 3:6]  # every body keeps its velocity ...
+        ctrl = self._ctrl_rows  # ... but the control bodies get the commands
+        v = self._v
         out[ctrl, 0] = v * np.cos(phi)
         out[ctrl, 1] = v * np.sin(phi)
-        out[ctrl, 2] = w
+        out[ctrl, 2] = self._w
         pb.set_space_bodies(self._space, _WRITE_FIELDS, self._write)
-        h = self.dt / self.substeps
         for _ in range(self.substeps):
-            self._space.step(h)
+            self._space.step(self._h)
         self.time += self.dt
         self.steps += 1
-        if n:
+        if self._bodies:
             self._read_bodies()
             self._read_contacts()
-        self._tree = None
 
     def _relayout(self) -> None:
         """Map batch rows to robots after bodies were added or changed type (the native body
@@ -372,49 +389,61 @@ class World:
         self._write = pb.Buffer()
         self._write.set_float_buf(self._out.reshape(-1))
         self._nrows = len(ids)
+        self._h = self.dt / self.substeps
+        self._any_docked = bool(self._docked.any())
+        self._free = (~self._docked).astype(float)
         self._read_bodies()
         self._dirty = False
 
     def _read_bodies(self) -> None:
+        """Robot rows (angle, x, y, vx, vy, w) from one batch read; path length accumulates."""
         self._read.clear()
         pb.get_space_bodies(self._space, _READ_FIELDS, self._read)
         rows = np.frombuffer(self._read.float_buf(), dtype=np.float64).reshape(self._nrows, 6)
         self._rows = rows
-        mine = rows[self._body_rows]
-        old = self._pose[:, :2]
-        moved = np.hypot(mine[:, 1] - old[:, 0], mine[:, 2] - old[:, 1])
-        self._dist += np.where(self._docked, 0.0, moved)
-        self._pose[:, 0] = mine[:, 1]
-        self._pose[:, 1] = mine[:, 2]
-        self._pose[:, 2] = _wrap(mine[:, 0])
-        self._vel[:] = mine[:, 3:6]
+        new = rows[self._body_rows]
+        d = new[:, 1:3] - self._state[:, 1:3]
+        moved = np.sqrt(np.einsum("ij,ij->i", d, d))
+        if self._any_docked:
+            moved *= self._free
+        self._dist += moved
+        self._state = new
+        self._pose_cache = None
+        self._tree = None
 
     def _read_contacts(self) -> None:
-        """Keep this step's contacts as raw rows (robot a, robot b, normal) and track the
-        deepest penetration; bumps and normals are derived from the rows when asked for."""
+        """Keep this step's contact rows and track the deepest penetration; bumps, normals
+        and pairs are derived from the rows only when asked for."""
         self._arb.clear()
         pb.get_space_arbiters(self._space, _ARBITER_FIELDS, self._arb)
-        ints = np.frombuffer(self._arb.int_buf(), dtype=np.uintp)
         self._contact_cache = None
-        if len(ints) == 0:
+        floats = np.frombuffer(self._arb.float_buf(), dtype=np.float64)
+        if len(floats) == 0:
             self._contacts = None
             return
-        ints = ints.reshape(-1, 3)
-        floats = np.frombuffer(self._arb.float_buf(), dtype=np.float64).reshape(-1, 4)
-        # Robot index of both bodies; walls, obstacles and the like map to row n.
+        floats = floats.reshape(-1, 4)
+        ints = np.frombuffer(self._arb.int_buf(), dtype=np.uintp).reshape(-1, 3)
+        self._contacts = (ints, floats)
+        # A second contact slot that is unused holds 0, which never raises the maximum. Every
+        # arbiter has at least one robot (static shapes never collide with each other), and
+        # each robot's skin adds exactly skin to the depth: only when the deepest raw depth
+        # could beat the record is the exact per-pair figure worth computing.
+        raw = -float(floats[:, 2:4].min())
+        if raw - self.skin > self._max_overlap:
+            who = self._who(ints)
+            depth = -np.minimum(floats[:, 2], floats[:, 3])
+            robots = (who < self.n).sum(axis=1)
+            deepest = float((depth - self.skin * robots).max())
+            if deepest > self._max_overlap:
+                self._max_overlap = deepest
+                self._max_overlap_time = self.time
+
+    def _who(self, ints: np.ndarray) -> np.ndarray:
+        """(k, 2) robot index of both bodies of each arbiter; n for walls and obstacles."""
         ids = ints[:, :2].ravel()
         pos = np.minimum(np.searchsorted(self._sorted_ids, ids), self.n - 1)
-        hit = (self._sorted_ids[pos] == ids).reshape(-1, 2)
-        who = np.where(hit.ravel(), self._sorted_robot[pos], self.n).reshape(-1, 2)
-        # Penetration of the squares themselves: the skins (a Minkowski sum with a disc of
-        # radius skin) add exactly skin per robot to the shapes' penetration depth.
-        depth = np.where(ints[:, 2] > 1, np.minimum(floats[:, 2], floats[:, 3]), floats[:, 2])
-        overlap = -depth - self.skin * hit.sum(axis=1)
-        deepest = float(overlap.max())
-        if deepest > self._max_overlap:
-            self._max_overlap = deepest
-            self._max_overlap_time = self.time
-        self._contacts = (who, floats[:, 0:2].copy())
+        hit = self._sorted_ids[pos] == ids
+        return np.where(hit, self._sorted_robot[pos], self.n).reshape(-1, 2)
 
     def _contact_summary(self) -> tuple[np.ndarray, np.ndarray]:
         if self._contact_cache is None:
@@ -422,7 +451,8 @@ class World:
             bumped = np.zeros(n, dtype=bool)
             normals = np.zeros((n, 2))
             if self._contacts is not None:
-                who, normal = self._contacts
+                who = self._who(self._contacts[0])
+                normal = self._contacts[1][:, 0:2]
                 # The normal points from body a toward body b: a touched along +normal, b along
                 # -normal.
                 idx = who.T.ravel()
@@ -442,7 +472,7 @@ class World:
         as i < j, and (i, -1) for robot i touching a wall, an obstacle or anything else."""
         if self._contacts is None:
             return np.zeros((0, 2), dtype=np.intp)
-        who = self._contacts[0]
+        who = self._who(self._contacts[0])
         lo, hi = who.min(axis=1), who.max(axis=1)
         pairs = np.stack([lo, np.where(hi == self.n, -1, hi)], axis=1).astype(np.intp)
         return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
@@ -462,8 +492,10 @@ class World:
         self._controls[i].velocity = (0.0, 0.0)
         self._controls[i].angular_velocity = 0.0
         self._docked[i] = True
-        self._pose[i] = (x, y, float(_wrap(phi)))
-        self._vel[i] = 0.0
+        self._any_docked = True
+        self._free[i] = 0.0
+        self._state[i] = (float(phi), x, y, 0.0, 0.0, 0.0)
+        self._pose_cache = None
         self._v[i] = 0.0
         self._w[i] = 0.0
         self._dirty = True
@@ -481,4 +513,6 @@ class World:
         body.angular_velocity = 0.0
         self._space.add(*self._joints[i])
         self._docked[i] = False
+        self._free[i] = 1.0
+        self._any_docked = bool(self._docked.any())
         self._dirty = True
