@@ -87,16 +87,25 @@ class PlanResult:
     series: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
     def trace(self, problem: GridProblem) -> GridTrace:
-        """The run trace for the recorder (start cells only when there is no plan)."""
+        """The run trace for the recorder (start cells only when there is no plan).
+
+        The recorder draws cells in the organism's y-up frame, so rows are flipped here
+        (y_up = height - 1 - row): the map's first line ends up on top, the organism upright.
+        """
         paths = self.paths
         if paths is None:
             paths = np.asarray(problem.starts, dtype=np.int64).reshape(1, problem.n, 2)
+        top = problem.grid.height - 1
+        paths = paths.copy()
+        paths[..., 1] = top - paths[..., 1]
+        obstacles = problem.grid.obstacle_cells()
+        obstacles[:, 1] = top - obstacles[:, 1]
         return GridTrace(
             paths=paths,
             width=problem.grid.width,
             height=problem.grid.height,
-            obstacles=problem.grid.obstacle_cells(),
-            goal_cells=list(problem.goals),
+            obstacles=obstacles,
+            goal_cells=[(x, top - y) for x, y in problem.goals],
             events=list(self.events),
             search_series=dict(self.series),
         )

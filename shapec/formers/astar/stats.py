@@ -44,6 +44,8 @@ def path_stats(paths: np.ndarray, *, sequential: bool) -> dict[str, int | float]
     if sequential:
         soc = moves
         makespan = moves
+    elif steps == 0:
+        soc = 0
     else:
         # Arrival = 1 + the last step index at which the robot moved (0 if it never did).
         last = np.where(moved.any(axis=0), steps - np.argmax(moved[::-1], axis=0), 0)

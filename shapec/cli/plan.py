@@ -1,0 +1,87 @@
+"""``shapec plan``: solve a MovingAI scenario's first k starts and goals as an unlabelled problem.
+
+Cells are reported in the scenario's own coordinates (x = column, y = row from the top), as
+published MAPF solvers report them, so the JSON ``paths`` can be fed to their checkers. The
+plan is validated independently; exit codes as for ``shapec form --algo astar``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from shapec.cli.form_astar import exit_code, json_object, record, solve, text_report
+from shapec.errors import InfeasibleError, OptionError, ShapecError
+from shapec.formers.astar.problem import GridProblem, Status
+from shapec.maps import check_scen_fits, read_map, read_scen
+from shapec.trace import RunInfo
+
+
+def plan(
+    map_file: Annotated[Path, typer.Option("--map", help="MovingAI .map file.")],
+    scen: Annotated[Path, typer.Option("--scen", help="MovingAI .scen scenario.")],
+    k: Annotated[int, typer.Option("-k", help="Use the scenario's first K starts and goals.")],
+    planner: Annotated[
+        str, typer.Option("--planner", help="scalable (default) | joint (tiny k only).")
+    ] = "scalable",
+    heuristic: Annotated[
+        str, typer.Option("--heuristic", help="joint: heuristic (default assignment).")
+    ] = "assignment",
+    timeout: Annotated[
+        float | None, typer.Option("--timeout", help="Planning seconds (default 300).")
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    paths: Annotated[bool, typer.Option("--paths", help="Include paths in --json.")] = False,
+    show_steps: Annotated[bool, typer.Option("--show-steps", help="Draw each step.")] = False,
+    record_to: Annotated[
+        Path | None, typer.Option("--record", help="Write a .rrd recording here.")
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite the recording.")] = False,
+) -> None:
+    """Plan a MovingAI scenario (unlabelled: any robot may take any of the k goals).
+
+    Example: shapec plan --map random-32-32-10.map --scen random-32-32-10-random-1.scen -k 200
+    """
+    if k <= 0:
+        raise OptionError("-k", "must be a positive number of agents")
+    if record_to is not None and record_to.exists() and not force:
+        raise ShapecError(f"error: {record_to} exists; use --force to overwrite it")
+    grid = read_map(map_file)
+    entries = read_scen(scen)
+    if k > len(entries):
+        raise OptionError("-k", f"{scen} has only {len(entries)} entries, asked for {k}")
+    entries = entries[:k]
+    for e in entries[:1]:
+        if (e.map_width, e.map_height) != (grid.width, grid.height):
+            raise ShapecError(
+                f"{scen}:2: error: the scenario is for a {e.map_width}x{e.map_height} map, "
+                f"{map_file} is {grid.width}x{grid.height}"
+            )
+    check_scen_fits(entries, grid, scen)
+    problem = GridProblem(grid, tuple(e.start for e in entries), tuple(e.goal for e in entries))
+    outcome = solve(problem, planner, heuristic, timeout, 0)
+    status = outcome.result.status
+    extra: dict[str, object] = {"map": str(map_file), "scen": str(scen), "k": k}
+    if record_to is not None and status not in (Status.INFEASIBLE, Status.INVALID_START):
+        info = RunInfo(
+            algo="astar", organism=scen.stem, seed=0,
+            config={"map": str(map_file), "scen": str(scen), "k": k, "planner": planner},
+            statistics={k2: v for k2, v in outcome.summary.items() if k2 != "final_cells"},
+        )  # fmt: skip
+        extra["recording"] = str(record(outcome, info, record_to, force))
+    if json_out:
+        typer.echo(json.dumps(json_object(outcome, paths, extra)))
+    else:
+        typer.echo(text_report(outcome, show_steps, f"{planner} plan: {scen.name}, k = {k}"))
+    if status in (Status.INFEASIBLE, Status.INVALID_START):
+        raise InfeasibleError(f"error: {status}: {outcome.result.message}")
+    code = exit_code(outcome)
+    if code:
+        raise typer.Exit(code)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("plan")(plan)
