@@ -64,6 +64,8 @@ class DamConfig:
     recover_min: float = 0.4  # Recover turns at least this long [s]
     recover_max: float = 2.5  # and at most this long before trying Flocking again [s]
     recover_speed: float = 0.2  # forward speed while turning away [sizes/s]
+    recover_grace: float = 0.8  # after Recover, robots farther than grace_distance are ignored
+    grace_distance: float = 1.3  # for this long, so a boxed-in robot can drive out [s, sizes]
     gain_v: float = 0.5  # P-controller: v = gain_v * Px'
     gain_w: float = 0.9  # P-controller: w = gain_w * Py'
     min_speed: float = 0.5  # OMPL following: speed floor so the approach does not crawl
@@ -227,8 +229,9 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
         if not getattr(cfg, name) > 0:
             raise OptionError(option, f"{name} must be positive, got {getattr(cfg, name)}")
     for name in ("robots", "arena_width", "arena_height", "seed_wall_margin", "start_clearance",
-                 "recover_min", "recover_speed", "min_speed", "wall_reaction", "expel_range",
-                 "recruit_wait", "max_replans", "replan_interval", "path_clearance"):  # fmt: skip
+                 "recover_min", "recover_speed", "recover_grace", "grace_distance", "min_speed",
+                 "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
+                 "path_clearance"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if cfg.recruit_half_angle_deg > 180:

@@ -115,6 +115,7 @@ class SwarmController:
         self.turn = np.zeros(n)
         self.recover_dir = np.ones(n)
         self.recover_t0 = np.zeros(n)
+        self.grace_until = np.full(n, -1.0)
         self.recruits: dict[int, RecruitBrain] = {}
         self.modules: dict[int, ModuleBrain] = {}
         self.leavers: dict[int, Leaver] = {}
@@ -380,9 +381,9 @@ class SwarmController:
         flock = st == State.FLOCKING
         change = flock & (col[:, 0] < c.control_period / c.flock_turn_change)
         self.turn = np.where(change, (2.0 * col[:, 1] - 1.0) * c.flock_turn, self.turn)
-        robot_ahead = (sensors.near_dist < c.reaction_distance) & (
-            np.abs(sensors.near_bearing) < np.pi / 2
-        )
+        # Just out of Recover, only robots very close count: a boxed-in robot drives out.
+        reach = np.where(t < self.grace_until, c.grace_distance, c.reaction_distance)
+        robot_ahead = (sensors.near_dist < reach) & (np.abs(sensors.near_bearing) < np.pi / 2)
         wall_ahead = (sensors.wall_dist < c.wall_reaction) & (
             np.abs(sensors.wall_bearing) < np.pi / 2
         )
@@ -403,6 +404,7 @@ class SwarmController:
             elapsed = t - self.recover_t0
             done = rec & (((elapsed >= c.recover_min) & ~threat) | (elapsed >= c.recover_max))
             st[done] = State.FLOCKING
+            self.grace_until = np.where(done, t + c.recover_grace, self.grace_until)
             rec &= ~done
         act.v = np.where(flock, c.flock_speed, act.v)
         act.w = np.where(flock, self.turn, act.w)
