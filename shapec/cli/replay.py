@@ -6,12 +6,17 @@ at ``--web``, which serves the web viewer on 127.0.0.1 and prints its address.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import re
 import shutil
+import signal
 import subprocess
 import sys
+import tempfile
+import threading
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 from urllib.parse import quote
 
 import typer
@@ -63,31 +68,79 @@ def _check_port(option: str, port: int) -> None:
         raise OptionError(option, f"a port lies in 1..65535, got {port}")
 
 
+def run_rerun(args: list[str]) -> tuple[int, str]:
+    """Run the rerun CLI with ``args`` until it exits; return its exit code and last error line.
+
+    The CLI is a Python wrapper around the viewer binary, so it runs in its own process group
+    and Ctrl-C (or SIGTERM) here ends the whole group: nothing is left serving. Its log goes to
+    a temporary file, not a pipe, which a viewer left open for hours would fill and stall on.
+    """
+    with tempfile.TemporaryFile(mode="w+", encoding="utf-8", errors="replace") as log:
+        proc = subprocess.Popen(
+            [*rerun_command(), *args],
+            stdin=subprocess.DEVNULL,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+        previous = _on_sigterm(_interrupt)
+        try:
+            code = proc.wait()
+        except KeyboardInterrupt:
+            _stop(proc)
+            return 0, ""
+        finally:
+            _on_sigterm(previous)
+            if proc.poll() is None:
+                _stop(proc)
+        log.seek(0)
+        return code, last_error(log.read())
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def _on_sigterm(handler: Any) -> Any:
+    """Install a SIGTERM handler (main thread only); return the one it replaced."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, handler if handler is not None else signal.SIG_DFL)
+
+
+def _stop(proc: subprocess.Popen[bytes]) -> None:
+    """End the rerun process group: politely, then for sure."""
+    for sig, wait in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, sig)
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def last_error(log: str) -> str:
+    """The most telling line of a failed rerun's log: its last 'Error' line, else its last."""
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", ln).strip() for ln in log.splitlines()]
+    lines = [ln for ln in lines if ln]
+    errors = [ln for ln in lines if ln.lower().startswith("error")]
+    line = (errors or lines or [""])[-1]
+    return line if len(line) <= 200 else line[:197] + "..."
+
+
 def serve_web(path: Path, web_port: int, grpc_port: int) -> int:
     """Serve the web viewer with the recording on the loopback address until interrupted."""
     _check_port("--port", web_port)
     _check_port("--grpc-port", grpc_port)
-    cmd = [
-        *rerun_command(),
-        str(path),
-        "--web-viewer",
-        "--bind",
-        LOOPBACK,
-        "--web-viewer-port",
-        str(web_port),
-        "--port",
-        str(grpc_port),
-    ]
-    print(f"serving {path} to the web viewer: open {web_url(web_port, grpc_port)}")
-    print("press Ctrl-C to stop")
-    try:
-        code = subprocess.run(cmd, stdin=subprocess.DEVNULL, check=False).returncode
-    except KeyboardInterrupt:
-        return 0
+    args = [str(path), "--web-viewer", "--bind", LOOPBACK, "--web-viewer-port", str(web_port)]
+    args += ["--port", str(grpc_port)]
+    print(f"serving {path}: open {web_url(web_port, grpc_port)} (Ctrl-C stops)", flush=True)
+    code, why = run_rerun(args)
     if code:
         raise ShapecError(
-            f"error: the rerun web viewer stopped with exit code {code} "
-            f"(is port {web_port} or {grpc_port} taken? try --port / --grpc-port)"
+            f"error: the rerun web viewer stopped with exit code {code}: {why} "
+            f"(ports {web_port} and {grpc_port} must be free; see --port, --grpc-port)"
         )
     return 0
 
@@ -100,14 +153,9 @@ def open_native(path: Path) -> int:
             "error: no display for the rerun viewer (neither DISPLAY nor WAYLAND_DISPLAY is "
             f"set); {hint}"
         )
-    try:
-        code = subprocess.run(
-            [*rerun_command(), str(path)], stdin=subprocess.DEVNULL, check=False
-        ).returncode
-    except KeyboardInterrupt:
-        return 0
+    code, why = run_rerun([str(path), "--bind", LOOPBACK])
     if code:
-        raise ShapecError(f"error: the rerun viewer failed to start (exit code {code}); {hint}")
+        raise ShapecError(f"error: the rerun viewer failed to start ({why}); {hint}")
     return 0
 
 

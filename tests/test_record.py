@@ -1,0 +1,232 @@
+"""The recorder on hand-made traces: files rerun accepts, with the content and rows we expect."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_record_support import (
+    IN_ORGANISM,
+    RECRUITMENT,
+    compare,
+    grid_trace,
+    read,
+    run_info,
+    sim_trace,
+    verify,
+)
+
+from shapec.errors import ShapecError
+from shapec.record import NullRecorder, RerunRecorder, paths, record_run, recorder
+from shapec.record.stream import recording_id
+
+SIM_ENTITIES = {
+    paths.ARENA,
+    paths.WORLD,
+    paths.BOUNDS,
+    paths.OBSTACLES,
+    paths.GOAL_CELLS,
+    paths.GOAL_OUTLINE,
+    paths.TRAILS,
+    paths.approach(1),
+    paths.RECRUIT_TARGET,
+    paths.EVENTS,
+    paths.ROBOTS_PER_STATE,
+    paths.series("modules_docked"),
+    paths.CONFIG,
+    paths.PLAN,
+    paths.STATISTICS,
+    *(paths.robot(i) for i in range(3)),
+}
+
+
+def _rooted(names: set[str]) -> set[str]:
+    return {f"/{n}" for n in names}
+
+
+@pytest.fixture(scope="module")
+def sim_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("sim") / "run.rrd"
+    assert record_run(sim_trace(), run_info(), out) == out
+    return out
+
+
+@pytest.fixture(scope="module")
+def grid_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("grid") / "plan.rrd"
+    record_run(grid_trace(), run_info(algo="astar"), out)
+    return out
+
+
+def test_sim_recording_passes_rerun_verify(sim_file: Path) -> None:
+    result = verify(sim_file)
+    assert result.returncode == 0, result.stderr
+
+
+def test_sim_recording_entities_timelines_and_ids(sim_file: Path) -> None:
+    rec = read(sim_file)
+    assert rec.application_id == "shapec"
+    assert rec.recording_id == recording_id(run_info())
+    assert rec.timelines == {paths.SIM_TIME}
+    assert _rooted(SIM_ENTITIES) <= set(rec.entities)
+
+
+def test_sim_recording_row_counts(sim_file: Path) -> None:
+    trace, rec = sim_trace(), read(sim_file)
+    steps = len(trace.times)
+    ent = rec.entities
+    for i in range(3):
+        robot = ent[f"/{paths.robot(i)}"]
+        assert robot.static_rows == 1  # the labelled outline
+        changes = 1 + int(np.count_nonzero(np.diff(trace.states[:, i])))
+        assert robot.temporal[paths.SIM_TIME] == steps + changes  # poses + state changes
+    assert ent[f"/{paths.TRAILS}"].temporal[paths.SIM_TIME] == steps
+    assert ent[f"/{paths.ROBOTS_PER_STATE}"].temporal[paths.SIM_TIME] == steps
+    assert ent[f"/{paths.series('modules_docked')}"].temporal[paths.SIM_TIME] == steps
+    assert ent[f"/{paths.EVENTS}"].temporal[paths.SIM_TIME] == len(trace.events)
+    # the path appears at planning and is cleared when robot 1 docks
+    assert ent[f"/{paths.approach(1)}"].temporal[paths.SIM_TIME] == 2
+    # the target: absent, present, absent again
+    assert ent[f"/{paths.RECRUIT_TARGET}"].temporal[paths.SIM_TIME] == 3
+    for doc in (paths.CONFIG, paths.PLAN, paths.STATISTICS):
+        assert ent[f"/{doc}"].static_rows == 1 and not ent[f"/{doc}"].temporal
+
+
+def test_every_robot_is_moved_by_its_own_poses(sim_file: Path) -> None:
+    trace, rec = sim_trace(), read(sim_file)
+    for i in range(3):
+        rows = rec.column(f"/{paths.robot(i)}", "Transform3D:translation")
+        got = np.array([r[0] for r in rows])
+        np.testing.assert_allclose(got[:, :2], trace.poses[:, i, :2], atol=1e-5)
+        quats = np.array([r[0] for r in rec.column(f"/{paths.robot(i)}", "Transform3D:quaternion")])
+        angles = 2 * np.arctan2(quats[:, 2], quats[:, 3])
+        np.testing.assert_allclose(np.cos(angles), np.cos(trace.poses[:, i, 2]), atol=1e-5)
+
+
+def test_states_are_class_ids_logged_when_they_change(sim_file: Path) -> None:
+    rec = read(sim_file)
+    ids = rec.column(f"/{paths.robot(1)}", "LineStrips2D:class_ids")
+    assert [r[0] for r in ids] == [0, RECRUITMENT, IN_ORGANISM]
+
+
+def test_state_counts_add_up_to_the_swarm(sim_file: Path) -> None:
+    rows = read(sim_file).column(f"/{paths.ROBOTS_PER_STATE}", "Scalars:scalars")
+    counts = np.array(rows)
+    assert counts.shape == (40, 4)
+    assert (counts.sum(axis=1) == 3).all()
+    assert counts[0].tolist() == [2, 0, 0, 1] and counts[-1].tolist() == [1, 0, 0, 2]
+
+
+def test_events_keep_their_text_and_level(sim_file: Path) -> None:
+    rec = read(sim_file)
+    texts = rec.column(f"/{paths.EVENTS}", "TextLog:text")
+    levels = rec.column(f"/{paths.EVENTS}", "TextLog:level")
+    assert texts[1] == ["docked [robot 1]: robot 1 docked"]
+    assert [lv[0] for lv in levels] == ["INFO", "INFO", "INFO"]
+
+
+def test_blueprint_is_saved_with_the_recording(sim_file: Path) -> None:
+    from rerun.chunk import RrdReader
+
+    (blueprint,) = RrdReader(sim_file).blueprints()
+    assert blueprint.application_id == "shapec"
+
+
+def test_grid_recording_verifies_and_has_its_content(grid_file: Path) -> None:
+    assert verify(grid_file).returncode == 0
+    rec = read(grid_file)
+    assert rec.timelines == {paths.STEP, paths.EXPANSIONS}
+    ent = rec.entities
+    expected = {
+        paths.ROBOTS,
+        paths.TRAILS,
+        paths.OBSTACLES,
+        paths.PLAN_PATHS,
+        paths.GOAL_CELLS,
+        paths.GOAL_OUTLINE,
+        paths.search("search/expansions"),
+        paths.search("search/open_size"),
+        paths.ROBOTS_PER_STATE,
+        paths.EVENTS,
+    }
+    assert _rooted(expected) <= set(ent)
+    assert ent[f"/{paths.ROBOTS}"].temporal[paths.STEP] == 5
+    assert ent[f"/{paths.search('search/expansions')}"].temporal[paths.EXPANSIONS] == 5
+    assert ent[f"/{paths.EVENTS}"].temporal[paths.STEP] == 1
+    states = np.array([r for r in rec.column(f"/{paths.ROBOTS}", "Boxes2D:class_ids")])
+    # step 0 waits; robot 2 sits on its goal cell throughout; everyone ends on a goal
+    assert states[0].tolist() == [0, 0, 2] and states[-1].tolist() == [2, 2, 2]
+
+
+def test_same_run_gives_the_same_recording_content(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.rrd", tmp_path / "b.rrd"
+    record_run(sim_trace(), run_info(), a)
+    record_run(sim_trace(), run_info(), b)
+    result = compare(a, b)
+    assert result.returncode == 0, result.stderr + result.stdout
+    assert read(a).recording_id == read(b).recording_id
+
+
+def test_other_seed_other_recording_id_and_content(tmp_path: Path) -> None:
+    assert recording_id(run_info(seed=1)) != recording_id(run_info(seed=2))
+    a, b = tmp_path / "a.rrd", tmp_path / "b.rrd"
+    record_run(sim_trace(steps=40), run_info(), a)
+    record_run(sim_trace(steps=41), run_info(), b)
+    assert compare(a, b).returncode != 0
+
+
+def test_existing_file_is_refused_and_kept(tmp_path: Path) -> None:
+    out = tmp_path / "run.rrd"
+    out.write_bytes(b"precious")
+    with pytest.raises(ShapecError, match=r"run\.rrd exists; use --force"):
+        record_run(sim_trace(), run_info(), out)
+    assert out.read_bytes() == b"precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]  # no temporary left
+
+
+def test_force_overwrites(tmp_path: Path) -> None:
+    out = tmp_path / "run.rrd"
+    out.write_bytes(b"old")
+    record_run(grid_trace(), run_info(), out, force=True)
+    assert verify(out).returncode == 0
+
+
+def test_a_failed_recording_leaves_nothing(tmp_path: Path) -> None:
+    bad = sim_trace()
+    bad.states = bad.states[:-1]  # one row short: a former's bug
+    out = tmp_path / "sub" / "run.rrd"
+    with pytest.raises(ValueError, match="states"):
+        record_run(bad, run_info(), out)
+    assert list((tmp_path / "sub").iterdir()) == []
+
+
+def test_folder_target_is_a_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(ShapecError, match="is a folder"):
+        record_run(sim_trace(), run_info(), tmp_path)
+
+
+def test_unknown_config_values_are_refused_not_guessed(tmp_path: Path) -> None:
+    info = run_info()
+    info.config["thing"] = object()
+    with pytest.raises(TypeError, match="JSON"):
+        record_run(sim_trace(), info, tmp_path / "x.rrd")
+
+
+def test_null_recorder_writes_nothing(tmp_path: Path) -> None:
+    null = recorder(enabled=False)
+    assert isinstance(null, NullRecorder)
+    assert null.record(sim_trace(), run_info(), tmp_path / "x.rrd") is None
+    assert null.calls == 1 and not list(tmp_path.iterdir())
+    assert isinstance(recorder(enabled=True), RerunRecorder)
+
+
+def test_a_run_with_nobody_recruited_and_no_extras(tmp_path: Path) -> None:
+    trace = sim_trace(steps=5)
+    trace.recruit_target = np.full((5, 2), np.nan)
+    trace.approach_paths, trace.obstacles, trace.goal_cells, trace.events = [], [], [], []
+    out = record_run(trace, run_info(), tmp_path / "bare.rrd")
+    assert verify(out).returncode == 0
+    rec = read(out)
+    assert rec.entities[f"/{paths.RECRUIT_TARGET}"].temporal[paths.SIM_TIME] == 1
+    assert f"/{paths.EVENTS}" not in rec.entities
