@@ -62,9 +62,10 @@ def test_known_optimal_costs(grid: GridMap, starts: list, goals: list, moves: in
         assert s["moves"] == moves and s["cost"] == pytest.approx(0.2 * moves)
     r = scalable.plan(p)
     s = check(p, r)
-    assert s["moves"] >= moves and s["makespan"] >= lower_bounds(
-        cost_matrix(p, goal_distances(p))
-    ).makespan
+    assert (
+        s["moves"] >= moves
+        and s["makespan"] >= lower_bounds(cost_matrix(p, goal_distances(p))).makespan
+    )
 
 
 def test_every_heuristic_solves_a_small_reconfiguration() -> None:
@@ -189,6 +190,7 @@ def test_any_plan_returned_is_valid(p: GridProblem) -> None:
         if r.planner == "joint":
             # Unlabelled robots moving one at a time can always reach a reachable goal set.
             assert r.status is Status.EXACT
-            assert path_stats(r.paths, sequential=True)["moves"] == lower_bounds(
-                cost_matrix(p, goal_distances(p))
-            ).soc
+            assert (
+                path_stats(r.paths, sequential=True)["moves"]
+                == lower_bounds(cost_matrix(p, goal_distances(p))).soc
+            )
