@@ -21,6 +21,7 @@ from shapec.compiler.ir import Organism
 ARROWS = "^>v<"  # heading 0..3: the way a module's front faces
 #: Above these sizes the text report abbreviates (the JSON always has everything).
 MAX_PICTURE_WIDTH = 120
+MAX_CELLS_DRAWN = (200, 120)  # one character per cell up to this width and height
 MAX_LIST_LINES = 40
 MAX_TOKENS = 600
 
@@ -99,14 +100,18 @@ def dumps(report: dict) -> str:
 def picture(org: Organism) -> list[str]:
     """An ASCII picture, north up: ids with an arrow for the front, ``*`` on the seed.
 
-    Too wide for a terminal: one character per cell instead, ``@`` the seed, ``#`` others.
+    Too wide for a terminal: one character per cell instead, ``@`` the seed, ``#`` others;
+    far too big: a note with the size.
     """
     cells = {m.cell: m for m in org.modules}
     xs = [x for x, _ in cells]
     ys = [y for _, y in cells]
     x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
     width = len(str(len(org.modules) - 1)) + 3  # "*12^" plus a space
-    if (x1 - x0 + 1) * width > MAX_PICTURE_WIDTH:
+    w, h = x1 - x0 + 1, y1 - y0 + 1
+    if w > MAX_CELLS_DRAWN[0] or h > MAX_CELLS_DRAWN[1]:
+        return [f"({w} x {h} cells: too big to draw here; try shapec show)"]
+    if w * width > MAX_PICTURE_WIDTH:
         rows = []
         for y in range(y1, y0 - 1, -1):
             row = "".join(

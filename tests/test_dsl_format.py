@@ -1,0 +1,121 @@
+"""The canonical formatter: format then parse gives the same AST and IR, comments stay."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from shapec.compiler import dam, ir
+from shapec.compiler.load import compile_text
+from shapec.dsl.format import format_ast, format_source
+from shapec.dsl.fromtree import file_from_tree
+from shapec.dsl.parser import parse_text
+
+EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.org"))
+
+
+@st.composite
+def trees(draw: st.DrawFn, max_modules: int = 40) -> ir.TreeNode:
+    """A random organism tree that fits the lattice, children in a random written order."""
+    n = draw(st.integers(1, max_modules))
+    poses: list[tuple[ir.Cell, int]] = [((0, 0), 0)]
+    kids: list[list[tuple[str, int]]] = [[]]
+    taken = {(0, 0)}
+    for _ in range(n - 1):
+        options = []
+        for i, (cell, heading) in enumerate(poses):
+            used = {s for s, _ in kids[i]}
+            for side in ir.SEED_SIDES if i == 0 else ir.CHILD_SIDES:
+                pose = ir.child_pose(cell, heading, side)
+                if side not in used and pose[0] not in taken:
+                    options.append((i, side, pose))
+        if not options:
+            break
+        i, side, pose = draw(st.sampled_from(options))
+        kids[i].append((side, len(poses)))
+        poses.append(pose)
+        kids.append([])
+        taken.add(pose[0])
+    nodes: list[ir.TreeNode | None] = [None] * len(poses)
+    for i in reversed(range(len(poses))):
+        order = draw(st.permutations(kids[i]))
+        nodes[i] = ir.TreeNode(children=tuple((s, nodes[k]) for s, k in order))  # type: ignore[misc]
+    assert nodes[0] is not None
+    return nodes[0]
+
+
+@settings(max_examples=60, deadline=None)
+@given(trees())
+def test_random_tree_format_parse_gives_the_same_ir(tree: ir.TreeNode) -> None:
+    expected = ir.build("random", tree, "a random tree")
+    source = format_ast(file_from_tree("random", tree, "a random tree"))
+    assert compile_text(source) == expected
+    assert format_source(source) == source  # canonical form is a fixed point
+
+
+@settings(max_examples=60, deadline=None)
+@given(trees())
+def test_sequence_decodes_to_the_goal_cluster_without_overlaps(tree: ir.TreeNode) -> None:
+    org = ir.build("random", tree)
+    cells = org.cells()
+    assert len(set(cells)) == len(cells)
+    decoded = dam.decode(dam.sequence(org))
+    assert len(decoded) == len(cells) and set(decoded) == set(cells)
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_examples_are_canonical_and_keep_their_ir(path: Path) -> None:
+    text = path.read_text()
+    assert format_source(text) == text
+    assert compile_text(format_source(text)) == compile_text(text)
+
+
+MESSY = """\
+# leading comment
+organism  messy   "a \\"quoted\\" description"   # after the header
+piece leg( n , k=n*2 ) = chain n+k-(1+1) {L:module R :module} # leg
+piece foot{L:module;M:chain 2*(3-1)}
+
+
+piece bare = module
+seed{
+  F:leg(2)   R: foot
+  # own-line comment inside the seed
+
+  B: chain 2 { L: module { R: bare } }
+  L: leg(1, 3)
+}
+# trailing comment at the end
+"""
+
+
+def test_messy_source_round_trips() -> None:
+    canonical = format_source(MESSY)
+    assert parse_text(canonical) == parse_text(MESSY)
+    assert compile_text(canonical) == compile_text(MESSY)
+    assert format_source(canonical) == canonical
+    for comment in [line.split("#", 1)[1] for line in MESSY.splitlines() if "#" in line]:
+        assert comment.strip() in canonical
+    assert "chain n + k - (1 + 1)" in canonical
+    assert 'organism messy "a \\"quoted\\" description"  # after the header' in canonical
+    assert "\n\n  B: chain 2" in canonical  # the author's blank line stays
+
+
+def test_canonical_layout() -> None:
+    text = "organism a piece p(n)=chain n seed{F:p(2) R:module{L:module M:module{R:module}}}"
+    assert format_source(text) == (
+        "organism a\n"
+        "\n"
+        "piece p(n) = chain n\n"
+        "\n"
+        "seed {\n"
+        "  F: p(2)\n"
+        "  R: module {\n"
+        "    L: module\n"
+        "    M: module { R: module }\n"
+        "  }\n"
+        "}\n"
+    )
