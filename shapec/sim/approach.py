@@ -26,7 +26,9 @@ two queries each preceded by ``setSeed(5)`` give identical paths even after othe
 the same process). Each query calls it with a seed hashed from the planner's seed and the
 query's inputs, and builds every OMPL object afterwards, so the same seed and inputs give the
 same path in any order, any number of times. The search stops after a budget of validity
-checks (deterministic); the wall-clock ``time_limit`` is only a safety net.
+checks, ``time_limit`` x 800,000 (about what this machine's checker does in that time), so the
+outcome does not depend on the machine's load; a wall-clock cap of 5 x time_limit + 0.1 s is
+only a safety net against stalls.
 """
 
 from __future__ import annotations
@@ -106,41 +108,90 @@ class _Scene:
         self.robots = robots
 
     def clearance(self, px: np.ndarray, py: np.ndarray) -> np.ndarray:
-        """Exact distance from each point to the nearest obstacle (negative inside one)."""
+        """Exact distance from each point (1-D px, py) to the nearest obstacle (negative
+        inside one); only obstacles near the points' bounding box are looked at."""
         p = self.planner
         c = np.minimum(np.minimum(px, p.width - px), np.minimum(py, p.height - py))
+        if len(px) == 0:
+            return c
+        lo = np.array([px.min(), py.min()]) - p.cap - 1.0
+        hi = np.array([px.max(), py.max()]) + p.cap + 1.0
         for poly, a, b in p.polygons:
+            if np.any(poly.max(axis=0) < lo) or np.any(poly.min(axis=0) > hi):
+                continue
             d = _segments_sdf(px, py, a, b)
             c = np.minimum(c, np.where(_inside_polygon(px, py, poly), -d, d))
-        for cx, cy in self.cells:
-            c = np.minimum(c, _box_sdf(px, py, cx, cy, self.ca, self.sa))
-        if len(self.robots):
-            dr = np.hypot(px[..., None] - self.robots[:, 0], py[..., None] - self.robots[:, 1])
-            c = np.minimum(c, np.min(dr, axis=-1) - p.robot_obstacle_radius)
+        near = np.all((self.cells >= lo) & (self.cells <= hi), axis=1)
+        if near.any():
+            cx, cy = self.cells[near, 0], self.cells[near, 1]
+            d = _box_sdf(px[:, None], py[:, None], cx, cy, self.ca, self.sa)
+            c = np.minimum(c, d.min(axis=1))
+        near = np.all((self.robots >= lo) & (self.robots <= hi), axis=1)
+        if near.any():
+            r = self.robots[near]
+            dr = np.hypot(px[:, None] - r[:, 0], py[:, None] - r[:, 1])
+            c = np.minimum(c, dr.min(axis=1) - p.robot_obstacle_radius)
         return c
 
     def stamp(self, field: np.ndarray, x0: float, y0: float, cap: float) -> None:
-        """Lower field (cell clearances, origin x0, y0) by the organism cells and robots,
-        touching only cells where the result can fall below cap."""
-        ny, nx = field.shape
-        reach_cell = cap + math.sqrt(0.5)
+        """Lower field (cell clearances, origin x0, y0 on the _RES grid) by the organism cells
+        and robots, touching only cells where the result can fall below cap."""
         reach_robot = cap + self.planner.robot_obstacle_radius
-        items = [(cx, cy, reach_cell, True) for cx, cy in self.cells]
-        items += [(rx, ry, reach_robot, False) for rx, ry in self.robots]
-        for cx, cy, reach, is_cell in items:
-            i0 = max(int((cx - reach - x0) / _RES), 0)
-            i1 = min(int((cx + reach - x0) / _RES) + 1, nx)
-            j0 = max(int((cy - reach - y0) / _RES), 0)
-            j1 = min(int((cy + reach - y0) / _RES) + 1, ny)
-            if i0 >= i1 or j0 >= j1:
+        cells = self.cells
+        if len(cells) and self._on_grid_lattice(cells):
+            self._stamp_lattice(field, x0, y0, cap)
+        else:
+            for cx, cy in cells:
+                self._stamp_one(field, x0, y0, cx, cy, cap + math.sqrt(0.5), True)
+        for rx, ry in self.robots:
+            self._stamp_one(field, x0, y0, rx, ry, reach_robot, False)
+
+    def _on_grid_lattice(self, cells: np.ndarray) -> bool:
+        """Axis-aligned cells whose centres differ by whole grid steps share one template."""
+        if abs(self.sa) > 1e-12:
+            return False
+        steps = (cells - cells[0]) / _RES
+        return bool(np.all(np.abs(steps - np.round(steps)) < 1e-6))
+
+    def _stamp_lattice(self, field: np.ndarray, x0: float, y0: float, cap: float) -> None:
+        """One exact template of a unit square's clearance, shifted to every cell."""
+        ny, nx = field.shape
+        reach = cap + 0.5
+        cx, cy = self.cells[0]
+        i0 = math.floor((cx - reach - x0) / _RES)
+        j0 = math.floor((cy - reach - y0) / _RES)
+        size = math.ceil(2 * reach / _RES) + 2
+        px = (x0 + (np.arange(i0, i0 + size) + 0.5) * _RES)[None, :]
+        py = (y0 + (np.arange(j0, j0 + size) + 0.5) * _RES)[:, None]
+        template = _box_sdf(px, py, cx, cy, 1.0, 0.0)
+        shifts = np.round((self.cells - self.cells[0]) / _RES).astype(int)
+        for di, dj in shifts:
+            a0, b0 = i0 + di, j0 + dj
+            a, b = max(a0, 0), max(b0, 0)
+            a1, b1 = min(a0 + size, nx), min(b0 + size, ny)
+            if a >= a1 or b >= b1:
                 continue
-            px = (x0 + (np.arange(i0, i1) + 0.5) * _RES)[None, :]
-            py = (y0 + (np.arange(j0, j1) + 0.5) * _RES)[:, None]
-            if is_cell:
-                d = _box_sdf(px, py, cx, cy, self.ca, self.sa)
-            else:
-                d = np.hypot(px - cx, py - cy) - self.planner.robot_obstacle_radius
-            np.minimum(field[j0:j1, i0:i1], d, out=field[j0:j1, i0:i1])
+            view = field[b:b1, a:a1]
+            np.minimum(view, template[b - b0 : b1 - b0, a - a0 : a1 - a0], out=view)
+
+    def _stamp_one(
+        self, field: np.ndarray, x0: float, y0: float, cx: float, cy: float, reach: float, box: bool
+    ) -> None:
+        ny, nx = field.shape
+        i0 = max(int((cx - reach - x0) / _RES), 0)
+        i1 = min(int((cx + reach - x0) / _RES) + 1, nx)
+        j0 = max(int((cy - reach - y0) / _RES), 0)
+        j1 = min(int((cy + reach - y0) / _RES) + 1, ny)
+        if i0 >= i1 or j0 >= j1:
+            return
+        px = (x0 + (np.arange(i0, i1) + 0.5) * _RES)[None, :]
+        py = (y0 + (np.arange(j0, j1) + 0.5) * _RES)[:, None]
+        if box:
+            d = _box_sdf(px, py, cx, cy, self.ca, self.sa)
+        else:
+            d = np.hypot(px - cx, py - cy) - self.planner.robot_obstacle_radius
+        view = field[j0:j1, i0:i1]
+        np.minimum(view, d, out=view)
 
 
 class ApproachPlanner:
@@ -157,17 +208,18 @@ class ApproachPlanner:
         robot_obstacle_radius: float = ROBOT_RADIUS,
         seed: int = 0,
         margin: float = 3.0,
-        check_budget: int = 40_000,
+        checks_per_second: float = 800_000.0,
     ) -> None:
         """``margin``: how far beyond the box of start, goal and organism a path may go;
-        ``check_budget``: validity checks one query may spend (the deterministic limit)."""
+        ``checks_per_second``: converts a query's time_limit into its budget of validity
+        checks, the deterministic limit of the search."""
         self.width = float(width)
         self.height = float(height)
         self.robot_radius = float(robot_radius)
         self.robot_obstacle_radius = float(robot_obstacle_radius)
         self.seed = int(seed)
         self.margin = float(margin)
-        self.check_budget = int(check_budget)
+        self.checks_per_second = float(checks_per_second)
         self.polygons: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         for poly in static_obstacles:
             poly = np.asarray(poly, dtype=float)
@@ -246,10 +298,11 @@ class ApproachPlanner:
             return None, PlanStatus.GOAL_BLOCKED
         funnel = (sx, sy, c_start, gx, gy, c_goal)
 
-        deadline = time.perf_counter() + time_limit
+        budget = max(int(time_limit * self.checks_per_second), 1000)
+        deadline = time.perf_counter() + 5.0 * time_limit + 0.1
         status = PlanStatus.UNREACHABLE
         for window in self._windows(scene, sx, sy, gx, gy):
-            path, status = self._plan_in(scene, window, funnel, deadline)
+            path, status = self._plan_in(scene, window, funnel, budget, deadline)
             if path is not None:
                 return path, status
         return None, status
@@ -259,6 +312,7 @@ class ApproachPlanner:
         scene: _Scene,
         window: tuple[float, float, float, float],
         funnel: tuple[float, ...],
+        budget: int,
         deadline: float,
     ) -> tuple[np.ndarray | None, PlanStatus]:
         x0, y0, x1, y1 = window
@@ -271,7 +325,7 @@ class ApproachPlanner:
         if not self._connected(field, ox, oy, funnel):
             return None, PlanStatus.UNREACHABLE
         seed = self._query_seed(funnel, scene, (i0, j0, i1, j1))
-        raw = self._ompl(field, ox, oy, (i0, j0, i1, j1), funnel, seed, deadline)
+        raw = self._ompl(field, ox, oy, (i0, j0, i1, j1), funnel, seed, budget, deadline)
         if raw is None:
             return None, PlanStatus.TIMEOUT
         raw[0] = funnel[0:2]
@@ -316,7 +370,7 @@ class ApproachPlanner:
     def _connected(
         self, field: np.ndarray, ox: float, oy: float, funnel: tuple[float, ...]
     ) -> bool:
-        """Whether start and goal lie in one free region of the grid (8-connected)."""
+        """Whether start and goal lie in one free region of the grid (4-connected)."""
         from scipy import ndimage
 
         ny, nx = field.shape
@@ -338,7 +392,7 @@ class ApproachPlanner:
             px = (ox + (np.arange(i0, i1) + 0.5) * _RES)[None, :]
             py = (oy + (np.arange(j0, j1) + 0.5) * _RES)[:, None]
             free[j0:j1, i0:i1] |= field[j0:j1, i0:i1] - self.pad >= self._radius(px, py, funnel)
-        labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
+        labels, _ = ndimage.label(free)  # 4-connected: a diagonal touch is no passage
         ls = labels[min(int((sy - oy) / _RES), ny - 1), min(int((sx - ox) / _RES), nx - 1)]
         lg = labels[min(int((gy - oy) / _RES), ny - 1), min(int((gx - ox) / _RES), nx - 1)]
         return bool(ls != 0 and ls == lg)
@@ -363,6 +417,7 @@ class ApproachPlanner:
         window: tuple[int, int, int, int],
         funnel: tuple[float, ...],
         seed: int,
+        budget: int,
         deadline: float,
     ) -> np.ndarray | None:
         """RRTConnect on the grid; the OMPL objects live only inside this call."""
@@ -412,7 +467,6 @@ class ApproachPlanner:
         goal[0], goal[1] = gx, gy
         ss.setStartAndGoalStates(start, goal)
         ss.setPlanner(og.RRTConnect(si))
-        budget = self.check_budget
 
         def stop() -> bool:
             return checks[0] >= budget or time.perf_counter() > deadline
