@@ -26,9 +26,10 @@ two queries each preceded by ``setSeed(5)`` give identical paths even after othe
 the same process). Each query calls it with a seed hashed from the planner's seed and the
 query's inputs, and builds every OMPL object afterwards, so the same seed and inputs give the
 same path in any order, any number of times. The search stops after a budget of validity
-checks, ``time_limit`` x 800,000 (about what this machine's checker does in that time), so the
-outcome does not depend on the machine's load; a wall-clock cap of 5 x time_limit + 0.1 s is
-only a safety net against stalls.
+checks: ``check_budget`` (default 40,000), or fewer if ``time_limit`` x 800,000 (about what
+this machine's checker does in that time) is smaller, so the outcome does not depend on the
+machine's load; a wall-clock cap of 5 x time_limit + 0.1 s is only a safety net against
+stalls.
 """
 
 from __future__ import annotations
@@ -208,17 +209,19 @@ class ApproachPlanner:
         robot_obstacle_radius: float = ROBOT_RADIUS,
         seed: int = 0,
         margin: float = 3.0,
+        check_budget: int = 40_000,
         checks_per_second: float = 800_000.0,
     ) -> None:
         """``margin``: how far beyond the box of start, goal and organism a path may go;
-        ``checks_per_second``: converts a query's time_limit into its budget of validity
-        checks, the deterministic limit of the search."""
+        ``check_budget``: validity checks one query may spend (the deterministic limit of the
+        search); ``checks_per_second`` lowers it for queries with a short time_limit."""
         self.width = float(width)
         self.height = float(height)
         self.robot_radius = float(robot_radius)
         self.robot_obstacle_radius = float(robot_obstacle_radius)
         self.seed = int(seed)
         self.margin = float(margin)
+        self.check_budget = int(check_budget)
         self.checks_per_second = float(checks_per_second)
         self.polygons: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         for poly in static_obstacles:
@@ -298,7 +301,7 @@ class ApproachPlanner:
             return None, PlanStatus.GOAL_BLOCKED
         funnel = (sx, sy, c_start, gx, gy, c_goal)
 
-        budget = max(int(time_limit * self.checks_per_second), 1000)
+        budget = min(self.check_budget, max(int(time_limit * self.checks_per_second), 1000))
         deadline = time.perf_counter() + 5.0 * time_limit + 0.1
         status = PlanStatus.UNREACHABLE
         for window in self._windows(scene, sx, sy, gx, gy):
