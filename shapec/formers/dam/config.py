@@ -95,7 +95,8 @@ class DamConfig:
     dock_angle_tolerance_deg: float = 5.0  # and within this heading error
     max_replans: int = 6  # OMPL: replans before a recruit gives up
     replan_interval: float = 0.5  # OMPL: at most one replan per this long [s]
-    plan_time_limit: float = 0.05  # OMPL: seconds per query
+    plan_time_limit: float = 1.0  # OMPL: wall-clock safety net per query (the planner's
+    # deterministic check budget is the real limit)
     path_clearance: float = 1.1  # OMPL: a sensed robot this close to the path blocks it
 
     # --- disassembly (reconfiguration)

@@ -47,6 +47,10 @@ class State(IntEnum):
     RECOVER = 7
 
 
+# Plain ints for the vectorised code (enum attribute lookups cost a microsecond each).
+FLOCKING, LOCATE_BEACON, ALIGNMENT, DOCKING = 0, 1, 2, 3
+RECRUITMENT, IN_ORGANISM, DISASSEMBLY, RECOVER = 4, 5, 6, 7
+
 STATE_NAMES: list[str] = [
     "Flocking",
     "LocateBeacon",
@@ -181,7 +185,9 @@ class SwarmController:
         for i in sorted(bus_inbox):
             self._on_bus(i, bus_inbox[i], t, sensors, act)
         for i in sorted(self.modules):
-            self._tick_module(self.modules[i], t, sensors, act)
+            brain = self.modules[i]
+            if brain.sessions or brain.leaving:  # idle members have nothing to do
+                self._tick_module(brain, t, sensors, act)
         for i in sorted(self.recruits):
             self._tick_recruit(i, t, sensors, act)
         for i in sorted(self.leavers):
@@ -378,7 +384,7 @@ class SwarmController:
         c = self.cfg
         st = self.state
         col = self.streams.column(tick)
-        flock = st == State.FLOCKING
+        flock = st == FLOCKING
         change = flock & (col[:, 0] < c.control_period / c.flock_turn_change)
         self.turn = np.where(change, (2.0 * col[:, 1] - 1.0) * c.flock_turn, self.turn)
         # Just out of Recover, only robots very close count: a boxed-in robot drives out.
@@ -397,13 +403,13 @@ class SwarmController:
             )
             self.recover_dir = np.where(enter, np.where(b >= 0, -1.0, 1.0), self.recover_dir)
             self.recover_t0 = np.where(enter, t, self.recover_t0)
-            st[enter] = State.RECOVER
+            st[enter] = RECOVER
             flock &= ~enter
-        rec = st == State.RECOVER
+        rec = st == RECOVER
         if rec.any():
             elapsed = t - self.recover_t0
             done = rec & (((elapsed >= c.recover_min) & ~threat) | (elapsed >= c.recover_max))
-            st[done] = State.FLOCKING
+            st[done] = FLOCKING
             self.grace_until = np.where(done, t + c.recover_grace, self.grace_until)
             rec &= ~done
         act.v = np.where(flock, c.flock_speed, act.v)

@@ -25,10 +25,12 @@ from shapec.compiler.ir import SIDE_INDEX, Cell, Organism
 from shapec.errors import InfeasibleError, OptionError
 from shapec.formers.dam.config import DamConfig, parse_seed_at
 from shapec.formers.dam.controller import (
+    DOCKING,
+    FLOCKING,
+    LOCATE_BEACON,
     RECRUITING,
     STATE_NAMES,
     SensorFrame,
-    State,
     SwarmController,
 )
 from shapec.formers.dam.geometry import heading_angle, wrap_array
@@ -82,7 +84,9 @@ def _seed_place(
     if isinstance(place, tuple):
         x, y = place
     else:
-        x, y = width / 2.0, height / 2.0
+        # center: the organism's bounding box in the middle of the arena
+        x = width / 2.0 - (min(xs) + max(xs)) / 2.0
+        y = height / 2.0 - (min(ys) + max(ys)) / 2.0
         if "left" in place:
             x = m - min(xs)
         if "right" in place:
@@ -123,8 +127,16 @@ class Harness:
                 + ")"
             )
         self.n = n
-        self.width, self.height = cfg.arena_for(n)
         cells = list(org.cells()) + (list(source.cells()) if source else [])
+        self.width, self.height = cfg.arena_for(n)
+        # An auto-sized arena also leaves room for the organism and a recruit range around it.
+        room = 2.0 * (cfg.recruit_range + 1.0)
+        if not cfg.arena_width:
+            self.width = max(self.width, max(c[0] for c in cells) - min(c[0] for c in cells) + room)
+        if not cfg.arena_height:
+            self.height = max(
+                self.height, max(c[1] for c in cells) - min(c[1] for c in cells) + room
+            )
         sx, sy = _seed_place(cfg, cells, self.width, self.height)
         self.seed_pose = (sx, sy, math.pi / 2)
         rng = np.random.default_rng(seed)
@@ -443,17 +455,16 @@ class Harness:
             self._unlink_all(robot)
             self.world.undock(robot)
         st = self.ctrl.state
-        flock = st == State.FLOCKING
-        recruiting = (st == State.LOCATE_BEACON) | (st == State.ALIGNMENT) | (st == State.DOCKING)
+        flock = st == FLOCKING
+        recruiting = (st >= LOCATE_BEACON) & (st <= DOCKING)
         cp = self.cfg.control_period
         self.time_flock += flock * cp
         self.time_recruit += recruiting * cp
         self.world.set_velocity(act.v, act.w)
-        bumped = np.zeros(self.n, dtype=bool)
         for _ in range(substeps):
             self.world.step()
-            bumped |= self.world.bumped()
-        self._bumped = bumped
+        # Contacts persist while bodies touch: the last substep's bumps stand for the tick.
+        self._bumped = self.world.bumped()
         dist = self.world.distance_travelled()
         inc = dist - self._last_dist
         self._last_dist = dist
@@ -549,6 +560,12 @@ class Harness:
 
 
 def _default_planner(width: float, height: float, seed: int) -> Any:
+    # Import what the planner loads lazily now: a first query that pays for the imports can
+    # run into its wall-clock safety limit, and then the run depends on the machine's speed.
+    import ompl.base
+    import ompl.geometric  # noqa: F401
+    import scipy.ndimage  # noqa: F401
+
     from shapec.sim.approach import ApproachPlanner
 
     return ApproachPlanner(width, height, seed=seed)
