@@ -216,29 +216,26 @@ class Harness:
         return out
 
     def _line_starts(self, k: int, occupied: np.ndarray) -> list[tuple[float, float, float]]:
-        """The thesis' two vertical lines, one near each side wall, facing inward; more
-        columns (moving inward) when a line is full."""
+        """The thesis' two vertical lines, one near each side wall, facing inward, the robots
+        split evenly; more lines (moving inward) when two cannot hold them."""
         spacing = max(self.cfg.start_clearance, 1.6)
         per_line = max(1, int((self.height - 2.0) // spacing))
+        lines = max(2, -(-k // per_line))
+        lines += lines % 2
         out: list[tuple[float, float, float]] = []
-        col = 0
-        while len(out) < k:
+        for col in range(lines):
             left = col % 2 == 0
             depth = col // 2
             x = 1.5 + depth * spacing if left else self.width - 1.5 - depth * spacing
-            count = min(per_line, k - len(out))
-            span = (count - 1) * spacing
-            y0 = self.height / 2 - span / 2
+            count = -(-(k - len(out)) // (lines - col))
+            y0 = self.height / 2 - (count - 1) * spacing / 2
             for j in range(count):
                 y = y0 + j * spacing
                 if len(occupied) and np.min(np.hypot(*(occupied - (x, y)).T)) < 2.0:
-                    continue
+                    raise InfeasibleError(
+                        "error: the start lines run through the organism; move the seed"
+                    )
                 out.append((x, y, 0.0 if left else math.pi))
-                if len(out) == k:
-                    break
-            col += 1
-            if col > 200:
-                raise InfeasibleError("error: the robots do not fit into start lines")
         return out
 
     def _link(self, parent: int, side: int, child: int) -> None:

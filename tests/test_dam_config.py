@@ -1,0 +1,65 @@
+"""DAM configuration: defaults from DESIGN.md, --param overrides and their errors."""
+
+from __future__ import annotations
+
+import pytest
+
+from shapec.errors import OptionError
+from shapec.formers.dam.config import DamConfig, apply_params, parse_seed_at
+
+
+def test_defaults_follow_the_thesis_table():
+    c = DamConfig()
+    assert c.recruit_range == 7.0 and c.recruit_half_angle_deg == 90.0
+    assert c.reaction_distance == 2.5 and c.recruit_wait == 3.0 and c.timeout == 400.0
+    assert c.gain_v == 0.5 and c.gain_w == 0.9 and c.flock_speed == 1.7
+    assert c.recruit == "sequential" and c.approach == "ompl" and c.lock_avoidance == "id"
+    assert c.robots_for(7) == 35  # rule Five
+    assert DamConfig(robots=12).robots_for(7) == 12
+
+
+def test_params_are_typed():
+    c = apply_params(DamConfig(), ["robots=20", "flock_speed=2.5", "recruit=parallel",
+                                   "start=lines", "seed-at=left-top"])  # fmt: skip
+    assert (c.robots, c.flock_speed, c.recruit, c.start, c.seed_at) == (
+        20,
+        2.5,
+        "parallel",
+        "lines",
+        "left-top",
+    )
+
+
+@pytest.mark.parametrize(
+    ("param", "words"),
+    [
+        ("nope=1", "unknown parameter 'nope'"),
+        ("robots=many", "expects a whole number"),
+        ("dt=x", "expects a number"),
+        ("approach=teleport", "must be one of ompl, pcontrol"),
+        ("dt=-1", "must be positive"),
+        ("robots", "expected NAME=VALUE"),
+        ("control_period=0.07", "whole multiple of dt"),
+        ("seed_at=middle", "expected one of center"),
+    ],
+)
+def test_bad_params_name_the_option(param, words):
+    with pytest.raises(OptionError) as err:
+        apply_params(DamConfig(), [param])
+    assert words in str(err.value)
+    assert str(err.value).startswith("error: --")
+
+
+def test_seed_place_parsing():
+    assert parse_seed_at("right-bottom") == "right-bottom"
+    assert parse_seed_at("4.5,6") == (4.5, 6.0)
+    with pytest.raises(OptionError):
+        parse_seed_at("4,")
+
+
+def test_auto_arena_grows_with_the_swarm():
+    c = DamConfig()
+    assert c.arena_for(10) == (30.0, 30.0)
+    w, h = c.arena_for(4 * 35)
+    assert w == pytest.approx(60.0) and h == pytest.approx(60.0)
+    assert DamConfig(arena_width=12, arena_height=9).arena_for(500) == (12.0, 9.0)

@@ -1,0 +1,93 @@
+"""Whole DAM runs on the pymunk world: formation, validation, determinism, modes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from shapec.compiler.cluster import goal_cluster
+from shapec.compiler.load import compile_file
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.harness import Harness, run_dam
+from shapec.formers.dam.validate import validate
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def shape(name: str):
+    return compile_file(EXAMPLES / f"{name}.org")
+
+
+def test_thesis_controller_forms_a_snake_and_the_validator_agrees():
+    org = shape("snake")
+    r = run_dam(org, DamConfig(robots=10, approach="pcontrol"), 1)
+    assert r.status == "formed"
+    assert sorted(r.final_cells) == sorted(goal_cluster(org))
+    v = validate(r)
+    assert v.valid, v.problems
+    assert r.organism_stats["recruit_attempts"] >= len(org) - 1
+    assert r.organism_stats["redundant_recruits"] == r.organism_stats["recruit_attempts"] - 5
+    assert len(r.trace.times) == len(r.trace.poses) == len(r.trace.states)
+    assert r.trace.series["modules_docked"][-1] == len(org)
+
+
+def test_same_seed_same_run_step_for_step():
+    org = shape("cross")
+    cfg = DamConfig(robots=10, timeout=60)
+    a, b = run_dam(org, cfg, 4), run_dam(org, cfg, 4)
+    assert a.robot_stats == b.robot_stats and a.organism_stats == b.organism_stats
+    assert (a.trace.poses == b.trace.poses).all() and (a.trace.states == b.trace.states).all()
+    c = run_dam(org, cfg, 5)
+    assert c.robot_stats != a.robot_stats
+
+
+def test_planned_approach_forms_the_cross():
+    org = shape("cross")
+    r = run_dam(org, DamConfig(robots=10), 2)
+    assert r.status == "formed" and validate(r).valid
+    assert r.trace.approach_paths, "the OMPL approach paths are in the trace"
+
+
+def test_parallel_recruitment_forms_the_hshape():
+    org = shape("hshape")
+    r = run_dam(org, DamConfig(robots=10, recruit="parallel"), 0)
+    assert r.status == "formed" and validate(r).valid
+
+
+def test_reconfiguration_disassembles_what_the_target_lacks():
+    src, dst = shape("cross"), shape("tshape")
+    h = Harness(dst, DamConfig(robots=10), 0, source=src)
+    r = h.run()
+    assert r.status == "formed" and validate(r).valid, validate(r).problems
+    assert r.kept == 5
+    kinds = [e.kind for e in r.trace.events]
+    assert kinds.count("undocking") == 2 and kinds.count("undocked") == 2
+    assert kinds.index("undocked") < kinds.index("docked")  # leave first, then grow
+    assert 6 in set(r.trace.states.ravel())  # Disassembly was a real state
+
+
+def test_two_line_start_and_seed_places():
+    org = shape("tshape")
+    h = Harness(org, DamConfig(robots=10, start="lines", seed_at="left-top"), 0)
+    assert h.seed_pose[0] < 10 and h.seed_pose[1] > 20
+    poses = h.world.poses()
+    xs = sorted({round(float(x), 3) for x in poses[1:, 0]})
+    assert len(xs) == 2  # two vertical lines
+    r = h.run()
+    assert r.status == "formed" and validate(r).valid
+
+
+def test_timeout_is_reported_and_still_valid():
+    r = run_dam(shape("ishape"), DamConfig(robots=10, timeout=5), 0)
+    assert r.status == "timeout" and r.sim_time == pytest.approx(5.0)
+    assert validate(r).valid
+
+
+@pytest.mark.slow
+def test_snake_forms_in_at_least_19_of_20_seeded_runs():
+    org = shape("snake")
+    cfg = DamConfig(robots=0)
+    results = [run_dam(org, cfg, s) for s in range(20)]
+    assert all(validate(r).valid for r in results)
+    assert sum(r.status == "formed" for r in results) >= 19
