@@ -101,7 +101,7 @@ class TimeExpanded:
         b_eq = np.concatenate([np.zeros(inner.size), np.ones(first.size), np.ones(last.size)])
         a_ub = in_m[inner]
         b_ub = np.ones(inner.size)
-        options: dict[str, float | bool] = {"presolve": True}
+        options: dict[str, float | bool] = {"presolve": False}  # measured: 2x faster here
         if time_limit is not None:
             options["time_limit"] = max(time_limit, 0.01)
         res = linprog(
