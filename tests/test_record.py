@@ -154,7 +154,7 @@ def test_grid_recording_verifies_and_has_its_content(grid_file: Path) -> None:
     assert ent[f"/{paths.ROBOTS}"].temporal[paths.STEP] == 5
     assert ent[f"/{paths.search('search/expansions')}"].temporal[paths.EXPANSIONS] == 5
     assert ent[f"/{paths.EVENTS}"].temporal[paths.STEP] == 1
-    states = np.array([r for r in rec.column(f"/{paths.ROBOTS}", "Boxes2D:class_ids")])
+    states = np.array([r for r in rec.column(f"/{paths.ROBOTS}", "LineStrips2D:class_ids")])
     # step 0 waits; robot 2 sits on its goal cell throughout; everyone ends on a goal
     assert states[0].tolist() == [0, 0, 2] and states[-1].tolist() == [2, 2, 2]
 

@@ -2,7 +2,7 @@
 
 Cell (x, y) is drawn as a unit square centred on the point (x, y), in the same y-up frame as
 the organism's lattice, so a placed goal cluster looks like the organism it came from. Blocked
-cells are one RGBA image (cheap for big MovingAI maps); robots are boxes coloured by whether
+cells are one RGBA image (cheap for big MovingAI maps); robots are squares coloured by whether
 they wait, move, or stand on a goal cell; the search's own series go on the ``expansions``
 timeline.
 """
@@ -13,7 +13,7 @@ import numpy as np
 import rerun as rr
 
 from shapec.record import geometry, paths, style
-from shapec.record.stream import EXPANSIONS, STEP, log_series, log_state_counts
+from shapec.record.stream import EXPANSIONS, STEP, log_series, log_state_counts, state_counts
 from shapec.trace import GridTrace
 
 WAITING, MOVING, ON_GOAL = range(len(style.GRID_STATES))
@@ -59,7 +59,8 @@ def log_grid(rec: rr.RecordingStream, trace: GridTrace) -> None:
     log_robots(rec, trace, states)
     steps = np.arange(len(trace.paths))
     colours = style.state_colours(style.GRID_STATES)
-    log_state_counts(rec, STEP, steps, states, style.GRID_STATES, colours)
+    counts = state_counts(states, len(style.GRID_STATES))
+    log_state_counts(rec, STEP, steps, counts, style.GRID_STATES, colours)
     for name, (x, y) in sorted(trace.search_series.items()):
         log_series(rec, paths.search(name), EXPANSIONS, np.asarray(x), np.asarray(y))
 
@@ -127,14 +128,18 @@ def log_plan_paths(rec: rr.RecordingStream, trace: GridTrace) -> None:
 
 
 def log_robots(rec: rr.RecordingStream, trace: GridTrace, states: np.ndarray) -> None:
-    """Robots as labelled boxes per step, and their trail of cell centres up to the cursor."""
+    """Robots as labelled squares per step, and their trail of cell centres up to the cursor.
+
+    Squares are line strips, not ``Boxes2D``: under the world's y-flip the viewer drops the
+    labels of boxes, but keeps those of strips.
+    """
     steps, robots = states.shape
     step = STEP.column(np.arange(steps))
     centres = trace.paths.reshape(-1, 2).astype(np.float32)
+    square = geometry.rectangle(-ROBOT_HALF, -ROBOT_HALF, ROBOT_HALF, ROBOT_HALF)
     rec.log(
         paths.ROBOTS,
-        rr.Boxes2D.from_fields(
-            half_sizes=np.full((robots, 2), ROBOT_HALF, dtype=np.float32),
+        rr.LineStrips2D.from_fields(
             labels=[str(i) for i in range(robots)],
             show_labels=True,
             radii=style.ROBOT_LINE,
@@ -145,9 +150,9 @@ def log_robots(rec: rr.RecordingStream, trace: GridTrace, states: np.ndarray) ->
     rec.send_columns(
         paths.ROBOTS,
         indexes=[step],
-        columns=rr.Boxes2D.columns(centers=centres, class_ids=states.reshape(-1)).partition(
-            np.full(steps, robots)
-        ),
+        columns=rr.LineStrips2D.columns(
+            strips=centres[:, None, :] + square[None, :, :], class_ids=states.reshape(-1)
+        ).partition(np.full(steps, robots)),
     )
     rec.log(
         paths.TRAILS,

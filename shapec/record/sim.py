@@ -11,7 +11,7 @@ import numpy as np
 import rerun as rr
 
 from shapec.record import geometry, paths, style
-from shapec.record.stream import SIM_TIME, log_series, log_state_counts
+from shapec.record.stream import SIM_TIME, log_series, log_state_counts, state_counts
 from shapec.trace import SimTrace
 
 #: States in which a robot's approach path is over: it docked, or it gave up and flocks again.
@@ -52,16 +52,23 @@ def log_sim(rec: rr.RecordingStream, trace: SimTrace) -> None:
     log_trails(rec, trace)
     log_approach_paths(rec, trace)
     log_recruit_target(rec, trace)
-    log_state_counts(
-        rec,
-        SIM_TIME,
-        trace.times,
-        trace.states,
-        trace.state_names,
-        style.state_colours(trace.state_names),
-    )
+    names = trace.state_names
+    counts = state_counts(trace.states, len(names))
+    log_state_counts(rec, SIM_TIME, trace.times, counts, names, style.state_colours(names))
     for name, values in sorted(trace.series.items()):
-        log_series(rec, paths.series(name), SIM_TIME, trace.times, np.asarray(values))
+        if not repeats_state_count(name, np.asarray(values), names, counts):
+            log_series(rec, paths.series(name), SIM_TIME, trace.times, np.asarray(values))
+
+
+def repeats_state_count(
+    name: str, values: np.ndarray, names: list[str], counts: np.ndarray
+) -> bool:
+    """Whether a former's series ``state/<State>`` holds exactly the robots-per-state count
+    already plotted (in the state's colour), so plotting it again would only add clutter."""
+    state = name.removeprefix("state/")
+    if state == name or state not in names:
+        return False
+    return bool(np.array_equal(values, counts[:, names.index(state)]))
 
 
 def log_arena(rec: rr.RecordingStream, trace: SimTrace) -> None:

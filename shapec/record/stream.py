@@ -168,19 +168,23 @@ def log_series(
         )
 
 
+def state_counts(states: np.ndarray, k: int) -> np.ndarray:
+    """(T, k) how many robots are in each of ``k`` states at every sample of ``states`` (T, N)."""
+    steps = states.shape[0]
+    flat = (states.astype(np.int64) + k * np.arange(steps)[:, None]).ravel()
+    return np.bincount(flat, minlength=steps * k).reshape(steps, k).astype(np.float64)
+
+
 def log_state_counts(
     rec: rr.RecordingStream,
     timeline: Timeline,
     times: np.ndarray,
-    states: np.ndarray,
+    counts: np.ndarray,
     names: Sequence[str],
     colours: Sequence[tuple[int, int, int]],
 ) -> None:
     """Robots per state at every sample: one multi-line series named after the states."""
-    steps, _ = states.shape
-    k = len(names)
-    flat = (states.astype(np.int64) + k * np.arange(steps)[:, None]).ravel()
-    counts = np.bincount(flat, minlength=steps * k).reshape(steps, k).astype(np.float64)
+    steps, k = counts.shape
     rec.log(paths.ROBOTS_PER_STATE, rr.SeriesLines(names=list(names), colors=colours), static=True)
     rec.send_columns(
         paths.ROBOTS_PER_STATE,

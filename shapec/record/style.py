@@ -61,7 +61,7 @@ WALL: Rgb = (60, 60, 60)
 OBSTACLE: Rgb = (90, 90, 90)
 FREE_CELL: Rgb = (246, 246, 246)
 GOAL_CELL: Rgb = (170, 210, 170)
-GOAL_OUTLINE: Rgb = (20, 120, 50)
+GOAL_OUTLINE: Rgb = (120, 120, 120)  # grey: robots in the organism are green
 APPROACH_PATH: Rgb = (230, 120, 0)
 PLAN_PATH: Rgb = (190, 190, 220)
 
