@@ -12,7 +12,17 @@ from shapec import __version__
 from shapec.errors import ShapecError
 
 #: Command modules under shapec.cli; each exposes ``register(app)``.
-COMMAND_MODULES: tuple[str, ...] = ("form", "show", "sweep", "compile", "check", "replay")
+COMMAND_MODULES: tuple[str, ...] = (
+    "form",
+    "show",
+    "sweep",
+    "compile",
+    "check",
+    "replay",
+    "fmt",
+    "import_",
+    "plan",
+)
 
 app = typer.Typer(
     name="shapec",
