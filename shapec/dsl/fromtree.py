@@ -33,15 +33,16 @@ def _node(k: int, block: ast.Block | None) -> ast.Node:
     return ast.ChainNode(length=ast.Number(k), block=block)
 
 
-def block_from_tree(root: TreeNode) -> ast.Block:
-    """The seed's block for a tree (iterative: trees can be deep)."""
+def block_from_tree(root: TreeNode, chains: bool = True) -> ast.Block:
+    """The seed's block for a tree (iterative: trees can be deep); ``chains=False`` writes
+    every module as ``module``."""
     out: list[ast.Node | ast.Block] = []
     work: list[_Build | TreeNode] = [_Build(tuple(s for s, _ in root.children), 0)]
     work.extend(child for _, child in reversed(root.children))
     while work:
         item = work.pop()
         if isinstance(item, TreeNode):
-            k, last = _run(item)
+            k, last = _run(item) if chains else (1, item)
             work.append(_Build(tuple(s for s, _ in last.children), k))
             work.extend(child for _, child in reversed(last.children))
             continue
@@ -59,8 +60,9 @@ def block_from_tree(root: TreeNode) -> ast.Block:
     return seed_block
 
 
-def file_from_tree(name: str, root: TreeNode, description: str | None = None) -> ast.OrganismFile:
+def file_from_tree(
+    name: str, root: TreeNode, description: str | None = None, chains: bool = True
+) -> ast.OrganismFile:
     """A whole source file (AST) for a tree."""
-    return ast.OrganismFile(
-        name=name, description=description, items=(ast.SeedDef(block=block_from_tree(root)),)
-    )
+    seed = ast.SeedDef(block=block_from_tree(root, chains))
+    return ast.OrganismFile(name=name, description=description, items=(seed,))

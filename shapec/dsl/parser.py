@@ -10,9 +10,8 @@ import functools
 import importlib.resources
 from pathlib import Path
 
-from lark import Lark, Token, Transformer_NonRecursive, v_args
+from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedInput
-from lark.tree import Meta
 
 from shapec.dsl import ast
 from shapec.dsl.syntax_errors import syntax_error
@@ -32,17 +31,17 @@ def grammar_path() -> Path:
 
 @functools.cache
 def lark_parser() -> Lark:
-    """The one LALR parser of this process (building it takes a few tens of milliseconds)."""
+    """The one LALR parser of this process (building it takes a few tens of milliseconds).
+
+    The transformer runs inside the parser (no parse tree), so positions come from tokens
+    and ``propagate_positions`` would have nothing to do.
+    """
     return Lark(
         grammar_path().read_text(encoding="utf-8"),
         parser="lalr",
-        propagate_positions=True,
+        transformer=_ToAst(),
         maybe_placeholders=True,
     )
-
-
-def _meta_span(meta: Meta) -> Span:
-    return Span(meta.line, meta.column, meta.end_line, meta.end_column)
 
 
 def tok_span(tok: Token) -> Span:
@@ -70,28 +69,36 @@ def _unquote(tok: Token) -> str:
     return "".join(out)
 
 
-@v_args(meta=True)
-class _ToAst(Transformer_NonRecursive):
-    """Builds the AST bottom-up (non-recursive, so deeply nested sources are fine)."""
+def _join(first: Span, last: Span) -> Span:
+    return Span(first.line, first.column, last.end_line, last.end_column)
 
-    def start(self, meta: Meta, children: list) -> ast.OrganismFile:
-        (name_tok, description), items = children[0], tuple(children[1:])
+
+class _ToAst(Transformer):
+    """Builds the AST bottom-up, called by the LALR parser at each reduction.
+
+    Running inside the parser means no parse tree is built and nothing recurses, so large and
+    deeply nested sources are cheap. Spans come from the tokens each rule keeps (keywords,
+    names, braces, parentheses), which cover every place an error or the formatter needs.
+    """
+
+    def start(self, children: list) -> ast.OrganismFile:
+        (name_tok, description, head), items = children[0], tuple(children[1:])
         return ast.OrganismFile(
             name=str(name_tok),
             description=description,
             items=items,
-            span=_meta_span(meta),
+            span=head,
             name_span=tok_span(name_tok),
         )
 
-    def header(self, meta: Meta, children: list) -> tuple[Token, str | None]:
+    def header(self, children: list) -> tuple[Token, str | None, Span]:
         desc = _unquote(children[2]) if len(children) > 2 else None
-        return children[1], desc
+        return children[1], desc, tok_span(children[0])
 
-    def seed_def(self, meta: Meta, children: list) -> ast.SeedDef:
-        return ast.SeedDef(block=children[1], span=_meta_span(meta))
+    def seed_def(self, children: list) -> ast.SeedDef:
+        return ast.SeedDef(block=children[1], span=_join(tok_span(children[0]), children[1].span))
 
-    def _piece(self, meta: Meta, children: list) -> ast.PieceDef:
+    def _piece(self, children: list) -> ast.PieceDef:
         name_tok = children[1]
         params: tuple[ast.Param, ...] = ()
         if len(children) > 3 and isinstance(children[2], tuple):
@@ -103,80 +110,87 @@ class _ToAst(Transformer_NonRecursive):
             name=str(name_tok),
             params=params,
             body=body,
-            span=_meta_span(meta),
+            span=tok_span(children[0]),
             name_span=tok_span(name_tok),
         )
 
-    def piece_expr(self, meta: Meta, children: list) -> ast.PieceDef:
-        return self._piece(meta, children)
+    def piece_expr(self, children: list) -> ast.PieceDef:
+        return self._piece(children)
 
-    def piece_block(self, meta: Meta, children: list) -> ast.PieceDef:
-        return self._piece(meta, children)
+    def piece_block(self, children: list) -> ast.PieceDef:
+        return self._piece(children)
 
-    def params(self, meta: Meta, children: list) -> tuple[ast.Param, ...]:
-        return tuple(c for c in children if c is not None)
+    def params(self, children: list) -> tuple[ast.Param, ...]:
+        return tuple(c for c in children if isinstance(c, ast.Param))
 
-    def param(self, meta: Meta, children: list) -> ast.Param:
+    def param(self, children: list) -> ast.Param:
+        name = tok_span(children[0])
         default = children[1] if len(children) > 1 else None
-        return ast.Param(name=str(children[0]), default=default, span=_meta_span(meta))
+        span = _join(name, default.span) if default is not None else name
+        return ast.Param(name=str(children[0]), default=default, span=span)
 
-    def block(self, meta: Meta, children: list) -> ast.Block:
+    def block(self, children: list) -> ast.Block:
         entries = tuple(c for c in children if isinstance(c, ast.Entry))
-        return ast.Block(entries=entries, span=_meta_span(meta))
+        return ast.Block(entries=entries, span=_join(tok_span(children[0]), tok_span(children[-1])))
 
-    def entry(self, meta: Meta, children: list) -> ast.Entry:
+    def entry(self, children: list) -> ast.Entry:
         side_tok, node = children
-        return ast.Entry(
-            side=str(side_tok), node=node, side_span=tok_span(side_tok), span=_meta_span(meta)
-        )
+        side = tok_span(side_tok)
+        return ast.Entry(side=str(side_tok), node=node, side_span=side, span=_join(side, node.span))
 
-    def module(self, meta: Meta, children: list) -> ast.ModuleNode:
+    def module(self, children: list) -> ast.ModuleNode:
         # Spans of modules and chains cover the head only, so carets stay on one line.
         return ast.ModuleNode(block=_block(children), span=tok_span(children[0]))
 
-    def chain(self, meta: Meta, children: list) -> ast.ChainNode:
-        head, length = tok_span(children[0]), children[1].span
-        span = Span(head.line, head.column, length.end_line, length.end_column)
+    def chain(self, children: list) -> ast.ChainNode:
+        span = _join(tok_span(children[0]), children[1].span)
         return ast.ChainNode(length=children[1], block=_block(children), span=span)
 
-    def use(self, meta: Meta, children: list) -> ast.PieceUse:
-        args = children[1] if len(children) > 1 else ()
-        return ast.PieceUse(name=str(children[0]), args=args, span=_meta_span(meta))
+    def use(self, children: list) -> ast.PieceUse:
+        name = tok_span(children[0])
+        if len(children) == 1:
+            return ast.PieceUse(name=str(children[0]), span=name)
+        args, close = children[1]
+        return ast.PieceUse(name=str(children[0]), args=args, span=_join(name, close))
 
-    def args(self, meta: Meta, children: list) -> tuple[ast.Expr, ...]:
-        return tuple(c for c in children if c is not None)
+    def args(self, children: list) -> tuple[tuple[ast.Expr, ...], Span]:
+        exprs = tuple(c for c in children if c is not None and not isinstance(c, Token))
+        return exprs, tok_span(children[-1])
 
-    def _binop(self, op: str, meta: Meta, children: list) -> ast.BinOp:
-        return ast.BinOp(op=op, left=children[0], right=children[1], span=_meta_span(meta))
+    def atom(self, children: list) -> ast.Expr:
+        return children[1]  # ( expr )
 
-    def add(self, meta: Meta, children: list) -> ast.BinOp:
-        return self._binop("+", meta, children)
+    def _binop(self, op: str, children: list) -> ast.BinOp:
+        left, right = children
+        return ast.BinOp(op=op, left=left, right=right, span=_join(left.span, right.span))
 
-    def sub(self, meta: Meta, children: list) -> ast.BinOp:
-        return self._binop("-", meta, children)
+    def add(self, children: list) -> ast.BinOp:
+        return self._binop("+", children)
 
-    def mul(self, meta: Meta, children: list) -> ast.BinOp:
-        return self._binop("*", meta, children)
+    def sub(self, children: list) -> ast.BinOp:
+        return self._binop("-", children)
 
-    def number(self, meta: Meta, children: list) -> ast.Number:
-        return ast.Number(value=int(children[0]), span=_meta_span(meta))
+    def mul(self, children: list) -> ast.BinOp:
+        return self._binop("*", children)
 
-    def var(self, meta: Meta, children: list) -> ast.Var:
-        return ast.Var(name=str(children[0]), span=_meta_span(meta))
+    def number(self, children: list) -> ast.Number:
+        return ast.Number(value=int(children[0]), span=tok_span(children[0]))
+
+    def var(self, children: list) -> ast.Var:
+        return ast.Var(name=str(children[0]), span=tok_span(children[0]))
 
 
-def parse_raw(text: str) -> object:
-    """Parse to a lark tree; lark's own exceptions propagate (the catalogue uses this)."""
-    return lark_parser().parse(text)
+def parse_raw(text: str) -> ast.OrganismFile:
+    """Parse to the AST; lark's own exceptions propagate (the catalogue uses this)."""
+    return lark_parser().parse(text)  # type: ignore[return-value]
 
 
 def parse_text(text: str, path: str | Path = "<string>") -> ast.OrganismFile:
     """Parse organism source into its AST; a syntax error becomes a ``SourceError``."""
     try:
-        tree = parse_raw(text)
+        return parse_raw(text)
     except UnexpectedInput as exc:
         raise syntax_error(exc, text, parse_raw).with_source(path, text) from None
-    return _ToAst().transform(tree)  # type: ignore[arg-type]
 
 
 def parse_file(path: Path) -> tuple[str, ast.OrganismFile]:
