@@ -178,3 +178,17 @@ def test_bad_arguments() -> None:
         World(0, 5)
     with pytest.raises(ValueError):
         World(5, 5, obstacles=[np.zeros((2, 2))])
+
+
+def test_bump_clears_once_robots_separate() -> None:
+    w = World(20, 10)
+    w.add_robot(4.0, 5.0, 0.0)
+    w.add_robot(5.2, 5.0, 0.0)
+    w.set_velocity(np.array([1.0, 0.0]), np.zeros(2))
+    run(w, 0.3)
+    assert w.bumped().all()
+    w.set_velocity(np.array([-2.0, 0.0]), np.zeros(2))
+    w.step()  # pymunk still caches the pair's arbiter, without contact points
+    assert not w.bumped().any()
+    assert len(w.contacts()) == 0
+    assert not w.bump_normals().any()

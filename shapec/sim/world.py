@@ -82,6 +82,63 @@ def _convex_parts(points: np.ndarray) -> list[list[tuple[float, float]]]:
     ]
 
 
+class _Batch:
+    """One ``pymunk.batch`` transfer, called straight through its cffi functions.
+
+    ``pymunk.batch.get_space_bodies`` and friends allocate a struct and look up an Enum value
+    on every call; in a step of 30 robots that wrapper cost as much as our own numpy work. This
+    keeps the struct, reuses the numpy views while the C array stays where it is, and is
+    otherwise exactly what the wrapper does (pymunk 7.4, pinned below 8 in pyproject)."""
+
+    def __init__(self, space: pymunk.Space, fields: pb.BodyFields | pb.ArbiterFields, func: str):
+        self.buffer = pb.Buffer()
+        self._space = space._space
+        self._func = pb.ffi.addressof(pb.lib, func)
+        self._data = pb.ffi.new("pmBatchedData *")
+        self._data.fields = fields.value
+        self._data.floatArray = self.buffer._float_arr
+        self._data.intArray = self.buffer._int_arr
+        self._views: dict[tuple[int, int, str], np.ndarray] = {}
+        self._arbiters = func == "pmSpaceArbiterIteratorFuncBatched"
+
+    def get(self) -> None:
+        """Fill the buffer from the space (bodies or cached arbiters)."""
+        self.buffer._float_arr.num = 0
+        self.buffer._int_arr.num = 0
+        if self._arbiters:
+            pb.lib.cpSpaceEachCachedArbiter(self._space, self._func, self._data)
+        else:
+            pb.lib.cpSpaceEachBody(self._space, self._func, self._data)
+
+    def put(self) -> None:
+        """Write the float buffer (an array the caller set once with set_float_buf and keeps
+        alive) into the bodies."""
+        arr = self.buffer._float_arr
+        num = arr.num
+        arr.num = 0
+        pb.lib.cpSpaceEachBody(self._space, self._func, self._data)
+        arr.num = num
+
+    def floats(self) -> np.ndarray:
+        return self._view(self.buffer._float_arr, np.float64, "d")
+
+    def ints(self) -> np.ndarray:
+        return self._view(self.buffer._int_arr, np.uintp, "i")
+
+    def _view(self, arr: object, dtype: type, kind: str) -> np.ndarray:
+        num = arr.num  # type: ignore[attr-defined]
+        key = (int(pb.ffi.cast("uintptr_t", arr.arr)), num, kind)  # type: ignore[attr-defined]
+        view = self._views.get(key)
+        if view is None:
+            size = pb.ffi.sizeof("cpFloat" if kind == "d" else "uintptr_t")
+            raw = pb.ffi.buffer(arr.arr, size * num)  # type: ignore[attr-defined]
+            view = np.frombuffer(raw, dtype=dtype) if num else np.zeros(0, dtype=dtype)
+            if len(self._views) > 64:  # the arrays grew and moved: forget old places
+                self._views.clear()
+            self._views[key] = view
+        return view
+
+
 class World:
     """A pymunk space seen from above: walls, static obstacles, square robots, the organism.
 
@@ -154,9 +211,8 @@ class World:
         self._max_overlap_time = 0.0
         self._tree = None  # cKDTree over the current poses, built lazily
 
-        self._read = pb.Buffer()
-        self._arb = pb.Buffer()
-        self._write = pb.Buffer()
+        self._read = _Batch(space, _READ_FIELDS, "pmSpaceBodyGetIteratorFuncBatched")
+        self._arb = _Batch(space, _ARBITER_FIELDS, "pmSpaceArbiterIteratorFuncBatched")
         self._dirty = True  # body set or types changed: rebuild the row layout
 
     # ------------------------------------------------------------------ construction
@@ -363,7 +419,7 @@ class World:
         out[ctrl, 0] = v * np.cos(phi)
         out[ctrl, 1] = v * np.sin(phi)
         out[ctrl, 2] = self._w
-        pb.set_space_bodies(self._space, _WRITE_FIELDS, self._write)
+        self._write.put()
         for _ in range(self.substeps):
             self._space.step(self._h)
         self.time += self.dt
@@ -386,8 +442,8 @@ class World:
         self._sorted_ids = robot_ids[order]
         self._sorted_robot = order.astype(np.intp)
         self._out = np.zeros((len(ids), 3))
-        self._write = pb.Buffer()
-        self._write.set_float_buf(self._out.reshape(-1))
+        self._write = _Batch(self._space, _WRITE_FIELDS, "pmSpaceBodySetIteratorFuncBatched")
+        self._write.buffer.set_float_buf(self._out.reshape(-1))
         self._nrows = len(ids)
         self._h = self.dt / self.substeps
         self._any_docked = bool(self._docked.any())
@@ -397,9 +453,8 @@ class World:
 
     def _read_bodies(self) -> None:
         """Robot rows (angle, x, y, vx, vy, w) from one batch read; path length accumulates."""
-        self._read.clear()
-        pb.get_space_bodies(self._space, _READ_FIELDS, self._read)
-        rows = np.frombuffer(self._read.float_buf(), dtype=np.float64).reshape(self._nrows, 6)
+        self._read.get()
+        rows = self._read.floats().reshape(self._nrows, 6)
         self._rows = rows
         new = rows[self._body_rows]
         d = new[:, 1:3] - self._state[:, 1:3]
@@ -414,15 +469,21 @@ class World:
     def _read_contacts(self) -> None:
         """Keep this step's contact rows and track the deepest penetration; bumps, normals
         and pairs are derived from the rows only when asked for."""
-        self._arb.clear()
-        pb.get_space_arbiters(self._space, _ARBITER_FIELDS, self._arb)
+        self._arb.get()
         self._contact_cache = None
-        floats = np.frombuffer(self._arb.float_buf(), dtype=np.float64)
+        floats = self._arb.floats()
         if len(floats) == 0:
             self._contacts = None
             return
         floats = floats.reshape(-1, 4)
-        ints = np.frombuffer(self._arb.int_buf(), dtype=np.uintp).reshape(-1, 3)
+        ints = self._arb.ints().reshape(-1, 3)
+        # The cached arbiters include pairs that separated this step (no contact points).
+        touching = ints[:, 2] > 0
+        if not touching.all():
+            ints, floats = ints[touching], floats[touching]
+            if len(ints) == 0:
+                self._contacts = None
+                return
         self._contacts = (ints, floats)
         # A second contact slot that is unused holds 0, which never raises the maximum. Every
         # arbiter has at least one robot (static shapes never collide with each other), and
