@@ -185,6 +185,14 @@ def test_existing_file_is_refused_and_kept(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]  # no temporary left
 
 
+def test_recording_gets_the_usual_file_permissions(sim_file: Path) -> None:
+    import os
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert sim_file.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
 def test_force_overwrites(tmp_path: Path) -> None:
     out = tmp_path / "run.rrd"
     out.write_bytes(b"old")

@@ -80,6 +80,13 @@ STEP = Timeline(paths.STEP, seconds=False)
 EXPANSIONS = Timeline(paths.EXPANSIONS, seconds=False)
 
 
+def _umask() -> int:
+    """The process's file-creation mask (reading it means setting it, so set it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _check_target(out: Path, force: bool) -> None:
     if out.is_dir():
         raise ShapecError(f"error: {out} is a folder, not a recording file")
@@ -111,6 +118,7 @@ def saved_recording(
         yield rec
         rec.disconnect()  # flushes and writes the footer rerun rrd verify wants
         _check_target(out, force)  # someone may have written it meanwhile
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
         os.replace(tmp, out)
     except BaseException:
         rec.disconnect()
