@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import itertools
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -156,3 +158,23 @@ def test_any_yaw_is_accepted(yaw: float) -> None:
     path = planner.plan((2.0, 2.0, yaw), (8.0, 8.0, yaw))
     assert path is not None
     assert len(path) == 2  # open space: the shortcut is the straight line
+
+
+def test_first_query_in_a_fresh_process_and_a_quiet_exit() -> None:
+    """The first query pays no import inside its time limit, and OMPL leaves no leaked
+    instances (nanobind reports them on stderr at exit)."""
+    code = (
+        "from shapec.sim.approach import ApproachPlanner\n"
+        "p = ApproachPlanner(20, 20)\n"
+        "path = p.plan((2, 2, 0), (18, 18, 0), blocked_cells=[(10, 10)], time_limit=0.01)\n"
+        "print(p.last_status.value, len(path))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[0] == "exact"
+    assert "leak" not in done.stderr.lower()
+
+
+def test_non_finite_input_is_refused() -> None:
+    with pytest.raises(ValueError):
+        ApproachPlanner(10, 10).plan((math.nan, 1.0, 0.0), (5.0, 5.0, 0.0))

@@ -42,6 +42,10 @@ from collections.abc import Sequence
 from enum import Enum
 
 import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+from scipy import ndimage
 
 #: Radius of the disc that covers a unit square at any heading (sqrt(0.5) = 0.7071).
 ROBOT_RADIUS = 0.71
@@ -278,6 +282,8 @@ class ApproachPlanner:
         ``robots``: (k, 2) centres of the robots the planning robot senses (not itself)."""
         sx, sy = float(start[0]), float(start[1])
         gx, gy = float(goal[0]), float(goal[1])
+        if not all(map(math.isfinite, (sx, sy, gx, gy))):
+            raise ValueError(f"start and goal must be finite, got {start} and {goal}")
         cells = np.asarray(blocked_cells, dtype=float).reshape(-1, 2)
         rob = np.zeros((0, 2)) if robots is None else np.asarray(robots, dtype=float)
         rob = rob.reshape(-1, 2)
@@ -374,8 +380,6 @@ class ApproachPlanner:
         self, field: np.ndarray, ox: float, oy: float, funnel: tuple[float, ...]
     ) -> bool:
         """Whether start and goal lie in one free region of the grid (4-connected)."""
-        from scipy import ndimage
-
         ny, nx = field.shape
         free = field - self.pad >= self.robot_radius
         # The footprint is narrower only within (r - c) / slope of start and goal.
@@ -424,10 +428,6 @@ class ApproachPlanner:
         deadline: float,
     ) -> np.ndarray | None:
         """RRTConnect on the grid; the OMPL objects live only inside this call."""
-        from ompl import base as ob
-        from ompl import geometric as og
-        from ompl import util as ou
-
         ou.setLogLevel(ou.LOG_NONE)
         ou.RNG.setSeed(seed)
         ny, nx = field.shape
