@@ -2,20 +2,51 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+
+from shapec.cli.main import run
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 
 
-def shapec(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    cmd = [sys.executable, "-c", "from shapec.cli.main import run; run()", *map(str, args)]
-    return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, timeout=60)
+@dataclass
+class Result:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def shapec(*args: str | Path) -> Result:
+    """Run the console entry point in this process (a subprocess per call is slow)."""
+    out, err = io.StringIO(), io.StringIO()
+    argv, sys.argv = sys.argv, ["shapec", *map(str, args)]
+    code: int | str | None = 0
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            run()
+    except SystemExit as exc:
+        code = exc.code
+    finally:
+        sys.argv = argv
+    return Result(code if isinstance(code, int) else 1, out.getvalue(), err.getvalue())
+
+
+def test_console_script_prints_no_traceback(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.org"
+    bad.write_text("organism bad\nseed { F: module { F: module } }\n")
+    cmd = [sys.executable, "-c", "from shapec.cli.main import run; run()", "compile", str(bad)]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 1 and "Traceback" not in res.stderr
+    assert res.stderr.startswith(f"{bad}:2:20: error: side 'F' does not exist")
 
 
 def test_compile_text_and_json(tmp_path: Path) -> None:

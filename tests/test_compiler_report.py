@@ -37,7 +37,9 @@ def test_slices_agree_with_the_list_lowerings(path: Path) -> None:
     report = json_report(org)
     plan = [tuple(e) for e in report["dam"]["plan"]]
     edited = [[tuple(e) for e in plan[a:b]] for a, b in report["dam"]["edited_plans"]]
-    assert edited == dam.edited_plans(org)
+    # A module's edited plan: the entries whose recruiter is in its subtree (the thesis).
+    by_definition = [[e for e in plan if e[0] in set(org.subtree(m.id))] for m in org.modules]
+    assert edited == by_definition
     seq = report["dam"]["sequence"].split()
     branches = [[seq[a:b] for a, b in kids] for kids in report["dam"]["branches"]]
     assert branches == dam.module_branches(org)

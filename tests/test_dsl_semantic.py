@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from shapec.compiler import ir
 from shapec.compiler.ir import MAX_MODULES
 from shapec.compiler.load import compile_text
+from shapec.dsl import expand
 from shapec.errors import SourceError
 
 
@@ -121,7 +123,8 @@ def test_size_cap() -> None:
     assert "size cap" in err.message and _at(err) == (2, 11)
 
 
-def test_size_cap_through_pieces_stops_early() -> None:
+def test_size_cap_through_pieces_stops_early(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(expand, "MAX_MODULES", 5_000)  # same code path, less work
     # 4^12 modules if expanded: the expander must stop at the cap, not build them.
     lines = ["organism a", "piece p0 = module"]
     for k in range(1, 13):
@@ -131,8 +134,12 @@ def test_size_cap_through_pieces_stops_early() -> None:
     assert "size cap" in err.message
 
 
-def test_cap_is_inclusive() -> None:
-    assert len(compile_text(f"organism a\nseed {{ F: chain {MAX_MODULES - 1} }}\n")) == MAX_MODULES
+def test_cap_is_inclusive(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(expand, "MAX_MODULES", 2_000)
+    monkeypatch.setattr(ir, "MAX_MODULES", 2_000)
+    assert len(compile_text("organism a\nseed { F: chain 1999 }\n")) == 2_000
+    with pytest.raises(SourceError, match="size cap"):
+        compile_text("organism a\nseed { F: chain 2000 }\n")
 
 
 def test_errors_carry_the_file_and_text() -> None:
