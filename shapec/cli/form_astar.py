@@ -251,8 +251,6 @@ def build_problem(opts: FormOptions) -> tuple[GridProblem, str]:
 
 def run(opts: FormOptions) -> int:
     """Entry point of ``shapec form --algo astar``; returns the exit code."""
-    if opts.execute:
-        raise OptionError("--execute", "running A* plans in the physics world is not available")
     if opts.record is not None and not opts.no_record and opts.record.exists() and not opts.force:
         raise ShapecError(f"error: {opts.record} exists; use --force to overwrite it")
     problem, name = build_problem(opts)
@@ -269,6 +267,10 @@ def run(opts: FormOptions) -> int:
         "timeout": opts.timeout, "seed": opts.rng_seed,
     }  # fmt: skip
     extra: dict[str, Any] = {"organism": name, "seed": opts.rng_seed}
+    if opts.execute and outcome.result.paths is not None:
+        from shapec.experiments.execute import execute_summary  # the plan in the pymunk world
+
+        extra.update(execute_summary(outcome))
     if status not in (Status.INFEASIBLE, Status.INVALID_START) and not opts.no_record:
         extra["recording"] = str(_record(opts, outcome, name, config))
     if opts.json:
@@ -278,6 +280,8 @@ def run(opts: FormOptions) -> int:
         if opts.planner == "joint":
             title += f", heuristic {opts.heuristic}"
         typer.echo(text_report(outcome, opts.show_steps, title))
+        for key in (k for k in extra if k.startswith("executed_")):
+            typer.echo(f"{key}: {extra[key]}")
         if "recording" in extra:
             typer.echo(f"recording: {extra['recording']}")
     if status in (Status.INFEASIBLE, Status.INVALID_START):

@@ -28,7 +28,7 @@ class Algorithm:
     description: str = ""
 
 
-_PLACEMENT = frozenset({"start", "seed_at", "at", "rotate", "from", "map", "starts"})
+_PLACEMENT = frozenset({"start", "seed_at", "at", "rotate", "from", "from_at"})
 
 ALGORITHMS: dict[str, Algorithm] = {
     "dam": Algorithm(

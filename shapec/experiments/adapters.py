@@ -1,0 +1,172 @@
+"""Run functions of the registered algorithms: one sweep run of a former -> its statistics.
+
+They call the formers' library code the way ``shapec form`` does (same configuration
+building, validator and recorder), without printing. Imported only inside worker processes.
+A spec's ``modules`` cut keeps the first N modules of the organism in recruitment order (the
+thesis grew its A* shapes from 3 to 10 modules that way).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from shapec.cli.form import FormOptions
+from shapec.compiler.ir import Organism
+from shapec.experiments.spec import RunSpec
+from shapec.experiments.worker import RunContext
+from shapec.trace import RunInfo
+
+
+def load_organism(run: RunSpec) -> Organism:
+    """The run's organism, cut to its first ``run.modules`` modules when asked."""
+    from shapec.compiler.load import compile_file
+
+    org = compile_file(Path(run.organism_path))
+    if run.modules is None or run.modules >= len(org):
+        return org
+    return Organism(f"{org.name}{run.modules}", org.modules[: run.modules], org.description)
+
+
+def _resolve(run: RunSpec, name: str | None) -> Path | None:
+    if not name:
+        return None
+    from shapec.experiments.spec import resolve_organism
+
+    path = resolve_organism(str(name), Path(run.organism_path).parent)
+    if path is None:
+        raise FileNotFoundError(f"organism {name!r} (from) not found")
+    return path
+
+
+def _options(run: RunSpec, algo: str) -> FormOptions:
+    p = run.params()
+    params = [s for s in str(p.get("params", "")).split(";") if s.strip()]
+    return FormOptions(
+        file=Path(run.organism_path), algo=algo, robots=run.robots, rng_seed=run.seed,
+        timeout=float(p["timeout"]) if "timeout" in p else None,
+        start=str(p["start"]) if "start" in p else None,
+        from_file=_resolve(run, p.get("from")),  # type: ignore[arg-type]
+        at=str(p["at"]) if "at" in p else None, rotate=int(p.get("rotate", 0)),
+        planner=str(p.get("planner", "joint")), heuristic=str(p.get("heuristic", "assignment")),
+        execute=bool(p.get("execute", False)), recruit=str(p.get("recruit", "sequential")),
+        approach=str(p.get("approach", "ompl")), seed_at=str(p.get("seed_at", "center")),
+        params=params, lock_avoidance=str(p.get("lock_avoidance", "id")), no_record=True,
+        quiet=True,
+    )  # fmt: skip
+
+
+def run_dam(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
+    """One DAM run: the harness, the validator, the recorder when asked; the summary."""
+    from shapec.cli.form_dam import build_config
+    from shapec.compiler.load import compile_file
+    from shapec.formers.dam.harness import Harness
+    from shapec.formers.dam.stats import summary
+    from shapec.formers.dam.validate import validate
+
+    opts = _options(run, "dam")
+    cfg = build_config(opts)
+    org = load_organism(run)
+    source = compile_file(opts.from_file) if opts.from_file is not None else None
+    t0 = time.perf_counter()
+    result = Harness(org, cfg, run.seed, source=source).run()
+    wall = time.perf_counter() - t0
+    verdict = validate(result)
+    recording = None
+    if ctx.record_path is not None:
+        from shapec.record import record_run
+
+        info = RunInfo(algo="dam", organism=org.name, seed=run.seed, config=cfg.as_dict(),
+                       statistics=result.organism_stats)  # fmt: skip
+        recording = str(record_run(result.trace, info, ctx.record_path, force=True))
+    summ = summary(result, verdict, recording, wall)
+    dists = [r["distance_m"] for r in result.robot_stats]
+    return {
+        "status": result.status,
+        "completed": result.status == "formed" and verdict.valid,
+        "recording": recording,
+        "modules": len(org),
+        "robots_used": result.robots,
+        "sim_time_s": summ["sim_time_s"],
+        "recruit_attempts": summ["recruit_attempts"],
+        "redundant_recruits": summ["redundant_recruits"],
+        "mean_distance": summ["mean_distance"],
+        "min_distance": min(dists) if dists else None,
+        "max_distance": max(dists) if dists else None,
+        "valid": verdict.valid,
+        "max_overlap": summ["max_overlap"],
+        "problems": "; ".join(verdict.problems) or None,
+        "wall_s": round(wall, 4),
+    }
+
+
+def _grid_problem(run: RunSpec, opts: FormOptions, org: Organism) -> Any:
+    """``form_astar.build_problem`` for an already compiled (possibly cut) organism."""
+    from shapec.cli import form_astar
+    from shapec.compiler.cluster import goal_cluster
+    from shapec.compiler.load import compile_file
+    from shapec.formers.astar.problem import GridProblem, default_arena, place_goal
+    from shapec.maps import read_map
+
+    cluster = goal_cluster(org)
+    src = goal_cluster(compile_file(opts.from_file)) if opts.from_file is not None else None
+    if src is not None and len(src) > len(cluster):
+        src = src[: len(cluster)]  # a cut target reconfigures from the same number of modules
+    n = len(cluster)
+    if opts.map_file is not None:
+        grid = read_map(opts.map_file)
+    else:
+        extent = max(max(abs(x), abs(y)) for x, y in cluster + (src or [(0, 0)]))
+        lines = opts.start in ("vertical", "horizontal") or (
+            opts.start is None and opts.planner == "joint"
+        )
+        grid = default_arena(n, 2 * extent + 1, lines)
+    at = form_astar.parse_cell("--at", opts.at) if opts.at else grid.centre()
+    goals = place_goal(cluster, at, opts.rotate)
+    if src is not None:
+        home = form_astar.parse_cell("from_at", str(run.params()["from_at"])) if (
+            "from_at" in run.params()) else at  # fmt: skip
+        starts = place_goal(src, home, 0)
+    else:
+        starts = form_astar._starts(opts, n, grid, at, opts.planner)
+    return GridProblem(grid, tuple(starts), tuple(goals))
+
+
+def run_astar(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
+    """One A* plan (joint or scalable), validated; with ``execute`` also driven in pymunk."""
+    from shapec.cli import form_astar
+
+    opts = _options(run, "astar")
+    org = load_organism(run)
+    problem = _grid_problem(run, opts, org)
+    outcome = form_astar.solve(problem, opts.planner, opts.heuristic, opts.timeout, run.seed)
+    s = outcome.summary
+    out: dict[str, Any] = {
+        "status": s["status"].lower(),
+        "completed": outcome.result.status.solved and bool(s["valid"]),
+        "modules": len(org),
+        "robots_used": problem.n,
+        "wall_plan_time_s": s.get("plan_time_s"),
+    }
+    for key in ("expansions", "generated", "cost", "moves", "steps", "makespan", "sum_of_costs",
+                "lower_bound_soc", "lower_bound_makespan", "max_robot_travel",
+                "robots_never_moved", "valid"):  # fmt: skip
+        out[key] = s.get(key)
+    executed = None
+    if opts.execute and outcome.result.paths is not None:
+        from shapec.experiments.execute import execute_outcome
+
+        executed = execute_outcome(outcome)
+        out.update(executed.stats())
+        out["completed"] = out["completed"] and executed.status == "formed"
+    if ctx.record_path is not None and outcome.result.paths is not None:
+        from shapec.record import record_run
+
+        config = {"file": str(opts.file), "modules": run.modules, **run.params()}
+        stats = {k: v for k, v in out.items() if v is None or isinstance(v, str | int | float)}
+        info = RunInfo(algo="astar", organism=org.name, seed=run.seed, config=config,
+                       statistics=stats)  # fmt: skip
+        trace = executed.trace if executed is not None else outcome.result.trace(problem)
+        out["recording"] = str(record_run(trace, info, ctx.record_path, force=True))
+    return out

@@ -1,0 +1,101 @@
+"""The sweep's adapters for the real formers and the A* plan executor (tiny runs only)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shapec.experiments.execute import dependencies, execute_plan, plan_moves
+from shapec.experiments.spec import expand, parse_spec
+from shapec.experiments.worker import execute_run
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# Three robots: a train of two moving right (the follower waits for the leader's cell), and a
+# third that turns a corner into the cell the train left behind.
+TRAIN = np.array([
+    [[0, 2], [1, 2], [3, 0]],
+    [[1, 2], [2, 2], [3, 1]],
+    [[2, 2], [3, 2], [3, 1]],
+    [[2, 2], [3, 2], [2, 1]],
+])  # fmt: skip
+
+
+def test_dependencies_keep_the_plan_order() -> None:
+    moves = plan_moves(TRAIN)
+    assert [len(m) for m in moves] == [2, 2, 2]
+    deps = dependencies(moves)
+    # The follower's first move into (1, 2) waits for the leader to leave it.
+    assert deps[0][0] == [(1, 0)]
+    assert deps[1][0] == []
+    # Robot 2 enters (2, 1) after nobody left it: no wait; into (3, 1) neither.
+    assert deps[2] == [[], []]
+
+
+def test_a_same_step_rotation_cycle_does_not_deadlock() -> None:
+    # Four robots rotate around a 2x2 block in one step: each enters the cell another leaves.
+    cycle = np.array([
+        [[0, 0], [1, 0], [1, 1], [0, 1]],
+        [[1, 0], [1, 1], [0, 1], [0, 0]],
+    ])  # fmt: skip
+    deps = dependencies(plan_moves(cycle))
+    assert all(d == [[]] for d in deps)
+
+
+def test_executed_plan_forms_in_seconds_without_overlap() -> None:
+    result = execute_plan(TRAIN, 5, 4)
+    assert result.status == "formed"
+    assert sorted(result.final_cells) == sorted(tuple(c) for c in TRAIN[-1].tolist())
+    assert 1.0 < result.sim_time < 60.0
+    stats = result.stats()
+    # Robots 0 and 1 drive two cells each, robot 2 two cells: about 0.2 m (sizes of 10 cm).
+    assert 0.15 < stats["mean_distance"] < 0.4
+    assert result.max_overlap < 0.25
+    again = execute_plan(TRAIN, 5, 4)
+    assert again.sim_time == result.sim_time and np.array_equal(
+        again.distances_m, result.distances_m
+    )
+
+
+SPEC = """
+organisms = [{ name = "snake", modules = [3] }]
+seeds = [1]
+run_timeout = 120
+[[algorithms]]
+name = "astar"
+options = { planner = "scalable", execute = true }
+[[algorithms]]
+name = "astar"
+options = { planner = "joint", heuristic = "manhattan" }
+[[algorithms]]
+name = "dam"
+options = { approach = "pcontrol", timeout = 150 }
+[[placements]]
+start = "random"
+"""
+
+
+def test_adapters_run_both_formers_and_report_their_statistics() -> None:
+    pytest.importorskip("shapec.cli.form_astar")
+    pytest.importorskip("shapec.formers.dam.harness")
+    runs = expand(parse_spec(SPEC, ROOT / "sweep.toml"))
+    rows = {(r.algo, r.params().get("planner")): execute_run(r) for r in runs}
+    scal = rows[("astar", "scalable")]
+    assert scal["status"] == "ok", scal.get("error")
+    assert scal["modules"] == 3 and scal["valid"] is True
+    assert scal["cost"] == pytest.approx(0.2 * scal["moves"])
+    assert scal["exec_status"] in ("formed", "timeout") and scal["sim_time_s"] > 0
+    joint = rows[("astar", "joint")]
+    assert joint["status"] == "ok" and joint["result"] == "exact" and joint["completed"]
+    assert "sim_time_s" not in joint  # not executed
+    dam = rows[("dam", None)]
+    assert dam["status"] == "ok", dam.get("error")
+    assert dam["result"] in ("formed", "timeout")
+    assert dam["robots_used"] == 15  # rule Five is the DAM default: 5 x 3 modules
+    assert dam["recruit_attempts"] >= 2 and dam["mean_distance"] > 0
+    # Same spec, same row (wall-clock columns aside).
+    again = execute_run(runs[-1])
+    strip = lambda r: {k: v for k, v in r.items() if not k.startswith("wall_")}  # noqa: E731
+    assert strip(again) == strip(dam)
