@@ -74,7 +74,7 @@ def main() -> None:
     info = RunInfo("dam", org.name, args.seed, cfg.as_dict(), statistics=result.organism_stats)
     rec_walls, size = [], 0
     with tempfile.TemporaryDirectory() as tmp:
-        for k in range(args.repeat):
+        for k in range(max(5, args.repeat)):  # cheap next to the run: more repeats, less noise
             out = Path(tmp) / f"run{k}.rrd"
             t0 = time.perf_counter()
             record_run(trace, info, out)
@@ -84,12 +84,14 @@ def main() -> None:
     import_s = rerun_import_seconds()
     robot_seconds = args.robots * result.sim_time
     samples, robots = trace.states.shape
+    period = (trace.times[-1] - trace.times[0]) / max(1, samples - 1)
 
     print(f"DAM run: {org.name}, {robots} robots, {result.status} at {result.sim_time:.1f} s "
-          f"simulated, {samples} trace samples (every {cfg.sample_period} s), "
+          f"simulated, {samples} trace samples (every {period:.2f} s), "
           f"median of {args.repeat}")  # fmt: skip
     print(f"  run without recording     {run_wall:8.3f} s wall")
-    print(f"  record_run on the trace   {rec_wall:8.3f} s wall  (first call {rec_walls[0]:.3f} s)")
+    print(f"  record_run on the trace   {rec_wall:8.3f} s wall  (median of {len(rec_walls)}; "
+          f"first call {rec_walls[0]:.3f} s)")  # fmt: skip
     print(f"  rerun import, fresh proc. {import_s:8.3f} s wall")
     warm, cold = rec_wall / run_wall, (rec_wall + import_s) / run_wall
     verdict = "meets" if warm <= TARGET else "MISSES"
