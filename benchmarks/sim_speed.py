@@ -2,8 +2,9 @@
 
 Robots are driven by random wheel commands (new ones every 20 steps, as a controller would set
 them) at the thesis' density of about 30 robots on 20 x 20. For each size it prints our steps
-per second, the real-time factor (simulated seconds per wall second at dt = 0.05), the bare
-``space.step`` rate of the very same space (the substeps included), and our overhead over it.
+per second (best of three runs), the real-time factor (simulated seconds per wall second at
+dt = 0.05), the bare ``space.step`` rate of the very same space (the substeps included), our
+overhead over it, and the deepest overlap of two squares seen.
 
     python benchmarks/sim_speed.py [--steps N] [--sizes 30,150,500]
 """
@@ -66,8 +67,9 @@ def main() -> None:
         steps = args.steps or max(200, 120_000 // n)
         world = build(n, seed=1)
         drive(world, 20, seed=2)  # warm up: first contacts, caches
-        ours = drive(world, steps, seed=3)
-        plain = bare(world, steps)
+        # Best of three: the machine is shared, and the minimum is the least disturbed figure.
+        ours = min(drive(world, steps, seed=3 + r) for r in range(3))
+        plain = min(bare(world, steps) for _ in range(3))
         rate = steps / ours
         print(
             f"{n:>6} {rate:>9.0f} {rate * world.dt:>7.0f} {steps / plain:>9.0f} "

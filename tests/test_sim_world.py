@@ -192,3 +192,8 @@ def test_bump_clears_once_robots_separate() -> None:
     assert not w.bumped().any()
     assert len(w.contacts()) == 0
     assert not w.bump_normals().any()
+
+
+def test_robot_outside_the_arena_is_refused() -> None:
+    with pytest.raises(ValueError):
+        World(5, 5).add_robot(6.0, 1.0, 0.0)

@@ -244,6 +244,8 @@ class World:
 
     def add_robot(self, x: float, y: float, phi: float) -> int:
         """Put a free robot (centre x, y, heading phi) into the world; returns its index."""
+        if not (0.0 <= x <= self.width and 0.0 <= y <= self.height):
+            raise ValueError(f"robot centre ({x}, {y}) lies outside the arena")
         body = pymunk.Body()
         body.position = (float(x), float(y))
         body.angle = float(phi)
