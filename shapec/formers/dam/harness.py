@@ -43,7 +43,7 @@ from shapec.sim.world import World
 from shapec.trace import Event, SimTrace
 
 #: Pairwise distances are cheaper than a k-d tree below this many robots.
-_PAIRWISE_MAX = 96
+_PAIRWISE_MAX = 200
 
 
 @dataclass
