@@ -75,3 +75,10 @@ def test_text_report_draws_wide_organisms_one_character_per_cell() -> None:
     gear = Path(EXAMPLES[0]).with_name("gear.org")
     picture = text_report(compile_file(gear)).split("plan (")[0]
     assert picture.count("@") == 1 and picture.count("#") == len(compile_file(gear)) - 1
+
+
+def test_reports_of_a_lone_seed() -> None:
+    org = compile_text("organism one\nseed { }\n")
+    report = json_report(org)
+    assert report["dam"]["sequence"] == "" and report["goal_cluster"] == [[0, 0]]
+    assert "*0^" in text_report(org)

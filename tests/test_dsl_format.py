@@ -10,7 +10,9 @@ from hypothesis import strategies as st
 
 from shapec.compiler import dam, ir
 from shapec.compiler.load import compile_text
-from shapec.dsl.format import format_ast, format_source
+from shapec.dsl import ast
+from shapec.dsl.expand import evaluate
+from shapec.dsl.format import format_ast, format_expr, format_source
 from shapec.dsl.fromtree import file_from_tree
 from shapec.dsl.parser import parse_text
 
@@ -119,3 +121,22 @@ def test_canonical_layout() -> None:
         "  }\n"
         "}\n"
     )
+
+
+@st.composite
+def exprs(draw: st.DrawFn, depth: int = 3) -> ast.Expr:
+    if depth == 0 or draw(st.booleans()):
+        if draw(st.booleans()):
+            return ast.Number(draw(st.integers(0, 99)))
+        return ast.Var(draw(st.sampled_from(["n", "k"])))
+    op = draw(st.sampled_from(["+", "-", "*"]))
+    return ast.BinOp(op, draw(exprs(depth - 1)), draw(exprs(depth - 1)))
+
+
+@settings(max_examples=80, deadline=None)
+@given(exprs())
+def test_expressions_keep_their_tree(expr: ast.Expr) -> None:
+    text = f"organism a\npiece p(n, k = 2) = chain {format_expr(expr)}\nseed {{ }}\n"
+    (piece,) = parse_text(text).pieces
+    assert isinstance(piece.body, ast.ChainNode) and piece.body.length == expr
+    assert evaluate(piece.body.length, {"n": 3, "k": 2}) == evaluate(expr, {"n": 3, "k": 2})
