@@ -193,11 +193,6 @@ def parse_text(text: str, path: str | Path = "<string>") -> ast.OrganismFile:
         raise syntax_error(exc, text, parse_raw).with_source(path, text) from None
 
 
-def parse_file(path: Path) -> tuple[str, ast.OrganismFile]:
-    """Read and parse a file; unreadable files are a ``SourceError`` naming the file."""
-    return (text := read_source(path)), parse_text(text, path)
-
-
 def read_source(path: Path) -> str:
     """The text of a source file, or a ``SourceError`` saying why it cannot be read."""
     try:
