@@ -148,10 +148,15 @@ def wall_distance(poses: np.ndarray, width: float, height: float) -> tuple[np.nd
     (the direction of the closest wall point) in the robot's frame; each (N,)."""
     poses = np.asarray(poses, dtype=float)
     x, y = poses[:, 0], poses[:, 1]
-    gaps = np.stack([width - x, height - y, x, y], axis=1)  # east, north, west, south
-    k = np.argmin(gaps, axis=1)
-    towards = np.array([0.0, math.pi / 2, math.pi, -math.pi / 2])[k]
-    return gaps[np.arange(len(poses)), k], wrap(towards - poses[:, 2])
+    east, north = width - x, height - y
+    gx, gy = np.minimum(x, east), np.minimum(y, north)
+    use_x = gx <= gy
+    towards = np.where(
+        use_x,
+        np.where(east <= x, 0.0, math.pi),
+        np.where(north <= y, math.pi / 2, -math.pi / 2),
+    )
+    return np.where(use_x, gx, gy), wrap(towards - poses[:, 2])
 
 
 def obstacle_distance(

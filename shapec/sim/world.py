@@ -206,7 +206,7 @@ class World:
         self._docked = np.zeros(0, dtype=bool)
         self._dist = np.zeros(0)
         self._contacts: tuple[np.ndarray, np.ndarray] | None = None
-        self._contact_cache: tuple[np.ndarray, np.ndarray] | None = None
+        self._contact_cache: dict[str, np.ndarray] | None = None
         self._max_overlap = 0.0
         self._max_overlap_time = 0.0
         self._tree = None  # cKDTree over the current poses, built lazily
@@ -325,12 +325,12 @@ class World:
 
     def bumped(self) -> np.ndarray:
         """(N,) bool: touched a robot, wall or obstacle during the last step."""
-        return self._contact_summary()[0].copy()
+        return self._bumped_now().copy()
 
     def bump_normals(self) -> np.ndarray:
         """(N, 2) world-frame unit vector from the robot toward what it touched in the last step
         (mean over its contacts, normalised), zeros where it touched nothing."""
-        return self._contact_summary()[1].copy()
+        return self._normals_now().copy()
 
     def docked(self) -> np.ndarray:
         """(N,) bool: part of the organism (static)."""
@@ -508,10 +508,25 @@ class World:
         hit = self._sorted_ids[pos] == ids
         return np.where(hit, self._sorted_robot[pos], self.n).reshape(-1, 2)
 
-    def _contact_summary(self) -> tuple[np.ndarray, np.ndarray]:
+    def _contact_summary(self) -> dict[str, np.ndarray]:
+        """This step's derived contact facts, each computed once when first asked for."""
         if self._contact_cache is None:
+            self._contact_cache = {}
+        return self._contact_cache
+
+    def _bumped_now(self) -> np.ndarray:
+        cache = self._contact_summary()
+        if "bumped" not in cache:
+            touched = np.zeros(self.n + 1, dtype=bool)
+            if self._contacts is not None:
+                touched[self._who(self._contacts[0])] = True
+            cache["bumped"] = touched[: self.n]
+        return cache["bumped"]
+
+    def _normals_now(self) -> np.ndarray:
+        cache = self._contact_summary()
+        if "normals" not in cache:
             n = self.n
-            bumped = np.zeros(n, dtype=bool)
             normals = np.zeros((n, 2))
             if self._contacts is not None:
                 who = self._who(self._contacts[0])
@@ -523,12 +538,11 @@ class World:
                 ny = np.concatenate([normal[:, 1], -normal[:, 1]])
                 sx = np.bincount(idx, weights=nx, minlength=n + 1)[:n]
                 sy = np.bincount(idx, weights=ny, minlength=n + 1)[:n]
-                bumped = np.bincount(idx, minlength=n + 1)[:n] > 0
                 norm = np.hypot(sx, sy)
                 safe = np.where(norm > 0, norm, 1.0)
                 normals = np.stack([sx / safe, sy / safe], axis=1)
-            self._contact_cache = (bumped, normals)
-        return self._contact_cache
+            cache["normals"] = normals
+        return cache["normals"]
 
     def contacts(self) -> np.ndarray:
         """(k, 2) pairs (i, j) of bodies in contact during the last step, sorted: robot pairs
