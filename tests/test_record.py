@@ -238,3 +238,41 @@ def test_a_run_with_nobody_recruited_and_no_extras(tmp_path: Path) -> None:
     rec = read(out)
     assert rec.entities[f"/{paths.RECRUIT_TARGET}"].temporal[paths.SIM_TIME] == 1
     assert f"/{paths.EVENTS}" not in rec.entities
+
+
+def test_former_series_repeating_state_counts_are_not_plotted_twice(tmp_path: Path) -> None:
+    trace = sim_trace()
+    trace.series["state/Recruitment"] = (trace.states == RECRUITMENT).sum(axis=1).astype(float)
+    trace.series["state/InOrganism"] = np.zeros(len(trace.times))  # differs: kept
+    rec = read(record_run(trace, run_info(), tmp_path / "s.rrd"))
+    assert f"/{paths.series('state/Recruitment')}" not in rec.entities
+    assert f"/{paths.series('state/InOrganism')}" in rec.entities
+
+
+def test_wall_clock_statistics_stay_out_of_the_recording(tmp_path: Path) -> None:
+    info = run_info()
+    info.statistics.update(plan_time_s=0.123, nested={"wall_s": 1.5, "moves": 3})
+    rec = read(record_run(sim_trace(steps=3), info, tmp_path / "w.rrd"))
+    (text,) = rec.static_value(f"/{paths.STATISTICS}", "TextDocument:text")
+    assert "0.123" not in text and "1.5" not in text and '"moves": 3' in text
+    assert "plan_time_s, nested.wall_s" in text
+
+
+def test_a_grid_trace_without_a_plan(tmp_path: Path) -> None:
+    trace = grid_trace()
+    trace.paths = trace.paths[:1]  # only the start cells: no plan was found
+    trace.search_series = {}
+    out = record_run(trace, run_info(algo="astar"), tmp_path / "none.rrd")
+    assert verify(out).returncode == 0
+    rec = read(out)
+    assert rec.entities[f"/{paths.ROBOTS}"].temporal[paths.STEP] == 1
+    assert f"/{paths.PLAN_PATHS}" not in rec.entities
+
+
+def test_importing_the_package_does_not_import_rerun() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys, shapec.record; print('rerun' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

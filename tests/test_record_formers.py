@@ -68,6 +68,7 @@ def test_dam_same_seed_same_recording_content(dam_files) -> None:
 def test_astar_plan_recording(tmp_path: Path) -> None:
     from shapec.formers.astar import joint
     from shapec.formers.astar.problem import GridProblem, line_starts, place_goal
+    from shapec.formers.astar.stats import plan_stats
     from shapec.maps import GridMap
 
     org = compile_file(EXAMPLES / "tshape.org")
@@ -79,8 +80,21 @@ def test_astar_plan_recording(tmp_path: Path) -> None:
     result = joint.plan(problem)
     assert result.status.solved
     trace = result.trace(problem)
-    out = record_run(trace, RunInfo("astar", org.name, 0, {"planner": "joint"}), tmp_path / "p.rrd")
+    info = RunInfo(
+        "astar", org.name, 0, {"planner": "joint"}, statistics=plan_stats(problem, result)
+    )
+    out = record_run(trace, info, tmp_path / "p.rrd")
     assert verify(out).returncode == 0
+    # planned again, its statistics' wall-clock figures differ: the same recording content.
+    # (The trace is the first one: the former's "finished" event text quotes the wall time.)
+    again = joint.plan(problem)
+    info2 = RunInfo(
+        "astar", org.name, 0, {"planner": "joint"}, statistics=plan_stats(problem, again)
+    )
+    assert info2.statistics["plan_time_s"] != info.statistics["plan_time_s"]
+    twin = record_run(trace, info2, tmp_path / "q.rrd")
+    same = compare(out, twin)
+    assert same.returncode == 0, same.stdout + same.stderr
     rec = read(out)
     steps = len(trace.paths)
     assert paths.STEP in rec.timelines
@@ -88,8 +102,9 @@ def test_astar_plan_recording(tmp_path: Path) -> None:
     assert rec.entities[f"/{paths.EVENTS}"].temporal[paths.STEP] == len(trace.events)
     final = np.array(rec.column(f"/{paths.ROBOTS}", "LineStrips2D:class_ids")[-1])
     assert (final == 2).all()  # every robot ends on a goal cell
-    for name in trace.search_series:
+    for name in set(trace.search_series) - {"search/time_s"}:
         assert paths.EXPANSIONS in rec.entities[f"/{paths.search(name)}"].timelines
+    assert f"/{paths.search('search/time_s')}" not in rec.entities  # wall clock: left out
 
 
 def _form(*args: str) -> subprocess.CompletedProcess[str]:

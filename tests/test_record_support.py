@@ -141,6 +141,15 @@ class Recording:
             rows += zip(times, batch.column(component).to_pylist(), strict=True)
         return [value for _, value in sorted(rows, key=lambda r: r[0])]
 
+    def static_value(self, entity: str, component: str) -> list:
+        """The value of a static component of an entity."""
+        for chunk in RrdReader(self.path).stream().to_chunks():
+            if chunk.entity_path == entity and chunk.is_static:
+                batch = chunk.to_record_batch()
+                if component in batch.schema.names:
+                    return batch.column(component).to_pylist()[0]
+        raise KeyError(f"{entity} has no static {component}")
+
 
 def read(path: Path) -> Recording:
     reader = RrdReader(path)

@@ -13,7 +13,14 @@ import numpy as np
 import rerun as rr
 
 from shapec.record import geometry, paths, style
-from shapec.record.stream import EXPANSIONS, STEP, log_series, log_state_counts, state_counts
+from shapec.record.stream import (
+    EXPANSIONS,
+    STEP,
+    WALL_CLOCK_SERIES,
+    log_series,
+    log_state_counts,
+    state_counts,
+)
 from shapec.trace import GridTrace
 
 WAITING, MOVING, ON_GOAL = range(len(style.GRID_STATES))
@@ -62,7 +69,8 @@ def log_grid(rec: rr.RecordingStream, trace: GridTrace) -> None:
     counts = state_counts(states, len(style.GRID_STATES))
     log_state_counts(rec, STEP, steps, counts, style.GRID_STATES, colours)
     for name, (x, y) in sorted(trace.search_series.items()):
-        log_series(rec, paths.search(name), EXPANSIONS, np.asarray(x), np.asarray(y))
+        if name not in WALL_CLOCK_SERIES:  # reproducible recordings: no wall-clock series
+            log_series(rec, paths.search(name), EXPANSIONS, np.asarray(x), np.asarray(y))
 
 
 def log_map(rec: rr.RecordingStream, trace: GridTrace) -> None:

@@ -126,17 +126,46 @@ def saved_recording(
         raise
 
 
+#: Wall-clock measurements formers report (statistics keys, series names). They differ between
+#: two runs of the same seed, so recordings, whose content must be reproducible, leave them
+#: out; the run's statistics files keep them.
+WALL_CLOCK_KEYS = frozenset({"plan_time_s", "wall_s", "wall_time_s"})
+WALL_CLOCK_SERIES = frozenset({"search/time_s"})
+
+
+def without_wall_clock(value: Any) -> tuple[Any, list[str]]:
+    """``value`` with every ``WALL_CLOCK_KEYS`` entry of its dicts removed, and their names."""
+    if not isinstance(value, dict):
+        return value, []
+    kept: dict[str, Any] = {}
+    dropped: list[str] = []
+    for key, item in value.items():
+        if key in WALL_CLOCK_KEYS:
+            dropped.append(str(key))
+            continue
+        kept[key], inner = without_wall_clock(item)
+        dropped += [f"{key}.{name}" for name in inner]
+    return kept, dropped
+
+
 def log_documents(rec: rr.RecordingStream, info: RunInfo) -> None:
     """The run's configuration, compiled plan and final statistics as static text documents."""
     rec.log(paths.CONFIG, _json_document(info.config), static=True)
     plan = info.plan_text or "(no compiled plan was given for this run)"
     rec.log(paths.PLAN, rr.TextDocument(plan, media_type=rr.MediaType.TEXT), static=True)
-    rec.log(paths.STATISTICS, _json_document(info.statistics), static=True)
+    stats, dropped = without_wall_clock(info.statistics)
+    note = (
+        f"\n\nWall-clock figures ({', '.join(dropped)}) are in the run's statistics files, "
+        "not in the recording, so that the same seed gives the same recording."
+        if dropped
+        else ""
+    )
+    rec.log(paths.STATISTICS, _json_document(stats, note), static=True)
 
 
-def _json_document(value: object) -> rr.TextDocument:
+def _json_document(value: object, note: str = "") -> rr.TextDocument:
     body = canonical_json(value, indent=2)
-    return rr.TextDocument(f"```json\n{body}\n```", media_type=rr.MediaType.MARKDOWN)
+    return rr.TextDocument(f"```json\n{body}\n```{note}", media_type=rr.MediaType.MARKDOWN)
 
 
 def event_line(event: Event) -> str:
