@@ -178,3 +178,15 @@ def test_first_query_in_a_fresh_process_and_a_quiet_exit() -> None:
 def test_non_finite_input_is_refused() -> None:
     with pytest.raises(ValueError):
         ApproachPlanner(10, 10).plan((math.nan, 1.0, 0.0), (5.0, 5.0, 0.0))
+
+
+def test_large_arena_plans_in_windows() -> None:
+    """A 300 x 300 arena keeps no whole-arena grid; queries still plan around obstacles."""
+    wall = np.array([[150.0, 90.0], [151.0, 90.0], [151.0, 110.0], [150.0, 110.0]])
+    planner = ApproachPlanner(300, 300, static_obstacles=[wall])
+    assert planner.base is None
+    start, goal = (145.0, 100.0, 0.0), (156.0, 100.0, 0.0)
+    path = planner.plan(start, goal, blocked_cells=[(160.0, 100.0)])
+    assert path is not None, planner.last_status
+    assert path[:, 1].max() > 110.7 or path[:, 1].min() < 89.3
+    assert planner.check_path(path, blocked_cells=[(160.0, 100.0)])

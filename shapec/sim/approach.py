@@ -54,6 +54,7 @@ _MOTION_RES = 0.03  # OMPL validity checking resolution along motions, in units
 _RECHECK_STEP = 0.01
 _SLOPE = 0.5  # how fast the footprint may widen / must narrow near start and goal
 _EPS = 1e-4
+_MAX_BASE_CELLS = 4_000_000  # keep the static clearance of arenas up to 100 x 100 units
 
 
 class PlanStatus(Enum):
@@ -235,17 +236,20 @@ class ApproachPlanner:
         # _MOTION_RES (the footprint radius changes with slope _SLOPE along it).
         self.pad = _RES * math.sqrt(0.5) + 0.5 * _MOTION_RES * (1.0 + _SLOPE) + _EPS
         self.cap = self.robot_radius + self.pad
-        self.base = self._static_field()
+        self.nx = max(math.ceil(self.width / _RES), 1)
+        self.ny = max(math.ceil(self.height / _RES), 1)
+        small = self.nx * self.ny <= _MAX_BASE_CELLS
+        self.base = self._static_field(0, 0, self.nx, self.ny) if small else None
         self.last_status = PlanStatus.EXACT
         self.last_checks = 0
         self.counts: dict[PlanStatus, int] = dict.fromkeys(PlanStatus, 0)
 
-    def _static_field(self) -> np.ndarray:
-        """Clearance of every arena cell from walls and static obstacles (capped)."""
-        nx = max(math.ceil(self.width / _RES), 1)
-        ny = max(math.ceil(self.height / _RES), 1)
-        xs = (np.arange(nx) + 0.5) * _RES
-        ys = (np.arange(ny) + 0.5) * _RES
+    def _static_field(self, i0: int, j0: int, i1: int, j1: int) -> np.ndarray:
+        """Clearance from walls and static obstacles (capped) of grid cells [i0, i1) x
+        [j0, j1): the whole arena once at construction, or one window per query when the
+        arena is too large to keep (more than _MAX_BASE_CELLS cells)."""
+        xs = (np.arange(i0, i1) + 0.5) * _RES
+        ys = (np.arange(j0, j1) + 0.5) * _RES
         field = np.minimum(
             np.minimum(xs, self.width - xs)[None, :], np.minimum(ys, self.height - ys)[:, None]
         )
@@ -253,14 +257,16 @@ class ApproachPlanner:
         for poly, a, b in self.polygons:
             lo = poly.min(axis=0) - self.cap - _RES
             hi = poly.max(axis=0) + self.cap + _RES
-            i0, j0 = max(int(lo[0] / _RES), 0), max(int(lo[1] / _RES), 0)
-            i1, j1 = min(int(hi[0] / _RES) + 1, nx), min(int(hi[1] / _RES) + 1, ny)
-            if i0 >= i1 or j0 >= j1:
+            a0, b0 = max(int(lo[0] / _RES), i0), max(int(lo[1] / _RES), j0)
+            a1, b1 = min(int(hi[0] / _RES) + 1, i1), min(int(hi[1] / _RES) + 1, j1)
+            if a0 >= a1 or b0 >= b1:
                 continue
-            px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
+            px = xs[a0 - i0 : a1 - i0][None, :]
+            py = ys[b0 - j0 : b1 - j0][:, None]
             d = _segments_sdf(px, py, a, b)
             d = np.where(_inside_polygon(px, py, poly), -d, d)
-            np.minimum(field[j0:j1, i0:i1], d, out=field[j0:j1, i0:i1])
+            view = field[b0 - j0 : b1 - j0, a0 - i0 : a1 - i0]
+            np.minimum(view, d, out=view)
         return field
 
     # ------------------------------------------------------------------ the query
@@ -326,9 +332,12 @@ class ApproachPlanner:
     ) -> tuple[np.ndarray | None, PlanStatus]:
         x0, y0, x1, y1 = window
         i0, j0 = int(x0 / _RES), int(y0 / _RES)
-        i1 = min(math.ceil(x1 / _RES), self.base.shape[1])
-        j1 = min(math.ceil(y1 / _RES), self.base.shape[0])
-        field = self.base[j0:j1, i0:i1].copy()
+        i1 = min(math.ceil(x1 / _RES), self.nx)
+        j1 = min(math.ceil(y1 / _RES), self.ny)
+        if self.base is not None:
+            field = self.base[j0:j1, i0:i1].copy()
+        else:
+            field = self._static_field(i0, j0, i1, j1)
         ox, oy = i0 * _RES, j0 * _RES
         scene.stamp(field, ox, oy, self.cap)
         if not self._connected(field, ox, oy, funnel):
@@ -358,16 +367,23 @@ class ApproachPlanner:
         self, scene: _Scene, sx: float, sy: float, gx: float, gy: float
     ) -> list[tuple[float, float, float, float]]:
         """Where to plan: first the box around start, goal and organism plus the margin; then,
-        if that box is smaller, the whole arena (a way round a large static obstacle)."""
+        if that box is smaller, a wider one (a way round a large static obstacle): the whole
+        arena when its grid is kept, else the box grown by 10 units."""
         xs = [sx, gx, *(scene.cells[:, 0] - 0.71), *(scene.cells[:, 0] + 0.71)]
         ys = [sy, gy, *(scene.cells[:, 1] - 0.71), *(scene.cells[:, 1] + 0.71)]
-        m = self.margin
-        x0 = max(min(xs) - m, 0.0)
-        y0 = max(min(ys) - m, 0.0)
-        x1 = min(max(xs) + m, self.width)
-        y1 = min(max(ys) + m, self.height)
+        boxes = []
+        for m in (self.margin, self.margin + 10.0):
+            boxes.append(
+                (
+                    max(min(xs) - m, 0.0),
+                    max(min(ys) - m, 0.0),
+                    min(max(xs) + m, self.width),
+                    min(max(ys) + m, self.height),
+                )
+            )
         full = (0.0, 0.0, self.width, self.height)
-        return [(x0, y0, x1, y1), full] if (x0, y0, x1, y1) != full else [full]
+        wide = full if self.base is not None else boxes[1]
+        return [boxes[0], wide] if boxes[0] != wide else [wide]
 
     def _radius(self, px: np.ndarray, py: np.ndarray, funnel: tuple[float, ...]) -> np.ndarray:
         sx, sy, cs, gx, gy, cg = funnel
