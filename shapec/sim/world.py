@@ -348,8 +348,10 @@ class World:
         """Simulated time at which ``max_overlap`` was seen."""
         return self._max_overlap_time
 
-    def inside_arena(self, tol: float = 0.05) -> np.ndarray:
-        """(N,) bool: every corner of the robot's square lies inside the arena (within tol)."""
+    def inside_arena(self, tol: float = 0.1) -> np.ndarray:
+        """(N,) bool: every corner of the robot's square lies inside the arena, within tol
+        (the same small tolerance as overlaps: a robot pressed into a wall by its neighbours
+        sinks in by a few hundredths)."""
         corners = self.corners()
         x, y = corners[..., 0], corners[..., 1]
         ok = (x >= -tol) & (x <= self.width + tol) & (y >= -tol) & (y <= self.height + tol)
