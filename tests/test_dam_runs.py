@@ -91,3 +91,20 @@ def test_snake_forms_in_at_least_19_of_20_seeded_runs():
     results = [run_dam(org, cfg, s) for s in range(20)]
     assert all(validate(r).valid for r in results)
     assert sum(r.status == "formed" for r in results) >= 19
+
+
+def test_obstacle_map_is_stretched_over_the_arena_and_avoided():
+    from shapec.formers.dam.obstacles import clearance
+    from shapec.maps import parse_map
+
+    text = "type octile\nheight 6\nwidth 6\nmap\n" + "\n".join(
+        ["@@....", "@@....", "......", "......", "....@.", "......"]
+    )
+    grid = parse_map(text)
+    r = run_dam(shape("snake"), DamConfig(robots=10), 0, grid=grid)
+    assert len(r.trace.obstacles) == 3  # row runs merged into rectangles
+    assert r.trace.obstacles[0].max() == pytest.approx(30.0)  # stretched over the arena
+    assert r.trace.obstacles[2].min() == pytest.approx(5.0)
+    assert r.status == "formed" and validate(r).valid
+    centres = r.trace.poses[:, :, :2].reshape(-1, 2)
+    assert clearance(centres, r.trace.obstacles).min() > 0.45  # nobody drove into them

@@ -53,14 +53,17 @@ def run(opts: FormOptions) -> int:
 
     if opts.faults:
         raise OptionError("--fault", "fault injection is not part of this build of the DAM former")
-    if opts.map_file is not None:
-        raise OptionError("--map", "obstacle maps are not yet supported by the DAM former")
     cfg = build_config(opts)
     org = compile_file(opts.file)
     source = compile_file(opts.from_file) if opts.from_file is not None else None
     if opts.record is not None and opts.record.exists() and not opts.force and not opts.no_record:
         raise OptionError("--record", f"{opts.record} exists; use --force to overwrite it")
-    harness = Harness(org, cfg, opts.rng_seed, source=source)
+    grid = None
+    if opts.map_file is not None:
+        from shapec.maps import read_map
+
+        grid = read_map(opts.map_file)
+    harness = Harness(org, cfg, opts.rng_seed, source=source, grid=grid)
     wall0 = time.perf_counter()
     if opts.quiet or opts.json:
         result = harness.run()

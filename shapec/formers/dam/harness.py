@@ -35,9 +35,11 @@ from shapec.formers.dam.controller import (
 )
 from shapec.formers.dam.geometry import heading_angle, wrap_array
 from shapec.formers.dam.messages import BusMessage, Kind, SwarmMessage
+from shapec.formers.dam.obstacles import clearance, map_obstacles
 from shapec.formers.dam.organism import ModuleBrain
 from shapec.formers.dam.reconfig import common_subtree
 from shapec.formers.dam.streams import Streams
+from shapec.maps import GridMap
 from shapec.sim import sensing
 from shapec.sim.world import World
 from shapec.trace import Event, SimTrace
@@ -115,8 +117,10 @@ class Harness:
         seed: int = 0,
         *,
         source: Organism | None = None,
-        planner_factory: Callable[[float, float, int], Any] | None = None,
+        grid: GridMap | None = None,
+        planner_factory: Callable[..., Any] | None = None,
     ) -> None:
+        """``grid``: an obstacle map (MovingAI), stretched over the arena."""
         self.org, self.cfg, self.seed, self.source = org, cfg, seed, source
         n = cfg.robots_for(len(org))
         need = max(len(org), len(source) if source else 0)
@@ -139,17 +143,27 @@ class Harness:
             )
         sx, sy = _seed_place(cfg, cells, self.width, self.height)
         self.seed_pose = (sx, sy, math.pi / 2)
+        self.obstacles = map_obstacles(grid, self.width, self.height) if grid is not None else []
+        if self.obstacles:
+            centres = np.array([(sx + cx, sy + cy) for cx, cy in cells], dtype=float)
+            if clearance(centres, self.obstacles).min() < 0.75:
+                raise OptionError(
+                    "--map", "the organism overlaps an obstacle; choose another --seed-at"
+                )
         rng = np.random.default_rng(seed)
         start_rng, stream_rng = rng.spawn(2)
         self.streams = Streams(stream_rng, n)
         self.world = World(
-            self.width, self.height, dt=cfg.dt, max_speed=cfg.max_speed, max_turn=cfg.max_turn
-        )
+            self.width, self.height, dt=cfg.dt, max_speed=cfg.max_speed, max_turn=cfg.max_turn,
+            obstacles=self.obstacles,
+        )  # fmt: skip
         self.locked = np.zeros((n, 4), dtype=bool)
         self.links: dict[tuple[int, int], tuple[int, int]] = {}
         planner = None
         if cfg.approach == "ompl":
-            planner = (planner_factory or _default_planner)(self.width, self.height, seed)
+            planner = (planner_factory or _default_planner)(
+                self.width, self.height, seed, self.obstacles
+            )
         self.ctrl = SwarmController(n, cfg, self.streams, planner)
         self._place_robots(start_rng, cells)
         self._outbox: tuple[list[SwarmMessage], list[BusMessage]] = ([], [])
@@ -208,6 +222,8 @@ class Harness:
             x = rng.uniform(margin, self.width - margin)
             y = rng.uniform(margin, self.height - margin)
             if len(occupied) and np.min(np.hypot(*(occupied - (x, y)).T)) < 2.0:
+                continue
+            if self.obstacles and clearance(np.array([[x, y]]), self.obstacles)[0] < 0.9:
                 continue
             if pts and np.min(np.hypot(*(np.array(pts) - (x, y)).T)) < cfg.start_clearance:
                 continue
@@ -556,7 +572,9 @@ class Harness:
         )  # fmt: skip
 
 
-def _default_planner(width: float, height: float, seed: int) -> Any:
+def _default_planner(
+    width: float, height: float, seed: int, obstacles: list[np.ndarray] | None = None
+) -> Any:
     # Import what the planner loads lazily now: a first query that pays for the imports can
     # run into its wall-clock safety limit, and then the run depends on the machine's speed.
     import ompl.base
@@ -565,7 +583,7 @@ def _default_planner(width: float, height: float, seed: int) -> Any:
 
     from shapec.sim.approach import ApproachPlanner
 
-    return ApproachPlanner(width, height, seed=seed)
+    return ApproachPlanner(width, height, seed=seed, static_obstacles=obstacles or ())
 
 
 def run_dam(
@@ -574,10 +592,12 @@ def run_dam(
     seed: int = 0,
     *,
     source: Organism | None = None,
+    grid: GridMap | None = None,
     progress: Callable[[float, int], None] | None = None,
 ) -> DamResult:
-    """Form ``org`` with the DAM former (from ``source`` when reconfiguring)."""
-    return Harness(org, cfg, seed, source=source).run(progress)
+    """Form ``org`` with the DAM former (from ``source`` when reconfiguring, among the
+    obstacles of ``grid`` when given)."""
+    return Harness(org, cfg, seed, source=source, grid=grid).run(progress)
 
 
 __all__ = ["RECRUITING", "DamResult", "Harness", "run_dam"]
