@@ -10,8 +10,11 @@ setting ``body.velocity`` directly let robots overlap by up to 0.6 units).
 
 Everything per step is done on numpy arrays over all robots: velocities go in and poses,
 velocities and contacts come out through ``pymunk.batch``, one call each, instead of a Python
-loop over bodies. The arena spans [0, width] x [0, height]; walls are thick boxes outside it.
-pymunk stays inside ``shapec.sim``: nothing outside this package imports it.
+loop over bodies. Bumps come from the same batch read of the contact arbiters rather than
+``space.on_collision`` callbacks: a post_solve callback made a 30-robot step 7x slower (514 us
+against 71 us of CPU per step, measured here). The arena spans [0, width] x [0, height];
+walls are thick boxes outside it. pymunk stays inside ``shapec.sim``: nothing outside this
+package imports it.
 """
 
 from __future__ import annotations
@@ -90,7 +93,9 @@ class _Batch:
     keeps the struct, reuses the numpy views while the C array stays where it is, and is
     otherwise exactly what the wrapper does (pymunk 7.4, pinned below 8 in pyproject)."""
 
-    def __init__(self, space: pymunk.Space, fields: pb.BodyFields | pb.ArbiterFields, func: str):
+    def __init__(
+        self, space: pymunk.Space, fields: pb.BodyFields | pb.ArbiterFields, func: str
+    ) -> None:
         self.buffer = pb.Buffer()
         self._space = space._space
         self._func = pb.ffi.addressof(pb.lib, func)
