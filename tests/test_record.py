@@ -129,8 +129,21 @@ def test_events_keep_their_text_and_level(sim_file: Path) -> None:
 def test_blueprint_is_saved_with_the_recording(sim_file: Path) -> None:
     from rerun.chunk import RrdReader
 
-    (blueprint,) = RrdReader(sim_file).blueprints()
+    reader = RrdReader(sim_file)
+    (blueprint,) = reader.blueprints()
     assert blueprint.application_id == "shapec"
+    views, entities = set(), set()
+    for chunk in reader.stream(store=blueprint).to_chunks():
+        entities.add(chunk.entity_path)
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" in batch.schema.names:
+            kind = batch.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
+            origin = batch.column("ViewBlueprint:space_origin").to_pylist()[0][0]
+            views.add((kind, "/" + origin.lstrip("/")))
+    assert {("2D", "/arena"), ("TimeSeries", "/series"), ("TextLog", "/events")} <= views
+    assert ("TextDocument", f"/{paths.STATISTICS}") in views
+    # trails accumulate up to the time cursor: a visible-time-range override on them
+    assert any(e.endswith(f"/overrides/{paths.TRAILS}/visualizers") for e in entities)
 
 
 def test_grid_recording_verifies_and_has_its_content(grid_file: Path) -> None:
