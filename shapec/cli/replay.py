@@ -172,7 +172,7 @@ def replay(
 ) -> None:
     """Replay a recorded run in the rerun viewer.
 
-    Example: shapec replay runs/cross-dam/recording.rrd   (or --web without a display)
+    Example: shapec replay runs/cross-dam-s1/cross.rrd   (or --web without a display)
     """
     check_recording(file)
     code = serve_web(file, port, grpc_port) if web else open_native(file)
