@@ -16,6 +16,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "form",
     "show",
     "sweep",
+    "report",
     "compile",
     "check",
     "replay",

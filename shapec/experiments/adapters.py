@@ -18,15 +18,45 @@ from shapec.experiments.spec import RunSpec
 from shapec.experiments.worker import RunContext
 from shapec.trace import RunInfo
 
+#: Cells added beyond the example organisms, in order, to grow the thesis' shapes to 10
+#: modules for the A* series (the same growth as benchmarks/astar_thesis.py).
+GROWTH: dict[str, list[tuple[int, int]]] = {
+    "snake": [(6, 0), (7, 0), (8, 0), (9, 0)],
+    "tshape": [(0, -4), (0, -5), (0, -6), (0, -7)],
+    "cross": [(0, 2), (-2, 0), (3, 0), (0, -3)],
+    "hshape": [(0, 2), (2, 2), (0, -2)],
+    "ishape": [(-2, 0), (-2, -2), (2, 0)],
+}
+
 
 def load_organism(run: RunSpec) -> Organism:
     """The run's organism, cut to its first ``run.modules`` modules when asked."""
     from shapec.compiler.load import compile_file
 
     org = compile_file(Path(run.organism_path))
-    if run.modules is None or run.modules >= len(org):
+    if run.modules is None or run.modules == len(org):
         return org
+    if run.modules > len(org):
+        raise ValueError(
+            f"{org.name} has {len(org)} modules; only the A* goal cluster can grow to {run.modules}"
+        )
     return Organism(f"{org.name}{run.modules}", org.modules[: run.modules], org.description)
+
+
+def goal_cells(run: RunSpec) -> tuple[str, list[tuple[int, int]]]:
+    """The A* goal cluster of the run: cut, or grown with ``GROWTH`` beyond the example."""
+    from shapec.compiler.cluster import goal_cluster
+    from shapec.compiler.load import compile_file
+
+    org = compile_file(Path(run.organism_path))
+    if run.modules is None or run.modules <= len(org):
+        cut = load_organism(run)
+        return cut.name, list(goal_cluster(cut))
+    extra = GROWTH.get(run.organism, [])
+    cells = list(org.cells()) + extra
+    if run.modules > len(cells):
+        raise ValueError(f"{org.name} grows to at most {len(cells)} modules")
+    return f"{org.name}{run.modules}", cells[: run.modules]
 
 
 def _resolve(run: RunSpec, name: str | None) -> Path | None:
@@ -40,8 +70,17 @@ def _resolve(run: RunSpec, name: str | None) -> Path | None:
     return path
 
 
+#: Start names of one former that mean the other's: the thesis' DAM lines are vertical.
+_START_ALIASES = {
+    "astar": {"lines": "vertical"},
+    "dam": {"vertical": "lines", "horizontal": "lines"},
+}
+
+
 def _options(run: RunSpec, algo: str) -> FormOptions:
     p = run.params()
+    if "start" in p:
+        p["start"] = _START_ALIASES[algo].get(str(p["start"]), p["start"])
     params = [s for s in str(p.get("params", "")).split(";") if s.strip()]
     return FormOptions(
         file=Path(run.organism_path), algo=algo, robots=run.robots, rng_seed=run.seed,
@@ -101,21 +140,23 @@ def run_dam(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
     }
 
 
-def _grid_problem(run: RunSpec, opts: FormOptions, org: Organism) -> Any:
-    """``form_astar.build_problem`` for an already compiled (possibly cut) organism."""
+def _grid_problem(run: RunSpec, opts: FormOptions, cluster: list[tuple[int, int]]) -> Any:
+    """``form_astar.build_problem`` for a goal cluster that may be cut or grown."""
     from shapec.cli import form_astar
     from shapec.compiler.cluster import goal_cluster
     from shapec.compiler.load import compile_file
     from shapec.formers.astar.problem import GridProblem, default_arena, place_goal
-    from shapec.maps import read_map
+    from shapec.maps import GridMap, read_map
 
-    cluster = goal_cluster(org)
     src = goal_cluster(compile_file(opts.from_file)) if opts.from_file is not None else None
     if src is not None and len(src) > len(cluster):
         src = src[: len(cluster)]  # a cut target reconfigures from the same number of modules
     n = len(cluster)
     if opts.map_file is not None:
         grid = read_map(opts.map_file)
+    elif "arena" in run.params():
+        side = int(run.params()["arena"])
+        grid = GridMap.empty(side, side)
     else:
         extent = max(max(abs(x), abs(y)) for x, y in cluster + (src or [(0, 0)]))
         lines = opts.start in ("vertical", "horizontal") or (
@@ -138,14 +179,14 @@ def run_astar(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
     from shapec.cli import form_astar
 
     opts = _options(run, "astar")
-    org = load_organism(run)
-    problem = _grid_problem(run, opts, org)
+    name, cluster = goal_cells(run)
+    problem = _grid_problem(run, opts, cluster)
     outcome = form_astar.solve(problem, opts.planner, opts.heuristic, opts.timeout, run.seed)
     s = outcome.summary
     out: dict[str, Any] = {
         "status": s["status"].lower(),
         "completed": outcome.result.status.solved and bool(s["valid"]),
-        "modules": len(org),
+        "modules": len(cluster),
         "robots_used": problem.n,
         "wall_plan_time_s": s.get("plan_time_s"),
     }
@@ -165,7 +206,7 @@ def run_astar(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
 
         config = {"file": str(opts.file), "modules": run.modules, **run.params()}
         stats = {k: v for k, v in out.items() if v is None or isinstance(v, str | int | float)}
-        info = RunInfo(algo="astar", organism=org.name, seed=run.seed, config=config,
+        info = RunInfo(algo="astar", organism=name, seed=run.seed, config=config,
                        statistics=stats)  # fmt: skip
         trace = executed.trace if executed is not None else outcome.result.trace(problem)
         out["recording"] = str(record_run(trace, info, ctx.record_path, force=True))
