@@ -3,6 +3,7 @@ horizontal start lines, every heuristic: planning time, expansions and cost, pri
 the thesis' Table 3.6 (time, 10 robots) and Fig. 3.27 (expansions; Tshape 10: 20,533).
 
 Run: python benchmarks/astar_thesis.py [--timeout 2] [--heuristics a,b] [--sizes 3-10]
+(all heuristics at the default 2 s limit: about 8 minutes, most of it in DNF runs)
 
 Setting (the thesis gives no arena size): an empty 24 x 24 arena, the goal's seed on the
 centre cell, the start line through that cell (vertical: top to bottom; horizontal). A shape
@@ -111,7 +112,7 @@ def main() -> None:
                     cells.append(fmt(row))
                 print(f"  {shape:10} " + " ".join(cells), flush=True)
     print("\n== Table 3.6 beside ours: planning time [us], 10 robots, vertical / horizontal")
-    print(f"  {'shape':8} {'thesis':>14} " + " ".join(f"{label:>22}" for label, _, _ in runs))
+    print(f"  {'shape':8} {'thesis':>14} " + " ".join(f"{label[:15]:>15}" for label, _, _ in runs))
     for shape in SHAPES:
         cols = []
         for label, _, _ in runs:
@@ -125,7 +126,7 @@ def main() -> None:
                 )
             )
         t = THESIS_T36[shape]
-        print(f"  {shape:8} {t[0]:>6}/{t[1]:<7} " + " ".join(f"{c:>22}" for c in cols))
+        print(f"  {shape:8} {t[0]:>6}/{t[1]:<7} " + " ".join(f"{c:>15}" for c in cols))
     print("\n== Fig. 3.27 beside ours: expansions by size, horizontal start")
     print("  thesis: Tshape with 10 robots 20,533 expansions (the only value it prints)")
     for label, _, _ in runs:

@@ -94,6 +94,8 @@ def solve(
         summary["valid"] = False
         summary["final_cells"] = None
     summary["message"] = result.message
+    if planner == "joint" and result.status is Status.TIMEOUT and problem.n > 12:
+        summary["message"] += "; the joint state space grows exponentially: try --planner scalable"
     return Outcome(problem, result, summary)
 
 

@@ -25,8 +25,9 @@ from shapec.trace import Event
 State = tuple[int, ...]
 #: Check the clock every this many expansions.
 CLOCK_EVERY = 64
-#: Stop (TIMEOUT, "state limit") when this many states have been generated.
-MAX_STATES = 4_000_000
+#: Stop (TIMEOUT, "state limit") when this many states have been generated: about 0.5 KB
+#: each (the state tuple, its g, parent, h and heap entries), so this caps memory near 0.5 GB.
+MAX_STATES = 1_000_000
 
 
 def _neighbours(problem: GridProblem) -> list[tuple[int, ...]]:
