@@ -99,3 +99,21 @@ def test_adapters_run_both_formers_and_report_their_statistics() -> None:
     again = execute_run(runs[-1])
     strip = lambda r: {k: v for k, v in r.items() if not k.startswith("wall_")}  # noqa: E731
     assert strip(again) == strip(dam)
+
+
+def test_form_astar_execute_reports_the_executed_plan() -> None:
+    pytest.importorskip("shapec.cli.form_astar")
+    import json
+
+    from typer.testing import CliRunner
+
+    from shapec.cli.main import app
+
+    res = CliRunner().invoke(app, [
+        "form", str(ROOT / "examples" / "tshape.org"), "--algo", "astar", "--planner",
+        "scalable", "--start", "vertical", "--execute", "--no-record", "--json",
+    ])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    obj = json.loads(res.output)
+    assert obj["executed_status"] == "formed"
+    assert 0 < obj["executed_sim_time_s"] < 400 and obj["executed_mean_distance"] > 0

@@ -7,11 +7,15 @@ and writes the sweep folder's report.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from shapec.errors import OptionError
+
+if TYPE_CHECKING:
+    from shapec.experiments.spec import SweepSpec
+    from shapec.experiments.sweep import SweepSummary
 
 DEFAULT_SWEEPS_DIR = Path("runs") / "sweeps"
 
@@ -132,7 +136,15 @@ def sweep(
     )
 
 
-def _run(spec, out_dir, workers, cluster, record, retry_failed, quiet):  # type: ignore[no-untyped-def]
+def _run(
+    spec: SweepSpec,
+    out_dir: Path,
+    workers: int | None,
+    cluster: str | None,
+    record: bool,
+    retry_failed: bool,
+    quiet: bool,
+) -> SweepSummary:
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -159,7 +171,7 @@ def _run(spec, out_dir, workers, cluster, record, retry_failed, quiet):  # type:
         label = f"{spec.name}" + (f" ({skipped} done before)" if skipped else "")
         task_box.append(progress.add_task(label, total=todo, counts=""))
 
-    def on_row(row: dict) -> None:  # type: ignore[type-arg]
+    def on_row(row: dict[str, Any]) -> None:
         counts[row["status"]] = counts.get(row["status"], 0) + 1
         text = " ".join(f"{s}:{n}" for s, n in sorted(counts.items()))
         progress.update(task_box[0], advance=1, counts=text)
@@ -169,7 +181,7 @@ def _run(spec, out_dir, workers, cluster, record, retry_failed, quiet):  # type:
                          retry_failed=retry_failed, on_start=on_start, on_row=on_row)  # fmt: skip
 
 
-def _dry_run(spec, out_dir: Path) -> None:  # type: ignore[no-untyped-def]
+def _dry_run(spec: SweepSpec, out_dir: Path) -> None:
     from shapec.experiments.spec import expand
     from shapec.experiments.table import read_rows
 
