@@ -17,16 +17,17 @@ two robots swapping cells. Method:
    robot reaches its target and a robot still under way has a shortest path through that
    cell, the arriving robot takes the other's deeper target at once (the swap TSWAP would
    make later, made before anybody waits); it cut the sum-of-costs gap from 27% to 4-10%.
-4. Flow refinement, when the time-expanded network is small (``MAX_FLOW_EDGES``): the least
-   makespan T between B and TSWAP's is found by max flow (``flow.TimeExpanded.feasible``), and
-   a min-cost flow for T (HiGHS simplex; moves cost slightly more the later they happen) gives
-   the plan; it replaces TSWAP's when it is better on (makespan, sum of costs).
+4. Flow refinement, when the time-expanded network is small (``MAX_FLOW_EDGES``) and it
+   finishes within ``REFINE_SECONDS``: the least makespan T between B and TSWAP's is found by
+   max flow (``flow.TimeExpanded.feasible``), and a min-cost flow for T (HiGHS simplex; moves
+   cost slightly more the later they happen) gives the plan; it replaces TSWAP's when it is
+   better on (makespan, sum of costs).
 
 Guarantees: every returned plan is valid (the flow plan is re-checked by the independent
 validator before it is taken; the CLI checks again). On a connected free space with as many
 goal cells as robots TSWAP reaches all targets (complete); a step cap and the deadline turn
-any surprise into FAILED/TIMEOUT, never a hang. With refinement the makespan is *optimal*
-(the least T with a feasible flow); the sum of costs is not proven optimal but measured
+any surprise into FAILED/TIMEOUT, never a hang. When the refinement runs, the makespan is
+*optimal* (the least T with a feasible flow); the sum of costs is not proven optimal but measured
 within 0.2% of the assignment bound on 100-robot blocks. Without refinement (large
 instances) nothing is optimal; makespan and sum of costs are always reported beside their
 lower bounds so the gap is visible. Cost: one BFS per goal cell, then O(makespan x robots)
@@ -60,6 +61,8 @@ STAY = -1
 #: Largest time-expanded network (edges) the min-cost flow refinement is tried on; beyond
 #: it HiGHS takes longer than the TSWAP plan is worth improving (measured: 50k edges 2.4 s).
 MAX_FLOW_EDGES = 120_000
+#: Seconds the min-cost flow may take before the TSWAP plan is kept (300 robots: 2-12 s).
+REFINE_SECONDS = 20.0
 
 
 class _Tswap:
@@ -274,6 +277,7 @@ def plan(
     max_steps: int | None = None,
     refine: bool = True,
     max_flow_edges: int = MAX_FLOW_EDGES,
+    refine_seconds: float = REFINE_SECONDS,
 ) -> PlanResult:
     """Plan for all robots; ``deadline`` is a ``time.perf_counter()`` value.
 
@@ -297,7 +301,9 @@ def plan(
     if flat is not None:
         events.append(Event(0, "tswap", f"TSWAP plan: makespan {flat.shape[0] - 1}"))
     if flat is not None and refine and flat.shape[0] - 1 > 0:
-        better, note = _refine(problem, b, flat.shape[0] - 1, deadline, max_flow_edges)
+        limit = time.perf_counter() + refine_seconds
+        limit = limit if deadline is None else min(limit, deadline)
+        better, note = _refine(problem, b, flat.shape[0] - 1, limit, max_flow_edges)
         events.append(Event(0, "refine", note))
         if better is not None and _better(problem, better, flat):
             flat, method = better, "flow"
