@@ -198,3 +198,13 @@ def test_console_errors_have_no_traceback() -> None:
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert res.returncode == 1
     assert "too few robots" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_timeout_exits_3_with_the_statistics_so_far(app: typer.Typer) -> None:
+    code, out = invoke(app, "form", str(EXAMPLES / "tshape.org"), "--algo", "astar",
+                       "--heuristic", "dijkstra", "--start", "vertical", "--timeout", "0.2",
+                       "--json", "--no-record")  # fmt: skip
+    assert code == 3
+    obj = json.loads(out)
+    assert obj["status"] == "TIMEOUT" and obj["expansions"] > 0 and obj["valid"] is False
+    assert obj["lower_bound_soc"] == 11 and obj["cost"] is None

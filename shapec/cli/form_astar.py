@@ -150,7 +150,13 @@ def text_report(outcome: Outcome, show_steps: bool, title: str) -> str:
         elif key == "sum_of_costs":
             value = f"{value} ({s['lower_bound_soc']})"
         out.append(f"{label}: {value}")
-    out.append(f"valid: {'yes' if s['valid'] else 'NO'}")
+    if r.paths is None:
+        if s.get("lower_bound_soc") is not None:
+            out.append(f"lower bounds: sum of costs {s['lower_bound_soc']}, makespan "
+                       f"{s['lower_bound_makespan']}")  # fmt: skip
+        out.append("valid: - (no plan)")
+    else:
+        out.append(f"valid: {'yes' if s['valid'] else 'NO'}")
     for err in s.get("validation_errors", []):
         out.append(f"  validator: {err}")
     return "\n".join(out)
