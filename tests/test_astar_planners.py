@@ -194,3 +194,38 @@ def test_any_plan_returned_is_valid(p: GridProblem) -> None:
                 path_stats(r.paths, sequential=True)["moves"]
                 == lower_bounds(cost_matrix(p, goal_distances(p))).soc
             )
+
+
+def test_two_components_keep_their_own_robots() -> None:
+    """Regression: a robot must never be assigned a goal in another part of the map."""
+    g = parse_map("type octile\nheight 1\nwidth 7\nmap\n..@....\n")
+    p = problem(g, [(0, 0), (3, 0), (6, 0), (4, 0), (5, 0)],
+                [(4, 0), (0, 0), (3, 0), (6, 0), (5, 0)])  # fmt: skip
+    for r in (scalable.plan(p), scalable.plan(p, refine=False), joint.plan(p)):
+        s = check(p, r)
+        assert s["moves"] == 0
+
+
+@st.composite
+def crowded(draw: st.DrawFn) -> GridProblem:
+    w = draw(st.integers(2, 7))
+    h = draw(st.integers(1, 6))
+    blocked = np.array(draw(st.lists(st.booleans(), min_size=w * h, max_size=w * h)))
+    blocked = blocked.reshape(h, w) & (np.arange(w * h).reshape(h, w) % 2 == 0)
+    grid = GridMap(blocked)
+    free = [(x, y) for y in range(h) for x in range(w) if not blocked[y, x]]
+    n = draw(st.integers(1, min(10, len(free))))
+    return problem(grid, draw(st.permutations(free))[:n], draw(st.permutations(free))[:n])
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(crowded())
+def test_scalable_is_complete_and_valid_on_crowded_maps(p: GridProblem) -> None:
+    reason = diagnose(p)
+    for refine in (False, True):
+        r = scalable.plan(p, refine=refine, deadline=time.perf_counter() + 10)
+        if reason is not None:
+            assert r.status is reason[0]
+            continue
+        assert r.status is Status.SOLVED, r.message
+        assert validate_plan(p.grid, p.starts, p.goals, r.paths).ok

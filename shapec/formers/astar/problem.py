@@ -232,7 +232,9 @@ def bottleneck_assignment(cost: np.ndarray) -> tuple[int, int, np.ndarray]:
     met by the assignment, and its sum is the least any such assignment can have.
     """
     b = bottleneck(cost)
-    capped = np.where(cost <= b, cost, cost.max() * cost.shape[0] + 1)
+    cost = cost.astype(np.int64)
+    # Any pair beyond B costs more than every allowed assignment together (int64: no overflow).
+    capped = np.where(cost <= b, cost, int(cost[cost <= b].sum()) + 1)
     _, goal_of = assignment(capped)
     return b, int(cost[np.arange(cost.shape[0]), goal_of].sum()), goal_of
 
