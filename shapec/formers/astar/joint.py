@@ -162,7 +162,7 @@ def plan(
     end = Event(
         0 if paths is None else paths.shape[0] - 1,
         "finished" if found else "timeout" if status is Status.TIMEOUT else "infeasible",
-        f"{status}: {expansions} expansions in {elapsed:.3f} s"
+        f"{status}: {expansions} expansions"  # no wall time: recordings are reproducible
         + (f" ({message})" if message else ""),
         level="INFO" if found else "WARN",
     )

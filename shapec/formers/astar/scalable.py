@@ -314,8 +314,9 @@ def plan(
         Event(
             0 if paths is None else paths.shape[0] - 1,
             "finished" if paths is not None else status.value.lower(),
-            f"{status} ({method}): {0 if paths is None else paths.shape[0] - 1} steps in "
-            f"{elapsed:.3f} s" + (f" ({message})" if message else ""),
+            # No wall time in the text: the same seed must give the same recording.
+            f"{status} ({method}): {0 if paths is None else paths.shape[0] - 1} steps"
+            + (f" ({message})" if message else ""),
             level="INFO" if paths is not None else "WARN",
         )
     )
