@@ -13,12 +13,6 @@ from typing import Annotated
 
 import typer
 
-from shapec.cli.form_astar import exit_code, json_object, record, solve, text_report
-from shapec.errors import InfeasibleError, OptionError, ShapecError
-from shapec.formers.astar.problem import GridProblem, Status
-from shapec.maps import check_scen_fits, read_map, read_scen
-from shapec.trace import RunInfo
-
 
 def plan(
     map_file: Annotated[Path, typer.Option("--map", help="MovingAI .map file.")],
@@ -45,6 +39,13 @@ def plan(
 
     Example: shapec plan --map random-32-32-10.map --scen random-32-32-10-random-1.scen -k 200
     """
+    # Imported here so that every other command starts without loading the planners (scipy).
+    from shapec.cli.form_astar import exit_code, json_object, record, solve, text_report
+    from shapec.errors import InfeasibleError, OptionError, ShapecError
+    from shapec.formers.astar.problem import GridProblem, Status
+    from shapec.maps import check_scen_fits, read_map, read_scen
+    from shapec.trace import RunInfo
+
     if k <= 0:
         raise OptionError("-k", "must be a positive number of agents")
     if record_to is not None and record_to.exists() and not force:
