@@ -59,7 +59,7 @@ def test_seed_place_parsing():
 
 def test_auto_arena_grows_with_the_swarm():
     c = DamConfig()
-    assert c.arena_for(10) == (30.0, 30.0)
+    assert c.arena_for(10) == (46.0, 46.0)  # calibrated (docs/dam.md)
     w, h = c.arena_for(4 * 35)
-    assert w == pytest.approx(60.0) and h == pytest.approx(60.0)
+    assert w == pytest.approx(92.0) and h == pytest.approx(92.0)
     assert DamConfig(arena_width=12, arena_height=9).arena_for(500) == (12.0, 9.0)

@@ -101,7 +101,8 @@ def test_obstacle_map_is_stretched_over_the_arena_and_avoided():
         ["@@....", "@@....", "......", "......", "....@.", "......"]
     )
     grid = parse_map(text)
-    r = run_dam(shape("snake"), DamConfig(robots=10), 0, grid=grid)
+    r = run_dam(shape("snake"), DamConfig(robots=10, arena_width=30, arena_height=30), 0,
+                grid=grid)  # fmt: skip
     assert len(r.trace.obstacles) == 3  # row runs merged into rectangles
     assert r.trace.obstacles[0].max() == pytest.approx(30.0)  # stretched over the arena
     assert r.trace.obstacles[2].min() == pytest.approx(5.0)

@@ -106,6 +106,7 @@ def _plan_text(org) -> str:
 
 
 def _run_with_progress(harness, timeout: float, modules: int):
+    from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     with Progress(
@@ -115,7 +116,7 @@ def _run_with_progress(harness, timeout: float, modules: int):
         TextColumn("{task.fields[docked]}/{task.fields[modules]} docked"),
         TimeElapsedColumn(),
         transient=True,
-        console=None,
+        console=Console(stderr=True),
     ) as bar:
         task = bar.add_task("run", total=timeout, shape=harness.org.name, docked=1,
                             modules=modules)  # fmt: skip

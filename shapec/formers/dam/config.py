@@ -41,7 +41,7 @@ class DamConfig:
     robots: int = 0  # swarm size; 0 = rule Five (5 x modules)
     arena_width: float = 0.0  # sizes; 0 = auto (calibrated base, grown with the swarm)
     arena_height: float = 0.0  # sizes; 0 = auto
-    arena_base: float = 30.0  # auto arena side for up to arena_base_robots robots (calibrated)
+    arena_base: float = 46.0  # auto arena side for up to arena_base_robots robots (calibrated)
     arena_base_robots: int = 35  # above this the auto arena grows to keep the density
     seed_at: str = "center"  # center|left|right|top|bottom|left-top|right-bottom|X,Y
     seed_wall_margin: float = 3.0  # sizes from the wall to the organism for named places

@@ -74,9 +74,9 @@ class SensorFrame:
     """
 
     pose: np.ndarray  # (N, 3) own pose (positioning sensor)
-    near_dist: np.ndarray  # (N,) nearest other robot, centre to centre (inf if none sensed)
+    near_dist: np.ndarray  # (N,) nearest other free robot, centre to centre (inf if none)
     near_bearing: np.ndarray  # (N,)
-    wall_dist: np.ndarray  # (N,) nearest wall or obstacle
+    wall_dist: np.ndarray  # (N,) nearest static surface: wall, obstacle, organism module
     wall_bearing: np.ndarray  # (N,)
     bumped: np.ndarray  # (N,) bool: touched something in the last tick
     bump_bearing: np.ndarray  # (N,)

@@ -327,28 +327,73 @@ class Harness:
         self.approach_paths: list[tuple[float, int, np.ndarray]] = []
 
     # ------------------------------------------------------------------ sensing
-    def _nearest(self, poses: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    def _nearest(
+        self, poses: np.ndarray, radius: float, cols: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Distance and bearing from every robot to the nearest other robot among ``cols``."""
         n = len(poses)
-        if n > _PAIRWISE_MAX:
-            _, d, b = sensing.nearest(poses, radius)
-            return d, b
-        dx = poses[None, :, 0] - poses[:, None, 0]
-        dy = poses[None, :, 1] - poses[:, None, 1]
-        d2 = dx * dx + dy * dy
-        np.fill_diagonal(d2, np.inf)
-        j = np.argmin(d2, axis=1)
         rows = np.arange(n)
-        d = np.sqrt(d2[rows, j])
-        b = wrap_array(np.arctan2(dy[rows, j], dx[rows, j]) - poses[:, 2])
-        far = d > radius
+        idx = np.flatnonzero(cols)
+        if len(idx) == 0:
+            return np.full(n, np.inf), np.zeros(n)
+        if n > _PAIRWISE_MAX:
+            from scipy.spatial import cKDTree
+
+            tree = cKDTree(poses[idx, :2])
+            k = min(2, len(idx))
+            dist, where = tree.query(poses[:, :2], k=k, distance_upper_bound=float(radius))
+            dist, where = dist.reshape(n, k), where.reshape(n, k)
+            safe = np.minimum(where, len(idx) - 1)
+            own = idx[safe[:, 0]] == rows
+            d = (
+                np.where(own, dist[:, -1], dist[:, 0])
+                if k == 2
+                else np.where(own, np.inf, dist[:, 0])
+            )
+            j = idx[np.where(own, safe[:, -1], safe[:, 0])]
+        else:
+            dx = poses[None, idx, 0] - poses[:, None, 0]
+            dy = poses[None, idx, 1] - poses[:, None, 1]
+            d2 = dx * dx + dy * dy
+            d2[idx == rows[:, None]] = np.inf
+            jj = np.argmin(d2, axis=1)
+            d = np.sqrt(d2[rows, jj])
+            j = idx[jj]
+        b = wrap_array(
+            np.arctan2(poses[j, 1] - poses[:, 1], poses[j, 0] - poses[:, 0]) - poses[:, 2]
+        )
+        far = ~(d <= radius)
         return np.where(far, np.inf, d), np.where(far, 0.0, b)
+
+    def _organism_distance(
+        self, poses: np.ndarray, docked: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Distance from each robot centre to the nearest organism module's surface (its
+        centre distance less half a size: the organism is sensed like a wall) and its bearing."""
+        idx = np.flatnonzero(docked)
+        n = len(poses)
+        if len(idx) == 0:
+            return np.full(n, np.inf), np.zeros(n)
+        dx = poses[None, idx, 0] - poses[:, None, 0]
+        dy = poses[None, idx, 1] - poses[:, None, 1]
+        d = np.hypot(dx, dy)
+        d[idx == np.arange(n)[:, None]] = np.inf
+        k = np.argmin(d, axis=1)
+        rows = np.arange(n)
+        b = wrap_array(np.arctan2(dy[rows, k], dx[rows, k]) - poses[:, 2])
+        return d[rows, k] - 0.5, b
 
     def _sense(self, poses: np.ndarray) -> SensorFrame:
         cfg = self.cfg
-        near_d, near_b = self._nearest(poses, cfg.reaction_distance)
+        docked = self.world.docked()
+        # Moving robots react to each other at the reaction distance; the static organism is
+        # sensed like the walls and obstacles (else no robot could pass between it and a wall).
+        near_d, near_b = self._nearest(poses, cfg.reaction_distance, ~docked)
         wall_d, wall_b = sensing.wall_distance(poses, self.width, self.height)
+        static = [self._organism_distance(poses, docked)]
         if self.world.obstacles:
-            od, ob = sensing.obstacle_distance(poses, self.world.obstacles)
+            static.append(sensing.obstacle_distance(poses, self.world.obstacles))
+        for od, ob in static:
             closer = od < wall_d
             wall_d, wall_b = np.where(closer, od, wall_d), np.where(closer, ob, wall_b)
         normals = self.world.bump_normals()
@@ -534,8 +579,10 @@ class Harness:
                 "time_recruiting_s": float(self.time_recruit[i]),
             })  # fmt: skip
         attempts = self.ctrl.recruit_attempts
-        needed = len(self.org) - (self.kept if self.source else 1)
         docked_events = sum(1 for e in self.events if e.kind == "docked")
+        # attempts - (modules to recruit) for a formed organism; for a time-out the attempts
+        # that failed (the one still approaching is not redundant yet).
+        needed = docked_events + len(self.ctrl.recruits)
         org_stats = {
             "name": self.org.name,
             "modules": len(self.org),
