@@ -311,8 +311,8 @@ class Harness:
 
     def _init_stats(self) -> None:
         n = self.n
-        self.time_flock = np.zeros(n)
-        self.time_recruit = np.zeros(n)
+        self.ticks_flock = np.zeros(n, dtype=np.int64)  # control ticks, exact
+        self.ticks_recruit = np.zeros(n, dtype=np.int64)
         self.dist_flock = np.zeros(n)
         self.dist_recruit = np.zeros(n)
         self._last_dist = self.world.distance_travelled()
@@ -475,9 +475,9 @@ class Harness:
         t = 0.0
         self._sample(0.0)
         for tick in range(max_ticks):
-            t = tick * cfg.control_period
+            t = round(tick * cfg.control_period, 9)
             self._tick(t, tick, substeps)
-            t_end = (tick + 1) * cfg.control_period
+            t_end = round((tick + 1) * cfg.control_period, 9)
             if (tick + 1) % sample_every == 0:
                 self._sample(t_end)
             if progress is not None and tick % 50 == 0:
@@ -515,9 +515,8 @@ class Harness:
         st = self.ctrl.state
         flock = st == FLOCKING
         recruiting = (st >= LOCATE_BEACON) & (st <= DOCKING)
-        cp = self.cfg.control_period
-        self.time_flock += flock * cp
-        self.time_recruit += recruiting * cp
+        self.ticks_flock += flock
+        self.ticks_recruit += recruiting
         self.world.set_velocity(act.v, act.w)
         for _ in range(substeps):
             self.world.step()
@@ -563,6 +562,8 @@ class Harness:
         dist = self.world.distance_travelled()
         m = cfg.robot_size_m
         org_ids = {b.robot: b.org_id for b in self.ctrl.modules.values()}
+        time_flock = np.round(self.ticks_flock * cfg.control_period, 9)
+        time_recruit = np.round(self.ticks_recruit * cfg.control_period, 9)
         robots = []
         for i in range(self.n):
             robots.append({
@@ -575,8 +576,8 @@ class Harness:
                 "distance_m": float(dist[i] * m),
                 "distance_flocking_m": float(self.dist_flock[i] * m),
                 "distance_recruiting_m": float(self.dist_recruit[i] * m),
-                "time_flocking_s": float(self.time_flock[i]),
-                "time_recruiting_s": float(self.time_recruit[i]),
+                "time_flocking_s": float(time_flock[i]),
+                "time_recruiting_s": float(time_recruit[i]),
             })  # fmt: skip
         attempts = self.ctrl.recruit_attempts
         docked_events = sum(1 for e in self.events if e.kind == "docked")
@@ -590,9 +591,9 @@ class Harness:
             "successful_recruits": docked_events,
             "failed_recruits": attempts - docked_events,
             "redundant_recruits": attempts - needed,
-            "time_flocking_s": float(self.time_flock.sum()),
-            "time_recruiting_s": float(self.time_recruit.sum()),
-            "total_time_s": float(t),
+            "time_flocking_s": float(np.round(time_flock.sum(), 6)),
+            "time_recruiting_s": float(np.round(time_recruit.sum(), 6)),
+            "total_time_s": float(round(t, 9)),
             "status": status,
         }
         trace = SimTrace(
@@ -611,7 +612,7 @@ class Harness:
         )
         return DamResult(
             status=status, organism=self.org, config=cfg, seed=self.seed, robots=self.n,
-            sim_time=float(t), wall_s=wall, trace=trace, robot_stats=robots,
+            sim_time=float(round(t, 9)), wall_s=wall, trace=trace, robot_stats=robots,
             organism_stats=org_stats, final_cells=self.final_cells(),
             max_overlap=self.world.max_overlap(),
             inside_arena=bool(self.world.inside_arena().all()),
