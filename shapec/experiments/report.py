@@ -138,7 +138,7 @@ def band_plot(
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
     for label, pts in series.items():
-        pts = [(x, s) for x, s in pts if s.n > 0]
+        pts = sorted(((x, s) for x, s in pts if s.n > 0), key=lambda p: p[0])
         if not pts:
             continue
         xs = [x for x, _ in pts]
