@@ -72,6 +72,9 @@ options = { planner = "joint", heuristic = "manhattan" }
 [[algorithms]]
 name = "dam"
 options = { approach = "pcontrol", timeout = 150 }
+[[algorithms]]
+name = "astar"
+options = { planner = "joint", dam_starts = true, params = "robots=10", execute = true }
 [[placements]]
 start = "random"
 """
@@ -81,22 +84,27 @@ def test_adapters_run_both_formers_and_report_their_statistics() -> None:
     pytest.importorskip("shapec.cli.form_astar")
     pytest.importorskip("shapec.formers.dam.harness")
     runs = expand(parse_spec(SPEC, ROOT / "sweep.toml"))
-    rows = {(r.algo, r.params().get("planner")): execute_run(r) for r in runs}
-    scal = rows[("astar", "scalable")]
+    rows = {(r.algo, r.params().get("planner"), "dam_starts" in r.params()): execute_run(r)
+            for r in runs}  # fmt: skip
+    scal = rows[("astar", "scalable", False)]
     assert scal["status"] == "ok", scal.get("error")
     assert scal["modules"] == 3 and scal["valid"] is True
     assert scal["cost"] == pytest.approx(0.2 * scal["moves"])
     assert scal["exec_status"] in ("formed", "timeout") and scal["sim_time_s"] > 0
-    joint = rows[("astar", "joint")]
+    joint = rows[("astar", "joint", False)]
     assert joint["status"] == "ok" and joint["result"] == "exact" and joint["completed"]
     assert "sim_time_s" not in joint  # not executed
-    dam = rows[("dam", None)]
+    dam = rows[("dam", None, False)]
     assert dam["status"] == "ok", dam.get("error")
     assert dam["result"] in ("formed", "timeout")
     assert dam["robots_used"] == 15  # rule Five is the DAM default: 5 x 3 modules
     assert dam["recruit_attempts"] >= 2 and dam["mean_distance"] > 0
+    # The DAM run's own arena and starts: the A* plan starts where DAM's robots start.
+    same = rows[("astar", "joint", True)]
+    assert same["status"] == "ok", same.get("error")
+    assert same["robots_used"] == 3 and same["valid"] is True and "exec_status" in same
     # Same spec, same row (wall-clock columns aside).
-    again = execute_run(runs[-1])
+    again = execute_run(next(r for r in runs if r.algo == "dam"))
     strip = lambda r: {k: v for k, v in r.items() if not k.startswith("wall_")}  # noqa: E731
     assert strip(again) == strip(dam)
 

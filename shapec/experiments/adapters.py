@@ -8,9 +8,13 @@ thesis grew its A* shapes from 3 to 10 modules that way).
 
 from __future__ import annotations
 
+import math
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from shapec.cli.form import FormOptions
 from shapec.compiler.ir import Organism
@@ -174,13 +178,64 @@ def _grid_problem(run: RunSpec, opts: FormOptions, cluster: list[tuple[int, int]
     return GridProblem(grid, tuple(starts), tuple(goals))
 
 
+@dataclass(frozen=True)
+class _DamFrame:
+    """Where the DAM world would put the run: its arena and the grid laid on its lattice."""
+
+    origin: tuple[float, float]
+    arena: tuple[float, float]
+    headings: np.ndarray
+
+
+def _dam_problem(run: RunSpec, cluster: list[tuple[int, int]]) -> tuple[Any, _DamFrame]:
+    """The A* problem of the DAM run with the same seed: its arena, its seed place, and the
+    start poses of the DAM robots nearest the seed (the seed robot first), snapped to the grid
+    that is aligned with the DAM's lattice. A* uses one robot per module; the rest stay away."""
+    import dataclasses
+
+    from shapec.cli.form_dam import build_config
+    from shapec.formers.astar.problem import GridProblem, place_goal
+    from shapec.formers.dam.harness import Harness
+    from shapec.maps import GridMap
+
+    cfg = dataclasses.replace(build_config(_options(run, "dam")), approach="pcontrol")
+    h = Harness(load_organism(run), cfg, run.seed)
+    sx, sy, _ = h.seed_pose
+    ox, oy = (sx - 0.5) % 1.0, (sy - 0.5) % 1.0
+    gw, gh = int(h.width - ox), int(h.height - oy)
+
+    def cell(x: float, y: float) -> tuple[int, int]:
+        return math.floor(x - ox), gh - 1 - math.floor(y - oy)
+
+    poses = h.world.poses()
+    order = [0, *sorted(range(1, len(poses)),
+                        key=lambda i: math.hypot(poses[i, 0] - sx, poses[i, 1] - sy))]  # fmt: skip
+    starts, chosen = [], []
+    for i in order:
+        c = cell(poses[i, 0], poses[i, 1])
+        if c not in starts and len(starts) < len(cluster):
+            starts.append(c)
+            chosen.append(i)
+    goals = place_goal(cluster, cell(sx, sy), 0)
+    problem = GridProblem(GridMap.empty(gw, gh), tuple(starts), tuple(goals))
+    frame = _DamFrame((ox, oy), (h.width, h.height), poses[chosen, 2].copy())
+    return problem, frame
+
+
 def run_astar(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
-    """One A* plan (joint or scalable), validated; with ``execute`` also driven in pymunk."""
+    """One A* plan (joint or scalable), validated; with ``execute`` also driven in pymunk.
+
+    With ``dam_starts`` the problem is the DAM run's of the same seed (see ``_dam_problem``).
+    """
     from shapec.cli import form_astar
 
     opts = _options(run, "astar")
     name, cluster = goal_cells(run)
-    problem = _grid_problem(run, opts, cluster)
+    frame = None
+    if run.params().get("dam_starts"):
+        problem, frame = _dam_problem(run, cluster)
+    else:
+        problem = _grid_problem(run, opts, cluster)
     outcome = form_astar.solve(problem, opts.planner, opts.heuristic, opts.timeout, run.seed)
     s = outcome.summary
     out: dict[str, Any] = {
@@ -196,9 +251,15 @@ def run_astar(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
         out[key] = s.get(key)
     executed = None
     if opts.execute and outcome.result.paths is not None:
-        from shapec.experiments.execute import execute_outcome
+        from shapec.experiments.execute import execute_outcome, execute_plan
 
-        executed = execute_outcome(outcome)
+        if frame is None:
+            executed = execute_outcome(outcome)
+        else:
+            executed = execute_plan(
+                outcome.result.paths, problem.grid.width, problem.grid.height,
+                origin=frame.origin, arena=frame.arena, headings=frame.headings,
+            )  # fmt: skip
         out.update(executed.stats())
         out["completed"] = out["completed"] and executed.status == "formed"
     if ctx.record_path is not None and outcome.result.paths is not None:

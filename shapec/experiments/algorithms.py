@@ -51,7 +51,20 @@ ALGORITHMS: dict[str, Algorithm] = {
     "astar": Algorithm(
         name="astar",
         runner="shapec.experiments.adapters:run_astar",
-        options=frozenset({"planner", "heuristic", "timeout", "execute", "arena"}) | _PLACEMENT,
+        options=frozenset(
+            {
+                "planner",
+                "heuristic",
+                "timeout",
+                "execute",
+                "arena",
+                "dam_starts",
+                "recruit",
+                "approach",
+                "params",
+            }
+        )
+        | _PLACEMENT,
         stats=(
             "expansions",
             "cost",
