@@ -62,7 +62,7 @@ def test_every_preset_loads_and_expands() -> None:
     assert sizes["dam-starts"] == 5 * 2 * 40
     assert sizes["dam-seed-position"] == 4 * 40
     assert sizes["astar-heuristics"] == 10 * 2
-    assert sizes["astar-robots"] == 5 * 8 * 2
+    assert sizes["astar-robots"] == 5 * 8 * 2 * 2
     assert sizes["compare"] == 5 * 3 * 2 * 10
 
 

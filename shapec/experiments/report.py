@@ -310,26 +310,31 @@ def astar_robots(rows: Sequence[Row], ctx: _Ctx) -> str:
     for r in rows:
         r["time_us"] = None if r.get("wall_plan_time_s") is None else r["wall_plan_time_s"] * 1e6
     metrics = ["time_us", "cost", "expansions"]
-    groups = aggregate(rows, ["organism", "start", "modules"], metrics)
-    by = {(str(g.key[0]), str(g.key[1]), g.key[2]): g for g in groups}
+    groups = aggregate(rows, ["organism", "start", "heuristic", "modules"], metrics)
+    by = {(str(g.key[0]), str(g.key[1]), str(g.key[2]), g.key[3]): g for g in groups}
+    heuristics = sorted({str(g.key[2]) for g in groups})
     full = md_table(
-        ["shape", "start", "modules", "solved", "time [us]", "cost", "expansions"],
-        [[str(g.key[0]), str(g.key[1]), str(g.key[2]), rate(g), fmt(g.metrics["time_us"].mean, 0),
+        ["shape", "start", "heuristic", "modules", "solved", "time [us]", "cost", "expansions"],
+        [[*map(str, g.key), rate(g), fmt(g.metrics["time_us"].mean, 0),
           fmt(g.metrics["cost"].mean, 1), fmt(g.metrics["expansions"].mean, 0)] for g in groups],
     )  # fmt: skip
 
-    def at10(s: str, start: str) -> str:
-        g = by.get((s, start, 10))
-        return "–" if g is None or g.completed == 0 else fmt(g.metrics["time_us"].mean, 0)
+    def at10(s: str, start: str, h: str) -> str:
+        g = by.get((s, start, h, 10))
+        if g is None:
+            return "–"
+        return "DNF" if g.completed == 0 else fmt(g.metrics["time_us"].mean, 0)
 
     t36 = md_table(
-        ["shape", "vertical: thesis [us]", "ours", "horizontal: thesis [us]", "ours"],
-        [[s, fmt(thesis.T36_TIME_US[s][0], 0), at10(s, "vertical"),
-          fmt(thesis.T36_TIME_US[s][1], 0), at10(s, "horizontal")] for s in thesis.SHAPES],
+        ["shape", "vertical: thesis [us]", *(f"ours, {h}" for h in heuristics),
+         "horizontal: thesis [us]", *(f"ours, {h}" for h in heuristics)],
+        [[s, fmt(thesis.T36_TIME_US[s][0], 0), *(at10(s, "vertical", h) for h in heuristics),
+          fmt(thesis.T36_TIME_US[s][1], 0), *(at10(s, "horizontal", h) for h in heuristics)]
+         for s in thesis.SHAPES],
     )  # fmt: skip
     figs = []
-    labelled = [Group((f"{g.key[0]} {g.key[1]}", g.key[2]), g.runs, g.completed, g.statuses,
-                      g.metrics) for g in groups]  # fmt: skip
+    labelled = [Group((f"{g.key[0]} {g.key[1]} {g.key[2]}", g.key[3]), g.runs, g.completed,
+                      g.statuses, g.metrics) for g in groups]  # fmt: skip
     for metric, label, stem, log in (
         ("time_us", "planning time [us]", "time", True),
         ("cost", "cost (0.2 per move)", "cost", False),
@@ -339,12 +344,18 @@ def astar_robots(rows: Sequence[Row], ctx: _Ctx) -> str:
         path = band_plot(ctx.figure(stem), series, xlabel="modules (robots)", ylabel=label,
                          title=f"joint A*: {label} (Figs. 3.24/3.26/3.27)", log=log)  # fmt: skip
         figs.append(ctx.link(path, label))
-    g10 = by.get(("tshape", "horizontal", 10)) or by.get(("tshape", "vertical", 10))
-    exp10 = fmt(g10.metrics["expansions"].mean, 0) if g10 is not None else "–"
+    exp10 = (
+        ", ".join(
+            f"{h} {fmt(g.metrics['expansions'].mean, 0) if g.completed else 'DNF'} ({start})"
+            for (s, start, h, m), g in sorted(by.items(), key=lambda kv: str(kv[0]))
+            if s == "tshape" and m == 10
+        )
+        or "–"
+    )
     return (
         f"Ten robots against Table 3.6 (our times are this machine's):\n\n{t36}\n\n"
         f"Tshape with 10 robots: {thesis.F327_TSHAPE10_EXPANSIONS} expansions in the thesis "
-        f"(Fig. 3.27), {exp10} here.\n\nAll sizes:\n\n{full}\n\n" + "\n".join(figs)
+        f"(Fig. 3.27); here: {exp10}.\n\nAll sizes:\n\n{full}\n\n" + "\n".join(figs)
     )
 
 
