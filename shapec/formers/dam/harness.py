@@ -232,8 +232,8 @@ class Harness:
         return out
 
     def _line_starts(self, k: int, occupied: np.ndarray) -> list[tuple[float, float, float]]:
-        """The thesis' two vertical lines, one near each side wall, facing inward, the robots
-        split evenly; more lines (moving inward) when two cannot hold them."""
+        """The thesis' two vertical lines, a quarter of the arena in from each side wall, facing
+        inward, the robots split evenly; more lines (moving outward) when two cannot hold them."""
         spacing = max(self.cfg.start_clearance, 1.6)
         per_line = max(1, int((self.height - 2.0) // spacing))
         lines = max(2, -(-k // per_line))
@@ -242,7 +242,9 @@ class Harness:
         for col in range(lines):
             left = col % 2 == 0
             depth = col // 2
-            x = 1.5 + depth * spacing if left else self.width - 1.5 - depth * spacing
+            # a quarter of the arena in from each side wall, symmetric about the middle
+            x0 = self.width / 4.0
+            x = x0 - depth * spacing if left else self.width - x0 + depth * spacing
             count = -(-(k - len(out)) // (lines - col))
             y0 = self.height / 2 - (count - 1) * spacing / 2
             for j in range(count):
