@@ -72,3 +72,11 @@ def test_recording_is_written_and_never_overwritten(tmp_path: Path):
     before = rrd.stat().st_mtime_ns
     res = form(*args)
     assert res.exit_code != 0 and rrd.stat().st_mtime_ns == before
+
+
+def test_reconfiguration_from_the_command_line(tmp_path: Path):
+    res = form(str(EXAMPLES / "tshape.org"), "--from", str(EXAMPLES / "cross.org"),
+               "--robots", "10", "--json", "--no-record", "--out", str(tmp_path))  # fmt: skip
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.stdout)
+    assert s["status"] == "formed" and s["valid"] and s["kept_modules"] == 5

@@ -199,13 +199,13 @@ class ModuleBrain:
 
     def _split_children(self) -> list[tuple[int, int, tuple[PlanEntry, ...]]]:
         """The plan after the own entries, cut into each child's contiguous subtree part."""
-        own = [self.plan_start + k + 1 for k in range(len(self.plan)) if k < len(self.plan)]
-        n_own = 0
+        n_own = 0  # the own entries come first (preorder token)
         for entry in self.plan:
             if entry[0] != self.org_id:
                 break
             n_own += 1
-        kids = own[:n_own]
+        # Entry k of the whole plan recruits module k + 1.
+        kids = [self.plan_start + k + 1 for k in range(n_own)]
         out: list[tuple[int, int, tuple[PlanEntry, ...]]] = []
         k = n_own
         for child in kids:

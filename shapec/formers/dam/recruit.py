@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -73,10 +73,8 @@ class RecruitBrain:
     last_plan: float = -1e9
     ready_since: float = -1.0
     phase_since: float = 0.0
-    drive_dir: float = 0.0
     plan_failures: int = 0
     queries: int = 0
-    notes: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.phase = "follow" if self.cfg.approach == "ompl" else "turn"
