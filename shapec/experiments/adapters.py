@@ -231,6 +231,11 @@ def run_astar(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
 
     opts = _options(run, "astar")
     name, cluster = goal_cells(run)
+    if run.robots is not None and run.robots != len(cluster):
+        raise ValueError(
+            f"the A* formers use one robot per module ({len(cluster)}), not {run.robots}: give "
+            "robots = 'default' (for DAM in the same sweep: params = 'robots=N')"
+        )
     frame = None
     if run.params().get("dam_starts"):
         problem, frame = _dam_problem(run, cluster)
