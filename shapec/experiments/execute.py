@@ -270,7 +270,7 @@ def execute_plan(
 def _yield_to_pushes(
     world: World, state: np.ndarray, v: np.ndarray, w: np.ndarray, cfg: ExecConfig
 ) -> None:
-    """A robot standing still that is touched backs off along its own axis for a moment.
+    """A waiting or arrived robot that is touched backs off along its own axis for a moment.
 
     A square robot turning in its cell sweeps 0.21 sizes into the next cells; a neighbour that
     held its ground with the same wheel force would block the turn for ever. Giving way along
@@ -281,7 +281,7 @@ def _yield_to_pushes(
     phi = world.poses()[:, 2]
     axis = np.stack([np.cos(phi), np.sin(phi)], axis=1)
     along = (normals * axis).sum(axis=1)  # > 0: the contact is in front
-    idle = state == _ARRIVED
+    idle = (state == _ARRIVED) | (state == _WAITING)
     give = idle & world.bumped() & (np.abs(along) > 0.3) & (np.abs(v) < 1e-9)
     v[give] = -np.sign(along[give]) * cfg.min_speed
     w[give] = 0.0
