@@ -109,3 +109,18 @@ def test_obstacle_map_is_stretched_over_the_arena_and_avoided():
     assert r.status == "formed" and validate(r).valid
     centres = r.trace.poses[:, :, :2].reshape(-1, 2)
     assert clearance(centres, r.trace.obstacles).min() > 0.45  # nobody drove into them
+
+
+def test_small_and_large_swarm_proximity_sensors_agree():
+    import numpy as np
+
+    h = Harness(shape("snake"), DamConfig(robots=10), 0)
+    rng = np.random.default_rng(0)
+    poses = np.column_stack([rng.uniform(0, 40, 250), rng.uniform(0, 40, 250),
+                             rng.uniform(-3, 3, 250)])  # fmt: skip
+    docked = rng.random(250) < 0.2  # 250 > 200: the k-d tree path
+    d1, b1, (o1, ob1) = h._pairwise(poses, 2.5, docked)
+    d2, b2 = h._nearest(poses, 2.5, ~docked)
+    o2, ob2 = h._organism_distance(poses, docked)
+    assert np.allclose(d1, d2) and np.allclose(b1, b2)
+    assert np.allclose(o1, o2) and np.allclose(ob1, ob2)

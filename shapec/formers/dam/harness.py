@@ -367,6 +367,30 @@ class Harness:
         far = ~(d <= radius)
         return np.where(far, np.inf, d), np.where(far, 0.0, b)
 
+    def _pairwise(
+        self, poses: np.ndarray, radius: float, docked: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """Both proximity readings from one N x N distance matrix (small swarms): the nearest
+        free robot within ``radius`` and the nearest organism surface, with bearings."""
+        n = len(poses)
+        rows = np.arange(n)
+        dx = poses[None, :, 0] - poses[:, None, 0]
+        dy = poses[None, :, 1] - poses[:, None, 1]
+        d2 = dx * dx + dy * dy
+        np.fill_diagonal(d2, np.inf)
+        free = np.where(docked[None, :], np.inf, d2)
+        fixed = np.where(docked[None, :], d2, np.inf)
+        j = np.argmin(free, axis=1)
+        k = np.argmin(fixed, axis=1)
+        sel = np.concatenate([j, k])
+        rr = np.concatenate([rows, rows])
+        bear = wrap_array(np.arctan2(dy[rr, sel], dx[rr, sel]) - poses[rr, 2])
+        d = np.sqrt(free[rows, j])
+        far = ~(d <= radius)
+        near = (np.where(far, np.inf, d), np.where(far, 0.0, bear[:n]))
+        od = np.sqrt(fixed[rows, k]) - 0.5
+        return near[0], near[1], (od, np.where(np.isfinite(od), bear[n:], 0.0))
+
     def _organism_distance(
         self, poses: np.ndarray, docked: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -390,9 +414,13 @@ class Harness:
         docked = self.world.docked()
         # Moving robots react to each other at the reaction distance; the static organism is
         # sensed like the walls and obstacles (else no robot could pass between it and a wall).
-        near_d, near_b = self._nearest(poses, cfg.reaction_distance, ~docked)
+        if len(poses) <= _PAIRWISE_MAX:
+            near_d, near_b, org = self._pairwise(poses, cfg.reaction_distance, docked)
+        else:
+            near_d, near_b = self._nearest(poses, cfg.reaction_distance, ~docked)
+            org = self._organism_distance(poses, docked)
         wall_d, wall_b = sensing.wall_distance(poses, self.width, self.height)
-        static = [self._organism_distance(poses, docked)]
+        static = [org]
         if self.world.obstacles:
             static.append(sensing.obstacle_distance(poses, self.world.obstacles))
         for od, ob in static:
