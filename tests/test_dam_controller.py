@@ -335,3 +335,20 @@ def test_streams_are_per_robot_and_reproducible():
     b = np.stack([s2.column(t).copy() for t in range(1000)])
     assert np.array_equal(a, b)
     assert not np.array_equal(a[:, 0], a[:, 1])
+
+
+def test_alignment_emits_expelling_and_docking_ready_goes_to_the_recruiter():
+    ctrl = swarm(2)
+    b = beacon(recruiter=1)
+    brain = RecruitBrain(0, b, CFG, 0.0)
+    brain.phase = "align_x"
+    ctrl.recruits[0] = brain
+    ctrl.state[0] = State.ALIGNMENT
+    act = ctrl.step(0.1, 1, frame([[b.goal[0] + 1.0, b.goal[1] + 1.0, 0.0], [10, 10, 0]]), {}, {})
+    assert ctrl.state[0] == State.ALIGNMENT
+    assert [m.kind for m in act.swarm] == [Kind.EXPELLING]
+    brain.phase = "drive_in"
+    act = ctrl.step(0.2, 2, frame([[b.dock[0], b.dock[1], b.dock[2]], [10, 10, 0]]), {}, {})
+    assert ctrl.state[0] == State.DOCKING
+    (ready,) = act.swarm
+    assert ready.kind == Kind.DOCKING_READY and ready.to == 1 and ready.side == b.side
