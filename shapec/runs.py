@@ -44,12 +44,20 @@ def _umask() -> int:
 def atomic_write_bytes(path: Path, data: bytes, *, force: bool = False) -> None:
     """Write ``data`` to ``path`` through a temporary file and a rename.
 
-    Without ``force`` an existing file is an error and stays untouched.
+    Without ``force`` an existing file is an error and stays untouched; a folder in the way,
+    or a place that cannot be written, is a ShapecError naming the path (even with ``force``).
     """
+    if path.is_dir():
+        raise ShapecError(f"error: {path} is a folder, not a file")
     if path.exists() and not force:
         raise ShapecError(f"error: {path} exists; use --force to overwrite it")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except FileExistsError as err:  # a file where a parent folder should be
+        raise ShapecError(f"error: cannot write {path}: {err.filename} is not a folder") from err
+    except OSError as err:
+        raise ShapecError(f"error: cannot write {path}: {err.strerror or err}") from err
     try:
         # mkstemp makes the file 0600; give it the permissions a plain open() would.
         os.chmod(tmp, 0o666 & ~_umask())

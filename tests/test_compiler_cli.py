@@ -61,6 +61,19 @@ def test_compile_text_and_json(tmp_path: Path) -> None:
     assert json.loads(out.read_text())["name"] == "cross"
 
 
+def test_output_that_cannot_be_written_is_a_message(tmp_path: Path) -> None:
+    # A folder in the way (even with --force) or a file where a parent folder should be.
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "file").write_text("kept\n")
+    for out, force, what in [
+        (tmp_path / "folder", ["--force"], "is a folder"),
+        (tmp_path / "file" / "x.json", [], "is not a folder"),
+    ]:
+        res = shapec("compile", EXAMPLES / "cross.org", "-o", out, *force)
+        assert res.returncode == 1 and res.stderr.startswith("error: ") and what in res.stderr
+    assert (tmp_path / "folder").is_dir() and (tmp_path / "file").read_text() == "kept\n"
+
+
 def test_errors_are_messages_not_tracebacks(tmp_path: Path) -> None:
     bad = tmp_path / "bad.org"
     bad.write_text("organism bad\nseed {\n  F module\n}\n")
