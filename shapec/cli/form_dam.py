@@ -3,7 +3,9 @@
 Options map onto ``DamConfig`` (flags first, then every ``--param NAME=VALUE``). The run goes
 into a new folder ``runs/<shape>-dam-s<seed>`` (never reused): robots/organism statistics as
 JSON and CSV, ``summary.json`` and, unless ``--no-record``, the ``.rrd`` recording. Exit code 0
-when the organism formed and the validator accepts it, 1 on a time-out or an invalid run.
+when the organism formed and the validator accepts it, 1 on a time-out, an infeasible run (too
+few working robots left; the reason goes to stderr) or an invalid run. ``--fault NAME=VALUE``
+(several allowed) injects faults (``shapec.formers.dam.faults``).
 """
 
 from __future__ import annotations
@@ -45,14 +47,14 @@ def build_config(opts: FormOptions):
 
 def run(opts: FormOptions) -> int:
     from shapec.compiler.load import compile_file
+    from shapec.formers.dam.faults import parse_faults
     from shapec.formers.dam.harness import Harness
     from shapec.formers.dam.stats import summary, write_stats
     from shapec.formers.dam.validate import validate
     from shapec.runs import new_run_dir
     from shapec.trace import RunInfo
 
-    if opts.faults:
-        raise OptionError("--fault", "fault injection is not part of this build of the DAM former")
+    faults = parse_faults(opts.faults)
     cfg = build_config(opts)
     org = compile_file(opts.file)
     source = compile_file(opts.from_file) if opts.from_file is not None else None
@@ -63,7 +65,7 @@ def run(opts: FormOptions) -> int:
         from shapec.maps import read_map
 
         grid = read_map(opts.map_file)
-    harness = Harness(org, cfg, opts.rng_seed, source=source, grid=grid)
+    harness = Harness(org, cfg, opts.rng_seed, source=source, grid=grid, faults=faults)
     wall0 = time.perf_counter()
     if opts.quiet or opts.json:
         result = harness.run()
@@ -74,7 +76,8 @@ def run(opts: FormOptions) -> int:
     out = new_run_dir(opts.out_dir, f"{org.name}-dam-s{opts.rng_seed}")
     recording: str | None = None
     info = RunInfo(
-        algo="dam", organism=org.name, seed=opts.rng_seed, config=cfg.as_dict(),
+        algo="dam", organism=org.name, seed=opts.rng_seed,
+        config={**cfg.as_dict(), "faults": faults.as_dict()},
         plan_text=_plan_text(org), statistics=result.organism_stats,
     )  # fmt: skip
     if not opts.no_record:
@@ -93,6 +96,8 @@ def run(opts: FormOptions) -> int:
         for p in validation.problems:
             print(f"error: invalid run: {p}", file=sys.stderr)
         return 1
+    if result.status == "infeasible":
+        print(f"error: infeasible: {result.reason}", file=sys.stderr)
     return 0 if result.status == "formed" else 1
 
 

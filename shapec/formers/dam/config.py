@@ -19,7 +19,7 @@ from shapec.errors import OptionError
 RecruitMode = Literal["sequential", "parallel"]
 ApproachMode = Literal["ompl", "pcontrol"]
 StartMode = Literal["random", "lines"]
-LockAvoidance = Literal["id"]
+LockAvoidance = Literal["id", "priority"]
 
 #: Named seed places; any other value must be ``X,Y`` in arena units.
 SEED_PLACES: tuple[str, ...] = (
@@ -84,7 +84,8 @@ class DamConfig:
     # --- recruitment and docking
     recruit: RecruitMode = "sequential"  # sequential (thesis) | parallel (Liu and Winfield)
     approach: ApproachMode = "ompl"  # ompl (planned path) | pcontrol (thesis' controller)
-    lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID
+    lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID | priority
+    priority_drop: float = 1.0  # priority: a collision in LocateBeacon lowers it by this
     recruit_wait: float = 3.0  # recruiter waits after a failed recruit [s]
     invite_timeout: float = 0.5  # an invited robot that does not answer is dropped [s]
     approach_timeout: float = 60.0  # a recruit gives up after this long [s]
@@ -93,11 +94,17 @@ class DamConfig:
     align_tolerance: float = 0.08  # position tolerance of the alignment moves [sizes]
     dock_tolerance: float = 0.12  # the docking units lock within this distance [sizes]
     dock_angle_tolerance_deg: float = 5.0  # and within this heading error
+    dock_retries: int = 3  # a docking whose units do not lock is tried again this often
+    lock_wait: float = 0.5  # a docked-in recruit waits this long for its units to lock [s]
     max_replans: int = 6  # OMPL: replans before a recruit gives up
     replan_interval: float = 0.5  # OMPL: at most one replan per this long [s]
     plan_time_limit: float = 1.0  # OMPL: wall-clock safety net per query (the planner's
     # deterministic check budget is the real limit)
     path_clearance: float = 1.1  # OMPL: a sensed robot this close to the path blocks it
+
+    # --- obstacles
+    obstacle_density: float = 0.0  # a random obstacle field blocking this arena fraction
+    obstacle_cell: float = 2.0  # its grid cells [sizes]
 
     # --- disassembly (reconfiguration)
     leave_distance: float = 1.5  # a leaving module backs off this far before it is free
@@ -164,6 +171,8 @@ _POSITIVE = {
     "leave_speed",
     "invite_timeout",
     "overlap_tolerance",
+    "lock_wait",
+    "obstacle_cell",
 }
 
 
@@ -232,7 +241,7 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
     for name in ("robots", "arena_width", "arena_height", "seed_wall_margin", "start_clearance",
                  "recover_min", "recover_speed", "recover_grace", "grace_distance", "min_speed",
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
-                 "path_clearance"):  # fmt: skip
+                 "path_clearance", "dock_retries", "priority_drop"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if cfg.recruit_half_angle_deg > 180:
@@ -242,6 +251,10 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
     ratio = cfg.control_period / cfg.dt
     if abs(ratio - round(ratio)) > 1e-6:
         raise OptionError(option, "control_period must be a whole multiple of dt")
+    if not 0.0 <= cfg.obstacle_density < 0.5:
+        raise OptionError(
+            option, f"obstacle_density must be in [0, 0.5), got {cfg.obstacle_density}"
+        )
     if cfg.recover_min > cfg.recover_max:
         raise OptionError(option, "recover_min must not exceed recover_max")
     parse_seed_at(cfg.seed_at, option if option != "--param" else "--seed-at")

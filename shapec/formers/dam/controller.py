@@ -32,7 +32,7 @@ import numpy as np
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.messages import BusKind, BusMessage, Cell, Kind, SwarmMessage
 from shapec.formers.dam.organism import Effects, ModuleBrain
-from shapec.formers.dam.recruit import Planner, RecruitBrain
+from shapec.formers.dam.recruit import DOCK_PHASES, Planner, RecruitBrain
 from shapec.formers.dam.streams import Streams
 
 
@@ -45,11 +45,13 @@ class State(IntEnum):
     IN_ORGANISM = 5
     DISASSEMBLY = 6
     RECOVER = 7
+    FAILED = 8  # wheels locked (fault injection): stands still for good
 
 
 # Plain ints for the vectorised code (enum attribute lookups cost a microsecond each).
 FLOCKING, LOCATE_BEACON, ALIGNMENT, DOCKING = 0, 1, 2, 3
 RECRUITMENT, IN_ORGANISM, DISASSEMBLY, RECOVER = 4, 5, 6, 7
+FAILED = 8
 
 STATE_NAMES: list[str] = [
     "Flocking",
@@ -60,6 +62,7 @@ STATE_NAMES: list[str] = [
     "InOrganism",
     "Disassembly",
     "Recover",
+    "Failed",
 ]
 #: States the thesis counts as "recruiting" (drawn black).
 RECRUITING = (State.LOCATE_BEACON, State.ALIGNMENT, State.DOCKING)
@@ -82,6 +85,16 @@ class SensorFrame:
     bump_bearing: np.ndarray  # (N,)
     locked: np.ndarray  # (N, 4) bool: own docking units F R B L locked to a neighbour
     scan: Callable[[int, float], np.ndarray]
+    # Fault injection (shapec.formers.dam.faults): the wheel encoders report locked wheels;
+    # the IR receiver's view of the own position relative to a beacon at a point.
+    wheels_locked: np.ndarray | None = None
+    beacon_view: Callable[[int, tuple[float, float]], tuple[float, float, float]] | None = None
+
+    def beacon_pose(self, i: int, point: tuple[float, float]) -> tuple[float, float, float]:
+        """Robot i's pose as it knows it relative to a beacon at ``point``."""
+        if self.beacon_view is not None:
+            return self.beacon_view(i, point)
+        return float(self.pose[i, 0]), float(self.pose[i, 1]), float(self.pose[i, 2])
 
 
 @dataclass
@@ -120,10 +133,13 @@ class SwarmController:
         self.recover_dir = np.ones(n)
         self.recover_t0 = np.zeros(n)
         self.grace_until = np.full(n, -1.0)
+        self.reverse_until = np.full(n, -1.0)  # Recover backs straight out first until then
         self.recruits: dict[int, RecruitBrain] = {}
         self.modules: dict[int, ModuleBrain] = {}
         self.leavers: dict[int, Leaver] = {}
         self.formed = False
+        # --lock-avoidance priority: lowered after each collision in LocateBeacon.
+        self.priority = np.zeros(n)
         self.recruit_attempts = 0  # counted by the recruits (each LocateBeacon entry)
         self.failed_recruits = 0
 
@@ -180,6 +196,8 @@ class SwarmController:
     ) -> Actions:
         n = self.n
         act = Actions(v=np.zeros(n), w=np.zeros(n))
+        if sensors.wheels_locked is not None:
+            self._wheel_faults(t, sensors.wheels_locked, act)
         for i in sorted(swarm_inbox):
             self._on_swarm(i, swarm_inbox[i], t, sensors, act)
         for i in sorted(bus_inbox):
@@ -194,6 +212,20 @@ class SwarmController:
             self._tick_leaver(i, t, sensors, act)
         self._flock_and_recover(t, tick, sensors, act)
         return act
+
+    def _wheel_faults(self, t: float, locked: np.ndarray, act: Actions) -> None:
+        """Free robots whose encoders report locked wheels leave the swarm for good; one that
+        was being recruited tells its recruiter (MSG-Restart), which calls for another."""
+        new = np.flatnonzero(locked & (self.state != FAILED))
+        for i in new:
+            i = int(i)
+            if i in self.modules or i in self.leavers:
+                continue  # docked: the wheels no longer matter
+            if i in self.recruits:
+                self._recruit_failed(i, t, "wheels locked", act, tell=True)
+            self.state[i] = FAILED
+            act.events.append((i, "wheel_fault", f"robot {i}: wheels locked, out of the swarm",
+                               "WARN"))  # fmt: skip
 
     # --- messages
     def _on_swarm(
@@ -210,10 +242,30 @@ class SwarmController:
             return
         if i in self.recruits:
             brain_r = self.recruits[i]
+            b = brain_r.beacon
             for m in msgs:
-                if m.kind == Kind.RESTART and m.to == i and m.recruiter == brain_r.beacon.recruiter:
+                if m.kind == Kind.RESTART and m.to == i and m.recruiter == b.recruiter:
                     self._recruit_failed(i, t, "recruiter aborted", act, tell=False)
                     return
+            # Invitations still coming two ticks after the answer: it was lost on the way.
+            if t - brain_r.t_start > 1.5 * self.cfg.control_period and any(
+                m.kind == Kind.RECRUITMENT
+                and m.to == i
+                and m.sender == b.recruiter
+                and m.beacon is not None
+                and m.beacon.side == b.side
+                for m in msgs
+            ):
+                act.swarm.append(
+                    SwarmMessage(
+                        Kind.IN_RANGE,
+                        i,
+                        _xy(sensors, i),
+                        self.cfg.comm_range,
+                        recruiter=b.recruiter,
+                        side=b.side,
+                    )
+                )
             return
         if st != State.FLOCKING:
             return
@@ -242,11 +294,16 @@ class SwarmController:
         beacons = [m for m in msgs if m.kind == Kind.RECRUITMENT and m.to is None]
         if beacons:
             x, y = sensors.pose[i, 0], sensors.pose[i, 1]
-            m = min(beacons, key=lambda m: (math.hypot(m.origin[0] - x, m.origin[1] - y),
-                                            m.sender))  # fmt: skip
+
+            def heard(m: SwarmMessage) -> tuple[float, int]:
+                bx, by, _ = sensors.beacon_pose(i, m.origin)  # range as the receiver senses it
+                return math.hypot(m.origin[0] - bx, m.origin[1] - by), m.sender
+
+            m = min(beacons, key=heard)
             act.swarm.append(
                 SwarmMessage(Kind.CANDIDATE, i, (x, y), self.cfg.comm_range, to=m.sender,
-                             recruiter=m.sender, side=m.beacon.side if m.beacon else None)
+                             recruiter=m.sender, side=m.beacon.side if m.beacon else None,
+                             priority=float(self.priority[i]))
             )  # fmt: skip
 
     def _on_bus(
@@ -320,8 +377,15 @@ class SwarmController:
     # --- recruits
     def _tick_recruit(self, i: int, t: float, sensors: SensorFrame, act: Actions) -> None:
         brain = self.recruits[i]
-        pose = (float(sensors.pose[i, 0]), float(sensors.pose[i, 1]), float(sensors.pose[i, 2]))
-        step = brain.tick(t, pose, bool(sensors.bumped[i]), lambda r: sensors.scan(i, r))
+        bumped = bool(sensors.bumped[i])
+        if bumped and brain.fsm_state != "DOCKING":
+            # The thesis' proposed lock breaker: a collision on the way (LocateBeacon and its
+            # Alignment end) lowers the robot's priority for later invitations, by one step
+            # per control tick in contact.
+            self.priority[i] -= self.cfg.priority_drop
+        pose = sensors.beacon_pose(i, brain.beacon.point)
+        step = brain.tick(t, pose, bumped, lambda r: sensors.scan(i, r),
+                          locked=bool(sensors.locked[i, 0]))  # fmt: skip
         if step.planned is not None:
             act.planned.append((i, step.planned))
         if step.outcome == "fail":
@@ -341,6 +405,9 @@ class SwarmController:
     def _recruit_failed(self, i: int, t: float, why: str, act: Actions, *, tell: bool) -> None:
         brain = self.recruits.pop(i)
         self.failed_recruits += 1
+        if brain.phase in DOCK_PHASES:
+            # Flush against the organism a square cannot turn: back out of the slot first.
+            self.reverse_until[i] = t + 1.0
         b = brain.beacon
         if tell:
             act.swarm.append(
@@ -416,6 +483,10 @@ class SwarmController:
         act.w = np.where(flock, self.turn, act.w)
         act.v = np.where(rec, c.recover_speed, act.v)
         act.w = np.where(rec, self.recover_dir * c.max_turn * 0.8, act.w)
+        back = rec & (t < self.reverse_until)
+        if back.any():
+            act.v = np.where(back, -0.5 * c.align_speed, act.v)
+            act.w = np.where(back, 0.0, act.w)
 
 
 def _xy(sensors: SensorFrame, i: int) -> tuple[float, float]:

@@ -6,12 +6,15 @@ sensor readings (``SensorFrame``), delivers the messages sent in the previous ti
 messages by range, the beacon only inside its half disc, bus messages to organism members),
 runs the controllers, locks docking units (a docked robot is fixed at its exact lattice pose
 relative to the seed), drives the wheels, steps the physics, and samples the trace and the
-statistics. The run ends when the seed announces the organism complete (``formed``) or at the
-time limit (``timeout``).
+statistics. The run ends when the seed announces the organism complete (``formed``), when
+too few working robots remain to finish it (``infeasible``, with the reason; fault injection) or
+at the time limit (``timeout``). With ``faults`` (``shapec.formers.dam.faults``) the harness
+calls the injector at its hooks: message delivery, sensor frames, wheel commands, docking.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -33,8 +36,10 @@ from shapec.formers.dam.controller import (
     SensorFrame,
     SwarmController,
 )
+from shapec.formers.dam.faults import Faults, FaultSpec
 from shapec.formers.dam.geometry import heading_angle, wrap_array
 from shapec.formers.dam.messages import BusMessage, Kind, SwarmMessage
+from shapec.formers.dam.obstacle_field import obstacle_field
 from shapec.formers.dam.obstacles import clearance, map_obstacles
 from shapec.formers.dam.organism import ModuleBrain
 from shapec.formers.dam.reconfig import common_subtree
@@ -52,7 +57,7 @@ _PAIRWISE_MAX = 200
 class DamResult:
     """A finished run: status, statistics, the trace, and what the validator needs."""
 
-    status: str  # formed | timeout
+    status: str  # formed | timeout | infeasible
     organism: Organism
     config: DamConfig
     seed: int
@@ -68,6 +73,10 @@ class DamResult:
     seed_pose: tuple[float, float, float]
     source: Organism | None = None  # --from organism, if a reconfiguration
     kept: int = 0  # modules of the source that stayed
+    reason: str = ""  # why an infeasible run could not finish
+    faults: FaultSpec | None = None
+    fault_counts: dict[str, Any] | None = None  # what the injected faults did
+    docked_robots: tuple[int, ...] = ()  # robot ids fixed to the organism at the end
 
     @property
     def recruit_attempts(self) -> int:
@@ -119,9 +128,12 @@ class Harness:
         source: Organism | None = None,
         grid: GridMap | None = None,
         planner_factory: Callable[..., Any] | None = None,
+        faults: FaultSpec | None = None,
     ) -> None:
-        """``grid``: an obstacle map (MovingAI), stretched over the arena."""
+        """``grid``: an obstacle map (MovingAI), stretched over the arena (else a random field
+        when ``cfg.obstacle_density`` > 0); ``faults``: what to inject."""
         self.org, self.cfg, self.seed, self.source = org, cfg, seed, source
+        self.fault_spec = faults if faults is not None and faults.active else None
         n = cfg.robots_for(len(org))
         need = max(len(org), len(source) if source else 0)
         if n < need:
@@ -143,6 +155,15 @@ class Harness:
             )
         sx, sy = _seed_place(cfg, cells, self.width, self.height)
         self.seed_pose = (sx, sy, math.pi / 2)
+        rng = np.random.default_rng(seed)
+        start_rng, stream_rng = rng.spawn(2)
+        fault_rng, field_rng = rng.spawn(2)  # later children: runs without them are unchanged
+        if grid is None and cfg.obstacle_density > 0:
+            centres = np.array([(sx + cx, sy + cy) for cx, cy in cells], dtype=float)
+            grid = obstacle_field(
+                self.width, self.height, cfg.obstacle_density, field_rng,
+                cell=cfg.obstacle_cell, keep=centres, clear=cfg.approach_gap + 2.0,
+            )  # fmt: skip
         self.obstacles = map_obstacles(grid, self.width, self.height) if grid is not None else []
         if self.obstacles:
             centres = np.array([(sx + cx, sy + cy) for cx, cy in cells], dtype=float)
@@ -150,8 +171,6 @@ class Harness:
                 raise OptionError(
                     "--map", "the organism overlaps an obstacle; choose another --seed-at"
                 )
-        rng = np.random.default_rng(seed)
-        start_rng, stream_rng = rng.spawn(2)
         self.streams = Streams(stream_rng, n)
         self.world = World(
             self.width, self.height, dt=cfg.dt, max_speed=cfg.max_speed, max_turn=cfg.max_turn,
@@ -166,6 +185,14 @@ class Harness:
             )
         self.ctrl = SwarmController(n, cfg, self.streams, planner)
         self._place_robots(start_rng, cells)
+        n_fixed = len(source) if source else 1
+        self.faults = (
+            Faults(self.fault_spec, n, fault_rng, list(range(n_fixed, n)))
+            if self.fault_spec is not None
+            else None
+        )
+        self._bus_backlog: list[BusMessage] = []
+        self.reason = ""
         self._outbox: tuple[list[SwarmMessage], list[BusMessage]] = ([], [])
         self.events: list[Event] = []
         self.kept = 0
@@ -435,11 +462,26 @@ class Harness:
             d[i] = np.inf
             return xy[d <= radius].copy()
 
-        return SensorFrame(
+        frame = SensorFrame(
             pose=poses, near_dist=near_d, near_bearing=near_b, wall_dist=wall_d,
             wall_bearing=wall_b, bumped=self._bumped.copy(), bump_bearing=bump_b,
             locked=self.locked.copy(), scan=scan,
         )  # fmt: skip
+        if self.faults is not None:
+            self._fault_sensors(frame, poses)
+        return frame
+
+    def _fault_sensors(self, frame: SensorFrame, poses: np.ndarray) -> None:
+        """The sensor-frame hook: noisy proximity, range sensor and beacon; wheel encoders."""
+        f = self.faults
+        assert f is not None
+        frame.wheels_locked = f.failed.copy()
+        if not f.spec.noisy:
+            return
+        frame.near_dist, frame.near_bearing = f.proximity(frame.near_dist, frame.near_bearing)
+        frame.wall_dist, frame.wall_bearing = f.proximity(frame.wall_dist, frame.wall_bearing)
+        frame.scan = f.scan(frame.scan, poses)
+        frame.beacon_view = f.beacon_view(poses)
 
     # ------------------------------------------------------------------ messages
     def _deliver(
@@ -465,8 +507,14 @@ class Harness:
             else:
                 hit = np.hypot(xy[:, 0] - m.origin[0], xy[:, 1] - m.origin[1]) <= m.range
             hit[m.sender] = False
-            for r in np.flatnonzero(hit):
+            receivers = np.flatnonzero(hit)
+            if self.faults is not None:
+                receivers = receivers[self.faults.keep_swarm(len(receivers))]
+            for r in receivers:
                 s_in.setdefault(int(r), []).append(m)
+        if self.faults is not None and self.faults.spec.bus_loss > 0:
+            self._deliver_bus_lossy(bus, docked, b_in)
+            return s_in, b_in
         for m in bus:
             if m.to is not None:
                 if docked[m.to]:
@@ -476,6 +524,34 @@ class Harness:
                 if r != m.sender:
                     b_in.setdefault(int(r), []).append(m)
         return s_in, b_in
+
+    def _deliver_bus_lossy(
+        self, bus: list[BusMessage], docked: np.ndarray, b_in: dict[int, list[BusMessage]]
+    ) -> None:
+        """The organism bus with lost frames: each frame to each member is lost with the fault's
+        probability and resent next tick (the wired bus acknowledges frames); a receiver's
+        later frames wait behind a lost one, so each link keeps its order."""
+        assert self.faults is not None
+        frames = list(self._bus_backlog)
+        for m in bus:
+            if m.to is not None:
+                frames.append(m)
+            else:
+                frames.extend(
+                    dataclasses.replace(m, to=int(r)) for r in np.flatnonzero(docked)
+                    if r != m.sender
+                )  # fmt: skip
+        self._bus_backlog = []
+        stalled: set[int] = set()
+        for m in frames:
+            assert m.to is not None
+            if not docked[m.to]:
+                continue  # not (or no longer) on the bus
+            if m.to in stalled or self.faults.bus_frame_lost():
+                stalled.add(m.to)
+                self._bus_backlog.append(m)
+                continue
+            b_in.setdefault(m.to, []).append(m)
 
     # ------------------------------------------------------------------ docking
     def _lock(self, t: float, robot: int, recruiter: int, side: int, cell: Cell, heading: int):
@@ -489,6 +565,20 @@ class Harness:
                       "ERROR")
             )  # fmt: skip
             return
+        if self.faults is not None:
+            # The docking hook: a failed robot never joins; an imprecise docking does not lock.
+            if self.faults.failed[robot]:
+                self.events.append(Event(t, "lock_refused", f"robot {robot} has failed", robot,
+                                         "WARN"))  # fmt: skip
+                return
+            miss = self.faults.dock_error()
+            if miss > self.faults.spec.dock_tolerance:
+                self.faults.dock_failures += 1
+                self.events.append(
+                    Event(t, "dock_failed", f"robot {robot} docked {miss:.2f} off (tolerance "
+                          f"{self.faults.spec.dock_tolerance:g})", robot, "WARN")
+                )  # fmt: skip
+                return
         self.world.dock(robot, x, y, phi)
         self._link(recruiter, side, robot)
 
@@ -516,18 +606,56 @@ class Harness:
                 status = "formed"
                 t = t_end
                 break
+            if self.faults is not None and self.faults.locked.any() and self._infeasible():
+                status = "infeasible"
+                t = t_end
+                break
         else:
             t = max_ticks * cfg.control_period
         if not self._samples_t or self._samples_t[-1] < t - 1e-9:
             self._sample(t)
-        kind = "finished" if status == "formed" else "timeout"
-        self.events.append(Event(t, kind, f"run {status} at {t:.1f} s", None,
+        kind = {"formed": "finished"}.get(status, status)
+        why = f": {self.reason}" if self.reason else ""
+        self.events.append(Event(t, kind, f"run {status} at {t:.1f} s{why}", None,
                                  "INFO" if status == "formed" else "WARN"))  # fmt: skip
         if progress is not None:
             progress(t, int(self.world.docked().sum()))
         return self._result(status, t, time.perf_counter() - wall0)
 
+    def _infeasible(self) -> bool:
+        """Too few working robots remain, or a failed robot stands on a missing goal cell;
+        sets ``reason``."""
+        assert self.faults is not None
+        docked = self.world.docked()
+        failed = self.faults.failed & ~docked
+        working = int(np.count_nonzero(~docked & ~failed))
+        have = int(np.count_nonzero(docked))
+        need = len(self.org)
+        if have + working < need:
+            self.reason = (
+                f"{int(failed.sum())} robots' wheels locked: {have} docked and {working} working "
+                f"free robots cannot fill {need} modules"
+            )
+            return True
+        poses = self.world.poses()
+        filled = set(self.final_cells())
+        sx, sy, _ = self.seed_pose
+        for cell in self.org.cells():
+            if cell in filled:
+                continue
+            d = np.hypot(poses[failed, 0] - sx - cell[0], poses[failed, 1] - sy - cell[1])
+            if len(d) and d.min() < 0.8:
+                robot = int(np.flatnonzero(failed)[int(np.argmin(d))])
+                self.reason = f"robot {robot}'s wheels locked on the goal cell {cell}"
+                return True
+        return False
+
     def _tick(self, t: float, tick: int, substeps: int) -> None:
+        if self.faults is not None and self.faults.spec.lock:
+            for robot, free in self.faults.update_wheels(t, self.world.docked()):
+                where = "" if free else " (docked: no effect)"
+                self.events.append(Event(t, "wheels_locked", f"robot {robot}: wheels locked{where}",
+                                         robot, "WARN"))  # fmt: skip
         poses = self.world.poses()
         sensors = self._sense(poses)
         s_in, b_in = self._deliver(poses)
@@ -547,7 +675,10 @@ class Harness:
         recruiting = (st >= LOCATE_BEACON) & (st <= DOCKING)
         self.ticks_flock += flock
         self.ticks_recruit += recruiting
-        self.world.set_velocity(act.v, act.w)
+        v, w = act.v, act.w
+        if self.faults is not None:
+            v, w = self.faults.wheels(v, w)  # the wheel-command hook: locks and slip
+        self.world.set_velocity(v, w)
         for _ in range(substeps):
             self.world.step()
         # Contacts persist while bodies touch: the last substep's bumps stand for the tick.
@@ -646,7 +777,10 @@ class Harness:
             organism_stats=org_stats, final_cells=self.final_cells(),
             max_overlap=self.world.max_overlap(),
             inside_arena=bool(self.world.inside_arena().all()),
-            seed_pose=self.seed_pose, source=self.source, kept=self.kept,
+            seed_pose=self.seed_pose, source=self.source, kept=self.kept, reason=self.reason,
+            faults=self.fault_spec,
+            fault_counts=self.faults.counts() if self.faults is not None else None,
+            docked_robots=tuple(int(i) for i in np.flatnonzero(self.world.docked())),
         )  # fmt: skip
 
 
@@ -672,10 +806,11 @@ def run_dam(
     source: Organism | None = None,
     grid: GridMap | None = None,
     progress: Callable[[float, int], None] | None = None,
+    faults: FaultSpec | None = None,
 ) -> DamResult:
     """Form ``org`` with the DAM former (from ``source`` when reconfiguring, among the
-    obstacles of ``grid`` when given)."""
-    return Harness(org, cfg, seed, source=source, grid=grid).run(progress)
+    obstacles of ``grid`` when given, with ``faults`` injected)."""
+    return Harness(org, cfg, seed, source=source, grid=grid, faults=faults).run(progress)
 
 
 __all__ = ["RECRUITING", "DamResult", "Harness", "run_dam"]

@@ -62,6 +62,7 @@ class SwarmMessage:
     side: int | None = None  # and the recruiter's side it is about
     org_id: int | None = None  # UnDocked: the organism id the sender had
     beacon: Beacon | None = None  # Recruitment only
+    priority: float = 0.0  # Candidate: the sender's priority (--lock-avoidance priority)
 
 
 class BusKind(StrEnum):

@@ -11,9 +11,11 @@ and what it must still recruit:
   and recruits on all those sides at once, handing each new child its branch.
 
 A recruitment session on one side: CALLING (the beacon is on; candidates answer), INVITED (the
-smallest candidate ID was asked), ENGAGED (the recruit answered MSG-InRange and approaches; the
-beacon is off), LOCKING (MSG-DockingReady came; the docking units lock), WAITING (after a failed
-recruit, ``recruit_wait`` seconds of silence).
+smallest candidate ID, or with ``--lock-avoidance priority`` the highest priority, was asked),
+ENGAGED (the recruit answered MSG-InRange and approaches; the beacon is off), LOCKING
+(MSG-DockingReady came; the docking units lock; if they do not, back to ENGAGED while the
+recruit docks again, at most ``dock_retries`` times), WAITING (after a failed recruit,
+``recruit_wait`` seconds of silence).
 """
 
 from __future__ import annotations
@@ -50,6 +52,8 @@ class Session:
     since: float = 0.0
     invitee: int | None = None
     candidates: set[int] = field(default_factory=set)
+    priority: dict[int, float] = field(default_factory=dict)  # candidate -> its priority
+    lock_failures: int = 0  # dockings of the current recruit whose units did not lock
 
 
 @dataclass
@@ -230,7 +234,14 @@ class ModuleBrain:
         if msg.kind == Kind.CANDIDATE:
             if sess.phase == CALLING:
                 sess.candidates.add(msg.sender)
+                sess.priority[msg.sender] = msg.priority
             return
+        if (
+            msg.kind == Kind.IN_RANGE
+            and msg.sender == sess.invitee
+            and sess.phase in (ENGAGED, LOCKING)
+        ):
+            return  # a repeated answer (the recruit resends it when an invitation repeats)
         if msg.kind == Kind.IN_RANGE and (msg.sender != sess.invitee or sess.phase != INVITED):
             # A late answer to an invitation already dropped: call that robot off.
             fx.swarm.append(
@@ -241,7 +252,7 @@ class ModuleBrain:
         if msg.sender != sess.invitee:
             return
         if msg.kind == Kind.IN_RANGE and sess.phase == INVITED:
-            sess.phase, sess.since = ENGAGED, t
+            sess.phase, sess.since, sess.lock_failures = ENGAGED, t, 0
             self.attempts += 1
             fx.events.append(
                 ("recruit_started", f"robot {msg.sender} approaches side {sess.letter}", "INFO")
@@ -270,6 +281,7 @@ class ModuleBrain:
         fx.events.append(("restart", f"recruit on side {sess.letter} failed: {why}", "WARN"))
         sess.phase, sess.since, sess.invitee = WAITING, t, None
         sess.candidates.clear()
+        sess.priority.clear()
 
     def on_bus(self, msg: BusMessage, t: float, fx: Effects) -> None:
         if msg.kind == BusKind.TOKEN:
@@ -323,6 +335,15 @@ class ModuleBrain:
         sess = self.sessions.get(side)
         if sess is None or sess.phase != LOCKING:
             return
+        if not ok and sess.lock_failures < self.cfg.dock_retries:
+            # The recruit sees its own units unlocked and docks again; wait for its next try.
+            sess.lock_failures += 1
+            sess.phase, sess.since = ENGAGED, t
+            fx.events.append(
+                ("dock_retry", f"side {sess.letter}: units did not lock, robot {robot} retries",
+                 "WARN")
+            )  # fmt: skip
+            return
         if not ok:
             fx.swarm.append(
                 SwarmMessage(Kind.RESTART, self.robot, self.pose[:2], self.cfg.comm_range,
@@ -365,11 +386,19 @@ class ModuleBrain:
             if sess.phase == LOCKING:
                 continue
             if sess.phase == CALLING and sess.candidates:
-                sess.invitee = min(sess.candidates)  # lock avoidance "id": smallest ID first
+                sess.invitee = self._pick(sess)
                 sess.candidates.clear()
+                sess.priority.clear()
                 sess.phase, sess.since = INVITED, t
             if sess.phase in (CALLING, INVITED):
                 fx.swarm.append(self._beacon_message(sess))
+
+    def _pick(self, sess: Session) -> int:
+        """The candidate to invite: the smallest ID ("id"), or the highest priority, ties to
+        the smallest ID ("priority", the thesis' proposed fix for recruitment locks)."""
+        if self.cfg.lock_avoidance == "priority":
+            return min(sess.candidates, key=lambda r: (-sess.priority.get(r, 0.0), r))
+        return min(sess.candidates)
 
     def _beacon_message(self, sess: Session) -> SwarmMessage:
         c = self.cfg

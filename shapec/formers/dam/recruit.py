@@ -44,7 +44,7 @@ class Planner(Protocol):
 # Phases, grouped by the FSM state they belong to.
 LOCATE_PHASES = ("turn", "navigate", "follow")
 ALIGN_PHASES = ("align_x", "align_y", "align")
-DOCK_PHASES = ("face", "drive_in", "wait_lock")
+DOCK_PHASES = ("face", "drive_in", "wait_lock", "back_off")
 
 TURN_GAIN = 3.0
 
@@ -75,6 +75,8 @@ class RecruitBrain:
     phase_since: float = 0.0
     plan_failures: int = 0
     queries: int = 0
+    dock_tries: int = 0  # dockings whose units did not lock
+    locked_now: bool = False  # own front docking unit locked (sensor)
 
     def __post_init__(self) -> None:
         self.phase = "follow" if self.cfg.approach == "ompl" else "turn"
@@ -108,9 +110,12 @@ class RecruitBrain:
         pose: Pose,
         bumped: bool,
         scan: Callable[[float], np.ndarray],
+        locked: bool = False,
     ) -> Step:
-        """One control tick. ``scan(radius)`` returns the (k, 2) robot centres the robot senses."""
+        """One control tick. ``scan(radius)`` returns the (k, 2) robot centres the robot senses;
+        ``locked``: the front docking unit reports a lock."""
         c = self.cfg
+        self.locked_now = locked
         if t - self.t_start > c.approach_timeout:
             return Step(0.0, 0.0, "fail", "approach timed out")
         if self.phase in LOCATE_PHASES + ALIGN_PHASES and bumped:
@@ -286,9 +291,26 @@ class RecruitBrain:
         return Step(*self._limit(v, w))
 
     def _wait_lock(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
-        if t - self.ready_since > 1.0:
-            return Step(0.0, 0.0, "fail", "docking units did not lock")
+        if self.locked_now:
+            # Fixed to the organism: the welcome comes over the acknowledged bus.
+            return Step(0.0, 0.0)
+        if t - self.ready_since > self.cfg.lock_wait:
+            # Not locked (an imprecise docking, or MSG-DockingReady lost): back off, dock again.
+            if self.dock_tries >= self.cfg.dock_retries:
+                return Step(0.0, 0.0, "fail", "docking units did not lock")
+            self.dock_tries += 1
+            self._goto("back_off", t)
+            return self._back_off(t, pose, scan)
         return Step(0.0, 0.0)
+
+    def _back_off(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        """Reverse out of the docking slot, then face and drive in again."""
+        c = self.cfg
+        dx, dy, _ = self.beacon.dock
+        if math.hypot(dx - pose[0], dy - pose[1]) >= 0.4 or t - self.phase_since > 2.0:
+            self._goto("face", t)
+            return Step(0.0, 0.0)
+        return Step(-0.5 * c.align_speed, 0.0)
 
 
 def _resample(path: np.ndarray, step: float) -> np.ndarray:

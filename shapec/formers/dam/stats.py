@@ -52,6 +52,10 @@ def summary(
         "arena": [result.trace.arena[0], result.trace.arena[1]],
         "max_overlap": round(result.max_overlap, 6),
         "kept_modules": result.kept if result.source is not None else None,
+        "reason": result.reason or None,  # why an infeasible run could not finish
+        "lock_avoidance": result.config.lock_avoidance,
+        "faults": result.faults.describe() if result.faults is not None else "",
+        "fault_counts": result.fault_counts,
     }
 
 

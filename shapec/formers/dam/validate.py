@@ -4,7 +4,7 @@ It reads only the result's final lattice cells, the world's overlap and arena re
 compiled organism, never the controllers' beliefs: a formed run must have exactly the goal
 cluster's cells (relative to the seed), connected through the seed; a run that timed out may
 hold only goal cells; no two bodies may ever have overlapped beyond the tolerance; every robot
-must lie inside the arena.
+must lie inside the arena; a robot that failed (wheels locked while free) must not be docked.
 """
 
 from __future__ import annotations
@@ -57,4 +57,7 @@ def validate(result: DamResult) -> Validation:
         problems.append(f"bodies overlapped by {result.max_overlap:.3f} (tolerance {tol})")
     if not result.inside_arena:
         problems.append("a robot left the arena")
+    failed = set((result.fault_counts or {}).get("failed_robots", ()))
+    if failed & set(result.docked_robots):
+        problems.append(f"failed robots docked: {sorted(failed & set(result.docked_robots))}")
     return Validation(not problems, problems)
