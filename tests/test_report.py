@@ -125,3 +125,20 @@ def test_report_errors_are_clear(tmp_path: Path) -> None:
         write_report(tmp_path)
     res = CliRunner().invoke(app, ["report", str(tmp_path / "nope")])
     assert res.exit_code != 0
+
+
+@pytest.mark.parametrize(
+    ("files", "message"),
+    [
+        ({"results.csv": b"key,a\n\xd0\xff\n"}, r"not a shapec results table \(not UTF-8 text\)"),
+        ({"results.csv": b"key,options\nk1,{bad\n"}, r"results\.csv:2: a JSON field"),
+        ({"results.csv": b"key,a\nk1,1\n", "sweep.json": b"{bad"}, "not a sweep description"),
+    ],
+)
+def test_unreadable_tables_are_errors_not_tracebacks(
+    tmp_path: Path, files: dict[str, bytes], message: str
+) -> None:
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    with pytest.raises(ShapecError, match=message):
+        write_report(tmp_path)

@@ -128,6 +128,12 @@ def test_bad_specs_name_the_file_and_key(spec_dir: Path, text: str, message: str
     assert "bad.toml" in str(info.value)
 
 
+def test_a_spec_that_is_not_text_is_an_error(spec_dir: Path) -> None:
+    (spec_dir / "bin.toml").write_bytes(b'name = "\xd0\xff"\n')
+    with pytest.raises(ShapecError, match=r"cannot read sweep spec .*not UTF-8"):
+        load_spec(spec_dir / "bin.toml")
+
+
 def test_toml_syntax_error_points_at_line_and_column(spec_dir: Path) -> None:
     with pytest.raises(SourceError) as info:
         parse_spec('name = "x"\norganisms = [\n  "a.org" "b.org"]\n', spec_dir / "bad.toml")

@@ -78,9 +78,14 @@ class _Ctx:
 
 def _meta(table: Path) -> dict[str, Any]:
     spec = table.parent / "sweep.json"
-    if spec.is_file():
+    if not spec.is_file():
+        return {}
+    try:
         return json.loads(spec.read_text(encoding="utf-8"))
-    return {}
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ShapecError(
+            f"error: {spec}: not a sweep description written by shapec ({err})"
+        ) from None
 
 
 def _status_counts(rows: Sequence[Row]) -> str:

@@ -196,6 +196,8 @@ def load_spec(path: Path) -> SweepSpec:
         text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise SpecError(f"error: cannot read sweep spec {path}: {err.strerror}") from err
+    except UnicodeDecodeError as err:
+        raise SpecError(f"error: cannot read sweep spec {path}: not UTF-8 text ({err})") from err
     return parse_spec(text, path)
 
 

@@ -73,9 +73,11 @@ class ResultsTable:
         except BlockingIOError:
             fh.close()
             raise ShapecError(f"error: {path} is being written by another sweep") from None
-        fh.seek(0)
-        header, rows = _parse(fh.read(), path)
-        fh.seek(0, os.SEEK_END)
+        try:
+            header, rows = _parse(_text(path), path)  # "a+": rows still append at the end
+        except ShapecError:
+            fh.close()
+            raise
         return cls(path, fh, header, rows)
 
     def done_keys(self, *, retry_failed: bool = False) -> set[str]:
@@ -155,9 +157,19 @@ def parse_scalar(text: str) -> Any:
 
 def read_rows(path: Path) -> list[dict[str, Any]]:
     """Every row of a results table; for a key written twice (--retry-failed) the last one."""
-    _, rows = _parse(path.read_text(encoding="utf-8"), path)
+    _, rows = _parse(_text(path), path)
     latest = {r["key"]: r for r in rows}
     return list(latest.values())
+
+
+def _text(path: Path) -> str:
+    """A table file's text, or a ShapecError saying why it cannot be read."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ShapecError(f"error: {path} is not a shapec results table (not UTF-8 text)") from None
+    except OSError as err:
+        raise ShapecError(f"error: cannot read {path}: {err.strerror}") from None
 
 
 def _parse(text: str, path: Path) -> tuple[list[str], list[dict[str, Any]]]:
@@ -169,7 +181,10 @@ def _parse(text: str, path: Path) -> tuple[list[str], list[dict[str, Any]]]:
     for n, rec in enumerate(lines, start=2):
         if len(rec) != len(header):
             raise ShapecError(f"error: {path}:{n}: row has {len(rec)} fields, not {len(header)}")
-        rows.append(parse_row(dict(zip(header, rec, strict=True))))
+        try:
+            rows.append(parse_row(dict(zip(header, rec, strict=True))))
+        except json.JSONDecodeError as err:
+            raise ShapecError(f"error: {path}:{n}: a JSON field does not parse: {err}") from None
     return header, rows
 
 
