@@ -86,6 +86,7 @@ def _options(run: RunSpec, algo: str) -> FormOptions:
     if "start" in p:
         p["start"] = _START_ALIASES[algo].get(str(p["start"]), p["start"])
     params = [s for s in str(p.get("params", "")).split(";") if s.strip()]
+    faults = [s for s in str(p.get("faults", "")).split(";") if s.strip()]
     return FormOptions(
         file=Path(run.organism_path), algo=algo, robots=run.robots, rng_seed=run.seed,
         timeout=float(p["timeout"]) if "timeout" in p else None,
@@ -95,7 +96,8 @@ def _options(run: RunSpec, algo: str) -> FormOptions:
         planner=str(p.get("planner", "joint")), heuristic=str(p.get("heuristic", "assignment")),
         execute=bool(p.get("execute", False)), recruit=str(p.get("recruit", "sequential")),
         approach=str(p.get("approach", "ompl")), seed_at=str(p.get("seed_at", "center")),
-        params=params, lock_avoidance=str(p.get("lock_avoidance", "id")), no_record=True,
+        params=params, faults=faults, lock_avoidance=str(p.get("lock_avoidance", "id")),
+        no_record=True,
         quiet=True,
     )  # fmt: skip
 
@@ -104,16 +106,18 @@ def run_dam(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
     """One DAM run: the harness, the validator, the recorder when asked; the summary."""
     from shapec.cli.form_dam import build_config
     from shapec.compiler.load import compile_file
+    from shapec.formers.dam.faults import parse_faults
     from shapec.formers.dam.harness import Harness
     from shapec.formers.dam.stats import summary
     from shapec.formers.dam.validate import validate
 
     opts = _options(run, "dam")
     cfg = build_config(opts)
+    faults = parse_faults(opts.faults, "faults")
     org = load_organism(run)
     source = compile_file(opts.from_file) if opts.from_file is not None else None
     t0 = time.perf_counter()
-    result = Harness(org, cfg, run.seed, source=source).run()
+    result = Harness(org, cfg, run.seed, source=source, faults=faults).run()
     wall = time.perf_counter() - t0
     verdict = validate(result)
     recording = None
@@ -139,7 +143,7 @@ def run_dam(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
         "max_distance": max(dists) if dists else None,
         "valid": verdict.valid,
         "max_overlap": summ["max_overlap"],
-        "problems": "; ".join(verdict.problems) or None,
+        "problems": "; ".join(verdict.problems) or result.reason or None,
         "wall_s": round(wall, 4),
     }
 

@@ -34,7 +34,7 @@ ALGORITHMS: dict[str, Algorithm] = {
     "dam": Algorithm(
         name="dam",
         runner="shapec.experiments.adapters:run_dam",
-        options=frozenset({"recruit", "approach", "timeout", "lock_avoidance", "params"})
+        options=frozenset({"recruit", "approach", "timeout", "lock_avoidance", "params", "faults"})
         | _PLACEMENT,
         stats=(
             "sim_time_s",
