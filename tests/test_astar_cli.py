@@ -122,6 +122,7 @@ def test_form_reconfiguration_and_rotation(app: typer.Typer) -> None:
         (["--start", "random", "--at", "0,0"], 1, "off the"),
         (["--start", "diagonal"], 2, "--start"),
         (["--map", str(DATA / "missing.map")], 1, "no such file"),
+        (["--seed", "-1"], 2, "--seed: must be a non-negative integer"),
     ],
 )
 def test_form_bad_input_is_a_clear_error(

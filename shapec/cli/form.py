@@ -14,6 +14,8 @@ from typing import Annotated
 
 import typer
 
+from shapec.errors import OptionError
+
 
 class Algo(StrEnum):
     dam = "dam"
@@ -138,6 +140,8 @@ def form(
 
     Example: shapec form examples/cross.org --algo dam --seed 1
     """
+    if seed < 0:  # numpy seeds its generators from non-negative integers only
+        raise OptionError("--seed", f"must be a non-negative integer, got {seed}")
     opts = FormOptions(
         file=file, algo=algo.value, robots=robots, rng_seed=seed, timeout=timeout, start=start,
         map_file=map_file, from_file=from_file, record=record, no_record=no_record, force=force,

@@ -406,6 +406,8 @@ def _seeds(value: Any, where: _Where) -> tuple[int, ...]:
         raise where.error("seeds", "must be a count, a list or {start, count}")
     if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
         raise where.error("seeds", "must be a non-empty set of integers")
+    if min(seeds) < 0:  # numpy seeds its generators from non-negative integers only
+        raise where.error("seeds", f"must not be negative, got {min(seeds)}")
     return tuple(dict.fromkeys(seeds))
 
 
