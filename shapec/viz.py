@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import io
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from shapec.compiler.ir import DIRECTIONS, Organism
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 SEED_COLOUR = "#d62728"  # the thesis drew the seed red
 MODULE_COLOUR = "#2ca02c"  # and docked modules green
@@ -72,8 +73,13 @@ def organism_png(org: Organism, *, dpi: int = 120) -> bytes:
     fig, ax = plt.subplots(figsize=(max(4.0, w * scale), max(4.0, h * scale)))
     try:
         draw_organism(ax, org, order=len(org) <= 400)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+        return png_bytes(fig, dpi=dpi, bbox_inches="tight")
     finally:
         plt.close(fig)
+
+
+def png_bytes(fig: Figure, **savefig: Any) -> bytes:
+    """``fig`` as PNG bytes, for an atomic write (``shapec.runs.atomic_write_bytes``)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", **savefig)
     return buf.getvalue()

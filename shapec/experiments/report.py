@@ -20,7 +20,8 @@ from shapec.errors import ShapecError
 from shapec.experiments import thesis
 from shapec.experiments.stats import Group, Summary, aggregate, value
 from shapec.experiments.table import iter_tables, read_rows
-from shapec.runs import atomic_write_text, slug
+from shapec.runs import atomic_write_bytes, atomic_write_text, slug
+from shapec.viz import png_bytes
 
 Row = dict[str, Any]
 
@@ -161,10 +162,9 @@ def band_plot(
     if series:
         ax.legend(fontsize="small")
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
+    data = png_bytes(fig)
     plt.close(fig)
-    tmp.replace(path)
+    atomic_write_bytes(path, data, force=True)
     return path
 
 
