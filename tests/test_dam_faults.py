@@ -198,16 +198,24 @@ def test_priority_picks_highest_then_smallest_id() -> None:
     sess.candidates = {3, 5, 7}
     sess.priority = {3: -2.0, 5: 0.0, 7: 0.0}
     assert brain._pick(sess) == 5
+    sess.first_candidate = 1.0
+    assert not brain._chosen(sess, 1.2)  # gathering candidates for candidate_window
+    assert brain._chosen(sess, 1.5)
     brain.cfg = _cfg()
-    assert brain._pick(sess) == 3
+    assert brain._pick(sess) == 3 and brain._chosen(sess, 1.0)
 
 
 def test_priority_drops_after_collisions_in_locate_beacon(cross) -> None:
     cfg = apply_params(_cfg(), ["approach=pcontrol", "lock_avoidance=priority", "robots=10"])
-    h = Harness(cross, cfg, 5)
-    res = h.run()
-    collisions = [e for e in res.trace.events if e.kind == "collision" and "collision in" in e.text]
-    assert collisions, "this seed has collisions on the way to the beacon"
+    for seed in range(8):  # the first seed with a collision on the way to a beacon
+        h = Harness(cross, cfg, seed)
+        res = h.run()
+        collisions = [
+            e for e in res.trace.events if e.kind == "collision" and "collision in" in e.text
+        ]
+        if collisions:
+            break
+    assert collisions, "no seed had collisions on the way to the beacon"
     assert h.ctrl.priority.min() <= -1.0
     for e in collisions:
         assert h.ctrl.priority[e.robot] <= -1.0

@@ -86,6 +86,7 @@ class DamConfig:
     approach: ApproachMode = "ompl"  # ompl (planned path) | pcontrol (thesis' controller)
     lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID | priority
     priority_drop: float = 1.0  # priority: a collision in LocateBeacon lowers it by this
+    candidate_window: float = 0.5  # priority: candidates gathered this long before inviting [s]
     recruit_wait: float = 3.0  # recruiter waits after a failed recruit [s]
     invite_timeout: float = 0.5  # an invited robot that does not answer is dropped [s]
     approach_timeout: float = 60.0  # a recruit gives up after this long [s]
@@ -241,7 +242,8 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
     for name in ("robots", "arena_width", "arena_height", "seed_wall_margin", "start_clearance",
                  "recover_min", "recover_speed", "recover_grace", "grace_distance", "min_speed",
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
-                 "path_clearance", "dock_retries", "priority_drop"):  # fmt: skip
+                 "path_clearance", "dock_retries", "priority_drop",
+                 "candidate_window"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if cfg.recruit_half_angle_deg > 180:

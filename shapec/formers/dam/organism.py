@@ -54,6 +54,7 @@ class Session:
     candidates: set[int] = field(default_factory=set)
     priority: dict[int, float] = field(default_factory=dict)  # candidate -> its priority
     lock_failures: int = 0  # dockings of the current recruit whose units did not lock
+    first_candidate: float = 0.0  # when the first of the current candidates answered
 
 
 @dataclass
@@ -233,6 +234,8 @@ class ModuleBrain:
             return
         if msg.kind == Kind.CANDIDATE:
             if sess.phase == CALLING:
+                if not sess.candidates:
+                    sess.first_candidate = t
                 sess.candidates.add(msg.sender)
                 sess.priority[msg.sender] = msg.priority
             return
@@ -385,13 +388,20 @@ class ModuleBrain:
                 continue
             if sess.phase == LOCKING:
                 continue
-            if sess.phase == CALLING and sess.candidates:
+            if sess.phase == CALLING and sess.candidates and self._chosen(sess, t):
                 sess.invitee = self._pick(sess)
                 sess.candidates.clear()
                 sess.priority.clear()
                 sess.phase, sess.since = INVITED, t
             if sess.phase in (CALLING, INVITED):
                 fx.swarm.append(self._beacon_message(sess))
+
+    def _chosen(self, sess: Session, t: float) -> bool:
+        """Time to invite: at once by ID; by priority after ``candidate_window``, so that
+        several candidates can compete (with one at a time priorities would never matter)."""
+        if self.cfg.lock_avoidance != "priority":
+            return True
+        return t - sess.first_candidate >= self.cfg.candidate_window - 1e-9
 
     def _pick(self, sess: Session) -> int:
         """The candidate to invite: the smallest ID ("id"), or the highest priority, ties to
