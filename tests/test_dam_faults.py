@@ -266,3 +266,16 @@ def test_swarm_still_forms(cross, faults: list[str], params: list[str]) -> None:
         assert validate(res).valid, validate(res).problems
         formed += res.status == "formed"
     assert formed >= len(STAT_SEEDS) - 1
+
+
+@pytest.mark.parametrize("offset, words", [((0, 1), "the goal cell"), ((0, 2), "the approach")])
+def test_failed_robot_on_a_goal_or_its_approach_is_infeasible(cross, offset, words) -> None:
+    h = Harness(cross, _cfg(), 0, faults=FaultSpec(lock=1, lock_by=1e6))
+    assert h.faults is not None and not h._infeasible()
+    sx, sy, _ = h.seed_pose
+    robot = h.n - 1
+    h.world.dock(robot, sx + offset[0], sy + offset[1], 0.0)  # carry it there ...
+    h.world.undock(robot)
+    h.faults.locked[robot] = h.faults.failed[robot] = True  # ... and lock its wheels
+    assert h._infeasible()
+    assert words in h.reason and f"robot {robot}" in h.reason

@@ -637,17 +637,30 @@ class Harness:
                 f"free robots cannot fill {need} modules"
             )
             return True
+        if not failed.any():
+            return False
         poses = self.world.poses()
         filled = set(self.final_cells())
         sx, sy, _ = self.seed_pose
-        for cell in self.org.cells():
-            if cell in filled:
+        ids = np.flatnonzero(failed)
+        fx, fy = poses[ids, 0] - sx, poses[ids, 1] - sy
+        for m in self.org.modules:
+            if m.cell in filled:
                 continue
-            d = np.hypot(poses[failed, 0] - sx - cell[0], poses[failed, 1] - sy - cell[1])
-            if len(d) and d.min() < 0.8:
-                robot = int(np.flatnonzero(failed)[int(np.argmin(d))])
-                self.reason = f"robot {robot}'s wheels locked on the goal cell {cell}"
-                return True
+            # The cell itself, and the approach goal in front of it (the recruit drives in
+            # from there along the parent-to-cell direction).
+            spots = [(m.cell, "the goal cell")]
+            if m.parent is not None:
+                px, py = self.org.modules[m.parent].cell
+                gap = 1.0 + self.cfg.approach_gap
+                dx, dy = m.cell[0] - px, m.cell[1] - py
+                spots.append(((px + gap * dx, py + gap * dy), "the approach to the goal cell"))
+            for (cx, cy), what in spots:
+                d = np.hypot(fx - cx, fy - cy)
+                if d.min() < 0.8:
+                    robot = int(ids[int(np.argmin(d))])
+                    self.reason = f"robot {robot}'s wheels locked on {what} {m.cell}"
+                    return True
         return False
 
     def _tick(self, t: float, tick: int, substeps: int) -> None:
