@@ -23,7 +23,7 @@ def new_run_dir(parent: Path | None, name: str) -> Path:
     An existing folder is never reused, so no earlier run's files are touched.
     """
     base = parent if parent is not None else DEFAULT_RUNS_DIR
-    base.mkdir(parents=True, exist_ok=True)
+    _make_folder(base, f"cannot make a run folder in {base}")
     stem = slug(name)
     for k in range(1, 100_000):
         path = base / (stem if k == 1 else f"{stem}-{k}")
@@ -31,14 +31,52 @@ def new_run_dir(parent: Path | None, name: str) -> Path:
             path.mkdir()
         except FileExistsError:
             continue
+        except OSError as err:
+            raise ShapecError(f"error: cannot make a run folder in {base}: {err.strerror}") from err
         return path
     raise ShapecError(f"error: too many runs named {stem!r} in {base}")
 
 
+def _make_folder(folder: Path, what: str) -> None:
+    """``folder`` and its parents, or a ShapecError starting ``error: WHAT: ...``."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError as err:  # a file where a folder should be
+        raise ShapecError(f"error: {what}: {err.filename} is not a folder") from err
+    except OSError as err:
+        raise ShapecError(f"error: {what}: {err.strerror or err}") from err
+
+
 def _umask() -> int:
-    mask = os.umask(0)
+    """The process's file-creation mask (reading it means setting it, so set it back)."""
+    mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+def check_target(path: Path, force: bool, what: str = "file") -> None:
+    """Refuse to write over a folder, or over an existing file without ``force``."""
+    if path.is_dir():
+        raise ShapecError(f"error: {path} is a folder, not a {what}")
+    if path.exists() and not force:
+        raise ShapecError(f"error: {path} exists; use --force to overwrite it")
+
+
+def temp_beside(path: Path) -> tuple[int, Path]:
+    """An open temporary file (descriptor, name) in ``path``'s folder, made if need be."""
+    _make_folder(path.parent, f"cannot write {path}")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as err:
+        raise ShapecError(f"error: cannot write {path}: {err.strerror or err}") from err
+    return fd, Path(tmp)
+
+
+def publish(tmp: Path, path: Path) -> None:
+    """Rename the finished ``tmp`` over ``path``, with the permissions a plain open() gives
+    (mkstemp makes the file 0600)."""
+    os.chmod(tmp, 0o666 & ~_umask())
+    os.replace(tmp, path)
 
 
 def atomic_write_bytes(path: Path, data: bytes, *, force: bool = False) -> None:
@@ -47,25 +85,14 @@ def atomic_write_bytes(path: Path, data: bytes, *, force: bool = False) -> None:
     Without ``force`` an existing file is an error and stays untouched; a folder in the way,
     or a place that cannot be written, is a ShapecError naming the path (even with ``force``).
     """
-    if path.is_dir():
-        raise ShapecError(f"error: {path} is a folder, not a file")
-    if path.exists() and not force:
-        raise ShapecError(f"error: {path} exists; use --force to overwrite it")
+    check_target(path, force)
+    fd, tmp = temp_beside(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    except FileExistsError as err:  # a file where a parent folder should be
-        raise ShapecError(f"error: cannot write {path}: {err.filename} is not a folder") from err
-    except OSError as err:
-        raise ShapecError(f"error: cannot write {path}: {err.strerror or err}") from err
-    try:
-        # mkstemp makes the file 0600; give it the permissions a plain open() would.
-        os.chmod(tmp, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
-        os.replace(tmp, path)
+        publish(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
 
 

@@ -20,6 +20,7 @@ from test_record_support import (
 from shapec.errors import ShapecError
 from shapec.record import NullRecorder, RerunRecorder, paths, record_run, recorder
 from shapec.record.stream import recording_id
+from shapec.runs import new_run_dir
 
 SIM_ENTITIES = {
     paths.ARENA,
@@ -225,6 +226,15 @@ def test_a_failed_recording_leaves_nothing(tmp_path: Path) -> None:
 def test_folder_target_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(ShapecError, match="is a folder"):
         record_run(sim_trace(), run_info(), tmp_path)
+
+
+def test_a_file_where_the_folder_should_be_is_a_clear_error(tmp_path: Path) -> None:
+    (tmp_path / "file").write_text("kept")
+    with pytest.raises(ShapecError, match="file is not a folder"):
+        record_run(sim_trace(), run_info(), tmp_path / "file" / "x.rrd")
+    with pytest.raises(ShapecError, match=r"cannot make a run folder in .*file is not a folder"):
+        new_run_dir(tmp_path / "file", "x")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
 
 def test_unknown_config_values_are_refused_not_guessed(tmp_path: Path) -> None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import uuid
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -22,8 +21,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from shapec.errors import ShapecError
 from shapec.record import paths
+from shapec.runs import check_target, publish, temp_beside
 from shapec.trace import Event, RunInfo
 
 APPLICATION_ID = "shapec"
@@ -80,20 +79,6 @@ STEP = Timeline(paths.STEP, seconds=False)
 EXPANSIONS = Timeline(paths.EXPANSIONS, seconds=False)
 
 
-def _umask() -> int:
-    """The process's file-creation mask (reading it means setting it, so set it back)."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def _check_target(out: Path, force: bool) -> None:
-    if out.is_dir():
-        raise ShapecError(f"error: {out} is a folder, not a recording file")
-    if out.exists() and not force:
-        raise ShapecError(f"error: {out} exists; use --force to overwrite it")
-
-
 @contextmanager
 def saved_recording(
     info: RunInfo, out: Path, blueprint: rrb.Blueprint, *, force: bool = False
@@ -103,11 +88,9 @@ def saved_recording(
     The stream writes to a temporary file beside ``out``, closed with its footer and renamed
     over ``out`` at the end; on an error the temporary file is removed and ``out`` untouched.
     """
-    _check_target(out, force)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
+    check_target(out, force, "recording file")
+    fd, tmp = temp_beside(out)
     os.close(fd)
-    tmp = Path(tmp_name)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(info), send_properties=False)
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
@@ -117,9 +100,8 @@ def saved_recording(
         rec.send_recording_name(f"{info.organism} {info.algo} seed {info.seed}")
         yield rec
         rec.disconnect()  # flushes and writes the footer rerun rrd verify wants
-        _check_target(out, force)  # someone may have written it meanwhile
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
-        os.replace(tmp, out)
+        check_target(out, force, "recording file")  # someone may have written it meanwhile
+        publish(tmp, out)
     except BaseException:
         rec.disconnect()
         tmp.unlink(missing_ok=True)
