@@ -198,9 +198,12 @@ def test_priority_picks_highest_then_smallest_id() -> None:
     sess.candidates = {3, 5, 7}
     sess.priority = {3: -2.0, 5: 0.0, 7: 0.0}
     assert brain._pick(sess) == 5
+    assert brain._chosen(sess, 0.0)  # a candidate that never collided: invited at once
+    sess.candidates, sess.priority = {3}, {3: -2.0}
     sess.first_candidate = 1.0
-    assert not brain._chosen(sess, 1.2)  # gathering candidates for candidate_window
+    assert not brain._chosen(sess, 1.2)  # only a poor one: wait candidate_window for others
     assert brain._chosen(sess, 1.5)
+    sess.candidates = {3, 5, 7}
     brain.cfg = _cfg()
     assert brain._pick(sess) == 3 and brain._chosen(sess, 1.0)
 

@@ -397,9 +397,13 @@ class ModuleBrain:
                 fx.swarm.append(self._beacon_message(sess))
 
     def _chosen(self, sess: Session, t: float) -> bool:
-        """Time to invite: at once by ID; by priority after ``candidate_window``, so that
-        several candidates can compete (with one at a time priorities would never matter)."""
+        """Time to invite: at once by ID. By priority at once too when a candidate has the top
+        priority (0: it never collided); else the recruiter gathers candidates for
+        ``candidate_window`` so that a better one can answer (with one candidate at a time
+        priorities would never matter)."""
         if self.cfg.lock_avoidance != "priority":
+            return True
+        if max(sess.priority.get(r, 0.0) for r in sess.candidates) >= 0.0:
             return True
         return t - sess.first_candidate >= self.cfg.candidate_window - 1e-9
 
