@@ -282,3 +282,29 @@ def test_failed_robot_on_a_goal_or_its_approach_is_infeasible(cross, offset, wor
     h.faults.locked[robot] = h.faults.failed[robot] = True  # ... and lock its wheels
     assert h._infeasible()
     assert words in h.reason and f"robot {robot}" in h.reason
+
+
+def test_sweep_passes_faults_to_dam_runs(tmp_path: Path) -> None:
+    from shapec.experiments.presets import load_preset
+    from shapec.experiments.spec import expand, parse_spec
+    from shapec.experiments.worker import execute_run
+
+    spec = f"""
+name = "faults"
+organisms = ["{EXAMPLES / "cross.org"}"]
+robots = [8]
+seeds = 1
+[[algorithms]]
+name = "dam"
+options = {{ timeout = 60, faults = "lock=3;lock_by=10" }}
+"""
+    (run,) = expand(parse_spec(spec, tmp_path / "sweep.toml"))
+    row = execute_run(run)
+    assert row["status"] == "ok", row.get("error")
+    assert row["result"] == "infeasible" and not row["completed"]
+    assert "cannot fill" in row["problems"]
+    labels = [a.label for a in load_preset("dam-faults").algorithms]
+    assert "1 locked robot" in labels and "swarm+bus loss 20%" in labels
+    assert {a.options for a in load_preset("dam-obstacles").algorithms} >= {
+        (("lock_avoidance", "priority"), ("params", "obstacle_density=0.2"), ("timeout", 400))
+    }
