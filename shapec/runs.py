@@ -23,7 +23,7 @@ def new_run_dir(parent: Path | None, name: str) -> Path:
     An existing folder is never reused, so no earlier run's files are touched.
     """
     base = parent if parent is not None else DEFAULT_RUNS_DIR
-    _make_folder(base, f"cannot make a run folder in {base}")
+    make_folder(base, f"cannot make a run folder in {base}")
     stem = slug(name)
     for k in range(1, 100_000):
         path = base / (stem if k == 1 else f"{stem}-{k}")
@@ -37,8 +37,8 @@ def new_run_dir(parent: Path | None, name: str) -> Path:
     raise ShapecError(f"error: too many runs named {stem!r} in {base}")
 
 
-def _make_folder(folder: Path, what: str) -> None:
-    """``folder`` and its parents, or a ShapecError starting ``error: WHAT: ...``."""
+def make_folder(folder: Path, what: str) -> None:
+    """Make ``folder`` and its parents if need be, or raise a ShapecError ``error: WHAT: ...``."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except FileExistsError as err:  # a file where a folder should be
@@ -64,7 +64,7 @@ def check_target(path: Path, force: bool, what: str = "file") -> None:
 
 def temp_beside(path: Path) -> tuple[int, Path]:
     """An open temporary file (descriptor, name) in ``path``'s folder, made if need be."""
-    _make_folder(path.parent, f"cannot write {path}")
+    make_folder(path.parent, f"cannot write {path}")
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     except OSError as err:

@@ -210,6 +210,18 @@ def test_crashes_and_timeouts_are_rows_and_do_not_stop_the_others(spec_dir: Path
     assert len(summary.table.read_text().splitlines()) == 13
 
 
+def test_a_file_in_place_of_the_sweep_folder_is_an_error(spec_dir: Path) -> None:
+    spec = load_spec(write_spec(spec_dir))
+    (spec_dir / "taken").write_text("kept")
+    with pytest.raises(ShapecError, match=r"cannot make the sweep folder .* is not a folder"):
+        run_sweep(spec, spec_dir / "taken", workers=0)
+    (spec_dir / "out").mkdir()
+    (spec_dir / "out" / "recordings").write_text("kept")
+    with pytest.raises(ShapecError, match="cannot make the recordings folder"):
+        run_sweep(spec, spec_dir / "out", workers=0, record=True)
+    assert (spec_dir / "taken").read_text() == "kept"
+
+
 def test_local_processes_give_the_same_rows_as_inline_and_survive_a_dying_worker(
     spec_dir: Path,
 ) -> None:

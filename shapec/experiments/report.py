@@ -70,7 +70,7 @@ class _Ctx:
     out: Path
 
     def figure(self, stem: str) -> Path:
-        self.figures.mkdir(parents=True, exist_ok=True)
+        """Where a figure goes (``atomic_write_bytes`` makes the folder)."""
         return self.figures / f"{slug(self.name)}-{stem}.png"
 
     def link(self, path: Path, alt: str) -> str:

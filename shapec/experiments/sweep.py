@@ -29,7 +29,7 @@ from shapec.experiments.algorithms import lookup
 from shapec.experiments.spec import RunSpec, SweepSpec, canonical_json, expand
 from shapec.experiments.table import ResultsTable, table_columns
 from shapec.experiments.worker import Row, crashed_row, execute_run
-from shapec.runs import atomic_write_text
+from shapec.runs import atomic_write_text, make_folder
 
 RESULTS_NAME = "results.csv"
 SPEC_NAME = "sweep.json"
@@ -71,7 +71,7 @@ def run_sweep(
 ) -> SweepSummary:
     """Run every run of ``spec`` not yet in ``out_dir/results.csv``; returns the counts."""
     runs = expand(spec)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    make_folder(out_dir, f"cannot make the sweep folder {out_dir}")
     atomic_write_text(out_dir / SPEC_NAME, canonical_json(spec.to_json()) + "\n", force=True)
     columns = table_columns(_stat_columns(spec))
     with ResultsTable.open(out_dir / RESULTS_NAME, columns) as table:
@@ -82,7 +82,7 @@ def run_sweep(
             on_start(len(todo), summary.skipped)
         record_dir = (out_dir / "recordings").resolve() if record else None
         if record_dir is not None:
-            record_dir.mkdir(exist_ok=True)
+            make_folder(record_dir, f"cannot make the recordings folder {record_dir}")
         rows = _backend(todo, workers=workers, cluster=cluster, record_dir=record_dir)
         with closing(rows), _terminate_as_interrupt():
             try:
