@@ -120,6 +120,10 @@ start = "horizontal"
         ('organisms = ["a.org"]\nrobotz = 3\n[[algorithms]]\nname = "dam"', "robotz: unknown key"),
         ('organisms = ["a.org"]\nseeds = "x"\n[[algorithms]]\nname = "dam"', "seeds"),
         ('organisms = ["a.org"]\nseeds = [-1]\n[[algorithms]]\nname = "dam"', "not be negative"),
+        (
+            'organisms = ["a.org"]\n[[algorithms]]\nname = "dam"\n[[placements]]\nstrat = "lines"',
+            "placements[0].strat: unknown key",
+        ),
     ],
 )
 def test_bad_specs_name_the_file_and_key(spec_dir: Path, text: str, message: str) -> None:

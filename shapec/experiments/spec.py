@@ -238,14 +238,17 @@ def spec_from_mapping(data: Mapping[str, Any], *, source: str, base: Path) -> Sw
     description = data.get("description", "")
     if not isinstance(description, str):
         raise where.error("description", "must be a string")
+    algorithms = _algorithms(data["algorithms"], where)
+    placements = _placements(data.get("placements", [{}]), where)
+    _check_placement_keys(algorithms, placements, where)
     return SweepSpec(
         name=name,
         description=description,
         organisms=_organisms(data["organisms"], where, base),
-        algorithms=_algorithms(data["algorithms"], where),
+        algorithms=algorithms,
         robots=_robots(data.get("robots", ["default"]), where),
         seeds=_seeds(data.get("seeds", 1), where),
-        placements=_placements(data.get("placements", [{}]), where),
+        placements=placements,
         run_timeout=float(timeout) if timeout is not None else None,
         report=report,
     )
@@ -421,6 +424,18 @@ def _placements(value: Any, where: _Where) -> tuple[Params, ...]:
         scal = _scalars(item, f"placements[{i}]", where)
         out.append(tuple(sorted(scal.items())))
     return tuple(dict.fromkeys(out))
+
+
+def _check_placement_keys(
+    algorithms: Sequence[AlgoSpec], placements: Sequence[Params], where: _Where
+) -> None:
+    """A placement key no registry algorithm of the sweep reads is a typo, not a no-op."""
+    for a in algorithms:
+        algo = lookup(a.name)
+        if algo is None or algo.options is None or a.runner != algo.runner:
+            continue  # a custom runner reads what it likes
+        for i, placement in enumerate(placements):
+            where.unknown(dict(placement), algo.options, f"placements[{i}].")
 
 
 # ---------------------------------------------------------------- CLI flags
