@@ -75,6 +75,7 @@ class ScenEntry:
     start: Cell
     goal: Cell
     optimal_length: float
+    line: int = 0  # the 1-based line of the file it came from (blank lines are skipped)
 
 
 def _err(message: str, path: Path, text: str, line: int, col: int = 1) -> SourceError:
@@ -174,7 +175,7 @@ def parse_scen(text: str, path: Path | str = "<string>") -> list[ScenEntry]:
             length = float(parts[8])
         except ValueError:
             raise _err("a scenario field is not a number", path, text, k) from None
-        entries.append(ScenEntry(bucket, parts[1], w, h, (sx, sy), (gx, gy), length))
+        entries.append(ScenEntry(bucket, parts[1], w, h, (sx, sy), (gx, gy), length, k))
     if not entries:
         raise _err("the scenario has no entries", path, text, 1)
     return entries
@@ -199,14 +200,15 @@ def scen_text(entries: list[ScenEntry]) -> str:
 
 def check_scen_fits(entries: list[ScenEntry], grid: GridMap, path: Path | str) -> None:
     """Raise a ShapecError naming the line when a scenario's cells fall off or onto obstacles."""
-    for k, e in enumerate(entries, start=2):
+    for e in entries:
         for what, cell in (("start", e.start), ("goal", e.goal)):
             if not grid.inside(cell):
                 raise ShapecError(
-                    f"{path}:{k}: error: {what} {cell} is off the {grid.width}x{grid.height} map"
+                    f"{path}:{e.line}: error: {what} {cell} is off the "
+                    f"{grid.width}x{grid.height} map"
                 )
             if not grid.free(cell):
-                raise ShapecError(f"{path}:{k}: error: {what} {cell} is on an obstacle")
+                raise ShapecError(f"{path}:{e.line}: error: {what} {cell} is on an obstacle")
 
 
 def random_map(width: int, height: int, obstacle_ratio: float, rng: np.random.Generator) -> GridMap:

@@ -84,6 +84,10 @@ def test_scen_cells_checked_against_the_map() -> None:
     entries = parse_scen("version 1\n0\tm\t8\t6\t2\t1\t0\t0\t1\n")
     with pytest.raises(ShapecError, match=r"s.scen:2: error: start \(2, 1\) is on an obstacle"):
         check_scen_fits(entries, g, "s.scen")
+    # The line named is the file's own, without a version line and after blank lines too.
+    entries = parse_scen("0\tm\t8\t6\t0\t0\t0\t0\t1\n\n0\tm\t8\t6\t9\t1\t0\t0\t1\n")
+    with pytest.raises(ShapecError, match=r"s.scen:3: error: start \(9, 1\) is off the 8x6 map"):
+        check_scen_fits(entries, g, "s.scen")
 
 
 def test_missing_file_is_a_clean_error(tmp_path: Path) -> None:

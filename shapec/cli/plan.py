@@ -55,12 +55,12 @@ def plan(
     if k > len(entries):
         raise OptionError("-k", f"{scen} has only {len(entries)} entries, asked for {k}")
     entries = entries[:k]
-    for e in entries[:1]:
-        if (e.map_width, e.map_height) != (grid.width, grid.height):
-            raise ShapecError(
-                f"{scen}:2: error: the scenario is for a {e.map_width}x{e.map_height} map, "
-                f"{map_file} is {grid.width}x{grid.height}"
-            )
+    first = entries[0]
+    if (first.map_width, first.map_height) != (grid.width, grid.height):
+        raise ShapecError(
+            f"{scen}:{first.line}: error: the scenario is for a {first.map_width}x"
+            f"{first.map_height} map, {map_file} is {grid.width}x{grid.height}"
+        )
     check_scen_fits(entries, grid, scen)
     problem = GridProblem(grid, tuple(e.start for e in entries), tuple(e.goal for e in entries))
     outcome = solve(problem, planner, heuristic, timeout, 0)
