@@ -118,6 +118,12 @@ def test_import(tmp_path: Path) -> None:
     res = shapec("import", drawing)
     assert res.returncode == 1 and res.stderr.startswith(f"{drawing}:1:")
     assert "not connected" in res.stderr and "Traceback" not in res.stderr
+    # --name must be a name the source can hold, or the output would not compile.
+    drawing.write_text("##\n")
+    for bad in ("two words", "seed", "9lives"):
+        res = shapec("import", drawing, "--name", bad)
+        assert res.returncode == 2 and res.stderr.startswith("error: --name:"), res.stderr
+    assert "organism my_el" in shapec("import", drawing, "--name", "my_el").stdout
 
 
 @pytest.mark.parametrize("command", ["compile", "check", "fmt", "import"])

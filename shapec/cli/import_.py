@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from shapec.dsl.bitmap import import_bitmap
+from shapec.dsl.check import KEYWORDS
 from shapec.dsl.parser import read_source
+from shapec.errors import OptionError
 from shapec.runs import atomic_write_text
 
 
@@ -28,6 +31,10 @@ def import_cmd(
 
     Example: shapec import examples/gear.txt -o gear.org
     """
+    if name is not None and (not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name in KEYWORDS):
+        raise OptionError(
+            "--name", f"{name!r} is not an organism name (letters, digits, '_'; not a keyword)"
+        )
     source = import_bitmap(read_source(bitmap), bitmap, name)
     if out is None:
         typer.echo(source, nl=False)
