@@ -87,8 +87,10 @@ def _read_text(path: Path) -> str:
         return Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ShapecError(f"error: {path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ShapecError(f"error: {path}: cannot read: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ShapecError(f"error: {path}: cannot read: not UTF-8 text ({exc})") from None
+    except OSError as exc:
+        raise ShapecError(f"error: {path}: cannot read: {exc.strerror or exc}") from None
 
 
 def _header_int(lines: list[str], k: int, key: str, path: Path, text: str) -> int:
