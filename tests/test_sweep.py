@@ -145,6 +145,10 @@ def test_toml_syntax_error_points_at_line_and_column(spec_dir: Path) -> None:
     rendered = info.value.render()
     assert rendered.startswith(str(spec_dir / "bad.toml") + ":3:")
     assert "^" in rendered
+    # An error at the end of the document points just past its last character.
+    with pytest.raises(SourceError) as info:
+        parse_spec('name = "x"\nseeds = [1', spec_dir / "bad.toml")
+    assert info.value.render().startswith(f"{spec_dir / 'bad.toml'}:2:11: error: Unclosed array")
 
 
 def test_flags_replace_axes_of_a_spec(spec_dir: Path) -> None:

@@ -213,9 +213,14 @@ def parse_spec(text: str, path: Path) -> SweepSpec:
 def _toml_error(err: tomllib.TOMLDecodeError, path: Path, text: str) -> ShapecError:
     msg = str(err)
     m = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
-    if m is None:
-        return SpecError(f"{path}: error: {msg}")
-    return SourceError(msg[: m.start()], Span(int(m[1]), int(m[2])), path=path, text=text)
+    if m is not None:
+        return SourceError(msg[: m.start()], Span(int(m[1]), int(m[2])), path=path, text=text)
+    end = re.search(r"\s*\(at end of document\)$", msg)
+    if end is not None:  # point just past the last character
+        lines = text.splitlines() or [""]
+        span = Span(len(lines), len(lines[-1]) + 1)
+        return SourceError(msg[: end.start()], span, path=path, text=text)
+    return SpecError(f"{path}: error: {msg}")
 
 
 def spec_from_mapping(data: Mapping[str, Any], *, source: str, base: Path) -> SweepSpec:
