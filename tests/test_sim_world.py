@@ -197,3 +197,18 @@ def test_bump_clears_once_robots_separate() -> None:
 def test_robot_outside_the_arena_is_refused() -> None:
     with pytest.raises(ValueError):
         World(5, 5).add_robot(6.0, 1.0, 0.0)
+
+
+def test_docking_against_a_docked_robot_is_no_overlap() -> None:
+    # A robot pushed into a docked one and then docked beside it: two static bodies whose
+    # contact is no overlap (see test_sim_regressions for the stale-arbiter case).
+    w = World(20, 20)
+    w.add_robot(10.0, 10.0, 0.0)
+    w.add_robot(11.5, 10.0, math.pi)
+    w.dock(0, 10.0, 10.0, 0.0)
+    w.set_wheels(np.array([0.0, 0.5]), np.array([0.0, 0.5]))
+    run(w, 1.0)
+    assert w.bumped()[1]
+    w.dock(1, 11.0, 10.0, math.pi)
+    run(w, 2.0)
+    assert w.max_overlap() < OVERLAP_TOL

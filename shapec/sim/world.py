@@ -501,9 +501,13 @@ class World:
         raw = -float(floats[:, 2:4].min())
         if raw - self.skin > self._max_overlap:
             who = self._who(ints)
+            # An arbiter cached while a robot was still free outlives its docking: two static
+            # bodies never collide, so such a pair holds stale numbers (seen: -44.5), not an
+            # overlap. Only pairs with a moving robot count.
+            fixed = np.append(self._docked, True)[who].all(axis=1)
             depth = -np.minimum(floats[:, 2], floats[:, 3])
             robots = (who < self.n).sum(axis=1)
-            deepest = float((depth - self.skin * robots).max())
+            deepest = float(np.where(fixed, 0.0, depth - self.skin * robots).max())
             if deepest > self._max_overlap:
                 self._max_overlap = deepest
                 self._max_overlap_time = self.time
