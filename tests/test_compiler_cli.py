@@ -49,6 +49,14 @@ def test_console_script_prints_no_traceback(tmp_path: Path) -> None:
     assert res.stderr.startswith(f"{bad}:2:20: error: side 'F' does not exist")
 
 
+def test_the_cli_starts_without_the_heavy_libraries() -> None:
+    # --version and --help stay fast: commands import their libraries when they run.
+    heavy = ["lark", "numpy", "scipy", "matplotlib", "rerun", "pymunk", "ompl"]
+    code = f"import sys, shapec.cli.main; print([m for m in {heavy!r} if m in sys.modules])"
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0 and res.stdout.strip() == "[]", res.stdout + res.stderr
+
+
 def test_compile_text_and_json(tmp_path: Path) -> None:
     res = shapec("compile", EXAMPLES / "cross.org")
     assert res.returncode == 0 and "*0^" in res.stdout

@@ -7,12 +7,13 @@ from typing import Annotated
 
 import typer
 
-from shapec.compiler.load import compile_file
 from shapec.errors import ShapecError
 
 
 def check_line(path: Path) -> tuple[bool, str]:
     """(passed, the one line to print) for one file."""
+    from shapec.compiler.load import compile_file  # lark: not needed for --version or --help
+
     try:
         org = compile_file(path)
     except ShapecError as err:

@@ -8,10 +8,6 @@ from typing import Annotated
 
 import typer
 
-from shapec.compiler.load import compile_file
-from shapec.compiler.report import dumps, json_report, text_report
-from shapec.runs import atomic_write_text
-
 
 class Format(StrEnum):
     text = "text"
@@ -32,6 +28,11 @@ def compile_cmd(
 
     Example: shapec compile examples/cross.org --format json -o cross.json
     """
+    # Imported here: the DSL parser (lark) is not needed for --version or --help.
+    from shapec.compiler.load import compile_file
+    from shapec.compiler.report import dumps, json_report, text_report
+    from shapec.runs import atomic_write_text
+
     org = compile_file(file)
     text = dumps(json_report(org)) if fmt is Format.json else text_report(org)
     if out is None:

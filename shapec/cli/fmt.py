@@ -7,10 +7,6 @@ from typing import Annotated
 
 import typer
 
-from shapec.dsl.format import format_source
-from shapec.dsl.parser import read_source
-from shapec.runs import atomic_write_text
-
 
 def fmt(
     file: Annotated[Path, typer.Argument(help="Organism source file (.org).")],
@@ -29,6 +25,11 @@ def fmt(
 
     Example: shapec fmt examples/lizard.org -o lizard.org
     """
+    # Imported here: the DSL parser (lark) is not needed for --version or --help.
+    from shapec.dsl.format import format_source
+    from shapec.dsl.parser import read_source
+    from shapec.runs import atomic_write_text
+
     text = read_source(file)
     canonical = format_source(text, str(file))
     if check:

@@ -8,11 +8,7 @@ from typing import Annotated
 
 import typer
 
-from shapec.dsl.bitmap import import_bitmap
-from shapec.dsl.check import KEYWORDS
-from shapec.dsl.parser import read_source
 from shapec.errors import OptionError
-from shapec.runs import atomic_write_text
 
 
 def import_cmd(
@@ -31,6 +27,12 @@ def import_cmd(
 
     Example: shapec import examples/gear.txt -o gear.org
     """
+    # Imported here: the DSL parser (lark) is not needed for --version or --help.
+    from shapec.dsl.bitmap import import_bitmap
+    from shapec.dsl.check import KEYWORDS
+    from shapec.dsl.parser import read_source
+    from shapec.runs import atomic_write_text
+
     if name is not None and (not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name in KEYWORDS):
         raise OptionError(
             "--name", f"{name!r} is not an organism name (letters, digits, '_'; not a keyword)"
