@@ -123,6 +123,7 @@ def test_form_reconfiguration_and_rotation(app: typer.Typer) -> None:
         (["--start", "diagonal"], 2, "--start"),
         (["--map", str(DATA / "missing.map")], 1, "no such file"),
         (["--seed", "-1"], 2, "--seed: must be a non-negative integer"),
+        (["--timeout", "nan"], 2, "--timeout: must be a positive number"),
     ],
 )
 def test_form_bad_input_is_a_clear_error(

@@ -120,6 +120,7 @@ start = "horizontal"
         ('organisms = ["a.org"]\nrobotz = 3\n[[algorithms]]\nname = "dam"', "robotz: unknown key"),
         ('organisms = ["a.org"]\nseeds = "x"\n[[algorithms]]\nname = "dam"', "seeds"),
         ('organisms = ["a.org"]\nseeds = [-1]\n[[algorithms]]\nname = "dam"', "not be negative"),
+        ('organisms = ["a.org"]\nrun_timeout = nan\n[[algorithms]]\nname = "dam"', "run_timeout"),
         (
             'organisms = ["a.org"]\n[[algorithms]]\nname = "dam"\n[[placements]]\nstrat = "lines"',
             "placements[0].strat: unknown key",

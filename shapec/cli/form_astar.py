@@ -72,7 +72,7 @@ def solve(
         raise OptionError(
             "--heuristic", f"unknown heuristic {heuristic!r}; choose {', '.join(heuristics.NAMES)}"
         )
-    if timeout is not None and timeout <= 0:
+    if timeout is not None and not timeout > 0:  # NaN too: it would never run out
         raise OptionError("--timeout", "must be a positive number of seconds")
     limit = DEFAULT_TIMEOUT_S if timeout is None else timeout
     deadline = time.perf_counter() + limit

@@ -235,7 +235,7 @@ def spec_from_mapping(data: Mapping[str, Any], *, source: str, base: Path) -> Sw
     if not isinstance(name, str) or not name:
         raise where.error("name", "must be a non-empty string")
     timeout = data.get("run_timeout")
-    if timeout is not None and (not _is_number(timeout) or timeout <= 0):
+    if timeout is not None and (not _is_number(timeout) or not timeout > 0):  # NaN too
         raise where.error("run_timeout", "must be a positive number of seconds")
     report = data.get("report", {})
     if not isinstance(report, dict):
