@@ -114,6 +114,10 @@ def test_fmt_print_check_write(tmp_path: Path) -> None:
     assert shapec("fmt", "-w", messy).returncode == 0
     assert messy.read_text() == res.stdout
     assert shapec("fmt", "--check", messy).returncode == 0
+    # Two ways to output at once is an error, not one silently ignored.
+    res = shapec("fmt", "-w", messy, "-o", tmp_path / "out.org")
+    assert res.returncode == 2 and res.stderr.startswith("error: -o: give only one of")
+    assert not (tmp_path / "out.org").exists()
 
 
 def test_import(tmp_path: Path) -> None:

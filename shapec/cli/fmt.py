@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from shapec.errors import OptionError
+
 
 def fmt(
     file: Annotated[Path, typer.Argument(help="Organism source file (.org).")],
@@ -30,6 +32,9 @@ def fmt(
     from shapec.dsl.parser import read_source
     from shapec.runs import atomic_write_text
 
+    modes = [name for name, on in (("--check", check), ("--write", write), ("-o", out)) if on]
+    if len(modes) > 1:  # one would silently win over the other
+        raise OptionError(modes[1], f"give only one of --check, --write, -o (got {modes})")
     text = read_source(file)
     canonical = format_source(text, str(file))
     if check:
