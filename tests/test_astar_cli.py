@@ -182,6 +182,11 @@ def test_record_and_stats_in_a_fresh_run_folder(app: typer.Typer, tmp_path: Path
     code, out = invoke(app, "form", str(EXAMPLES / "tshape.org"), "--algo", "astar",
                        "--record", str(target))  # fmt: skip
     assert code == 1 and "exists" in out
+    for cmd in (["form", str(EXAMPLES / "tshape.org"), "--algo", "astar"],
+                ["plan", "--map", str(DATA / "astar-8x6.map"), "--scen",
+                 str(DATA / "astar-8x6.scen"), "-k", "2"]):  # fmt: skip
+        code, out = invoke(app, *cmd, "--record", str(tmp_path), "--force")
+        assert code == 1 and "is a folder, not a recording file" in out, out
 
 
 def test_console_errors_have_no_traceback() -> None:

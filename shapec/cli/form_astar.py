@@ -20,7 +20,7 @@ import typer
 
 from shapec.cli.form import FormOptions
 from shapec.compiler.cluster import ROTATIONS, goal_cluster
-from shapec.errors import InfeasibleError, OptionError, ShapecError
+from shapec.errors import InfeasibleError, OptionError
 from shapec.formers.astar import heuristics, joint, scalable
 from shapec.formers.astar.draw import LEGEND, draw, window
 from shapec.formers.astar.problem import (
@@ -35,6 +35,7 @@ from shapec.formers.astar.problem import (
 from shapec.formers.astar.stats import plan_stats
 from shapec.formers.astar.validate import validate_plan
 from shapec.maps import GridMap, check_scen_fits, read_map, read_scen
+from shapec.runs import check_target
 from shapec.trace import RunInfo
 
 PLANNERS = ("joint", "scalable")
@@ -259,8 +260,8 @@ def build_problem(opts: FormOptions) -> tuple[GridProblem, str]:
 
 def run(opts: FormOptions) -> int:
     """Entry point of ``shapec form --algo astar``; returns the exit code."""
-    if opts.record is not None and not opts.no_record and opts.record.exists() and not opts.force:
-        raise ShapecError(f"error: {opts.record} exists; use --force to overwrite it")
+    if opts.record is not None and not opts.no_record:  # before planning, not after
+        check_target(opts.record, opts.force, "recording file")
     problem, name = build_problem(opts)
     outcome = solve(problem, opts.planner, opts.heuristic, opts.timeout, opts.rng_seed)
     status = outcome.result.status

@@ -44,12 +44,13 @@ def plan(
     from shapec.errors import InfeasibleError, OptionError, ShapecError
     from shapec.formers.astar.problem import GridProblem, Status
     from shapec.maps import check_scen_fits, read_map, read_scen
+    from shapec.runs import check_target
     from shapec.trace import RunInfo
 
     if k <= 0:
         raise OptionError("-k", "must be a positive number of agents")
-    if record_to is not None and record_to.exists() and not force:
-        raise ShapecError(f"error: {record_to} exists; use --force to overwrite it")
+    if record_to is not None:  # before planning, not after
+        check_target(record_to, force, "recording file")
     grid = read_map(map_file)
     entries = read_scen(scen)
     if k > len(entries):
