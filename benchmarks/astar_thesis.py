@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from shapec.compiler.load import compile_file  # noqa: E402
+from shapec.experiments.adapters import GROWTH  # noqa: E402  (the sweeps grow shapes the same way)
 from shapec.formers.astar import heuristics, joint  # noqa: E402
 from shapec.formers.astar.problem import GridProblem, line_starts, place_goal  # noqa: E402
 from shapec.formers.astar.stats import path_stats  # noqa: E402
@@ -33,14 +34,6 @@ from shapec.maps import GridMap  # noqa: E402
 #: Side of the empty square arena (a 10-module snake from the centre needs more than 16).
 ARENA = 24
 SHAPES = ("tshape", "hshape", "ishape", "snake", "cross")
-#: Cells added beyond the example organism, in order, to grow each shape to 10 modules.
-GROWTH: dict[str, list[tuple[int, int]]] = {
-    "snake": [(6, 0), (7, 0), (8, 0), (9, 0)],
-    "tshape": [(0, -4), (0, -5), (0, -6), (0, -7)],
-    "cross": [(0, 2), (-2, 0), (3, 0), (0, -3)],
-    "hshape": [(0, 2), (2, 2), (0, -2)],
-    "ishape": [(-2, 0), (-2, -2), (2, 0)],
-}
 #: Table 3.6: planning time [us] with 10 robots, vertical / horizontal start.
 THESIS_T36 = {
     "tshape": (701, 26326),

@@ -23,7 +23,7 @@ from shapec.experiments.worker import RunContext
 from shapec.trace import RunInfo
 
 #: Cells added beyond the example organisms, in order, to grow the thesis' shapes to 10
-#: modules for the A* series (the same growth as benchmarks/astar_thesis.py).
+#: modules for the A* series (benchmarks/astar_thesis.py uses this table too).
 GROWTH: dict[str, list[tuple[int, int]]] = {
     "snake": [(6, 0), (7, 0), (8, 0), (9, 0)],
     "tshape": [(0, -4), (0, -5), (0, -6), (0, -7)],
