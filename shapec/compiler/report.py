@@ -12,7 +12,9 @@ chains).
 
 from __future__ import annotations
 
+import itertools
 import json
+from collections.abc import Iterator
 
 from shapec.compiler import dam
 from shapec.compiler.cluster import goal_cluster
@@ -150,12 +152,22 @@ def _tokens(items: list[str], indent: str = "  ", width: int = 96) -> list[str]:
 MAX_ROW = 160
 
 
-def _per_module(rows: list[str], what: str) -> list[str]:
-    rows = [r if len(r) <= MAX_ROW else r[: MAX_ROW - 4] + " ..." for r in rows]
-    if len(rows) <= MAX_LIST_LINES:
-        return rows
-    more = len(rows) - MAX_LIST_LINES
-    return [*rows[:MAX_LIST_LINES], f"  ... {more:,} more {what} (see --format json)"]
+def _per_module(rows: Iterator[str], total: int, what: str) -> list[str]:
+    """The first rows of ``total`` (made lazily: all of them would be quadratic for long
+    chains), each cut to ``MAX_ROW`` characters."""
+    shown = [
+        r if len(r) <= MAX_ROW else r[: MAX_ROW - 4] + " ..."
+        for r in itertools.islice(rows, MAX_LIST_LINES)
+    ]
+    if total <= MAX_LIST_LINES:
+        return shown
+    more = total - MAX_LIST_LINES
+    return [*shown, f"  ... {more:,} more {what} (see --format json)"]
+
+
+def _head(items: list[str], a: int, b: int) -> list[str]:
+    """``items[a:b]``, but no more than a row can show (``MAX_ROW`` items of >= 1 character)."""
+    return items[a : min(b, a + MAX_ROW)]
 
 
 def text_report(org: Organism) -> str:
@@ -169,23 +181,19 @@ def text_report(org: Organism) -> str:
     out += ["  " + row for row in picture(org)]
     out += ["", "plan (recruiter:side; entry i recruits module i + 1):", *_tokens(entries)]
     out += ["", "edited plans (the part of the plan each recruiter receives with the token):"]
-    rows = [
-        f"  {m}: " + " ".join(entries[a:b])
-        for m, (a, b) in enumerate(dam.edited_plan_slices(org))
-        if b > a
-    ]
-    out += _per_module(rows, "recruiters")
+    plans = [(m, a, b) for m, (a, b) in enumerate(dam.edited_plan_slices(org)) if b > a]
+    rows = (f"  {m}: " + " ".join(_head(entries, a, b)) for m, a, b in plans)
+    out += _per_module(rows, len(plans), "recruiters")
     out += ["", "sequence (side letters; a child's M is written B; 0 pairs a symbol):"]
     out += _tokens(seq)
     out += ["", "symbols (parent type, parent side, child type, child side):"]
     out += _tokens(dam.symbols(seq))
     out += ["", "branches (each recruiter's received sequence, split one per child):"]
-    rows = [
-        f"  {m}: " + " | ".join(" ".join(seq[a:b]) for a, b in kids)
-        for m, kids in enumerate(branch_slices(org))
-        if kids
-    ]
-    out += _per_module(rows, "recruiters")
+    splits = [(m, kids) for m, kids in enumerate(branch_slices(org)) if kids]
+    rows = (
+        f"  {m}: " + " | ".join(" ".join(_head(seq, a, b)) for a, b in kids) for m, kids in splits
+    )
+    out += _per_module(rows, len(splits), "recruiters")
     out += ["", "goal cluster (cells relative to the seed, by id):"]
     out += _tokens([f"({x},{y})" for x, y in goal_cluster(org)])
     return "\n".join(out) + "\n"
