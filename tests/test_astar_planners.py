@@ -229,3 +229,12 @@ def test_scalable_is_complete_and_valid_on_crowded_maps(p: GridProblem) -> None:
             continue
         assert r.status is Status.SOLVED, r.message
         assert validate_plan(p.grid, p.starts, p.goals, r.paths).ok
+
+
+def test_a_default_arena_too_large_to_allocate_is_a_clear_error() -> None:
+    from shapec.errors import InfeasibleError
+    from shapec.formers.astar.problem import MAX_ARENA_SIDE, default_arena
+
+    assert default_arena(10, MAX_ARENA_SIDE - 6, False).width == MAX_ARENA_SIDE
+    with pytest.raises(InfeasibleError, match="give a smaller shape or a --map"):
+        default_arena(100_000, 2 * 100_000 + 1, True)

@@ -267,11 +267,20 @@ def place_goal(cluster: list[Cell], at: Cell, rotation: int = 0) -> list[Cell]:
     return out
 
 
+#: The largest side of the default arena (64 Mi cells; the planners keep arrays per cell).
+MAX_ARENA_SIDE = 8192
+
+
 def default_arena(n: int, goal_extent: int, line_start: bool) -> GridMap:
     """The empty arena used without ``--map``: room for the goal, the starts and a margin."""
     side = max(16, math.ceil(math.sqrt(6 * n)) + 4, goal_extent + 6)
     if line_start:
         side = max(side, n + 4)
+    if side > MAX_ARENA_SIDE:  # numpy would fail to allocate it (a 100,000-module chain: 37 GiB)
+        raise InfeasibleError(
+            f"error: the default arena would be {side:,} x {side:,} cells (the limit is "
+            f"{MAX_ARENA_SIDE:,} a side); give a smaller shape or a --map"
+        )
     return GridMap.empty(side, side)
 
 
