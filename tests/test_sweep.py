@@ -229,6 +229,12 @@ def test_a_file_in_place_of_the_sweep_folder_is_an_error(spec_dir: Path) -> None
     with pytest.raises(ShapecError, match="cannot make the recordings folder"):
         run_sweep(spec, spec_dir / "out", workers=0, record=True)
     assert (spec_dir / "taken").read_text() == "kept"
+    # A results.csv that is not a table is refused before its cut last line is "repaired".
+    (spec_dir / "other").mkdir()
+    (spec_dir / "other" / "results.csv").write_text("name,value\nunfinished")
+    with pytest.raises(ShapecError, match="not a shapec results table"):
+        run_sweep(spec, spec_dir / "other", workers=0)
+    assert (spec_dir / "other" / "results.csv").read_text() == "name,value\nunfinished"
 
 
 def test_local_processes_give_the_same_rows_as_inline_and_survive_a_dying_worker(

@@ -66,6 +66,8 @@ class ResultsTable:
             buf = io.StringIO()
             csv.writer(buf, lineterminator="\n").writerow(columns)
             atomic_write_text(path, buf.getvalue())
+        else:
+            _check_header(path)  # before any repair: never cut a line off someone else's file
         _drop_partial_line(path)
         fh = path.open("a+", encoding="utf-8", newline="")
         try:
@@ -186,6 +188,16 @@ def _parse(text: str, path: Path) -> tuple[list[str], list[dict[str, Any]]]:
         except json.JSONDecodeError as err:
             raise ShapecError(f"error: {path}:{n}: a JSON field does not parse: {err}") from None
     return header, rows
+
+
+def _check_header(path: Path) -> None:
+    try:
+        with path.open("rb") as fh:
+            first = fh.readline()
+    except OSError as err:
+        raise ShapecError(f"error: cannot read {path}: {err.strerror}") from None
+    if first.split(b",")[0].rstrip(b"\r\n") != b"key":
+        raise ShapecError(f"error: {path} is not a shapec results table (no 'key' column)")
 
 
 def _drop_partial_line(path: Path) -> None:
