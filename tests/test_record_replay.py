@@ -97,6 +97,12 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def _sigint_as_in_a_terminal() -> None:
+    # A suite started in the background inherits SIGINT ignored, and so would the child: give
+    # it the disposition an interactive shell gives, so SIGINT means Ctrl-C to it.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_web_viewer_serves_the_recording_until_stopped(recording: Path, sig: int) -> None:
     web, grpc = _free_port(), _free_port()
@@ -106,6 +112,7 @@ def test_web_viewer_serves_the_recording_until_stopped(recording: Path, sig: int
         stderr=subprocess.PIPE,
         text=True,
         env=_env(),
+        preexec_fn=_sigint_as_in_a_terminal,
     )
     try:
         status = None
