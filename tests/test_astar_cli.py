@@ -175,7 +175,8 @@ def test_record_and_stats_in_a_fresh_run_folder(app: typer.Typer, tmp_path: Path
     assert code == 0, out
     rec = Path(json.loads(out)["recording"])
     assert rec.is_file() and rec.stat().st_size > 0 and rec.parent.parent == tmp_path
-    assert json.loads((rec.parent / "stats.json").read_text())["valid"] is True
+    assert json.loads((rec.parent / "summary.json").read_text())["valid"] is True
+    assert (rec.parent.name, rec.name) == ("tshape-astar-s0", "tshape.rrd")  # as DAM runs
     target = tmp_path / "x.rrd"
     assert invoke(app, "form", str(EXAMPLES / "tshape.org"), "--algo", "astar", "--record",
                   str(target))[0] == 0  # fmt: skip

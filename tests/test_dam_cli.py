@@ -80,3 +80,11 @@ def test_reconfiguration_from_the_command_line(tmp_path: Path):
     assert res.exit_code == 0, res.output
     s = json.loads(res.stdout)
     assert s["status"] == "formed" and s["valid"] and s["kept_modules"] == 5
+
+
+def test_a_folder_as_the_recording_is_refused_before_the_run(tmp_path: Path):
+    res = form(str(EXAMPLES / "snake.org"), "--record", str(tmp_path), "--quiet",
+               "--out", str(tmp_path / "runs"))  # fmt: skip
+    assert res.exit_code != 0
+    assert "is a folder" in str(res.exception) + res.output
+    assert not (tmp_path / "runs").exists()  # refused before any run folder was made

@@ -305,8 +305,9 @@ def _record(opts: FormOptions, outcome: Outcome, name: str, config: dict) -> Pat
     )  # fmt: skip
     if opts.record is not None:
         return record(outcome, info, opts.record, opts.force)
-    from shapec.runs import atomic_write_text, new_run_dir
+    from shapec.runs import atomic_write_text, new_run_dir, slug
 
-    folder = new_run_dir(opts.out_dir, f"{name}-astar-{opts.rng_seed}")
-    atomic_write_text(folder / "stats.json", json.dumps(outcome.summary, indent=1) + "\n")
-    return record(outcome, info, folder / "run.rrd", opts.force)
+    # The same layout as a DAM run's folder: runs/<shape>-astar-s<seed>/{summary.json,<shape>.rrd}
+    folder = new_run_dir(opts.out_dir, f"{name}-astar-s{opts.rng_seed}")
+    atomic_write_text(folder / "summary.json", json.dumps(outcome.summary, indent=1) + "\n")
+    return record(outcome, info, folder / f"{slug(name)}.rrd", opts.force)

@@ -51,15 +51,16 @@ def run(opts: FormOptions) -> int:
     from shapec.formers.dam.harness import Harness
     from shapec.formers.dam.stats import summary, write_stats
     from shapec.formers.dam.validate import validate
-    from shapec.runs import new_run_dir
+    from shapec.runs import check_target, new_run_dir
     from shapec.trace import RunInfo
 
     faults = parse_faults(opts.faults)
     cfg = build_config(opts)
     org = compile_file(opts.file)
     source = compile_file(opts.from_file) if opts.from_file is not None else None
-    if opts.record is not None and opts.record.exists() and not opts.force and not opts.no_record:
-        raise OptionError("--record", f"{opts.record} exists; use --force to overwrite it")
+    if opts.record is not None and not opts.no_record:
+        # Before the run, not after it: a folder or an existing file there is refused now.
+        check_target(opts.record, opts.force, "recording file")
     grid = None
     if opts.map_file is not None:
         from shapec.maps import read_map
