@@ -15,31 +15,46 @@ SEED_COLOUR = "#d62728"  # the thesis drew the seed red
 MODULE_COLOUR = "#2ca02c"  # and docked modules green
 
 
+#: Above this many modules the ids are left out: at that scale they would only be ink.
+MAX_LABELS = 2_000
+
+
 def draw_organism(ax: Axes, org: Organism, *, order: bool = True) -> None:
     """Draw ``org`` on ``ax``: one unit square per module, a bar on its front, its id.
 
     With ``order`` a thin arrow runs from each parent to the child it recruits, labelled
-    with the recruitment step (the module's id), so the build order is visible.
+    with the recruitment step (the module's id), so the build order is visible. Squares and
+    fronts are two collections (not a patch per module), so 100,000 modules draw in seconds.
     """
-    from matplotlib.patches import FancyArrowPatch, Rectangle
+    import numpy as np
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.patches import FancyArrowPatch
 
-    for m in org.modules:
-        x, y = m.cell
-        colour = SEED_COLOUR if m.id == 0 else MODULE_COLOUR
-        ax.add_patch(Rectangle((x - 0.45, y - 0.45), 0.9, 0.9, fc=colour, ec="black", alpha=0.85))
-        dx, dy = DIRECTIONS[m.heading]
-        # The front: a thick bar along the side the module faces.
-        fx, fy = x + 0.38 * dx, y + 0.38 * dy
-        px, py = 0.35 * dy, 0.35 * dx
-        ax.plot([fx - px, fx + px], [fy - py, fy + py], color="black", lw=3, solid_capstyle="butt")
-        label = "S" if m.id == 0 else str(m.id)
-        ax.text(x, y, label, ha="center", va="center", fontsize=9, color="white", weight="bold")
-        if order and m.parent is not None:
-            p = org.modules[m.parent].cell
+    cells = np.array([m.cell for m in org.modules], dtype=float)
+    heads = np.array([DIRECTIONS[m.heading] for m in org.modules], dtype=float)
+    corner = np.array([[-0.45, -0.45], [0.45, -0.45], [0.45, 0.45], [-0.45, 0.45]])
+    colours = [MODULE_COLOUR] * len(org)
+    colours[0] = SEED_COLOUR
+    squares = PolyCollection(cells[:, None, :] + corner, facecolors=colours, edgecolors="black")
+    squares.set_alpha(0.85)
+    ax.add_collection(squares)
+    # The front: a thick bar along the side each module faces.
+    mid = cells + 0.38 * heads
+    across = 0.35 * heads[:, ::-1]
+    ax.add_collection(
+        LineCollection(np.stack([mid - across, mid + across], axis=1), colors="black", lw=3)
+    )
+    if len(org) <= MAX_LABELS:
+        for m in org.modules:
+            label = "S" if m.id == 0 else str(m.id)
+            ax.text(*m.cell, label, ha="center", va="center", fontsize=9, color="white",
+                    weight="bold")  # fmt: skip
+    if order:
+        for m in org.modules[1:]:
             ax.add_patch(
                 FancyArrowPatch(
-                    p,
-                    (x, y),
+                    org.modules[m.parent].cell,
+                    m.cell,
                     arrowstyle="->",
                     mutation_scale=8,
                     color="0.25",
@@ -48,10 +63,8 @@ def draw_organism(ax: Axes, org: Organism, *, order: bool = True) -> None:
                     shrinkB=9,
                 )
             )
-    xs = [m.cell[0] for m in org.modules]
-    ys = [m.cell[1] for m in org.modules]
-    ax.set_xlim(min(xs) - 1, max(xs) + 1)
-    ax.set_ylim(min(ys) - 1, max(ys) + 1)
+    ax.set_xlim(cells[:, 0].min() - 1, cells[:, 0].max() + 1)
+    ax.set_ylim(cells[:, 1].min() - 1, cells[:, 1].max() + 1)
     ax.set_aspect("equal")
     ax.set_xlabel("x (cells)")
     ax.set_ylabel("y (cells)")
