@@ -64,6 +64,7 @@ class DamConfig:
     recover_min: float = 0.4  # Recover turns at least this long [s]
     recover_max: float = 2.5  # and at most this long before trying Flocking again [s]
     recover_speed: float = 0.2  # forward speed while turning away [sizes/s]
+    recover_backoff: float = 0.5  # a robot bumped ahead in Recover first backs off this long [s]
     recover_grace: float = 0.8  # after Recover, robots farther than grace_distance are ignored
     grace_distance: float = 1.3  # for this long, so a boxed-in robot can drive out [s, sizes]
     gain_v: float = 0.5  # P-controller: v = gain_v * Px'
@@ -240,7 +241,8 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
         if not getattr(cfg, name) > 0:
             raise OptionError(option, f"{name} must be positive, got {getattr(cfg, name)}")
     for name in ("robots", "arena_width", "arena_height", "seed_wall_margin", "start_clearance",
-                 "recover_min", "recover_speed", "recover_grace", "grace_distance", "min_speed",
+                 "recover_min", "recover_speed", "recover_backoff", "recover_grace",
+                 "grace_distance", "min_speed",
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
                  "path_clearance", "dock_retries", "priority_drop",
                  "candidate_window"):  # fmt: skip

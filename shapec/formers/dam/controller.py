@@ -483,6 +483,12 @@ class SwarmController:
         act.w = np.where(flock, self.turn, act.w)
         act.v = np.where(rec, c.recover_speed, act.v)
         act.w = np.where(rec, self.recover_dir * c.max_turn * 0.8, act.w)
+        # A square pressed against something ahead cannot turn (its corners would have to
+        # pass through it): back straight off first, or it stays wedged there for minutes.
+        wedged = rec & sensors.bumped & (np.abs(sensors.bump_bearing) < np.pi / 2)
+        wedged &= t >= self.reverse_until
+        if wedged.any():
+            self.reverse_until = np.where(wedged, t + c.recover_backoff, self.reverse_until)
         back = rec & (t < self.reverse_until)
         if back.any():
             act.v = np.where(back, -0.5 * c.align_speed, act.v)
