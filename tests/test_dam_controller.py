@@ -83,6 +83,22 @@ def test_recover_returns_to_flocking_once_clear():
     assert ctrl.state[0] == State.FLOCKING
 
 
+def test_recover_backs_off_before_turning_when_bumped_ahead():
+    # Pressed against something ahead a square cannot turn: it reverses straight first.
+    cfg = DamConfig(approach="pcontrol", recover_backoff=0.5)
+    ctrl = swarm(2, cfg)
+    f = frame([[5, 5, 0], [9, 9, 0]], bumped=[True, True])
+    f.bump_bearing[:] = [0.1, math.pi]  # robot 0 touches ahead, robot 1 behind
+    act = ctrl.step(0.0, 0, f, {}, {})
+    assert list(ctrl.state) == [State.RECOVER, State.RECOVER]
+    assert act.v[0] < 0 and act.w[0] == 0.0  # backing straight off
+    assert act.v[1] > 0 and act.w[1] != 0.0  # turning away as usual
+    act = ctrl.step(0.3, 3, frame([[5, 5, 0], [9, 9, 0]]), {}, {})
+    assert act.v[0] < 0  # still within the back-off
+    act = ctrl.step(0.6, 6, frame([[5, 5, 0], [9, 9, 0]], near=([1.5, 9], [0.0, 0])), {}, {})
+    assert ctrl.state[0] == State.RECOVER and act.v[0] > 0 and act.w[0] != 0.0  # now turns
+
+
 def test_expelling_pushes_a_flocking_robot_into_recover():
     ctrl = swarm(2)
     msg = SwarmMessage(Kind.EXPELLING, 1, (6.0, 6.0), CFG.expel_range)
