@@ -8,6 +8,8 @@ from typing import Annotated
 
 import typer
 
+from shapec.cli.output import emit
+
 
 class Format(StrEnum):
     text = "text"
@@ -31,14 +33,10 @@ def compile_cmd(
     # Imported here: the DSL parser (lark) is not needed for --version or --help.
     from shapec.compiler.load import compile_file
     from shapec.compiler.report import dumps, json_report, text_report
-    from shapec.runs import atomic_write_text
 
     org = compile_file(file)
     text = dumps(json_report(org)) if fmt is Format.json else text_report(org)
-    if out is None:
-        typer.echo(text, nl=False)
-    else:
-        atomic_write_text(out, text, force=force)
+    emit(text, out, force=force)
 
 
 def register(app: typer.Typer) -> None:

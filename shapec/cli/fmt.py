@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from shapec.cli.output import emit
 from shapec.errors import OptionError
 
 
@@ -45,10 +46,8 @@ def fmt(
     if write:
         if canonical != text:
             atomic_write_text(file, canonical, force=True)
-    elif out is not None:
-        atomic_write_text(out, canonical, force=force)
     else:
-        typer.echo(canonical, nl=False)
+        emit(canonical, out, force=force)
 
 
 def register(app: typer.Typer) -> None:

@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from shapec.cli.output import emit
 from shapec.errors import OptionError
 
 
@@ -31,17 +32,13 @@ def import_cmd(
     from shapec.dsl.bitmap import import_bitmap
     from shapec.dsl.check import KEYWORDS
     from shapec.dsl.parser import read_source
-    from shapec.runs import atomic_write_text
 
     if name is not None and (not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name in KEYWORDS):
         raise OptionError(
             "--name", f"{name!r} is not an organism name (letters, digits, '_'; not a keyword)"
         )
     source = import_bitmap(read_source(bitmap), bitmap, name)
-    if out is None:
-        typer.echo(source, nl=False)
-    else:
-        atomic_write_text(out, source, force=force)
+    emit(source, out, force=force)
 
 
 def register(app: typer.Typer) -> None:
