@@ -12,25 +12,16 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from shapec.errors import Note, SourceError, Span
-
-Cell = tuple[int, int]
-Heading = int
-
-SEED_SIDES: tuple[str, ...] = ("F", "R", "B", "L")
-CHILD_SIDES: tuple[str, ...] = ("L", "M", "R")
-#: Side letter -> clockwise index from the module's front. A child's M is its back.
-SIDE_INDEX: dict[str, int] = {"F": 0, "R": 1, "B": 2, "L": 3, "M": 2}
-#: Unit step of each world direction (heading numbering).
-DIRECTIONS: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
-#: Largest organism the compiler accepts.
-MAX_MODULES = 100_000
-
-
-def child_pose(parent_cell: Cell, parent_heading: Heading, side: str) -> tuple[Cell, Heading]:
-    """Cell and heading of the module docked with its front to ``side`` of a parent."""
-    d = (parent_heading + SIDE_INDEX[side]) % 4
-    dx, dy = DIRECTIONS[d]
-    return (parent_cell[0] + dx, parent_cell[1] + dy), (d + 2) % 4
+from shapec.lattice import (  # noqa: F401  (re-exported until every caller imports lattice)
+    CHILD_SIDES,
+    DIRECTIONS,
+    MAX_MODULES,
+    SEED_SIDES,
+    SIDE_INDEX,
+    Cell,
+    Heading,
+    child_pose,
+)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,51 @@
+"""Lattice facts every layer shares: cells, headings, sides, directions, and angle wrapping.
+
+Conventions: a heading is the direction a module's front faces, 0 = +y (north), 1 = +x,
+2 = -y, 3 = -x; sides are numbered clockwise from the front, F = 0, R = 1, B = 2, L = 3. The
+seed sits at (0, 0) with heading 0 and has sides F, R, B, L; every other module docks with its
+front to its parent and offers L, M, R, where M is its back (B) and continues away from the
+parent. A lattice heading h is the world angle pi/2 - h * pi/2.
+
+This module sits below the DSL, the compiler, the formers and the simulator; it imports
+nothing of shapec.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+Cell = tuple[int, int]
+Heading = int
+
+SEED_SIDES: tuple[str, ...] = ("F", "R", "B", "L")
+CHILD_SIDES: tuple[str, ...] = ("L", "M", "R")
+#: Side letter -> clockwise index from the module's front. A child's M is its back.
+SIDE_INDEX: dict[str, int] = {"F": 0, "R": 1, "B": 2, "L": 3, "M": 2}
+#: Unit step of each world direction (heading numbering).
+DIRECTIONS: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
+#: Largest organism the compiler accepts.
+MAX_MODULES = 100_000
+
+
+def child_pose(parent_cell: Cell, parent_heading: Heading, side: str) -> tuple[Cell, Heading]:
+    """Cell and heading of the module docked with its front to ``side`` of a parent."""
+    d = (parent_heading + SIDE_INDEX[side]) % 4
+    dx, dy = DIRECTIONS[d]
+    return (parent_cell[0] + dx, parent_cell[1] + dy), (d + 2) % 4
+
+
+def wrap(angle: float) -> float:
+    """An angle in [-pi, pi) (OMPL's SE2 bounds refuse +pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def wrap_array(angle: np.ndarray | float) -> np.ndarray:
+    """Angles in [-pi, pi), element-wise."""
+    return (np.asarray(angle, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def heading_angle(h: int) -> float:
+    """World angle of lattice heading (or direction) h."""
+    return wrap(math.pi / 2 - (h % 4) * math.pi / 2)
