@@ -36,9 +36,8 @@ from shapec.formers.astar.problem import (  # noqa: E402
 )
 from shapec.formers.astar.stats import path_stats  # noqa: E402
 from shapec.formers.astar.validate import validate_plan  # noqa: E402
+from shapec.lattice import Cell  # noqa: E402
 from shapec.maps import GridMap, random_map  # noqa: E402
-
-Cell = tuple[int, int]
 
 
 def side_for(n: int) -> int:

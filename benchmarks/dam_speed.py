@@ -16,7 +16,8 @@ import time
 
 import numpy as np
 
-from shapec.compiler.ir import TreeNode, build
+from shapec.compiler.ir import build
+from shapec.dsl.tree import TreeNode
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.harness import Harness
 

@@ -21,7 +21,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from shapec.compiler.ir import TreeNode, build
+from shapec.compiler.ir import build
+from shapec.dsl.tree import TreeNode
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.harness import Harness
 from shapec.record import record_run

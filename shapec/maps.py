@@ -20,8 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from shapec.errors import ShapecError, SourceError, Span
-
-Cell = tuple[int, int]
+from shapec.lattice import Cell
 
 FREE_CHARS = frozenset(".GS")
 BLOCKED_CHARS = frozenset("@OTW")

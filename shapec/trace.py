@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-Cell = tuple[int, int]
+from shapec.lattice import Cell
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import io
 from typing import TYPE_CHECKING, Any
 
-from shapec.compiler.ir import DIRECTIONS, Organism
+from shapec.compiler.ir import Organism
+from shapec.lattice import DIRECTIONS
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

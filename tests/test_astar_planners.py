@@ -10,7 +10,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from shapec.compiler.cluster import goal_cluster
-from shapec.compiler.ir import TreeNode, build
+from shapec.compiler.ir import build
+from shapec.dsl.tree import TreeNode
 from shapec.formers.astar import heuristics, joint, scalable
 from shapec.formers.astar.problem import (
     GridProblem,

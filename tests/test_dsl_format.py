@@ -15,23 +15,25 @@ from shapec.dsl.expand import evaluate
 from shapec.dsl.format import format_ast, format_expr, format_source
 from shapec.dsl.fromtree import file_from_tree
 from shapec.dsl.parser import parse_text
+from shapec.dsl.tree import TreeNode
+from shapec.lattice import CHILD_SIDES, SEED_SIDES, Cell, child_pose
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.org"))
 
 
 @st.composite
-def trees(draw: st.DrawFn, max_modules: int = 40) -> ir.TreeNode:
+def trees(draw: st.DrawFn, max_modules: int = 40) -> TreeNode:
     """A random organism tree that fits the lattice, children in a random written order."""
     n = draw(st.integers(1, max_modules))
-    poses: list[tuple[ir.Cell, int]] = [((0, 0), 0)]
+    poses: list[tuple[Cell, int]] = [((0, 0), 0)]
     kids: list[list[tuple[str, int]]] = [[]]
     taken = {(0, 0)}
     for _ in range(n - 1):
         options = []
         for i, (cell, heading) in enumerate(poses):
             used = {s for s, _ in kids[i]}
-            for side in ir.SEED_SIDES if i == 0 else ir.CHILD_SIDES:
-                pose = ir.child_pose(cell, heading, side)
+            for side in SEED_SIDES if i == 0 else CHILD_SIDES:
+                pose = child_pose(cell, heading, side)
                 if side not in used and pose[0] not in taken:
                     options.append((i, side, pose))
         if not options:
@@ -41,17 +43,17 @@ def trees(draw: st.DrawFn, max_modules: int = 40) -> ir.TreeNode:
         poses.append(pose)
         kids.append([])
         taken.add(pose[0])
-    nodes: list[ir.TreeNode | None] = [None] * len(poses)
+    nodes: list[TreeNode | None] = [None] * len(poses)
     for i in reversed(range(len(poses))):
         order = draw(st.permutations(kids[i]))
-        nodes[i] = ir.TreeNode(children=tuple((s, nodes[k]) for s, k in order))  # type: ignore[misc]
+        nodes[i] = TreeNode(children=tuple((s, nodes[k]) for s, k in order))  # type: ignore[misc]
     assert nodes[0] is not None
     return nodes[0]
 
 
 @settings(max_examples=60, deadline=None)
 @given(trees())
-def test_random_tree_format_parse_gives_the_same_ir(tree: ir.TreeNode) -> None:
+def test_random_tree_format_parse_gives_the_same_ir(tree: TreeNode) -> None:
     expected = ir.build("random", tree, "a random tree")
     source = format_ast(file_from_tree("random", tree, "a random tree"))
     assert compile_text(source) == expected
@@ -60,7 +62,7 @@ def test_random_tree_format_parse_gives_the_same_ir(tree: ir.TreeNode) -> None:
 
 @settings(max_examples=60, deadline=None)
 @given(trees())
-def test_sequence_decodes_to_the_goal_cluster_without_overlaps(tree: ir.TreeNode) -> None:
+def test_sequence_decodes_to_the_goal_cluster_without_overlaps(tree: TreeNode) -> None:
     org = ir.build("random", tree)
     cells = org.cells()
     assert len(set(cells)) == len(cells)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 
 from shapec.compiler import ir
-from shapec.compiler.ir import MAX_MODULES
 from shapec.compiler.load import compile_text
 from shapec.dsl import expand
 from shapec.errors import SourceError
+from shapec.lattice import MAX_MODULES
 
 
 def _error(text: str) -> SourceError:

@@ -5,8 +5,10 @@ from __future__ import annotations
 import pytest
 
 from shapec.compiler import cluster, dam
-from shapec.compiler.ir import MAX_MODULES, TreeNode, build, child_pose
+from shapec.compiler.ir import build
+from shapec.dsl.tree import TreeNode
 from shapec.errors import SourceError, Span
+from shapec.lattice import MAX_MODULES, child_pose
 
 
 def leaf() -> TreeNode:

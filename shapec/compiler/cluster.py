@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from shapec.compiler.ir import Cell, Organism
+from shapec.compiler.ir import Organism
+from shapec.lattice import Cell
 
 ROTATIONS = (0, 90, 180, 270)
 

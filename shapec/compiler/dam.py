@@ -12,7 +12,8 @@ Two recruitment encodings travel with the robots:
 
 from __future__ import annotations
 
-from shapec.compiler.ir import Cell, Organism, child_pose
+from shapec.compiler.ir import Organism
+from shapec.lattice import Cell, child_pose
 
 PlanEntry = tuple[int, str]
 ZERO = "0"

@@ -1,9 +1,7 @@
 """The Organism IR: a tree of modules on the integer lattice, ids in recruitment order.
 
-Conventions (../shared/DESIGN.md, "Lattice conventions"): headings 0 = +y, 1 = +x, 2 = -y,
-3 = -x; sides F = 0, R = 1, B = 2, L = 3 clockwise. The seed sits at (0, 0) with heading 0 and
-has sides F, R, B, L; every other module docks with its front to its parent and offers L, M, R,
-where M is its back (B) and continues away from the parent.
+``build`` lays the DSL's ``TreeNode`` tree out on the lattice (conventions in
+``shapec.lattice``) and checks sides, overlaps and the size cap.
 """
 
 from __future__ import annotations
@@ -11,8 +9,9 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
+from shapec.dsl.tree import TreeNode
 from shapec.errors import Note, SourceError, Span
-from shapec.lattice import (  # noqa: F401  (re-exported until every caller imports lattice)
+from shapec.lattice import (  # noqa: F401  (DIRECTIONS, SIDE_INDEX re-exported until formers/dam moves)
     CHILD_SIDES,
     DIRECTIONS,
     MAX_MODULES,
@@ -75,18 +74,6 @@ class Organism:
             out.append(m)
             stack.extend(reversed(self.children[m]))
         return out
-
-
-@dataclass(frozen=True)
-class TreeNode:
-    """A module as written: its children in written (recruitment) order, with source spans.
-
-    The DSL front end expands pieces and chains into this plain tree; ``build`` lays it out.
-    """
-
-    children: tuple[tuple[str, TreeNode], ...] = ()
-    span: Span | None = None
-    side_spans: tuple[Span | None, ...] = ()
 
 
 def _err(message: str, span: Span | None, notes: list[Note] | None = None) -> SourceError:

@@ -13,11 +13,12 @@ import re
 from collections import deque
 from pathlib import Path
 
-from shapec.compiler.ir import DIRECTIONS, Cell, TreeNode
 from shapec.dsl.check import KEYWORDS
 from shapec.dsl.format import format_ast
 from shapec.dsl.fromtree import file_from_tree
+from shapec.dsl.tree import TreeNode
 from shapec.errors import SourceError, Span
+from shapec.lattice import DIRECTIONS, Cell
 
 MODULE, SEED, EMPTY = "#", "@", ". "
 SEED_LETTERS = "FRBL"  # side index 0..3 on the seed

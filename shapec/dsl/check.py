@@ -12,9 +12,9 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterator
 
-from shapec.compiler.ir import CHILD_SIDES, SEED_SIDES
 from shapec.dsl import ast
 from shapec.errors import Note, SourceError, Span
+from shapec.lattice import CHILD_SIDES, SEED_SIDES
 
 KEYWORDS = ("organism", "seed", "piece", "module", "chain")
 

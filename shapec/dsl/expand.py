@@ -10,10 +10,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from shapec.compiler.ir import MAX_MODULES, TreeNode
 from shapec.dsl import ast
 from shapec.dsl.check import Pieces
+from shapec.dsl.tree import TreeNode
 from shapec.errors import Note, SourceError, Span
+from shapec.lattice import MAX_MODULES
 
 Via = tuple[tuple[str, Span], ...]  # (piece name, span of its use), outermost first
 Env = dict[str, int]

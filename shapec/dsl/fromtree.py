@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from shapec.compiler.ir import TreeNode
 from shapec.dsl import ast
+from shapec.dsl.tree import TreeNode
 
 
 def _run(node: TreeNode) -> tuple[int, TreeNode]:

@@ -190,7 +190,7 @@ def parse_text(text: str, path: str | Path = "<string>") -> ast.OrganismFile:
     try:
         return parse_raw(text)
     except UnexpectedInput as exc:
-        raise syntax_error(exc, text, parse_raw).with_source(path, text) from None
+        raise syntax_error(exc, text, lark_parser()).with_source(path, text) from None
 
 
 def read_source(path: Path) -> str:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Callable
 
-from lark import Token
+from lark import Lark, Token
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
 from shapec.errors import Note, SourceError, Span
@@ -229,13 +229,11 @@ def _error_span(exc: UnexpectedInput, text: str) -> Span:
     return Span(exc.line or 1, exc.column or 1)
 
 
-def _tokens(text: str) -> list[Token]:
+def _tokens(text: str, parser: Lark) -> list[Token]:
     """The tokens of a text, as far as it can be lexed (an error here is not our concern)."""
-    from shapec.dsl.parser import lark_parser
-
     out: list[Token] = []
     with contextlib.suppress(UnexpectedInput):
-        out.extend(lark_parser().lex(text))
+        out.extend(parser.lex(text))
     return out
 
 
@@ -243,10 +241,10 @@ def _tok_span(tok: Token) -> Span:
     return Span(tok.line or 1, tok.column or 1, tok.end_line, tok.end_column)
 
 
-def unclosed_braces(text: str) -> list[Span]:
+def unclosed_braces(text: str, parser: Lark) -> list[Span]:
     """The '{' of every block not closed by the end of the text, outermost first."""
     stack: list[Span] = []
-    for tok in _tokens(text):
+    for tok in _tokens(text, parser):
         if tok.type == "LBRACE":
             stack.append(_tok_span(tok))
         elif tok.type == "RBRACE" and stack:
@@ -254,9 +252,9 @@ def unclosed_braces(text: str) -> list[Span]:
     return stack
 
 
-def _first_seed(text: str, before: Span) -> Span | None:
+def _first_seed(text: str, before: Span, parser: Lark) -> Span | None:
     """Where the first `seed` keyword is, for the note of a 'two seeds' error."""
-    for tok in _tokens(text):
+    for tok in _tokens(text, parser):
         if tok.type == "SEED" and (tok.line, tok.column) != (before.line, before.column):
             return _tok_span(tok)
     return None
@@ -290,9 +288,12 @@ def match_message(exc: UnexpectedInput, parse_fn: Callable[[str], object]) -> st
     )
 
 
-def syntax_error(exc: UnexpectedInput, text: str, parse_fn: Callable[[str], object]) -> SourceError:
-    """The ``SourceError`` for one lark exception: a catalogue message and its place."""
-    message = match_message(exc, parse_fn)
+def syntax_error(exc: UnexpectedInput, text: str, parser: Lark) -> SourceError:
+    """The ``SourceError`` for one lark exception of ``parser``: a catalogue message, its place.
+
+    The parser is passed in (not imported) so that this module sits below ``dsl.parser``.
+    """
+    message = match_message(exc, parser.parse)
     got = _describe(exc, text)
     span = _error_span(exc, text)
     notes: list[Note] = []
@@ -302,8 +303,8 @@ def syntax_error(exc: UnexpectedInput, text: str, parse_fn: Callable[[str], obje
         if expected:
             message += f" (expected {', '.join(expected)})"
     elif message == MISSING_BRACE:
-        notes = [Note(s, "this '{' is never closed") for s in unclosed_braces(text)[-1:]]
+        notes = [Note(s, "this '{' is never closed") for s in unclosed_braces(text, parser)[-1:]]
     elif message == TWO_SEEDS:
-        first = _first_seed(text, span)
+        first = _first_seed(text, span, parser)
         notes = [Note(first, "the first seed")] if first else []
     return SourceError(message.replace("{got}", got), span, notes=notes)

@@ -11,9 +11,9 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from shapec.lattice import Cell
 from shapec.maps import GridMap
 
-Cell = tuple[int, int]
 LEGEND = "# obstacle  . free  + goal  o robot  O robot on goal  * robot that just moved"
 
 

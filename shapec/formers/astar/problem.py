@@ -20,10 +20,10 @@ from scipy.sparse.csgraph import maximum_bipartite_matching, shortest_path
 
 from shapec.compiler.cluster import rotate
 from shapec.errors import InfeasibleError
+from shapec.lattice import Cell
 from shapec.maps import GridMap
 from shapec.trace import Event, GridTrace
 
-Cell = tuple[int, int]
 #: Cost of one unit move, as in the thesis.
 STEP_COST = 0.2
 #: Distance value of a cell that a goal cannot reach.

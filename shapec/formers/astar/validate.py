@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from shapec.lattice import Cell
 from shapec.maps import GridMap
 
-Cell = tuple[int, int]
 #: At most this many problems are listed (the first ones found).
 MAX_ERRORS = 10
 
