@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from shapec.formers.astar import scalable  # noqa: E402
+from shapec.formers.astar.measures import path_stats  # noqa: E402
 from shapec.formers.astar.problem import (  # noqa: E402
     GridProblem,
     cost_matrix,
@@ -34,7 +35,6 @@ from shapec.formers.astar.problem import (  # noqa: E402
     lower_bounds,
     random_starts,
 )
-from shapec.formers.astar.stats import path_stats  # noqa: E402
 from shapec.formers.astar.validate import validate_plan  # noqa: E402
 from shapec.lattice import Cell  # noqa: E402
 from shapec.maps import GridMap, random_map  # noqa: E402

@@ -26,8 +26,8 @@ sys.path.insert(0, str(ROOT))
 from shapec.compiler.load import compile_file  # noqa: E402
 from shapec.experiments.adapters import GROWTH  # noqa: E402  (the sweeps grow shapes the same way)
 from shapec.formers.astar import heuristics, joint  # noqa: E402
+from shapec.formers.astar.measures import path_stats  # noqa: E402
 from shapec.formers.astar.problem import GridProblem, line_starts, place_goal  # noqa: E402
-from shapec.formers.astar.stats import path_stats  # noqa: E402
 from shapec.formers.astar.validate import validate_plan  # noqa: E402
 from shapec.maps import GridMap  # noqa: E402
 

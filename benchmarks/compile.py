@@ -18,8 +18,8 @@ import time
 from collections.abc import Callable
 
 from shapec.compiler import dam, ir
-from shapec.compiler.cluster import goal_cluster
-from shapec.compiler.report import branch_slices
+from shapec.compiler.goal import goal_cluster
+from shapec.compiler.listing import branch_slices
 from shapec.dsl import ast
 from shapec.dsl.bitmap import central_cell, read_bitmap, spanning_tree
 from shapec.dsl.check import check

@@ -9,10 +9,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from shapec.compiler.cluster import goal_cluster
+from shapec.compiler.goal import goal_cluster
 from shapec.compiler.ir import build
 from shapec.dsl.tree import TreeNode
 from shapec.formers.astar import heuristics, joint, scalable
+from shapec.formers.astar.measures import path_stats
 from shapec.formers.astar.problem import (
     GridProblem,
     Status,
@@ -23,7 +24,6 @@ from shapec.formers.astar.problem import (
     lower_bounds,
     place_goal,
 )
-from shapec.formers.astar.stats import path_stats
 from shapec.formers.astar.validate import validate_plan
 from shapec.maps import GridMap, parse_map
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from shapec.compiler.listing import dumps, json_report
 from shapec.compiler.load import compile_file
-from shapec.compiler.report import dumps, json_report
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.org"))

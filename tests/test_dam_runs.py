@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from shapec.compiler.cluster import goal_cluster
+from shapec.compiler.goal import goal_cluster
 from shapec.compiler.load import compile_file
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.harness import Harness, run_dam

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from shapec.compiler import cluster, dam
+from shapec.compiler import dam, goal
 from shapec.compiler.ir import build
 from shapec.dsl.tree import TreeNode
 from shapec.errors import SourceError, Span
@@ -114,9 +114,9 @@ def test_size_cap(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_cluster_placement_rotates_about_the_seed() -> None:
     org = build("l", node(("R", node(("M", leaf())))))
-    cells = cluster.goal_cluster(org)
+    cells = goal.goal_cluster(org)
     assert cells == [(0, 0), (1, 0), (2, 0)]
-    assert cluster.place(cells, (10, 5), 90) == [(10, 5), (10, 6), (10, 7)]
-    assert cluster.place(cells, (0, 0), 180) == [(0, 0), (-1, 0), (-2, 0)]
+    assert goal.place(cells, (10, 5), 90) == [(10, 5), (10, 6), (10, 7)]
+    assert goal.place(cells, (0, 0), 180) == [(0, 0), (-1, 0), (-2, 0)]
     with pytest.raises(ValueError):
-        cluster.rotate((1, 0), 45)
+        goal.rotate((1, 0), 45)

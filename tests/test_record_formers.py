@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from test_record_support import compare, read, verify
 
-from shapec.compiler.cluster import goal_cluster
+from shapec.compiler.goal import goal_cluster
 from shapec.compiler.load import compile_file
 from shapec.record import paths, record_run
 from shapec.trace import RunInfo
@@ -67,8 +67,8 @@ def test_dam_same_seed_same_recording_content(dam_files) -> None:
 
 def test_astar_plan_recording(tmp_path: Path) -> None:
     from shapec.formers.astar import joint
+    from shapec.formers.astar.measures import plan_stats
     from shapec.formers.astar.problem import GridProblem, line_starts, place_goal
-    from shapec.formers.astar.stats import plan_stats
     from shapec.maps import GridMap
 
     org = compile_file(EXAMPLES / "tshape.org")

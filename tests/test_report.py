@@ -10,10 +10,10 @@ from typer.testing import CliRunner
 
 from shapec.cli.main import app
 from shapec.errors import ShapecError
+from shapec.experiments.aggregate import aggregate
 from shapec.experiments.presets import load_preset, preset_names
 from shapec.experiments.report import write_report
 from shapec.experiments.spec import expand, parse_spec
-from shapec.experiments.stats import aggregate
 from shapec.experiments.sweep import run_sweep
 
 TESTS = Path(__file__).resolve().parent

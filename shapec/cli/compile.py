@@ -31,8 +31,8 @@ def compile_cmd(
     Example: shapec compile examples/cross.org --format json -o cross.json
     """
     # Imported here: the DSL parser (lark) is not needed for --version or --help.
+    from shapec.compiler.listing import dumps, json_report, text_report
     from shapec.compiler.load import compile_file
-    from shapec.compiler.report import dumps, json_report, text_report
 
     org = compile_file(file)
     text = dumps(json_report(org)) if fmt is Format.json else text_report(org)

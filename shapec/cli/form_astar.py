@@ -19,10 +19,11 @@ import numpy as np
 import typer
 
 from shapec.cli.form import FormOptions
-from shapec.compiler.cluster import ROTATIONS, goal_cluster
+from shapec.compiler.goal import ROTATIONS, goal_cluster
 from shapec.errors import InfeasibleError, OptionError
 from shapec.formers.astar import heuristics, joint, scalable
 from shapec.formers.astar.draw import LEGEND, draw, window
+from shapec.formers.astar.measures import plan_stats
 from shapec.formers.astar.problem import (
     GridProblem,
     PlanResult,
@@ -32,7 +33,6 @@ from shapec.formers.astar.problem import (
     place_goal,
     random_starts,
 )
-from shapec.formers.astar.stats import plan_stats
 from shapec.formers.astar.validate import validate_plan
 from shapec.maps import GridMap, check_scen_fits, read_map, read_scen
 from shapec.runs import check_target

@@ -2,6 +2,7 @@
 
 ``spec`` describes a sweep and expands it into run specs with stable keys, ``worker`` runs one
 spec in a worker process, ``table`` keeps the results CSV (one fsynced row per finished run),
-``sweep`` drives local processes or a Dask cluster, ``stats`` aggregates, ``report`` writes
-markdown and figures, ``execute`` runs an A* plan in the DAM's physics world.
+``sweep`` drives local processes or a Dask cluster (``dask_backend``), ``aggregate``
+summarises rows per group, ``report`` writes markdown and figures, ``execute`` runs an A* plan
+in the DAM's physics world.
 """

@@ -49,7 +49,7 @@ def load_organism(run: RunSpec) -> Organism:
 
 def goal_cells(run: RunSpec) -> tuple[str, list[tuple[int, int]]]:
     """The A* goal cluster of the run: cut, or grown with ``GROWTH`` beyond the example."""
-    from shapec.compiler.cluster import goal_cluster
+    from shapec.compiler.goal import goal_cluster
     from shapec.compiler.load import compile_file
 
     org = compile_file(Path(run.organism_path))
@@ -151,7 +151,7 @@ def run_dam(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
 def _grid_problem(run: RunSpec, opts: FormOptions, cluster: list[tuple[int, int]]) -> Any:
     """``form_astar.build_problem`` for a goal cluster that may be cut or grown."""
     from shapec.cli import form_astar
-    from shapec.compiler.cluster import goal_cluster
+    from shapec.compiler.goal import goal_cluster
     from shapec.compiler.load import compile_file
     from shapec.formers.astar.problem import GridProblem, default_arena, place_goal
     from shapec.maps import GridMap, read_map

@@ -2,7 +2,7 @@
 
 RESULTS is a sweep folder, a results.csv, or a folder holding several sweep folders; each
 table gets a section laid out by its preset (``[report] kind`` in the spec, else its name;
-unknown sweeps get a generic table). Statistics are over completed runs (see ``stats``), with
+unknown sweeps get a generic table). Statistics are over completed runs (see ``aggregate``), with
 the completion rate beside them. Figures are matplotlib PNGs (Agg, headless): the mean with a
 min-max band per series, as the thesis drew them.
 """
@@ -18,7 +18,7 @@ from typing import Any
 
 from shapec.errors import ShapecError
 from shapec.experiments import thesis
-from shapec.experiments.stats import Group, Summary, aggregate, value
+from shapec.experiments.aggregate import Group, Summary, aggregate, value
 from shapec.experiments.table import iter_tables, read_rows
 from shapec.runs import atomic_write_bytes, atomic_write_text, slug
 from shapec.viz import png_bytes

@@ -127,7 +127,7 @@ def _backend(
     runs: Sequence[RunSpec], *, workers: int | None, cluster: str | None, record_dir: Path | None
 ) -> Iterator[Row]:
     if cluster is not None:
-        from shapec.experiments.cluster import dask_rows
+        from shapec.experiments.dask_backend import dask_rows
 
         return dask_rows(runs, cluster, lambda r: _record_path(r, record_dir))
     if workers == 0:

@@ -18,7 +18,7 @@ from scipy import ndimage, sparse
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import maximum_bipartite_matching, shortest_path
 
-from shapec.compiler.cluster import rotate
+from shapec.compiler.goal import rotate
 from shapec.errors import InfeasibleError
 from shapec.lattice import Cell
 from shapec.maps import GridMap

@@ -42,6 +42,7 @@ import time
 import numpy as np
 
 from shapec.formers.astar import flow
+from shapec.formers.astar.measures import path_stats
 from shapec.formers.astar.problem import (
     GridProblem,
     PlanResult,
@@ -52,7 +53,6 @@ from shapec.formers.astar.problem import (
     goal_distances,
     neighbour_table,
 )
-from shapec.formers.astar.stats import path_stats
 from shapec.formers.astar.validate import validate_plan
 from shapec.trace import Event
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from shapec.compiler.cluster import goal_cluster
+from shapec.compiler.goal import goal_cluster
 from shapec.compiler.ir import DIRECTIONS, Cell
 from shapec.formers.dam.harness import DamResult
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from shapec.compiler import dam
+from shapec.compiler.listing import branch_slices, dumps, json_report, text_report
 from shapec.compiler.load import compile_file, compile_text
-from shapec.compiler.report import branch_slices, dumps, json_report, text_report
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.org"))
 SMALL = [p for p in EXAMPLES if p.stem not in {"gear"}]

@@ -17,7 +17,7 @@ import json
 from collections.abc import Iterator
 
 from shapec.compiler import dam
-from shapec.compiler.cluster import goal_cluster
+from shapec.compiler.goal import goal_cluster
 from shapec.compiler.ir import Organism
 
 ARROWS = "^>v<"  # heading 0..3: the way a module's front faces
