@@ -1,0 +1,1 @@
+"""The formers: planners that turn a compiled organism into a formation (DAM, A*)."""
