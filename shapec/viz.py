@@ -71,6 +71,26 @@ def draw_organism(ax: Axes, org: Organism, *, order: bool = True) -> None:
     ax.set_ylabel("y (cells)")
     title = f"{org.name}: {len(org)} modules (S = seed, numbers = recruitment order)"
     ax.set_title(title, fontsize=10)
+    add_legend(ax, order=order)
+
+
+def add_legend(ax: Axes, *, order: bool) -> None:
+    """Say below the picture what squares, bars and arrows mean."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles: list[Any] = [
+        Patch(facecolor=SEED_COLOUR, edgecolor="black", label="seed (id 0)"),
+        Patch(facecolor=MODULE_COLOUR, edgecolor="black", label="module (id = order)"),
+        Line2D([], [], color="black", lw=3, label="front: faces its parent (the seed: north)"),
+    ]
+    if order:
+        handles.append(
+            Line2D([], [], color="0.25", lw=0.8, marker=">", markersize=5,
+                   label="arrow: parent -> the module it recruits")
+        )  # fmt: skip
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
+              fontsize=8, frameon=False)  # fmt: skip
 
 
 def organism_png(org: Organism, *, dpi: int = 120) -> bytes:

@@ -10,15 +10,15 @@ import typer
 from shapec.errors import ShapecError
 
 
-def check_line(path: Path) -> tuple[bool, str]:
-    """(passed, the one line to print) for one file."""
+def check_line(path: Path, shown: Path | None = None) -> tuple[bool, str]:
+    """(passed, the one line to print) for one file; ``shown`` is the name the user typed."""
     from shapec.compiler.load import compile_file  # lark: not needed for --version or --help
 
     try:
         org = compile_file(path)
     except ShapecError as err:
         return False, err.render().splitlines()[0]
-    return True, f"{path}: ok ({len(org.modules):,} modules)"
+    return True, f"{shown or path}: ok ({len(org.modules):,} modules)"
 
 
 def check(
@@ -28,9 +28,11 @@ def check(
 
     Example: shapec check examples/*.org
     """
+    from shapec.shipped import resolve_file
+
     failed = 0
     for path in files:
-        ok, line = check_line(path)
+        ok, line = check_line(resolve_file(path, (".org",)), path)
         failed += not ok
         typer.echo(line)
     if failed:

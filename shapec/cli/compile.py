@@ -33,8 +33,9 @@ def compile_cmd(
     # Imported here: the DSL parser (lark) is not needed for --version or --help.
     from shapec.compiler.listing import dumps, json_report, text_report
     from shapec.compiler.load import compile_file
+    from shapec.shipped import resolve_file
 
-    org = compile_file(file)
+    org = compile_file(resolve_file(file, (".org",)))
     text = dumps(json_report(org)) if fmt is Format.json else text_report(org)
     emit(text, out, force=force)
 

@@ -36,6 +36,15 @@ def fmt(
     modes = [name for name, on in (("--check", check), ("--write", write), ("-o", out)) if on]
     if len(modes) > 1:  # one would silently win over the other
         raise OptionError(modes[1], f"give only one of --check, --write, -o (got {modes})")
+    from shapec.shipped import resolve_file
+
+    shipped = resolve_file(file, (".org",))
+    if write and shipped != file:  # a shipped example's name, not a file here
+        raise OptionError(
+            "--write",
+            f"{file} is a shipped example; copy it out first: shapec examples copy {file} .",
+        )
+    file = shipped
     text = read_source(file)
     canonical = format_source(text, str(file))
     if check:

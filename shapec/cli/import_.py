@@ -37,6 +37,9 @@ def import_cmd(
         raise OptionError(
             "--name", f"{name!r} is not an organism name (letters, digits, '_'; not a keyword)"
         )
+    from shapec.shipped import resolve_file
+
+    bitmap = resolve_file(bitmap, (".txt",))
     source = import_bitmap(read_source(bitmap), bitmap, name)
     emit(source, out, force=force)
 

@@ -23,6 +23,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "fmt",
     "import_",
     "plan",
+    "examples",
 )
 
 app = typer.Typer(

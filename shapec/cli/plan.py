@@ -51,6 +51,9 @@ def plan(
         raise OptionError("-k", "must be a positive number of agents")
     if record_to is not None:  # before planning, not after
         check_target(record_to, force, "recording file")
+    from shapec.shipped import resolve_file
+
+    map_file, scen = resolve_file(map_file, (".map",)), resolve_file(scen, (".scen",))
     grid = read_map(map_file)
     entries = read_scen(scen)
     if k > len(entries):

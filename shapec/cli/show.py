@@ -19,15 +19,16 @@ def show(
 
     Example: shapec show examples/cross.org -o cross.png
     """
+    from shapec.cli.output import write_file
     from shapec.compiler.load import compile_file
-    from shapec.runs import atomic_write_bytes
     from shapec.viz import organism_png
 
     if out.suffix.lower() != ".png":
         raise OptionError("-o", f"{out}: only PNG output is supported (name it *.png)")
-    org = compile_file(file)
-    atomic_write_bytes(out, organism_png(org), force=force)
-    typer.echo(f"wrote {out} ({len(org)} modules)")
+    from shapec.shipped import resolve_file
+
+    org = compile_file(resolve_file(file, (".org",)))
+    write_file(out, organism_png(org), force=force, detail=f"{len(org)} modules")
 
 
 def register(app: typer.Typer) -> None:

@@ -104,6 +104,10 @@ def sweep(
         raise OptionError("--workers", "must be >= 0")
     if cluster is not None and workers is not None:
         raise OptionError("--workers", "not used with --cluster (the cluster has its workers)")
+    if spec_file is not None:
+        from shapec.shipped import resolve_file
+
+        spec_file = resolve_file(spec_file, (".toml",))
     base = spec_file.parent if spec_file is not None else Path.cwd()
     spec = load_spec(spec_file) if spec_file is not None else None
     if preset is not None:

@@ -1,7 +1,7 @@
 """Presets: sweep specs shipped with shapec (``presets/NAME.toml``) that redo the thesis' runs.
 
 A preset is an ordinary sweep TOML file; adding one is adding a file. Its organisms are names
-looked up in ``examples/`` (the current folder's, then the source tree's).
+of shipped examples (``shapec.shipped``), so presets run from any folder.
 """
 
 from __future__ import annotations
@@ -29,6 +29,6 @@ def preset_path(name: str) -> Path:
 
 
 def load_preset(name: str) -> SweepSpec:
-    """The preset's sweep spec; organism names resolve against examples/."""
+    """The preset's sweep spec; organism names resolve to the shipped examples."""
     path = preset_path(name)
     return parse_spec(path.read_text(encoding="utf-8"), path)

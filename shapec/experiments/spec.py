@@ -39,6 +39,7 @@ from typing import Any
 from shapec.errors import OptionError, ShapecError, SourceError, Span
 from shapec.experiments.algorithms import ALGORITHMS, lookup
 from shapec.runs import slug
+from shapec.shipped import find_example
 
 Scalar = str | int | float | bool
 Params = tuple[tuple[str, Scalar], ...]
@@ -48,7 +49,6 @@ _TOP_KEYS = frozenset(
      "placements", "report"}
 )  # fmt: skip
 _ALGO_KEYS = frozenset({"name", "options", "vary", "runner", "label"})
-_EXAMPLES_DIR = Path(__file__).resolve().parents[2] / "examples"
 
 
 class SpecError(ShapecError):
@@ -278,16 +278,17 @@ def _is_number(value: object) -> bool:
 
 
 def resolve_organism(label: str, base: Path) -> Path | None:
-    """A spec's organism: a path (relative to ``base``) or a bare name from ``examples/``."""
+    """A spec's organism: a path (relative to ``base``), else a name in the current folder's
+    ``examples/``, else a shipped example's name (``cross`` or ``cross.org``)."""
     looks_like_path = label.endswith(".org") or "/" in label or "\\" in label
     candidates = [base / label] if looks_like_path else []
     if not looks_like_path:
-        candidates += [
-            base / f"{label}.org",
-            Path.cwd() / "examples" / f"{label}.org",
-            _EXAMPLES_DIR / f"{label}.org",
-        ]
-    return next((c.resolve() for c in candidates if c.is_file()), None)
+        candidates += [base / f"{label}.org", Path.cwd() / "examples" / f"{label}.org"]
+    found = next((c.resolve() for c in candidates if c.is_file()), None)
+    if found is None:
+        shipped = find_example(label, (".org",))  # None for a label with a folder in it
+        found = shipped.resolve() if shipped is not None else None
+    return found
 
 
 def _organisms(value: Any, where: _Where, base: Path) -> tuple[OrganismRef, ...]:
