@@ -239,3 +239,20 @@ def test_a_default_arena_too_large_to_allocate_is_a_clear_error() -> None:
     assert default_arena(10, MAX_ARENA_SIDE - 6, False).width == MAX_ARENA_SIDE
     with pytest.raises(InfeasibleError, match="give a smaller shape or a --map"):
         default_arena(100_000, 2 * 100_000 + 1, True)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(crowded())
+def test_flow_makespan_is_the_least_feasible_horizon(p: GridProblem) -> None:
+    """The flow plan's makespan T has a feasible network, T - 1 has none (optimal)."""
+    from shapec.formers.astar.flow import FlowPlanner
+
+    if diagnose(p) is not None:
+        return
+    r = scalable.plan(p, deadline=time.perf_counter() + 10)
+    s = check(p, r)
+    tswap = check(p, scalable.plan(p, refine=False))
+    assert r.message == "flow"
+    assert s["makespan"] <= tswap["makespan"]
+    fp = FlowPlanner(p)
+    assert s["makespan"] == 0 or not fp.network(s["makespan"] - 1).feasible()

@@ -3,41 +3,33 @@
 Discrete time; each step every robot waits or moves one cell; no two robots in one cell, no
 two robots swapping cells. Method:
 
-1. True grid distances from every goal cell (BFS, scipy ``shortest_path``).
-2. Assignment: the minimum-sum assignment among those whose longest distance equals the
-   bottleneck value B (the makespan lower bound): the cheapest assignment that meets it.
-3. TSWAP-style execution (Okumura and Defago, AIJ 2023), fast and complete. Each step a robot
-   not on its target looks at its next cell on a shortest path (an unoccupied one if there is
-   a choice). If a robot *on its target* stands there, the two swap targets (the blocker is
-   already a step along the path, so the sum of distances is unchanged); if the "wants the
-   cell of" chain closes into a cycle, targets rotate along it. Then robots move, recursively
-   along queues: a robot enters a cell that is free or vacated in the same step by a robot
-   that moves, never one whose occupant stays, nor the cell of a robot entering its own (so
-   no vertex conflicts, no swaps, no rotations). Our addition, *hand-over on arrival*: when a
-   robot reaches its target and a robot still under way has a shortest path through that
-   cell, the arriving robot takes the other's deeper target at once (the swap TSWAP would
-   make later, made before anybody waits); it cut the sum-of-costs gap from 27% to 4-10%.
-4. Flow refinement, when the time-expanded network is small (``MAX_FLOW_EDGES``) and it
-   finishes within ``REFINE_SECONDS``: the least makespan T between B and TSWAP's is found by
-   max flow (``flow.TimeExpanded.feasible``), and a min-cost flow for T (HiGHS simplex; moves
-   cost slightly more the later they happen) gives the plan; it replaces TSWAP's when it is
-   better on (makespan, sum of costs).
+1. True grid distances from every goal cell (BFS, scipy ``shortest_path``) and the bottleneck
+   assignment B: the makespan lower bound.
+2. Flow (``flow``): the least horizon T >= B with a feasible time-expanded max flow (galloping
+   then bisection), then the min-cost flow at T (sum of costs), both by OR-Tools. The makespan
+   is optimal; the sum of costs is measured against the assignment bound.
+3. TSWAP (Okumura and Defago, AIJ 2023) when the network is too large, or the flow ran out
+   of time, or ``refine=False``: the minimum-sum assignment among those meeting B, executed
+   with target swaps. Each step a robot not on its target looks at its next cell on a
+   shortest path (an unoccupied one if there is a choice). If a robot *on its target* stands
+   there, the two swap targets; if the "wants the cell of" chain closes into a cycle, targets
+   rotate along it. Then robots move, recursively along queues: a robot enters a cell that is
+   free or vacated in the same step by a robot that moves (no vertex conflicts, no swaps, no
+   rotations). Our addition, *hand-over on arrival*: when a robot reaches its target and a
+   robot still under way has a shortest path through that cell, the arriving robot takes the
+   other's deeper target at once.
 
 Guarantees: every returned plan is valid (the flow plan is re-checked by the independent
 validator before it is taken; the CLI checks again). On a connected free space with as many
 goal cells as robots TSWAP reaches all targets (complete); a step cap and the deadline turn
-any surprise into FAILED/TIMEOUT, never a hang. When the refinement runs, the makespan is
-*optimal* (the least T with a feasible flow); the sum of costs is not proven optimal but measured
-within 0.2% of the assignment bound on 100-robot blocks. Without refinement (large
-instances) nothing is optimal; makespan and sum of costs are always reported beside their
-lower bounds so the gap is visible. Cost: one BFS per goal cell, then O(makespan x robots)
-Python steps; the refinement adds an LP of about 10 x cells x makespan variables.
+any surprise into FAILED/TIMEOUT, never a hang.
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -58,11 +50,13 @@ from shapec.trace import Event
 
 #: Robot stays put.
 STAY = -1
-#: Largest time-expanded network (edges) the min-cost flow refinement is tried on; beyond
-#: it HiGHS takes longer than the TSWAP plan is worth improving (measured: 50k edges 2.4 s).
-MAX_FLOW_EDGES = 120_000
-#: Seconds the min-cost flow may take before the TSWAP plan is kept (300 robots: 2-12 s).
-REFINE_SECONDS = 20.0
+#: Largest time-expanded network (move arcs) the flow planner builds; beyond it TSWAP plans
+#: alone (1,000 robots on 64 x 64 need about 0.4 M arcs).
+MAX_FLOW_EDGES = 4_000_000
+#: The min-cost flow's expected seconds per move arc (OR-Tools cost scaling, measured on
+#: 1,000-robot networks on a loaded core); it is skipped when it would not end before the
+#: deadline, and the max flow's plan is taken.
+MCF_SECONDS_PER_EDGE = 2e-5
 
 
 class _Tswap:
@@ -242,31 +236,53 @@ def _tswap(
     return np.array(frames, dtype=np.int64), Status.SOLVED, ""
 
 
-def _refine(
-    problem: GridProblem, lower: int, upper: int, deadline: float | None, max_edges: int
-) -> tuple[np.ndarray | None, str]:
-    """The least makespan T in [lower, upper] (max flow) and a min-cost flow plan for it."""
-    nbr = neighbour_table(problem)
-    for horizon in range(lower, upper + 1):
-        te = flow.TimeExpanded(problem, nbr, horizon)
-        if te.n_edges > max_edges:
-            return None, f"flow refinement skipped ({te.n_edges:,} edges > {max_edges:,})"
+def _flow_plan(
+    problem: GridProblem, lower: int, deadline: float | None, max_edges: int,
+    note: Callable[[str], None],
+) -> np.ndarray | None:  # fmt: skip
+    """The makespan-optimal flow plan (flat cells per step), or None to fall back on TSWAP.
+
+    Galloping then bisection over the horizon from the bottleneck bound (feasibility is
+    monotone in T); then the min-cost flow at the least T when its estimated time fits before
+    the deadline, else the max flow's own plan (the same makespan, a costlier sum).
+    """
+    fp = flow.FlowPlanner(problem)
+    lo, step, found = lower, 1, None
+    while found is None:
         if deadline is not None and time.perf_counter() > deadline:
-            return None, "flow refinement skipped (deadline)"
-        if te.feasible():
+            note("flow: the deadline passed during the horizon search")
+            return None
+        te = fp.network(lo + step - 1)
+        if te.n_edges > max_edges:
+            note(f"flow skipped ({te.n_edges:,} edges > {max_edges:,} at horizon {te.T})")
+            return None
+        x = te.max_flow()
+        if x is not None:
+            found = (te, x)
+        else:
+            lo, step = lo + step, 2 * step
+    hi_te, hi_x = found
+    hi = hi_te.T
+    while lo < hi:  # the least feasible horizon is in [lo, hi]; hi is feasible
+        if deadline is not None and time.perf_counter() > deadline:
             break
-    else:
-        return None, "flow refinement found no shorter horizon"
-    # Moves cost a little more the later they happen (below one move over the whole plan),
-    # so robots go deep at once instead of sitting on goal cells until pushed along.
-    late = 0.5 / max(horizon, 1)
-    moving = te.node_cell[te.tail] != te.node_cell[te.head]
-    te.cost = te.cost + np.where(moving, late * te.node_layer[te.tail], 0.0)
+        mid = (lo + hi) // 2
+        te = fp.network(mid)
+        x = te.max_flow()
+        if x is not None:
+            hi, hi_te, hi_x = mid, te, x
+        else:
+            lo = mid + 1
+    te, x = hi_te, hi_x
     left = None if deadline is None else deadline - time.perf_counter()
-    x = te.min_cost_flow(left)
-    if x is None:
-        return None, "flow refinement did not finish"
-    return te.paths(x), f"min-cost flow at makespan {horizon}"
+    estimate = MCF_SECONDS_PER_EDGE * te.n_edges
+    if left is None or estimate < left:
+        best = te.min_cost_flow()
+        if best is not None:
+            note(f"flow: min-cost flow at makespan {te.T}")
+            return te.paths(best)
+    note(f"flow: max flow at makespan {te.T} (no time for the min-cost flow)")
+    return te.paths(x)
 
 
 def plan(
@@ -277,36 +293,48 @@ def plan(
     max_steps: int | None = None,
     refine: bool = True,
     max_flow_edges: int = MAX_FLOW_EDGES,
-    refine_seconds: float = REFINE_SECONDS,
+    progress: Callable[[dict], None] | None = None,
 ) -> PlanResult:
     """Plan for all robots; ``deadline`` is a ``time.perf_counter()`` value.
 
-    ``rng`` is accepted for the former interface; the planner is deterministic (robots are
-    processed farthest-from-target first, ties by index). ``refine=False`` returns the TSWAP
-    plan alone.
+    ``rng`` is accepted for the former interface; the planner is deterministic. ``refine=False``
+    returns the TSWAP plan alone; otherwise the flow plan is tried first (when its network has
+    at most ``max_flow_edges`` arcs) and TSWAP is the fallback. ``progress`` receives a dict
+    (``phase``, ``elapsed_s``, ``message``) at each phase change.
     """
     del rng
     t0 = time.perf_counter()
     bad = diagnose(problem)
     if bad is not None:
         return PlanResult(bad[0], "scalable", None, 0.0, message=bad[1])
+    events: list[Event] = []
+
+    def note(text: str, phase: str = "flow") -> None:
+        events.append(Event(0, phase, text))
+        if progress is not None:
+            progress({"phase": phase, "elapsed_s": time.perf_counter() - t0, "message": text})
+
     dist = goal_distances(problem)
     cost = cost_matrix(problem, dist)
     b, total, goal_of = bottleneck_assignment(cost)
     n = problem.n
-    events = [Event(0, "search_started", f"scalable: {n} robots, bottleneck {b}, sum {total}")]
-    cap = max_steps if max_steps is not None else 4 * (b + n) + 64
-    flat, status, message = _tswap(problem, dist, goal_of, cap, deadline)
-    method = "tswap"
-    if flat is not None:
-        events.append(Event(0, "tswap", f"TSWAP plan: makespan {flat.shape[0] - 1}"))
-    if flat is not None and refine and flat.shape[0] - 1 > 0:
-        limit = time.perf_counter() + refine_seconds
-        limit = limit if deadline is None else min(limit, deadline)
-        better, note = _refine(problem, b, flat.shape[0] - 1, limit, max_flow_edges)
-        events.append(Event(0, "refine", note))
-        if better is not None and _better(problem, better, flat):
-            flat, method = better, "flow"
+    note(f"scalable: {n} robots, bottleneck {b}, sum {total}", "search_started")
+    flat, status, message, method = None, Status.SOLVED, "", "flow"
+    if refine and b > 0:
+        flat = _flow_plan(problem, b, deadline, max_flow_edges, note)
+        if flat is not None and not _valid(problem, flat):
+            note("flow: the plan failed the validator (a bug); falling back on TSWAP")
+            flat = None
+    elif b == 0:
+        flat = np.array([[problem.index(c) for c in problem.starts]], dtype=np.int64)
+    if flat is None:
+        method = "tswap"
+        cap = max_steps if max_steps is not None else 4 * (b + n) + 64
+        flat, status, message = _tswap(problem, dist, goal_of, cap, deadline)
+        if flat is not None:
+            note(f"TSWAP plan: makespan {flat.shape[0] - 1}", "tswap")
+    if flat is None and deadline is not None and time.perf_counter() > deadline:
+        status, message = Status.TIMEOUT, message or "the planning deadline passed"
     elapsed = time.perf_counter() - t0
     w = problem.grid.width
     paths = np.stack([flat % w, flat // w], axis=2) if flat is not None else None
@@ -325,12 +353,7 @@ def plan(
     )
 
 
-def _better(problem: GridProblem, cand: np.ndarray, base: np.ndarray) -> bool:
-    """True when the candidate plan is valid and beats the base on (makespan, sum of costs)."""
+def _valid(problem: GridProblem, flat: np.ndarray) -> bool:
     w = problem.grid.width
-    paths = np.stack([cand % w, cand // w], axis=2)
-    if not validate_plan(problem.grid, problem.starts, problem.goals, paths):
-        return False  # a guard only: the flow plan is valid by construction
-    a = path_stats(paths, sequential=False)
-    b = path_stats(np.stack([base % w, base // w], axis=2), sequential=False)
-    return (a["makespan"], a["sum_of_costs"]) < (b["makespan"], b["sum_of_costs"])
+    paths = np.stack([flat % w, flat // w], axis=2)
+    return bool(validate_plan(problem.grid, problem.starts, problem.goals, paths))
