@@ -244,7 +244,7 @@ def test_a_default_arena_too_large_to_allocate_is_a_clear_error() -> None:
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(crowded())
 def test_flow_makespan_is_the_least_feasible_horizon(p: GridProblem) -> None:
-    """The flow plan's makespan T has a feasible network, T - 1 has none (optimal)."""
+    """The plan's makespan T is optimal: the time-expanded network of T - 1 has no flow."""
     from shapec.formers.astar.flow import FlowPlanner
 
     if diagnose(p) is not None:
@@ -252,7 +252,6 @@ def test_flow_makespan_is_the_least_feasible_horizon(p: GridProblem) -> None:
     r = scalable.plan(p, deadline=time.perf_counter() + 10)
     s = check(p, r)
     tswap = check(p, scalable.plan(p, refine=False))
-    assert r.message == "flow"
     assert s["makespan"] <= tswap["makespan"]
     fp = FlowPlanner(p)
     assert s["makespan"] == 0 or not fp.network(s["makespan"] - 1).feasible()

@@ -57,6 +57,10 @@ MAX_FLOW_EDGES = 4_000_000
 #: 1,000-robot networks on a loaded core); it is skipped when it would not end before the
 #: deadline, and the max flow's plan is taken.
 MCF_SECONDS_PER_EDGE = 2e-5
+#: Up to this many robots TSWAP plans first (under 0.3 s) and the flow plan replaces it only
+#: when better on (makespan, sum of costs): of equally good plans TSWAP's is kept, whose robots
+#: follow one another straight, which the executed pymunk world handles best.
+TSWAP_FIRST = 200
 
 
 class _Tswap:
@@ -320,16 +324,27 @@ def plan(
     n = problem.n
     note(f"scalable: {n} robots, bottleneck {b}, sum {total}", "search_started")
     flat, status, message, method = None, Status.SOLVED, "", "flow"
+    cap = max_steps if max_steps is not None else 4 * (b + n) + 64
+    base = None
+    if not refine or n <= TSWAP_FIRST:
+        base, status, message = _tswap(problem, dist, goal_of, cap, deadline)
+        if base is not None:
+            note(f"TSWAP plan: makespan {base.shape[0] - 1}", "tswap")
+            if _stats(problem, base) == (b, total):
+                refine = False  # at both bounds already: nothing to gain
     if refine and b > 0:
         flat = _flow_plan(problem, b, deadline, max_flow_edges, note)
         if flat is not None and not _valid(problem, flat):
             note("flow: the plan failed the validator (a bug); falling back on TSWAP")
             flat = None
-    elif b == 0:
-        flat = np.array([[problem.index(c) for c in problem.starts]], dtype=np.int64)
-    if flat is None:
+        if flat is not None and base is not None and _stats(problem, flat) >= _stats(problem, base):
+            flat = None
+    if flat is not None:
+        status, message = Status.SOLVED, ""
+    elif base is not None:
+        flat, method = base, "tswap"
+    if flat is None and base is None and status is Status.SOLVED:
         method = "tswap"
-        cap = max_steps if max_steps is not None else 4 * (b + n) + 64
         flat, status, message = _tswap(problem, dist, goal_of, cap, deadline)
         if flat is not None:
             note(f"TSWAP plan: makespan {flat.shape[0] - 1}", "tswap")
@@ -351,6 +366,13 @@ def plan(
     return PlanResult(
         status, "scalable", paths, elapsed, None, message=message or method, events=events
     )
+
+
+def _stats(problem: GridProblem, flat: np.ndarray) -> tuple[int, int]:
+    """(makespan, sum of costs) of a plan in flat cells."""
+    w = problem.grid.width
+    s = path_stats(np.stack([flat % w, flat // w], axis=2), sequential=False)
+    return int(s["makespan"]), int(s["sum_of_costs"])
 
 
 def _valid(problem: GridProblem, flat: np.ndarray) -> bool:
