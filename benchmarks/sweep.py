@@ -16,7 +16,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from shapec.experiments.spec import expand, parse_spec  # noqa: E402
+from shapec.experiments.spec import expand  # noqa: E402
+from shapec.experiments.spec_file import parse_spec  # noqa: E402
 from shapec.experiments.sweep import run_sweep  # noqa: E402
 
 ASTAR = """

@@ -286,7 +286,8 @@ def test_failed_robot_on_a_goal_or_its_approach_is_infeasible(cross, offset, wor
 
 def test_sweep_passes_faults_to_dam_runs(tmp_path: Path) -> None:
     from shapec.experiments.presets import load_preset
-    from shapec.experiments.spec import expand, parse_spec
+    from shapec.experiments.spec import expand
+    from shapec.experiments.spec_file import parse_spec
     from shapec.experiments.worker import execute_run
 
     spec = f"""

@@ -13,7 +13,8 @@ from shapec.errors import ShapecError
 from shapec.experiments.aggregate import aggregate
 from shapec.experiments.presets import load_preset, preset_names
 from shapec.experiments.report import write_report
-from shapec.experiments.spec import expand, parse_spec
+from shapec.experiments.spec import expand
+from shapec.experiments.spec_file import parse_spec
 from shapec.experiments.sweep import run_sweep
 
 TESTS = Path(__file__).resolve().parent

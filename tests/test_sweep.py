@@ -18,13 +18,9 @@ import pytest
 import sweep_fns
 
 from shapec.errors import ShapecError, SourceError
-from shapec.experiments.spec import (
-    AxisFlags,
-    apply_flags,
-    expand,
-    load_spec,
-    parse_spec,
-)
+from shapec.experiments.spec import expand
+from shapec.experiments.spec_file import load_spec, parse_spec
+from shapec.experiments.spec_flags import AxisFlags, apply_flags
 from shapec.experiments.sweep import SweepInterrupted, run_sweep
 from shapec.experiments.table import ResultsTable, read_rows, table_columns
 from shapec.experiments.timeout import RunTimeout, time_limit

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from shapec.experiments.execute import dependencies, execute_plan, plan_moves
-from shapec.experiments.spec import expand, parse_spec
+from shapec.experiments.spec import expand
+from shapec.experiments.spec_file import parse_spec
 from shapec.experiments.worker import execute_run
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -93,7 +93,8 @@ def sweep(
     Example: shapec sweep --preset dam-starts --workers 2
     """
     from shapec.experiments import presets
-    from shapec.experiments.spec import AxisFlags, apply_flags, load_spec
+    from shapec.experiments.spec_file import load_spec
+    from shapec.experiments.spec_flags import AxisFlags, apply_flags
 
     if list_presets:
         _print_presets()

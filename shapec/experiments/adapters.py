@@ -66,7 +66,7 @@ def goal_cells(run: RunSpec) -> tuple[str, list[tuple[int, int]]]:
 def _resolve(run: RunSpec, name: str | None) -> Path | None:
     if not name:
         return None
-    from shapec.experiments.spec import resolve_organism
+    from shapec.experiments.spec_file import resolve_organism
 
     path = resolve_organism(str(name), Path(run.organism_path).parent)
     if path is None:

@@ -9,7 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from shapec.errors import OptionError
-from shapec.experiments.spec import SweepSpec, parse_spec
+from shapec.experiments.spec import SweepSpec
+from shapec.experiments.spec_file import parse_spec
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 
