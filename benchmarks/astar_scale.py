@@ -98,7 +98,8 @@ def main() -> None:
                     wall = time.perf_counter() - t0
                     b = lower_bounds(cost_matrix(p, goal_distances(p)))
                     ok = (
-                        r.paths is not None and validate_plan(p.grid, p.starts, p.goals, r.paths).ok
+                        r.paths is not None
+                        and validate_plan(p.grid, p.starts, p.goals, r.paths).valid
                     )
                     s = path_stats(r.paths, sequential=False) if r.paths is not None else None
                     gap = (s["sum_of_costs"] / b.soc - 1) if s and b.soc else 0.0

@@ -66,7 +66,7 @@ def run_one(name: str, n: int, start: str, heuristic: str, weight: float, timeou
     r = joint.plan(p, heuristic=heuristic, weight=weight, deadline=time.perf_counter() + timeout)
     row = {"status": r.status.value, "time_us": r.plan_time_s * 1e6, "exp": r.expansions}
     if r.paths is not None:
-        assert validate_plan(grid, p.starts, p.goals, r.paths, sequential=True).ok
+        assert validate_plan(grid, p.starts, p.goals, r.paths, sequential=True).valid
         row["cost"] = path_stats(r.paths, sequential=True)["cost"]
     return row
 

@@ -65,7 +65,8 @@ def test_form_json_has_every_key_and_a_valid_plan(app: typer.Typer) -> None:
     assert code == 0, out
     obj = json.loads(out)
     assert set(KEYS) <= set(obj)
-    assert obj["status"] == "EXACT" and obj["valid"] is True and obj["robots"] == 6
+    assert obj["status"] == "formed" and obj["detail"] == "exact"
+    assert obj["valid"] is True and obj["robots"] == 6
     assert obj["cost"] == pytest.approx(0.2 * obj["moves"])
     assert obj["moves"] == obj["lower_bound_soc"]
     paths = np.array(obj["paths"])  # per robot, per step
@@ -123,7 +124,7 @@ def test_form_reconfiguration_and_rotation(app: typer.Typer) -> None:
         (["--start", "diagonal"], 2, "--start"),
         (["--map", str(DATA / "missing.map")], 1, "no such file"),
         (["--seed", "-1"], 2, "--seed: must be a non-negative integer"),
-        (["--timeout", "nan"], 2, "--timeout: must be a positive number"),
+        (["--timeout", "nan"], 2, "--timeout: must be a positive finite number"),
     ],
 )
 def test_form_bad_input_is_a_clear_error(
@@ -160,7 +161,7 @@ def test_plan_scenario_json_paths_check_independently(app: typer.Typer) -> None:
     assert sorted(map(tuple, paths[0].tolist())) == [(0, 0), (0, 5), (1, 0), (4, 4), (7, 0)]
     grid = read_map(DATA / "astar-8x6.map")
     goals = [(7, 5), (6, 5), (1, 1), (5, 3), (4, 0)]
-    assert validate_plan(grid, [tuple(c) for c in paths[0].tolist()], goals, paths).ok
+    assert validate_plan(grid, [tuple(c) for c in paths[0].tolist()], goals, paths).valid
 
 
 def test_plan_bad_k(app: typer.Typer) -> None:
@@ -208,11 +209,11 @@ def test_console_errors_have_no_traceback() -> None:
     assert "too few robots" in res.stderr and "Traceback" not in res.stderr
 
 
-def test_timeout_exits_3_with_the_statistics_so_far(app: typer.Typer) -> None:
+def test_timeout_exits_1_with_the_statistics_so_far(app: typer.Typer) -> None:
     code, out = invoke(app, "form", str(EXAMPLES / "tshape.org"), "--algo", "astar",
                        "--heuristic", "dijkstra", "--start", "vertical", "--timeout", "0.2",
                        "--json", "--no-record")  # fmt: skip
-    assert code == 3
+    assert code == 1
     obj = json.loads(out)
-    assert obj["status"] == "TIMEOUT" and obj["expansions"] > 0 and obj["valid"] is False
+    assert obj["status"] == "timeout" and obj["expansions"] > 0 and obj["valid"] is None
     assert obj["lower_bound_soc"] == 11 and obj["cost"] is None

@@ -34,7 +34,7 @@ def problem(grid: GridMap, starts: list, goals: list) -> GridProblem:
 
 def check(p: GridProblem, r) -> dict:
     assert r.status.solved, r.message
-    assert validate_plan(p.grid, p.starts, p.goals, r.paths, sequential=r.sequential).ok
+    assert validate_plan(p.grid, p.starts, p.goals, r.paths, sequential=r.sequential).valid
     return path_stats(r.paths, sequential=r.sequential)
 
 
@@ -187,7 +187,7 @@ def test_any_plan_returned_is_valid(p: GridProblem) -> None:
             assert r.status is reason[0] and r.paths is None
             continue
         if r.paths is not None:
-            assert validate_plan(p.grid, p.starts, p.goals, r.paths, sequential=r.sequential).ok
+            assert validate_plan(p.grid, p.starts, p.goals, r.paths, sequential=r.sequential).valid
         if r.planner == "joint":
             # Unlabelled robots moving one at a time can always reach a reachable goal set.
             assert r.status is Status.EXACT
@@ -229,7 +229,7 @@ def test_scalable_is_complete_and_valid_on_crowded_maps(p: GridProblem) -> None:
             assert r.status is reason[0]
             continue
         assert r.status is Status.SOLVED, r.message
-        assert validate_plan(p.grid, p.starts, p.goals, r.paths).ok
+        assert validate_plan(p.grid, p.starts, p.goals, r.paths).valid
 
 
 def test_a_default_arena_too_large_to_allocate_is_a_clear_error() -> None:

@@ -48,8 +48,8 @@ def test_following_is_allowed() -> None:
 )
 def test_broken_plans_are_rejected(paths: np.ndarray, what: str, sequential: bool) -> None:
     verdict = validate_plan(GRID, STARTS, GOALS, paths, sequential=sequential)
-    assert not verdict.ok
-    assert any(what in e for e in verdict.errors), verdict.errors
+    assert not verdict.valid
+    assert any(what in e for e in verdict.problems), verdict.problems
 
 
 def test_swap_is_rejected() -> None:
@@ -57,6 +57,6 @@ def test_swap_is_rejected() -> None:
     starts = goals = [(0, 0), (1, 0)]
     swap = plan([(0, 0), (1, 0)], [(1, 0), (0, 0)])
     verdict = validate_plan(g, starts, goals, swap)
-    assert not verdict.ok and "swap" in verdict.errors[0]
+    assert not verdict.valid and "swap" in verdict.problems[0]
     rotation_free = plan([(0, 0), (1, 0)], [(0, 0), (1, 0)])
     assert validate_plan(g, starts, goals, rotation_free)

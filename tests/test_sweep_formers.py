@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shapec.experiments.execute import dependencies, execute_plan, plan_moves
 from shapec.experiments.spec import expand
 from shapec.experiments.spec_file import parse_spec
 from shapec.experiments.worker import execute_run
+from shapec.formers.astar.execute import dependencies, execute_plan, plan_moves
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -82,7 +82,7 @@ start = "random"
 
 
 def test_adapters_run_both_formers_and_report_their_statistics() -> None:
-    pytest.importorskip("shapec.cli.form_astar")
+    pytest.importorskip("shapec.formers.astar.former")
     pytest.importorskip("shapec.formers.dam.harness")
     runs = expand(parse_spec(SPEC, ROOT / "sweep.toml"))
     rows = {(r.algo, r.params().get("planner"), "dam_starts" in r.params()): execute_run(r)
@@ -93,7 +93,8 @@ def test_adapters_run_both_formers_and_report_their_statistics() -> None:
     assert scal["cost"] == pytest.approx(0.2 * scal["moves"])
     assert scal["exec_status"] in ("formed", "timeout") and scal["sim_time_s"] > 0
     joint = rows[("astar", "joint", False)]
-    assert joint["status"] == "ok" and joint["result"] == "exact" and joint["completed"]
+    assert joint["status"] == "ok" and joint["result"] == "formed" and joint["completed"]
+    assert joint["detail"] == "exact"
     assert "sim_time_s" not in joint  # not executed
     dam = rows[("dam", None, False)]
     assert dam["status"] == "ok", dam.get("error")
@@ -111,7 +112,7 @@ def test_adapters_run_both_formers_and_report_their_statistics() -> None:
 
 
 def test_form_astar_execute_reports_the_executed_plan() -> None:
-    pytest.importorskip("shapec.cli.form_astar")
+    pytest.importorskip("shapec.formers.astar.former")
     import json
 
     from typer.testing import CliRunner
@@ -126,3 +127,15 @@ def test_form_astar_execute_reports_the_executed_plan() -> None:
     obj = json.loads(res.output)
     assert obj["executed_status"] == "formed"
     assert 0 < obj["executed_sim_time_s"] < 400 and obj["executed_mean_distance"] > 0
+
+
+def test_executor_defaults_are_the_dam_formers() -> None:
+    # The A* former may not import the DAM former, so the executor keeps its own copy of the
+    # robot's numbers; they must stay the DAM's.
+    from shapec.formers.astar.execute import ExecConfig
+    from shapec.formers.dam.config import DamConfig
+
+    exe, dam = ExecConfig(), DamConfig()
+    for name in ("dt", "gain_v", "gain_w", "max_speed", "max_turn", "min_speed", "timeout",
+                 "robot_size_m"):  # fmt: skip
+        assert getattr(exe, name) == getattr(dam, name), name

@@ -1,160 +1,139 @@
-"""``shapec form``: form an organism with one former; the options of both, dispatched by --algo.
+"""``shapec form``: form an organism with the former --algo names, validate, record.
 
-The command only gathers options into ``FormOptions``; ``shapec.cli.form_astar`` and
-``shapec.cli.form_dam`` run the formers, the validator and the recorder.
+One command for every former in the registry: the flags common to all formers are written
+here, each former's own flags come from its options class (``shapec.formers.options``), and
+a flag of another former is an option error naming both. The command gathers the options,
+hands them to the former through the Former protocol and writes the run folder; everything
+about planning, simulating and validating lives in the formers.
 """
 
 from __future__ import annotations
 
-import importlib
-from dataclasses import dataclass, field
-from enum import StrEnum
+import inspect
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
-from shapec.errors import OptionError
+from shapec.formers import registry
+from shapec.formers.options import OptionSpec, specs
+
+HELP = "\n\n".join((
+    "Form an organism from a swarm, validate the run and record it for replay.",
+    "Every run writes a folder runs/<shape>-<algo>-s<seed>/ with summary.json (the --json "
+    "object), the former's statistics and the .rrd recording. Options marked DAM or A* belong "
+    "to that former only.",
+    "Exit codes: 0 formed, 1 not formed (timeout, infeasible), 2 bad option or input, 3 the "
+    "independent validator refused the plan or the run.",
+    "Examples:",
+    "  shapec form examples/cross.org --algo dam --seed 1",
+    "  shapec form examples/tshape.org --algo astar --heuristic euclid --show-steps",
+    "  shapec form examples/cross.org --algo dam --list-params",
+))
+
+LABELS = {"dam": "DAM", "astar": "A*"}
 
 
-class Algo(StrEnum):
-    dam = "dam"
-    astar = "astar"
+def former_flags() -> dict[str, tuple[OptionSpec, dict[str, str]]]:
+    """Every former option by field name: one spec, and the formers (name -> help) owning it."""
+    flags: dict[str, tuple[OptionSpec, dict[str, str]]] = {}
+    for name in registry.names():
+        for field_name, spec, default in specs(registry.options_type(name)):
+            shown = "none" if default in (None, ()) else str(default).lower()
+            if spec.kind is bool or spec.kind is list:
+                text = spec.help
+            else:
+                text = f"{spec.help} (default: {shown})"
+            first, owners = flags.setdefault(field_name, (spec, {}))
+            if first.flag != spec.flag:
+                raise TypeError(f"formers disagree on the flag of {field_name!r}")
+            owners[name] = text
+    return flags
 
 
-@dataclass
-class FormOptions:
-    """Every option of ``shapec form``; a former reads the ones that concern it."""
-
-    file: Path
-    algo: str
-    robots: int | None = None
-    rng_seed: int = 0
-    timeout: float | None = None
-    start: str | None = None
-    map_file: Path | None = None
-    from_file: Path | None = None
-    record: Path | None = None
-    no_record: bool = False
-    force: bool = False
-    out_dir: Path | None = None
-    json: bool = False
-    quiet: bool = False
-    # A*
-    planner: str = "joint"
-    heuristic: str = "assignment"
-    starts_file: Path | None = None
-    at: str | None = None
-    rotate: int = 0
-    show_steps: bool = False
-    paths: bool = False
-    execute: bool = False
-    # DAM
-    recruit: str = "sequential"
-    approach: str = "ompl"
-    seed_at: str = "center"
-    params: list[str] = field(default_factory=list)
-    faults: list[str] = field(default_factory=list)
-    lock_avoidance: str = "id"
-
-
-def form(
-    file: Annotated[Path, typer.Argument(help="Organism source file (.org).")],
-    algo: Annotated[
-        Algo, typer.Option("--algo", help="Former: dam (distributed) or astar.")
-    ] = Algo.dam,
-    robots: Annotated[
-        int | None,
-        typer.Option(
-            "--robots", help="Swarm size; 0 = rule Five (5 x modules). Default: per former."
-        ),
-    ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Random seed; same seed, same run.")] = 0,
-    timeout: Annotated[
-        float | None,
-        typer.Option("--timeout", help="DAM: simulated seconds (400). A*: planning seconds (300)."),
-    ] = None,
-    start: Annotated[
-        str | None,
-        typer.Option("--start", help="Starts. DAM: random|lines. A*: vertical|horizontal|random."),
-    ] = None,
-    map_file: Annotated[
-        Path | None, typer.Option("--map", help="MovingAI .map with obstacles.")
-    ] = None,
-    from_file: Annotated[
-        Path | None, typer.Option("--from", help="Reconfigure: start as this other organism.")
-    ] = None,
-    record: Annotated[
-        Path | None, typer.Option("--record", help="Where to write the .rrd recording.")
-    ] = None,
-    no_record: Annotated[bool, typer.Option("--no-record", help="Write no recording.")] = False,
-    force: Annotated[
-        bool, typer.Option("--force", help="Overwrite an existing recording.")
-    ] = False,
-    out_dir: Annotated[
-        Path | None, typer.Option("--out", help="Parent folder of the run's output folder (runs/).")
-    ] = None,
-    json_out: Annotated[
-        bool, typer.Option("--json", help="Print one JSON summary object.")
-    ] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
-    planner: Annotated[str, typer.Option("--planner", help="A*: joint | scalable.")] = "joint",
-    heuristic: Annotated[
-        str, typer.Option("--heuristic", help="A* joint: heuristic (default assignment).")
-    ] = "assignment",
-    starts_file: Annotated[
-        Path | None, typer.Option("--starts", help="A*: start cells from a MovingAI .scen.")
-    ] = None,
-    at: Annotated[str | None, typer.Option("--at", help="A*: goal seed cell X,Y.")] = None,
-    rotate: Annotated[int, typer.Option("--rotate", help="A*: goal rotation 0|90|180|270.")] = 0,
-    show_steps: Annotated[bool, typer.Option("--show-steps", help="A*: draw each step.")] = False,
-    paths: Annotated[bool, typer.Option("--paths", help="A*: include paths in --json.")] = False,
-    execute: Annotated[
-        bool, typer.Option("--execute", help="A*: execute the plan in the physics world.")
-    ] = False,
-    recruit: Annotated[
-        str, typer.Option("--recruit", help="DAM: sequential (thesis) | parallel.")
-    ] = "sequential",
-    approach: Annotated[
-        str, typer.Option("--approach", help="DAM: ompl (planned paths) | pcontrol (thesis).")
-    ] = "ompl",
-    seed_at: Annotated[
-        str,
-        typer.Option(
-            "--seed-at",
-            help="DAM: seed place center|left|right|top|bottom|left-top|right-bottom|X,Y.",
-        ),
-    ] = "center",
-    param: Annotated[
-        list[str] | None,
-        typer.Option("--param", help="DAM: override a configuration value, NAME=VALUE."),
-    ] = None,
-    fault: Annotated[
-        list[str] | None, typer.Option("--fault", help="DAM: inject a fault, NAME=VALUE.")
-    ] = None,
-    lock_avoidance: Annotated[
-        str, typer.Option("--lock-avoidance", help="DAM: id (ascending ID) | priority.")
-    ] = "id",
-) -> None:
-    """Form an organism from a swarm and record the run.
-
-    Example: shapec form examples/cross.org --algo dam --seed 1
-    """
-    if seed < 0:  # numpy seeds its generators from non-negative integers only
-        raise OptionError("--seed", f"must be a non-negative integer, got {seed}")
-    opts = FormOptions(
-        file=file, algo=algo.value, robots=robots, rng_seed=seed, timeout=timeout, start=start,
-        map_file=map_file, from_file=from_file, record=record, no_record=no_record, force=force,
-        out_dir=out_dir, json=json_out, quiet=quiet, planner=planner, heuristic=heuristic,
-        starts_file=starts_file, at=at, rotate=rotate, show_steps=show_steps, paths=paths,
-        execute=execute, recruit=recruit, approach=approach, seed_at=seed_at,
-        params=list(param or []), faults=list(fault or []), lock_avoidance=lock_avoidance,
+def _parameter(field_name: str, spec: OptionSpec, owners: dict[str, str]) -> inspect.Parameter:
+    if len(owners) == len(registry.names()):
+        helps = [f"{LABELS.get(n, n)}: {h}" for n, h in owners.items()]
+    else:
+        helps = [f"{'/'.join(LABELS.get(n, n) for n in owners)}: {h}" for h in owners.values()]
+    kind = {list: list[str], bool: bool}.get(spec.kind, spec.kind)
+    metavar = spec.metavar or ("|".join(spec.choices) if spec.choices else None)
+    if metavar is None and spec.kind in (int, float, str):
+        metavar = {int: "N", float: "SECONDS" if "time" in field_name else "X"}.get(
+            spec.kind, "TEXT"
+        )
+    option = typer.Option(
+        spec.flag, help="; ".join(helps), metavar=metavar, show_default=False,
+        rich_help_panel="Former options",
     )  # fmt: skip
-    runner = importlib.import_module(f"shapec.cli.form_{opts.algo}")
-    code = runner.run(opts)
+    default: Any = False if spec.kind is bool else None
+    annotation = Annotated[kind if spec.kind is bool else kind | None, option]
+    return inspect.Parameter(
+        field_name, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=annotation
+    )
+
+
+def _common_parameters() -> list[inspect.Parameter]:
+    algos = "|".join(registry.names())
+
+    def p(name: str, annotation: Any, default: Any) -> inspect.Parameter:
+        return inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default,
+                                 annotation=annotation)  # fmt: skip
+
+    opt = typer.Option
+    return [
+        inspect.Parameter(
+            "file", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None,
+            annotation=Annotated[Path | None, typer.Argument(
+                help="Organism source file (.org).", metavar="FILE", show_default=False)],
+        ),
+        p("algo", Annotated[str, opt("--algo", metavar=algos, help="The former: "
+          + "; ".join(f"{e.name} = {e.description}" for e in registry.ENTRIES)
+          + ".")], "dam"),
+        p("robots", Annotated[int | None, opt("--robots", metavar="N", show_default=False,
+          help="Swarm size. DAM: 0 = rule Five, 5 x modules (default: 0). A*: one robot "
+          "per module (default: the module count).")], None),
+        p("seed", Annotated[int, opt("--seed", metavar="N",
+          help="Random seed; the same seed gives the same run.")], 0),
+        p("map_file", Annotated[Path | None, opt("--map", metavar="MAP", show_default=False,
+          help="MovingAI .map with obstacles.")], None),
+        p("from_file", Annotated[Path | None, opt("--from", metavar="FILE",
+          show_default=False, help="Reconfigure: the robots start as this organism.")],
+          None),
+        p("record", Annotated[Path | None, opt("--record", metavar="PATH", show_default=False,
+          help="Write the .rrd recording here instead of into the run folder.")], None),
+        p("no_record", Annotated[bool, opt("--no-record",
+          help="Write no recording (the run folder is still written).")], False),
+        p("force", Annotated[bool, opt("--force",
+          help="Overwrite an existing recording.")], False),
+        p("out_dir", Annotated[Path | None, opt("--out", metavar="DIR", show_default=False,
+          help="Parent folder of the run folder (default: runs).")], None),
+        p("json_out", Annotated[bool, opt("--json", help="Print one JSON summary object.")],
+          False),
+        p("quiet", Annotated[bool, opt("--quiet", help="No progress display.")], False),
+        p("list_params", Annotated[bool, opt("--list-params", rich_help_panel="Former options",
+          help="DAM: list every model parameter (name, default, unit) and exit.")], False),
+        p("list_faults", Annotated[bool, opt("--list-faults", rich_help_panel="Former options",
+          help="DAM: list every fault (name, meaning) and exit.")], False),
+    ]  # fmt: skip
+
+
+def form(**kwargs: Any) -> None:
+    from shapec.cli.run_former import run_form
+
+    code = run_form(kwargs, former_flags())
     if code:
         raise typer.Exit(code)
 
 
+def _command() -> Any:
+    flags = former_flags()
+    params = _common_parameters()
+    params += [_parameter(name, spec, owners) for name, (spec, owners) in flags.items()]
+    form.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+    form.__annotations__ = {p.name: p.annotation for p in params}
+    return form
+
+
 def register(app: typer.Typer) -> None:
-    app.command("form")(form)
+    app.command("form", help=HELP, no_args_is_help=True)(_command())

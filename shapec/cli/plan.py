@@ -2,7 +2,7 @@
 
 Cells are reported in the scenario's own coordinates (x = column, y = row from the top), as
 published MAPF solvers report them, so the JSON ``paths`` can be fed to their checkers. The
-plan is validated independently; exit codes as for ``shapec form --algo astar``.
+plan is validated independently; exit codes as for every command (README, "Exit codes").
 """
 
 from __future__ import annotations
@@ -40,15 +40,26 @@ def plan(
     Example: shapec plan --map random-32-32-10.map --scen random-32-32-10-random-1.scen -k 200
     """
     # Imported here so that every other command starts without loading the planners (scipy).
-    from shapec.cli.form_astar import exit_code, json_object, record, solve, text_report
+    import dataclasses
+    import time
+
+    import numpy as np
+
     from shapec.errors import InfeasibleError, OptionError, ShapecError
-    from shapec.formers.astar.problem import GridProblem, Status
+    from shapec.formers.astar.former import FORMER, AstarProblem
+    from shapec.formers.astar.options import AstarOptions
+    from shapec.formers.astar.problem import GridProblem
+    from shapec.formers.base import Status
+    from shapec.formers.options import build
     from shapec.maps import check_scen_fits, read_map, read_scen
     from shapec.runs import check_target
-    from shapec.trace import RunInfo
 
     if k <= 0:
         raise OptionError("-k", "must be a positive number of agents")
+    options: AstarOptions = build(AstarOptions, {
+        "planner": planner, "heuristic": heuristic, "timeout": timeout, "paths": paths,
+        "show_steps": show_steps,
+    })  # fmt: skip
     if record_to is not None:  # before planning, not after
         check_target(record_to, force, "recording file")
     from shapec.shipped import resolve_file
@@ -67,25 +78,26 @@ def plan(
         )
     check_scen_fits(entries, grid, scen)
     problem = GridProblem(grid, tuple(e.start for e in entries), tuple(e.goal for e in entries))
-    outcome = solve(problem, planner, heuristic, timeout, 0)
-    status = outcome.result.status
-    extra: dict[str, object] = {"map": str(map_file), "scen": str(scen), "k": k}
-    if record_to is not None and status not in (Status.INFEASIBLE, Status.INVALID_START):
-        info = RunInfo(
-            algo="astar", organism=scen.stem, seed=0,
-            config={"map": str(map_file), "scen": str(scen), "k": k, "planner": planner},
-            statistics={k2: v for k2, v in outcome.summary.items() if k2 != "final_cells"},
-        )  # fmt: skip
-        extra["recording"] = str(record(outcome, info, record_to, force))
+    config = {"map": str(map_file), "scen": str(scen), "k": k, **dataclasses.asdict(options)}
+    task = AstarProblem(problem, scen.stem, 0, config)
+    deadline = time.perf_counter() + options.timeout
+    result = FORMER.form(task, options, deadline, np.random.default_rng(0))
+    result.statistics.update({"map": str(map_file), "scen": str(scen), "k": k})
+    if record_to is not None and result.trace is not None and result.info is not None:
+        from shapec.record import record_run
+
+        result.statistics["recording"] = str(
+            record_run(result.trace, result.info, record_to, force=force)
+        )
     if json_out:
-        typer.echo(json.dumps(json_object(outcome, paths, extra)))
+        typer.echo(json.dumps(result.statistics))
     else:
-        typer.echo(text_report(outcome, show_steps, f"{planner} plan: {scen.name}, k = {k}"))
-    if status in (Status.INFEASIBLE, Status.INVALID_START):
-        raise InfeasibleError(f"error: {status}: {outcome.result.message}")
-    code = exit_code(outcome)
-    if code:
-        raise typer.Exit(code)
+        typer.echo(FORMER.text(result, options).replace(
+            result.statistics["organism"], f"{scen.name}, k = {k}", 1))
+    if result.status is Status.INFEASIBLE:
+        raise InfeasibleError(f"error: infeasible: {result.message}")
+    if result.exit_code:
+        raise typer.Exit(result.exit_code)
 
 
 def register(app: typer.Typer) -> None:

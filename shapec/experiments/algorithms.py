@@ -1,25 +1,30 @@
-"""The algorithms a sweep can run: name -> lazily imported run function, options, statistics.
+"""The algorithms a sweep can run: every former of ``shapec.formers.registry``, plus columns.
 
 A run function has the signature ``fn(run: RunSpec, ctx: RunContext) -> Mapping[str, object]``
-and is named here as a ``"module:function"`` string, so worker processes import a former only
-when they run it. Its mapping must hold ``status`` (the former's own status word) and may hold
-``completed`` (bool; default: status is one of ``SUCCESS``), ``recording`` (a path) and any
-scalar statistics. Statistics named in ``stats`` get their own column in the results table;
-others go to its ``extra`` JSON column. Names starting with ``wall_`` are wall-clock figures
-(planning time, ...): they differ between machines and are left out of row equality.
+and is named as a ``"module:function"`` string, so worker processes import a former only when
+they run it. Every registered former runs through ``shapec.experiments.adapters:run_former``
+(the Former protocol); a spec may name its own runner too. The mapping must hold ``status``
+(the shared former status word) and may hold ``completed`` (bool; default: the status is
+"formed"), ``recording`` (a path) and any scalar statistics. Statistics named in ``stats``
+get their own column in the results table; others go to its ``extra`` JSON column. Names
+starting with ``wall_`` are wall-clock figures: they differ between machines and are left out
+of row equality.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
-#: Former status words that count as "the organism was formed".
-SUCCESS: frozenset[str] = frozenset({"formed", "exact", "optimal", "solved", "success", "ok"})
+from shapec.formers import registry
+
+#: Status words that count as "the organism was formed".
+SUCCESS: frozenset[str] = frozenset({"formed"})
+RUNNER = "shapec.experiments.adapters:run_former"
 
 
 @dataclass(frozen=True)
 class Algorithm:
-    """One entry of the registry."""
+    """One entry of the sweep's algorithm table."""
 
     name: str
     runner: str  # "module:function"
@@ -28,65 +33,37 @@ class Algorithm:
     description: str = ""
 
 
-_PLACEMENT = frozenset({"start", "seed_at", "at", "rotate", "from", "from_at"})
-
-ALGORITHMS: dict[str, Algorithm] = {
-    "dam": Algorithm(
-        name="dam",
-        runner="shapec.experiments.adapters:run_dam",
-        options=frozenset({"recruit", "approach", "timeout", "lock_avoidance", "params", "faults"})
-        | _PLACEMENT,
-        stats=(
-            "sim_time_s",
-            "recruit_attempts",
-            "redundant_recruits",
-            "mean_distance",
-            "min_distance",
-            "max_distance",
-            "valid",
-            "wall_s",
-        ),
-        description="Distributed Autonomous Morphogenesis in the pymunk world",
-    ),
-    "astar": Algorithm(
-        name="astar",
-        runner="shapec.experiments.adapters:run_astar",
-        options=frozenset(
-            {
-                "planner",
-                "heuristic",
-                "timeout",
-                "execute",
-                "arena",
-                "dam_starts",
-                "recruit",
-                "approach",
-                "params",
-            }
-        )
-        | _PLACEMENT,
-        stats=(
-            "expansions",
-            "cost",
-            "moves",
-            "makespan",
-            "sum_of_costs",
-            "lower_bound_soc",
-            "lower_bound_makespan",
-            "max_robot_travel",
-            "robots_never_moved",
-            "valid",
-            "sim_time_s",
-            "mean_distance",
-            "min_distance",
-            "max_distance",
-            "max_overlap",
-            "wall_plan_time_s",
-        ),
-        description="grid A* (joint thesis planner or scalable); execute=true runs the plan "
-        "in the pymunk world",
-    ),
+#: Keys every former reads from a sweep spec beside its own options.
+COMMON_KEYS = frozenset({"from"})
+#: Sweep-only keys of a former (see shapec.experiments.adapters).
+EXTRA_KEYS: dict[str, frozenset[str]] = {
+    "astar": frozenset({"arena", "dam_starts", "from_at", "recruit", "approach", "params"}),
 }
+#: The table's own columns per former (the rest goes to the extra column).
+STATS: dict[str, tuple[str, ...]] = {
+    "dam": (
+        "sim_time_s", "recruit_attempts", "redundant_recruits", "mean_distance",
+        "min_distance", "max_distance", "valid", "wall_s",
+    ),
+    "astar": (
+        "expansions", "cost", "moves", "makespan", "sum_of_costs", "lower_bound_soc",
+        "lower_bound_makespan", "max_robot_travel", "robots_never_moved", "valid",
+        "sim_time_s", "mean_distance", "min_distance", "max_distance", "max_overlap",
+        "wall_plan_time_s",
+    ),
+}  # fmt: skip
+
+
+def _algorithm(entry: registry.Entry) -> Algorithm:
+    names = frozenset(f.name for f in fields(registry.options_type(entry.name)))
+    return Algorithm(
+        name=entry.name, runner=RUNNER,
+        options=names | COMMON_KEYS | EXTRA_KEYS.get(entry.name, frozenset()),
+        stats=STATS.get(entry.name, ()), description=entry.description,
+    )  # fmt: skip
+
+
+ALGORITHMS: dict[str, Algorithm] = {e.name: _algorithm(e) for e in registry.ENTRIES}
 
 
 def lookup(name: str) -> Algorithm | None:

@@ -13,24 +13,15 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
+from shapec.formers.base import Verdict
 from shapec.lattice import Cell
 from shapec.maps import GridMap
 
 #: At most this many problems are listed (the first ones found).
 MAX_ERRORS = 10
-
-
-@dataclass
-class Validation:
-    ok: bool
-    errors: list[str] = field(default_factory=list)
-
-    def __bool__(self) -> bool:
-        return self.ok
 
 
 def _cells(a: np.ndarray) -> Counter[Cell]:
@@ -44,13 +35,13 @@ def validate_plan(
     paths: np.ndarray,
     *,
     sequential: bool = False,
-) -> Validation:
+) -> Verdict:
     """Check a plan against every rule above; returns the verdict and the first problems."""
     errors: list[str] = []
     p = np.asarray(paths)
     n = len(starts)
     if p.ndim != 3 or p.shape[2] != 2 or p.shape[0] < 1 or p.shape[1] != n:
-        return Validation(False, [f"paths must have shape (steps+1, {n}, 2), got {p.shape}"])
+        return Verdict((f"paths must have shape (steps+1, {n}, 2), got {p.shape}",))
     p = p.astype(np.int64)
     if _cells(p[0]) != Counter(tuple(s) for s in starts):
         errors.append("step 0: the robots are not on the start cells")
@@ -78,7 +69,7 @@ def validate_plan(
         missing = {tuple(g) for g in goals} - set(_cells(p[-1]))
         errors.append(f"final cells differ from the goal cluster (goal cells left empty: "
                       f"{sorted(missing)[:5]})")  # fmt: skip
-    return Validation(not errors, errors[:MAX_ERRORS])
+    return Verdict(tuple(errors[:MAX_ERRORS]))
 
 
 def _conflicts(grid: GridMap, p: np.ndarray) -> list[str]:

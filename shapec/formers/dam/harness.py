@@ -123,7 +123,7 @@ class Harness:
         self,
         org: Organism,
         cfg: DamConfig,
-        seed: int = 0,
+        seed: int | np.random.Generator = 0,
         *,
         source: Organism | None = None,
         grid: GridMap | None = None,
@@ -132,6 +132,9 @@ class Harness:
     ) -> None:
         """``grid``: an obstacle map (MovingAI), stretched over the arena (else a random field
         when ``cfg.obstacle_density`` > 0); ``faults``: what to inject."""
+        # A Generator made by default_rng(s) gives the same run as the int seed s.
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        seed = run_seed(rng)
         self.org, self.cfg, self.seed, self.source = org, cfg, seed, source
         self.fault_spec = faults if faults is not None and faults.active else None
         n = cfg.robots_for(len(org))
@@ -155,7 +158,6 @@ class Harness:
             )
         sx, sy = _seed_place(cfg, cells, self.width, self.height)
         self.seed_pose = (sx, sy, math.pi / 2)
-        rng = np.random.default_rng(seed)
         start_rng, stream_rng = rng.spawn(2)
         fault_rng, field_rng = rng.spawn(2)  # later children: runs without them are unchanged
         if grid is None and cfg.obstacle_density > 0:
@@ -795,6 +797,14 @@ class Harness:
             fault_counts=self.faults.counts() if self.faults is not None else None,
             docked_robots=tuple(int(i) for i in np.flatnonzero(self.world.docked())),
         )  # fmt: skip
+
+
+def run_seed(rng: np.random.Generator) -> int:
+    """The integer seed behind a run's Generator (the approach planner's OMPL seed)."""
+    entropy = getattr(rng.bit_generator.seed_seq, "entropy", None)
+    if isinstance(entropy, int):
+        return entropy
+    return int(rng.bit_generator.seed_seq.generate_state(1)[0])
 
 
 def _default_planner(

@@ -14,8 +14,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from shapec.formers.base import Verdict
 from shapec.formers.dam.harness import DamResult
-from shapec.formers.dam.validate import Validation
 from shapec.runs import atomic_write_text
 
 ROBOT_FIELDS = (
@@ -25,7 +25,7 @@ ROBOT_FIELDS = (
 
 
 def summary(
-    result: DamResult, validation: Validation, recording: str | None, wall_s: float
+    result: DamResult, validation: Verdict, recording: str | None, wall_s: float
 ) -> dict[str, Any]:
     """The ``--json`` summary (keys as issue 5 lists them, plus a few more)."""
     dists = [r["distance_m"] for r in result.robot_stats]
@@ -44,7 +44,7 @@ def summary(
         "mean_distance": round(mean_m, 6),  # metres per robot (robot side 10 cm), as the thesis
         "mean_distance_sizes": round(mean_m / result.config.robot_size_m, 6),
         "valid": validation.valid,
-        "problems": validation.problems,
+        "problems": list(validation.problems),
         "final_cells": [list(c) for c in result.final_cells],
         "recording": recording,
         "recruit": result.config.recruit,

@@ -9,17 +9,10 @@ must lie inside the arena; a robot that failed (wheels locked while free) must n
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 from shapec.compiler.goal import goal_cluster
 from shapec.compiler.ir import DIRECTIONS, Cell
+from shapec.formers.base import Verdict
 from shapec.formers.dam.harness import DamResult
-
-
-@dataclass(frozen=True)
-class Validation:
-    valid: bool
-    problems: list[str] = field(default_factory=list)
 
 
 def _connected(cells: set[Cell]) -> bool:
@@ -36,7 +29,7 @@ def _connected(cells: set[Cell]) -> bool:
     return seen == cells
 
 
-def validate(result: DamResult) -> Validation:
+def validate(result: DamResult) -> Verdict:
     """Check a finished run; ``problems`` says what is wrong."""
     problems: list[str] = []
     goal = set(goal_cluster(result.organism))
@@ -60,4 +53,4 @@ def validate(result: DamResult) -> Validation:
     failed = set((result.fault_counts or {}).get("failed_robots", ()))
     if failed & set(result.docked_robots):
         problems.append(f"failed robots docked: {sorted(failed & set(result.docked_robots))}")
-    return Validation(not problems, problems)
+    return Verdict(tuple(problems))

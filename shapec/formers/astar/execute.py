@@ -38,7 +38,8 @@ _WAITING, _MOVING, _ARRIVED, _DOCKED = 0, 1, 2, 3
 
 @dataclass(frozen=True)
 class ExecConfig:
-    """Controller and world parameters; the defaults are the DAM former's (DamConfig)."""
+    """Controller and world parameters; the defaults are the DAM former's (a test keeps them
+    equal to DamConfig's: the A* former does not import the DAM former)."""
 
     dt: float = 0.05
     gain_v: float = 0.5
@@ -51,19 +52,6 @@ class ExecConfig:
     timeout: float = 400.0  # simulated seconds
     sample_period: float = 0.2
     robot_size_m: float = 0.1
-
-    @classmethod
-    def from_dam(cls, **overrides: Any) -> ExecConfig:
-        """The same numbers as the DAM former's default configuration (if it is installed)."""
-        try:
-            from shapec.formers.dam.config import DamConfig
-        except ImportError:
-            return cls(**overrides)
-        d = DamConfig()
-        base = {"dt": d.dt, "gain_v": d.gain_v, "gain_w": d.gain_w, "max_speed": d.max_speed,
-                "max_turn": d.max_turn, "min_speed": d.min_speed, "timeout": d.timeout,
-                "robot_size_m": d.robot_size_m}  # fmt: skip
-        return cls(**{**base, **overrides})
 
 
 @dataclass
@@ -178,7 +166,7 @@ def execute_plan(
     config: ExecConfig | None = None,
 ) -> ExecResult:
     """Drive ``paths[t, i]`` (grid cells, rows from the top) in a World; see the module doc."""
-    cfg = config or ExecConfig.from_dam()
+    cfg = config or ExecConfig()
     p = np.asarray(paths, dtype=np.int64)
     n = p.shape[1]
     # A free ring of one size around the grid: a square robot next to a wall cannot turn.
@@ -405,17 +393,16 @@ def _control(
     )
 
 
-def execute_outcome(outcome: Any, config: ExecConfig | None = None) -> ExecResult:
-    """Execute a ``shapec.cli.form_astar.Outcome``'s plan on its own map."""
-    problem, paths = outcome.problem, outcome.result.paths
-    if paths is None:
-        raise ValueError("no plan to execute")
+def execute_plan_on_map(
+    problem: Any,
+    paths: np.ndarray,
+    config: ExecConfig | None = None,
+    frame: dict[str, Any] | None = None,
+) -> ExecResult:
+    """Execute a plan of a ``GridProblem`` on its own map, or in ``frame`` (``execute_plan``'s
+    origin, arena and headings) when given."""
     grid = problem.grid
+    if frame is not None:
+        return execute_plan(paths, grid.width, grid.height, config=config, **frame)
     return execute_plan(paths, grid.width, grid.height, obstacles=grid.obstacle_cells(),
                         config=config)  # fmt: skip
-
-
-def execute_summary(outcome: Any) -> dict[str, Any]:
-    """The executed plan's statistics for ``shapec form --algo astar --execute``."""
-    return {f"executed_{k}" if k != "exec_status" else "executed_status": v
-            for k, v in execute_outcome(outcome).stats().items()}  # fmt: skip

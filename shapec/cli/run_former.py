@@ -1,0 +1,155 @@
+"""What ``shapec form`` does once its options are parsed: one run of a former, end to end.
+
+Check the options against the chosen former, load the task, prepare and form it with a
+progress display, write the run folder (summary.json, the former's files, the recording),
+print the summary and return the exit code of the shared table (``shapec.formers.base``).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from shapec.errors import OptionError
+from shapec.formers import registry
+from shapec.formers.base import EXIT_OK, FormResult, Status, deadline_for
+from shapec.formers.options import OptionSpec, build
+
+
+def run_form(values: dict[str, Any], flags: dict) -> int:
+    """One ``shapec form`` invocation; returns its exit code."""
+    algo = values["algo"]
+    registry.entry(algo)
+    check_foreign(algo, values, flags)
+    if values["list_params"] or values["list_faults"]:
+        return _listings(algo, values)
+    if values["file"] is None:
+        raise OptionError("FILE", "missing: the organism source file to form")
+    if values["seed"] < 0:  # numpy seeds its generators from non-negative integers only
+        raise OptionError("--seed", f"must be a non-negative integer, got {values['seed']}")
+    if values["no_record"] and values["record"] is not None:
+        raise OptionError("--record", "cannot be combined with --no-record")
+    if values["robots"] is not None and values["robots"] < 0:
+        raise OptionError("--robots", f"must be 0 or a positive integer, got {values['robots']}")
+    cls = registry.options_type(algo)
+    options = build(cls, {name: values.get(name) for name in _fields(flags, algo)})
+    return _run(algo, options, values)
+
+
+def _fields(flags: dict, algo: str) -> list[str]:
+    return [name for name, (_, owners) in flags.items() if algo in owners]
+
+
+def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
+    import numpy as np
+
+    from shapec.formers.task import load_task
+    from shapec.runs import check_target
+
+    former = registry.get(algo)
+    task = load_task(values["file"], from_file=values["from_file"], map_file=values["map_file"],
+                     robots=values["robots"], seed=values["seed"])  # fmt: skip
+    if values["record"] is not None:  # refused before the run, not after it
+        check_target(values["record"], values["force"], "recording file")
+    rng = np.random.default_rng(values["seed"])
+    problem = former.prepare(task, options, rng)
+    deadline = deadline_for(options)
+    if values["quiet"] or values["json_out"]:
+        result = former.form(problem, options, deadline, rng)
+    else:
+        result = _with_progress(former, problem, options, deadline, rng, task.organism.name)
+    _write_folder(result, algo, task, values)
+    if values["json_out"]:
+        print(json.dumps(result.statistics))
+    else:
+        print(former.text(result, options))
+        print(f"statistics: {result.statistics['out_dir']}")
+        if result.statistics.get("recording"):
+            print(f"recording: {result.statistics['recording']}")
+    return _exit(result)
+
+
+def _write_folder(result: FormResult, algo: str, task: Any, values: dict[str, Any]) -> None:
+    """runs/<shape>-<algo>-s<seed>/: the recording, summary.json, the former's own files."""
+    from shapec.runs import atomic_write_text, new_run_dir, slug
+
+    name = task.organism.name
+    folder = new_run_dir(values["out_dir"], f"{name}-{algo}-s{values['seed']}")
+    recording = None
+    if not values["no_record"] and result.trace is not None and result.info is not None:
+        from shapec.record import record_run
+
+        path = values["record"] or folder / f"{slug(name)}.rrd"
+        recording = str(record_run(result.trace, result.info, Path(path), force=values["force"]))
+    result.statistics["recording"] = recording
+    result.statistics["out_dir"] = str(folder)
+    registry.get(algo).write_outputs(result, folder)
+    if not (folder / "summary.json").exists():
+        atomic_write_text(folder / "summary.json", json.dumps(result.statistics, indent=1) + "\n")
+
+
+def _exit(result: FormResult) -> int:
+    if not result.verdict.valid:
+        for problem in result.verdict.problems:
+            print(f"error: invalid run: {problem}", file=sys.stderr)
+    elif result.status is Status.INFEASIBLE:
+        print(f"error: infeasible: {result.message}", file=sys.stderr)
+    elif result.status is not Status.FORMED and not result.statistics.get("out_dir"):
+        print(f"error: {result.status.value}: {result.message}", file=sys.stderr)
+    return result.exit_code
+
+
+def _with_progress(former: Any, problem: Any, options: Any, deadline: Any, rng: Any, shape: str):
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from shapec.formers.base import Progress as Report
+
+    with Progress(
+        TextColumn(f"[bold]{former.name}[/] {shape}"),
+        BarColumn(),
+        TextColumn("{task.fields[where]}"),
+        TextColumn("{task.fields[extra]}"),
+        TimeElapsedColumn(),
+        transient=True,
+        console=Console(stderr=True),
+    ) as bar:
+        task = bar.add_task("run", total=None, where="", extra="")
+
+        def show(report: Report) -> None:
+            total = f"/{report.total:.0f}" if report.total is not None else ""
+            extra = "  ".join(f"{k} {v}" for k, v in report.fields.items())
+            bar.update(task, total=report.total, completed=report.done,
+                       where=f"{report.done:5.1f}{total} {report.unit}", extra=extra)  # fmt: skip
+
+        return former.form(problem, options, deadline, rng, show)
+
+
+def _listings(algo: str, values: dict[str, Any]) -> int:
+    if algo != "dam":
+        flag = "--list-params" if values["list_params"] else "--list-faults"
+        raise OptionError(flag, f"applies to --algo dam, not --algo {algo}")
+    from shapec.formers.dam.listing import fault_rows, param_rows
+
+    rows = param_rows() if values["list_params"] else fault_rows()
+    width = max(len(r[0]) for r in rows)
+    for name, default, text in rows:
+        print(f"{name:<{width}}  {default:>10}  {text}")
+    return EXIT_OK
+
+
+def _given(spec: OptionSpec, value: Any) -> bool:
+    """Whether the user gave a flag (flags and repeatable options default to off / empty)."""
+    if spec.kind is bool or spec.kind is list:
+        return bool(value)
+    return value is not None
+
+
+def check_foreign(algo: str, values: dict[str, Any], flags: dict) -> None:
+    """Refuse a flag that belongs to other formers only: ``--recruit applies to --algo dam``."""
+    for name, (spec, owners) in flags.items():
+        if algo not in owners and _given(spec, values.get(name)):
+            where = " or ".join(f"--algo {o}" for o in owners)
+            raise OptionError(spec.flag, f"applies to {where}, not --algo {algo}")

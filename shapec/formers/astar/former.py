@@ -1,0 +1,300 @@
+"""The A* formers behind the Former protocol: the grid problem, a planner, the validator.
+
+``prepare`` places the goal cluster on a map (the organism upright, map cells x = column,
+y = row from the top) and lays out the start cells; ``form`` runs the joint thesis A* or the
+scalable planner, re-checks the plan with the independent validator, measures it and, with
+``--execute``, drives it in the DAM's physics world (then "formed" means the execution formed).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from shapec.errors import InfeasibleError, OptionError
+from shapec.formers.astar.options import DEFAULT_TIMEOUT_S, AstarOptions
+from shapec.formers.base import FormResult, FormTask, Progress, ProgressFn, Status, Verdict
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from shapec.formers.astar.problem import GridProblem, PlanResult
+    from shapec.lattice import Cell
+    from shapec.maps import GridMap
+
+#: The planners' finer outcomes -> the shared status.
+_STATUS = {
+    "EXACT": Status.FORMED, "SOLVED": Status.FORMED, "TIMEOUT": Status.TIMEOUT,
+    "INFEASIBLE": Status.INFEASIBLE, "INVALID_START": Status.INFEASIBLE, "FAILED": Status.FAILED,
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class AstarProblem:
+    """One A* run to do: the grid problem, and what names the run in its record."""
+
+    grid: GridProblem
+    organism: str
+    seed: int = 0
+    config: dict[str, Any] | None = None  # what the run was asked, for the recording
+    #: Where --execute drives the plan: ``execute_plan``'s origin / arena / headings (None:
+    #: the map itself, with a free ring around it).
+    frame: dict[str, Any] | None = None
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A finished plan with its problem (kept for the text report and the recorder)."""
+
+    problem: GridProblem
+    result: PlanResult
+    name: str
+
+
+def parse_cell(option: str, text: str) -> tuple[int, int]:
+    """``X,Y`` as two integers, or an OptionError naming ``option``."""
+    parts = text.split(",")
+    try:
+        x, y = (int(p) for p in parts)
+    except ValueError:
+        raise OptionError(option, f"expected X,Y (two integers), got {text!r}") from None
+    return x, y
+
+
+def robots_for(task: FormTask, modules: int) -> int:
+    """One robot per module: the A* formers move exactly the goal cluster's robots."""
+    n = task.robots if task.robots is not None else modules
+    if n <= 0:
+        raise OptionError("--robots", "must be a positive number of robots for the A* former")
+    if n < modules:
+        raise InfeasibleError(
+            f"error: too few robots: {n} robots for an organism of {modules} modules"
+        )
+    if n > modules:
+        raise OptionError(
+            "--robots", f"{n} robots for {modules} goal cells: the A* formers need one robot "
+            "per module (leave --robots out)",
+        )  # fmt: skip
+    return n
+
+
+def arena(task: FormTask, options: AstarOptions, cluster: list[Cell], src: list[Cell] | None):
+    """The map: the given one, or an open arena sized for the cluster and the start layout."""
+    from shapec.formers.astar.problem import default_arena
+
+    if task.grid is not None:
+        return task.grid
+    extent = max(max(abs(x), abs(y)) for x, y in cluster + (src or [(0, 0)]))
+    lines = options.start_layout in ("vertical", "horizontal") and options.starts_file is None
+    return default_arena(len(cluster), 2 * extent + 1, lines)
+
+
+def start_cells(
+    options: AstarOptions, n: int, grid: GridMap, at: Cell, rng: np.random.Generator
+) -> list[Cell]:
+    """Start cells from a .scen file, a line layout next to the goal, or seeded random cells."""
+    from shapec.formers.astar.problem import line_starts, random_starts
+    from shapec.maps import check_scen_fits, read_scen
+
+    if options.starts_file is not None:
+        path = Path(options.starts_file)
+        entries = read_scen(path)
+        if len(entries) < n:
+            raise OptionError("--starts", f"{path} has {len(entries)} starts, need {n}")
+        check_scen_fits(entries[:n], grid, path)
+        return [e.start for e in entries[:n]]
+    if options.start_layout == "random":
+        return random_starts(n, grid, rng)
+    return line_starts(options.start_layout, n, grid, at)
+
+
+def grid_problem(
+    task: FormTask,
+    options: AstarOptions,
+    cluster: list[Cell],
+    rng: np.random.Generator,
+    src: list[Cell] | None = None,
+    src_at: Cell | None = None,
+) -> GridProblem:
+    """The grid problem of forming ``cluster`` (lattice cells) as ``task`` and ``options`` say."""
+    from shapec.formers.astar.problem import GridProblem, place_goal
+
+    if src is not None and options.start is not None:
+        raise OptionError("--start", "give only one of --start, --starts, --from")
+    if src is not None and options.starts_file is not None:
+        raise OptionError("--starts", "give only one of --start, --starts, --from")
+    n = robots_for(task, len(cluster))
+    if src is not None and len(src) != n:
+        raise InfeasibleError(
+            f"error: --from has {len(src)} modules, the goal has {n}: reconfiguration needs "
+            "the same number of robots"
+        )
+    grid = arena(task, options, cluster, src)
+    at = parse_cell("--at", options.at) if options.at else grid.centre()
+    if not grid.inside(at):
+        raise OptionError("--at", f"{at} is off the {grid.width}x{grid.height} map")
+    goals = place_goal(cluster, at, int(options.rotate))
+    if src is not None:
+        starts = place_goal(src, src_at or at, 0)
+    else:
+        starts = start_cells(options, n, grid, at, rng)
+    return GridProblem(grid, tuple(starts), tuple(goals))
+
+
+def solve(
+    problem: GridProblem,
+    options: AstarOptions,
+    deadline: float | None,
+    progress: ProgressFn | None = None,
+) -> tuple[PlanResult, dict[str, Any], Verdict]:
+    """Run the chosen planner, then the independent validator; the statistics of the plan."""
+    import numpy as np
+
+    from shapec.formers.astar import joint, scalable
+    from shapec.formers.astar.measures import plan_stats
+    from shapec.formers.astar.validate import validate_plan
+
+    if deadline is None:
+        deadline = time.perf_counter() + DEFAULT_TIMEOUT_S
+    rng = np.random.default_rng(0)  # both planners are deterministic; the interface asks one
+    report = _search_progress(progress, deadline) if progress is not None else None
+    if options.planner == "joint":
+        result = joint.plan(
+            problem, heuristic=options.heuristic, deadline=deadline, rng=rng,
+            **_optional(joint.plan, weight=options.weight, progress=report),
+        )  # fmt: skip
+    else:
+        result = scalable.plan(
+            problem, deadline=deadline, rng=rng, **_optional(scalable.plan, progress=report)
+        )
+    summary = plan_stats(problem, result)
+    problems: tuple[str, ...] = ()
+    if result.paths is not None:
+        check = validate_plan(
+            problem.grid, problem.starts, problem.goals, result.paths,
+            sequential=result.sequential,
+        )  # fmt: skip
+        problems = tuple(check.problems)
+        summary["final_cells"] = [[int(x), int(y)] for x, y in result.paths[-1]]
+    else:
+        summary["final_cells"] = None
+    # valid: the validator found nothing wrong; None when there is no plan to check.
+    summary["valid"] = None if result.paths is None else not problems
+    summary["problems"] = list(problems)
+    summary["message"] = result.message
+    if options.planner == "joint" and result.status.value == "TIMEOUT" and problem.n > 12:
+        summary["message"] += "; the joint state space grows exponentially: try --planner scalable"
+    return result, summary, Verdict(problems)
+
+
+def _optional(fn: Any, **kwargs: Any) -> dict[str, Any]:
+    """The keywords ``fn`` accepts (planners gain ``weight`` / ``progress`` one at a time)."""
+    import inspect
+
+    accepted = inspect.signature(fn).parameters
+    return {k: v for k, v in kwargs.items() if k in accepted and v is not None}
+
+
+def _search_progress(progress: ProgressFn, deadline: float) -> Any:
+    """Adapt a planner's ``progress(dict)`` reports to the shared Progress type."""
+    start = time.perf_counter()
+    limit = deadline - start
+
+    def report(fields: dict[str, Any]) -> None:
+        progress(Progress(time.perf_counter() - start, limit, "s", dict(fields)))
+
+    return report
+
+
+def run_config(task: FormTask, options: AstarOptions) -> dict[str, Any]:
+    """What the run was asked (the recording's configuration)."""
+    import dataclasses
+
+    return {
+        "file": str(task.file) if task.file else None,
+        "map": str(task.map_file) if task.map_file else None,
+        "from": str(task.source_file) if task.source_file else None,
+        "robots": task.robots, "seed": task.seed, **dataclasses.asdict(options),
+    }  # fmt: skip
+
+
+class AstarFormer:
+    """Central grid planning: the thesis' joint A* or the scalable planner."""
+
+    name = "astar"
+    description = "central grid planning: the thesis' joint A* or the scalable planner"
+    options_type = AstarOptions
+
+    def prepare(
+        self, task: FormTask, options: AstarOptions, rng: np.random.Generator
+    ) -> AstarProblem:
+        from shapec.compiler.goal import goal_cluster
+
+        cluster = list(goal_cluster(task.organism))
+        src = list(goal_cluster(task.source)) if task.source is not None else None
+        problem = grid_problem(task, options, cluster, rng, src)
+        return AstarProblem(problem, task.organism.name, task.seed, run_config(task, options))
+
+    def form(
+        self,
+        task: AstarProblem,
+        options: AstarOptions,
+        deadline: float | None,
+        rng: np.random.Generator,
+        progress: ProgressFn | None = None,
+    ) -> FormResult:
+        """Plan before ``deadline``; with ``options.execute``, drive the plan in pymunk."""
+        from shapec.trace import RunInfo
+
+        problem = task.grid
+        result, summary, verdict = solve(problem, options, deadline, progress)
+        status = _STATUS[result.status.value]
+        outcome = Outcome(problem, result, task.organism)
+        trace = None
+        if result.status.value not in ("INFEASIBLE", "INVALID_START"):
+            trace = result.trace(problem)
+        if options.execute and result.paths is not None and verdict.valid:
+            from shapec.formers.astar.execute import execute_plan_on_map
+
+            executed = execute_plan_on_map(problem, result.paths, frame=task.frame)
+            summary.update(
+                {f"executed_{k}" if k != "exec_status" else "executed_status": v
+                 for k, v in executed.stats().items()}
+            )  # fmt: skip
+            trace = executed.trace
+            if executed.status != "formed":
+                status = Status.TIMEOUT
+                summary["message"] = (summary["message"] + "; " if summary["message"] else "") + (
+                    "the plan is valid but its execution in the physics world timed out"
+                )
+        summary["status"] = status.value
+        summary["detail"] = result.status.value.lower()
+        if options.paths:
+            import numpy as np
+
+            paths = result.paths
+            summary["paths"] = None if paths is None else np.transpose(paths, (1, 0, 2)).tolist()
+        summary["organism"] = task.organism
+        summary["seed"] = task.seed
+        info = RunInfo(
+            algo=self.name, organism=task.organism, seed=task.seed, config=task.config or {},
+            statistics={k: v for k, v in summary.items() if k != "final_cells"},
+        )  # fmt: skip
+        return FormResult(
+            former=self.name, status=status, detail=result.status.value.lower(),
+            message=summary["message"], verdict=verdict, statistics=summary, trace=trace,
+            info=info, native=outcome,
+        )  # fmt: skip
+
+    def text(self, result: FormResult, options: AstarOptions) -> str:
+        from shapec.formers.astar.text import text_report
+
+        return text_report(result, options)
+
+    def write_outputs(self, result: FormResult, folder: Path) -> None:
+        """No files beyond summary.json and the recording."""
+
+
+FORMER = AstarFormer()

@@ -1,0 +1,100 @@
+"""The human report of an A* run: start and end layouts, the steps, then the statistics.
+
+Coordinates are map cells, x = column and y = row from the top (as MovingAI files count them).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from shapec.formers.astar.draw import LEGEND, draw, window
+
+if TYPE_CHECKING:
+    from shapec.formers.astar.options import AstarOptions
+    from shapec.formers.astar.problem import GridProblem
+    from shapec.formers.base import FormResult
+
+STAT_LINES = (
+    ("total cost (0.2 per move)", "cost"),
+    ("expansions", "expansions"),
+    ("moves (travel)", "moves"),
+    ("longest single-robot travel", "max_robot_travel"),
+    ("robots that never moved", "robots_never_moved"),
+    ("number of steps", "steps"),
+    ("makespan (bound)", "makespan"),
+    ("sum of costs (bound)", "sum_of_costs"),
+    ("planning time [s]", "plan_time_s"),
+)
+
+
+def title(result: FormResult, options: AstarOptions) -> str:
+    s = result.statistics
+    text = f"A* ({options.planner}) forming {s['organism']} with {s['robots']} robots"
+    if options.planner == "joint":
+        text += f", heuristic {options.heuristic}"
+    return text
+
+
+def text_report(result: FormResult, options: AstarOptions) -> str:
+    """Layouts, steps and statistics of a finished A* run."""
+    outcome, s = result.native, result.statistics
+    p, r = outcome.problem, outcome.result
+    box = window(list(p.starts) + list(p.goals), p.grid)
+    out = [title(result, options), "", f"legend: {LEGEND}",
+           "cells: (x, y) = (column, row from the top)", "",
+           "start layout:", draw(p.grid, p.starts, p.goals, box=box)]  # fmt: skip
+    if r.paths is not None:
+        final = [tuple(c) for c in r.paths[-1].tolist()]
+        out += ["", "end layout:", draw(p.grid, final, p.goals, box=box), "", "steps:"]
+        out += _steps(p, r.paths, options.show_steps, box)
+    out.append("")
+    message = f" ({s['message']})" if s.get("message") else ""
+    out.append(f"status: {s['status']} [{s['detail']}]{message}")
+    out += _stat_lines(s)
+    if r.paths is None:
+        out.append("valid: - (no plan)")
+    else:
+        out.append(f"valid: {'yes' if result.verdict.valid else 'NO'}")
+    out += [f"  validator: {err}" for err in result.verdict.problems]
+    out += [f"{key}: {s[key]}" for key in s if key.startswith("executed_")]
+    return "\n".join(out)
+
+
+def _stat_lines(s: dict) -> list[str]:
+    out = []
+    for label, key in STAT_LINES:
+        value = s.get(key)
+        if value is None:
+            continue
+        if key == "makespan":
+            value = f"{value} ({s['lower_bound_makespan']})"
+        elif key == "sum_of_costs":
+            value = f"{value} ({s['lower_bound_soc']})"
+        out.append(f"{label}: {value}")
+    if s.get("moves") is None and s.get("lower_bound_soc") is not None:
+        out.append(f"lower bounds: sum of costs {s['lower_bound_soc']}, makespan "
+                   f"{s['lower_bound_makespan']}")  # fmt: skip
+    return out
+
+
+def _steps(
+    p: GridProblem, paths: np.ndarray, show: bool, box: tuple[int, int, int, int]
+) -> list[str]:
+    lines = []
+    for t in range(1, paths.shape[0]):
+        moving = np.nonzero((paths[t] != paths[t - 1]).any(axis=1))[0]
+        if len(moving) <= 3:
+            what = ", ".join(
+                f"robot {i} {tuple(paths[t - 1, i].tolist())} -> {tuple(paths[t, i].tolist())}"
+                for i in moving
+            )
+        else:
+            what = f"{len(moving)} robots move"
+        lines.append(f"step {t}: {what or 'all wait'}")
+        if show:
+            now = [tuple(c) for c in paths[t].tolist()]
+            moved = [tuple(paths[t, i].tolist()) for i in moving]
+            lines.append(draw(p.grid, now, p.goals, moved, box=box))
+    return lines

@@ -1,0 +1,144 @@
+"""The Former protocol: what every former (DAM, A*, a third one) takes and returns.
+
+A former turns a ``FormTask`` (the organism to form, and optionally the organism to start
+from, a map and a swarm size) plus a typed options object of its own into a former-specific
+problem (``prepare``), then forms it (``form``) before a wall-clock deadline, drawing every
+random number from one explicit ``numpy.random.Generator``, reporting progress through an
+optional callback. The result is a ``FormResult``: one shared ``Status``, the former's finer
+outcome as ``detail``, the run trace for the recorder, JSON-able statistics and the verdict of
+the former's independent validator. The CLI and the sweeps see formers only through this
+module and ``shapec.formers.registry``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+if TYPE_CHECKING:  # heavy modules stay out of the CLI's start-up
+    import numpy as np
+
+    from shapec.compiler.ir import Organism
+    from shapec.maps import GridMap
+    from shapec.trace import GridTrace, RunInfo, SimTrace
+
+
+class Status(StrEnum):
+    """How a run ended, the same words for every former."""
+
+    FORMED = "formed"  # the organism stands (or the plan reaches it); see the verdict too
+    TIMEOUT = "timeout"  # the time limit came first
+    INFEASIBLE = "infeasible"  # it cannot be formed as posed (reason in the message)
+    FAILED = "failed"  # the former gave up without a result (e.g. a search limit)
+
+
+#: Exit codes shared by every command (README, "Exit codes").
+EXIT_OK = 0  # formed / solved / everything checked
+EXIT_NOT_FORMED = 1  # timeout, infeasible, failed; a check that found problems
+EXIT_USAGE = 2  # a bad option or a bad input file
+EXIT_INVALID = 3  # the independent validator refused the plan or the run
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What an independent validator found: ``valid`` when ``problems`` is empty."""
+
+    problems: tuple[str, ...] = ()
+
+    @property
+    def valid(self) -> bool:
+        return not self.problems
+
+    def __bool__(self) -> bool:
+        return self.valid
+
+
+@dataclass(frozen=True)
+class Progress:
+    """One progress report: ``done`` of ``total`` (None: open-ended) in ``unit``, plus fields."""
+
+    done: float
+    total: float | None
+    unit: str
+    fields: Mapping[str, int | float | str] = field(default_factory=dict)
+
+
+ProgressFn = Callable[[Progress], None]
+
+
+@dataclass(frozen=True)
+class FormTask:
+    """What the user asks a former to form: the goal organism and the world it starts in."""
+
+    organism: Organism
+    source: Organism | None = None  # reconfigure: the robots start as this organism
+    grid: GridMap | None = None  # a map with obstacles
+    robots: int | None = None  # swarm size; None: the former's default
+    seed: int = 0  # recorded with the run; randomness itself comes from the Generator
+    file: Path | None = None  # where the organism came from (for the record)
+    source_file: Path | None = None
+    map_file: Path | None = None
+
+
+@dataclass
+class FormResult:
+    """A finished run of any former."""
+
+    former: str
+    status: Status
+    detail: str  # the former's own finer outcome word (e.g. A*'s "exact", "invalid_start")
+    message: str
+    verdict: Verdict
+    statistics: dict[str, Any]  # JSON-able; what ``--json`` prints and summary.json holds
+    trace: GridTrace | SimTrace | None  # what the recorder draws; None when there is nothing
+    info: RunInfo | None = None  # the recording's static description
+    native: Any = None  # the former's own result object, for its extra outputs
+
+    @property
+    def formed(self) -> bool:
+        """Formed and accepted by the validator: the one success of a run."""
+        return self.status is Status.FORMED and self.verdict.valid
+
+    @property
+    def exit_code(self) -> int:
+        if self.status is Status.FORMED:
+            return EXIT_OK if self.verdict.valid else EXIT_INVALID
+        return EXIT_INVALID if not self.verdict.valid else EXIT_NOT_FORMED
+
+
+@runtime_checkable
+class Former(Protocol):
+    """A former: options type, problem building, forming, and its human-readable outputs."""
+
+    name: str
+    description: str
+    options_type: type
+
+    def prepare(self, task: FormTask, options: Any, rng: np.random.Generator) -> Any:
+        """The former's own problem for ``task`` (raises ShapecError on bad input)."""
+
+    def form(
+        self,
+        problem: Any,
+        options: Any,
+        deadline: float | None,
+        rng: np.random.Generator,
+        progress: ProgressFn | None = None,
+    ) -> FormResult:
+        """Form ``problem``; ``deadline`` is a ``time.perf_counter()`` value or None."""
+
+    def text(self, result: FormResult, options: Any) -> str:
+        """The human report of a finished run (what ``shapec form`` prints without --json)."""
+
+    def write_outputs(self, result: FormResult, folder: Path) -> None:
+        """Former-specific files of a run folder (beside summary.json and the recording)."""
+
+
+def deadline_for(options: Any) -> float | None:
+    """A wall-clock deadline from the options' ``wall_limit`` seconds (None: no wall limit)."""
+    limit = getattr(options, "wall_limit", None)
+    return None if limit is None else time.perf_counter() + limit

@@ -1,0 +1,158 @@
+"""The DAM former behind the Former protocol: options -> DamConfig, the harness, the validator.
+
+``prepare`` turns a ``FormTask`` and ``DamOptions`` into a ``DamProblem`` (organism, source,
+map, the effective ``DamConfig`` and parsed faults); ``form`` runs the harness with the run's
+Generator, validates the result independently and gathers the thesis' statistics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from shapec.formers.base import FormResult, FormTask, Progress, ProgressFn, Status, Verdict
+from shapec.formers.dam.options import DamOptions
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from shapec.compiler.ir import Organism
+    from shapec.formers.dam.config import DamConfig
+    from shapec.formers.dam.faults import FaultSpec
+    from shapec.maps import GridMap
+
+_STATUS = {"formed": Status.FORMED, "timeout": Status.TIMEOUT, "infeasible": Status.INFEASIBLE}
+
+
+@dataclass(frozen=True)
+class DamProblem:
+    """One DAM run to do: what to form, from what, where, with which model and faults."""
+
+    organism: Organism
+    config: DamConfig
+    faults: FaultSpec
+    source: Organism | None = None
+    grid: GridMap | None = None
+    seed: int = 0  # recorded with the run
+
+
+def build_config(task: FormTask, options: DamOptions) -> DamConfig:
+    """The run's DamConfig: the options first, then every ``--param NAME=VALUE`` in order."""
+    from shapec.errors import OptionError
+    from shapec.formers.dam.config import DamConfig, apply_params
+
+    changes: dict[str, Any] = {
+        "recruit": options.recruit, "approach": options.approach,
+        "lock_avoidance": options.lock_avoidance, "seed_at": options.seed_at,
+        "start": options.start, "timeout": float(options.timeout),
+    }  # fmt: skip
+    if task.robots is not None:
+        if task.robots < 0:
+            raise OptionError("--robots", f"must be 0 (rule Five) or positive, got {task.robots}")
+        changes["robots"] = task.robots
+    return apply_params(dataclasses.replace(DamConfig(), **changes), list(options.params))
+
+
+class DamFormer:
+    """Distributed Autonomous Morphogenesis in the pymunk world."""
+
+    name = "dam"
+    description = "Distributed Autonomous Morphogenesis: every robot its own state machine"
+    options_type = DamOptions
+
+    def prepare(self, task: FormTask, options: DamOptions, rng: np.random.Generator) -> DamProblem:
+        from shapec.formers.dam.faults import parse_faults
+
+        faults = parse_faults(list(options.faults))
+        cfg = build_config(task, options)
+        return DamProblem(task.organism, cfg, faults, task.source, task.grid, task.seed)
+
+    def form(
+        self,
+        problem: DamProblem,
+        options: DamOptions,
+        deadline: float | None,
+        rng: np.random.Generator,
+        progress: ProgressFn | None = None,
+    ) -> FormResult:
+        """Run the harness until formed, infeasible or the simulated time limit.
+
+        The DAM's limit is simulated time (``options.timeout``); ``deadline`` is not used.
+        """
+        from shapec.formers.dam.harness import Harness
+        from shapec.formers.dam.stats import summary
+        from shapec.formers.dam.validate import validate
+
+        harness = Harness(
+            problem.organism, problem.config, rng, source=problem.source, grid=problem.grid,
+            faults=problem.faults,
+        )  # fmt: skip
+        report = None
+        if progress is not None:
+            total, modules = problem.config.timeout, len(problem.organism)
+
+            def report(t: float, docked: int) -> None:
+                progress(Progress(t, total, "s sim", {"docked": f"{docked}/{modules}"}))
+
+        wall0 = time.perf_counter()
+        result = harness.run(report)
+        wall = time.perf_counter() - wall0
+        validation = validate(result)
+        verdict = Verdict(tuple(validation.problems))
+        stats = summary(result, validation, None, wall)
+        return FormResult(
+            former=self.name, status=_STATUS[result.status], detail=result.status,
+            message=result.reason, verdict=verdict, statistics=stats, trace=result.trace,
+            info=_info(problem, result.organism_stats), native=result,
+        )  # fmt: skip
+
+    def text(self, result: FormResult, options: DamOptions) -> str:
+        s = result.statistics
+        modules = len(s["final_cells"])
+        total = len(result.native.organism)
+        outcome = _outcome(result, modules, total)
+        attempts = s["recruit_attempts"]
+        lines = [
+            f"{s['organism']}: {outcome} in {s['sim_time_s']:.1f} s simulated "
+            f"({s['wall_s']:.2f} s wall), {s['robots']} robots, {attempts} recruit "
+            f"attempt{'' if attempts == 1 else 's'} ({s['redundant_recruits']} redundant), "
+            f"mean distance {s['mean_distance']:.2f} m",
+            f"valid: {'yes' if result.verdict.valid else 'NO'} (the independent validator"
+            f"{' found nothing wrong' if result.verdict.valid else ' refused the run'})",
+        ]
+        lines += [f"  validator: {p}" for p in result.verdict.problems]
+        return "\n".join(lines)
+
+    def write_outputs(self, result: FormResult, folder: Path) -> None:
+        """The thesis' per-robot and per-organism statistics (JSON and CSV)."""
+        from shapec.formers.dam.stats import write_stats
+
+        write_stats(result.native, folder, result.statistics)
+
+
+def _outcome(result: FormResult, docked: int, total: int) -> str:
+    if result.status is Status.FORMED:
+        return "formed"
+    why = f" ({result.message})" if result.message else ""
+    return f"{result.status.value}: {docked} of {total} docked{why}"
+
+
+def _info(problem: DamProblem, statistics: dict[str, Any]) -> Any:
+    from shapec.compiler.dam import plan_list, sequence
+    from shapec.trace import RunInfo
+
+    org = problem.organism
+    lines = [f"organism {org.name}: {len(org)} modules"]
+    lines += [f"  {i + 1}: module {r} side {s}" for i, (r, s) in enumerate(plan_list(org))]
+    lines.append("sequence: " + " ".join(sequence(org)))
+    return RunInfo(
+        algo="dam", organism=org.name, seed=problem.seed,
+        config={**problem.config.as_dict(), "faults": problem.faults.as_dict()},
+        plan_text="\n".join(lines), statistics=statistics,
+    )  # fmt: skip
+
+
+FORMER = DamFormer()

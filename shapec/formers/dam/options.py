@@ -1,0 +1,66 @@
+"""The DAM former's options (``shapec form --algo dam``, sweep specs): declared once, typed.
+
+The options say how the run is set up (recruitment, approach, seed place, faults); the model's
+parameters live in ``DamConfig`` and are reached with ``--param NAME=VALUE``. Light on purpose:
+the CLI reads it at start-up to build its flags.
+"""
+
+from __future__ import annotations
+
+import typing
+from dataclasses import dataclass
+
+from shapec.formers.dam.config import (
+    SEED_PLACES,
+    ApproachMode,
+    LockAvoidance,
+    RecruitMode,
+    StartMode,
+    parse_seed_at,
+)
+from shapec.formers.options import opt, positive
+
+
+def _seed_place(text: str) -> str | None:
+    parse_seed_at(text)  # raises an OptionError naming --seed-at
+    return None
+
+
+@dataclass(frozen=True)
+class DamOptions:
+    """Everything a DAM run can be told besides the model's parameters."""
+
+    recruit: str = opt(
+        "sequential", "--recruit", "sequential (the thesis' token) or parallel (Liu and "
+        "Winfield's branches)", choices=typing.get_args(RecruitMode),
+    )  # fmt: skip
+    approach: str = opt(
+        "ompl", "--approach", "ompl (planned approach paths) or pcontrol (the thesis' "
+        "P-controller)", choices=typing.get_args(ApproachMode),
+    )  # fmt: skip
+    timeout: float = opt(400.0, "--timeout", "simulated time limit [s]", check=positive)
+    start: str = opt(
+        "random", "--start", "start layout: random or lines (the thesis' two vertical lines)",
+        choices=typing.get_args(StartMode),
+    )  # fmt: skip
+    seed_at: str = opt(
+        "center", "--seed-at", f"seed place: {' | '.join(SEED_PLACES)} | X,Y",
+        metavar="PLACE", check=_seed_place,
+    )  # fmt: skip
+    lock_avoidance: str = opt(
+        "id", "--lock-avoidance", "id (ascending ID, the thesis) or priority (collisions "
+        "lower a robot's priority)", choices=typing.get_args(LockAvoidance),
+    )  # fmt: skip
+    params: tuple[str, ...] = opt(
+        (), "--param", "override a model parameter, NAME=VALUE (repeatable; --list-params)",
+        kind=list, metavar="NAME=VALUE",
+    )  # fmt: skip
+    faults: tuple[str, ...] = opt(
+        (), "--fault", "inject a fault, NAME=VALUE (repeatable; --list-faults)",
+        kind=list, metavar="NAME=VALUE",
+    )  # fmt: skip
+
+    @property
+    def wall_limit(self) -> None:
+        """The DAM's limit is simulated time (``timeout``), not the wall clock."""
+        return None

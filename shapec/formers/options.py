@@ -1,0 +1,125 @@
+"""Typed former options declared once: the CLI flags, their help, parsing and checks.
+
+A former's options are a frozen dataclass whose fields carry an ``OptionSpec`` (made with
+``opt``). From that one declaration ``shapec form`` builds its flags, sweeps parse their spec
+values, and every value is checked the same way: a wrong value is an ``OptionError`` naming the
+flag. This module imports nothing heavy: the CLI reads it at start-up.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from shapec.errors import OptionError
+
+Check = Callable[[Any], str | None]  # returns why a parsed value is refused, or None
+
+
+@dataclass(frozen=True)
+class OptionSpec:
+    """How one option looks on the command line and in a sweep spec."""
+
+    flag: str  # e.g. "--recruit"
+    help: str
+    kind: type  # str, int, float, bool or list (a repeatable NAME=VALUE option)
+    choices: tuple[str, ...] = ()
+    metavar: str | None = None
+    check: Check | None = None
+
+
+def opt(
+    default: Any,
+    flag: str,
+    help: str,
+    *,
+    kind: type | None = None,
+    choices: Sequence[str] = (),
+    metavar: str | None = None,
+    check: Check | None = None,
+) -> Any:
+    """A dataclass field carrying its option spec (``kind`` defaults to the default's type)."""
+    spec = OptionSpec(flag, help, kind or type(default), tuple(choices), metavar, check)
+    if isinstance(default, list | tuple):
+        return dataclasses.field(default_factory=lambda: tuple(default), metadata={"spec": spec})
+    return dataclasses.field(default=default, metadata={"spec": spec})
+
+
+def specs(cls: type) -> Iterator[tuple[str, OptionSpec, Any]]:
+    """(field name, spec, default) of every declared option of an options class."""
+    for f in dataclasses.fields(cls):
+        spec = f.metadata.get("spec")
+        if spec is None:
+            continue
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        yield f.name, spec, default
+
+
+def positive(value: float) -> str | None:
+    """Refuse zero, negatives, NaN and infinity."""
+    return None if math.isfinite(value) and value > 0 else "must be a positive finite number"
+
+
+def non_negative_int(value: int) -> str | None:
+    return None if value >= 0 else f"must be 0 or a positive integer, got {value}"
+
+
+def _parse(name: str, spec: OptionSpec, value: Any) -> Any:
+    if spec.kind is list:
+        items = value.split(";") if isinstance(value, str) else list(value)
+        return tuple(str(s).strip() for s in items if str(s).strip())
+    if spec.kind is bool:
+        if isinstance(value, bool):
+            return value
+        text = str(value).strip().lower()
+        if text in ("true", "yes", "1", "on"):
+            return True
+        if text in ("false", "no", "0", "off"):
+            return False
+        raise OptionError(spec.flag, f"expected true or false, got {value!r}")
+    try:
+        parsed = spec.kind(value)
+    except (TypeError, ValueError, OverflowError):
+        what = {int: "an integer", float: "a number"}.get(spec.kind, spec.kind.__name__)
+        raise OptionError(spec.flag, f"expected {what}, got {value!r}") from None
+    if spec.choices and parsed not in spec.choices:
+        raise OptionError(
+            spec.flag, f"unknown value {parsed!r}; choose one of {', '.join(spec.choices)}"
+        )
+    return parsed
+
+
+def build(cls: type, values: Mapping[str, Any]) -> Any:
+    """An options object from ``values`` (field name -> raw value); None means the default.
+
+    Unknown names are refused, every value is parsed and checked by its spec.
+    """
+    declared = {name: spec for name, spec, _ in specs(cls)}
+    kwargs: dict[str, Any] = {}
+    for name, value in values.items():
+        spec = declared.get(name)
+        if spec is None:
+            raise OptionError(f"--{name.replace('_', '-')}", "is not an option of this former")
+        if value is None:
+            continue
+        parsed = _parse(name, spec, value)
+        if spec.check is not None and (why := spec.check(parsed)) is not None:
+            raise OptionError(spec.flag, why)
+        kwargs[name] = parsed
+    options = cls(**kwargs)
+    check = getattr(options, "check", None)
+    if check is not None:
+        check()  # cross-field rules of the former
+    return options
+
+
+def describe(cls: type) -> list[tuple[str, str, str]]:
+    """(flag, default, help) rows of an options class, for listings."""
+    rows = []
+    for _, spec, default in specs(cls):
+        shown = ", ".join(default) if isinstance(default, tuple) else str(default)
+        rows.append((spec.flag, shown, spec.help))
+    return rows

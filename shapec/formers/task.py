@@ -1,0 +1,31 @@
+"""Building a ``FormTask`` from files: the organism, the organism to start from, the map.
+
+Shared by ``shapec form`` and the sweeps, so both read their inputs the same way.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from shapec.formers.base import FormTask
+
+
+def load_task(
+    file: Path,
+    *,
+    from_file: Path | None = None,
+    map_file: Path | None = None,
+    robots: int | None = None,
+    seed: int = 0,
+) -> FormTask:
+    """Compile the sources and read the map (ShapecError with FILE:LINE:COL on bad input)."""
+    from shapec.compiler.load import compile_file
+    from shapec.maps import read_map
+
+    organism = compile_file(file)
+    source = compile_file(from_file) if from_file is not None else None
+    grid = read_map(map_file) if map_file is not None else None
+    return FormTask(
+        organism, source, grid, robots, seed, file=file, source_file=from_file,
+        map_file=map_file,
+    )  # fmt: skip
