@@ -20,6 +20,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "compile",
     "check",
     "replay",
+    "render",
     "fmt",
     "import_",
     "plan",
