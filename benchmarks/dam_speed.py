@@ -48,7 +48,7 @@ def main() -> None:
     ap.add_argument("--robots", type=int, nargs="+", default=[30, 150, 500])
     ap.add_argument("--timeout", type=float, default=400.0)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--approach", default="ompl")
+    ap.add_argument("--approach", default="se2")
     args = ap.parse_args()
     print(f"{'robots':>6} {'modules':>7} {'status':>8} {'sim s':>7} {'wall s':>7} {'RTF':>7} "
           f"{'step ms':>8} {'bare ms':>8} {'ratio':>6}")  # fmt: skip

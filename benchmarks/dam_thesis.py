@@ -68,7 +68,7 @@ def fmt(b: dict[str, float]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=40)
-    ap.add_argument("--approach", default="ompl")
+    ap.add_argument("--approach", default="se2")
     ap.add_argument("--recruit", default="sequential")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--shapes", nargs="+", default=list(SHAPES))

@@ -13,7 +13,7 @@ def test_defaults_follow_the_thesis_table():
     assert c.recruit_range == 7.0 and c.recruit_half_angle_deg == 90.0
     assert c.reaction_distance == 2.5 and c.recruit_wait == 3.0 and c.timeout == 400.0
     assert c.gain_v == 0.5 and c.gain_w == 0.9 and c.flock_speed == 1.7
-    assert c.recruit == "sequential" and c.approach == "ompl" and c.lock_avoidance == "id"
+    assert c.recruit == "sequential" and c.approach == "se2" and c.lock_avoidance == "id"
     assert c.robots_for(7) == 35  # rule Five
     assert DamConfig(robots=12).robots_for(7) == 12
 
@@ -36,7 +36,7 @@ def test_params_are_typed():
         ("nope=1", "unknown parameter 'nope'"),
         ("robots=many", "expects a whole number"),
         ("dt=x", "expects a number"),
-        ("approach=teleport", "must be one of ompl, pcontrol"),
+        ("approach=teleport", "must be one of se2, ompl, pcontrol"),
         ("dt=-1", "must be positive"),
         ("robots", "expected NAME=VALUE"),
         ("control_period=0.07", "whole multiple of dt"),

@@ -17,7 +17,7 @@ from typing import Any, Literal
 from shapec.errors import OptionError
 
 RecruitMode = Literal["sequential", "parallel"]
-ApproachMode = Literal["ompl", "pcontrol"]
+ApproachMode = Literal["se2", "ompl", "pcontrol"]
 StartMode = Literal["random", "lines"]
 LockAvoidance = Literal["id", "priority"]
 
@@ -72,6 +72,10 @@ class DamConfig:
     min_speed: float = 0.5  # OMPL following: speed floor so the approach does not crawl
     lookahead: float = 3.0  # OMPL following: carrot distance along the path [sizes]
     align_speed: float = 1.0  # axis-aligned moves and the final docking drive [sizes/s]
+    follow_speed: float = 1.5  # se2: driving speed between path vertices [sizes/s]
+    vertex_tolerance: float = 0.06  # se2: a vertex is reached this close along the path [sizes]
+    carrot_ahead: float = 0.4  # se2: the heading aims this far ahead on the segment [sizes]
+    drive_heading_tolerance: float = 0.15  # se2: turn in place above this bearing error [rad]
 
     # --- sensing and messages
     recruit_range: float = 7.0  # beacon range [sizes]
@@ -84,7 +88,7 @@ class DamConfig:
 
     # --- recruitment and docking
     recruit: RecruitMode = "sequential"  # sequential (thesis) | parallel (Liu and Winfield)
-    approach: ApproachMode = "ompl"  # ompl (planned path) | pcontrol (thesis' controller)
+    approach: ApproachMode = "se2"  # se2 (square footprint) | ompl (disc, R2) | pcontrol (thesis)
     lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID | priority
     priority_drop: float = 1.0  # priority: a collision in LocateBeacon lowers it by this
     candidate_window: float = 0.5  # priority: candidates gathered this long before inviting [s]
@@ -157,6 +161,10 @@ _POSITIVE = {
     "gain_w",
     "lookahead",
     "align_speed",
+    "follow_speed",
+    "vertex_tolerance",
+    "carrot_ahead",
+    "drive_heading_tolerance",
     "recruit_range",
     "recruit_half_angle_deg",
     "reaction_distance",

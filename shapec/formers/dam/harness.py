@@ -181,10 +181,11 @@ class Harness:
         self.locked = np.zeros((n, 4), dtype=bool)
         self.links: dict[tuple[int, int], tuple[int, int]] = {}
         planner = None
-        if cfg.approach == "ompl":
-            planner = (planner_factory or _default_planner)(
-                self.width, self.height, seed, self.obstacles
+        if cfg.approach != "pcontrol":
+            factory = planner_factory or (
+                _lattice_planner if cfg.approach == "se2" else _default_planner
             )
+            planner = factory(self.width, self.height, seed, self.obstacles)
         self.ctrl = SwarmController(n, cfg, self.streams, planner)
         self._place_robots(start_rng, cells)
         n_fixed = len(source) if source else 1
@@ -819,6 +820,14 @@ def _default_planner(
     from shapec.sim.approach import ApproachPlanner
 
     return ApproachPlanner(width, height, seed=seed, static_obstacles=obstacles or ())
+
+
+def _lattice_planner(
+    width: float, height: float, seed: int, obstacles: list[np.ndarray] | None = None
+) -> Any:
+    from shapec.sim.lattice_approach import LatticePlanner
+
+    return LatticePlanner(width, height, seed=seed, static_obstacles=obstacles or ())
 
 
 def run_dam(

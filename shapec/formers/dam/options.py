@@ -35,8 +35,8 @@ class DamOptions:
         "Winfield's branches)", choices=typing.get_args(RecruitMode),
     )  # fmt: skip
     approach: str = opt(
-        "ompl", "--approach", "ompl (planned approach paths) or pcontrol (the thesis' "
-        "P-controller)", choices=typing.get_args(ApproachMode),
+        "se2", "--approach", "se2 (planned for the square footprint), ompl (planned for a "
+        "disc in R2) or pcontrol (the thesis' P-controller)", choices=typing.get_args(ApproachMode),
     )  # fmt: skip
     timeout: float = opt(400.0, "--timeout", "simulated time limit [s]", check=positive)
     start: str = opt(

@@ -6,7 +6,11 @@ its own pose, bump sensor, the robots its range sensor reports, and the recruite
 * ``pcontrol`` (the thesis): turn to the goal, navigate with the P-controller until
   ``nav_switch_distance`` from it, then axis-aligned moves (x, then y), turn the front to the
   docking side, drive in. Any bump before Docking is a collision: the robot gives up.
-* ``ompl``: plan a collision-free path with the approach planner around the organism and the
+* ``se2`` (default): plan in SE2 for the square footprint (``shapec.sim.lattice_approach``)
+  around the organism and the robots it senses; follow the vertices (turn in place, drive
+  straight), replan when blocked like ``ompl``; at the pre-dock vertex face the docking side
+  and drive in along its normal.
+* ``ompl``: plan a collision-free path for a disc with the R2 planner around the organism and the
   robots it senses, follow it with the P-controller (carrot point, speed floor), replan when
   blocked (a bump, or a sensed robot on the path ahead), give up after ``max_replans``; then a
   straight fine alignment to the goal, turn, drive in.
@@ -77,9 +81,11 @@ class RecruitBrain:
     queries: int = 0
     dock_tries: int = 0  # dockings whose units did not lock
     locked_now: bool = False  # own front docking unit locked (sensor)
+    vertex: int = 1  # se2: index of the path vertex being driven to
+    predock: int = 0  # se2: index of the pre-dock vertex (the final straight run starts there)
 
     def __post_init__(self) -> None:
-        self.phase = "follow" if self.cfg.approach == "ompl" else "turn"
+        self.phase = "turn" if self.cfg.approach == "pcontrol" else "follow"
         self.phase_since = self.t_start
 
     @property
@@ -229,7 +235,13 @@ class RecruitBrain:
                 return Step(0.0, 0.0)
             self.path = np.asarray(path, dtype=float)
             planned = self.path
+            if c.approach == "se2":
+                self._start_vertices()
         assert self.path is not None
+        if c.approach == "se2":
+            step = self._drive_vertices(t, pose, scan)
+            step.planned = planned
+            return step
         gx, gy, _ = self.beacon.goal
         dist = math.hypot(gx - pose[0], gy - pose[1])
         if dist < 0.5:
@@ -246,6 +258,49 @@ class RecruitBrain:
         w = c.gain_w * fy
         v, w = self._limit(v, w)
         return Step(v, w, planned=planned)
+
+    def _start_vertices(self) -> None:
+        """se2: drive to vertex 1 first; the pre-dock vertex is where the last segment (along
+        the docking heading) starts, or the goal itself when the square can turn there."""
+        assert self.path is not None
+        self.vertex = 1
+        gphi = self.beacon.goal[2]
+        n = len(self.path)
+        self.predock = n - 1
+        if n >= 2:
+            d = self.path[-1] - self.path[-2]
+            if abs(wrap(math.atan2(d[1], d[0]) - gphi)) < 1e-3:
+                self.predock = n - 2
+
+    def _drive_vertices(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
+        """se2: turn in place towards the next vertex, drive straight to it; at the pre-dock
+        vertex face the docking side and drive in (Docking)."""
+        c = self.cfg
+        assert self.path is not None
+        if self.vertex > self.predock or len(self.path) < 2:
+            self._goto("face", t)
+            return self._face(t, pose, scan)
+        a, b = self.path[self.vertex - 1], self.path[self.vertex]
+        seg = b - a
+        length = float(math.hypot(seg[0], seg[1]))
+        p = np.array(pose[:2])
+        if length < 1e-9:
+            self.vertex += 1
+            return Step(0.0, 0.0)
+        u = seg / length
+        along = float((p - a) @ u)
+        remaining = length - along
+        if remaining < c.vertex_tolerance or math.hypot(*(b - p)) < c.vertex_tolerance:
+            self.vertex += 1
+            return Step(0.0, 0.0)
+        # Aim at a point a little ahead on the segment: it pulls the robot back onto the line.
+        carrot = a + u * min(length, max(along, 0.0) + c.carrot_ahead)
+        fx, fy = to_robot_frame(pose, float(carrot[0]), float(carrot[1]))
+        bearing = math.atan2(fy, fx)
+        if abs(bearing) > c.drive_heading_tolerance:
+            return Step(0.0, self._turn_to(0.0, bearing))
+        v = float(np.clip(1.5 * remaining, 0.25, c.follow_speed))
+        return Step(*self._limit(v, TURN_GAIN * bearing))
 
     def _align(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
         """Straight fine alignment onto the goal point (ompl)."""

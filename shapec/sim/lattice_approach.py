@@ -1,0 +1,518 @@
+"""SE2 approach paths for a square differential-drive robot: a lattice search, then smoothing.
+
+The robot is a unit square that turns in place and drives straight. States are (node, heading)
+on a grid of ``res``-spaced nodes aligned with the organism's lattice, headings the four axis
+directions. A straight move to the next node needs the (axis-aligned) square free at both
+nodes, which for a step shorter than the square is exactly its swept area; a 90-degree turn
+needs the disc the square sweeps (radius sqrt(0.5) plus ``turn_margin``) free. The search runs
+backwards from the approach pose (the cell in front of the docking side, facing it), so every
+path ends with a straight run along the docking side's normal from the last node where a turn
+is possible: the pre-dock pose. The start, which lies anywhere, joins the lattice by turning in
+place and driving straight to a node (the swept oriented rectangle checked exactly) where the
+square can turn, or which it reaches already on the node's heading.
+
+The lattice path is then shortened: from each vertex, the farthest later node where a turn is
+possible that a straight drive reaches (swept oriented rectangle free) becomes the next
+vertex; the final run from the pre-dock pose is kept as it is. The path the robot follows is
+the vertices: turn in place at each, drive straight to the next.
+
+Obstacles: arena walls, static polygons (by exact distance from their edges, with the square
+covered by its circumscribed disc), the organism's unit squares (separating-axis tests, with
+``organism_slack`` of allowed contact so that a one-cell channel between two docked modules
+admits a square: docked neighbours of a docking cell touch it exactly), and the robots the
+planning robot senses as discs of ``robot_obstacle_radius``. Robots that touch the start are
+dropped (the planning robot is pressed against them; it will bump and replan if they stay).
+
+An exhausted search over the whole arena proves the pose unreachable for this footprint and
+motion model (``PlanStatus.UNREACHABLE``). The search is deterministic (no random numbers;
+ties broken by insertion order) and limited by ``max_expansions``, not the clock.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from shapec.sim.approach import PlanStatus, _inside_polygon, _segments_sdf
+
+_HALF_DIAG = math.sqrt(0.5)
+#: Axis headings 0..3 as world angles (0, pi/2, pi, -pi/2) and unit steps.
+_DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1))
+_ANGLES = (0.0, math.pi / 2, math.pi, -math.pi / 2)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def axis_heading(angle: float) -> int | None:
+    """The axis heading index (0 +x, 1 +y, 2 -x, 3 -y) of a world angle, None if off-axis."""
+    k = round(_wrap(angle) / (math.pi / 2)) % 4
+    return k if abs(_wrap(angle - _ANGLES[k])) < 1e-3 else None
+
+
+class LatticePlanner:
+    """Approach paths for the oriented unit square (see the module docstring). One instance per
+    run; ``plan`` may be called any number of times."""
+
+    def __init__(
+        self,
+        width: float,
+        height: float,
+        *,
+        static_obstacles: Sequence[np.ndarray] = (),
+        seed: int = 0,
+        res: float = 0.5,
+        margin: float = 4.0,
+        organism_slack: float = 0.05,
+        turn_margin: float = 0.05,
+        wall_margin: float = 0.03,
+        robot_obstacle_radius: float = 0.71,
+        turn_cost: float = 1.0,
+        max_expansions: int = 200_000,
+    ) -> None:
+        """``res``: node spacing (a divisor of the lattice's 1); ``margin``: how far beyond the
+        box of start and goal the first search window reaches; ``turn_cost``: a quarter turn
+        costs as much as driving this far; ``seed`` is accepted for the planner protocol (the
+        search draws no random numbers)."""
+        if not (0.0 < res <= 1.0) or abs(1.0 / res - round(1.0 / res)) > 1e-9:
+            raise ValueError(f"res must divide 1, got {res}")
+        self.width, self.height = float(width), float(height)
+        self.res = float(res)
+        self.margin = float(margin)
+        self.organism_slack = float(organism_slack)
+        self.turn_radius = _HALF_DIAG + float(turn_margin)
+        self.wall_margin = float(wall_margin)
+        self.robot_obstacle_radius = float(robot_obstacle_radius)
+        self.turn_cost = float(turn_cost)
+        self.max_expansions = int(max_expansions)
+        self.seed = int(seed)
+        self.polygons: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        for poly in static_obstacles:
+            poly = np.asarray(poly, dtype=float)
+            self.polygons.append((poly, poly, np.roll(poly, -1, axis=0)))
+        # A square is covered by its circumscribed disc; samples along a drive lie 0.05 apart.
+        self.static_need = _HALF_DIAG + 0.05
+        self._static_cache: dict[tuple[float, float], np.ndarray] = {}
+        self.last_status = PlanStatus.EXACT
+        self.last_expansions = 0
+        self.last_predock: tuple[float, float] | None = None
+        self.counts: dict[PlanStatus, int] = dict.fromkeys(PlanStatus, 0)
+
+    # ------------------------------------------------------------------ geometry
+    def _static_clearance(self, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+        """Exact distance from points to the static polygons (negative inside); inf if none."""
+        c = np.full(px.shape, np.inf)
+        for poly, a, b in self.polygons:
+            d = _segments_sdf(px, py, a, b)
+            c = np.minimum(c, np.where(_inside_polygon(px, py, poly), -d, d))
+        return c
+
+    def _static_nodes(self, ox: float, oy: float) -> np.ndarray:
+        """Static clearance of every arena node of the grid with this offset (cached)."""
+        key = (round(ox % self.res, 6), round(oy % self.res, 6))
+        if key not in self._static_cache:
+            x0, y0 = key
+            xs = x0 + self.res * np.arange(int((self.width - x0) / self.res) + 1)
+            ys = y0 + self.res * np.arange(int((self.height - y0) / self.res) + 1)
+            if self.polygons:
+                field = self._static_clearance(
+                    np.broadcast_to(xs[None, :], (len(ys), len(xs))).ravel(),
+                    np.broadcast_to(ys[:, None], (len(ys), len(xs))).ravel(),
+                ).reshape(len(ys), len(xs))
+            else:
+                field = np.full((len(ys), len(xs)), np.inf)
+            self._static_cache[key] = field
+        return self._static_cache[key]
+
+    def segment_free(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        cells: np.ndarray,
+        robots: np.ndarray,
+        skip_start: float = 0.0,
+    ) -> bool:
+        """Whether the unit square driving straight from a to b (facing along a -> b) sweeps
+        free space; the first ``skip_start`` of the sweep's back is not checked."""
+        d = b - a
+        length = float(math.hypot(d[0], d[1]))
+        if length < 1e-9:
+            return True
+        u = d / length
+        n = np.array([-u[1], u[0]])
+        back = min(skip_start, length)
+        centre = a + u * (back + length) / 2.0
+        hl = (length - back) / 2.0 + 0.5
+        hw = 0.5
+        ex = hl * abs(u[0]) + hw * abs(n[0])  # half extents of the swept rectangle's box
+        ey = hl * abs(u[1]) + hw * abs(n[1])
+        wm = self.wall_margin
+        if (
+            centre[0] - ex < wm
+            or centre[0] + ex > self.width - wm
+            or centre[1] - ey < wm
+            or centre[1] + ey > self.height - wm
+        ):
+            return False
+        if len(cells):
+            delta = cells - centre
+            near = (np.abs(delta[:, 0]) < ex + 0.5) & (np.abs(delta[:, 1]) < ey + 0.5)
+            if near.any():
+                dl = delta[near]
+                s = self.organism_slack
+                sep = np.abs(dl @ u) >= hl + 0.5 * (abs(u[0]) + abs(u[1])) - s
+                sep |= np.abs(dl @ n) >= hw + 0.5 * (abs(n[0]) + abs(n[1])) - s
+                sep |= np.abs(dl[:, 0]) >= 0.5 + ex - s
+                sep |= np.abs(dl[:, 1]) >= 0.5 + ey - s
+                if not sep.all():
+                    return False
+        if len(robots):
+            r = self.robot_obstacle_radius
+            delta = robots - centre
+            qa = np.maximum(np.abs(delta @ u) - hl, 0.0)
+            qb = np.maximum(np.abs(delta @ n) - hw, 0.0)
+            if np.any(qa * qa + qb * qb < r * r):
+                return False
+        if self.polygons:
+            k = max(math.ceil((length - back) / 0.1), 1)
+            t = back + (length - back) * np.arange(k + 1) / k
+            pts = a + t[:, None] * u
+            if np.any(self._static_clearance(pts[:, 0], pts[:, 1]) < self.static_need):
+                return False
+        return True
+
+    # ------------------------------------------------------------------ the query
+    def plan(
+        self,
+        start: tuple[float, float, float],
+        goal: tuple[float, float, float],
+        *,
+        blocked_cells: Sequence[tuple[float, float]] = (),
+        robots: np.ndarray | None = None,
+        time_limit: float = 0.05,
+        cell_angle: float = 0.0,
+    ) -> np.ndarray | None:
+        """Vertices (m, 2) from start to goal (both included exactly): turn in place at each,
+        drive straight to the next; the last segment runs along the goal heading. None when the
+        goal is blocked or unreachable or the expansion budget ran out (``last_status``).
+
+        ``goal``'s heading must be an axis direction and ``cell_angle`` a multiple of 90
+        degrees (the organism is axis-aligned); ``time_limit`` is accepted for the planner
+        protocol (the search is limited by expansions)."""
+        sx, sy, sphi = (float(v) for v in start)
+        gx, gy, gphi = (float(v) for v in goal)
+        if not all(map(math.isfinite, (sx, sy, sphi, gx, gy, gphi))):
+            raise ValueError(f"start and goal must be finite, got {start} and {goal}")
+        hg = axis_heading(gphi)
+        if hg is None or axis_heading(cell_angle) is None:
+            raise ValueError("the lattice planner needs an axis-aligned goal and organism")
+        cells = np.asarray(blocked_cells, dtype=float).reshape(-1, 2)
+        rob = np.zeros((0, 2)) if robots is None else np.asarray(robots, dtype=float)
+        rob = rob.reshape(-1, 2)
+        if len(rob):
+            rob = rob[np.hypot(rob[:, 0] - sx, rob[:, 1] - sy) > 1.0]
+        path, status = self._plan(np.array([sx, sy]), sphi, np.array([gx, gy]), hg, cells, rob)
+        self.last_status = status
+        self.counts[status] += 1
+        return path
+
+    def _windows(self, s: np.ndarray, g: np.ndarray, cells: np.ndarray) -> list[tuple]:
+        boxes = []
+        lo, hi = np.minimum(s, g), np.maximum(s, g)
+        boxes.append((lo - self.margin, hi + self.margin))
+        if len(cells):
+            lo2 = np.minimum(lo, cells.min(axis=0) - 1.0)
+            hi2 = np.maximum(hi, cells.max(axis=0) + 1.0)
+            boxes.append((lo2 - self.margin, hi2 + self.margin))
+        boxes.append((np.array([0.0, 0.0]), np.array([self.width, self.height])))
+        out: list[tuple] = []
+        for blo, bhi in boxes:
+            box = (
+                max(float(blo[0]), 0.0),
+                max(float(blo[1]), 0.0),
+                min(float(bhi[0]), self.width),
+                min(float(bhi[1]), self.height),
+            )
+            if not out or box != out[-1]:
+                out.append(box)
+        return out
+
+    def _plan(
+        self,
+        s: np.ndarray,
+        sphi: float,
+        g: np.ndarray,
+        hg: int,
+        cells: np.ndarray,
+        rob: np.ndarray,
+    ) -> tuple[np.ndarray | None, PlanStatus]:
+        status = PlanStatus.UNREACHABLE
+        self.last_expansions = 0
+        for window in self._windows(s, g, cells):
+            grid = _Grid(self, window, g, cells, rob)
+            gi, gj = grid.index(g)
+            if not grid.inside(gi, gj) or not grid.free[gj][gi]:
+                return None, PlanStatus.GOAL_BLOCKED
+            found = self._search(grid, s, sphi, (gi, gj, hg), cells, rob)
+            if found is None:
+                status = (
+                    PlanStatus.TIMEOUT
+                    if self.last_expansions >= self.max_expansions
+                    else PlanStatus.UNREACHABLE
+                )
+                if status is PlanStatus.TIMEOUT:
+                    break
+                continue
+            return self._smooth(grid, s, found, cells, rob), PlanStatus.EXACT
+        return None, status
+
+    def _search(
+        self,
+        grid: _Grid,
+        s: np.ndarray,
+        sphi: float,
+        goal: tuple[int, int, int],
+        cells: np.ndarray,
+        rob: np.ndarray,
+    ) -> list[tuple[int, int, int]] | None:
+        """Backward A* from the goal state to a node the start joins; the state sequence from
+        the entry node to the goal, or None."""
+        res, tc = self.res, self.turn_cost
+        free, turn = grid.free, grid.turn
+        nx, ny = grid.nx, grid.ny
+        ox, oy = grid.ox, grid.oy
+        sx, sy = float(s[0]), float(s[1])
+        reach = 2.5
+        best_g: dict[tuple[int, int, int], float] = {goal: 0.0}
+        nxt: dict[tuple[int, int, int], tuple[int, int, int] | None] = {goal: None}
+        joins: dict[tuple[int, int], float | None] = {}
+        heap: list[tuple[float, int, float, tuple[int, int, int]]] = []
+        count = 0
+
+        def h(i: int, j: int) -> float:
+            return math.hypot(ox + i * res - sx, oy + j * res - sy)
+
+        heapq.heappush(heap, (h(goal[0], goal[1]), count, 0.0, goal))
+        best: tuple[float, tuple[int, int, int]] | None = None
+        expansions = self.last_expansions
+        while heap:
+            f, _, gc, st = heapq.heappop(heap)
+            if best is not None and f >= best[0]:
+                break
+            if gc > best_g.get(st, math.inf):
+                continue
+            expansions += 1
+            if expansions > self.max_expansions:
+                self.last_expansions = expansions
+                return None
+            i, j, hd = st
+            px, py = ox + i * res, oy + j * res
+            dist = math.hypot(px - sx, py - sy)
+            if dist <= reach:
+                key = (i, j)
+                if key not in joins:
+                    ok = self.segment_free(s, np.array([px, py]), cells, rob, skip_start=0.3)
+                    joins[key] = dist if ok else None
+                if joins[key] is not None:
+                    if dist < 1e-6:
+                        cost = gc + tc * _quarter_turns(sphi, _ANGLES[hd])
+                        total = cost
+                    else:
+                        ang = math.atan2(py - sy, px - sx)
+                        aligned = abs(_wrap(ang - _ANGLES[hd])) < 0.05
+                        if aligned or turn[j][i]:
+                            total = (
+                                gc + dist + tc * (_quarter_turns(sphi, ang)
+                                                  + _quarter_turns(ang, _ANGLES[hd]))
+                            )  # fmt: skip
+                        else:
+                            total = math.inf
+                    if best is None or total < best[0]:
+                        best = (total, st)
+            # Predecessors: a forward move from the node behind, or a turn here.
+            dx, dy = _DIRS[hd]
+            pi_, pj = i - dx, j - dy
+            preds: list[tuple[tuple[int, int, int], float]] = []
+            if 0 <= pi_ < nx and 0 <= pj < ny and free[pj][pi_]:
+                preds.append(((pi_, pj, hd), res))
+            if turn[j][i]:
+                preds.append(((i, j, (hd + 1) % 4), tc))
+                preds.append(((i, j, (hd + 3) % 4), tc))
+            for pst, cost in preds:
+                ng = gc + cost
+                if ng < best_g.get(pst, math.inf):
+                    best_g[pst] = ng
+                    nxt[pst] = st
+                    count += 1
+                    heapq.heappush(heap, (ng + h(pst[0], pst[1]), count, ng, pst))
+        self.last_expansions = expansions
+        if best is None:
+            return None
+        seq = [best[1]]
+        while (following := nxt[seq[-1]]) is not None:
+            seq.append(following)
+        return seq
+
+    def _smooth(
+        self,
+        grid: _Grid,
+        s: np.ndarray,
+        seq: list[tuple[int, int, int]],
+        cells: np.ndarray,
+        rob: np.ndarray,
+    ) -> np.ndarray:
+        """Vertices from the start to the goal: the lattice states shortened by straight drives
+        between nodes where the square can turn; the final run from the pre-dock pose kept."""
+        # Collapse turns: one node per position, with whether a turn happens there.
+        nodes: list[tuple[int, int]] = []
+        for i, j, _ in seq:
+            if not nodes or nodes[-1] != (i, j):
+                nodes.append((i, j))
+        pts = [grid.point(i, j) for i, j in nodes]
+        goal_h = seq[-1][2]
+        # The pre-dock pose: the last node on the final run (same heading as the goal) where
+        # the square can turn, or the start of the run.
+        run = len(seq) - 1
+        while run > 0 and seq[run - 1][2] == goal_h and seq[run - 1][:2] != seq[run][:2]:
+            run -= 1
+        first = nodes.index(seq[run][:2])
+        pre = first
+        for k in range(len(nodes) - 1, first - 1, -1):
+            i, j = nodes[k]
+            if grid.turn[j][i]:
+                pre = k
+                break
+        # The entry node (nodes[0]) joins the start straight; shortcut from the start on.
+        out = [s.copy()]
+        cur_pt, cur_k = s, -1
+        arrival: np.ndarray | None = None  # direction of arrival where no turn is possible
+        while cur_k < pre:
+            chosen = cur_k + 1
+            for k in range(pre, cur_k + 1, -1):
+                i, j = nodes[k]
+                if k != pre and not grid.turn[j][i]:
+                    continue
+                d = pts[k] - cur_pt
+                if arrival is not None and abs(d[0] * arrival[1] - d[1] * arrival[0]) > 1e-9:
+                    continue  # would need a turn where the square cannot turn
+                if self.segment_free(cur_pt, pts[k], cells, rob, 0.3 if cur_k < 0 else 0.0):
+                    chosen = k
+                    break
+            d = pts[chosen] - cur_pt
+            i, j = nodes[chosen]
+            turnable = grid.turn[j][i]
+            arrival = None if turnable else d / max(float(np.hypot(*d)), 1e-12)
+            out.append(pts[chosen])
+            cur_pt, cur_k = pts[chosen], chosen
+        if pre != len(nodes) - 1:
+            out.append(pts[-1])
+        self.last_predock = (float(pts[pre][0]), float(pts[pre][1]))
+        path = np.array(out, dtype=float)
+        # Drop vertices that repeat (the start on a node).
+        keep = np.ones(len(path), dtype=bool)
+        keep[1:] = np.hypot(*np.diff(path, axis=0).T) > 1e-9
+        return path[keep]
+
+
+def _quarter_turns(a: float, b: float) -> float:
+    return abs(_wrap(b - a)) / (math.pi / 2)
+
+
+class _Grid:
+    """One search window: node positions and the free / turn masks (lists of lists)."""
+
+    def __init__(
+        self,
+        planner: LatticePlanner,
+        window: tuple[float, float, float, float],
+        g: np.ndarray,
+        cells: np.ndarray,
+        rob: np.ndarray,
+    ) -> None:
+        res = planner.res
+        x0, y0, x1, y1 = window
+        # Nodes are aligned with the goal (and so with the organism's lattice).
+        i_lo = math.ceil((x0 - g[0]) / res - 1e-9)
+        j_lo = math.ceil((y0 - g[1]) / res - 1e-9)
+        self.ox = float(g[0] + i_lo * res)
+        self.oy = float(g[1] + j_lo * res)
+        self.nx = max(math.floor((x1 - self.ox) / res + 1e-9) + 1, 1)
+        self.ny = max(math.floor((y1 - self.oy) / res + 1e-9) + 1, 1)
+        self.res = res
+        xs = self.ox + res * np.arange(self.nx)
+        ys = self.oy + res * np.arange(self.ny)
+        X, Y = np.meshgrid(xs, ys)
+        wm, tr = planner.wall_margin, planner.turn_radius
+        W, H = planner.width, planner.height
+        free = (wm <= X - 0.5) & (W - wm >= X + 0.5) & (wm <= Y - 0.5) & (H - wm >= Y + 0.5)
+        turn = (X - tr >= wm) & (X + tr <= W - wm) & (Y - tr >= wm) & (Y + tr <= H - wm)
+        if planner.polygons:
+            static = planner._static_nodes(self.ox, self.oy)
+            si = round((self.ox - self.ox % res) / res)
+            sj = round((self.oy - self.oy % res) / res)
+            patch = static[sj : sj + self.ny, si : si + self.nx]
+            if patch.shape != free.shape:  # a window at the arena's edge: compute directly
+                patch = planner._static_clearance(X.ravel(), Y.ravel()).reshape(X.shape)
+            free &= patch >= planner.static_need
+            turn &= patch >= tr + 0.05
+        if len(cells):
+            self._stamp_cells(free, turn, cells, planner)
+        r = planner.robot_obstacle_radius
+        for rx, ry in rob:
+            reach = r + tr + res
+            i0 = max(int((rx - reach - self.ox) / res), 0)
+            i1 = min(int((rx + reach - self.ox) / res) + 2, self.nx)
+            j0 = max(int((ry - reach - self.oy) / res), 0)
+            j1 = min(int((ry + reach - self.oy) / res) + 2, self.ny)
+            if i0 >= i1 or j0 >= j1:
+                continue
+            dx = np.abs(X[j0:j1, i0:i1] - rx)
+            dy = np.abs(Y[j0:j1, i0:i1] - ry)
+            qx, qy = np.maximum(dx - 0.5, 0.0), np.maximum(dy - 0.5, 0.0)
+            free[j0:j1, i0:i1] &= qx * qx + qy * qy >= r * r
+            turn[j0:j1, i0:i1] &= dx * dx + dy * dy >= (r + tr) ** 2
+        self.free: list[list[bool]] = free.tolist()
+        self.turn: list[list[bool]] = (turn & free).tolist()
+
+    def _stamp_cells(
+        self, free: np.ndarray, turn: np.ndarray, cells: np.ndarray, planner: LatticePlanner
+    ) -> None:
+        """Block nodes whose square overlaps an organism cell (beyond the slack) or whose
+        turning disc reaches into one."""
+        res, s, tr = self.res, planner.organism_slack, planner.turn_radius
+        k = math.ceil((0.5 + tr) / res) + 1
+        off = np.arange(-k, k + 1) * res
+        DX, DY = np.meshgrid(off, off)
+        block_free = (np.abs(DX) < 1.0 - s) & (np.abs(DY) < 1.0 - s)
+        qx, qy = np.maximum(np.abs(DX) - 0.5, 0.0), np.maximum(np.abs(DY) - 0.5, 0.0)
+        block_turn = qx * qx + qy * qy < tr * tr
+        fi = (cells[:, 0] - self.ox) / res
+        fj = (cells[:, 1] - self.oy) / res
+        ci, cj = np.round(fi).astype(int), np.round(fj).astype(int)
+        if np.any(np.abs(fi - ci) > 1e-6) or np.any(np.abs(fj - cj) > 1e-6):
+            raise ValueError("organism cells must lie on the planner's lattice")
+        for mask, target in ((block_free, free), (block_turn, turn)):
+            dj, di = np.nonzero(mask)
+            ii = (ci[:, None] + di[None, :] - k).ravel()
+            jj = (cj[:, None] + dj[None, :] - k).ravel()
+            ok = (ii >= 0) & (ii < self.nx) & (jj >= 0) & (jj < self.ny)
+            target[jj[ok], ii[ok]] = False
+
+    def index(self, p: np.ndarray) -> tuple[int, int]:
+        return (
+            round((float(p[0]) - self.ox) / self.res),
+            round((float(p[1]) - self.oy) / self.res),
+        )
+
+    def inside(self, i: int, j: int) -> bool:
+        return 0 <= i < self.nx and 0 <= j < self.ny
+
+    def point(self, i: int, j: int) -> np.ndarray:
+        return np.array([self.ox + i * self.res, self.oy + j * self.res])
+
+
+__all__ = ["LatticePlanner", "axis_heading"]

@@ -1,0 +1,96 @@
+"""The SE2 lattice approach planner: the square footprint reaches one-cell notches a disc
+cannot, impossible poses are proven unreachable, and paths end straight along the goal heading."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from shapec.sim.approach import ApproachPlanner, PlanStatus
+from shapec.sim.lattice_approach import LatticePlanner, axis_heading
+
+# A U opening north (offset off the integer grid, as a seed place is): the notch (10, 11) is
+# the docking cell, its approach cell (10, 12) lies between two docked modules.
+OFF = np.array([0.3, 0.7])
+U = [(9, 10), (10, 10), (11, 10), (9, 11), (11, 11), (9, 12), (11, 12)]
+CELLS = [tuple(np.array(c) + OFF) for c in U]
+GOAL = (10.3, 12.7, -math.pi / 2)
+
+
+def _turn_clear(p: np.ndarray, cells: list[tuple[float, float]]) -> bool:
+    for cx, cy in cells:
+        qx = max(abs(p[0] - cx) - 0.5, 0.0)
+        qy = max(abs(p[1] - cy) - 0.5, 0.0)
+        if math.hypot(qx, qy) < math.sqrt(0.5):
+            return False
+    return True
+
+
+def test_axis_heading() -> None:
+    assert axis_heading(0.0) == 0 and axis_heading(math.pi / 2) == 1
+    assert axis_heading(-math.pi) == 2 and axis_heading(-math.pi / 2) == 3
+    assert axis_heading(0.3) is None
+
+
+@pytest.mark.parametrize("start", [(3.0, 3.0, 0.0), (20.0, 25.0, 1.0), (10.3, 20.0, 2.0)])
+def test_reaches_a_notch_straight_in(start: tuple[float, float, float]) -> None:
+    lp = LatticePlanner(30, 30)
+    path = lp.plan(start, GOAL, blocked_cells=CELLS)
+    assert path is not None and lp.last_status is PlanStatus.EXACT
+    assert np.allclose(path[0], start[:2]) and np.allclose(path[-1], GOAL[:2])
+    # The last segment runs along the goal heading, from a pre-dock pose where a turn is safe.
+    d = path[-1] - path[-2]
+    assert abs(math.atan2(d[1], d[0]) - GOAL[2]) < 1e-6
+    assert _turn_clear(path[-2], CELLS)
+    cells = np.array(CELLS)
+    for k, (a, b) in enumerate(itertools.pairwise(path)):
+        assert lp.segment_free(a, b, cells, np.zeros((0, 2)), 0.3 if k == 0 else 0.0)
+    for p in path[1:-1]:  # every turn happens where the swept disc is clear
+        assert _turn_clear(p, CELLS)
+
+
+def test_the_disc_planner_cannot_reach_the_notch() -> None:
+    rp = ApproachPlanner(30, 30)
+    assert rp.plan((3.0, 3.0, 0.0), GOAL, blocked_cells=CELLS) is None
+
+
+def test_a_pose_that_needs_a_turn_in_a_channel_is_unreachable() -> None:
+    # A dead-end channel (10, 11)-(11, 11) opening north at (10, 12): facing +x at (10, 11)
+    # needs a turn inside the channel.
+    ring = [(9, 10), (10, 10), (11, 10), (12, 10), (9, 11), (9, 12), (11, 12), (12, 12), (12, 11)]
+    cells = [tuple(np.array(c) + OFF) for c in ring]
+    lp = LatticePlanner(30, 30)
+    assert lp.plan((3.0, 3.0, 0.0), (10.3, 11.7, 0.0), blocked_cells=cells) is None
+    assert lp.last_status is PlanStatus.UNREACHABLE
+    # The same cell facing south (straight down the mouth) is fine.
+    assert lp.plan((3.0, 3.0, 0.0), (10.3, 11.7, -math.pi / 2), blocked_cells=cells) is not None
+
+
+def test_goal_on_a_module_is_blocked_and_robots_are_avoided() -> None:
+    lp = LatticePlanner(30, 30)
+    assert lp.plan((3.0, 3.0, 0.0), (10.3, 10.7, 0.0), blocked_cells=CELLS) is None
+    assert lp.last_status is PlanStatus.GOAL_BLOCKED
+    robots = np.array([[12.8, 14.6], [7.5, 13.0]])
+    path = lp.plan((3.0, 3.0, 0.0), GOAL, blocked_cells=CELLS, robots=robots)
+    assert path is not None
+    for a, b in itertools.pairwise(path):
+        assert lp.segment_free(a, b, np.array(CELLS), robots, 0.3)
+
+
+def test_same_query_same_path() -> None:
+    a = LatticePlanner(30, 30).plan((3.0, 3.0, 0.0), GOAL, blocked_cells=CELLS)
+    lp = LatticePlanner(30, 30)
+    lp.plan((20.0, 25.0, 1.0), GOAL, blocked_cells=CELLS)
+    b = lp.plan((3.0, 3.0, 0.0), GOAL, blocked_cells=CELLS)
+    assert a is not None and b is not None and np.array_equal(a, b)
+
+
+def test_static_obstacles_are_respected() -> None:
+    wall = np.array([[5.0, 0.0], [6.0, 0.0], [6.0, 25.0], [5.0, 25.0]])
+    lp = LatticePlanner(30, 30, static_obstacles=[wall])
+    path = lp.plan((2.0, 5.0, 0.0), GOAL, blocked_cells=CELLS)
+    assert path is not None
+    assert path[:, 1].max() > 25.5  # round the wall's end
