@@ -50,6 +50,8 @@ class Note:
 class SourceError(ShapecError):
     """An error in a DSL source file, rendered as ``FILE:LINE:COL: error: WHAT`` plus a caret."""
 
+    severity = "error"
+
     def __init__(
         self,
         message: str,
@@ -85,7 +87,8 @@ class SourceError(ShapecError):
         return f"\n    {src}\n    {caret}"
 
     def render(self) -> str:
-        head = f"{self.path}:{self.span.line}:{self.span.column}: error: {self.message}"
+        where = f"{self.path}:{self.span.line}:{self.span.column}"
+        head = f"{where}: {self.severity}: {self.message}"
         parts = [head + self._excerpt(self.span)]
         for note in self.notes:
             s = note.span
@@ -96,6 +99,17 @@ class SourceError(ShapecError):
 
     def __str__(self) -> str:
         return self.render()
+
+
+class SourceWarning(SourceError):
+    """A diagnostic that does not stop a command: ``FILE:LINE:COL: warning: WHAT``."""
+
+    severity = "warning"
+
+    def as_error(self) -> SourceError:
+        """The same diagnostic as an error (``--strict``)."""
+        err = SourceError(self.message, self.span, path=self.path, text=self.text, notes=self.notes)
+        return err
 
 
 class InfeasibleError(ShapecError):

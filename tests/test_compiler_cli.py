@@ -96,7 +96,9 @@ def test_check_one_line_per_file(tmp_path: Path) -> None:
     bad.write_text("organism bad\nseed { F: nope }\n")
     files = sorted(EXAMPLES.glob("*.org"))
     res = shapec("check", *files)
-    assert res.returncode == 0 and len(res.stdout.splitlines()) == len(files)
+    # Formability warnings come before a file's line; the summary lines are one per file.
+    summaries = [line for line in res.stdout.splitlines() if ": ok (" in line]
+    assert res.returncode == 0 and len(summaries) == len(files)
     res = shapec("check", files[0], bad, tmp_path / "missing.org")
     lines = res.stdout.splitlines()
     assert res.returncode == 1 and len(lines) == 3

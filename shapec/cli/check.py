@@ -1,7 +1,12 @@
-"""``shapec check``: validate many organism files, one line each; exit 0 only if all pass."""
+"""``shapec check``: validate many organism files, one line each; exit 0 only if all pass.
+
+Formability problems (``compiler.formability``) print as warnings before a file's line;
+``--strict`` makes them errors.
+"""
 
 from __future__ import annotations
 
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -9,32 +14,89 @@ import typer
 
 from shapec.errors import ShapecError
 
+#: Formability diagnostics printed per file (the rest are counted).
+MAX_WARNINGS = 20
 
-def check_line(path: Path, shown: Path | None = None) -> tuple[bool, str]:
-    """(passed, the one line to print) for one file; ``shown`` is the name the user typed."""
-    from shapec.compiler.load import compile_file  # lark: not needed for --version or --help
+
+class Order(StrEnum):
+    written = "written"
+    formable = "formable"
+
+
+class Recruit(StrEnum):
+    sequential = "sequential"
+    parallel = "parallel"
+
+
+ORDER_HELP = (
+    "written: recruit in the order the source lists sides; formable: re-order siblings so "
+    "that every module stays reachable."
+)
+RECRUIT_HELP = "Recruitment whose formability is checked: sequential (the token) or parallel."
+STRICT_HELP = "Formability warnings are errors (exit 1)."
+
+
+def check_file(
+    path: Path,
+    shown: Path | None = None,
+    *,
+    order: str = "written",
+    recruit: str = "sequential",
+    strict: bool = False,
+) -> tuple[bool, list[str]]:
+    """(passed, the lines to print) for one file: diagnostics, then its summary line;
+    ``shown`` is the name the user typed."""
+    # Imported here: lark and numpy are not needed for --version or --help.
+    from shapec.compiler.diagnostics import diagnostics
+    from shapec.compiler.formability import check
+    from shapec.compiler.load import compile_text
+    from shapec.dsl.parser import read_source
 
     try:
-        org = compile_file(path)
+        text = read_source(path)
+        org = compile_text(text, path, order)
     except ShapecError as err:
-        return False, err.render().splitlines()[0]
-    return True, f"{shown or path}: ok ({len(org.modules):,} modules)"
+        return False, [err.render().splitlines()[0]]
+    result = check(org, recruit)
+    found = diagnostics(org, result, path, text)
+    lines = [(w.as_error() if strict else w).render() for w in found[:MAX_WARNINGS]]
+    if len(found) > MAX_WARNINGS:
+        lines.append(f"{path}: ... {len(found) - MAX_WARNINGS:,} more modules cannot be reached")
+    size = f"{len(org.modules):,} modules"
+    name = shown or path
+    if not found:
+        return True, [*lines, f"{name}: ok ({size})"]
+    what = f"{len(found):,} {'module' if len(found) == 1 else 'modules'} not reachable"
+    if strict:
+        return False, [*lines, f"{name}: failed ({size}; {what}, {recruit} recruitment)"]
+    return True, [*lines, f"{name}: ok ({size}; {what}, {recruit} recruitment)"]
 
 
 def check(
     files: Annotated[list[Path], typer.Argument(help="Organism source files (.org).")],
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    order: Annotated[Order, typer.Option("--order", help=ORDER_HELP)] = Order.written,
+    recruit: Annotated[Recruit, typer.Option("--recruit", help=RECRUIT_HELP)] = Recruit.sequential,
 ) -> None:
     """Check organism files: one line per file, exit status 1 if any fails.
 
-    Example: shapec check examples/*.org
+    A module a square cannot reach once the modules before it are docked is a warning
+    (with --strict, an error). Example: shapec check examples/*.org --strict
     """
     from shapec.shipped import resolve_file
 
     failed = 0
     for path in files:
-        ok, line = check_line(resolve_file(path, (".org",)), path)
+        ok, lines = check_file(
+            resolve_file(path, (".org",)),
+            path,
+            order=order.value,
+            recruit=recruit.value,
+            strict=strict,
+        )
         failed += not ok
-        typer.echo(line)
+        for line in lines:
+            typer.echo(line)
     if failed:
         raise typer.Exit(1)
 

@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from shapec.cli.check import ORDER_HELP, Order
 from shapec.cli.output import emit
-from shapec.errors import OptionError
+from shapec.errors import OptionError, SourceError, SourceWarning
+
+if TYPE_CHECKING:
+    from shapec.dsl.tree import TreeNode
 
 
 def import_cmd(
@@ -23,8 +27,10 @@ def import_cmd(
         str | None, typer.Option("--name", help="Organism name (default: from the file name).")
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing -o file.")] = False,
+    order: Annotated[Order, typer.Option("--order", help=ORDER_HELP)] = Order.formable,
 ) -> None:
-    """Turn a drawing into organism source: a central seed and a breadth-first tree.
+    """Turn a drawing into organism source: a central seed, a breadth-first tree, and
+    (by default) siblings in an order in which every module stays reachable.
 
     Example: shapec import examples/gear.txt -o gear.org
     """
@@ -40,8 +46,28 @@ def import_cmd(
     from shapec.shipped import resolve_file
 
     bitmap = resolve_file(bitmap, (".txt",))
-    source = import_bitmap(read_source(bitmap), bitmap, name)
+    text = read_source(bitmap)
+    arrange = None
+    if order is Order.formable:
+
+        def arrange(root: TreeNode) -> TreeNode:
+            return _formable(root, bitmap, text)
+
+    source = import_bitmap(text, bitmap, name, arrange)
     emit(source, out, force=force)
+
+
+def _formable(root: TreeNode, path: Path, text: str) -> TreeNode:
+    """The tree in a formable sibling order; if there is none, a warning and the tree."""
+    from shapec.compiler.ir import build
+    from shapec.compiler.order import formable_order, tree_of
+
+    try:
+        return tree_of(formable_order(build("imported", root))[0])
+    except SourceError as err:
+        warning = SourceWarning(err.message, err.span, path=path, text=text, notes=err.notes)
+        typer.echo(warning.render(), err=True)
+        return root
 
 
 def register(app: typer.Typer) -> None:

@@ -5,9 +5,11 @@ parent, side, cell: [x, y], heading}``), ``dam`` (``plan``: ``[[recruiter, side]
 ``edited_plans``: per module id the half-open slice ``[start, end]`` of ``plan`` it receives
 with the token; ``sequence``: side letters joined by spaces; ``symbols``: the 4-character
 symbols joined by spaces; ``branches``: per module id, one ``[start, end]`` slice of the
-sequence tokens per child, in recruitment order) and ``goal_cluster`` (``[[x, y], ...]`` by
-id). Slices keep the JSON linear in the organism's size (lists would be quadratic for long
-chains).
+sequence tokens per child, in recruitment order), ``goal_cluster`` (``[[x, y], ...]`` by
+id) and ``formability`` (sequential recruitment: ``formable``, ``problems``: ``[{module, cell,
+approach, blockers, occupied_by}]``; ``parallel``: the same two keys for parallel
+recruitment; see ``compiler.formability``). Slices keep the JSON linear in the organism's
+size (lists would be quadratic for long chains).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import json
 from collections.abc import Iterator
 
 from shapec.compiler import dam
+from shapec.compiler.formability import Checker
 from shapec.compiler.goal import goal_cluster
 from shapec.compiler.ir import Organism
 
@@ -74,7 +77,16 @@ def json_report(org: Organism) -> dict:
             "branches": [[[a, b] for a, b in kids] for kids in branch_slices(org)],
         },
         "goal_cluster": [[x, y] for x, y in goal_cluster(org)],
+        "formability": formability_report(org),
     }
+
+
+def formability_report(org: Organism) -> dict:
+    """``{formable, problems, parallel: {formable, problems}}`` for the JSON report."""
+    checker = Checker(org)
+    out = checker.check(org, "sequential").to_json()
+    out["parallel"] = checker.check(org, "parallel").to_json()
+    return out
 
 
 def dumps(report: dict) -> str:
@@ -196,4 +208,15 @@ def text_report(org: Organism) -> str:
     out += _per_module(rows, len(splits), "recruiters")
     out += ["", "goal cluster (cells relative to the seed, by id):"]
     out += _tokens([f"({x},{y})" for x, y in goal_cluster(org)])
+    out += ["", "formability (can a square reach each module when it is recruited?):"]
+    checker = Checker(org)
+    for recruit in ("sequential", "parallel"):
+        result = checker.check(org, recruit)
+        if result.formable:
+            out.append(f"  {recruit}: every module reachable")
+            continue
+        out.append(f"  {recruit}: {len(result.problems):,} modules cannot be reached:")
+        out += _per_module(
+            (f"    {p.message()}" for p in result.problems), len(result.problems), "modules"
+        )
     return "\n".join(out) + "\n"

@@ -16,16 +16,27 @@ from shapec.dsl.parser import parse_text, read_source
 from shapec.errors import Note, SourceError
 
 
-def compile_file(path: Path) -> ir.Organism:
-    """Compile an organism source file."""
-    return compile_text(read_source(path), path)
+def compile_file(path: Path, order: str = "written") -> ir.Organism:
+    """Compile an organism source file; ``order="formable"`` re-orders siblings so that every
+    module stays reachable (``compiler.order``; raises ``NoFormableOrder`` if none is found)."""
+    return compile_text(read_source(path), path, order)
 
 
-def compile_text(text: str, path: str | Path = "<string>") -> ir.Organism:
+def compile_text(text: str, path: str | Path = "<string>", order: str = "written") -> ir.Organism:
     """Compile organism source text; ``path`` names it in error messages."""
     tree = parse_text(text, path)
     try:
-        return compile_ast(tree)
+        org = compile_ast(tree)
+        if order == "formable":
+            from shapec.compiler.order import formable_order
+
+            try:
+                org = formable_order(org)[0]
+            except SourceError as err:
+                raise _explain(err) from None
+        elif order != "written":
+            raise ValueError(f"order must be 'written' or 'formable', not {order!r}")
+        return org
     except SourceError as err:
         raise err.with_source(path, text) from None
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import re
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 
 from shapec.dsl.check import KEYWORDS
@@ -109,8 +110,14 @@ def spanning_tree(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: s
                 if c in cells and c not in heading:
                     nxt.setdefault(c, []).append((d, p))
         for c, options in sorted(nxt.items(), key=lambda kv: (-kv[0][1], kv[0][0])):
-            # Prefer continuing straight (a run on M), else the first parent found.
-            d, p = next(((d, p) for d, p in options if entered[p] == d), options[0])
+            # Prefer a parent whose approach cell (beyond c) is not in an earlier layer, so a
+            # robot can still come in straight; then continuing straight (a run on M).
+            def rank(option: tuple[int, Cell], c: Cell = c) -> tuple[bool, bool]:
+                d, p = option
+                beyond = (2 * c[0] - p[0], 2 * c[1] - p[1])
+                return beyond in heading, entered[p] != d
+
+            d, p = min(options, key=rank)
             side = (d - heading[p]) % 4
             letter = SEED_LETTERS[side] if p == seed else CHILD_LETTERS[side]
             parent[c] = (p, letter)
@@ -132,7 +139,7 @@ def spanning_tree(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: s
     for c in reversed(order):
         rank = ORDER if c == seed else CHILD_ORDER
         children = tuple(sorted(kids[c], key=lambda sc: rank[sc[0]]))
-        node[c] = TreeNode(children=children)
+        node[c] = TreeNode(children=children, span=cells[c])
         if c in parent:
             p, letter = parent[c]
             kids[p].append((letter, node[c]))
@@ -147,12 +154,21 @@ def identifier(stem: str) -> str:
     return name + "_shape" if name in KEYWORDS else name
 
 
-def import_bitmap(text: str, path: str | Path, name: str | None = None) -> str:
-    """Organism source (canonical form) for a bitmap drawing."""
+def import_bitmap(
+    text: str,
+    path: str | Path,
+    name: str | None = None,
+    arrange: Callable[[TreeNode], TreeNode] | None = None,
+) -> str:
+    """Organism source (canonical form) for a bitmap drawing; ``arrange`` may re-order the
+    spanning tree's siblings (``shapec import`` passes the compiler's formable order; it
+    returns the same tree object when it cannot)."""
     cells, seed = read_bitmap(text, path)
     if seed is None:
         seed = central_cell(cells)
     root = spanning_tree(cells, seed, path, text)
+    arranged = root if arrange is None else arrange(root)
+    reordered, root = arranged is not root, arranged
     where = cells[seed]
     file = file_from_tree(
         name or identifier(Path(path).stem),
@@ -164,4 +180,6 @@ def import_bitmap(text: str, path: str | Path, name: str | None = None) -> str:
         f"# breadth-first tree from the seed, the cell at line {where.line}, column"
         f" {where.column}.\n"
     )
+    if reordered:
+        head += "# Siblings are in an order in which every module stays reachable.\n"
     return head + format_ast(file)

@@ -1,0 +1,563 @@
+"""Formability: can a unit square still reach each module's docking pose when it is recruited?
+
+The lattice model of ../shared/DESIGN.md ("Geometry of docking"): a robot is a unit square that
+drives straight along a lattice axis through free cells and turns in place only in a cell
+whose four edge-neighbours hold no docked module. A search state is ``(cell, axis)``, axis 0
+north-south and 1 east-west. A module docks by a last straight move along its parent side's
+normal from its approach cell (the cell beyond it, away from the parent). It is reachable if
+that approach state connects to open space (anything outside the organism's bounding box)
+while the modules that may already be docked are obstacles:
+
+* ``sequential`` (the thesis' token): exactly the modules recruited before it (lower ids);
+* ``parallel`` (Liu and Winfield): every module recruits on all its sides at once, so any
+  module outside its own subtree may already be docked (the conservative set).
+
+Passing is a sufficient condition for the geometry of one robot among docked modules only;
+other robots, timing and the controller are not modelled.
+
+The free space away from the organism (cells at least two cells from every module) is kept as
+runs per row, labelled once; only the band around the modules is searched cell by cell. The
+sequential check sweeps recruitment order backwards and joins states with a union-find as
+modules are freed; the parallel one searches from each approach state, remembering states
+already shown open for a descendant.
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections import deque
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from shapec.compiler.ir import Organism
+from shapec.lattice import DIRECTIONS, Cell
+
+Recruit = Literal["sequential", "parallel"]
+RECRUIT_MODES: tuple[str, ...] = ("sequential", "parallel")
+#: How many states a search that explains one problem may visit, and how many single-module
+#: explanations it tries.
+EXPLAIN_STATES = 50_000
+EXPLAIN_CANDIDATES = 8
+_W = 1 << 32  # cell key = (y + _B) * _W + (x + _B): sorted keys run row by row
+_B = 1 << 30
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A module whose docking pose cannot be reached once ``blockers`` are docked.
+
+    ``occupied_by`` is the module already docked in the approach cell, if that is the reason.
+    """
+
+    module: int
+    cell: Cell
+    approach: Cell
+    blockers: tuple[int, ...]
+    occupied_by: int | None = None
+
+    def message(self) -> str:
+        where = f"module {self.module} at {self.cell}"
+        return f"{where} cannot be reached once {_modules(self.blockers)} docked"
+
+    def to_json(self) -> dict:
+        return {
+            "module": self.module,
+            "cell": list(self.cell),
+            "approach": list(self.approach),
+            "blockers": list(self.blockers),
+            "occupied_by": self.occupied_by,
+        }
+
+
+def _modules(ids: Sequence[int], shown: int = 4) -> str:
+    names = [str(i) for i in ids[:shown]]
+    if len(ids) > shown:
+        names.append(f"{len(ids) - shown:,} more")
+    if len(names) == 1:
+        return f"module {names[0]} is"
+    return f"modules {', '.join(names[:-1])} and {names[-1]} are"
+
+
+@dataclass(frozen=True)
+class Formability:
+    """The result of a check: the problems, in recruitment order (empty: formable)."""
+
+    recruit: str
+    problems: tuple[Problem, ...]
+
+    @property
+    def formable(self) -> bool:
+        return not self.problems
+
+    def to_json(self) -> dict:
+        return {"formable": self.formable, "problems": [p.to_json() for p in self.problems]}
+
+
+def axis(direction: int) -> int:
+    """The lattice axis of a direction: 0 north-south, 1 east-west."""
+    return direction % 2
+
+
+class _DSU:
+    def __init__(self, n: int) -> None:
+        self.parent = list(range(n))
+
+    def find(self, a: int) -> int:
+        parent = self.parent
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    def union(self, a: int, b: int) -> None:
+        ra, rb = self.find(a), self.find(b)
+        if ra != rb:
+            self.parent[max(ra, rb)] = min(ra, rb)
+
+
+class Space:
+    """The lattice around a set of cells (the organism's, by module id) as a search graph.
+
+    Band cells (within one cell, diagonals included, of a listed cell) are searched one by
+    one; the rest of the plane is free and every cell of it can turn, so it is kept as
+    components of row runs: component 0 is open space, others are enclosed cavities.
+    """
+
+    OPEN = 0
+
+    def __init__(self, cells: Sequence[Cell]) -> None:
+        pts = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        offs = np.array([(dx, dy) for dy in (-1, 0, 1) for dx in (-1, 0, 1)], dtype=np.int64)
+        band = (pts[:, None, :] + offs[None, :, :]).reshape(-1, 2)
+        keys = np.unique((band[:, 1] + _B) * _W + (band[:, 0] + _B))
+        self.n = len(keys)
+        xs, ys = keys % _W - _B, keys // _W - _B
+        self.xs, self.ys = xs.tolist(), ys.tolist()
+        self.index: dict[Cell, int] = {
+            c: i for i, c in enumerate(zip(self.xs, self.ys, strict=True))
+        }
+        mod = np.full(self.n, -1, dtype=np.int64)
+        mkeys = (pts[:, 1] + _B) * _W + (pts[:, 0] + _B)
+        mod[np.searchsorted(keys, mkeys)] = np.arange(len(pts))
+        #: module id listed at each band cell, -1 for none
+        self.module: list[int] = mod.tolist()
+        runs = self._label_runs(keys, xs, ys)
+        nb = np.full((self.n, 4), -1, dtype=np.int64)
+        far = np.full((self.n, 4), -1, dtype=np.int64)
+        for d, (dx, dy) in enumerate(DIRECTIONS):
+            nkeys = keys + dy * _W + dx
+            pos = np.minimum(np.searchsorted(keys, nkeys), self.n - 1)
+            found = keys[pos] == nkeys
+            nb[found, d] = pos[found]
+            far[~found, d] = runs(nkeys[~found], xs[~found] + dx)
+        #: band neighbour index of cell i in direction d at ``4 * i + d`` (-1: not in the band)
+        self.nb: list[int] = nb.ravel().tolist()
+        #: far component of that neighbour (-1: the neighbour is in the band)
+        self.far: list[int] = far.ravel().tolist()
+        #: for each cavity, the (band cell, direction) pairs that step into it
+        self.cavity_doors: list[list[tuple[int, int]]] = [[] for _ in range(self.components)]
+        ii, dd = np.nonzero(far > self.OPEN)
+        for i, d in zip(ii.tolist(), dd.tolist(), strict=True):
+            self.cavity_doors[self.far[4 * i + d]].append((i, d))
+
+    def _label_runs(
+        self, keys: np.ndarray, xs: np.ndarray, ys: np.ndarray
+    ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """Label the far runs inside rows of the band; return a lookup key -> component."""
+        same_row = ys[1:] == ys[:-1]
+        gap = same_row & (xs[1:] - xs[:-1] > 1)
+        starts, ends, rows = xs[:-1][gap] + 1, xs[1:][gap] - 1, ys[:-1][gap]
+        nrun = len(starts)
+        # Row extent of the band: a run of a neighbouring row beyond it is open space.
+        row_ids, first = np.unique(ys, return_index=True)
+        last = np.r_[first[1:], len(ys)] - 1
+        lo = dict(zip(row_ids.tolist(), xs[first].tolist(), strict=True))
+        hi = dict(zip(row_ids.tolist(), xs[last].tolist(), strict=True))
+        by_row: dict[int, list[int]] = {}
+        for r, y in enumerate(rows.tolist()):
+            by_row.setdefault(y, []).append(r)
+        s_l, e_l = starts.tolist(), ends.tolist()
+        dsu = _DSU(nrun + 1)  # node nrun: open space
+        for y, rs in by_row.items():
+            for dy in (-1, 1):
+                yy = y + dy
+                if yy not in lo:
+                    for r in rs:
+                        dsu.union(r, nrun)
+                    continue
+                other = by_row.get(yy, [])
+                ostarts = [s_l[o] for o in other]
+                for r in rs:
+                    a, b = s_l[r], e_l[r]
+                    if a < lo[yy] or b > hi[yy]:
+                        dsu.union(r, nrun)
+                    k = max(bisect.bisect_right(ostarts, a) - 1, 0)
+                    while k < len(other) and s_l[other[k]] <= b:
+                        if e_l[other[k]] >= a:
+                            dsu.union(r, other[k])
+                        k += 1
+        roots = [dsu.find(r) for r in range(nrun + 1)]
+        label = {roots[nrun]: self.OPEN}
+        comp = np.empty(nrun, dtype=np.int64)
+        for r in range(nrun):
+            comp[r] = label.setdefault(roots[r], len(label))
+        self.components = len(label)
+        run_keys = (rows + _B) * _W + (starts + _B)
+
+        def lookup(nkeys: np.ndarray, nx: np.ndarray) -> np.ndarray:
+            out = np.full(len(nkeys), self.OPEN, dtype=np.int64)
+            if nrun:
+                pos = np.searchsorted(run_keys, nkeys, side="right") - 1
+                ok = pos >= 0
+                p = np.where(ok, pos, 0)
+                inside = ok & (rows[p] == (nkeys // _W - _B)) & (ends[p] >= nx)
+                out[inside] = comp[p[inside]]
+            return out
+
+        return lookup
+
+    # ------------------------------------------------------------------ searching
+    def turnable(self, i: int, free: Callable[[int], bool]) -> bool:
+        """Can a square turn in band cell ``i`` (it and its four edge-neighbours free)?"""
+        return free(i) and all(j < 0 or free(j) for j in self.nb[4 * i : 4 * i + 4])
+
+    def search(
+        self,
+        start: tuple[int, int],
+        free: Callable[[int], bool],
+        is_open: Callable[[int], bool] | None = None,
+        cap: int | None = None,
+    ) -> tuple[bool, list[int]]:
+        """Breadth-first search from band state ``start`` = (cell index, axis).
+
+        Returns (reached open space, visited states as ``2 * cell + axis``). ``is_open`` may
+        declare a state already known to be connected to open space; ``cap`` bounds the
+        visited states (hitting it counts as not reached).
+        """
+        s0 = 2 * start[0] + start[1]
+        seen = {s0}
+        order = [s0]
+        queue = deque(order)
+        cavities: set[int] = set()
+        nb, far = self.nb, self.far
+        while queue:
+            s = queue.popleft()
+            if is_open is not None and is_open(s):
+                return True, order
+            i, ax = divmod(s, 2)
+            nxt: list[int] = []
+            for d in (ax, ax + 2):
+                j = nb[4 * i + d]
+                if j >= 0:
+                    if free(j):
+                        nxt.append(2 * j + ax)
+                    continue
+                comp = far[4 * i + d]
+                if comp == self.OPEN:
+                    return True, order
+                if comp not in cavities:
+                    cavities.add(comp)
+                    for k, e in self.cavity_doors[comp]:
+                        if free(k):
+                            nxt.append(2 * k + axis(e))
+            if self.turnable(i, free):
+                nxt.append(s ^ 1)
+            for t in nxt:
+                if t not in seen:
+                    seen.add(t)
+                    order.append(t)
+                    queue.append(t)
+            if cap is not None and len(order) > cap:
+                return False, order
+        return False, order
+
+
+def _approach(org: Organism, m: int) -> tuple[Cell, int]:
+    """The approach cell of module ``m`` and the direction of its last move's opposite."""
+    mod = org.modules[m]
+    out = (mod.heading + 2) % 4  # away from the parent
+    dx, dy = DIRECTIONS[out]
+    return (mod.cell[0] + dx, mod.cell[1] + dy), out
+
+
+def preorder(org: Organism) -> tuple[list[int], list[int]]:
+    """Token (depth-first) order: ``tin[m]`` and ``tout[m]`` so that subtree(m) is
+    ``{k : tin[m] <= tin[k] < tout[m]}``."""
+    n = len(org.modules)
+    tin, tout = [0] * n, [0] * n
+    t = 0
+    stack: list[tuple[int, bool]] = [(0, True)]
+    while stack:
+        m, entering = stack.pop()
+        if not entering:
+            tout[m] = t
+            continue
+        tin[m] = t
+        t += 1
+        stack.append((m, False))
+        stack.extend((c, True) for c in reversed(org.children[m]))
+    return tin, tout
+
+
+class Checker:
+    """Formability of one organism's layout (reuse it to check several sibling orders of it:
+    the cells stay, only the ids move)."""
+
+    def __init__(self, org: Organism) -> None:
+        self.org = org
+        self.space = Space(org.cells())
+        sp = self.space
+        self.nodes = 2 * sp.n + sp.components  # band states, then far components
+        # Static union-find with every module docked: what stays open whatever is docked.
+        dsu = _DSU(self.nodes)
+        mod, nb, far = sp.module, sp.nb, sp.far
+        for i in range(sp.n):
+            if mod[i] >= 0:
+                continue
+            turn = True
+            for d in range(4):
+                j = nb[4 * i + d]
+                if j >= 0:
+                    if mod[j] >= 0:
+                        turn = False
+                    elif d < 2:
+                        dsu.union(2 * i + d, 2 * j + d)
+                else:
+                    dsu.union(2 * i + axis(d), 2 * sp.n + far[4 * i + d])
+            if turn:
+                dsu.union(2 * i, 2 * i + 1)
+        self.dsu = dsu
+        root = dsu.find(2 * sp.n + Space.OPEN)
+        self.static_open = bytearray(dsu.find(s) == root for s in range(2 * sp.n))
+
+    # ------------------------------------------------------------------ sequential
+    def _sequential(self, org: Organism) -> list[int]:
+        """Modules unreachable in recruitment order (ids), by a backward sweep: free the
+        modules from the last recruited down, joining states as they open up."""
+        sp = self.space
+        parent = list(self.dsu.parent)
+
+        def find(a: int) -> int:
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            return a
+
+        nb, far, base = sp.nb, sp.far, 2 * sp.n
+        index = sp.index
+        at = [index[c] for c in org.cells()]
+        docked = bytearray(sp.n)
+        for i in at:
+            docked[i] = 1
+        # Docked cells among each cell and its four neighbours: 0 means a square can turn.
+        blocked = [
+            docked[i] + sum(docked[j] for j in nb[4 * i : 4 * i + 4] if j >= 0) for i in range(sp.n)
+        ]
+        goals = []
+        for m in org.modules:
+            out = (m.heading + 2) % 4
+            dx, dy = DIRECTIONS[out]
+            goals.append((index[(m.cell[0] + dx, m.cell[1] + dy)], out & 1))
+        bad: list[int] = []
+        for m in range(len(at) - 1, 0, -1):
+            i = at[m]
+            docked[i] = 0
+            nbi, fi = nb[4 * i : 4 * i + 4], far[4 * i : 4 * i + 4]
+            for d in range(4):
+                j, ax = nbi[d], d & 1
+                a, b = find(2 * i + ax), find(base + fi[d] if j < 0 else 2 * j + ax)
+                if a != b and (j < 0 or not docked[j]):
+                    parent[max(a, b)] = min(a, b)
+            for k in (i, *nbi):
+                if k >= 0:
+                    blocked[k] -= 1
+                    if blocked[k] == 0:
+                        a, b = find(2 * k), find(2 * k + 1)
+                        if a != b:
+                            parent[max(a, b)] = min(a, b)
+            j, ax = goals[m]
+            if docked[j] or find(2 * j + ax) != find(base + Space.OPEN):
+                bad.append(m)
+        bad.reverse()
+        return bad
+
+    # ------------------------------------------------------------------ parallel
+    def _parallel(self, org: Organism) -> list[int]:
+        """Modules unreachable while everything outside their subtree may be docked."""
+        sp = self.space
+        tin, tout = preorder(org)
+        ident = self.ident(org)
+        stamp = [-1] * (2 * sp.n)  # post-order time of the query that showed a state open
+        post_order: list[int] = []
+        stack: list[tuple[int, bool]] = [(0, True)]
+        while stack:
+            m, entering = stack.pop()
+            if entering:
+                stack.append((m, False))
+                stack.extend((c, True) for c in org.children[m])
+            else:
+                post_order.append(m)
+        bad: list[int] = []
+        static = self.static_open
+        for t, m in enumerate(post_order):
+            if m == 0:
+                continue
+            lo, hi = tin[m], tout[m]
+            first = t - (hi - lo) + 1  # post-order time of m's first descendant
+
+            def free(j: int, lo: int = lo, hi: int = hi) -> bool:
+                k = ident[j]
+                return k < 0 or lo <= tin[k] < hi
+
+            def known(s: int, first: int = first) -> bool:
+                return bool(static[s]) or stamp[s] >= first
+
+            (ax, ay), out = _approach(org, m)
+            a = sp.index[(ax, ay)]
+            if not free(a):
+                bad.append(m)
+                continue
+            ok, seen = sp.search((a, axis(out)), free, known)
+            if not ok:
+                bad.append(m)
+                continue
+            for s in seen:
+                stamp[s] = t
+        return sorted(bad)
+
+    # ------------------------------------------------------------------ explaining
+    def ident(self, org: Organism) -> list[int]:
+        """The module id of ``org`` at each band cell (-1 for none)."""
+        ident = [-1] * self.space.n
+        for k, c in enumerate(org.cells()):
+            ident[self.space.index[c]] = k
+        return ident
+
+    def docked_before(
+        self, org: Organism, m: int, recruit: str, ident: list[int], tin: list[int], tout: list[int]
+    ) -> Callable[[int], bool]:
+        """``free(cell index)`` for the moment module ``m`` is recruited."""
+        if recruit == "sequential":
+            return lambda j: ident[j] < 0 or ident[j] >= m
+        lo, hi = tin[m], tout[m]
+        return lambda j: ident[j] < 0 or lo <= tin[ident[j]] < hi
+
+    def explain(
+        self, org: Organism, m: int, free: Callable[[int], bool], ident: list[int]
+    ) -> Problem:
+        """Which docked modules keep module ``m`` out: the one in its approach cell, the
+        single modules whose absence would let it in, or else all that block a move."""
+        sp = self.space
+        approach, out = _approach(org, m)
+        cell = org.modules[m].cell
+        a = sp.index[approach]
+        if not free(a):
+            return Problem(m, cell, approach, (ident[a],), ident[a])
+        is_open = self.static_open.__getitem__
+        _, seen = sp.search((a, axis(out)), free, is_open, EXPLAIN_STATES)
+        parent = org.modules[m].parent
+        walls: set[int] = set()  # docked next to a visited cell: each blocks a move or a turn
+        for s in seen:
+            for j in sp.nb[4 * (s // 2) : 4 * (s // 2) + 4]:
+                if j >= 0 and not free(j) and ident[j] != parent:
+                    walls.add(ident[j])
+        # Rank: the most recently docked first, then try each alone.
+        candidates = sorted(walls, reverse=True)
+        single = []
+        for b in candidates[:EXPLAIN_CANDIDATES]:
+            bi = sp.index[org.modules[b].cell]
+
+            def without(j: int, bi: int = bi) -> bool:
+                return j == bi or free(j)
+
+            if sp.search((a, axis(out)), without, is_open, EXPLAIN_STATES)[0]:
+                single.append(b)
+        blockers = tuple(sorted(single or candidates))
+        return Problem(m, cell, approach, blockers)
+
+    def reachable(self, org: Organism, m: int, docked: Collection[int]) -> bool:
+        """Can module ``m`` of ``org`` (this layout) be reached with exactly ``docked`` (module
+        ids) docked?"""
+        sp = self.space
+        cells = {sp.index[org.modules[k].cell] for k in docked}
+        approach, out = _approach(org, m)
+        a = sp.index[approach]
+        if a in cells:
+            return False
+        free = lambda j: j not in cells  # noqa: E731
+        return sp.search((a, axis(out)), free, self.static_open.__getitem__)[0]
+
+    def check(self, org: Organism | None = None, recruit: str = "sequential") -> Formability:
+        """Check ``org`` (this layout, possibly another sibling order) for ``recruit``."""
+        org = org or self.org
+        bad = self._sequential(org) if recruit == "sequential" else self._parallel(org)
+        ident = self.ident(org)
+        tin, tout = preorder(org)
+        problems = tuple(
+            self.explain(org, m, self.docked_before(org, m, recruit, ident, tin, tout), ident)
+            for m in bad
+        )
+        return Formability(recruit, problems)
+
+
+def check(org: Organism, recruit: str = "sequential") -> Formability:
+    """Is every module of ``org`` reachable when it is recruited (``recruit`` mode)?"""
+    if recruit not in RECRUIT_MODES:
+        raise ValueError(f"recruit must be one of {RECRUIT_MODES}, not {recruit!r}")
+    return Checker(org).check(org, recruit)
+
+
+def approach_path(
+    occupied: Collection[Cell], cell: Cell, direction: int
+) -> list[tuple[Cell, int]] | None:
+    """A lattice path for a unit square from open space to ``cell``, arriving by a straight
+    move in world ``direction`` (0 = +y ... 3 = -x; the docking side's inward normal), with
+    ``occupied`` cells as obstacles; None if there is none.
+
+    The path is a list of ``(cell, axis)`` states, first one outside the bounding box of
+    ``occupied`` plus ``cell``, last one ``(cell, axis(direction))``. A step changes either the
+    cell along the axis (straight) or the axis in place (a turn, where all four
+    edge-neighbours are free). The search runs backwards from the docking pose.
+    """
+    occ = set(occupied)
+    if cell in occ:
+        return None
+    dx, dy = DIRECTIONS[direction]
+    start = (cell[0] - dx, cell[1] - dy)  # the approach cell
+    if start in occ:
+        return None
+    pts = [*occ, cell]
+    x0, x1 = min(p[0] for p in pts) - 1, max(p[0] for p in pts) + 1
+    y0, y1 = min(p[1] for p in pts) - 1, max(p[1] for p in pts) + 1
+    goal = (cell, axis(direction))
+    first = (start, axis(direction))
+    back: dict[tuple[Cell, int], tuple[Cell, int] | None] = {goal: None, first: goal}
+    queue = deque([first])
+
+    def free(c: Cell) -> bool:
+        return c not in occ
+
+    while queue:
+        state = queue.popleft()
+        (x, y), ax = state
+        if not (x0 < x < x1 and y0 < y < y1):
+            path = [state]
+            while (prev := back[path[-1]]) is not None:
+                path.append(prev)
+            return path
+        moves = []
+        for d in (ax, ax + 2):
+            ddx, ddy = DIRECTIONS[d]
+            nxt = (x + ddx, y + ddy)
+            if free(nxt):
+                moves.append((nxt, ax))
+        if all(free((x + ddx, y + ddy)) for ddx, ddy in DIRECTIONS):
+            moves.append(((x, y), 1 - ax))
+        for s in moves:
+            if s not in back:
+                back[s] = state
+                queue.append(s)
+    return None

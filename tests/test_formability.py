@@ -1,0 +1,265 @@
+"""Formability: the lattice reachability check, its diagnostics, and formable sibling orders."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from shapec.compiler import dam, ir
+from shapec.compiler.formability import Checker, approach_path, check, preorder
+from shapec.compiler.load import compile_file, compile_text
+from shapec.compiler.order import NoFormableOrder, formable_order, relabel, tree_of
+from tests.test_compiler_cli import shapec
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = sorted((ROOT / "examples").glob("*.org"))
+
+# A ring with a one-cell cavity at (1, 2) and a notch module at (1, 1) docked from the west.
+# Written with the east side first, the notch's approach cell (2, 1) and the lid's (2, 3)
+# are docked before them; the other order forms.
+NOTCH = """organism notch
+seed {
+  R: chain 2 { R: chain 3 }
+  F: module { L: module, M: chain 2 { L: module } }
+}
+"""
+# A comb: a spine east from the seed with teeth north; formable as written.
+COMB = """organism comb
+seed { R: chain 2 { R: chain 3, M: chain 2 { R: chain 3, M: chain 2 { R: chain 3 } } } }
+"""
+# A ring around a 3 x 3 cavity; module 15 docks inwards from the top. Written, it comes
+# after the top closes the cavity. Sooner, the west side must come later, and then its
+# modules' way in is closed by the top: no order forms it (the search says it is not
+# exhaustive: the proof needs three modules).
+RING = """organism ring
+seed {
+  F: chain 3
+  R: chain 4 { R: chain 4 { R: chain 2 { M: chain 2, R: module } } }
+}
+"""
+
+TOES = """organism toes
+seed { F: chain 3 { L: module { L: module } }, B: module { R: module { R: module } } }
+"""
+
+
+def brute_force(org: ir.Organism, recruit: str) -> list[int]:
+    """Unreachable modules by one dense search per module (``approach_path``)."""
+    cells = org.cells()
+    tin, tout = preorder(org)
+    bad = []
+    for m in range(1, len(cells)):
+        if recruit == "sequential":
+            occupied = cells[:m]
+        else:
+            occupied = [c for k, c in enumerate(cells) if not tin[m] <= tin[k] < tout[m]]
+        if approach_path(occupied, cells[m], org.modules[m].heading) is None:
+            bad.append(m)
+    return bad
+
+
+def test_notch_closed_in_as_written_and_formable_reordered() -> None:
+    org = compile_text(NOTCH)
+    result = check(org)
+    assert [(p.module, p.cell, p.occupied_by) for p in result.problems] == [
+        (7, (1, 1), 4),
+        (10, (1, 3), 6),
+    ]
+    assert result.problems[0].message() == (
+        "module 7 at (1, 1) cannot be reached once module 4 is docked"
+    )
+    new, res = formable_order(org)
+    assert res.formable and check(new).formable
+    assert sorted(new.cells()) == sorted(org.cells())
+    assert new.modules[1].cell == (0, 1)  # the west side (the F branch) now comes first
+
+
+def test_comb_is_formable_and_formable_order_changes_nothing() -> None:
+    org = compile_text(COMB)
+    assert check(org).formable and check(org, "parallel").formable
+    same, _ = formable_order(org)
+    assert same is org
+    assert dam.plan_list(same) == dam.plan_list(org) and dam.sequence(same) == dam.sequence(org)
+
+
+def test_ring_cavity_has_no_formable_order() -> None:
+    org = compile_text(RING)
+    result = check(org)
+    assert not result.formable
+    assert [(p.module, p.cell, p.blockers) for p in result.problems] == [(15, (2, 3), (3, 5, 9))]
+    with pytest.raises(NoFormableOrder) as err:
+        formable_order(org)
+    assert err.value.message.startswith("found no sibling order that makes every module")
+    assert "the modules at (0, 2), (0, 3) stay closed in" in err.value.message
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_every_example_agrees_with_the_dense_search(path: Path) -> None:
+    org = compile_file(path)
+    checker = Checker(org)
+    for recruit in ("sequential", "parallel"):
+        got = [p.module for p in checker.check(org, recruit).problems]
+        assert got == brute_force(org, recruit), recruit
+
+
+def test_toes_sharing_an_approach_cell_have_no_order() -> None:
+    # Two toes face each other across (1, 1), beside the west column: whichever docks second
+    # cannot come in, in any order (the old lizard's feet).
+    org = compile_text(TOES)
+    assert [(p.module, p.cell, p.blockers) for p in check(org).problems] == [(8, (1, 0), (0, 1, 6))]
+    with pytest.raises(NoFormableOrder) as err:
+        formable_order(org)
+    assert err.value.message.startswith("no sibling order makes every module reachable")
+    assert "the module at (1, 2) stays closed in" in err.value.message
+
+
+def test_lizard_forms_in_both_recruitments() -> None:
+    org = compile_file(ROOT / "examples" / "lizard.org")
+    assert check(org).formable and check(org, "parallel").formable
+
+
+def test_approach_path_enters_straight() -> None:
+    # A notch open to the north: a square comes down the column and docks facing south.
+    occupied = [(0, 0), (-1, 1), (1, 1)]
+    path = approach_path(occupied, (0, 1), 2)
+    assert path is not None and path[-1] == ((0, 1), 0) and path[-2] == ((0, 2), 0)
+    assert approach_path([*occupied, (0, 3)], (0, 1), 2) is None  # a lid above the column
+    assert approach_path(occupied, (0, 1), 1) is None  # from the west: the wall is in the way
+
+
+@st.composite
+def compact_trees(draw: st.DrawFn, max_modules: int = 45) -> ir.TreeNode:
+    """A random tree grown mostly next to the seed, so that cells close each other in."""
+    n = draw(st.integers(2, max_modules))
+    poses: list[tuple[ir.Cell, int]] = [((0, 0), 0)]
+    kids: list[list[tuple[str, int]]] = [[]]
+    taken = {(0, 0)}
+    for _ in range(n - 1):
+        options = []
+        for i, (cell, heading) in enumerate(poses):
+            used = {s for s, _ in kids[i]}
+            for side in ir.SEED_SIDES if i == 0 else ir.CHILD_SIDES:
+                pose = ir.child_pose(cell, heading, side)
+                if side not in used and pose[0] not in taken:
+                    options.append((abs(pose[0][0]) + abs(pose[0][1]), i, side, pose))
+        if not options:
+            break
+        options.sort()
+        near = options[: max(1, len(options) // 3)]
+        _, i, side, pose = draw(st.sampled_from(near))
+        kids[i].append((side, len(poses)))
+        poses.append(pose)
+        kids.append([])
+        taken.add(pose[0])
+    nodes: list[ir.TreeNode | None] = [None] * len(poses)
+    for i in reversed(range(len(poses))):
+        order = draw(st.permutations(kids[i]))
+        nodes[i] = ir.TreeNode(children=tuple((s, nodes[k]) for s, k in order))  # type: ignore[misc]
+    assert nodes[0] is not None
+    return nodes[0]
+
+
+@settings(max_examples=120, deadline=None)
+@given(compact_trees())
+def test_random_trees_check_equals_dense_search(tree: ir.TreeNode) -> None:
+    org = ir.build("random", tree)
+    checker = Checker(org)
+    for recruit in ("sequential", "parallel"):
+        assert [p.module for p in checker.check(org, recruit).problems] == brute_force(org, recruit)
+
+
+@settings(max_examples=120, deadline=None)
+@given(compact_trees())
+def test_formable_order_passes_the_check_and_keeps_the_tree(tree: ir.TreeNode) -> None:
+    org = ir.build("random", tree)
+    written_ok = check(org).formable
+    try:
+        new, result = formable_order(org)
+    except NoFormableOrder:
+        assert not written_ok
+        return
+    assert result.formable and check(new).formable
+    if written_ok:  # already formable: the very same organism, plan and sequence
+        assert new is org
+    # Same tree and cells, ids as ir.build numbers a token order.
+    assert ir.build("random", tree_of(new)) == new
+    edges = {(m.cell, None if m.parent is None else org.modules[m.parent].cell) for m in org}
+    assert {
+        (m.cell, None if m.parent is None else new.modules[m.parent].cell) for m in new
+    } == edges
+
+
+def test_relabel_with_the_written_order_is_the_identity() -> None:
+    org = compile_file(ROOT / "examples" / "snowflake.org")
+    same, old_of = relabel(org, [list(c) for c in org.children])
+    assert same == org and old_of == list(range(len(org)))
+
+
+def test_check_warns_strict_errors_and_formable_order(tmp_path: Path) -> None:
+    src = tmp_path / "notch.org"
+    src.write_text(NOTCH)
+    res = shapec("check", src)
+    assert res.returncode == 0
+    assert res.stdout.startswith(
+        f"{src}:4:18: warning: module 7 at (1, 1) cannot be reached once module 4 is docked\n"
+    )
+    assert f"{src}:3:19: note: module 4 docks at (2, 1), module 7's approach cell" in res.stdout
+    assert "^" in res.stdout
+    res = shapec("check", "--strict", src)
+    assert res.returncode == 1 and f"{src}:4:18: error: module 7" in res.stdout
+    res = shapec("check", "--strict", "--order", "formable", src)
+    assert res.returncode == 0 and res.stdout == f"{src}: ok (11 modules)\n"
+    ring = tmp_path / "ring.org"
+    ring.write_text(RING)
+    res = shapec("check", "--order", "formable", ring)
+    assert res.returncode == 1 and len(res.stdout.splitlines()) == 1
+    assert "sibling order that makes every module reachable" in res.stdout
+
+
+def test_compile_strict_writes_nothing_and_json_has_formability(tmp_path: Path) -> None:
+    import json
+
+    src = tmp_path / "notch.org"
+    src.write_text(NOTCH)
+    out = tmp_path / "notch.json"
+    res = shapec("compile", "--strict", "--format", "json", "-o", out, src)
+    assert res.returncode == 1 and "error: module 7 at (1, 1)" in res.stderr
+    assert "Traceback" not in res.stderr and not out.exists()
+    res = shapec("compile", "--format", "json", src)
+    report = json.loads(res.stdout)["formability"]
+    assert report["formable"] is False and report["problems"][0] == {
+        "module": 7,
+        "cell": [1, 1],
+        "approach": [2, 1],
+        "blockers": [4],
+        "occupied_by": 4,
+    }
+    res = shapec("compile", "--strict", "--order", "formable", "--format", "json", src)
+    assert res.returncode == 0 and json.loads(res.stdout)["formability"]["formable"] is True
+
+
+def test_compile_formable_on_a_formable_example_is_byte_identical() -> None:
+    path = ROOT / "examples" / "snowflake.org"
+    assert (
+        shapec("compile", path, "-f", "json").stdout
+        == shapec("compile", path, "-f", "json", "--order", "formable").stdout
+    )
+
+
+def test_import_orders_siblings_formably_by_default(tmp_path: Path) -> None:
+    drawing = tmp_path / "spiral.txt"
+    drawing.write_text("#####\n#...#\n#.#.#\n#.#.#\n###.#\n")
+    written, formable = tmp_path / "w.org", tmp_path / "f.org"
+    assert shapec("import", "--order", "written", drawing, "-o", written).returncode == 0
+    assert "3 modules not reachable" in shapec("check", written).stdout
+    res = shapec("import", drawing, "-o", formable)
+    assert res.returncode == 0 and res.stderr == ""
+    assert "every module stays reachable" in formable.read_text()
+    assert shapec("check", "--strict", formable).stdout == f"{formable}: ok (17 modules)\n"
+    # No order at all (gear's BFS tree): a warning naming the cells, and the tree as it is.
+    res = shapec("import", ROOT / "examples" / "gear.txt")
+    assert res.returncode == 0 and ": warning: no sibling order makes" in res.stderr
+    assert "(2, -12)" in res.stderr.splitlines()[0]
