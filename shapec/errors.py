@@ -5,7 +5,7 @@ The CLI catches ``ShapecError`` only; anything else is a bug and keeps its trace
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 
@@ -20,9 +20,13 @@ class Span:
 
 
 class ShapecError(Exception):
-    """Base of all user-facing errors; ``str(err)`` is the complete message."""
+    """Base of all user-facing errors; ``str(err)`` is the complete message.
 
-    exit_code: int = 1
+    Exit codes follow one table for every command (README, "Exit codes"): an error in an
+    option or an input file is 2; a problem that cannot be solved as posed is 1.
+    """
+
+    exit_code: int = 2
 
     def render(self) -> str:
         """The full text shown to the user (may span several lines)."""
@@ -115,14 +119,4 @@ class SourceWarning(SourceError):
 class InfeasibleError(ShapecError):
     """A problem that cannot be solved as posed (blocked goal, too few robots, ...)."""
 
-
-@dataclass
-class RunFailure(ShapecError):
-    """A run that ended without a result the user asked for; carries a status word."""
-
-    status: str
-    message: str
-    details: dict[str, object] = field(default_factory=dict)
-
-    def __str__(self) -> str:
-        return f"error: {self.status}: {self.message}"
+    exit_code = 1

@@ -122,7 +122,7 @@ def test_form_reconfiguration_and_rotation(app: typer.Typer) -> None:
         (["--planner", "nope"], 2, "--planner"),
         (["--start", "random", "--at", "0,0"], 1, "off the"),
         (["--start", "diagonal"], 2, "--start"),
-        (["--map", str(DATA / "missing.map")], 1, "no such file"),
+        (["--map", str(DATA / "missing.map")], 2, "no such file"),
         (["--seed", "-1"], 2, "--seed: must be a non-negative integer"),
         (["--timeout", "nan"], 2, "--timeout: must be a positive finite number"),
     ],
@@ -183,12 +183,12 @@ def test_record_and_stats_in_a_fresh_run_folder(app: typer.Typer, tmp_path: Path
                   str(target))[0] == 0  # fmt: skip
     code, out = invoke(app, "form", str(EXAMPLES / "tshape.org"), "--algo", "astar",
                        "--record", str(target))  # fmt: skip
-    assert code == 1 and "exists" in out
+    assert code == 2 and "exists" in out
     for cmd in (["form", str(EXAMPLES / "tshape.org"), "--algo", "astar"],
                 ["plan", "--map", str(DATA / "astar-8x6.map"), "--scen",
                  str(DATA / "astar-8x6.scen"), "-k", "2"]):  # fmt: skip
         code, out = invoke(app, *cmd, "--record", str(tmp_path), "--force")
-        assert code == 1 and "is a folder, not a recording file" in out, out
+        assert code == 2 and "is a folder, not a recording file" in out, out
 
 
 def test_console_errors_have_no_traceback() -> None:

@@ -45,7 +45,7 @@ def test_console_script_prints_no_traceback(tmp_path: Path) -> None:
     bad.write_text("organism bad\nseed { F: module { F: module } }\n")
     cmd = [sys.executable, "-c", "from shapec.cli.main import run; run()", "compile", str(bad)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    assert res.returncode == 1 and "Traceback" not in res.stderr
+    assert res.returncode == 2 and "Traceback" not in res.stderr
     assert res.stderr.startswith(f"{bad}:2:20: error: side 'F' does not exist")
 
 
@@ -78,7 +78,7 @@ def test_output_that_cannot_be_written_is_a_message(tmp_path: Path) -> None:
         (tmp_path / "file" / "x.json", [], "is not a folder"),
     ]:
         res = shapec("compile", EXAMPLES / "cross.org", "-o", out, *force)
-        assert res.returncode == 1 and res.stderr.startswith("error: ") and what in res.stderr
+        assert res.returncode == 2 and res.stderr.startswith("error: ") and what in res.stderr
     assert (tmp_path / "folder").is_dir() and (tmp_path / "file").read_text() == "kept\n"
 
 
@@ -86,7 +86,7 @@ def test_errors_are_messages_not_tracebacks(tmp_path: Path) -> None:
     bad = tmp_path / "bad.org"
     bad.write_text("organism bad\nseed {\n  F module\n}\n")
     res = shapec("compile", bad)
-    assert res.returncode == 1
+    assert res.returncode == 2
     assert res.stderr.startswith(f"{bad}:3:5: error: missing ':'")
     assert "Traceback" not in res.stderr and "^" in res.stderr
 
@@ -130,7 +130,7 @@ def test_import(tmp_path: Path) -> None:
     assert shapec("check", out).stdout.endswith("ok (5 modules)\n")
     drawing.write_text("#.#\n")
     res = shapec("import", drawing)
-    assert res.returncode == 1 and res.stderr.startswith(f"{drawing}:1:")
+    assert res.returncode == 2 and res.stderr.startswith(f"{drawing}:1:")
     assert "not connected" in res.stderr and "Traceback" not in res.stderr
     # --name must be a name the source can hold, or the output would not compile.
     drawing.write_text("##\n")

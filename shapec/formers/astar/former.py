@@ -147,18 +147,16 @@ def solve(
     problem: GridProblem,
     options: AstarOptions,
     deadline: float | None,
+    rng: np.random.Generator,
     progress: ProgressFn | None = None,
 ) -> tuple[PlanResult, dict[str, Any], Verdict]:
     """Run the chosen planner, then the independent validator; the statistics of the plan."""
-    import numpy as np
-
     from shapec.formers.astar import joint, scalable
     from shapec.formers.astar.measures import plan_stats
     from shapec.formers.astar.validate import validate_plan
 
     if deadline is None:
         deadline = time.perf_counter() + DEFAULT_TIMEOUT_S
-    rng = np.random.default_rng(0)  # both planners are deterministic; the interface asks one
     report = _search_progress(progress, deadline) if progress is not None else None
     if options.planner == "joint":
         result = joint.plan(
@@ -249,7 +247,7 @@ class AstarFormer:
         from shapec.trace import RunInfo
 
         problem = task.grid
-        result, summary, verdict = solve(problem, options, deadline, progress)
+        result, summary, verdict = solve(problem, options, deadline, rng, progress)
         status = _STATUS[result.status.value]
         outcome = Outcome(problem, result, task.organism)
         trace = None
