@@ -79,7 +79,7 @@ def test_sim_recording_row_counts(sim_file: Path) -> None:
     ent = rec.entities
     for i in range(3):
         robot = ent[f"/{paths.robot(i)}"]
-        assert robot.static_rows == 1  # the labelled outline
+        assert robot.static_rows == 1  # the outline
         changes = 1 + int(np.count_nonzero(np.diff(trace.states[:, i])))
         assert robot.temporal[paths.SIM_TIME] == steps + changes  # poses + state changes
     assert ent[f"/{paths.TRAILS}"].temporal[paths.SIM_TIME] == steps
@@ -90,8 +90,13 @@ def test_sim_recording_row_counts(sim_file: Path) -> None:
     assert ent[f"/{paths.approach(1)}"].temporal[paths.SIM_TIME] == 2
     # the target: absent, present, absent again
     assert ent[f"/{paths.RECRUIT_TARGET}"].temporal[paths.SIM_TIME] == 3
-    for doc in (paths.CONFIG, paths.PLAN, paths.STATISTICS):
+    for doc in (paths.CONFIG, paths.PLAN):
         assert ent[f"/{doc}"].static_rows == 1 and not ent[f"/{doc}"].temporal
+    # the final statistics appear at the end of the run, a note says so before
+    assert ent[f"/{paths.STATISTICS}"].temporal[paths.SIM_TIME] == 2
+    notes = rec.column(f"/{paths.STATISTICS}", "TextDocument:text")
+    assert "appear at its end" in notes[0][0] and '"status"' in notes[1][0]
+    assert ent[f"/{paths.ROBOT_LABELS}"].temporal[paths.SIM_TIME] == steps
 
 
 def test_every_robot_is_moved_by_its_own_poses(sim_file: Path) -> None:
@@ -114,9 +119,11 @@ def test_states_are_class_ids_logged_when_they_change(sim_file: Path) -> None:
 def test_state_counts_add_up_to_the_swarm(sim_file: Path) -> None:
     rows = read(sim_file).column(f"/{paths.ROBOTS_PER_STATE}", "Scalars:scalars")
     counts = np.array(rows)
-    assert counts.shape == (40, 4)
+    assert counts.shape == (40, 3)  # LocateBeacon never occurs: not plotted, not in the legend
     assert (counts.sum(axis=1) == 3).all()
-    assert counts[0].tolist() == [2, 0, 0, 1] and counts[-1].tolist() == [1, 0, 0, 2]
+    assert counts[0].tolist() == [2, 0, 1] and counts[-1].tolist() == [1, 0, 2]
+    (names,) = [read(sim_file).static_value(f"/{paths.ROBOTS_PER_STATE}", "SeriesLines:names")]
+    assert names == ["Flocking", "Recruitment", "InOrganism"]
 
 
 def test_events_keep_their_text_and_level(sim_file: Path) -> None:
@@ -276,7 +283,7 @@ def test_wall_clock_statistics_stay_out_of_the_recording(tmp_path: Path) -> None
     info = run_info()
     info.statistics.update(plan_time_s=0.123, nested={"wall_s": 1.5, "moves": 3})
     rec = read(record_run(sim_trace(steps=3), info, tmp_path / "w.rrd"))
-    (text,) = rec.static_value(f"/{paths.STATISTICS}", "TextDocument:text")
+    (text,) = rec.column(f"/{paths.STATISTICS}", "TextDocument:text")[-1]
     assert "0.123" not in text and "1.5" not in text and '"moves": 3' in text
     assert "plan_time_s, nested.wall_s" in text
 

@@ -68,8 +68,16 @@ def test_approach_path_is_cleared_when_the_robot_docks_or_replans() -> None:
     assert trace.states[30, 1] == IN_ORGANISM
 
 
-def test_state_colours_follow_the_thesis() -> None:
+def _luminance(rgb: tuple[int, int, int]) -> float:
+    r, g, b = (c / 255 for c in rgb)
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b
+
+
+def test_state_colours_follow_the_thesis_and_read_on_dark_and_white() -> None:
     names = ["Flocking", "LocateBeacon", "Recruitment", "In organism", "Mystery", "Other"]
     colours = style.state_colours(names)
-    assert colours[:4] == [style.BLUE, style.BLACK, style.RED, style.GREEN]
+    # the thesis' blue, red and green; its black LocateBeacon is teal (black on a dark plot)
+    assert colours[:4] == [style.BLUE, style.TEAL, style.RED, style.GREEN]
+    for colour in set(style.STATE_COLOURS.values()):
+        assert 0.15 < _luminance(colour) < 0.8, colour  # neither lost on dark nor on white
     assert colours[4] != colours[5] and colours[4] not in colours[:4]

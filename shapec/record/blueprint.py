@@ -1,11 +1,16 @@
-"""The default blueprint saved in every recording: arena, series, events and documents.
+"""The default blueprint saved in every recording: arena, organism, series, events, documents.
 
-Layout: the 2D arena on the left (y up through the world's flip transform, the whole arena in
-view, trails accumulating up to the time cursor), and on the right the scalar series, the event
-log and tabs with the statistics, configuration and compiled plan.
+Layout (checked with headless-viewer screenshots, ``tools/viewer_screenshots.py``): the whole
+arena on the left (y up through the world's flip transform); in the middle a close-up of the
+goal cluster, where the organism forms, above the event log and the documents (final
+statistics, configuration, compiled plan); on the right robots per state and, on a plot of
+their own, the modules docked (A*: the search series). Ids are labelled where they can be
+read: on every robot in small swarms, else only on docked modules in the organism view.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import rerun.blueprint as rrb
 
@@ -13,54 +18,149 @@ from shapec.record import paths, style
 
 #: Room around the arena in the initial view, in robot sides.
 MARGIN = 1.0
+#: Room around the goal cluster in the organism view, in cells.
+GOAL_MARGIN = 2.5
+#: Trails of big swarms are only shown for the last seconds (all of them are a grey fog).
+SHORT_TRAIL_S = 10.0
+
+Bounds = tuple[float, float, float, float]
 
 
-def _arena_view(timeline: str, bounds: tuple[float, float, float, float]) -> rrb.Spatial2DView:
+@dataclass(frozen=True)
+class RunShape:
+    """What the layout needs to know about a run: its timeline and sizes."""
+
+    timeline: str
+    bounds: Bounds  # (x0, y0, x1, y1) of the world
+    goal: Bounds | None = None  # (x0, y0, x1, y1) of the goal cells' centres
+    robots: int = 0
+    modules: int = 0
+    search: bool = False  # A*: a plot of the search series (timeline ``expansions``)
+    docked_series: bool = False  # a ``modules_docked`` series was logged
+
+
+def _flipped(bounds: Bounds, margin: float) -> rrb.VisualBounds2D:
     x0, y0, x1, y1 = bounds
     # The view sees the world through the y-flip, so world y in [y0, y1] spans [-y1, -y0].
-    visual = rrb.VisualBounds2D(
-        x_range=[x0 - MARGIN, x1 + MARGIN], y_range=[-y1 - MARGIN, -y0 + MARGIN]
+    return rrb.VisualBounds2D(
+        x_range=[x0 - margin, x1 + margin], y_range=[-y1 - margin, -y0 + margin]
     )
-    up_to_cursor = rrb.VisibleTimeRanges(
-        timeline=timeline,
-        start=rrb.TimeRangeBoundary.infinite(),
-        end=rrb.TimeRangeBoundary.cursor_relative(seq=0),
+
+
+def _trail_range(run: RunShape) -> rrb.VisibleTimeRanges:
+    start = rrb.TimeRangeBoundary.infinite()
+    if run.robots > style.LABEL_LIMIT:
+        start = (
+            rrb.TimeRangeBoundary.cursor_relative(seconds=-SHORT_TRAIL_S)
+            if run.timeline == paths.SIM_TIME
+            else rrb.TimeRangeBoundary.cursor_relative(seq=-5)
+        )
+    return rrb.VisibleTimeRanges(
+        timeline=run.timeline, start=start, end=rrb.TimeRangeBoundary.cursor_relative(seq=0)
     )
+
+
+def _arena_view(run: RunShape) -> rrb.Spatial2DView:
+    contents = [f"+ /{paths.ARENA}/**"]
+    if run.robots > style.LABEL_LIMIT:  # hundreds of ids at full-arena zoom are only ink
+        contents.append(f"- /{paths.ROBOT_LABELS}")
     return rrb.Spatial2DView(
         origin=paths.ARENA,
+        contents=contents,
         name="Arena",
         background=style.ARENA_BACKGROUND,
-        visual_bounds=visual,
-        overrides={f"/{paths.TRAILS}": up_to_cursor},
+        visual_bounds=_flipped(run.bounds, MARGIN),
+        overrides={f"/{paths.TRAILS}": _trail_range(run)},
+    )
+
+
+def _organism_view(run: RunShape) -> rrb.Spatial2DView:
+    """The goal cluster close up: docked modules with their ids, robots arriving."""
+    assert run.goal is not None
+    contents = [f"+ /{paths.ARENA}/**", f"- /{paths.TRAILS}", f"- /{paths.PLAN_PATHS}"]
+    return rrb.Spatial2DView(
+        origin=paths.ARENA,
+        contents=contents,
+        name="Organism (goal close-up)",
+        background=style.ARENA_BACKGROUND,
+        visual_bounds=_flipped(run.goal, GOAL_MARGIN),
+    )
+
+
+def _plots(run: RunShape) -> rrb.Container | rrb.View:
+    states = rrb.TimeSeriesView(
+        origin=paths.ROBOTS_PER_STATE,
+        name="Robots per state",
+        plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop),
+        axis_y=rrb.ScalarAxis(range=(0.0, max(1.0, run.robots * 1.05))),
+    )
+    below: list[rrb.View] = []
+    if run.docked_series:
+        below.append(
+            rrb.TimeSeriesView(
+                origin=paths.SERIES,
+                contents=[f"+ /{paths.series('modules_docked')}"],
+                name="Modules docked",
+                plot_legend=rrb.PlotLegend(visible=False),
+                axis_y=rrb.ScalarAxis(range=(0.0, max(1.0, run.modules + 0.5))),
+            )
+        )
+    others = [f"+ /{paths.SERIES}/**", f"- /{paths.ROBOTS_PER_STATE}"]
+    if run.docked_series:
+        others.append(f"- /{paths.series('modules_docked')}")
+    if not run.search:
+        below.append(
+            rrb.TimeSeriesView(
+                origin=paths.SERIES,
+                contents=others,
+                name="Other series",
+                plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
+            )
+        )
+    else:
+        below.append(
+            rrb.TimeSeriesView(
+                origin=paths.SEARCH,
+                name=f"Search (timeline {paths.EXPANSIONS})",
+                plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
+            )
+        )
+    lower = below[0] if len(below) == 1 else rrb.Tabs(*below)
+    return rrb.Vertical(states, lower, row_shares=[1, 1])
+
+
+def run_blueprint(run: RunShape) -> rrb.Blueprint:
+    """The blueprint of a run (see the module docstring for the layout)."""
+    documents = rrb.Tabs(
+        rrb.TextLogView(origin=paths.EVENTS, name="Events"),
+        rrb.TextDocumentView(origin=paths.STATISTICS, name="Final statistics"),
+        rrb.TextDocumentView(origin=paths.CONFIG, name="Configuration"),
+        rrb.TextDocumentView(origin=paths.PLAN, name="Plan"),
+    )
+    middle: rrb.Container | rrb.View = documents
+    if run.goal is not None:
+        middle = rrb.Vertical(_organism_view(run), documents, row_shares=[3, 2])
+    return rrb.Blueprint(
+        rrb.Horizontal(_arena_view(run), middle, _plots(run), column_shares=[9, 5, 5]),
+        rrb.TimePanel(timeline=run.timeline, state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
     )
 
 
 def default_blueprint(
-    timeline: str, bounds: tuple[float, float, float, float], *, search: bool = False
+    timeline: str, bounds: Bounds, *, search: bool = False
 ) -> rrb.Blueprint:
-    """The blueprint for a run on ``timeline`` whose world spans ``bounds`` = (x0, y0, x1, y1).
+    """The blueprint for a run on ``timeline`` whose world spans ``bounds`` (no goal view)."""
+    return run_blueprint(RunShape(timeline, bounds, search=search))
 
-    ``search`` adds a plot of the A* search series (on the ``expansions`` timeline).
-    """
-    plots: list[rrb.View] = [rrb.TimeSeriesView(origin=paths.SERIES, name="Series")]
-    if search:
-        plots.append(
-            rrb.TimeSeriesView(origin=paths.SEARCH, name=f"Search (timeline {paths.EXPANSIONS})")
-        )
-    documents = rrb.Tabs(
-        rrb.TextDocumentView(origin=paths.STATISTICS, name="Statistics"),
-        rrb.TextDocumentView(origin=paths.CONFIG, name="Configuration"),
-        rrb.TextDocumentView(origin=paths.PLAN, name="Plan"),
-    )
-    side = rrb.Vertical(
-        rrb.Tabs(*plots) if search else plots[0],
-        rrb.TextLogView(origin=paths.EVENTS, name="Events"),
-        documents,
-        row_shares=[2, 2, 1],
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(_arena_view(timeline, bounds), side, column_shares=[3, 2]),
-        rrb.TimePanel(timeline=timeline, expanded=True),
-        rrb.BlueprintPanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-    )
+
+def goal_bounds(cells: object) -> Bounds | None:
+    """(x0, y0, x1, y1) of goal cell centres, or None for no goal."""
+    import numpy as np
+
+    pts = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
+    if not len(pts):
+        return None
+    (x0, y0), (x1, y1) = pts.min(axis=0), pts.max(axis=0)
+    return float(x0), float(y0), float(x1), float(y1)

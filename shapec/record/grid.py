@@ -25,6 +25,7 @@ from shapec.trace import GridTrace
 
 WAITING, MOVING, ON_GOAL = range(len(style.GRID_STATES))
 DRAW_MAP, DRAW_GOAL, DRAW_PATH, DRAW_TRAIL, DRAW_ROBOT = -10.0, 10.0, 20.0, 25.0, 40.0
+DRAW_LABEL = 60.0
 ROBOT_HALF = 0.42
 
 
@@ -136,11 +137,9 @@ def log_plan_paths(rec: rr.RecordingStream, trace: GridTrace) -> None:
 
 
 def log_robots(rec: rr.RecordingStream, trace: GridTrace, states: np.ndarray) -> None:
-    """Robots as labelled squares per step, and their trail of cell centres up to the cursor.
-
-    Squares are line strips, not ``Boxes2D``: under the world's y-flip the viewer drops the
-    labels of boxes, but keeps those of strips.
-    """
+    """Robots as squares per step, their ids (``log_labels``), and their trail of cell centres
+    up to the cursor. Squares are line strips, not ``Boxes2D``, which lose their labels under the
+    world's y-flip."""
     steps, robots = states.shape
     step = STEP.column(np.arange(steps))
     centres = trace.paths.reshape(-1, 2).astype(np.float32)
@@ -148,10 +147,7 @@ def log_robots(rec: rr.RecordingStream, trace: GridTrace, states: np.ndarray) ->
     rec.log(
         paths.ROBOTS,
         rr.LineStrips2D.from_fields(
-            labels=[str(i) for i in range(robots)],
-            show_labels=True,
-            radii=style.ROBOT_LINE,
-            draw_order=DRAW_ROBOT,
+            radii=style.ROBOT_LINE, show_labels=False, draw_order=DRAW_ROBOT
         ),
         static=True,
     )
@@ -162,6 +158,7 @@ def log_robots(rec: rr.RecordingStream, trace: GridTrace, states: np.ndarray) ->
             strips=centres[:, None, :] + square[None, :, :], class_ids=states.reshape(-1)
         ).partition(np.full(steps, robots)),
     )
+    log_labels(rec, trace, states)
     rec.log(
         paths.TRAILS,
         rr.Points2D.from_fields(
@@ -175,4 +172,26 @@ def log_robots(rec: rr.RecordingStream, trace: GridTrace, states: np.ndarray) ->
         columns=rr.Points2D.columns(positions=centres, class_ids=states.reshape(-1)).partition(
             np.full(steps, robots)
         ),
+    )
+
+
+def log_labels(rec: rr.RecordingStream, trace: GridTrace, states: np.ndarray) -> None:
+    """Robot ids as white labels at the robots' cells: every robot's up to
+    ``style.LABEL_LIMIT`` robots, else only those standing on a goal cell."""
+    steps, robots = states.shape
+    shown = np.ones(states.shape, dtype=bool) if robots <= style.LABEL_LIMIT else states == ON_GOAL
+    ids = np.broadcast_to(np.arange(robots), states.shape)[shown]
+    rec.log(
+        paths.ROBOT_LABELS,
+        rr.Points2D.from_fields(
+            radii=0.01, colors=style.LABEL, show_labels=True, draw_order=DRAW_LABEL
+        ),
+        static=True,
+    )
+    rec.send_columns(
+        paths.ROBOT_LABELS,
+        indexes=[STEP.column(np.arange(steps))],
+        columns=rr.Points2D.columns(
+            positions=trace.paths[shown].astype(np.float32), labels=[str(i) for i in ids]
+        ).partition(shown.sum(axis=1)),
     )

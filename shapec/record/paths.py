@@ -21,6 +21,9 @@ OBSTACLES = f"{WORLD}/obstacles"
 GOAL_CELLS = f"{WORLD}/goal/cells"
 GOAL_OUTLINE = f"{WORLD}/goal/outline"
 ROBOTS = f"{WORLD}/robots"
+#: The ids of the robots that carry a label at each sample, as labelled points: one entity
+#: apart from the robots, so a view can leave every label out.
+ROBOT_LABELS = f"{WORLD}/robot_labels"
 TRAILS = f"{WORLD}/trails"
 APPROACH = f"{WORLD}/approach"
 PLAN_PATHS = f"{WORLD}/plan_paths"

@@ -39,7 +39,7 @@ def read_playback(path: Path) -> Playback:
             timed[chunk.entity_path].append(batch)
     names, colours = _states(static.get(f"/{paths.ARENA}", {}))
     title = (static.get("/__properties", {}).get("RecordingInfo:name") or [path.stem])[0]
-    if any(p.startswith(_ROBOT_PREFIX) for p in timed):
+    if any(_robot_id(p) is not None for p in timed):
         run = _physics(timed, static, title, names, colours)
     elif f"/{paths.ROBOTS}" in timed:
         run = _grid(timed, static, title, names, colours)
@@ -53,6 +53,12 @@ def read_playback(path: Path) -> Playback:
     run.goal_outline = _strips(static.get(f"/{paths.GOAL_OUTLINE}", {}))
     run.series = _series(timed, run.timeline)
     return run
+
+
+def _robot_id(entity: str) -> int | None:
+    """Robot i's own entity (``.../robots/i``, not its label child) -> i."""
+    rest = entity[len(_ROBOT_PREFIX):] if entity.startswith(_ROBOT_PREFIX) else ""
+    return int(rest) if rest.isdigit() else None
 
 
 def _states(arena: dict[str, Any]) -> tuple[list[str], list[Rgb]]:
@@ -95,7 +101,7 @@ def _physics(
     colours: list[Rgb],
 ) -> Playback:
     timeline = paths.SIM_TIME
-    ids = sorted(int(p[len(_ROBOT_PREFIX):]) for p in timed if p.startswith(_ROBOT_PREFIX))
+    ids = sorted(i for p in timed if (i := _robot_id(p)) is not None)
     times: np.ndarray | None = None
     xy: list[np.ndarray] = []
     heading: list[np.ndarray] = []

@@ -22,22 +22,29 @@ def record_run(
     """
     # rerun takes ~0.4 s to import: only runs that record pay for it.
     from shapec.record import grid, sim
-    from shapec.record.blueprint import default_blueprint
+    from shapec.record.blueprint import RunShape, goal_bounds, run_blueprint
     from shapec.record.stream import SIM_TIME, STEP, log_documents, log_events, saved_recording
 
     out = Path(out)
     if isinstance(trace, SimTrace):
         w, h = trace.arena
-        bp = default_blueprint(SIM_TIME.name, (0.0, 0.0, float(w), float(h)))
-        with saved_recording(info, out, bp, force=force) as rec:
-            log_documents(rec, info)
+        shape = RunShape(
+            SIM_TIME.name, (0.0, 0.0, float(w), float(h)), goal=goal_bounds(trace.goal_cells),
+            robots=int(trace.poses.shape[1]), modules=len(trace.goal_cells),
+            docked_series="modules_docked" in trace.series,
+        )  # fmt: skip
+        with saved_recording(info, out, run_blueprint(shape), force=force) as rec:
+            log_documents(rec, info, SIM_TIME, float(trace.times[-1]))
             sim.log_sim(rec, trace)
             log_events(rec, trace.events, SIM_TIME)
     elif isinstance(trace, GridTrace):
-        bounds = (-0.5, -0.5, trace.width - 0.5, trace.height - 0.5)
-        bp = default_blueprint(STEP.name, bounds, search=bool(trace.search_series))
-        with saved_recording(info, out, bp, force=force) as rec:
-            log_documents(rec, info)
+        shape = RunShape(
+            STEP.name, (-0.5, -0.5, trace.width - 0.5, trace.height - 0.5),
+            goal=goal_bounds(trace.goal_cells), robots=int(trace.paths.shape[1]),
+            modules=len(trace.goal_cells), search=bool(trace.search_series),
+        )  # fmt: skip
+        with saved_recording(info, out, run_blueprint(shape), force=force) as rec:
+            log_documents(rec, info, STEP, float(len(trace.paths) - 1))
             grid.log_grid(rec, trace)
             log_events(rec, trace.events, STEP)
     else:

@@ -17,7 +17,11 @@ from shapec.trace import SimTrace
 #: States in which a robot's approach path is over: it docked, or it gave up and flocks again.
 SETTLED_STATES = frozenset({"inorganism", "organism", "docked", "seed", "flocking"})
 
+#: States of a robot that is part of the organism (its id is shown in the organism view).
+DOCKED_STATES = frozenset({"inorganism", "organism", "docked", "seed"})
+
 DRAW_GOAL, DRAW_PATH, DRAW_TRAIL, DRAW_ROBOT, DRAW_TARGET = 10.0, 20.0, 25.0, 40.0, 50.0
+DRAW_LABEL = 60.0
 
 
 def check(trace: SimTrace) -> None:
@@ -116,18 +120,26 @@ def state_changes(states: np.ndarray) -> np.ndarray:
     return np.concatenate([[0], changed])
 
 
+def labelled(trace: SimTrace) -> np.ndarray:
+    """(T, N) where a robot's id is shown: everywhere up to ``style.LABEL_LIMIT`` robots, else
+    only on docked modules (in the organism view only; ``shapec.record.blueprint``)."""
+    if trace.poses.shape[1] <= style.LABEL_LIMIT:
+        return np.ones(trace.states.shape, dtype=bool)
+    docked = [k for k, n in enumerate(trace.state_names) if style.normalise(n) in DOCKED_STATES]
+    return np.isin(trace.states, docked)
+
+
 def log_robots(rec: rr.RecordingStream, trace: SimTrace) -> None:
-    """Per robot: a static labelled outline, its pose per sample, its state when it changes."""
+    """Per robot: a static outline, its pose per sample and its state when it changes; then
+    the ids of the ``labelled`` robots (``log_labels``)."""
     time = SIM_TIME.column(trace.times)
+    shown = labelled(trace)
     for i in range(trace.poses.shape[1]):
         entity = paths.robot(i)
-        outline = rr.LineStrips2D(
-            [geometry.ROBOT_OUTLINE],
-            radii=style.ROBOT_LINE,
-            labels=[str(i)],
-            show_labels=True,
+        outline = rr.LineStrips2D(  # no label: the id is the child's, the state is the colour
+            [geometry.ROBOT_OUTLINE], radii=style.ROBOT_LINE, show_labels=False,
             draw_order=DRAW_ROBOT,
-        )
+        )  # fmt: skip
         rec.log(entity, outline, static=True)
         # A fresh array per robot: rerun may read the buffer after send_columns returns, so
         # reusing one buffer for all robots moved some robots onto others' poses.
@@ -147,6 +159,28 @@ def log_robots(rec: rr.RecordingStream, trace: SimTrace) -> None:
             indexes=[SIM_TIME.column(trace.times[changes])],
             columns=rr.LineStrips2D.columns(class_ids=trace.states[changes, i].astype(np.uint16)),
         )
+    log_labels(rec, trace, shown)
+
+
+def log_labels(rec: rr.RecordingStream, trace: SimTrace, shown: np.ndarray) -> None:
+    """The ids of the ``shown`` robots as white labels at their positions, per sample: one
+    entity, so a view can leave all labels out (the arena of a big swarm)."""
+    ids = np.broadcast_to(np.arange(trace.poses.shape[1]), shown.shape)[shown]
+    rec.log(
+        paths.ROBOT_LABELS,
+        rr.Points2D.from_fields(
+            radii=0.01, colors=style.LABEL, show_labels=True, draw_order=DRAW_LABEL
+        ),
+        static=True,
+    )
+    rec.send_columns(
+        paths.ROBOT_LABELS,
+        indexes=[SIM_TIME.column(trace.times)],
+        columns=rr.Points2D.columns(
+            positions=trace.poses[:, :, :2][shown].astype(np.float32),
+            labels=[str(i) for i in ids],
+        ).partition(shown.sum(axis=1)),
+    )
 
 
 def log_trails(rec: rr.RecordingStream, trace: SimTrace) -> None:

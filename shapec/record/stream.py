@@ -130,8 +130,14 @@ def without_wall_clock(value: Any) -> tuple[Any, list[str]]:
     return kept, dropped
 
 
-def log_documents(rec: rr.RecordingStream, info: RunInfo) -> None:
-    """The run's configuration, compiled plan and final statistics as static text documents."""
+def log_documents(
+    rec: rr.RecordingStream, info: RunInfo, timeline: Timeline | None = None, end: float = 0.0
+) -> None:
+    """The run's configuration and compiled plan (static), and its final statistics.
+
+    On a ``timeline`` the statistics appear at the run's ``end``, with a note saying so before
+    it, so the viewer never shows final figures at a time when the run had not reached them.
+    """
     rec.log(paths.CONFIG, _json_document(info.config), static=True)
     plan = info.plan_text or "(no compiled plan was given for this run)"
     rec.log(paths.PLAN, rr.TextDocument(plan, media_type=rr.MediaType.TEXT), static=True)
@@ -142,7 +148,27 @@ def log_documents(rec: rr.RecordingStream, info: RunInfo) -> None:
         if dropped
         else ""
     )
-    rec.log(paths.STATISTICS, _json_document(stats, note), static=True)
+    document = _json_document(stats, note)
+    if timeline is None:
+        rec.log(paths.STATISTICS, document, static=True)
+        return
+    when = f"{end:g} s" if timeline.seconds else f"step {end:g}"
+    pending = rr.TextDocument(
+        f"The run's final statistics appear at its end ({timeline.name} {when}); until then "
+        "the plots show how it went.",
+        media_type=rr.MediaType.MARKDOWN,
+    )
+    for at, doc in ((0.0, pending), (end, document)):
+        rec.set_time(timeline.name, **_time_kwargs(timeline, at))
+        rec.log(paths.STATISTICS, doc)
+    rec.reset_time()
+
+
+def _time_kwargs(timeline: Timeline, value: float) -> dict[str, Any]:
+    tick = int(timeline.ticks([value])[0])
+    if timeline.seconds:
+        return {"duration": np.timedelta64(tick, "ns")}
+    return {"sequence": tick}
 
 
 def _json_document(value: object, note: str = "") -> rr.TextDocument:
@@ -202,7 +228,12 @@ def log_state_counts(
     names: Sequence[str],
     colours: Sequence[tuple[int, int, int]],
 ) -> None:
-    """Robots per state at every sample: one multi-line series named after the states."""
+    """Robots per state at every sample: one multi-line series named after the states, with
+    only the states some robot was in (a legend of states that never occur only hides data)."""
+    used = np.flatnonzero(counts.any(axis=0))
+    counts = counts[:, used]
+    names = [names[i] for i in used]
+    colours = [colours[i] for i in used]
     steps, k = counts.shape
     rec.log(paths.ROBOTS_PER_STATE, rr.SeriesLines(names=list(names), colors=colours), static=True)
     rec.send_columns(

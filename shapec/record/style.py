@@ -2,7 +2,9 @@
 
 Robots carry a class id (the index of their state in the trace's ``state_names``); the
 annotation context logged on the arena gives each id its name and colour, so the viewer shows
-"Recruitment" in red on hover and in the legend, not a bare number.
+"Recruitment" in red on hover and in the legend, not a bare number. Every colour must read on
+the white arena and on the viewer's dark plots: the thesis drew LocateBeacon black, which
+vanishes on a dark plot, so it is teal here.
 """
 
 from __future__ import annotations
@@ -14,18 +16,21 @@ import rerun as rr
 
 Rgb = tuple[int, int, int]
 
-BLUE: Rgb = (30, 100, 230)
+BLUE: Rgb = (45, 115, 240)
 BLACK: Rgb = (20, 20, 20)
-RED: Rgb = (220, 30, 30)
-GREEN: Rgb = (20, 150, 60)
+TEAL: Rgb = (23, 190, 207)
+RED: Rgb = (225, 35, 35)
+GREEN: Rgb = (25, 160, 65)
+WHITE: Rgb = (255, 255, 255)
 
 #: Colours by normalised state name (lower case, letters only). The thesis fixed four:
-#: Flocking blue, recruiting black, Recruitment red, in organism green; the rest are ours.
+#: Flocking blue, recruiting black (teal here: black cannot be read on a dark plot),
+#: Recruitment red, in organism green; the rest are ours.
 STATE_COLOURS: dict[str, Rgb] = {
     "flocking": BLUE,
-    "locatebeacon": BLACK,
-    "recruiting": BLACK,
-    "recruiter": BLACK,
+    "locatebeacon": TEAL,
+    "recruiting": TEAL,
+    "recruiter": TEAL,
     "recruitment": RED,
     "recruited": RED,
     "inorganism": GREEN,
@@ -37,8 +42,9 @@ STATE_COLOURS: dict[str, Rgb] = {
     "disassembly": (140, 90, 40),
     "recover": (230, 70, 170),
     "recovery": (230, 70, 170),
+    "failed": (150, 150, 150),
     # Grid plans (A*): a robot waiting, moving, or on a goal cell.
-    "waiting": (130, 130, 130),
+    "waiting": (240, 150, 0),
     "moving": BLUE,
     "ongoal": GREEN,
 }
@@ -65,7 +71,13 @@ GOAL_OUTLINE: Rgb = (120, 120, 120)  # grey: robots in the organism are green
 APPROACH_PATH: Rgb = (230, 120, 0)
 PLAN_PATH: Rgb = (190, 190, 220)
 
-ROBOT_LINE = 0.05  # line radius of a robot outline, in robot sides
+#: Robot ids are drawn on every robot up to this many robots; above it only in the organism
+#: view, on docked modules (a few dozen labels is what a 2D view can show legibly).
+LABEL_LIMIT = 40
+#: Ids are white text in the viewer's dark label boxes, whatever the robot's state colour.
+LABEL: Rgb = WHITE
+
+ROBOT_LINE = 0.07  # line radius of a robot outline, in robot sides
 TRAIL_DOT = 0.04
 WALL_LINE = 0.08
 PATH_LINE = 0.04

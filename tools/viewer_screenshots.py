@@ -1,0 +1,190 @@
+"""Screenshots of the default blueprint in rerun's headless viewer, to check its legibility.
+
+Forms a few runs (DAM with 7, 35 and 500 robots, A* joint and scalable), opens each recording
+in a headless viewer on a free port, moves the time cursor, saves 1600x900 screenshots and
+optimises them (palette PNG). Needs a Vulkan driver; Debian's software one:
+``apt-get install -y mesa-vulkan-drivers``.
+
+    python tools/viewer_screenshots.py                  # -> docs/screenshots/*.png
+    python tools/viewer_screenshots.py --only dam-7     # one case
+    python tools/viewer_screenshots.py --rrd RUN.rrd --at 12.5 --out /tmp/shots
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SIZE = "1600x900"
+
+
+@dataclass(frozen=True)
+class Case:
+    """One recording to make and the times (s, or steps) to shoot it at."""
+
+    name: str
+    form: tuple[str, ...]  # arguments of `shapec form`
+    timeline: str
+    times: tuple[float, ...]  # negative: counted back from the end
+
+
+CASES = (
+    Case("dam-7", ("cross", "--algo", "dam", "--robots", "7", "--seed", "1"), "sim_time",
+         (20.0, -1)),
+    Case("dam-35", ("cross", "--algo", "dam", "--seed", "1"), "sim_time", (20.0, -1)),
+    Case("dam-500", ("lizard", "--algo", "dam", "--robots", "500", "--seed", "1",
+                     "--timeout", "60"), "sim_time", (-1,)),
+    Case("astar-joint", ("tshape", "--algo", "astar", "--seed", "1"), "step", (4, -1)),
+    Case("astar-scalable", ("letter", "--algo", "astar", "--planner", "scalable"), "step", (6,)),
+)  # fmt: skip
+
+
+def vulkan_available() -> bool:
+    """Whether a Vulkan driver is installed (the headless viewer needs one)."""
+    icd = [Path("/usr/share/vulkan/icd.d"), Path("/etc/vulkan/icd.d")]
+    return any(d.is_dir() and any(d.glob("*.json")) for d in icd)
+
+
+def free_port() -> int:
+    """A TCP port nobody listens on now (so no other viewer is reused)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def rerun_exe() -> str:
+    beside = Path(sys.executable).with_name("rerun")
+    return str(beside) if beside.exists() else "rerun"
+
+
+class HeadlessViewer:
+    """A headless rerun viewer on a free port, and a client connected to it."""
+
+    def __init__(self) -> None:
+        from rerun.experimental import ViewerClient
+
+        self.port = free_port()
+        self.proc = subprocess.Popen(
+            [rerun_exe(), "--headless", "--port", str(self.port), "--window-size", SIZE,
+             "--hide-welcome-screen"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        )  # fmt: skip
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                self.client = ViewerClient.connect(f"rerun+http://127.0.0.1:{self.port}/proxy")
+                self.client.get_state()
+                return
+            except Exception:  # the viewer is still starting
+                if time.monotonic() > deadline or self.proc.poll() is not None:
+                    self.stop()
+                    raise RuntimeError("the headless rerun viewer did not start") from None
+                time.sleep(0.5)
+
+    def shoot(self, rrd: Path, timeline: str, times: list[float], out: list[Path]) -> None:
+        """Open ``rrd``, then save one screenshot per time."""
+        with contextlib.suppress(Exception):
+            self.client.close("all")
+        self.client.open(str(rrd.resolve()))
+        time.sleep(5)
+        for t, png in zip(times, out, strict=True):
+            if timeline == "sim_time":
+                self.client.set_time(timeline, duration=t, play_state="paused")
+            else:
+                self.client.set_time(timeline, sequence=int(t), play_state="paused")
+            time.sleep(2.5)
+            self.client.save_screenshot(str(png.resolve()))
+            optimise(png)
+
+    def stop(self) -> None:
+        with contextlib.suppress(Exception):
+            self.proc.terminate()
+            self.proc.wait(timeout=10)
+        if self.proc.poll() is None:
+            self.proc.kill()
+
+
+def optimise(png: Path) -> None:
+    """Rewrite a screenshot as a 256-colour PNG (a tenth of the size, still legible)."""
+    from PIL import Image
+
+    with Image.open(png) as im:
+        small = im.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    small.save(png, optimize=True)
+
+
+def end_time(rrd: Path) -> float:
+    """The last time of the run's samples (seconds or steps)."""
+    from shapec.record.reader import read_playback
+
+    return float(read_playback(rrd).times[-1])
+
+
+def make_recording(case: Case, folder: Path) -> Path:
+    from shapec.shipped import find_example
+
+    rrd = folder / f"{case.name}.rrd"
+    source = folder / f"{case.form[0]}.org"
+    if not source.exists():  # letter: the bitmap imported first
+        found = find_example(case.form[0])
+        assert found is not None, case.form[0]
+        if found.suffix == ".txt":
+            subprocess.run([sys.executable, "-c", "from shapec.cli.main import run; run()",
+                            "import", str(found), "-o", str(source)], check=True,
+                           stdout=subprocess.DEVNULL)  # fmt: skip
+        else:
+            source = found
+    cmd = [sys.executable, "-c", "from shapec.cli.main import run; run()", "form", str(source),
+           *case.form[1:],
+           "--quiet", "--record", str(rrd), "--force", "--out", str(folder / "runs")]  # fmt: skip
+    subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL)
+    if not rrd.is_file():
+        raise RuntimeError(f"no recording from: shapec form {' '.join(case.form)}")
+    return rrd
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "screenshots")
+    ap.add_argument("--only", action="append", help="case names (default: all)")
+    ap.add_argument("--rrd", type=Path, help="shoot this recording instead of the cases")
+    ap.add_argument("--at", type=float, action="append", help="with --rrd: times to shoot")
+    ap.add_argument("--timeline", default="sim_time", help="with --rrd: sim_time or step")
+    args = ap.parse_args()
+    if not vulkan_available():
+        sys.exit("no Vulkan driver: apt-get install -y mesa-vulkan-drivers")
+    args.out.mkdir(parents=True, exist_ok=True)
+    viewer = HeadlessViewer()
+    try:
+        if args.rrd is not None:
+            times = args.at or [end_time(args.rrd)]
+            pngs = [args.out / f"{args.rrd.stem}-{t:g}.png" for t in times]
+            viewer.shoot(args.rrd, args.timeline, times, pngs)
+            print("\n".join(map(str, pngs)))
+            return
+        with tempfile.TemporaryDirectory() as tmp:
+            for case in CASES:
+                if args.only and case.name not in args.only:
+                    continue
+                rrd = make_recording(case, Path(tmp))
+                end = end_time(rrd)
+                times = [end if t < 0 else min(t, end) for t in case.times]
+                labels = ["end" if t < 0 else f"{t:g}" for t in case.times]
+                pngs = [args.out / f"{case.name}-{lab}.png" for lab in labels]
+                viewer.shoot(rrd, case.timeline, times, pngs)
+                for png in pngs:
+                    print(f"{png} ({png.stat().st_size // 1024} KiB)")
+    finally:
+        viewer.stop()
+
+
+if __name__ == "__main__":
+    main()
