@@ -4,8 +4,9 @@ Coordinate convention (one for every grid planner in shapec): a ``GridMap`` cell
 with **x = column** (0 at the left) and **y = row counted from the top** (0 = the first map
 line), exactly as MovingAI files and published MAPF solvers write them; ``blocked[y, x]`` is
 True where the cell is an obstacle. Organisms, in contrast, live on a lattice with y pointing
-*up* (DESIGN.md); ``shapec.formers.astar.problem.place_goal`` flips the organism's y when it puts
-the goal cluster into a map, so an organism drawn with row 0 at the top looks the right way up.
+*up* (``shapec.lattice``); ``shapec.formers.astar.problem.place_goal`` flips the organism's y
+when it puts the goal cluster into a map, so an organism drawn with row 0 at the top looks the
+right way up.
 
 Map characters (MovingAI): ``.``, ``G`` and ``S`` are passable; ``@``, ``O``, ``T`` and ``W``
 are blocked. Anything else, a wrong header or a wrong row length is a ``SourceError`` naming

@@ -12,7 +12,7 @@ from shapec.errors import SourceError
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
-# (cells by id, sequence) worked out by hand from DESIGN.md's lattice conventions.
+# (cells by id, sequence) worked out by hand from the lattice conventions (shapec.lattice).
 THESIS = {
     "cross": (
         [(0, 0), (0, 1), (1, 0), (0, -1), (-1, 0), (2, 0), (0, -2)],

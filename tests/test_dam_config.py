@@ -1,4 +1,4 @@
-"""DAM configuration: defaults from DESIGN.md, --param overrides and their errors."""
+"""DAM configuration: the defaults, --param overrides and their errors."""
 
 from __future__ import annotations
 

@@ -20,7 +20,7 @@ def node(*children: tuple[str, TreeNode]) -> TreeNode:
 
 
 def design_cross():
-    """DESIGN.md's example: a 7-module cross with the seed at the top of the long bar."""
+    """A 7-module cross with the seed at the top of the long bar."""
     centre = node(("R", leaf()), ("M", node(("M", leaf()))), ("L", leaf()))
     return build("cross", node(("B", node(("M", centre)))))
 

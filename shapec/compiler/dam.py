@@ -123,7 +123,7 @@ def module_branches(org: Organism) -> list[list[list[str]]]:
 
 
 def decode(seq: list[str]) -> list[Cell]:
-    """Rebuild the lattice cells a symbol sequence describes (DESIGN.md rule), in walk order.
+    """Rebuild the lattice cells a symbol sequence describes, in walk order.
 
     A non-seed module's letters L, B, R name its left, back (M) and right; the seed's letters
     name its F, R, B, L. Used to check that the sequence and the goal cluster agree.

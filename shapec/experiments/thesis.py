@@ -1,4 +1,4 @@
-"""The thesis' own numbers (section 3.3 of the source thesis; DESIGN.md), for the report.
+"""The thesis' own numbers (section 3.3 of the source thesis), printed beside ours by the report.
 
 Shapes are keyed by the example names (tshape, hshape, ishape, snake, cross).
 """

@@ -4,7 +4,7 @@ The robot is a disc of radius 0.71 (it covers the unit square at any heading, so
 turns on the spot can follow the path) moving in R2; obstacles are the static polygons and
 arena walls, the organism's unit squares and the robots it senses (discs of radius 0.71).
 
-How a query runs (each step is there for a measured reason, see LIBRARY-NOTES):
+How a query runs:
 1. A clearance grid (exact distance from each 0.05-unit cell centre to the nearest obstacle)
    over a window around start, goal and organism: the static part is computed once, the
    organism and robots are stamped per query. The OMPL checker is then one pure-Python lookup.
@@ -17,7 +17,7 @@ How a query runs (each step is there for a measured reason, see LIBRARY-NOTES):
    fill of the grid before OMPL is asked, so they cost no planning time.
 4. RRTConnect with a validity resolution of 0.03 units; the grid lookup is padded by the cell
    half-diagonal and half that resolution, so points between checked states are safe too.
-5. ``reduceVertices`` + ``partialShortcutPath`` (``simplifySolution`` costs 20x more), the
+5. ``reduceVertices`` + ``partialShortcutPath`` (cheaper than ``simplifySolution``), the
    states copied out at once, and every path re-checked independently against the exact
    geometry, sampled every 0.01 units along each segment.
 

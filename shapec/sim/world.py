@@ -5,14 +5,14 @@ v1, v2 give a forward speed v1 + v2 along the heading and a turn rate v1 - v2. E
 tied to an invisible kinematic *control body* by a PivotJoint and a GearJoint with no position
 bias and bounded force (the pattern of pymunk's tank example): the control body carries the
 commanded velocity, and the joints act like wheel traction, so robots accelerate, push, block
-and get stuck physically while overlapping only by a few hundredths of a unit (LIBRARY-NOTES:
-setting ``body.velocity`` directly let robots overlap by up to 0.6 units).
+and get stuck physically while overlapping only by a few hundredths of a unit (setting
+``body.velocity`` directly would let robots drive into each other).
 
 Everything per step is done on numpy arrays over all robots: velocities go in and poses,
 velocities and contacts come out through ``pymunk.batch``, one call each, instead of a Python
 loop over bodies. Bumps come from the same batch read of the contact arbiters rather than
-``space.on_collision`` callbacks: a post_solve callback made a 30-robot step 7x slower (514 us
-against 71 us of CPU per step, measured here). The arena spans [0, width] x [0, height];
+``space.on_collision`` callbacks, which would cost a Python call per contact per step
+(``benchmarks/sim_speed.py`` prints the step rate). The arena spans [0, width] x [0, height];
 walls are thick boxes outside it. pymunk stays inside ``shapec.sim``: nothing outside this
 package imports it.
 """

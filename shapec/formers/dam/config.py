@@ -1,7 +1,7 @@
 """The DAM former's one typed configuration: every parameter of the model, with its default.
 
 Units: robot side = 1 (10 cm on the thesis' robots), seconds, degrees where the name says so.
-Defaults come from DESIGN.md's DAM table and the calibration documented in docs/dam.md. Every
+Defaults come from the thesis and the calibration documented in docs/dam.md. Every
 field can be overridden from the command line with ``--param NAME=VALUE``
 (:func:`apply_params`); bad names and values raise ``OptionError`` naming the option.
 """
@@ -56,7 +56,7 @@ class DamConfig:
     sample_period: float = 0.2  # trace sampling [s]
 
     # --- motion
-    flock_speed: float = 1.7  # cruise speed in Flocking [sizes/s] (DESIGN.md calibration)
+    flock_speed: float = 1.7  # cruise speed in Flocking [sizes/s] (calibration: docs/dam.md)
     max_speed: float = 3.0  # speed limit of every controller [sizes/s]
     max_turn: float = 3.0  # turn-rate limit [rad/s]
     flock_turn: float = 1.2  # largest random turn rate in Flocking [rad/s]
