@@ -226,7 +226,7 @@ def test_compile_strict_writes_nothing_and_json_has_formability(tmp_path: Path) 
     src.write_text(NOTCH)
     out = tmp_path / "notch.json"
     res = shapec("compile", "--strict", "--format", "json", "-o", out, src)
-    assert res.returncode == 1 and "error: module 7 at (1, 1)" in res.stderr
+    assert res.returncode == 2 and "error: module 7 at (1, 1)" in res.stderr
     assert "Traceback" not in res.stderr and not out.exists()
     res = shapec("compile", "--format", "json", src)
     report = json.loads(res.stdout)["formability"]
@@ -263,3 +263,22 @@ def test_import_orders_siblings_formably_by_default(tmp_path: Path) -> None:
     res = shapec("import", ROOT / "examples" / "gear.txt")
     assert res.returncode == 0 and ": warning: no sibling order makes" in res.stderr
     assert "(2, -12)" in res.stderr.splitlines()[0]
+
+
+def test_form_warns_then_runs_and_strict_refuses(tmp_path: Path) -> None:
+    import json
+
+    src = tmp_path / "notch.org"
+    src.write_text(NOTCH)
+    common = ["--timeout", "2", "--no-record", "--out", tmp_path / "runs", "--json"]
+    res = shapec("form", src, "--strict", *common)
+    assert res.returncode == 2 and res.stdout == "" and not (tmp_path / "runs").exists()
+    assert f"{src}:4:18: error: module 7 at (1, 1) cannot be reached" in res.stderr
+    assert "module 10 at (1, 3)" in res.stderr and "Traceback" not in res.stderr
+    res = shapec("form", src, *common)  # warnings first, then the run
+    assert res.stderr.startswith(f"{src}:4:18: warning: module 7 at (1, 1)")
+    assert json.loads(res.stdout)["status"] == "timeout"
+    res = shapec("form", src, "--strict", "--order", "formable", *common)
+    assert res.stderr == "" and json.loads(res.stdout)["organism"] == "notch"
+    res = shapec("form", src, "--algo", "astar", "--strict")
+    assert res.returncode == 2 and "--strict: applies to --algo dam" in res.stderr

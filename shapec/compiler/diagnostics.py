@@ -59,7 +59,10 @@ def diagnostics(
 
 
 class NotFormable(ShapecError):
-    """``--strict`` on an organism that is not provably formable: every diagnostic, as errors."""
+    """``--strict`` on an organism that is not provably formable: every diagnostic, as errors
+    (exit 2: the input is refused)."""
+
+    exit_code = 2
 
     def __init__(self, errors: list[SourceError], more: int) -> None:
         self.errors, self.more = errors, more
@@ -72,12 +75,32 @@ class NotFormable(ShapecError):
         return "\n".join(lines)
 
 
-def refuse_unformable(
-    org: Organism, path: str | Path, text: str | None, recruit: str = "sequential", limit: int = 20
-) -> None:
-    """Raise ``NotFormable`` (exit 1) unless every module of ``org`` is reachable."""
+#: Diagnostics shown before a command gives up counting them.
+LIMIT = 20
+
+
+def formability_warnings(
+    org: Organism, path: str | Path | None, recruit: str = "sequential", text: str | None = None
+) -> tuple[list[SourceWarning], int]:
+    """The first ``LIMIT`` warnings for ``org`` (read from ``path``), and how many more."""
     from shapec.compiler.formability import check
 
-    found = diagnostics(org, check(org, recruit), path, text)
+    result = check(org, recruit)
+    if result.formable:
+        return [], 0
+    if text is None and path is not None:
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            text = None
+    found = diagnostics(org, result, path or "<string>", text)
+    return found[:LIMIT], max(len(found) - LIMIT, 0)
+
+
+def refuse_unformable(
+    org: Organism, path: str | Path, text: str | None, recruit: str = "sequential"
+) -> None:
+    """Raise ``NotFormable`` (exit 2) unless every module of ``org`` is reachable."""
+    found, more = formability_warnings(org, path, recruit, text)
     if found:
-        raise NotFormable([w.as_error() for w in found[:limit]], max(len(found) - limit, 0))
+        raise NotFormable([w.as_error() for w in found], more)

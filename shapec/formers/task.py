@@ -17,12 +17,14 @@ def load_task(
     map_file: Path | None = None,
     robots: int | None = None,
     seed: int = 0,
+    order: str = "written",
 ) -> FormTask:
-    """Compile the sources and read the map (ShapecError with FILE:LINE:COL on bad input)."""
+    """Compile the sources and read the map (ShapecError with FILE:LINE:COL on bad input);
+    ``order="formable"`` re-orders the goal's siblings (``compiler.order``)."""
     from shapec.compiler.load import compile_file
     from shapec.maps import read_map
 
-    organism = compile_file(file)
+    organism = compile_file(file, order)
     source = compile_file(from_file) if from_file is not None else None
     grid = read_map(map_file) if map_file is not None else None
     return FormTask(
