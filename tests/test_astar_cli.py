@@ -217,3 +217,37 @@ def test_timeout_exits_1_with_the_statistics_so_far(app: typer.Typer) -> None:
     obj = json.loads(out)
     assert obj["status"] == "timeout" and obj["expansions"] > 0 and obj["valid"] is None
     assert obj["lower_bound_soc"] == 11 and obj["cost"] is None
+
+
+@pytest.mark.parametrize("planner", [None, "lacam"])
+def test_plan_labelled_sends_each_agent_to_its_own_goal(app: typer.Typer, planner) -> None:
+    extra = [] if planner is None else ["--planner", planner]
+    code, out = invoke(
+        app, "plan", "--map", str(DATA / "astar-8x6.map"), "--scen",
+        str(DATA / "astar-8x6.scen"), "-k", "5", "--goals", "labelled", "--json", "--paths",
+        *extra,
+    )  # fmt: skip
+    assert code == 0, out
+    obj = json.loads(out)
+    assert obj["valid"] and obj["goals"] == "labelled"
+    assert obj["planner"] == (planner or "lacam")
+    paths = np.transpose(np.array(obj["paths"]), (1, 0, 2))
+    starts = [(0, 0), (1, 0), (0, 5), (7, 0), (4, 4)]
+    goals = [(7, 5), (6, 5), (1, 1), (5, 3), (4, 0)]
+    assert [tuple(c) for c in paths[0].tolist()] == starts
+    assert [tuple(c) for c in paths[-1].tolist()] == goals
+    grid = read_map(DATA / "astar-8x6.map")
+    assert validate_plan(grid, starts, goals, paths, labelled=True).valid
+    # The labelled bound: each agent's own distance (the scen's optimal lengths here).
+    assert obj["lower_bound_soc"] == 12 + 10 + 5 + 5 + 4 <= obj["sum_of_costs"]
+    assert obj["lower_bound_makespan"] == 12 <= obj["makespan"]
+
+
+def test_plan_labelled_rejects_an_anonymous_planner(app: typer.Typer) -> None:
+    code, out = invoke(app, "plan", "--map", str(DATA / "astar-8x6.map"), "--scen",
+                       str(DATA / "astar-8x6.scen"), "-k", "2", "--goals", "labelled",
+                       "--planner", "scalable")  # fmt: skip
+    assert code == 2 and "--planner" in out and "lacam" in out
+    code, out = invoke(app, "plan", "--map", str(DATA / "astar-8x6.map"), "--scen",
+                       str(DATA / "astar-8x6.scen"), "-k", "2", "--goals", "mine")  # fmt: skip
+    assert code == 2 and "--goals" in out

@@ -57,10 +57,15 @@ DETOUR = parse_map("type octile\nheight 3\nwidth 4\nmap\n....\n@@@.\n....\n")
 def test_known_optimal_costs(grid: GridMap, starts: list, goals: list, moves: int) -> None:
     p = problem(grid, starts, goals)
     for name in ("assignment", "dijkstra", "manhattan", "euclid"):
-        r = joint.plan(p, heuristic=name, deadline=time.perf_counter() + 10)
+        r = joint.plan(p, heuristic=name, weight=1, deadline=time.perf_counter() + 10)
         s = check(p, r)
         assert r.status is Status.EXACT
         assert s["moves"] == moves and s["cost"] == pytest.approx(0.2 * moves)
+        # The thesis' weight (5 on h, its cost units): a valid plan, optimality not proven.
+        thesis = joint.plan(p, heuristic=name, deadline=time.perf_counter() + 10)
+        check(p, thesis)
+        assert thesis.status is (Status.EXACT if name in ("assignment", "dijkstra") else
+                                 Status.SOLVED)  # fmt: skip
     r = scalable.plan(p)
     s = check(p, r)
     assert (
@@ -73,7 +78,7 @@ def test_every_heuristic_solves_a_small_reconfiguration() -> None:
     p = problem(GridMap.empty(6, 6), [(1, 1), (2, 1), (3, 1)], [(2, 2), (2, 3), (3, 3)])
     best = None
     for name in heuristics.NAMES:
-        r = joint.plan(p, heuristic=name, deadline=time.perf_counter() + 10)
+        r = joint.plan(p, heuristic=name, weight=1, deadline=time.perf_counter() + 10)
         s = check(p, r)
         expected = Status.EXACT if name in heuristics.ADMISSIBLE else Status.SOLVED
         assert r.status is expected

@@ -94,7 +94,7 @@ def test_adapters_run_both_formers_and_report_their_statistics() -> None:
     assert scal["exec_status"] in ("formed", "timeout") and scal["sim_time_s"] > 0
     joint = rows[("astar", "joint", False)]
     assert joint["status"] == "ok" and joint["result"] == "formed" and joint["completed"]
-    assert joint["detail"] == "exact"
+    assert joint["detail"] == "solved"  # manhattan in the thesis' cost units (weight 5 on h)
     assert "sim_time_s" not in joint  # not executed
     dam = rows[("dam", None, False)]
     assert dam["status"] == "ok", dam.get("error")

@@ -1,4 +1,4 @@
-"""``shapec plan``: solve a MovingAI scenario's first k starts and goals as an unlabelled problem.
+"""``shapec plan``: solve a MovingAI scenario's first k starts and goals, anonymous or labelled.
 
 Cells are reported in the scenario's own coordinates (x = column, y = row from the top), as
 published MAPF solvers report them, so the JSON ``paths`` can be fed to their checkers. The
@@ -18,12 +18,21 @@ def plan(
     map_file: Annotated[Path, typer.Option("--map", help="MovingAI .map file.")],
     scen: Annotated[Path, typer.Option("--scen", help="MovingAI .scen scenario.")],
     k: Annotated[int, typer.Option("-k", help="Use the scenario's first K starts and goals.")],
+    goals: Annotated[
+        str, typer.Option("--goals", help="anonymous (default: any robot takes any goal) | "
+                          "labelled (each agent its own goal, as MovingAI means it).")
+    ] = "anonymous",
     planner: Annotated[
-        str, typer.Option("--planner", help="scalable (default) | joint (tiny k only).")
-    ] = "scalable",
+        str | None, typer.Option("--planner", help="anonymous: scalable (default) | joint (tiny "
+                                 "k only); labelled: lacam (default) | pibt.")
+    ] = None,
     heuristic: Annotated[
         str, typer.Option("--heuristic", help="joint: heuristic (default assignment).")
     ] = "assignment",
+    weight: Annotated[
+        float | None, typer.Option("--weight", help="joint: W in f = g + W h (default: 5 for "
+                                   "the thesis' heuristics, its cost units; 1 for assignment).")
+    ] = None,
     timeout: Annotated[
         float | None, typer.Option("--timeout", help="Planning seconds (default 300).")
     ] = None,
@@ -35,7 +44,7 @@ def plan(
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite the recording.")] = False,
 ) -> None:
-    """Plan a MovingAI scenario (unlabelled: any robot may take any of the k goals).
+    """Plan a MovingAI scenario: anonymous goals (any robot any of the k goals) or labelled.
 
     Example: shapec plan --map random-32-32-10.map --scen random-32-32-10-random-1.scen -k 200
     """
@@ -45,6 +54,7 @@ def plan(
 
     import numpy as np
 
+    from shapec.cli.progress import live_progress
     from shapec.errors import InfeasibleError, OptionError, ShapecError
     from shapec.formers.astar.former import FORMER, AstarProblem
     from shapec.formers.astar.options import AstarOptions
@@ -56,9 +66,14 @@ def plan(
 
     if k <= 0:
         raise OptionError("-k", "must be a positive number of agents")
+    if goals not in ("anonymous", "labelled"):
+        raise OptionError("--goals", f"expected anonymous or labelled, got {goals!r}")
+    labelled = goals == "labelled"
+    if planner is None:
+        planner = "lacam" if labelled else "scalable"
     options: AstarOptions = build(AstarOptions, {
-        "planner": planner, "heuristic": heuristic, "timeout": timeout, "paths": paths,
-        "show_steps": show_steps,
+        "planner": planner, "heuristic": heuristic, "weight": weight, "timeout": timeout,
+        "paths": paths, "show_steps": show_steps,
     })  # fmt: skip
     if record_to is not None:  # before planning, not after
         check_target(record_to, force, "recording file")
@@ -77,12 +92,16 @@ def plan(
             f"{first.map_height} map, {map_file} is {grid.width}x{grid.height}"
         )
     check_scen_fits(entries, grid, scen)
-    problem = GridProblem(grid, tuple(e.start for e in entries), tuple(e.goal for e in entries))
-    config = {"map": str(map_file), "scen": str(scen), "k": k, **dataclasses.asdict(options)}
+    problem = GridProblem(
+        grid, tuple(e.start for e in entries), tuple(e.goal for e in entries), labelled=labelled
+    )
+    config = {"map": str(map_file), "scen": str(scen), "k": k, "goals": goals,
+              **dataclasses.asdict(options)}  # fmt: skip
     task = AstarProblem(problem, scen.stem, 0, config)
     deadline = time.perf_counter() + options.timeout
-    result = FORMER.form(task, options, deadline, np.random.default_rng(0))
-    result.statistics.update({"map": str(map_file), "scen": str(scen), "k": k})
+    with live_progress(not json_out) as progress:
+        result = FORMER.form(task, options, deadline, np.random.default_rng(0), progress)
+    result.statistics.update({"map": str(map_file), "scen": str(scen), "k": k, "goals": goals})
     if record_to is not None and result.trace is not None and result.info is not None:
         from shapec.record import record_run
 
@@ -93,7 +112,7 @@ def plan(
         typer.echo(json.dumps(result.statistics))
     else:
         typer.echo(FORMER.text(result, options).replace(
-            result.statistics["organism"], f"{scen.name}, k = {k}", 1))
+            result.statistics["organism"], f"{scen.name}, k = {k}, {goals} goals", 1))
     if result.status is Status.INFEASIBLE:
         raise InfeasibleError(f"error: infeasible: {result.message}")
     if result.exit_code:

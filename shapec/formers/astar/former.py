@@ -151,10 +151,16 @@ def solve(
     progress: ProgressFn | None = None,
 ) -> tuple[PlanResult, dict[str, Any], Verdict]:
     """Run the chosen planner, then the independent validator; the statistics of the plan."""
-    from shapec.formers.astar import joint, scalable
+    from shapec.formers.astar import joint, lacam, pibt, scalable
     from shapec.formers.astar.measures import plan_stats
+    from shapec.formers.astar.options import ANONYMOUS_PLANNERS, LABELLED_PLANNERS
     from shapec.formers.astar.validate import validate_plan
 
+    allowed = LABELLED_PLANNERS if problem.labelled else ANONYMOUS_PLANNERS
+    if options.planner not in allowed:
+        kind = "labelled" if problem.labelled else "anonymous"
+        raise OptionError("--planner", f"{options.planner} does not plan {kind} goals; "
+                          f"choose {' or '.join(allowed)}")  # fmt: skip
     if deadline is None:
         deadline = time.perf_counter() + DEFAULT_TIMEOUT_S
     report = _search_progress(progress, deadline) if progress is not None else None
@@ -163,6 +169,9 @@ def solve(
             problem, heuristic=options.heuristic, deadline=deadline, rng=rng,
             **_optional(joint.plan, weight=options.weight, progress=report),
         )  # fmt: skip
+    elif options.planner in LABELLED_PLANNERS:
+        planner = lacam.plan if options.planner == "lacam" else pibt.plan
+        result = planner(problem, deadline=deadline, rng=rng, progress=report)
     else:
         result = scalable.plan(
             problem, deadline=deadline, rng=rng, **_optional(scalable.plan, progress=report)
@@ -172,7 +181,7 @@ def solve(
     if result.paths is not None:
         check = validate_plan(
             problem.grid, problem.starts, problem.goals, result.paths,
-            sequential=result.sequential,
+            sequential=result.sequential, labelled=problem.labelled,
         )  # fmt: skip
         problems = tuple(check.problems)
         summary["final_cells"] = [[int(x), int(y)] for x, y in result.paths[-1]]

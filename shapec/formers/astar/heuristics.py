@@ -56,6 +56,16 @@ ADMISSIBLE = frozenset({"assignment", "euclid", "manhattan", "dijkstra"})
 EUKLID_W = 1.0
 
 
+def default_weight(name: str) -> float:
+    """The weight on h in f = g + w h, both in cells: the thesis' for its heuristics, 1 for ours."""
+    return 1.0 if name == "assignment" else THESIS_WEIGHT
+
+
+#: The thesis' cost units: g counts 0.2 a move, h raw cell distances (its pseudocode), which
+#: in cells is f = g + 5 h.
+THESIS_WEIGHT = 5.0
+
+
 @dataclass
 class Heuristic:
     """A heuristic bound to one problem: ``table[cell]`` (separable) or ``of_state``."""

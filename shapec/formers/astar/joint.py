@@ -2,12 +2,17 @@
 
 A state is the sorted tuple of the robots' flat cell indices (robots are interchangeable, so
 the thesis' element-by-element ``isSameCluster`` becomes one hash lookup). A move takes one
-robot one cell up, down, left or right into a free, unoccupied cell and costs 0.2. The open
-list is a binary heap keyed (f, h, -insertion): on equal f the deeper node (larger g, smaller
-h) and then the newest one wins, so with an exact heuristic the search walks straight down
-the plan. Closed states are never reopened (the thesis' step 3); with a consistent heuristic
-(``heuristics.ADMISSIBLE``, weight 1) the first goal popped is optimal and the status is
-EXACT, otherwise SOLVED. A deadline gives TIMEOUT with the statistics so far.
+robot one cell up, down, left or right into a free, unoccupied cell and costs 0.2. The search
+ranks states by f = g + w h, both in cells; the thesis' heuristics take the thesis' weight
+w = 5 by default (its pseudocode adds raw cell distances to g counted in 0.2 a move), our
+``assignment`` w = 1 (``heuristics.default_weight``). The open list is a binary heap keyed
+(f, h, -insertion): on equal f the deeper node (larger g, smaller h) and then the newest one
+wins (``tie="lifo"``; ``"fifo"``, ``"fifo-f"`` are the alternatives measured in docs/astar.md).
+The goal test is made when a state is popped (the thesis' step 1); closed states are never
+reopened (its step 3); with a consistent heuristic (``heuristics.ADMISSIBLE``) and w = 1 the
+first goal popped is optimal and the status is EXACT, otherwise SOLVED. A deadline gives
+TIMEOUT with the statistics so far; ``progress`` receives the expansions, open size, best f
+and elapsed time a few times a second.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from __future__ import annotations
 import bisect
 import heapq
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -23,11 +29,12 @@ from shapec.formers.astar.problem import GridProblem, PlanResult, Status, diagno
 from shapec.trace import Event
 
 State = tuple[int, ...]
-#: Check the clock every this many expansions.
-CLOCK_EVERY = 64
+#: Seconds between two progress reports.
+PROGRESS_EVERY_S = 0.25
 #: Stop (TIMEOUT, "state limit") when this many states have been generated: about 0.5 KB
 #: each (the state tuple, its g, parent, h and heap entries), so this caps memory near 0.5 GB.
 MAX_STATES = 1_000_000
+TIE = "lifo"
 
 
 def _neighbours(problem: GridProblem) -> list[tuple[int, ...]]:
@@ -77,13 +84,16 @@ def plan(
     *,
     heuristic: str = "assignment",
     deadline: float | None = None,
-    weight: float = 1.0,
+    weight: float | None = None,
     max_expansions: int | None = None,
     rng: np.random.Generator | None = None,
+    progress: Callable[[dict], None] | None = None,
+    tie: str = TIE,
 ) -> PlanResult:
     """Search the joint state space; ``deadline`` is a ``time.perf_counter()`` value.
 
-    ``rng`` is accepted for the former interface and unused: the search is deterministic.
+    ``weight``: w in f = g + w h (None: ``heuristics.default_weight(heuristic)``). ``rng`` is
+    accepted for the former interface and unused: the search is deterministic.
     """
     del rng
     t0 = time.perf_counter()
@@ -101,12 +111,17 @@ def plan(
     h_of: dict[State, float] = {start: h0}
     closed: set[State] = set()
     counter = 0
-    heap: list[tuple[float, float, int, int, State]] = [(weight * h0, h0, 0, 0, start)]
+    if weight is None:
+        weight = heuristics.default_weight(heuristic)
+    heap: list[tuple[float, float, int, int, State, float]] = [(weight * h0, h0, 0, 0, start, h0)]
+    sign = -1 if tie == "lifo" else 1
+    use_h = tie != "fifo-f"
     expansions = generated = 0
     series = _Series()
     status, message, found = Status.TIMEOUT, "", False
+    last_report = t0
     while heap:
-        f, hs, _, g, state = heapq.heappop(heap)
+        f, _, _, g, state, hs = heapq.heappop(heap)
         if state in closed or g > g_best[state]:
             continue
         if state == goal:
@@ -116,10 +131,14 @@ def plan(
         expansions += 1
         if expansions % series.stride == 0:
             series.sample(expansions, len(heap), len(closed), f, time.perf_counter() - t0)
-        clock = expansions % CLOCK_EVERY == 0 and deadline is not None
-        if clock and time.perf_counter() > deadline:
+        now = time.perf_counter()
+        if deadline is not None and now > deadline:
             message = "the planning deadline passed"
             break
+        if progress is not None and now - last_report >= PROGRESS_EVERY_S:
+            last_report = now
+            progress({"phase": "joint", "expansions": expansions, "open": len(heap),
+                      "closed": len(closed), "best_f": f, "elapsed_s": now - t0})  # fmt: skip
         if max_expansions is not None and expansions >= max_expansions:
             message = f"the expansion limit ({max_expansions}) was reached"
             break
@@ -129,6 +148,8 @@ def plan(
         occupied = set(state)
         g2 = g + 1
         for k, c in enumerate(state):
+            if table is None and deadline is not None and time.perf_counter() > deadline:
+                break  # a per-state heuristic on many robots: one expansion can take seconds
             rest = state[:k] + state[k + 1 :]
             for nb in nbrs[c]:
                 if nb in occupied:
@@ -148,11 +169,12 @@ def plan(
                         h_of[child] = hc
                 g_best[child] = g2
                 parent[child] = (state, c, nb)
-                counter -= 1
-                heapq.heappush(heap, (g2 + weight * hc, hc, counter, g2, child))
+                counter += sign
+                key = hc if use_h else 0.0
+                heapq.heappush(heap, (g2 + weight * hc, key, counter, g2, child, hc))
     elapsed = time.perf_counter() - t0
     if found:
-        exact = heuristic in heuristics.ADMISSIBLE and weight == 1.0
+        exact = heuristic in heuristics.ADMISSIBLE and (weight == 1.0 or heuristic == "dijkstra")
         status = Status.EXACT if exact else Status.SOLVED
     elif not heap and not message:
         status, message = Status.INFEASIBLE, "the search space was exhausted without a plan"

@@ -7,9 +7,8 @@
   of arrival times; waits before arrival count). In a *sequential* plan (the joint thesis
   model, one robot per step) time is not shared, so there a robot's cost is its own moves and
   ``sum_of_costs`` = ``makespan`` = ``moves``.
-- ``lower_bound_soc``: the min-sum assignment of robots to goal cells on true distances;
-  ``lower_bound_makespan``: the bottleneck assignment (for sequential plans, also the SoC bound,
-  since there every move takes a step of its own).
+- ``lower_bound_soc``, ``lower_bound_makespan``: ``bounds.bounds`` (true distances; assignment
+  and bottleneck for anonymous robots, each robot's own distance for labelled ones).
 - ``max_robot_travel``: the most moves one robot makes; ``robots_never_moved``.
 """
 
@@ -19,13 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from shapec.formers.astar.bounds import bounds
 from shapec.formers.astar.problem import (
     STEP_COST,
     GridProblem,
     PlanResult,
-    cost_matrix,
-    goal_distances,
-    lower_bounds,
 )
 
 
@@ -63,11 +60,8 @@ def path_stats(paths: np.ndarray, *, sequential: bool) -> dict[str, int | float]
 
 def bounds_stats(problem: GridProblem, *, sequential: bool) -> dict[str, int]:
     """The two lower bounds on true grid distances (see the module docstring)."""
-    b = lower_bounds(cost_matrix(problem, goal_distances(problem)))
-    return {
-        "lower_bound_soc": b.soc,
-        "lower_bound_makespan": b.soc if sequential else b.makespan,
-    }
+    b = bounds(problem, sequential=sequential)
+    return {"lower_bound_soc": b.soc, "lower_bound_makespan": b.makespan}
 
 
 def plan_stats(problem: GridProblem, result: PlanResult) -> dict[str, Any]:

@@ -10,7 +10,10 @@ from dataclasses import dataclass
 from shapec.errors import OptionError
 from shapec.formers.options import opt, positive
 
-PLANNERS: tuple[str, ...] = ("joint", "scalable")
+PLANNERS: tuple[str, ...] = ("joint", "scalable", "lacam", "pibt")
+#: Planners for labelled goals (each robot its own goal) and for anonymous ones.
+LABELLED_PLANNERS: tuple[str, ...] = ("lacam", "pibt")
+ANONYMOUS_PLANNERS: tuple[str, ...] = ("joint", "scalable")
 #: Heuristics of the joint A* (shapec.formers.astar.heuristics implements each).
 HEURISTICS: tuple[str, ...] = (
     "assignment",
@@ -35,15 +38,16 @@ class AstarOptions:
     """Everything an A* run can be told; defaults are the thesis' set-up."""
 
     planner: str = opt(
-        "joint", "--planner", "joint (the thesis' A*) or scalable (hundreds of robots)",
-        choices=PLANNERS,
+        "joint", "--planner", "joint (the thesis' A*) or scalable (thousands of robots); "
+        "labelled goals (shapec plan --goals labelled): lacam or pibt", choices=PLANNERS,
     )  # fmt: skip
     heuristic: str = opt(
         "assignment", "--heuristic", "joint A* heuristic", choices=HEURISTICS
     )
-    weight: float = opt(
-        1.0, "--weight", "joint A*: weight W of the heuristic, f = g + W h", check=positive
-    )
+    weight: float | None = opt(
+        None, "--weight", "joint A*: weight W of the heuristic, f = g + W h (default: 5 for "
+        "the thesis' heuristics, its cost units; 1 for assignment)", kind=float, check=positive,
+    )  # fmt: skip
     timeout: float = opt(
         DEFAULT_TIMEOUT_S, "--timeout", "planning time limit [s]", check=positive
     )

@@ -47,11 +47,16 @@ class Status(StrEnum):
 
 @dataclass(frozen=True, eq=False)
 class GridProblem:
-    """Robots (interchangeable) on ``starts`` must end on exactly the cells ``goals``."""
+    """Robots on ``starts`` must end on exactly the cells ``goals``.
+
+    Anonymous (the default, organisms): robots are interchangeable, any robot may take any
+    goal cell. ``labelled``: robot i must end on ``goals[i]`` (MovingAI's MAPF).
+    """
 
     grid: GridMap
     starts: tuple[Cell, ...]
     goals: tuple[Cell, ...]
+    labelled: bool = False
 
     @property
     def n(self) -> int:
@@ -140,6 +145,13 @@ def diagnose(problem: GridProblem) -> tuple[Status, str] | None:
             "must take a goal cell (give as many robots as the organism has modules)"
         )
     labels, _ = ndimage.label(~grid.blocked)
+    if problem.labelled:
+        for i, (s, g) in enumerate(zip(problem.starts, problem.goals, strict=True)):
+            if labels[s[1], s[0]] != labels[g[1], g[0]]:
+                return Status.INFEASIBLE, (
+                    f"goal unreachable: agent {i}'s goal {g} is not connected to its start {s}"
+                )
+        return None
     s_lab = np.bincount([labels[y, x] for x, y in problem.starts], minlength=labels.max() + 1)
     g_lab = np.bincount([labels[y, x] for x, y in problem.goals], minlength=labels.max() + 1)
     bad = np.nonzero(s_lab != g_lab)[0]

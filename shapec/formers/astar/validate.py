@@ -4,9 +4,10 @@ A plan ``paths`` (steps + 1, robots, 2) is valid when it starts on the start cel
 multiset), every step each robot waits or moves one cell up/down/left/right, no robot is ever
 off the map or on an obstacle, no two robots share a cell at any step (vertex conflict), no
 two robots swap cells in one step (swap conflict), and the final cells are exactly the goal
-cells as a set. ``sequential=True`` also demands at most one moving robot per step (the
-thesis' joint model). It uses only numpy and the map, so the CLI and the tests can run it on
-any planner's output, or on paths read back from ``--json --paths``.
+cells as a set. ``labelled=True``: robot i starts on ``starts[i]`` and ends on ``goals[i]``.
+``sequential=True`` also demands at most one moving robot per step (the thesis' joint model).
+It uses only numpy and the map, so the CLI and the tests can run it on any planner's output,
+or on paths read back from ``--json --paths``.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ def validate_plan(
     paths: np.ndarray,
     *,
     sequential: bool = False,
+    labelled: bool = False,
 ) -> Verdict:
     """Check a plan against every rule above; returns the verdict and the first problems."""
     errors: list[str] = []
@@ -43,7 +45,9 @@ def validate_plan(
     if p.ndim != 3 or p.shape[2] != 2 or p.shape[0] < 1 or p.shape[1] != n:
         return Verdict((f"paths must have shape (steps+1, {n}, 2), got {p.shape}",))
     p = p.astype(np.int64)
-    if _cells(p[0]) != Counter(tuple(s) for s in starts):
+    if labelled and not all(tuple(int(v) for v in p[0, i]) == tuple(starts[i]) for i in range(n)):
+        errors.append("step 0: the robots are not on their own start cells")
+    elif _cells(p[0]) != Counter(tuple(s) for s in starts):
         errors.append("step 0: the robots are not on the start cells")
     xs, ys = p[..., 0], p[..., 1]
     inside = (xs >= 0) & (xs < grid.width) & (ys >= 0) & (ys < grid.height)
@@ -65,7 +69,15 @@ def validate_plan(
             for t in np.nonzero(movers > 1)[0][:MAX_ERRORS]:
                 errors.append(f"step {t}->{t + 1}: {movers[t]} robots move at once")
     errors.extend(_conflicts(grid, p))
-    if set(_cells(p[-1])) != {tuple(g) for g in goals} or len(goals) != n:
+    if labelled:
+        if len(goals) != n:
+            errors.append(f"{len(goals)} goals for {n} robots")
+        else:
+            wrong = [i for i in range(n) if tuple(int(v) for v in p[-1, i]) != tuple(goals[i])]
+            for i in wrong[:MAX_ERRORS]:
+                errors.append(f"step {p.shape[0] - 1}: robot {i} ends on {tuple(p[-1, i])}, "
+                              f"not its goal {tuple(goals[i])}")  # fmt: skip
+    elif set(_cells(p[-1])) != {tuple(g) for g in goals} or len(goals) != n:
         missing = {tuple(g) for g in goals} - set(_cells(p[-1]))
         errors.append(f"final cells differ from the goal cluster (goal cells left empty: "
                       f"{sorted(missing)[:5]})")  # fmt: skip

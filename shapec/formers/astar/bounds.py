@@ -1,0 +1,51 @@
+"""Lower bounds on a grid problem's sum of costs and makespan, from true (BFS) distances.
+
+Anonymous robots: the sum of costs is at least the minimum-sum assignment of robots to goal
+cells (scipy ``linear_sum_assignment``) and the makespan at least the bottleneck assignment's
+longest distance; labelled robots: the sum and the maximum of each robot's distance to its own
+goal. In the thesis' sequential model (one robot moves per step) the makespan bound is the
+sum-of-costs bound, since every move takes a step of its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from shapec.formers.astar.problem import (
+    UNREACHABLE,
+    GridProblem,
+    assignment,
+    bottleneck,
+    cost_matrix,
+    goal_distances,
+)
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Sum-of-costs and makespan lower bounds (None when some goal is unreachable)."""
+
+    soc: int | None
+    makespan: int | None
+
+
+def bounds(
+    problem: GridProblem, dist: np.ndarray | None = None, *, sequential: bool = False
+) -> Bounds:
+    """The bounds of ``problem``; ``dist`` is ``goal_distances(problem)`` when already known."""
+    if problem.n == 0:
+        return Bounds(0, 0)
+    dist = goal_distances(problem) if dist is None else dist
+    cost = cost_matrix(problem, dist)
+    if problem.labelled:
+        own = np.diagonal(cost).astype(np.int64)
+        if (own >= UNREACHABLE).any():
+            return Bounds(None, None)
+        soc, mk = int(own.sum()), int(own.max())
+    else:
+        if (cost.min(axis=1) >= UNREACHABLE).any():
+            return Bounds(None, None)
+        soc, mk = assignment(cost)[0], bottleneck(cost)
+    return Bounds(soc, soc if sequential else mk)

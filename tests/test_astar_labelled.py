@@ -1,0 +1,98 @@
+"""The labelled planners (PIBT, LaCAM), the labelled bounds and the validator's labelled mode."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from shapec.formers.astar import lacam, pibt
+from shapec.formers.astar.bounds import bounds
+from shapec.formers.astar.measures import path_stats
+from shapec.formers.astar.problem import GridProblem, Status, diagnose
+from shapec.formers.astar.validate import validate_plan
+from shapec.maps import GridMap, parse_map
+
+# Two agents must trade ends of a corridor with one side pocket: PIBT alone livelocks on such
+# instances; LaCAM's search must use the pocket.
+POCKET = parse_map("type octile\nheight 2\nwidth 5\nmap\n.....\n@@.@@\n")
+
+
+def check(p: GridProblem, r) -> dict:
+    assert r.status is Status.SOLVED, r.message
+    v = validate_plan(p.grid, p.starts, p.goals, r.paths, labelled=True)
+    assert v.valid, v.problems
+    return path_stats(r.paths, sequential=False)
+
+
+def test_lacam_trades_places_through_a_pocket() -> None:
+    p = GridProblem(POCKET, ((0, 0), (4, 0)), ((4, 0), (0, 0)), labelled=True)
+    s = check(p, lacam.plan(p, deadline=time.perf_counter() + 10))
+    b = bounds(p)
+    assert (b.soc, b.makespan) == (8, 4)
+    assert s["sum_of_costs"] >= 8 and s["makespan"] >= 5  # one must wait in the pocket
+
+
+def test_lacam_reports_an_impossible_swap_as_infeasible() -> None:
+    line = GridMap.empty(3, 1)
+    p = GridProblem(line, ((0, 0), (2, 0)), ((2, 0), (0, 0)), labelled=True)
+    r = lacam.plan(p, deadline=time.perf_counter() + 10)
+    assert r.status is Status.INFEASIBLE and r.paths is None
+
+
+def test_pibt_on_an_open_grid_is_near_the_bound() -> None:
+    rng = np.random.default_rng(3)
+    grid = GridMap.empty(12, 12)
+    cells = [(x, y) for y in range(12) for x in range(12)]
+    pick = rng.permutation(len(cells))
+    starts = tuple(cells[k] for k in pick[:20])
+    goals = tuple(cells[k] for k in pick[20:40])
+    p = GridProblem(grid, starts, goals, labelled=True)
+    s = check(p, pibt.plan(p, deadline=time.perf_counter() + 10))
+    b = bounds(p)
+    assert b.soc <= s["sum_of_costs"] <= 1.5 * b.soc
+
+
+def test_labelled_validator_wants_each_robot_on_its_own_goal() -> None:
+    grid = GridMap.empty(3, 1)
+    paths = np.array([[[0, 0], [1, 0]], [[0, 0], [2, 0]]])  # robot 1 moves (1,0) -> (2,0)
+    assert validate_plan(grid, [(0, 0), (1, 0)], [(0, 0), (2, 0)], paths, labelled=True).valid
+    v = validate_plan(grid, [(0, 0), (1, 0)], [(2, 0), (0, 0)], paths, labelled=True)
+    assert not v.valid and "not its goal" in v.problems[0]
+    # The same plan is fine for anonymous goals: the set of final cells matches.
+    assert validate_plan(grid, [(0, 0), (1, 0)], [(2, 0), (0, 0)], paths).valid
+
+
+def test_labelled_unreachable_goal_is_diagnosed() -> None:
+    split = parse_map("type octile\nheight 1\nwidth 3\nmap\n.@.\n")
+    p = GridProblem(split, ((0, 0), (2, 0)), ((2, 0), (0, 0)), labelled=True)
+    bad = diagnose(p)
+    assert bad is not None and bad[0] is Status.INFEASIBLE and "agent 0" in bad[1]
+
+
+@st.composite
+def labelled(draw: st.DrawFn) -> GridProblem:
+    w, h = draw(st.integers(3, 7)), draw(st.integers(2, 6))
+    blocked = np.array(draw(st.lists(st.booleans(), min_size=w * h, max_size=w * h)))
+    blocked = blocked.reshape(h, w) & (np.arange(w * h).reshape(h, w) % 3 == 0)
+    grid = GridMap(blocked)
+    free = [(x, y) for y in range(h) for x in range(w) if not blocked[y, x]]
+    n = draw(st.integers(1, min(8, len(free))))
+    starts = tuple(draw(st.permutations(free))[:n])
+    goals = tuple(draw(st.permutations(free))[:n])
+    return GridProblem(grid, starts, goals, labelled=True)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(labelled())
+def test_lacam_plans_are_valid_or_the_problem_is_infeasible(p: GridProblem) -> None:
+    r = lacam.plan(p, deadline=time.perf_counter() + 5, rng=np.random.default_rng(0))
+    if diagnose(p) is not None:
+        assert r.paths is None
+        return
+    assert r.status in (Status.SOLVED, Status.INFEASIBLE, Status.TIMEOUT)
+    if r.paths is not None:
+        assert validate_plan(p.grid, p.starts, p.goals, r.paths, labelled=True).valid
+        assert path_stats(r.paths, sequential=False)["sum_of_costs"] >= bounds(p).soc
