@@ -11,12 +11,11 @@ path, why the others did not, and the median / 90th percentile / maximum time pe
 from __future__ import annotations
 
 import argparse
-import math
 import time
 
 import numpy as np
 
-from shapec.sim import sensing
+from shapec.formers.dam.geometry import side_geometry
 from shapec.sim.approach import ApproachPlanner
 
 
@@ -37,11 +36,10 @@ def goals_of(cells: list[tuple[float, float]]) -> list[np.ndarray]:
     taken = set(cells)
     out = []
     for c in cells:
-        pose = np.array([c[0], c[1], math.pi / 2])
         for side in range(4):
-            dock = tuple(np.round(sensing.docking_pose(pose, side)[:2], 6))
-            if dock not in taken:
-                out.append(sensing.approach_goal(pose, side))
+            _, _, goal, dock = side_geometry(c[0], c[1], 0, side, 1.0)
+            if dock[:2] not in taken:
+                out.append(np.array(goal[:2]))
     return out
 
 

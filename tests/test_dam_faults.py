@@ -13,12 +13,13 @@ from scipy import ndimage
 
 from shapec.compiler.load import compile_file
 from shapec.errors import OptionError
+from shapec.formers.dam.brain import CALLING, ModuleBrain, Session
+from shapec.formers.dam.channels import LossyBus
 from shapec.formers.dam.config import DamConfig, apply_params
 from shapec.formers.dam.faults import FaultSpec, parse_faults
 from shapec.formers.dam.harness import Harness
 from shapec.formers.dam.messages import BusKind, BusMessage, Kind, SwarmMessage
 from shapec.formers.dam.obstacle_field import obstacle_field
-from shapec.formers.dam.organism import CALLING, ModuleBrain, Session
 from shapec.formers.dam.validate import validate
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -63,12 +64,12 @@ def test_parse_faults_rejects(items: list[str], words: str) -> None:
 def test_dropped_swarm_message_is_not_delivered(cross) -> None:
     msg = SwarmMessage(Kind.EXPELLING, 0, (23.0, 23.0), 100.0)
     plain = Harness(cross, _cfg(), 1)
-    plain._outbox = ([msg], [])
-    s_in, _ = plain._deliver(plain.world.poses())
+    plain.channels.post([msg], [])
+    s_in, _ = plain.channels.deliver(plain.world.poses(), plain.world.docked())
     assert len(s_in) == plain.n - 1  # everyone but the sender hears it
     lossy = Harness(cross, _cfg(), 1, faults=FaultSpec(swarm_loss=1.0))
-    lossy._outbox = ([msg], [])
-    s_in, _ = lossy._deliver(lossy.world.poses())
+    lossy.channels.post([msg], [])
+    s_in, _ = lossy.channels.deliver(lossy.world.poses(), lossy.world.docked())
     assert s_in == {}
     assert lossy.faults is not None and lossy.faults.dropped_swarm == lossy.n - 1
 
@@ -77,13 +78,14 @@ def test_lost_bus_frame_waits_and_is_resent_in_order(cross) -> None:
     h = Harness(cross, _cfg(), 1, faults=FaultSpec(bus_loss=1.0))
     first = BusMessage(BusKind.JOINED, 0, 0, org_id=1, cell=(0, 1))
     second = BusMessage(BusKind.JOINED, 0, 0, org_id=2, cell=(1, 0))
-    h._outbox = ([], [first, second])
-    _, b_in = h._deliver(h.world.poses())
+    h.channels.post([], [first, second])
+    _, b_in = h.channels.deliver(h.world.poses(), h.world.docked())
     assert b_in == {}
-    assert h._bus_backlog == [first, second]
+    assert isinstance(h.channels.bus, LossyBus)
+    assert h.channels.bus.backlog == [first, second]
     assert h.faults is not None
     h.faults.spec = dataclasses.replace(h.faults.spec, bus_loss=1e-12)  # the link recovers
-    _, b_in = h._deliver(h.world.poses())
+    _, b_in = h.channels.deliver(h.world.poses(), h.world.docked())
     assert b_in == {0: [first, second]}
 
 
@@ -107,7 +109,8 @@ def test_noise_changes_readings(cross) -> None:
     noisy = Harness(cross, _cfg(), 2, faults=FaultSpec(range_noise=0.1, bearing_noise_deg=5))
     poses = plain.world.poses()
     assert np.array_equal(poses, noisy.world.poses())
-    a, b = plain._sense(poses), noisy._sense(poses)
+    bumped, locked = np.zeros(plain.n, dtype=bool), plain.links.locked
+    a, b = plain.sensors.frame(poses, bumped, locked), noisy.sensors.frame(poses, bumped, locked)
     seen = np.isfinite(a.near_dist)
     assert seen.any()
     assert not np.allclose(a.near_dist[seen], b.near_dist[seen])
@@ -274,14 +277,14 @@ def test_swarm_still_forms(cross, faults: list[str], params: list[str]) -> None:
 @pytest.mark.parametrize("offset, words", [((0, 1), "the goal cell"), ((0, 2), "the approach")])
 def test_failed_robot_on_a_goal_or_its_approach_is_infeasible(cross, offset, words) -> None:
     h = Harness(cross, _cfg(), 0, faults=FaultSpec(lock=1, lock_by=1e6))
-    assert h.faults is not None and not h._infeasible()
+    assert h.faults is not None and not h.wheels.stranded()
     sx, sy, _ = h.seed_pose
     robot = h.n - 1
     h.world.dock(robot, sx + offset[0], sy + offset[1], 0.0)  # carry it there ...
     h.world.undock(robot)
     h.faults.locked[robot] = h.faults.failed[robot] = True  # ... and lock its wheels
-    assert h._infeasible()
-    assert words in h.reason and f"robot {robot}" in h.reason
+    reason = h.wheels.stranded()
+    assert words in reason and f"robot {robot}" in reason
 
 
 def test_sweep_passes_faults_to_dam_runs(tmp_path: Path) -> None:

@@ -42,6 +42,27 @@ def test_same_seed_same_run_step_for_step():
     assert c.robot_stats != a.robot_stats
 
 
+def test_a_generator_runs_as_its_seed():
+    """``default_rng(s)`` gives the run of seed ``s``; the caller's Generator is untouched and
+    what it drew or spawned before does not matter; a spawned child is another run."""
+    import numpy as np
+
+    org = shape("cross")
+    cfg = DamConfig(robots=10, timeout=20)
+    a = run_dam(org, cfg, 4)
+    rng = np.random.default_rng(4)
+    rng.random(3)
+    rng.spawn(2)
+    state = rng.bit_generator.state
+    b = run_dam(org, cfg, rng)
+    assert rng.bit_generator.state == state
+    assert b.seed == 4
+    assert (a.trace.poses == b.trace.poses).all() and a.robot_stats == b.robot_stats
+    assert a.trace.events == b.trace.events
+    child = run_dam(org, cfg, np.random.default_rng(4).spawn(1)[0])
+    assert child.seed != 4 and child.robot_stats != a.robot_stats
+
+
 def test_planned_approach_forms_the_cross():
     org = shape("cross")
     r = run_dam(org, DamConfig(robots=10), 2)
@@ -94,8 +115,8 @@ def test_snake_forms_in_at_least_19_of_20_seeded_runs():
 
 
 def test_obstacle_map_is_stretched_over_the_arena_and_avoided():
-    from shapec.formers.dam.obstacles import clearance
     from shapec.maps import parse_map
+    from shapec.sim.obstacles import clearance
 
     text = "type octile\nheight 6\nwidth 6\nmap\n" + "\n".join(
         ["@@....", "@@....", "......", "......", "....@.", "......"]
@@ -109,18 +130,3 @@ def test_obstacle_map_is_stretched_over_the_arena_and_avoided():
     assert r.status == "formed" and validate(r).valid
     centres = r.trace.poses[:, :, :2].reshape(-1, 2)
     assert clearance(centres, r.trace.obstacles).min() > 0.45  # nobody drove into them
-
-
-def test_small_and_large_swarm_proximity_sensors_agree():
-    import numpy as np
-
-    h = Harness(shape("snake"), DamConfig(robots=10), 0)
-    rng = np.random.default_rng(0)
-    poses = np.column_stack([rng.uniform(0, 40, 250), rng.uniform(0, 40, 250),
-                             rng.uniform(-3, 3, 250)])  # fmt: skip
-    docked = rng.random(250) < 0.2  # 250 > 200: the k-d tree path
-    d1, b1, (o1, ob1) = h._pairwise(poses, 2.5, docked)
-    d2, b2 = h._nearest(poses, 2.5, ~docked)
-    o2, ob2 = h._organism_distance(poses, docked)
-    assert np.allclose(d1, d2) and np.allclose(b1, b2)
-    assert np.allclose(o1, o2) and np.allclose(ob1, ob2)

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from shapec.sim import sensing
+from shapec.formers.dam.geometry import side_geometry
 from shapec.sim.approach import ApproachPlanner, PlanStatus
 
 # The thesis' cross, 7 modules, seed in the middle at (10, 10), lattice heading 0 (north).
@@ -22,11 +22,10 @@ def docking_goals(cells: list[tuple[float, float]]) -> list[np.ndarray]:
     """Approach goals in front of every free side of every module."""
     goals = []
     for c in cells:
-        pose = np.array([c[0], c[1], math.pi / 2])
         for side in range(4):
-            dock = sensing.docking_pose(pose, side)[:2]
-            if not any(np.allclose(dock, x) for x in cells):
-                goals.append(sensing.approach_goal(pose, side))
+            _, _, goal, dock = side_geometry(c[0], c[1], 0, side, 1.0)
+            if not any(np.allclose(dock[:2], x) for x in cells):
+                goals.append(np.array(goal[:2]))
     return goals
 
 

@@ -1,4 +1,4 @@
-"""Sensor models on hand-built poses."""
+"""The sensor models runs use, on hand-built poses and against brute force."""
 
 from __future__ import annotations
 
@@ -10,36 +10,50 @@ import pytest
 from shapec.sim import sensing
 
 
-def test_proximity_one_and_all() -> None:
+def _brute(poses: np.ndarray, radius: float, docked: np.ndarray):
+    """Nearest free robot within radius and nearest organism surface, one robot at a time."""
+    n = len(poses)
+    out = np.full((4, n), np.inf)
+    out[1] = out[3] = 0.0
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                continue
+            d = math.dist(poses[i, :2], poses[j, :2])
+            b = math.atan2(poses[j, 1] - poses[i, 1], poses[j, 0] - poses[i, 0]) - poses[i, 2]
+            b = (b + math.pi) % (2 * math.pi) - math.pi
+            if docked[j] and d - 0.5 < out[2, i]:
+                out[2, i], out[3, i] = d - 0.5, b
+            if not docked[j] and d <= radius and d < out[0, i]:
+                out[0, i], out[1, i] = d, b
+    return out
+
+
+def test_proximity_on_hand_built_poses() -> None:
     poses = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, math.pi / 2], [9, 9, 0]])
-    d, b = sensing.proximity(poses, 0, 3.0)
-    assert d.tolist() == [math.inf, 2.0, 1.0, math.inf]
-    assert b[1] == pytest.approx(0.0)
-    assert b[2] == pytest.approx(math.pi / 2)  # to the left
-    dd, bb = sensing.proximity(poses, None, 3.0)
-    assert dd.shape == (4, 4)
-    assert np.array_equal(dd[0], d)
-    # Robot 2 faces +y: robot 0 is straight behind it.
-    assert abs(bb[2, 0]) == pytest.approx(math.pi)
-    assert dd[2, 2] == math.inf
+    docked = np.array([False, False, True, False])
+    near_d, near_b, org_d, org_b = sensing.proximity(poses, 3.0, docked)
+    assert near_d.tolist() == [2.0, 2.0, 1.0, math.inf]  # robot 2 is docked: nobody sees it
+    assert near_b[0] == pytest.approx(0.0)  # robot 1 straight ahead of robot 0
+    assert abs(near_b[1]) == pytest.approx(math.pi)  # and robot 0 behind robot 1
+    assert org_d[0] == pytest.approx(0.5)  # the module's centre 1 away, its surface 0.5
+    assert org_b[0] == pytest.approx(math.pi / 2)  # to the left
+    assert org_d[2] == math.inf  # a module does not sense itself
+    assert near_b[3] == 0.0
 
 
-def test_nearest_matches_proximity() -> None:
+@pytest.mark.parametrize("n", [30, sensing.PAIRWISE_MAX + 20])
+def test_proximity_matches_brute_force(n: int) -> None:
+    """Both implementations behind ``proximity`` (N x N matrix; k-d tree above PAIRWISE_MAX)."""
     rng = np.random.default_rng(4)
-    poses = np.column_stack([rng.uniform(0, 10, (30, 2)), rng.uniform(-3, 3, 30)])
-    j, d, b = sensing.nearest(poses, 2.5)
-    dd, bb = sensing.proximity(poses, None, 2.5)
-    for i in range(30):
-        if np.isinf(dd[i]).all():
-            assert j[i] == -1 and d[i] == math.inf
-        else:
-            k = int(np.argmin(dd[i]))
-            assert j[i] == k
-            assert d[i] == pytest.approx(dd[i, k])
-            assert b[i] == pytest.approx(bb[i, k])
-    jr, dr, _ = sensing.nearest(poses, 2.5, rows=np.array([3, 7]))
-    assert dr.tolist() == [d[3], d[7]]
-    assert jr.tolist() == [j[3], j[7]]
+    side = math.sqrt(n) * 2.0
+    poses = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-3, 3, n)])
+    docked = rng.random(n) < 0.2
+    got = np.array(sensing.proximity(poses, 2.5, docked))
+    assert got == pytest.approx(_brute(poses, 2.5, docked))
+    # The matrix and the tree agree with each other too.
+    tree = sensing.nearest(poses, 2.5, ~docked), sensing.organism_distance(poses, docked)
+    assert np.concatenate(tree) == pytest.approx(got)
 
 
 def test_beacon_half_disc() -> None:
@@ -48,29 +62,11 @@ def test_beacon_half_disc() -> None:
     robots = np.array(
         [[0.0, 4.0], [6.0, 0.6], [6.0, 0.4], [0.0, 7.6], [-3.0, 3.0], [0.0, -2.0], [6.9, 0.5]]
     )
-    got = sensing.in_beacon_sector(robots, beacon, normal)
+    got = sensing.in_beacon_sector(robots, beacon, normal, 7.0, math.pi / 2)
     assert got.tolist() == [True, True, False, False, True, False, True]
     narrow = sensing.in_beacon_sector(robots, beacon, normal, 7.0, math.radians(30))
     assert narrow.tolist() == [True, False, False, False, False, False, False]
-    assert bool(sensing.in_beacon_sector(np.array([0.0, 3.0]), beacon, normal))
-
-
-def test_sides_docking_pose_and_goal() -> None:
-    seed = np.array([5.0, 5.0, math.pi / 2])  # lattice heading 0: front to +y
-    assert sensing.side_point(seed, 0) == pytest.approx([5.0, 5.5])
-    assert sensing.side_point(seed, 1) == pytest.approx([5.5, 5.0])  # R is east
-    child = sensing.docking_pose(seed, 2)  # on the back side, facing the seed (north)
-    assert child == pytest.approx([5.0, 4.0, math.pi / 2])
-    assert sensing.approach_goal(seed, 3) == pytest.approx([3.0, 5.0])  # L is west
-    assert sensing.side_angle(0.0, np.arange(4)) == pytest.approx(
-        [0.0, -math.pi / 2, -math.pi, math.pi / 2]
-    )
-
-
-def test_robot_frame_is_the_thesis_px_py() -> None:
-    pose = np.array([1.0, 1.0, math.pi / 2])
-    local = sensing.to_robot_frame(pose, np.array([[1.0, 3.0], [0.0, 1.0]]))
-    assert local == pytest.approx(np.array([[2.0, 0.0], [0.0, 1.0]]))
+    assert bool(sensing.in_beacon_sector(np.array([0.0, 3.0]), beacon, normal, 7.0, math.pi / 2))
 
 
 def test_wall_distance_and_bearing() -> None:

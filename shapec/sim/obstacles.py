@@ -1,63 +1,44 @@
 """Static obstacles for the world from a MovingAI grid map (``shapec.maps.GridMap``).
 
-Blocked cells become axis-aligned rectangles in arena units (robot side = 1): each cell is a
-square of side ``cell_size``, runs of blocked cells in a row are merged, and equal runs in
-consecutive rows are merged again, so a map wall is one polygon rather than hundreds (fewer
-pymunk shapes, fewer edges for the planner and the sensors).
-
-Orientation: map row 0 is the top line of the file, and the arena's y points up, so row r
-spans arena y in [(H - 1 - r) * s, (H - r) * s] for a map of H rows: the map looks the right
-way up, as ``shapec.maps`` promises for organisms drawn with row 0 at the top.
+The map's grid is stretched over the whole arena (a cell is width / map width by height / map
+height robot sizes), row 0 at the top as the map is drawn, so the map looks the right way up.
+Each row's runs of blocked cells become one axis-aligned rectangle, so the world, the sensors
+and the approach planner see few polygons.
 """
 
 from __future__ import annotations
 
-from typing import Protocol
-
 import numpy as np
 
-
-class _HasBlocked(Protocol):
-    blocked: np.ndarray
+from shapec.maps import GridMap
 
 
-def _row_runs(row: np.ndarray) -> list[tuple[int, int]]:
-    """Half-open column ranges [x0, x1) of consecutive True cells."""
-    padded = np.concatenate([[False], row, [False]]).astype(np.int8)
-    edges = np.flatnonzero(np.diff(padded))
-    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+def map_obstacles(grid: GridMap, width: float, height: float) -> list[np.ndarray]:
+    """Rectangles (each (4, 2), counter-clockwise) covering the map's blocked cells."""
+    cw, ch = width / grid.width, height / grid.height
+    rects: list[np.ndarray] = []
+    for row in range(grid.height):
+        line = grid.blocked[row]
+        x = 0
+        while x < grid.width:
+            if not line[x]:
+                x += 1
+                continue
+            x0 = x
+            while x < grid.width and line[x]:
+                x += 1
+            y1 = height - row * ch
+            y0 = y1 - ch
+            rects.append(np.array([[x0 * cw, y0], [x * cw, y0], [x * cw, y1], [x0 * cw, y1]]))
+    return rects
 
 
-def blocked_rectangles(blocked: np.ndarray) -> list[tuple[int, int, int, int]]:
-    """Rectangles (x0, x1, r0, r1), half-open in columns and rows, covering exactly the
-    True cells of ``blocked[row, column]``."""
-    done: list[tuple[int, int, int, int]] = []
-    open_runs: dict[tuple[int, int], int] = {}  # run -> first row it appeared in
-    for r in range(blocked.shape[0]):
-        runs = set(_row_runs(blocked[r]))
-        for run in [k for k in open_runs if k not in runs]:
-            done.append((run[0], run[1], open_runs.pop(run), r))
-        for run in runs:
-            open_runs.setdefault(run, r)
-    done.extend((a, b, r0, blocked.shape[0]) for (a, b), r0 in open_runs.items())
-    return sorted(done, key=lambda t: (t[2], t[0]))
-
-
-def map_obstacles(grid: _HasBlocked | np.ndarray, cell_size: float = 1.0) -> list[np.ndarray]:
-    """The blocked cells of a grid map as (4, 2) counter-clockwise rectangles in arena units."""
-    blocked = np.asarray(getattr(grid, "blocked", grid), dtype=bool)
-    if blocked.ndim != 2:
-        raise ValueError(f"a grid map must be 2-D, got shape {blocked.shape}")
-    rows = blocked.shape[0]
-    s = float(cell_size)
-    polygons = []
-    for x0, x1, r0, r1 in blocked_rectangles(blocked):
-        y0, y1 = (rows - r1) * s, (rows - r0) * s
-        polygons.append(np.array([[x0 * s, y0], [x1 * s, y0], [x1 * s, y1], [x0 * s, y1]]))
-    return polygons
-
-
-def fit_cell_size(grid: _HasBlocked | np.ndarray, width: float, height: float) -> float:
-    """The largest cell size at which the whole map fits into a width x height arena."""
-    blocked = np.asarray(getattr(grid, "blocked", grid))
-    return min(width / blocked.shape[1], height / blocked.shape[0])
+def clearance(points: np.ndarray, rects: list[np.ndarray]) -> np.ndarray:
+    """Distance from each point (k, 2) to the nearest rectangle (0 inside); inf without any."""
+    out = np.full(len(points), np.inf)
+    for r in rects:
+        lo, hi = r.min(axis=0), r.max(axis=0)
+        dx = np.maximum(np.maximum(lo[0] - points[:, 0], points[:, 0] - hi[0]), 0.0)
+        dy = np.maximum(np.maximum(lo[1] - points[:, 1], points[:, 1] - hi[1]), 0.0)
+        out = np.minimum(out, np.hypot(dx, dy))
+    return out

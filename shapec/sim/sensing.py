@@ -1,9 +1,9 @@
-"""Vectorised sensor models over robot poses: proximity, the recruiting beacon, walls, sides.
+"""Vectorised sensor models over robot poses: proximity, the recruiting beacon, walls, obstacles.
 
 Pure numpy functions of poses (x, y, phi) so that a controller can be handed exactly what its
-own sensors would see. Bearings are in the robot's frame: 0 straight ahead, positive to the
-left (counter-clockwise), in [-pi, pi). Sides follow DESIGN.md: F = 0, R = 1, B = 2, L = 3
-(clockwise), F along the heading.
+own sensors would see; the DAM harness builds every robot's sensor frame from these
+(``shapec.formers.dam.sensors``). Bearings are in the robot's frame: 0 straight ahead, positive
+to the left (counter-clockwise), in [-pi, pi).
 """
 
 from __future__ import annotations
@@ -13,17 +13,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-#: About 7 robot sizes (thesis 3.1.1): how far the recruiting beacon reaches.
-BEACON_RANGE = 7.0
-#: +-90 degrees around the docking side's outward normal: a half disc.
-BEACON_HALF_ANGLE = math.pi / 2
-#: Robots react to each other within 2.5 sizes, centre to centre.
-REACTION_DISTANCE = 2.5
+from shapec.lattice import wrap_array
 
-
-def wrap(angle: np.ndarray | float) -> np.ndarray:
-    """Angles into [-pi, pi)."""
-    return (np.asarray(angle, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+#: Pairwise distances are cheaper than a k-d tree below this many robots.
+PAIRWISE_MAX = 200
 
 
 def bearing_to(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -32,108 +25,115 @@ def bearing_to(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
     points = np.asarray(points, dtype=float)
     dx = points[..., 0] - poses[..., 0]
     dy = points[..., 1] - poses[..., 1]
-    return wrap(np.arctan2(dy, dx) - poses[..., 2])
+    return wrap_array(np.arctan2(dy, dx) - poses[..., 2])
 
 
-def to_robot_frame(pose: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Points (..., 2) in the frame of one robot pose (x, y, phi): x ahead, y to the left.
+def proximity(
+    poses: np.ndarray, radius: float, docked: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every robot's two proximity readings: the nearest free robot within ``radius`` (centre
+    to centre; inf and bearing 0 if none) and the nearest organism module's surface (its centre
+    distance less half a size: the organism is sensed like a wall; inf if there is none).
 
-    These are the thesis' Px', Py' (eq. 3.5) when the point is the goal."""
-    x, y, phi = (float(v) for v in pose)
-    d = np.asarray(points, dtype=float) - (x, y)
-    c, s = math.cos(phi), math.sin(phi)
-    return np.stack([d[..., 0] * c + d[..., 1] * s, -d[..., 0] * s + d[..., 1] * c], axis=-1)
+    Returns (free distance, free bearing, organism distance, organism bearing), each (N,). Up
+    to ``PAIRWISE_MAX`` robots one N x N distance matrix serves both; above, a k-d tree finds
+    the nearest free robot and the organism is measured against its modules only."""
+    if len(poses) <= PAIRWISE_MAX:
+        return pairwise(poses, radius, docked)
+    near_d, near_b = nearest(poses, radius, ~docked)
+    org_d, org_b = organism_distance(poses, docked)
+    return near_d, near_b, org_d, org_b
 
 
-def proximity(poses: np.ndarray, i: int | None, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """Distances and bearings from robot i (or every robot, i = None) to all robots.
+def nearest(poses: np.ndarray, radius: float, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance and bearing from every robot to the nearest other robot among ``cols`` (a
+    boolean mask) within ``radius``; inf and 0 where none is in range."""
+    n = len(poses)
+    rows = np.arange(n)
+    idx = np.flatnonzero(cols)
+    if len(idx) == 0:
+        return np.full(n, np.inf), np.zeros(n)
+    if n > PAIRWISE_MAX:
+        from scipy.spatial import cKDTree
 
-    Returns (N,) arrays for one robot, (N, N) for all (row = observer). Entries for the
-    observer itself and for robots farther than radius are distance inf, bearing 0. For many
-    robots prefer ``nearest`` (a k-d tree, no N x N arrays)."""
-    poses = np.asarray(poses, dtype=float)
-    obs = poses if i is None else poses[i : i + 1]
-    dx = poses[None, :, 0] - obs[:, None, 0]
-    dy = poses[None, :, 1] - obs[:, None, 1]
-    dist = np.hypot(dx, dy)
-    bearing = wrap(np.arctan2(dy, dx) - obs[:, None, 2])
-    far = dist > radius
-    if i is None:
-        np.fill_diagonal(far, True)
+        tree = cKDTree(poses[idx, :2])
+        k = min(2, len(idx))
+        dist, where = tree.query(poses[:, :2], k=k, distance_upper_bound=float(radius))
+        dist, where = dist.reshape(n, k), where.reshape(n, k)
+        safe = np.minimum(where, len(idx) - 1)
+        own = idx[safe[:, 0]] == rows
+        d = np.where(own, dist[:, -1], dist[:, 0]) if k == 2 else np.where(own, np.inf, dist[:, 0])
+        j = idx[np.where(own, safe[:, -1], safe[:, 0])]
     else:
-        far[0, i] = True
-    dist[far] = np.inf
-    bearing[far] = 0.0
-    return (dist, bearing) if i is None else (dist[0], bearing[0])
+        dx = poses[None, idx, 0] - poses[:, None, 0]
+        dy = poses[None, idx, 1] - poses[:, None, 1]
+        d2 = dx * dx + dy * dy
+        d2[idx == rows[:, None]] = np.inf
+        jj = np.argmin(d2, axis=1)
+        d = np.sqrt(d2[rows, jj])
+        j = idx[jj]
+    b = wrap_array(np.arctan2(poses[j, 1] - poses[:, 1], poses[j, 0] - poses[:, 0]) - poses[:, 2])
+    far = ~(d <= radius)
+    return np.where(far, np.inf, d), np.where(far, 0.0, b)
 
 
-def nearest(
-    poses: np.ndarray, radius: float, *, rows: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For each robot in rows (default all), the closest other robot within radius.
-
-    Returns (index, distance, bearing), each (len(rows),): index -1, distance inf and bearing 0
-    where no robot is in range. Ties go to the smaller index."""
-    from scipy.spatial import cKDTree
-
-    poses = np.asarray(poses, dtype=float)
-    rows = np.arange(len(poses)) if rows is None else np.asarray(rows, dtype=np.intp)
-    if len(poses) < 2 or len(rows) == 0:
-        return (
-            np.full(len(rows), -1, dtype=np.intp),
-            np.full(len(rows), np.inf),
-            np.zeros(len(rows)),
-        )
-    tree = cKDTree(poses[:, :2])
-    dist, idx = tree.query(poses[rows, :2], k=2, distance_upper_bound=float(radius))
-    # Column 0 is the robot itself (distance 0) unless another robot sits exactly on it.
-    own = idx[:, 0] == rows
-    d = np.where(own, dist[:, 1], dist[:, 0])
-    j = np.where(own, idx[:, 1], idx[:, 0])
-    found = np.isfinite(d)
-    j = np.where(found, j, -1).astype(np.intp)
-    safe = np.where(found, j, 0)
-    b = np.where(found, bearing_to(poses[rows], poses[safe, :2]), 0.0)
-    return j, d, b
+def pairwise(
+    poses: np.ndarray, radius: float, docked: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``proximity`` from one N x N distance matrix (small swarms)."""
+    n = len(poses)
+    rows = np.arange(n)
+    dx = poses[None, :, 0] - poses[:, None, 0]
+    dy = poses[None, :, 1] - poses[:, None, 1]
+    d2 = dx * dx + dy * dy
+    np.fill_diagonal(d2, np.inf)
+    free = np.where(docked[None, :], np.inf, d2)
+    fixed = np.where(docked[None, :], d2, np.inf)
+    j = np.argmin(free, axis=1)
+    k = np.argmin(fixed, axis=1)
+    sel = np.concatenate([j, k])
+    rr = np.concatenate([rows, rows])
+    bear = wrap_array(np.arctan2(dy[rr, sel], dx[rr, sel]) - poses[rr, 2])
+    d = np.sqrt(free[rows, j])
+    far = ~(d <= radius)
+    od = np.sqrt(fixed[rows, k]) - 0.5
+    return (
+        np.where(far, np.inf, d),
+        np.where(far, 0.0, bear[:n]),
+        od,
+        np.where(np.isfinite(od), bear[n:], 0.0),
+    )
 
 
-def side_angle(phi: np.ndarray | float, side: np.ndarray | int) -> np.ndarray:
-    """World angle of the outward normal of a robot's side (F = 0, R = 1, B = 2, L = 3)."""
-    return wrap(np.asarray(phi, dtype=float) - np.asarray(side) * (math.pi / 2))
-
-
-def side_point(pose: np.ndarray, side: int) -> np.ndarray:
-    """Midpoint of a side of the unit square at pose (x, y, phi)."""
-    a = float(side_angle(pose[2], side))
-    return np.array([pose[0] + 0.5 * math.cos(a), pose[1] + 0.5 * math.sin(a)])
-
-
-def docking_pose(pose: np.ndarray, side: int) -> np.ndarray:
-    """Exact pose (x, y, phi) of a module docked with its front to this side of pose."""
-    a = float(side_angle(pose[2], side))
-    return np.array([pose[0] + math.cos(a), pose[1] + math.sin(a), float(wrap(a + math.pi))])
-
-
-def approach_goal(pose: np.ndarray, side: int, gap: float = 1.0) -> np.ndarray:
-    """Centre of the approach goal: ``gap`` robot sizes in front of the docking cell, i.e. the
-    docked position pushed out along the side's normal (thesis: one robot size in front)."""
-    a = float(side_angle(pose[2], side))
-    r = 1.0 + gap
-    return np.array([pose[0] + r * math.cos(a), pose[1] + r * math.sin(a)])
+def organism_distance(poses: np.ndarray, docked: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from each robot centre to the nearest organism module's surface (its centre
+    distance less half a size) and its bearing; inf and 0 without an organism."""
+    idx = np.flatnonzero(docked)
+    n = len(poses)
+    if len(idx) == 0:
+        return np.full(n, np.inf), np.zeros(n)
+    dx = poses[None, idx, 0] - poses[:, None, 0]
+    dy = poses[None, idx, 1] - poses[:, None, 1]
+    d = np.hypot(dx, dy)
+    d[idx == np.arange(n)[:, None]] = np.inf
+    k = np.argmin(d, axis=1)
+    rows = np.arange(n)
+    b = wrap_array(np.arctan2(dy[rows, k], dx[rows, k]) - poses[:, 2])
+    return d[rows, k] - 0.5, b
 
 
 def in_beacon_sector(
     robot_xy: np.ndarray,
     beacon_xy: np.ndarray,
     beacon_normal_angle: float,
-    range_: float = BEACON_RANGE,
-    half_angle: float = BEACON_HALF_ANGLE,
+    range_: float,
+    half_angle: float,
 ) -> np.ndarray:
     """Which robots (rows of robot_xy, (k, 2) or (2,)) receive a beacon at beacon_xy that
     emits within half_angle of the direction beacon_normal_angle, up to range_ away.
 
-    With the default +-90 degrees this is the thesis' half disc in front of the docking side
-    (Fig. 3.10); pass the docking side's midpoint (``side_point``) as the beacon."""
+    With +-90 degrees this is the thesis' half disc in front of the docking side (Fig. 3.10);
+    the beacon sits at the docking face's centre."""
     robot_xy = np.asarray(robot_xy, dtype=float)
     d = robot_xy - np.asarray(beacon_xy, dtype=float)
     dist = np.hypot(d[..., 0], d[..., 1])
@@ -156,7 +156,7 @@ def wall_distance(poses: np.ndarray, width: float, height: float) -> tuple[np.nd
         np.where(east <= x, 0.0, math.pi),
         np.where(north <= y, math.pi / 2, -math.pi / 2),
     )
-    return np.where(use_x, gx, gy), wrap(towards - poses[:, 2])
+    return np.where(use_x, gx, gy), wrap_array(towards - poses[:, 2])
 
 
 def obstacle_distance(

@@ -29,9 +29,9 @@ from enum import IntEnum
 
 import numpy as np
 
+from shapec.formers.dam.brain import Effects, ModuleBrain
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.messages import BusKind, BusMessage, Cell, Kind, SwarmMessage
-from shapec.formers.dam.organism import Effects, ModuleBrain
 from shapec.formers.dam.recruit import DOCK_PHASES, Planner, RecruitBrain
 from shapec.formers.dam.streams import Streams
 

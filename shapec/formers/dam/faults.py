@@ -2,7 +2,9 @@
 
 The thesis (section 1.3) lists what real robots suffer; ``--fault NAME=VALUE`` (several allowed)
 injects it. ``FaultSpec`` is the parsed, validated request; ``Faults`` is one run's injector, which
-the harness calls at its hooks (message delivery, sensor frames, wheel commands, docking). All
+the fault decorators of the harness' rooms call (``LossySwarm``/``LossyBus`` for message
+delivery, ``FaultySensors`` for sensor frames, ``FaultyWheels`` for wheel commands,
+``FaultyLatch`` for docking). All
 its randomness comes from one child of the run's Generator, split into one stream per kind of
 fault, so the same seed gives the same faults, and a run without faults draws nothing.
 
@@ -127,7 +129,7 @@ def parse_faults(items: list[str], option: str = "--fault") -> FaultSpec:
 
 
 class Faults:
-    """One run's fault injector; the harness calls its hooks."""
+    """One run's fault injector; the rooms' fault decorators call its hooks."""
 
     def __init__(self, spec: FaultSpec, n: int, rng: np.random.Generator, free: list[int]) -> None:
         """``free``: the robots not docked at the start (wheel faults hit only those)."""

@@ -83,7 +83,7 @@ class DamFormer:
         The DAM's limit is simulated time (``options.timeout``); ``deadline`` is not used.
         """
         from shapec.formers.dam.harness import Harness
-        from shapec.formers.dam.stats import summary
+        from shapec.formers.dam.outputs import summary
         from shapec.formers.dam.validate import validate
 
         harness = Harness(
@@ -128,7 +128,7 @@ class DamFormer:
 
     def write_outputs(self, result: FormResult, folder: Path) -> None:
         """The thesis' per-robot and per-organism statistics (JSON and CSV)."""
-        from shapec.formers.dam.stats import write_stats
+        from shapec.formers.dam.outputs import write_stats
 
         write_stats(result.native, folder, result.statistics)
 

@@ -1,6 +1,6 @@
 """DAM messages: the swarm channel (with range) and the organism bus.
 
-Swarm messages travel through the air: the harness delivers each one to the robots within its
+Swarm messages travel through the air: ``channels`` delivers each one to the robots within its
 range of the sender, one control tick later. ``Recruitment`` is the recruiter's infra-red beacon:
 it reaches only robots inside the half disc (range and sector) in front of the docking side. The
 thesis' five swarm messages are here, plus the two answers the thesis' single-threaded simulator

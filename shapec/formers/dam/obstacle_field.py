@@ -5,7 +5,7 @@ does not cut the free space). The grid's cells are ``cell`` robot sizes wide (2 
 any free corridor lets a robot through), the organism and a ring around it stay free (the
 recruits must reach every docking side), and the density is the blocked fraction of the whole
 arena. The map is then stretched over the arena like a ``--map`` file
-(``shapec.formers.dam.obstacles.map_obstacles``).
+(``shapec.sim.obstacles.map_obstacles``).
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ its own pose, bump sensor, the robots its range sensor reports, and the recruite
   straight fine alignment to the goal, turn, drive in.
 
 Docking is the one state without Recover (thesis): bumps are ignored there; only the approach
-time-out ends it.
+time-out ends it. ``approach_planner`` builds the planner the ``se2`` or ``ompl`` mode follows.
 """
 
 from __future__ import annotations
@@ -43,6 +43,46 @@ class Planner(Protocol):
         robots: np.ndarray | None = None,
         time_limit: float = 0.05,
     ) -> np.ndarray | None: ...
+
+
+def approach_planner(
+    cfg: DamConfig,
+    width: float,
+    height: float,
+    seed: int,
+    obstacles: list[np.ndarray],
+    factory: Callable[..., Planner] | None = None,
+) -> Planner | None:
+    """The run's approach planner over the arena and its static obstacles: none for
+    ``pcontrol``, the SE2 lattice planner for ``se2``, the R2 OMPL planner for ``ompl``, or
+    ``factory(width, height, seed, obstacles)`` when given."""
+    if cfg.approach == "pcontrol":
+        return None
+    if factory is None:
+        factory = _lattice_planner if cfg.approach == "se2" else _ompl_planner
+    return factory(width, height, seed, obstacles)
+
+
+def _ompl_planner(
+    width: float, height: float, seed: int, obstacles: list[np.ndarray] | None = None
+) -> Planner:
+    # Import what the planner loads lazily now: a first query that pays for the imports can
+    # run into its wall-clock safety limit, and then the run depends on the machine's speed.
+    import ompl.base
+    import ompl.geometric  # noqa: F401
+    import scipy.ndimage  # noqa: F401
+
+    from shapec.sim.approach import ApproachPlanner
+
+    return ApproachPlanner(width, height, seed=seed, static_obstacles=obstacles or ())
+
+
+def _lattice_planner(
+    width: float, height: float, seed: int, obstacles: list[np.ndarray] | None = None
+) -> Planner:
+    from shapec.sim.lattice_approach import LatticePlanner
+
+    return LatticePlanner(width, height, seed=seed, static_obstacles=obstacles or ())
 
 
 # Phases, grouped by the FSM state they belong to.

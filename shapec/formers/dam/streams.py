@@ -1,4 +1,9 @@
-"""Per-robot random streams drawn from the run's one Generator, consumed a column per tick.
+"""The run's randomness: its one root Generator, and per-robot streams consumed a column per tick.
+
+``run_rng`` makes the root Generator of a run from an int seed or from a caller's Generator
+(its seed sequence: ``np.random.default_rng(s)`` gives the run of seed ``s``), and the seed
+number the approach planner and the result carry. The harness spawns its children from it:
+start poses, the robots' streams, faults and the obstacle field each draw from their own.
 
 Every robot gets two child generators spawned deterministically from the run's Generator: one
 fills a block of uniforms (``block`` ticks x ``width`` numbers) that the vectorised states read
@@ -10,6 +15,26 @@ all robots costs one array slice instead of N generator calls.
 from __future__ import annotations
 
 import numpy as np
+
+
+def run_rng(seed: int | np.random.Generator) -> tuple[np.random.Generator, int]:
+    """The run's root Generator and its seed number.
+
+    A Generator counts by its seed sequence's identity (entropy, spawn key, pool size), not by
+    its state: the same Generator, or one made alike, gives the same run whatever it has drawn
+    or spawned before, and the caller's Generator is left untouched. Its seed number is the
+    entropy of a root sequence (so ``default_rng(s)`` reports ``s``), else a number derived from
+    the sequence (a spawned child differs from its parent)."""
+    if not isinstance(seed, np.random.Generator):
+        return np.random.default_rng(seed), int(seed)
+    ss = seed.bit_generator.seed_seq
+    if not isinstance(ss, np.random.SeedSequence):
+        raise TypeError("a run's Generator needs a SeedSequence (np.random.default_rng(seed))")
+    fresh = np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key, pool_size=ss.pool_size)
+    root = np.random.Generator(type(seed.bit_generator)(fresh))
+    if not ss.spawn_key and isinstance(ss.entropy, int):
+        return root, ss.entropy
+    return root, int(fresh.generate_state(1, np.uint32)[0])
 
 
 class Streams:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from shapec.compiler.goal import goal_cluster
 from shapec.compiler.ir import DIRECTIONS, Cell
 from shapec.formers.base import Verdict
-from shapec.formers.dam.harness import DamResult
+from shapec.formers.dam.metrics import DamResult
 
 
 def _connected(cells: set[Cell]) -> bool:

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from shapec.formers.base import Verdict
-from shapec.formers.dam.harness import DamResult
+from shapec.formers.dam.metrics import DamResult
 from shapec.runs import atomic_write_text
 
 ROBOT_FIELDS = (

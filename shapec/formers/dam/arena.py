@@ -1,0 +1,167 @@
+"""Where a DAM run takes place and starts: arena size, seed place, obstacles, start poses.
+
+The loop functions' set-up (ARGoS' ``Init``): the arena grows with the swarm and leaves room
+for the organism and a recruit range around it; the seed sits at a named place or at ``X,Y``;
+obstacles come from a MovingAI map stretched over the arena or from a random field of the
+configured density; the free robots start at random poses or on the thesis' two lines. Nothing
+here builds the world: the harness puts these poses into it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from shapec.errors import InfeasibleError, OptionError
+from shapec.formers.dam.config import DamConfig, parse_seed_at
+from shapec.formers.dam.obstacle_field import obstacle_field
+from shapec.lattice import Cell, heading_angle
+from shapec.maps import GridMap
+from shapec.sim.obstacles import clearance, map_obstacles
+
+Pose = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Arena:
+    """The arena of one run: its size, the seed's world pose and the static obstacles."""
+
+    width: float
+    height: float
+    seed_pose: Pose
+    obstacles: list[np.ndarray]
+
+    def lattice_pose(self, cell: Cell, heading: int) -> Pose:
+        """World pose of a module at a lattice cell (relative to the seed) and heading."""
+        sx, sy, _ = self.seed_pose
+        return sx + cell[0], sy + cell[1], heading_angle(heading)
+
+    def centres(self, cells: list[Cell]) -> np.ndarray:
+        """(k, 2) world centres of lattice cells."""
+        sx, sy, _ = self.seed_pose
+        return np.array([(sx + cx, sy + cy) for cx, cy in cells], dtype=float)
+
+
+def layout(
+    cfg: DamConfig, robots: int, cells: list[Cell], grid: GridMap | None, rng: np.random.Generator
+) -> Arena:
+    """The arena for ``robots`` robots forming ``cells`` (target and source organism's cells);
+    ``grid`` is an obstacle map, else ``rng`` draws a random field when the config asks."""
+    width, height = cfg.arena_for(robots)
+    # An auto-sized arena also leaves room for the organism and a recruit range around it.
+    room = 2.0 * (cfg.recruit_range + 1.0)
+    if not cfg.arena_width:
+        width = max(width, max(c[0] for c in cells) - min(c[0] for c in cells) + room)
+    if not cfg.arena_height:
+        height = max(height, max(c[1] for c in cells) - min(c[1] for c in cells) + room)
+    sx, sy = seed_place(cfg, cells, width, height)
+    arena = Arena(width, height, (sx, sy, math.pi / 2), [])
+    if grid is None and cfg.obstacle_density > 0:
+        grid = obstacle_field(
+            width, height, cfg.obstacle_density, rng,
+            cell=cfg.obstacle_cell, keep=arena.centres(cells), clear=cfg.approach_gap + 2.0,
+        )  # fmt: skip
+    obstacles = map_obstacles(grid, width, height) if grid is not None else []
+    if obstacles and clearance(arena.centres(cells), obstacles).min() < 0.75:
+        raise OptionError("--map", "the organism overlaps an obstacle; choose another --seed-at")
+    return Arena(width, height, arena.seed_pose, obstacles)
+
+
+def seed_place(
+    cfg: DamConfig, cells: list[Cell], width: float, height: float
+) -> tuple[float, float]:
+    """Seed centre for the configured place; named places keep the organism's bounding box
+    ``seed_wall_margin`` sizes from the nearest wall(s)."""
+    place = parse_seed_at(cfg.seed_at)
+    xs = [c[0] for c in cells]
+    ys = [c[1] for c in cells]
+    m = cfg.seed_wall_margin + 0.5
+    if isinstance(place, tuple):
+        x, y = place
+    else:
+        # center: the organism's bounding box in the middle of the arena
+        x = width / 2.0 - (min(xs) + max(xs)) / 2.0
+        y = height / 2.0 - (min(ys) + max(ys)) / 2.0
+        if "left" in place:
+            x = m - min(xs)
+        if "right" in place:
+            x = width - m - max(xs)
+        if "top" in place:
+            y = height - m - max(ys)
+        if "bottom" in place:
+            y = m - min(ys)
+    for cx, cy in cells:
+        if not (0.5 <= x + cx <= width - 0.5 and 0.5 <= y + cy <= height - 0.5):
+            raise OptionError(
+                "--seed-at",
+                f"the organism does not fit in the {width:g} x {height:g} arena with the seed at "
+                f"({x:g}, {y:g})",
+            )
+    return float(x), float(y)
+
+
+def start_poses(
+    arena: Arena, cfg: DamConfig, k: int, cells: list[Cell], rng: np.random.Generator
+) -> list[Pose]:
+    """Start poses of the ``k`` free robots, clear of the organism's ``cells``."""
+    occupied = arena.centres(cells)
+    if cfg.start == "lines":
+        return line_starts(arena, cfg, k, occupied)
+    return random_starts(arena, cfg, k, occupied, rng)
+
+
+def random_starts(
+    arena: Arena, cfg: DamConfig, k: int, occupied: np.ndarray, rng: np.random.Generator
+) -> list[Pose]:
+    """Uniform random poses, ``start_clearance`` apart, 2 sizes from the organism and clear of
+    obstacles."""
+    margin = 1.0
+    pts: list[tuple[float, float]] = []
+    out = []
+    tries = 0
+    while len(out) < k:
+        tries += 1
+        if tries > 200_000:
+            raise InfeasibleError(
+                f"error: cannot place {k} robots in a {arena.width:g} x {arena.height:g} arena"
+                " (set a larger arena_width/arena_height)"
+            )
+        x = rng.uniform(margin, arena.width - margin)
+        y = rng.uniform(margin, arena.height - margin)
+        if len(occupied) and np.min(np.hypot(*(occupied - (x, y)).T)) < 2.0:
+            continue
+        if arena.obstacles and clearance(np.array([[x, y]]), arena.obstacles)[0] < 0.9:
+            continue
+        if pts and np.min(np.hypot(*(np.array(pts) - (x, y)).T)) < cfg.start_clearance:
+            continue
+        pts.append((x, y))
+        out.append((x, y, float(rng.uniform(-math.pi, math.pi))))
+    return out
+
+
+def line_starts(arena: Arena, cfg: DamConfig, k: int, occupied: np.ndarray) -> list[Pose]:
+    """The thesis' two vertical lines, a quarter of the arena in from each side wall, facing
+    inward, the robots split evenly; more lines (moving outward) when two cannot hold them."""
+    spacing = max(cfg.start_clearance, 1.6)
+    per_line = max(1, int((arena.height - 2.0) // spacing))
+    lines = max(2, -(-k // per_line))
+    lines += lines % 2
+    out: list[Pose] = []
+    for col in range(lines):
+        left = col % 2 == 0
+        depth = col // 2
+        # a quarter of the arena in from each side wall, symmetric about the middle
+        x0 = arena.width / 4.0
+        x = x0 - depth * spacing if left else arena.width - x0 + depth * spacing
+        count = -(-(k - len(out)) // (lines - col))
+        y0 = arena.height / 2 - (count - 1) * spacing / 2
+        for j in range(count):
+            y = y0 + j * spacing
+            if len(occupied) and np.min(np.hypot(*(occupied - (x, y)).T)) < 2.0:
+                raise InfeasibleError(
+                    "error: the start lines run through the organism; move the seed"
+                )
+            out.append((x, y, 0.0 if left else math.pi))
+    return out

@@ -1,0 +1,146 @@
+"""Message delivery: the swarm channel through the air and the organism's wired bus.
+
+What the controllers send in one tick arrives in the next (``Channels.post`` then
+``Channels.deliver``). The swarm channel gives a message to the robots within its range of the
+sender's position when sent (a ``to`` message only to that robot, if in range); the recruiting
+beacon reaches only free robots inside its half disc in front of the docking face. The bus gives
+a frame to organism members (docked robots). Faults decorate delivery instead of branching
+through it: ``LossySwarm`` drops each broadcast delivery with the fault's probability, and
+``LossyBus`` loses frames that the wired bus then resends, in order, next tick.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.faults import Faults
+from shapec.formers.dam.messages import BusMessage, Kind, SwarmMessage
+from shapec.sim import sensing
+
+SwarmInbox = dict[int, list[SwarmMessage]]
+BusInbox = dict[int, list[BusMessage]]
+
+
+class SwarmChannel:
+    """Messages through the air, by range (and the beacon by its half disc)."""
+
+    def __init__(self, cfg: DamConfig) -> None:
+        self.cfg = cfg
+
+    def receivers(self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray) -> np.ndarray:
+        """Robot ids that receive ``m``, ascending."""
+        if m.to is not None:
+            d = math.hypot(xy[m.to, 0] - m.origin[0], xy[m.to, 1] - m.origin[1])
+            return np.array([m.to] if d <= m.range else [], dtype=np.intp)
+        if m.kind == Kind.RECRUITMENT and m.beacon is not None:
+            hit = sensing.in_beacon_sector(
+                xy, m.beacon.point, m.beacon.normal, m.range, self.cfg.recruit_half_angle
+            )
+            hit &= ~docked  # the IR beacon shines outward; members sit behind it
+        else:
+            hit = np.hypot(xy[:, 0] - m.origin[0], xy[:, 1] - m.origin[1]) <= m.range
+        hit[m.sender] = False
+        return np.flatnonzero(hit)
+
+    def deliver(self, msgs: list[SwarmMessage], xy: np.ndarray, docked: np.ndarray) -> SwarmInbox:
+        inbox: SwarmInbox = {}
+        for m in msgs:
+            for r in self.receivers(m, xy, docked):
+                inbox.setdefault(int(r), []).append(m)
+        return inbox
+
+
+class LossySwarm(SwarmChannel):
+    """The swarm channel with lost messages: each broadcast delivery to one receiver is lost
+    with the fault's probability (addressed answers go through)."""
+
+    def __init__(self, inner: SwarmChannel, faults: Faults) -> None:
+        self.inner, self.faults = inner, faults
+
+    def receivers(self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray) -> np.ndarray:
+        got = self.inner.receivers(m, xy, docked)
+        if m.to is not None:
+            return got
+        return got[self.faults.keep_swarm(len(got))]
+
+
+class Bus:
+    """The organism bus: reliable, every member (or the addressed one) gets each frame."""
+
+    def deliver(self, msgs: list[BusMessage], docked: np.ndarray) -> BusInbox:
+        inbox: BusInbox = {}
+        for m in msgs:
+            if m.to is not None:
+                if docked[m.to]:
+                    inbox.setdefault(m.to, []).append(m)
+                continue
+            for r in np.flatnonzero(docked):
+                if r != m.sender:
+                    inbox.setdefault(int(r), []).append(m)
+        return inbox
+
+
+class LossyBus(Bus):
+    """The organism bus with lost frames: each frame to each member is lost with the fault's
+    probability and resent next tick (the wired bus acknowledges frames); a receiver's later
+    frames wait behind a lost one, so each link keeps its order."""
+
+    def __init__(self, faults: Faults) -> None:
+        self.faults = faults
+        self.backlog: list[BusMessage] = []
+
+    def deliver(self, msgs: list[BusMessage], docked: np.ndarray) -> BusInbox:
+        inbox: BusInbox = {}
+        frames = list(self.backlog)
+        for m in msgs:
+            if m.to is not None:
+                frames.append(m)
+            else:
+                frames.extend(
+                    dataclasses.replace(m, to=int(r)) for r in np.flatnonzero(docked)
+                    if r != m.sender
+                )  # fmt: skip
+        self.backlog = []
+        stalled: set[int] = set()
+        for m in frames:
+            assert m.to is not None
+            if not docked[m.to]:
+                continue  # not (or no longer) on the bus
+            if m.to in stalled or self.faults.bus_frame_lost():
+                stalled.add(m.to)
+                self.backlog.append(m)
+                continue
+            inbox.setdefault(m.to, []).append(m)
+        return inbox
+
+
+class Channels:
+    """Both channels with the messages in flight: ``post`` this tick, ``deliver`` the next."""
+
+    def __init__(self, swarm: SwarmChannel, bus: Bus) -> None:
+        self.swarm, self.bus = swarm, bus
+        self.outbox: tuple[list[SwarmMessage], list[BusMessage]] = ([], [])
+
+    def post(self, swarm: list[SwarmMessage], bus: list[BusMessage]) -> None:
+        self.outbox = (list(swarm), list(bus))
+
+    def deliver(self, poses: np.ndarray, docked: np.ndarray) -> tuple[SwarmInbox, BusInbox]:
+        """The inboxes of the messages posted last, for robots at ``poses``."""
+        swarm, bus = self.outbox
+        self.outbox = ([], [])
+        return self.swarm.deliver(swarm, poses[:, :2], docked), self.bus.deliver(bus, docked)
+
+
+def channels_for(cfg: DamConfig, faults: Faults | None) -> Channels:
+    """The run's channels: reliable, or decorated with the injected message loss."""
+    swarm = SwarmChannel(cfg)
+    bus: Bus = Bus()
+    if faults is not None and faults.spec.swarm_loss > 0:
+        swarm = LossySwarm(swarm, faults)
+    if faults is not None and faults.spec.bus_loss > 0:
+        bus = LossyBus(faults)
+    return Channels(swarm, bus)

@@ -1,0 +1,199 @@
+"""What a DAM run measures, and the finished run: sampling, statistics, ``DamResult``.
+
+``Metrics`` counts each robot's control ticks and path length in Flocking and in recruiting
+(LocateBeacon, Alignment, Docking), samples the trace (poses, states, the engaged recruiter's
+approach goal, the state counts, docked modules and recruit attempts) every ``sample_period``,
+keeps the planned approach paths, and assembles the ``DamResult``: the thesis' per-robot and
+per-organism statistics, the ``SimTrace`` and what the validator reads.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from shapec.compiler.ir import Organism
+from shapec.formers.dam.arena import Arena
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.controller import (
+    DOCKING,
+    FLOCKING,
+    LOCATE_BEACON,
+    STATE_NAMES,
+    SwarmController,
+)
+from shapec.formers.dam.docking import docked_cells
+from shapec.formers.dam.faults import FaultSpec
+from shapec.lattice import Cell, heading_angle
+from shapec.sim.world import World
+from shapec.trace import Event, SimTrace
+
+
+@dataclass
+class DamResult:
+    """A finished run: status, statistics, the trace, and what the validator needs."""
+
+    status: str  # formed | timeout | infeasible
+    organism: Organism
+    config: DamConfig
+    seed: int
+    robots: int
+    sim_time: float
+    wall_s: float
+    trace: SimTrace
+    robot_stats: list[dict[str, Any]]
+    organism_stats: dict[str, Any]
+    final_cells: list[Cell]  # organism cells relative to the seed (lattice)
+    max_overlap: float
+    inside_arena: bool
+    seed_pose: tuple[float, float, float]
+    source: Organism | None = None  # --from organism, if a reconfiguration
+    kept: int = 0  # modules of the source that stayed
+    reason: str = ""  # why an infeasible run could not finish
+    faults: FaultSpec | None = None
+    fault_counts: dict[str, Any] | None = None  # what the injected faults did
+    docked_robots: tuple[int, ...] = ()  # robot ids fixed to the organism at the end
+
+    @property
+    def recruit_attempts(self) -> int:
+        return int(self.organism_stats["recruit_attempts"])
+
+
+class Metrics:
+    """One run's statistics and trace samples, read from the world and the controllers."""
+
+    def __init__(self, n: int, world: World, ctrl: SwarmController) -> None:
+        self.world, self.ctrl = world, ctrl
+        self.ticks_flock = np.zeros(n, dtype=np.int64)  # control ticks, exact
+        self.ticks_recruit = np.zeros(n, dtype=np.int64)
+        self.dist_flock = np.zeros(n)
+        self.dist_recruit = np.zeros(n)
+        self._last_dist = world.distance_travelled()
+        self.times: list[float] = []
+        self._poses: list[np.ndarray] = []
+        self._states: list[np.ndarray] = []
+        self._targets: list[tuple[float, float]] = []
+        self.series: dict[str, list[float]] = {"modules_docked": [], "recruit_attempts": []}
+        for name in STATE_NAMES:
+            self.series[f"state/{name}"] = []
+        self.approach_paths: list[tuple[float, int, np.ndarray]] = []
+
+    def count_states(self) -> None:
+        """Before the physics steps: one control tick in each robot's current state."""
+        st = self.ctrl.state
+        self._flock = st == FLOCKING
+        self._recruiting = (st >= LOCATE_BEACON) & (st <= DOCKING)
+        self.ticks_flock += self._flock
+        self.ticks_recruit += self._recruiting
+
+    def count_distance(self) -> None:
+        """After the physics steps: the tick's path length goes to the state it was driven in."""
+        dist = self.world.distance_travelled()
+        inc = dist - self._last_dist
+        self._last_dist = dist
+        self.dist_flock += inc * self._flock
+        self.dist_recruit += inc * self._recruiting
+
+    def sample(self, t: float) -> None:
+        """One trace sample at sim time ``t``."""
+        self.times.append(t)
+        self._poses.append(self.world.poses())
+        states = self.ctrl.state.copy()
+        self._states.append(states)
+        target = (math.nan, math.nan)
+        for i in sorted(self.ctrl.modules):
+            goal = self.ctrl.modules[i].beacon_target()
+            if goal is not None:
+                target = goal
+                break
+        self._targets.append(target)
+        counts = np.bincount(states, minlength=len(STATE_NAMES))
+        for k, name in enumerate(STATE_NAMES):
+            self.series[f"state/{name}"].append(float(counts[k]))
+        self.series["modules_docked"].append(float(self.world.docked().sum()))
+        self.series["recruit_attempts"].append(float(self.ctrl.recruit_attempts))
+
+    def result(
+        self,
+        status: str,
+        t: float,
+        wall: float,
+        *,
+        org: Organism,
+        cfg: DamConfig,
+        seed: int,
+        arena: Arena,
+        events: list[Event],
+        source: Organism | None,
+        kept: int,
+        reason: str,
+        faults: FaultSpec | None,
+        fault_counts: dict[str, Any] | None,
+    ) -> DamResult:
+        """The finished run, ended with ``status`` at sim time ``t`` after ``wall`` seconds."""
+        world, ctrl = self.world, self.ctrl
+        n = world.n
+        poses = world.poses()
+        dist = world.distance_travelled()
+        m = cfg.robot_size_m
+        org_ids = {b.robot: b.org_id for b in ctrl.modules.values()}
+        time_flock = np.round(self.ticks_flock * cfg.control_period, 9)
+        time_recruit = np.round(self.ticks_recruit * cfg.control_period, 9)
+        robots = []
+        for i in range(n):
+            robots.append({
+                "id": i,
+                "x": float(poses[i, 0]),
+                "y": float(poses[i, 1]),
+                "angle_deg": float(math.degrees(poses[i, 2])),
+                "organism_id": org_ids.get(i, -1),
+                "state": STATE_NAMES[int(ctrl.state[i])],
+                "distance_m": float(dist[i] * m),
+                "distance_flocking_m": float(self.dist_flock[i] * m),
+                "distance_recruiting_m": float(self.dist_recruit[i] * m),
+                "time_flocking_s": float(time_flock[i]),
+                "time_recruiting_s": float(time_recruit[i]),
+            })  # fmt: skip
+        attempts = ctrl.recruit_attempts
+        docked_events = sum(1 for e in events if e.kind == "docked")
+        # attempts - (modules to recruit) for a formed organism; for a time-out the attempts
+        # that failed (the one still approaching is not redundant yet).
+        needed = docked_events + len(ctrl.recruits)
+        org_stats = {
+            "name": org.name,
+            "modules": len(org),
+            "recruit_attempts": attempts,
+            "successful_recruits": docked_events,
+            "failed_recruits": attempts - docked_events,
+            "redundant_recruits": attempts - needed,
+            "time_flocking_s": float(np.round(time_flock.sum(), 6)),
+            "time_recruiting_s": float(np.round(time_recruit.sum(), 6)),
+            "total_time_s": float(round(t, 9)),
+            "status": status,
+        }
+        trace = SimTrace(
+            times=np.array(self.times),
+            poses=np.stack(self._poses),
+            states=np.stack(self._states).astype(np.int64),
+            state_names=list(STATE_NAMES),
+            arena=(arena.width, arena.height),
+            obstacles=list(world.obstacles),
+            goal_cells=[arena.lattice_pose(c, 0)[:2] for c in org.cells()],
+            goal_headings=[heading_angle(mm.heading) for mm in org.modules],
+            approach_paths=self.approach_paths,
+            recruit_target=np.array(self._targets, dtype=float),
+            events=list(events),
+            series={k: np.array(v) for k, v in self.series.items()},
+        )
+        return DamResult(
+            status=status, organism=org, config=cfg, seed=seed, robots=n,
+            sim_time=float(round(t, 9)), wall_s=wall, trace=trace, robot_stats=robots,
+            organism_stats=org_stats, final_cells=docked_cells(world, arena),
+            max_overlap=world.max_overlap(), inside_arena=bool(world.inside_arena().all()),
+            seed_pose=arena.seed_pose, source=source, kept=kept, reason=reason,
+            faults=faults, fault_counts=fault_counts,
+            docked_robots=tuple(int(i) for i in np.flatnonzero(world.docked())),
+        )  # fmt: skip

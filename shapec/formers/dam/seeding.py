@@ -1,0 +1,57 @@
+"""How a run's organism begins: the seed alone, or the source organism when reconfiguring.
+
+Forming from scratch, the seed robot gets the whole plan (sequential, with the token) or the
+whole symbol sequence (parallel) and starts recruiting. Reconfiguring, every module of the
+source organism gets its brain at its lattice pose, and the seed orders the modules outside
+the largest common rooted subtree (``shapec.formers.dam.reconfig``) to leave before growth.
+"""
+
+from __future__ import annotations
+
+from shapec.compiler.dam import plan_list, sequence
+from shapec.compiler.ir import Organism
+from shapec.formers.dam.arena import Arena
+from shapec.formers.dam.brain import Effects, ModuleBrain
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.controller import SwarmController
+from shapec.formers.dam.reconfig import common_subtree
+from shapec.lattice import SIDE_INDEX, Cell
+
+
+def found(
+    ctrl: SwarmController,
+    org: Organism,
+    source: Organism | None,
+    cfg: DamConfig,
+    arena: Arena,
+) -> tuple[Effects, int]:
+    """Give the start organism's robots their brains; the seed's first effects and how many
+    source modules stay."""
+    target_plan = tuple(plan_list(org))
+    target_seq = tuple(sequence(org))
+
+    def brain(robot: int, cell: Cell, heading: int, parent: int | None) -> ModuleBrain:
+        pose = arena.lattice_pose(cell, heading)
+        return ModuleBrain(robot, robot, cell, heading, cfg, pose, parent=parent)
+
+    if source is None:
+        seed = brain(0, (0, 0), 0, None)
+        seed.members = {(0, 0): 0}
+        if cfg.recruit == "sequential":
+            return ctrl.seed_sequential(seed, target_plan), 0
+        return ctrl.seed_parallel(seed, target_seq), 0
+    kept = common_subtree(source, org)
+    members = {m.cell: m.id for m in source.modules}
+    brains = []
+    for m in source.modules:
+        b = brain(m.id, m.cell, m.heading, m.parent)
+        b.members = dict(members)
+        for c in source.children[m.id]:
+            b.children[SIDE_INDEX[source.modules[c].side or "F"]] = c
+        ctrl.add_module(b)
+        brains.append(b)
+    seed = brains[0]
+    seed.target_plan, seed.target_sequence = target_plan, target_seq
+    leaving = frozenset(m.id for m in source.modules if m.id not in kept)
+    renumber = tuple(sorted(kept.items()))
+    return ctrl.seed_reconfigure(seed, leaving, renumber), len(kept)

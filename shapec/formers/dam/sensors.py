@@ -1,0 +1,76 @@
+"""Each robot's sensor frame, read from the world: what a DAM controller is allowed to see.
+
+``Sensors`` turns the world's poses, contacts and docking units into one ``SensorFrame`` per
+tick with the models of ``shapec.sim.sensing``: the nearest free robot within the reaction
+distance, the nearest static surface (wall, obstacle or organism module: the organism is sensed
+like a wall, else no robot could pass between it and a wall), the bump sensor and the range
+sensor. ``FaultySensors`` decorates it with the fault injector's sensor hook: the wheel encoders
+report locked wheels, and with noise the proximity readings, the range sensor and the beacon
+receiver are noisy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.controller import SensorFrame
+from shapec.formers.dam.faults import Faults
+from shapec.lattice import wrap_array
+from shapec.sim import sensing
+from shapec.sim.world import World
+
+
+class Sensors:
+    """The robots' sensors: ``frame(...)`` is this tick's readings of every robot."""
+
+    def __init__(self, cfg: DamConfig, world: World) -> None:
+        self.cfg, self.world = cfg, world
+
+    def frame(self, poses: np.ndarray, bumped: np.ndarray, locked: np.ndarray) -> SensorFrame:
+        """The readings at ``poses``; ``bumped``: the last tick's bumps, ``locked``: (N, 4) the
+        docking units locked to a neighbour."""
+        world = self.world
+        docked = world.docked()
+        near_d, near_b, org_d, org_b = sensing.proximity(poses, self.cfg.reaction_distance, docked)
+        wall_d, wall_b = sensing.wall_distance(poses, world.width, world.height)
+        static = [(org_d, org_b)]
+        if world.obstacles:
+            static.append(sensing.obstacle_distance(poses, world.obstacles))
+        for od, ob in static:
+            closer = od < wall_d
+            wall_d, wall_b = np.where(closer, od, wall_d), np.where(closer, ob, wall_b)
+        normals = world.bump_normals()
+        bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
+        xy = poses[:, :2]
+
+        def scan(i: int, radius: float) -> np.ndarray:
+            d = np.hypot(xy[:, 0] - xy[i, 0], xy[:, 1] - xy[i, 1])
+            d[i] = np.inf
+            return xy[d <= radius].copy()
+
+        return SensorFrame(
+            pose=poses, near_dist=near_d, near_bearing=near_b, wall_dist=wall_d,
+            wall_bearing=wall_b, bumped=bumped.copy(), bump_bearing=bump_b,
+            locked=locked.copy(), scan=scan,
+        )  # fmt: skip
+
+
+class FaultySensors(Sensors):
+    """The sensors through the fault injector: wheel encoders; noisy proximity, range sensor
+    and beacon receiver."""
+
+    def __init__(self, inner: Sensors, faults: Faults) -> None:
+        self.inner, self.faults = inner, faults
+
+    def frame(self, poses: np.ndarray, bumped: np.ndarray, locked: np.ndarray) -> SensorFrame:
+        frame = self.inner.frame(poses, bumped, locked)
+        f = self.faults
+        frame.wheels_locked = f.failed.copy()
+        if not f.spec.noisy:
+            return frame
+        frame.near_dist, frame.near_bearing = f.proximity(frame.near_dist, frame.near_bearing)
+        frame.wall_dist, frame.wall_bearing = f.proximity(frame.wall_dist, frame.wall_bearing)
+        frame.scan = f.scan(frame.scan, poses)
+        frame.beacon_view = f.beacon_view(poses)
+        return frame
