@@ -10,10 +10,6 @@ import pytest
 from shapec.compiler.dam import edited_plan_slices, plan_list
 from shapec.compiler.ir import build
 from shapec.dsl.tree import TreeNode as T
-from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.controller import SensorFrame, State, SwarmController
-from shapec.formers.dam.geometry import side_geometry, to_robot_frame, wrap
-from shapec.formers.dam.messages import Beacon, BusKind, BusMessage, Kind, SwarmMessage
 from shapec.formers.dam.brain import (
     CALLING,
     ENGAGED,
