@@ -35,6 +35,7 @@ RUNS: dict[str, tuple[str, int, dict[str, Any], list[str], list[str], str | None
     "cross-s0": ("cross", 0, {}, [], [], None),
     "hshape-s1": ("hshape", 1, {}, [], [], None),
     "cross-pcontrol": ("cross", 0, {"approach": "pcontrol"}, [], [], None),
+    "cross-ompl": ("cross", 0, {"approach": "ompl"}, [], [], None),
     "hshape-parallel": ("hshape", 0, {"recruit": "parallel"}, [], [], None),
     "tshape-from-cross": ("tshape", 0, {}, [], [], "cross"),
     "cross-loss-lock": ("cross", 1, {}, [], ["loss=0.2", "lock=1"], None),
