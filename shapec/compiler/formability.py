@@ -1,6 +1,6 @@
 """Formability: can a unit square still reach each module's docking pose when it is recruited?
 
-The lattice model of ../shared/DESIGN.md ("Geometry of docking"): a robot is a unit square that
+The lattice model of docking (conventions in ``shapec.lattice``): a robot is a unit square that
 drives straight along a lattice axis through free cells and turns in place only in a cell
 whose four edge-neighbours hold no docked module. A search state is ``(cell, axis)``, axis 0
 north-south and 1 east-west. A module docks by a last straight move along its parent side's
