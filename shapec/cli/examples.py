@@ -84,7 +84,6 @@ def _toml_description(text: str) -> str:
 
 
 app = typer.Typer(
-    help="The shipped examples: list them, or copy them out to edit.",
     invoke_without_command=True,
     no_args_is_help=False,
 )
@@ -92,11 +91,11 @@ app = typer.Typer(
 
 @app.callback()
 def examples(ctx: typer.Context) -> None:
-    """List the shipped examples: name, kind, modules and what each is.
+    """The shipped examples: list them (name, kind, modules, description), or copy them out.
 
     Any example name works where a file is expected, from any folder.
 
-    Example: shapec examples; shapec form cross --algo dam
+    Example: shapec examples   (then: shapec form cross --algo dam)
     """
     if ctx.invoked_subcommand is not None:
         return

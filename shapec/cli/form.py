@@ -9,6 +9,7 @@ about planning, simulating and validating lives in the formers.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 from pathlib import Path
 from typing import Annotated, Any
@@ -32,6 +33,8 @@ HELP = "\n\n".join((
 ))
 
 LABELS = {"dam": "DAM", "astar": "A*"}
+#: Choices longer than this are listed in the help text, not as the metavar.
+MAX_METAVAR = 34
 
 
 def former_flags() -> dict[str, tuple[OptionSpec, dict[str, str]]]:
@@ -39,14 +42,17 @@ def former_flags() -> dict[str, tuple[OptionSpec, dict[str, str]]]:
     flags: dict[str, tuple[OptionSpec, dict[str, str]]] = {}
     for name in registry.names():
         for field_name, spec, default in specs(registry.options_type(name)):
-            shown = "none" if default in (None, ()) else str(default).lower()
-            if spec.kind is bool or spec.kind is list:
-                text = spec.help
-            else:
-                text = f"{spec.help} (default: {shown})"
+            # rich reads [s] as markup: keep the brackets of units
+            text = spec.help.replace("[", "\\[")
+            if not (spec.kind is bool or spec.kind is list or default in (None, ())
+                    or "default" in spec.help):  # fmt: skip
+                text = f"{text} (default: {str(default).lower()})"
             first, owners = flags.setdefault(field_name, (spec, {}))
             if first.flag != spec.flag:
                 raise TypeError(f"formers disagree on the flag of {field_name!r}")
+            if spec.choices and spec.choices != first.choices:  # every former's values
+                union = tuple(dict.fromkeys((*first.choices, *spec.choices)))
+                flags[field_name] = (dataclasses.replace(first, choices=union), owners)
             owners[name] = text
     return flags
 
@@ -57,7 +63,11 @@ def _parameter(field_name: str, spec: OptionSpec, owners: dict[str, str]) -> ins
     else:
         helps = [f"{'/'.join(LABELS.get(n, n) for n in owners)}: {h}" for h in owners.values()]
     kind = {list: list[str], bool: bool}.get(spec.kind, spec.kind)
-    metavar = spec.metavar or ("|".join(spec.choices) if spec.choices else None)
+    choices = "|".join(spec.choices)
+    if len(choices) > MAX_METAVAR:  # too wide for the column: named in the help instead
+        helps.append(f"one of: {', '.join(spec.choices)}")
+        choices = "NAME"
+    metavar = spec.metavar or (choices or None)
     if metavar is None and spec.kind in (int, float, str):
         metavar = {int: "N", float: "SECONDS" if "time" in field_name else "X"}.get(
             spec.kind, "TEXT"

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from shapec import __version__
+from shapec.cli.manual import install
 from shapec.errors import ShapecError
 
 #: Command modules under shapec.cli; each exposes ``register(app)``.
@@ -27,9 +28,20 @@ COMMAND_MODULES: tuple[str, ...] = (
     "examples",
 )
 
+HELP = "\n\n".join((
+    "Compile organism shapes and form them from a swarm (DAM or A*), recorded for replay.",
+    "Every command has --help with an example. Example names (shapec examples) work "
+    "wherever a file is expected, from any folder.",
+    "Examples:",
+    "  shapec examples",
+    "  shapec form cross --algo dam --seed 1",
+    "  shapec render runs/cross-dam-s1/cross.rrd -o cross.gif",
+    "  shapec sweep --list",
+))
+
 app = typer.Typer(
     name="shapec",
-    help="Compile organism shapes and form them from a swarm (DAM or A*), recorded for replay.",
+    help=HELP,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     add_completion=False,
@@ -54,6 +66,7 @@ def _root(
 
 for _name in COMMAND_MODULES:
     importlib.import_module(f"shapec.cli.{_name}").register(app)
+install(app)  # plain metavars in every help text (shapec.cli.manual)
 
 
 def run() -> None:

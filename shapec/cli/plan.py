@@ -13,28 +13,48 @@ from typing import Annotated
 
 import typer
 
+from shapec.formers.astar.options import HEURISTICS
+
+_HEURISTICS = ", ".join(HEURISTICS)
+
 
 def plan(
     map_file: Annotated[Path, typer.Option("--map", help="MovingAI .map file.")],
     scen: Annotated[Path, typer.Option("--scen", help="MovingAI .scen scenario.")],
     k: Annotated[int, typer.Option("-k", help="Use the scenario's first K starts and goals.")],
     goals: Annotated[
-        str, typer.Option("--goals", help="anonymous (default: any robot takes any goal) | "
-                          "labelled (each agent its own goal, as MovingAI means it).")
+        str,
+        typer.Option(
+            "--goals", metavar="anonymous|labelled",
+            help="anonymous: any robot takes any goal; labelled: each agent its own goal, as "
+            "MovingAI means it.",
+        ),
     ] = "anonymous",
     planner: Annotated[
-        str | None, typer.Option("--planner", help="anonymous: scalable (default) | joint (tiny "
-                                 "k only); labelled: lacam (default) | pibt.")
+        str | None,
+        typer.Option(
+            "--planner", metavar="scalable|joint|lacam|pibt",
+            help="anonymous goals: scalable (default) or joint (the thesis' A*, tiny k only); "
+            "labelled: lacam (default) or pibt.",
+        ),
     ] = None,
     heuristic: Annotated[
-        str, typer.Option("--heuristic", help="joint: heuristic (default assignment).")
+        str,
+        typer.Option(
+            "--heuristic", metavar="NAME", help=f"joint: the heuristic, one of: {_HEURISTICS}."
+        ),
     ] = "assignment",
     weight: Annotated[
-        float | None, typer.Option("--weight", help="joint: W in f = g + W h (default: 5 for "
-                                   "the thesis' heuristics, its cost units; 1 for assignment).")
+        float | None,
+        typer.Option(
+            "--weight", metavar="W",
+            help="joint: W in f = g + W h (default: 5 for the thesis' heuristics, its cost "
+            "units; 1 for assignment).",
+        ),
     ] = None,
     timeout: Annotated[
-        float | None, typer.Option("--timeout", help="Planning seconds (default 300).")
+        float | None,
+        typer.Option("--timeout", metavar="SECONDS", help="Planning time limit (default: 300)."),
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     paths: Annotated[bool, typer.Option("--paths", help="Include paths in --json.")] = False,

@@ -52,8 +52,12 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
 
     from shapec.formers.task import load_task
     from shapec.runs import check_target
+    from shapec.shipped import resolve_file
 
     former = registry.get(algo)
+    for key, suffix in (("file", ".org"), ("from_file", ".org"), ("map_file", ".map")):
+        if values[key] is not None:  # an example's name works from any folder
+            values[key] = resolve_file(values[key], (suffix,))
     task = load_task(values["file"], from_file=values["from_file"], map_file=values["map_file"],
                      robots=values["robots"], seed=values["seed"],
                      order=values["order"])  # fmt: skip
