@@ -21,11 +21,12 @@ from shapec.formers.dam.brain import (
 )
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import SensorFrame, State, SwarmController
-from shapec.formers.dam.geometry import side_geometry, to_robot_frame, wrap
+from shapec.formers.dam.geometry import side_geometry, to_robot_frame
 from shapec.formers.dam.messages import Beacon, BusKind, BusMessage, Kind, SwarmMessage
 from shapec.formers.dam.reconfig import common_subtree
 from shapec.formers.dam.recruit import RecruitBrain
 from shapec.formers.dam.streams import Streams
+from shapec.lattice import wrap
 
 CFG = DamConfig(approach="pcontrol")
 

@@ -1,4 +1,4 @@
-"""The pymunk world: driving, collisions, walls, docking, neighbours, bookkeeping."""
+"""The pymunk world: driving, collisions, walls, docking, bookkeeping."""
 
 from __future__ import annotations
 
@@ -140,21 +140,6 @@ def test_concave_obstacle_is_decomposed() -> None:
     w.set_velocity(np.array([2.0]), np.zeros(1))
     run(w, 4.0)
     assert w.poses()[0, 0] == pytest.approx(6.5, abs=OVERLAP_TOL)
-
-
-def test_neighbours_match_brute_force() -> None:
-    w = World(20, 20)
-    rng = np.random.default_rng(1)
-    pts = rng.uniform(1, 19, (40, 2))
-    for x, y in pts:
-        w.add_robot(x, y, 0.0)
-    got = w.neighbours(3.0)
-    d = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
-    for i in range(40):
-        expect = [j for j in range(40) if j != i and d[i, j] <= 3.0]
-        assert got[i].tolist() == expect
-    pairs = w.neighbour_pairs(3.0)
-    assert pairs.tolist() == [[i, j] for i in range(40) for j in range(i + 1, 40) if d[i, j] <= 3]
 
 
 def test_same_inputs_same_run_bit_for_bit() -> None:

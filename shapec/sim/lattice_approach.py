@@ -36,16 +36,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from shapec.lattice import wrap as _wrap
 from shapec.sim.approach import PlanStatus, _inside_polygon, _segments_sdf
 
 _HALF_DIAG = math.sqrt(0.5)
 #: Axis headings 0..3 as world angles (0, pi/2, pi, -pi/2) and unit steps.
 _DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1))
 _ANGLES = (0.0, math.pi / 2, math.pi, -math.pi / 2)
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def axis_heading(angle: float) -> int | None:

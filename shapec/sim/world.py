@@ -8,28 +8,27 @@ commanded velocity, and the joints act like wheel traction, so robots accelerate
 and get stuck physically while overlapping only by a few hundredths of a unit (setting
 ``body.velocity`` directly would let robots drive into each other).
 
-Everything per step is done on numpy arrays over all robots: velocities go in and poses,
-velocities and contacts come out through ``pymunk.batch``, one call each, instead of a Python
-loop over bodies. Bumps come from the same batch read of the contact arbiters rather than
-``space.on_collision`` callbacks, which would cost a Python call per contact per step
-(``benchmarks/sim_speed.py`` prints the step rate). The arena spans [0, width] x [0, height];
-walls are thick boxes outside it. pymunk stays inside ``shapec.sim``: nothing outside this
-package imports it.
+Everything per step is done on numpy arrays over all robots: velocities go in and poses and
+velocities come out through ``pymunk.batch`` (``shapec.sim.batch``), one call each, instead of
+a Python loop over bodies; bumps, contact normals and the overlap record come from the contact
+bookkeeping (``shapec.sim.contacts``). ``benchmarks/sim_speed.py`` prints the step rate. The
+arena spans [0, width] x [0, height]; walls are thick boxes outside it. pymunk stays inside
+``shapec.sim``: nothing outside this package imports it.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pymunk
 import pymunk.autogeometry
 import pymunk.batch as pb
 
-if TYPE_CHECKING:
-    from scipy.spatial import cKDTree
+from shapec.lattice import wrap_array
+from shapec.sim.batch import Batch
+from shapec.sim.contacts import Contacts
 
 #: Average drive speed of the thesis' robots (Table 3.4: about 0.17 m/s = 1.7 sizes/s).
 CRUISE_SPEED = 1.7
@@ -50,19 +49,6 @@ _READ_FIELDS = (
     | pb.BodyFields.ANGULAR_VELOCITY
 )
 _WRITE_FIELDS = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
-_ARBITER_FIELDS = (
-    pb.ArbiterFields.BODY_A_ID
-    | pb.ArbiterFields.BODY_B_ID
-    | pb.ArbiterFields.NORMAL
-    | pb.ArbiterFields.CONTACT_COUNT
-    | pb.ArbiterFields.DISTANCE_1
-    | pb.ArbiterFields.DISTANCE_2
-)
-
-
-def _wrap(angle: np.ndarray | float) -> np.ndarray | float:
-    """Angles into [-pi, pi)."""
-    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _is_convex(points: np.ndarray) -> bool:
@@ -83,65 +69,6 @@ def _convex_parts(points: np.ndarray) -> list[list[tuple[float, float]]]:
     return [
         list(map(tuple, part)) for part in pymunk.autogeometry.convex_decomposition(closed, 0.0)
     ]
-
-
-class _Batch:
-    """One ``pymunk.batch`` transfer, called straight through its cffi functions.
-
-    ``pymunk.batch.get_space_bodies`` and friends allocate a struct and look up an Enum value
-    on every call; in a step of 30 robots that wrapper cost as much as our own numpy work. This
-    keeps the struct, reuses the numpy views while the C array stays where it is, and is
-    otherwise exactly what the wrapper does (pymunk 7.4, pinned below 8 in pyproject)."""
-
-    def __init__(
-        self, space: pymunk.Space, fields: pb.BodyFields | pb.ArbiterFields, func: str
-    ) -> None:
-        self.buffer = pb.Buffer()
-        self._space = space._space
-        self._func = pb.ffi.addressof(pb.lib, func)
-        self._data = pb.ffi.new("pmBatchedData *")
-        self._data.fields = fields.value
-        self._data.floatArray = self.buffer._float_arr
-        self._data.intArray = self.buffer._int_arr
-        self._views: dict[tuple[int, int, str], np.ndarray] = {}
-        self._arbiters = func == "pmSpaceArbiterIteratorFuncBatched"
-
-    def get(self) -> None:
-        """Fill the buffer from the space (bodies or cached arbiters)."""
-        self.buffer._float_arr.num = 0
-        self.buffer._int_arr.num = 0
-        if self._arbiters:
-            pb.lib.cpSpaceEachCachedArbiter(self._space, self._func, self._data)
-        else:
-            pb.lib.cpSpaceEachBody(self._space, self._func, self._data)
-
-    def put(self) -> None:
-        """Write the float buffer (an array the caller set once with set_float_buf and keeps
-        alive) into the bodies."""
-        arr = self.buffer._float_arr
-        num = arr.num
-        arr.num = 0
-        pb.lib.cpSpaceEachBody(self._space, self._func, self._data)
-        arr.num = num
-
-    def floats(self) -> np.ndarray:
-        return self._view(self.buffer._float_arr, np.float64, "d")
-
-    def ints(self) -> np.ndarray:
-        return self._view(self.buffer._int_arr, np.uintp, "i")
-
-    def _view(self, arr: object, dtype: type, kind: str) -> np.ndarray:
-        num = arr.num  # type: ignore[attr-defined]
-        key = (int(pb.ffi.cast("uintptr_t", arr.arr)), num, kind)  # type: ignore[attr-defined]
-        view = self._views.get(key)
-        if view is None:
-            size = pb.ffi.sizeof("cpFloat" if kind == "d" else "uintptr_t")
-            raw = pb.ffi.buffer(arr.arr, size * num)  # type: ignore[attr-defined]
-            view = np.frombuffer(raw, dtype=dtype) if num else np.zeros(0, dtype=dtype)
-            if len(self._views) > 64:  # the arrays grew and moved: forget old places
-                self._views.clear()
-            self._views[key] = view
-        return view
 
 
 class World:
@@ -210,14 +137,9 @@ class World:
         self._w = np.zeros(0)
         self._docked = np.zeros(0, dtype=bool)
         self._dist = np.zeros(0)
-        self._contacts: tuple[np.ndarray, np.ndarray] | None = None
-        self._contact_cache: dict[str, np.ndarray] | None = None
-        self._max_overlap = 0.0
-        self._max_overlap_time = 0.0
-        self._tree = None  # cKDTree over the current poses, built lazily
 
-        self._read = _Batch(space, _READ_FIELDS, "pmSpaceBodyGetIteratorFuncBatched")
-        self._arb = _Batch(space, _ARBITER_FIELDS, "pmSpaceArbiterIteratorFuncBatched")
+        self._read = Batch(space, _READ_FIELDS, "pmSpaceBodyGetIteratorFuncBatched")
+        self._contacts = Contacts(space, self.skin)
         self._dirty = True  # body set or types changed: rebuild the row layout
 
     # ------------------------------------------------------------------ construction
@@ -276,10 +198,8 @@ class World:
         self._docked = np.append(self._docked, False)
         self._free = np.append(self._free, 1.0)
         self._dist = np.append(self._dist, 0.0)
-        self._contacts = None
-        self._contact_cache = None
+        self._contacts.forget(len(self._bodies))
         self._dirty = True
-        self._tree = None
         return len(self._bodies) - 1
 
     def _make_joints(
@@ -308,7 +228,7 @@ class World:
             st = self._state
             pose = np.empty((len(st), 3))
             pose[:, 0:2] = st[:, 1:3]
-            pose[:, 2] = _wrap(st[:, 0])
+            pose[:, 2] = wrap_array(st[:, 0])
             self._pose_cache = pose
         return self._pose_cache
 
@@ -330,12 +250,12 @@ class World:
 
     def bumped(self) -> np.ndarray:
         """(N,) bool: touched a robot, wall or obstacle during the last step."""
-        return self._bumped_now().copy()
+        return self._contacts.bumped().copy()
 
     def bump_normals(self) -> np.ndarray:
         """(N, 2) world-frame unit vector from the robot toward what it touched in the last step
         (mean over its contacts, normalised), zeros where it touched nothing."""
-        return self._normals_now().copy()
+        return self._contacts.normals().copy()
 
     def docked(self) -> np.ndarray:
         """(N,) bool: part of the organism (static)."""
@@ -347,11 +267,11 @@ class World:
 
     def max_overlap(self) -> float:
         """Largest penetration depth between any two bodies seen so far (for the validator)."""
-        return self._max_overlap
+        return self._contacts.max_overlap
 
     def max_overlap_time(self) -> float:
         """Simulated time at which ``max_overlap`` was seen."""
-        return self._max_overlap_time
+        return self._contacts.max_overlap_time
 
     def inside_arena(self, tol: float = 0.1) -> np.ndarray:
         """(N,) bool: every corner of the robot's square lies inside the arena, within tol
@@ -369,33 +289,6 @@ class World:
         lx = np.array([0.5, -0.5, -0.5, 0.5])
         ly = np.array([0.5, 0.5, -0.5, -0.5])
         return np.stack([x + lx * c - ly * s, y + lx * s + ly * c], axis=-1)
-
-    def _kdtree(self) -> cKDTree:
-        if self._tree is None:
-            from scipy.spatial import cKDTree
-
-            self._tree = cKDTree(self._pose[:, :2])
-        return self._tree
-
-    def neighbours(self, radius: float) -> list[np.ndarray]:
-        """For each robot, the indices of other robots whose centres lie within radius."""
-        if self.n == 0:
-            return []
-        found = self._kdtree().query_ball_point(self._pose[:, :2], float(radius))
-        return [
-            np.array([j for j in sorted(lst) if j != i], dtype=np.intp)
-            for i, lst in enumerate(found)
-        ]
-
-    def neighbour_pairs(self, radius: float) -> np.ndarray:
-        """(k, 2) int pairs i < j of robots whose centres are within radius, sorted."""
-        if self.n < 2:
-            return np.zeros((0, 2), dtype=np.intp)
-        pairs = self._kdtree().query_pairs(float(radius), output_type="ndarray")
-        if len(pairs) == 0:
-            return np.zeros((0, 2), dtype=np.intp)
-        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-        return pairs[order].astype(np.intp)
 
     # ------------------------------------------------------------------ driving
     def set_wheels(self, v1: np.ndarray, v2: np.ndarray) -> None:
@@ -435,7 +328,7 @@ class World:
         self.steps += 1
         if self._bodies:
             self._read_bodies()
-            self._read_contacts()
+            self._contacts.read(self._docked, self.time)
 
     def _relayout(self) -> None:
         """Map batch rows to robots after bodies were added or changed type (the native body
@@ -447,11 +340,9 @@ class World:
         self._body_rows = np.array([row_of[b.id] for b in self._bodies], dtype=np.intp)
         self._ctrl_rows = np.array([row_of[c.id] for c in self._controls], dtype=np.intp)
         robot_ids = np.array([b.id for b in self._bodies], dtype=np.uintp)
-        order = np.argsort(robot_ids)
-        self._sorted_ids = robot_ids[order]
-        self._sorted_robot = order.astype(np.intp)
+        self._contacts.relayout(robot_ids)
         self._out = np.zeros((len(ids), 3))
-        self._write = _Batch(self._space, _WRITE_FIELDS, "pmSpaceBodySetIteratorFuncBatched")
+        self._write = Batch(self._space, _WRITE_FIELDS, "pmSpaceBodySetIteratorFuncBatched")
         self._write.buffer.set_float_buf(self._out.reshape(-1))
         self._nrows = len(ids)
         self._h = self.dt / self.substeps
@@ -473,97 +364,11 @@ class World:
         self._dist += moved
         self._state = new
         self._pose_cache = None
-        self._tree = None
-
-    def _read_contacts(self) -> None:
-        """Keep this step's contact rows and track the deepest penetration; bumps, normals
-        and pairs are derived from the rows only when asked for."""
-        self._arb.get()
-        self._contact_cache = None
-        floats = self._arb.floats()
-        if len(floats) == 0:
-            self._contacts = None
-            return
-        floats = floats.reshape(-1, 4)
-        ints = self._arb.ints().reshape(-1, 3)
-        # The cached arbiters include pairs that separated this step (no contact points).
-        touching = ints[:, 2] > 0
-        if not touching.all():
-            ints, floats = ints[touching], floats[touching]
-            if len(ints) == 0:
-                self._contacts = None
-                return
-        self._contacts = (ints, floats)
-        # A second contact slot that is unused holds 0, which never raises the maximum. Every
-        # arbiter has at least one robot (static shapes never collide with each other), and
-        # each robot's skin adds exactly skin to the depth: only when the deepest raw depth
-        # could beat the record is the exact per-pair figure worth computing.
-        raw = -float(floats[:, 2:4].min())
-        if raw - self.skin > self._max_overlap:
-            who = self._who(ints)
-            # An arbiter cached while a robot was still free outlives its docking: two static
-            # bodies never collide, so such a pair holds stale numbers (seen: -44.5), not an
-            # overlap. Only pairs with a moving robot count.
-            fixed = np.append(self._docked, True)[who].all(axis=1)
-            depth = -np.minimum(floats[:, 2], floats[:, 3])
-            robots = (who < self.n).sum(axis=1)
-            deepest = float(np.where(fixed, 0.0, depth - self.skin * robots).max())
-            if deepest > self._max_overlap:
-                self._max_overlap = deepest
-                self._max_overlap_time = self.time
-
-    def _who(self, ints: np.ndarray) -> np.ndarray:
-        """(k, 2) robot index of both bodies of each arbiter; n for walls and obstacles."""
-        ids = ints[:, :2].ravel()
-        pos = np.minimum(np.searchsorted(self._sorted_ids, ids), self.n - 1)
-        hit = self._sorted_ids[pos] == ids
-        return np.where(hit, self._sorted_robot[pos], self.n).reshape(-1, 2)
-
-    def _contact_summary(self) -> dict[str, np.ndarray]:
-        """This step's derived contact facts, each computed once when first asked for."""
-        if self._contact_cache is None:
-            self._contact_cache = {}
-        return self._contact_cache
-
-    def _bumped_now(self) -> np.ndarray:
-        cache = self._contact_summary()
-        if "bumped" not in cache:
-            touched = np.zeros(self.n + 1, dtype=bool)
-            if self._contacts is not None:
-                touched[self._who(self._contacts[0])] = True
-            cache["bumped"] = touched[: self.n]
-        return cache["bumped"]
-
-    def _normals_now(self) -> np.ndarray:
-        cache = self._contact_summary()
-        if "normals" not in cache:
-            n = self.n
-            normals = np.zeros((n, 2))
-            if self._contacts is not None:
-                who = self._who(self._contacts[0])
-                normal = self._contacts[1][:, 0:2]
-                # The normal points from body a toward body b: a touched along +normal, b along
-                # -normal.
-                idx = who.T.ravel()
-                nx = np.concatenate([normal[:, 0], -normal[:, 0]])
-                ny = np.concatenate([normal[:, 1], -normal[:, 1]])
-                sx = np.bincount(idx, weights=nx, minlength=n + 1)[:n]
-                sy = np.bincount(idx, weights=ny, minlength=n + 1)[:n]
-                norm = np.hypot(sx, sy)
-                safe = np.where(norm > 0, norm, 1.0)
-                normals = np.stack([sx / safe, sy / safe], axis=1)
-            cache["normals"] = normals
-        return cache["normals"]
 
     def contacts(self) -> np.ndarray:
         """(k, 2) pairs (i, j) of bodies in contact during the last step, sorted: robot pairs
         as i < j, and (i, -1) for robot i touching a wall, an obstacle or anything else."""
-        if self._contacts is None:
-            return np.zeros((0, 2), dtype=np.intp)
-        who = self._who(self._contacts[0])
-        lo, hi = who.min(axis=1), who.max(axis=1)
-        pairs = np.stack([lo, np.where(hi == self.n, -1, hi)], axis=1).astype(np.intp)
-        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+        return self._contacts.pairs()
 
     # ------------------------------------------------------------------ organism
     def dock(self, i: int, x: float, y: float, phi: float) -> None:
@@ -587,7 +392,6 @@ class World:
         self._v[i] = 0.0
         self._w[i] = 0.0
         self._dirty = True
-        self._tree = None
 
     def undock(self, i: int) -> None:
         """Free robot i again (dynamic, at rest, wheels stopped)."""

@@ -23,17 +23,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from shapec.compiler.dam import ZERO, split_branches
-from shapec.compiler.ir import DIRECTIONS, SIDE_INDEX, child_pose
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.geometry import direction_of, side_geometry
 from shapec.formers.dam.messages import (
     Beacon,
     BusKind,
     BusMessage,
-    Cell,
     Kind,
     SwarmMessage,
 )
+from shapec.lattice import DIRECTIONS, SIDE_INDEX, Cell, child_pose
 
 PlanEntry = tuple[int, str]
 

@@ -31,9 +31,10 @@ import numpy as np
 
 from shapec.formers.dam.brain import Effects, ModuleBrain
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.messages import BusKind, BusMessage, Cell, Kind, SwarmMessage
+from shapec.formers.dam.messages import BusKind, BusMessage, Kind, SwarmMessage
 from shapec.formers.dam.recruit import DOCK_PHASES, Planner, RecruitBrain
 from shapec.formers.dam.streams import Streams
+from shapec.lattice import Cell, wrap
 
 
 class State(IntEnum):
@@ -286,7 +287,7 @@ class SwarmController:
         if expel:
             x, y, phi = sensors.pose[i]
             ox, oy = expel[0].origin
-            bearing = _wrap(math.atan2(oy - y, ox - x) - phi)
+            bearing = wrap(math.atan2(oy - y, ox - x) - phi)
             self.state[i] = State.RECOVER
             self.recover_dir[i] = -1.0 if bearing >= 0 else 1.0
             self.recover_t0[i] = t
@@ -497,7 +498,3 @@ class SwarmController:
 
 def _xy(sensors: SensorFrame, i: int) -> tuple[float, float]:
     return float(sensors.pose[i, 0]), float(sensors.pose[i, 1])
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from shapec.errors import OptionError
+from shapec.lattice import wrap_array
 
 Point = tuple[float, float]
 Pose = tuple[float, float, float]
@@ -177,7 +178,7 @@ class Faults:
         seen = np.isfinite(dist)
         d = dist + self._noise.normal(0.0, self.spec.range_noise, n) * seen
         b = bearing + self._noise.normal(0.0, self._bearing, n) * seen
-        return np.where(seen, np.maximum(d, 0.0), dist), _wrap(b)
+        return np.where(seen, np.maximum(d, 0.0), dist), wrap_array(b)
 
     def scan(
         self, scan: Callable[[int, float], np.ndarray], poses: np.ndarray
@@ -252,7 +253,3 @@ class Faults:
             "failed_robots": [int(i) for i in np.flatnonzero(self.failed)],
             "slipping_robots": [int(i) for i in np.flatnonzero(self.slip < 1.0)],
         }
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2.0 * np.pi) - np.pi

@@ -11,23 +11,9 @@ import math
 
 import numpy as np
 
-from shapec.compiler.ir import DIRECTIONS
+from shapec.lattice import DIRECTIONS, heading_angle, wrap
 
 Pose = tuple[float, float, float]
-
-
-def wrap(angle: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def wrap_array(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi
-
-
-def heading_angle(h: int) -> float:
-    """World angle of lattice heading (or direction) h."""
-    return wrap(math.pi / 2 - (h % 4) * math.pi / 2)
 
 
 def direction_of(heading: int, side: int) -> int:

@@ -19,9 +19,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import StrEnum
 
+from shapec.lattice import Cell
+
 Point = tuple[float, float]
 Pose = tuple[float, float, float]
-Cell = tuple[int, int]
 
 
 class Kind(StrEnum):

@@ -29,8 +29,9 @@ from typing import Protocol
 import numpy as np
 
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.geometry import Pose, p_control, to_robot_frame, wrap
+from shapec.formers.dam.geometry import Pose, p_control, to_robot_frame
 from shapec.formers.dam.messages import Beacon
+from shapec.lattice import wrap
 
 
 class Planner(Protocol):

@@ -10,9 +10,9 @@ must lie inside the arena; a robot that failed (wheels locked while free) must n
 from __future__ import annotations
 
 from shapec.compiler.goal import goal_cluster
-from shapec.compiler.ir import DIRECTIONS, Cell
 from shapec.formers.base import Verdict
 from shapec.formers.dam.metrics import DamResult
+from shapec.lattice import DIRECTIONS, Cell
 
 
 def _connected(cells: set[Cell]) -> bool:
