@@ -38,13 +38,16 @@ def _piece_table(file: ast.OrganismFile) -> Pieces:
     pieces: Pieces = {}
     for piece in file.pieces:
         if piece.name in pieces:
-            raise SourceError(
-                f"piece {piece.name!r} is defined twice",
-                piece.name_span,
-                notes=[Note(pieces[piece.name].name_span, "first defined here")],
-            )
+            raise defined_twice(piece.name, piece.name_span, pieces[piece.name].name_span)
         pieces[piece.name] = piece
     return pieces
+
+
+def defined_twice(name: str, span: Span, first: Span) -> SourceError:
+    """The error for a second definition of piece ``name``."""
+    return SourceError(
+        f"piece {name!r} is defined twice", span, notes=[Note(first, "first defined here")]
+    )
 
 
 def _check_params(piece: ast.PieceDef) -> None:
@@ -102,19 +105,23 @@ def _check_tree(block: ast.Block, seed: bool, params: set[str] | None, pieces: P
 
 
 def _check_sides(block: ast.Block, seed: bool) -> None:
-    allowed = SEED_SIDES if seed else CHILD_SIDES
     seen: dict[str, Span] = {}
     for entry in block.entries:
-        side = entry.side
-        if side not in allowed:
-            raise SourceError(_bad_side_message(side, seed), entry.side_span)
-        if side in seen:
-            raise SourceError(
-                f"side {side} is used twice on one module",
-                entry.side_span,
-                notes=[Note(seen[side], "first used here")],
-            )
-        seen[side] = entry.side_span
+        check_side(entry.side, entry.side_span, seen, seed)
+
+
+def check_side(side: str, span: Span, seen: dict[str, Span], seed: bool) -> None:
+    """One entry of a block: its side must exist there and not be in ``seen`` (then added)."""
+    allowed = SEED_SIDES if seed else CHILD_SIDES
+    if side not in allowed:
+        raise SourceError(_bad_side_message(side, seed), span)
+    if side in seen:
+        raise SourceError(
+            f"side {side} is used twice on one module",
+            span,
+            notes=[Note(seen[side], "first used here")],
+        )
+    seen[side] = span
 
 
 def _bad_side_message(side: str, seed: bool) -> str:
@@ -137,10 +144,11 @@ def _check_expr(expr: ast.Expr, params: set[str] | None, piece: str | None) -> N
         if isinstance(e, ast.BinOp):
             stack += [e.left, e.right]
         elif isinstance(e, ast.Var) and (params is None or e.name not in params):
-            raise SourceError(_unknown_name_message(e.name, params, piece), e.span)
+            raise SourceError(unknown_name_message(e.name, params, piece), e.span)
 
 
-def _unknown_name_message(name: str, params: set[str] | None, piece: str | None) -> str:
+def unknown_name_message(name: str, params: set[str] | None, piece: str | None) -> str:
+    """What to say of a name that is not a parameter where it is used."""
     if piece is None:
         return f"unknown name {name!r}: names stand for piece parameters, inside a piece"
     known = sorted(params or ())

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from shapec.dsl import ast
 from shapec.dsl.check import Pieces
+from shapec.dsl.limits import MAX_VALUE
 from shapec.dsl.tree import TreeNode
 from shapec.errors import Note, SourceError, Span
 from shapec.lattice import MAX_MODULES
@@ -58,17 +59,32 @@ def _origin(span: Span, via: Via, index: int = 0, length: int = 0) -> Origin:
 
 
 def evaluate(expr: ast.Expr, env: Env) -> int:
-    """The value of an integer expression (names were checked already)."""
-    if isinstance(expr, ast.Number):
-        return expr.value
-    if isinstance(expr, ast.Var):
-        return env[expr.name]
-    left, right = evaluate(expr.left, env), evaluate(expr.right, env)
-    if expr.op == "+":
-        return left + right
-    if expr.op == "-":
-        return left - right
-    return left * right
+    """The value of an integer expression (names were checked already), without recursion.
+
+    A value beyond ``MAX_VALUE`` at any step is a ``SourceError`` at the operation that made
+    it: no cap needs more, and Python's integers would otherwise grow without bound.
+    """
+    values: list[int] = []
+    work: list[ast.Expr | ast.BinOp] = [expr]
+    done: set[int] = set()  # ids of BinOps whose operands are on ``values``
+    while work:
+        e = work.pop()
+        if isinstance(e, ast.Number):
+            values.append(e.value)
+        elif isinstance(e, ast.Var):
+            values.append(env[e.name])
+        elif id(e) in done:
+            done.discard(id(e))
+            right, left = values.pop(), values.pop()
+            v = left + right if e.op == "+" else left - right if e.op == "-" else left * right
+            if abs(v) > MAX_VALUE:
+                raise SourceError(f"value too large: beyond ±{MAX_VALUE:,}", e.span)
+            values.append(v)
+        else:
+            done.add(id(e))
+            work += [e, e.right, e.left]
+    (value,) = values
+    return value
 
 
 def _error(message: str, span: Span, via: Via) -> SourceError:
@@ -90,6 +106,7 @@ class _Expander:
     def __init__(self, pieces: Pieces) -> None:
         self.pieces = pieces
         self.count = 1  # the seed
+        self.values: dict[tuple[int, tuple[tuple[str, int], ...]], int] = {}
 
     def add(self, k: int, span: Span, via: Via) -> None:
         self.count += k
@@ -116,10 +133,10 @@ class _Expander:
     def schedule(self, node: ast.Node, env: Env, via: Via, work: list) -> None:
         if isinstance(node, ast.PieceUse):
             inner = (*via, (node.name, node.span))
-            work.append((self.pieces[node.name].body, self.bind(node, env), inner))
+            work.append((self.pieces[node.name].body, self.bind(node, env, via), inner))
             return
         if isinstance(node, ast.ChainNode):
-            k = evaluate(node.length, env)
+            k = self.evaluate(node.length, env, via)
             if k < 1:
                 message = f"a chain has at least 1 module, got a length of {k}"
                 raise _error(message, node.length.span, via)
@@ -131,15 +148,28 @@ class _Expander:
         work.append(_Finish(entries, node.span, via, k))
         work.extend((e.node, env, via) for e in reversed(entries))
 
-    def bind(self, use: ast.PieceUse, env: Env) -> Env:
+    def evaluate(self, expr: ast.Expr, env: Env, via: Via) -> int:
+        """``evaluate``, remembered per expression and environment (pieces are used often)."""
+        key = (id(expr), tuple(env.items()))
+        value = self.values.get(key)
+        if value is None:
+            try:
+                value = evaluate(expr, env)
+            except SourceError as err:
+                raise _error(err.message, err.span, via) from None
+            self.values[key] = value
+        return value
+
+    def bind(self, use: ast.PieceUse, env: Env, via: Via) -> Env:
         piece = self.pieces[use.name]
+        inner = (*via, (use.name, use.span))
         new: Env = {}
         for k, param in enumerate(piece.params):
             if k < len(use.args):
-                new[param.name] = evaluate(use.args[k], env)
+                new[param.name] = self.evaluate(use.args[k], env, via)
             else:
                 assert param.default is not None  # arity was checked
-                new[param.name] = evaluate(param.default, new)
+                new[param.name] = self.evaluate(param.default, new, inner)
         return new
 
     @staticmethod
