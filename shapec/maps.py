@@ -15,6 +15,7 @@ are blocked. Anything else, a wrong header or a wrong row length is a ``SourceEr
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,6 +23,7 @@ import numpy as np
 
 from shapec.errors import ShapecError, SourceError, Span
 from shapec.lattice import Cell
+from shapec.textfile import read_text
 
 FREE_CHARS = frozenset(".GS")
 BLOCKED_CHARS = frozenset("@OTW")
@@ -83,14 +85,7 @@ def _err(message: str, path: Path, text: str, line: int, col: int = 1) -> Source
 
 
 def _read_text(path: Path) -> str:
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ShapecError(f"error: {path}: no such file") from None
-    except UnicodeDecodeError as exc:
-        raise ShapecError(f"error: {path}: cannot read: not UTF-8 text ({exc})") from None
-    except OSError as exc:
-        raise ShapecError(f"error: {path}: cannot read: {exc.strerror or exc}") from None
+    return read_text(path)
 
 
 def _header_int(lines: list[str], k: int, key: str, path: Path, text: str) -> int:
@@ -177,6 +172,13 @@ def parse_scen(text: str, path: Path | str = "<string>") -> list[ScenEntry]:
             length = float(parts[8])
         except ValueError:
             raise _err("a scenario field is not a number", path, text, k) from None
+        if not math.isfinite(length) or length < 0:
+            raise _err(
+                f"the optimal length is {parts[8]!r}: a finite number at least 0",
+                path,
+                text,
+                k,
+            )
         entries.append(ScenEntry(bucket, parts[1], w, h, (sx, sy), (gx, gy), length, k))
     if not entries:
         raise _err("the scenario has no entries", path, text, 1)

@@ -93,10 +93,10 @@ def test_scen_cells_checked_against_the_map() -> None:
 def test_missing_file_is_a_clean_error(tmp_path: Path) -> None:
     with pytest.raises(ShapecError, match="no such file"):
         read_map(tmp_path / "nope.map")
-    with pytest.raises(ShapecError, match=r"cannot read: Is a directory$"):
+    with pytest.raises(ShapecError, match=r":1:1: error: cannot read the file: is a directory$"):
         read_map(tmp_path)
     (tmp_path / "bin.scen").write_bytes(b"version 1\n\xd0\xff\n")
-    with pytest.raises(ShapecError, match="cannot read: not UTF-8 text"):
+    with pytest.raises(ShapecError, match=r"bin.scen:2:1: error: not UTF-8 text"):
         read_scen(tmp_path / "bin.scen")
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 from shapec.errors import OptionError
 from shapec.experiments.spec import SweepSpec
 from shapec.experiments.spec_file import parse_spec
+from shapec.textfile import read_text
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 
@@ -32,4 +33,4 @@ def preset_path(name: str) -> Path:
 def load_preset(name: str) -> SweepSpec:
     """The preset's sweep spec; organism names resolve to the shipped examples."""
     path = preset_path(name)
-    return parse_spec(path.read_text(encoding="utf-8"), path)
+    return parse_spec(read_text(path), path)
