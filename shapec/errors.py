@@ -41,6 +41,7 @@ class OptionError(ShapecError):
     def __init__(self, option: str, message: str) -> None:
         super().__init__(f"error: {option}: {message}")
         self.option = option
+        self.detail = message
 
 
 @dataclass

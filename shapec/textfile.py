@@ -50,6 +50,7 @@ def read_text(path: str | Path, limit: int = MAX_TEXT_BYTES) -> str:
             data = fh.read(limit + 1)  # a pipe or a growing file has no trustworthy size
     except OSError as exc:
         reason = exc.strerror or str(exc)
+        reason = reason[:1].lower() + reason[1:]
         raise SourceError(f"cannot read the file: {reason}", Span(1, 1), path=path) from None
     if len(data) > limit:
         raise _too_large(path, f"more than {limit / 1e6:,.0f} MB", limit)

@@ -1,5 +1,5 @@
-"""Run a shapec command in a child process and measure it: exit status, output, wall time and
-CPU time and peak resident memory (from ``os.wait4``), so tests can bound time and memory of one case."""
+"""Run a shapec command in a child process and measure it: exit status, output, wall and CPU
+time and peak resident memory (from ``os.wait4``), so tests can bound one case."""
 
 from __future__ import annotations
 

@@ -123,8 +123,8 @@ def test_form_reconfiguration_and_rotation(app: typer.Typer) -> None:
         (["--start", "random", "--at", "0,0"], 1, "off the"),
         (["--start", "diagonal"], 2, "--start"),
         (["--map", str(DATA / "missing.map")], 2, "no such file"),
-        (["--seed", "-1"], 2, "--seed: must be a non-negative integer"),
-        (["--timeout", "nan"], 2, "--timeout: must be a positive finite number"),
+        (["--seed", "-1"], 2, "--seed: must not be negative"),
+        (["--timeout", "nan"], 2, "--timeout: must be more than 0"),
     ],
 )
 def test_form_bad_input_is_a_clear_error(

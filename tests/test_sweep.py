@@ -132,7 +132,7 @@ def test_bad_specs_name_the_file_and_key(spec_dir: Path, text: str, message: str
 
 def test_a_spec_that_is_not_text_is_an_error(spec_dir: Path) -> None:
     (spec_dir / "bin.toml").write_bytes(b'name = "\xd0\xff"\n')
-    with pytest.raises(ShapecError, match=r"cannot read sweep spec .*not UTF-8"):
+    with pytest.raises(ShapecError, match=r"bin.toml:1:9: error: not UTF-8 text"):
         load_spec(spec_dir / "bin.toml")
 
 
@@ -153,7 +153,7 @@ def test_flags_replace_axes_of_a_spec(spec_dir: Path) -> None:
     flags = AxisFlags(robots="10:30:10", seeds="5", placement={"start": "random,lines"})
     merged = apply_flags(spec, flags, spec_dir)
     assert merged.robots == (10, 20, 30)
-    assert merged.seeds == (0, 1, 2, 3, 4)
+    assert tuple(merged.seeds) == (0, 1, 2, 3, 4)
     assert merged.placements == ((("start", "random"),), (("start", "lines"),))
     assert merged.organisms == spec.organisms
     with pytest.raises(ShapecError, match="--organism"):

@@ -13,7 +13,7 @@ from shapec.compiler.load import compile_file
 from shapec.dsl.bitmap import import_bitmap
 from shapec.dsl.parser import read_source
 from shapec.errors import SourceError
-from shapec.experiments.spec import load_spec
+from shapec.experiments.spec_file import load_spec
 from shapec.maps import parse_scen, read_map, read_scen
 from shapec.textfile import BOM, read_text
 

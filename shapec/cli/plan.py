@@ -74,6 +74,7 @@ def plan(
 
     import numpy as np
 
+    from shapec import ranges
     from shapec.cli.progress import live_progress
     from shapec.errors import InfeasibleError, OptionError, ShapecError
     from shapec.formers.astar.former import FORMER, AstarProblem
@@ -84,8 +85,7 @@ def plan(
     from shapec.maps import check_scen_fits, read_map, read_scen
     from shapec.runs import check_target
 
-    if k <= 0:
-        raise OptionError("-k", "must be a positive number of agents")
+    k = ranges.count("-k", k, low=1, what="agents")
     if goals not in ("anonymous", "labelled"):
         raise OptionError("--goals", f"expected anonymous or labelled, got {goals!r}")
     labelled = goals == "labelled"

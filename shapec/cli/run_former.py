@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from shapec import ranges
 from shapec.errors import OptionError
 from shapec.formers import registry
 from shapec.formers.base import EXIT_OK, FormResult, Status, deadline_for
@@ -27,12 +28,11 @@ def run_form(values: dict[str, Any], flags: dict) -> int:
         return _listings(algo, values)
     if values["file"] is None:
         raise OptionError("FILE", "missing: the organism source file to form")
-    if values["seed"] < 0:  # numpy seeds its generators from non-negative integers only
-        raise OptionError("--seed", f"must be a non-negative integer, got {values['seed']}")
+    values["seed"] = ranges.seed("--seed", values["seed"])
     if values["no_record"] and values["record"] is not None:
         raise OptionError("--record", "cannot be combined with --no-record")
-    if values["robots"] is not None and values["robots"] < 0:
-        raise OptionError("--robots", f"must be 0 or a positive integer, got {values['robots']}")
+    if values["robots"] is not None:  # DAM: 0 = rule Five; A* checks its own count
+        values["robots"] = ranges.robots("--robots", values["robots"])
     if values["order"] not in ("written", "formable"):
         raise OptionError("--order", f"must be written or formable, got {values['order']!r}")
     if algo != "dam" and (values["order"] != "written" or values["strict"]):

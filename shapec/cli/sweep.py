@@ -90,6 +90,8 @@ def sweep(
 ) -> None:
     """Run a sweep; each finished run is one row of SWEEP/results.csv at once.
 
+    Exit status 1 if any run crashed; every run's options are checked before any runs.
+
     Example: shapec sweep --preset dam-starts --workers 2
     """
     from shapec.experiments import presets
@@ -101,8 +103,12 @@ def sweep(
         return
     if spec_file is not None and preset is not None:
         raise OptionError("--preset", "give a SPEC file or a --preset, not both")
-    if workers is not None and workers < 0:
-        raise OptionError("--workers", "must be >= 0")
+    from shapec import ranges
+
+    if workers is not None:
+        workers = ranges.workers("--workers", workers)
+    if run_timeout is not None:
+        run_timeout = ranges.seconds("--run-timeout", run_timeout)
     if cluster is not None and workers is not None:
         raise OptionError("--workers", "not used with --cluster (the cluster has its workers)")
     if spec_file is not None:
@@ -139,6 +145,14 @@ def sweep(
         f"sweep {spec.name}: {summary.total} runs, {summary.skipped} already done, "
         f"{counts}; table {summary.table}{report_note}"
     )
+    crashed = summary.counts.get("crashed", 0)
+    if crashed:
+        typer.echo(
+            f"error: {crashed} run{'s' if crashed > 1 else ''} crashed (see the error column "
+            f"of {summary.table}; --retry-failed runs them again)",
+            err=True,
+        )
+        raise typer.Exit(1)
 
 
 def _run(
@@ -187,16 +201,20 @@ def _run(
 
 
 def _dry_run(spec: SweepSpec, out_dir: Path) -> None:
-    from shapec.experiments.spec import expand
+    from shapec.experiments.checks import check_runs
+    from shapec.experiments.spec import iter_runs
     from shapec.experiments.table import read_rows
 
-    runs = expand(spec)
+    check_runs(iter_runs(spec))  # the same checks as a real sweep: it would refuse these
     table = out_dir / "results.csv"
     done = {r["key"] for r in read_rows(table)} if table.is_file() else set()
-    for run in runs:
+    total = finished = 0
+    for run in iter_runs(spec):  # streamed: a long seed list is never held
         mark = "done" if run.key in done else "todo"
+        total += 1
+        finished += run.key in done
         typer.echo(f"{mark}  {run.key}  {run.algo_label}  placement={dict(run.placement)}")
-    typer.echo(f"{len(runs)} runs, {sum(r.key in done for r in runs)} done, into {table}")
+    typer.echo(f"{total} runs, {finished} done, into {table}")
 
 
 def _print_presets() -> None:

@@ -55,8 +55,10 @@ def grow(org: Organism, cells: list[Cell], name: str) -> Organism:
             if parent is None:
                 continue
             side_index = (d - parent.heading) % 4
-            side = "FRBL"[side_index] if parent.parent is None else {3: "L", 2: "M", 1: "R"}.get(
-                side_index
+            side = (
+                "FRBL"[side_index]
+                if parent.parent is None
+                else {3: "L", 2: "M", 1: "R"}.get(side_index)
             )
             if side is None or (parent.parent is not None and side not in CHILD_SIDES):
                 continue
@@ -114,6 +116,21 @@ def run_options(run: RunSpec) -> tuple[Any, dict[str, Any], Path | None]:
                                                                params["start"])  # fmt: skip
     options = build(registry.options_type(run.algo), params)
     return options, extras, source
+
+
+def check_run(run: RunSpec) -> None:
+    """Build what ``run_former`` builds before forming (options, organisms, sizes), so a
+    sweep refuses a bad run before any runs (``shapec.experiments.checks``)."""
+    from shapec import ranges
+    from shapec.compiler.load import compile_file
+
+    _, _, source_path = run_options(run)
+    if run.robots is not None:
+        ranges.robots("robots", run.robots)
+    ranges.seed("seeds", run.seed)
+    load_organism(run)
+    if source_path is not None:
+        compile_file(source_path)
 
 
 def run_former(run: RunSpec, ctx: RunContext) -> dict[str, Any]:

@@ -20,6 +20,7 @@ from shapec.formers import registry
 #: Status words that count as "the organism was formed".
 SUCCESS: frozenset[str] = frozenset({"formed"})
 RUNNER = "shapec.experiments.adapters:run_former"
+CHECKER = "shapec.experiments.adapters:check_run"
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,7 @@ class Algorithm:
     options: frozenset[str] | None  # accepted option names (None: any)
     stats: tuple[str, ...]  # statistics with their own column, in order
     description: str = ""
+    checker: str | None = None  # "module:function": builds a run's inputs without running it
 
 
 #: Keys every former reads from a sweep spec beside its own options.
@@ -59,7 +61,7 @@ def _algorithm(entry: registry.Entry) -> Algorithm:
     return Algorithm(
         name=entry.name, runner=RUNNER,
         options=names | COMMON_KEYS | EXTRA_KEYS.get(entry.name, frozenset()),
-        stats=STATS.get(entry.name, ()), description=entry.description,
+        stats=STATS.get(entry.name, ()), description=entry.description, checker=CHECKER,
     )  # fmt: skip
 
 

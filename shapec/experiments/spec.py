@@ -13,10 +13,11 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from shapec import ranges
 from shapec.runs import slug
 
 Scalar = str | int | float | bool
@@ -104,7 +105,7 @@ class SweepSpec:
     organisms: tuple[OrganismRef, ...]
     algorithms: tuple[AlgoSpec, ...]
     robots: tuple[int | None, ...] = (None,)
-    seeds: tuple[int, ...] = (0,)
+    seeds: ranges.Seeds = field(default_factory=lambda: ranges.Seeds(0, 1))
     placements: tuple[Params, ...] = ((),)
     run_timeout: float | None = None
     description: str = ""
@@ -123,7 +124,7 @@ class SweepSpec:
                 for a in self.algorithms
             ],
             "robots": list(self.robots),
-            "seeds": list(self.seeds),
+            "seeds": self.seeds.to_json(),
             "placements": [dict(p) for p in self.placements],
             "run_timeout": self.run_timeout,
             "report": dict(self.report),
@@ -135,9 +136,21 @@ def canonical_json(value: Any) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"))
 
 
+def size(spec: SweepSpec) -> int:
+    """How many runs the sweep describes (before duplicates are dropped), without making them."""
+    return (
+        len(spec.organisms) * len(spec.robots) * len(spec.algorithms) * len(spec.placements)
+        * len(spec.seeds)
+    )  # fmt: skip
+
+
 def expand(spec: SweepSpec) -> list[RunSpec]:
     """Every run of the sweep in a fixed order (seeds innermost); duplicates dropped."""
-    runs: list[RunSpec] = []
+    return list(iter_runs(spec))
+
+
+def iter_runs(spec: SweepSpec) -> Iterator[RunSpec]:
+    """``expand``, one run at a time."""
     seen: set[str] = set()
     axes = itertools.product(spec.organisms, spec.robots, spec.algorithms, spec.placements)
     for org, robots, algo, placement in axes:
@@ -149,5 +162,4 @@ def expand(spec: SweepSpec) -> list[RunSpec]:
             )  # fmt: skip
             if run.key not in seen:
                 seen.add(run.key)
-                runs.append(run)
-    return runs
+                yield run

@@ -24,15 +24,17 @@ from __future__ import annotations
 import itertools
 import re
 import tomllib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from shapec.errors import ShapecError, SourceError, Span
+from shapec import ranges
+from shapec.errors import OptionError, ShapecError, SourceError, Span
 from shapec.experiments.algorithms import ALGORITHMS, lookup
-from shapec.experiments.spec import AlgoSpec, OrganismRef, Params, Scalar, SweepSpec
+from shapec.experiments.spec import AlgoSpec, OrganismRef, Params, Scalar, SweepSpec, size
 from shapec.shipped import find_example
+from shapec.textfile import read_text
 
 _TOP_KEYS = frozenset(
     {"name", "description", "organisms", "robots", "seeds", "run_timeout", "algorithms",
@@ -49,13 +51,7 @@ class SpecError(ShapecError):
 
 def load_spec(path: Path) -> SweepSpec:
     """Read a sweep TOML file; errors name ``FILE:LINE:COL`` (syntax) or the key (content)."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise SpecError(f"error: cannot read sweep spec {path}: {err.strerror}") from err
-    except UnicodeDecodeError as err:
-        raise SpecError(f"error: cannot read sweep spec {path}: not UTF-8 text ({err})") from err
-    return parse_spec(text, path)
+    return parse_spec(read_text(path), path)
 
 
 def parse_spec(text: str, path: Path) -> SweepSpec:
@@ -92,8 +88,10 @@ def spec_from_mapping(data: Mapping[str, Any], *, source: str, base: Path) -> Sw
     if not isinstance(name, str) or not name:
         raise where.error("name", "must be a non-empty string")
     timeout = data.get("run_timeout")
-    if timeout is not None and (not _is_number(timeout) or not timeout > 0):  # NaN too
-        raise where.error("run_timeout", "must be a positive number of seconds")
+    if timeout is not None:  # NaN and inf too: a run limit is finite
+        if not _is_number(timeout):
+            raise where.error("run_timeout", "must be a positive number of seconds")
+        timeout = where.check(ranges.seconds, "run_timeout", timeout)
     report = data.get("report", {})
     if not isinstance(report, dict):
         raise where.error("report", "must be a table")
@@ -103,7 +101,7 @@ def spec_from_mapping(data: Mapping[str, Any], *, source: str, base: Path) -> Sw
     algorithms = _algorithms(data["algorithms"], where)
     placements = _placements(data.get("placements", [{}]), where)
     _check_placement_keys(algorithms, placements, where)
-    return SweepSpec(
+    return sized(SweepSpec(
         name=name,
         description=description,
         organisms=_organisms(data["organisms"], where, base),
@@ -113,7 +111,13 @@ def spec_from_mapping(data: Mapping[str, Any], *, source: str, base: Path) -> Sw
         placements=placements,
         run_timeout=float(timeout) if timeout is not None else None,
         report=report,
-    )
+    ), source)  # fmt: skip
+
+
+def sized(spec: SweepSpec, source: str) -> SweepSpec:
+    """The spec, if it makes at most ``ranges.MAX_RUNS`` runs (counted, not made)."""
+    _Where(source).check(ranges.runs, "seeds", size(spec))
+    return spec
 
 
 def check_axes(data: Mapping[str, Any], *, source: str, base: Path) -> dict[str, Any]:
@@ -140,6 +144,13 @@ class _Where:
 
     def error(self, key: str, message: str) -> SpecError:
         return SpecError(f"{self.source}: error: {key}: {message}")
+
+    def check(self, validator: Callable[..., Any], key: str, *args: Any) -> Any:
+        """``validator(key, *args)`` from ``shapec.ranges``, its error named like ours."""
+        try:
+            return validator(key, *args)
+        except OptionError as err:
+            raise self.error(key, err.detail) from None
 
     def unknown(self, table: Mapping[str, Any], allowed: Iterable[str], prefix: str) -> None:
         allowed = set(allowed)
@@ -273,26 +284,23 @@ def _robots(value: Any, where: _Where) -> tuple[int | None, ...]:
     return tuple(out)
 
 
-def _seeds(value: Any, where: _Where) -> tuple[int, ...]:
+def _seeds(value: Any, where: _Where) -> ranges.Seeds:
+    """A count (0..N-1), a list, or ``{start, count}``; a range is never written out."""
     if isinstance(value, bool):
         raise where.error("seeds", "must be a count, a list or {start, count}")
     if isinstance(value, int):
-        seeds = list(range(value))
-    elif isinstance(value, list):
-        seeds = value
-    elif isinstance(value, dict):
+        return where.check(ranges.seed_range, "seeds", 0, value)
+    if isinstance(value, ranges.Seeds):
+        return value
+    if isinstance(value, list):
+        return where.check(ranges.seed_list, "seeds", value)
+    if isinstance(value, dict):
         where.unknown(value, {"start", "count"}, "seeds.")
         start, count = value.get("start", 0), value.get("count")
         if not isinstance(start, int) or not isinstance(count, int):
             raise where.error("seeds", "{start, count} must be integers")
-        seeds = list(range(start, start + count))
-    else:
-        raise where.error("seeds", "must be a count, a list or {start, count}")
-    if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
-        raise where.error("seeds", "must be a non-empty set of integers")
-    if min(seeds) < 0:  # numpy seeds its generators from non-negative integers only
-        raise where.error("seeds", f"must not be negative, got {min(seeds)}")
-    return tuple(dict.fromkeys(seeds))
+        return where.check(ranges.seed_range, "seeds", start, count)
+    raise where.error("seeds", "must be a count, a list or {start, count}")
 
 
 def _placements(value: Any, where: _Where) -> tuple[Params, ...]:

@@ -7,14 +7,16 @@ same code as the file's keys (``spec_file``), and errors name the option.
 from __future__ import annotations
 
 import itertools
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from shapec import ranges
 from shapec.errors import OptionError
 from shapec.experiments.spec import Scalar, SweepSpec
-from shapec.experiments.spec_file import check_axes, spec_from_mapping
+from shapec.experiments.spec_file import check_axes, sized, spec_from_mapping
 
 
 def parse_value(text: str) -> Scalar:
@@ -40,7 +42,10 @@ def parse_int_list(option: str, text: str) -> list[int]:
                 if len(bits) not in (2, 3) or (len(bits) == 3 and bits[2] <= 0):
                     raise ValueError(part)
                 lo, hi, step = bits[0], bits[1], bits[2] if len(bits) == 3 else 1
-                out += list(range(lo, hi + 1, step))
+                span = range(lo, hi + 1, step)
+                if len(out) + len(span) > ranges.MAX_RUNS:  # counted before it is written out
+                    raise OptionError(option, f"lists more than {ranges.MAX_RUNS:,} values")
+                out += span
             else:
                 out.append(int(part))
         except ValueError:
@@ -109,14 +114,19 @@ def _merge(spec: SweepSpec, data: dict[str, Any], flags: AxisFlags, base: Path) 
         changes["run_timeout"] = flags.run_timeout
     if flags.name:
         changes["name"] = flags.name
-    return replace(spec, **changes)
+    return sized(replace(spec, **changes), "command line")
 
 
-def _seed_flag(text: str) -> list[int] | int:
-    """``--seeds 40`` is 0..39; ``--seeds 1,5,9`` or ``100:139`` lists them."""
-    if text.strip().isdigit():
-        return int(text)
-    return parse_int_list("--seeds", text)
+def _seed_flag(text: str) -> ranges.Seeds:
+    """``--seeds 40`` is 0..39; ``100:139`` is a range; ``--seeds 1,5,9`` lists them."""
+    text = text.strip()
+    if text.isdigit():
+        return ranges.seed_range("--seeds", 0, int(text))
+    m = re.fullmatch(r"(\d+)\s*:\s*(\d+)", text)
+    if m:
+        lo, hi = int(m[1]), int(m[2])
+        return ranges.seed_range("--seeds", lo, hi - lo + 1)
+    return ranges.seed_list("--seeds", parse_int_list("--seeds", text))
 
 
 def _placement_product(axes: Mapping[str, str]) -> list[dict[str, Scalar]]:

@@ -12,20 +12,24 @@ The parent process is the table's only writer, so rows never interleave.
 
 from __future__ import annotations
 
+import fcntl
 import multiprocessing
 import os
 import signal
+import sys
+import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from contextlib import closing, nullcontext
+from contextlib import closing, contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from shapec.errors import ShapecError
 from shapec.experiments.algorithms import lookup
+from shapec.experiments.checks import check_runs
 from shapec.experiments.spec import RunSpec, SweepSpec, canonical_json, expand
 from shapec.experiments.table import ResultsTable, table_columns
 from shapec.experiments.worker import Row, crashed_row, execute_run
@@ -69,10 +73,47 @@ def run_sweep(
     on_start: Callable[[int, int], None] | None = None,
     on_row: ProgressHook | None = None,
 ) -> SweepSummary:
-    """Run every run of ``spec`` not yet in ``out_dir/results.csv``; returns the counts."""
+    """Run every run of ``spec`` not yet in ``out_dir/results.csv``; returns the counts.
+
+    Every run's options are checked first; then the folder's lock is taken, and only while
+    it is held are ``sweep.json`` (atomically) and the table written.
+    """
     runs = expand(spec)
+    check_runs(runs)
     make_folder(out_dir, f"cannot make the sweep folder {out_dir}")
-    atomic_write_text(out_dir / SPEC_NAME, canonical_json(spec.to_json()) + "\n", force=True)
+    with folder_lock(out_dir):
+        atomic_write_text(out_dir / SPEC_NAME, canonical_json(spec.to_json()) + "\n", force=True)
+        return _run_locked(spec, runs, out_dir, workers, cluster, record, retry_failed,
+                           on_start, on_row)  # fmt: skip
+
+
+@contextmanager
+def folder_lock(out_dir: Path) -> Iterator[None]:
+    """Hold the sweep folder's exclusive lock (``flock`` on the folder itself) or refuse."""
+    fd = os.open(out_dir, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ShapecError(
+                f"error: {out_dir} is being written by another sweep; nothing was changed"
+            ) from None
+        yield
+    finally:
+        os.close(fd)  # closing the only descriptor releases the lock
+
+
+def _run_locked(
+    spec: SweepSpec,
+    runs: list[RunSpec],
+    out_dir: Path,
+    workers: int | None,
+    cluster: str | None,
+    record: bool,
+    retry_failed: bool,
+    on_start: Callable[[int, int], None] | None,
+    on_row: ProgressHook | None,
+) -> SweepSummary:
     columns = table_columns(_stat_columns(spec))
     with ResultsTable.open(out_dir / RESULTS_NAME, columns) as table:
         done = table.done_keys(retry_failed=retry_failed)
@@ -136,9 +177,36 @@ def _backend(
     return local_rows(runs, n, lambda r: _record_path(r, record_dir))
 
 
-def _ignore_sigint() -> None:
+def _worker_init(parent: int) -> None:
+    """Set up a worker: ignore Ctrl-C, and die with the parent (see ``die_with_parent``)."""
     # Ctrl-C reaches the whole process group; only the parent handles it (and stops workers).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent)
+
+
+def die_with_parent(parent: int) -> None:
+    """End this process when ``parent`` dies, even by SIGKILL (no cleanup runs there).
+
+    Linux: ``prctl(PR_SET_PDEATHSIG, SIGKILL)``; elsewhere, or as well, a daemon thread that
+    polls ``os.getppid()``. Without it a killed sweep leaves its workers (and with them
+    multiprocessing's resource tracker) running.
+    """
+    import threading
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
 
 
 def local_rows(
@@ -164,7 +232,9 @@ def _pool_session(
 ) -> Iterator[Row]:
     """Run from ``pending`` until it is empty or the pool breaks (then fill ``suspects``)."""
     ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_ignore_sigint)
+    pool = ProcessPoolExecutor(
+        workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+    )
     inflight: dict[Future[Row], RunSpec] = {}
     try:
         while pending or inflight:

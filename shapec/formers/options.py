@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from shapec import ranges
 from shapec.errors import OptionError
 
 Check = Callable[[Any], str | None]  # returns why a parsed value is refused, or None
@@ -61,6 +62,24 @@ def specs(cls: type) -> Iterator[tuple[str, OptionSpec, Any]]:
 def positive(value: float) -> str | None:
     """Refuse zero, negatives, NaN and infinity."""
     return None if math.isfinite(value) and value > 0 else "must be a positive finite number"
+
+
+def duration(value: float) -> str | None:
+    """A time limit: more than 0, finite, at most ``shapec.ranges.MAX_SECONDS``."""
+    try:
+        ranges.seconds("", value)
+    except OptionError as err:
+        return err.detail
+    return None
+
+
+def planning_time(value: float) -> str | None:
+    """``duration``, or ``inf`` for no limit at all."""
+    try:
+        ranges.seconds("", value, allow_inf=True)
+    except OptionError as err:
+        return err.detail
+    return None
 
 
 def non_negative_int(value: int) -> str | None:

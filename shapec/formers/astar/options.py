@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from shapec.errors import OptionError
-from shapec.formers.options import opt, positive
+from shapec.formers.options import opt, planning_time, positive
 
 PLANNERS: tuple[str, ...] = ("joint", "scalable", "lacam", "pibt")
 #: Planners for labelled goals (each robot its own goal) and for anonymous ones.
@@ -49,8 +49,9 @@ class AstarOptions:
         "the thesis' heuristics, its cost units; 1 for assignment)", kind=float, check=positive,
     )  # fmt: skip
     timeout: float = opt(
-        DEFAULT_TIMEOUT_S, "--timeout", "planning time limit [s]", check=positive
-    )
+        DEFAULT_TIMEOUT_S, "--timeout", "planning time limit [s] (inf: none)",
+        check=planning_time,
+    )  # fmt: skip
     start: str | None = opt(
         None, "--start", "start layout: vertical | horizontal | random "
         "(default horizontal for joint, random for scalable)", kind=str, choices=STARTS,

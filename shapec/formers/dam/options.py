@@ -18,7 +18,7 @@ from shapec.formers.dam.config import (
     StartMode,
     parse_seed_at,
 )
-from shapec.formers.options import opt, positive
+from shapec.formers.options import duration, opt
 
 
 def _seed_place(text: str) -> str | None:
@@ -38,7 +38,7 @@ class DamOptions:
         "se2", "--approach", "se2 (planned for the square footprint), ompl (planned for a "
         "disc in R2) or pcontrol (the thesis' P-controller)", choices=typing.get_args(ApproachMode),
     )  # fmt: skip
-    timeout: float = opt(400.0, "--timeout", "simulated time limit [s]", check=positive)
+    timeout: float = opt(400.0, "--timeout", "simulated time limit [s]", check=duration)
     start: str = opt(
         "random", "--start", "start layout: random or lines (the thesis' two vertical lines)",
         choices=typing.get_args(StartMode),
