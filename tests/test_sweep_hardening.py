@@ -86,11 +86,11 @@ def test_the_lock_is_held_for_the_whole_sweep(spec_dir: Path) -> None:
 @pytest.mark.parametrize(
     ("flags", "words"),
     [
-        (["--algo", "dam:timeout=abc"], "dam:timeout: must be a number of seconds, got 'abc'"),
+        (["--algo", "dam:timeout=abc"], "timeout: expected a number, got 'abc'"),
         (["--algo", "dam:params=flock_speed=abc"], "flock_speed expects a number"),
         (["--algo", "dam", "--start", "bogus"], "'bogus'"),
-        (["--algo", "astar", "--start", "bogus"], "unknown start 'bogus'"),
-        (["--algo", "dam:timeout=inf"], "dam:timeout"),
+        (["--algo", "astar", "--start", "bogus"], "unknown value 'bogus'"),
+        (["--algo", "dam:timeout=inf"], "timeout: must be more than 0"),
     ],
 )
 def test_bad_run_options_fail_the_dry_run_and_nothing_runs(

@@ -119,26 +119,36 @@ def run_options(run: RunSpec) -> tuple[Any, dict[str, Any], Path | None]:
 
 
 def check_run(run: RunSpec) -> None:
-    """Build what ``run_former`` builds before forming (options, organisms, sizes), so a
-    sweep refuses a bad run before any runs (``shapec.experiments.checks``)."""
+    """Build what ``run_former`` builds before forming (options, organisms, the prepared
+    problem), so a sweep refuses a bad run before any runs (``shapec.experiments.checks``)."""
     from shapec import ranges
-    from shapec.compiler.load import compile_file
 
-    _, _, source_path = run_options(run)
     if run.robots is not None:
         ranges.robots("robots", run.robots)
     ranges.seed("seeds", run.seed)
-    load_organism(run)
-    if source_path is not None:
-        compile_file(source_path)
+    _prepare(run)
 
 
 def run_former(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
     """One run of the former ``run.algo``: its statistics as one flat row."""
     former = registry.get(run.algo)
-    options, extras, source_path = run_options(run)
+    options, task, problem, rng = _prepare(run)
+    result = former.form(problem, options, deadline_for(options), rng)
+    if ctx.record_path is not None and result.trace is not None and result.info is not None:
+        from shapec.record import record_run
+
+        result.statistics["recording"] = str(
+            record_run(result.trace, result.info, ctx.record_path, force=True)
+        )
+    return row(result, task)
+
+
+def _prepare(run: RunSpec) -> tuple[Any, FormTask, Any, np.random.Generator]:
+    """The run's options, task, prepared problem and generator, ready to form."""
     from shapec.compiler.load import compile_file
 
+    former = registry.get(run.algo)
+    options, extras, source_path = run_options(run)
     task = FormTask(
         load_organism(run), compile_file(source_path) if source_path else None,
         robots=run.robots, seed=run.seed, source_file=source_path,
@@ -148,14 +158,7 @@ def run_former(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
         problem = _astar_problem(run, task, options, extras, rng)
     else:
         problem = former.prepare(task, options, rng)
-    result = former.form(problem, options, deadline_for(options), rng)
-    if ctx.record_path is not None and result.trace is not None and result.info is not None:
-        from shapec.record import record_run
-
-        result.statistics["recording"] = str(
-            record_run(result.trace, result.info, ctx.record_path, force=True)
-        )
-    return row(result, task)
+    return options, task, problem, rng
 
 
 def row(result: FormResult, task: FormTask) -> dict[str, Any]:
