@@ -19,7 +19,7 @@ H = "organism big\n"
 
 def _refused(path: Path, line: int, col: int, words: str) -> None:
     out = run_bounded(["compile", str(path)], timeout=6 * SECONDS)
-    assert out.returncode == 1, out.stderr
+    assert out.returncode == 2, out.stderr
     assert "Traceback" not in out.stderr
     assert re.match(rf"{re.escape(str(path))}:{line}:{col}: error: .*{words}", out.first_line), (
         out.first_line

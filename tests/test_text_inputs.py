@@ -61,7 +61,7 @@ def test_the_cli_names_the_bad_byte_in_one_line(tmp_path: Path) -> None:
     path = tmp_path / "bad.org"
     path.write_bytes(b"organism a\nseed {\n  F: \xff module }\n")
     out = run_bounded(["compile", str(path)])
-    assert out.returncode == 1 and "Traceback" not in out.stderr
+    assert out.returncode == 2 and "Traceback" not in out.stderr
     assert re.match(rf"{re.escape(str(path))}:3:6: error: not UTF-8 text", out.first_line)
 
 
