@@ -19,20 +19,18 @@ import typer
 from shapec.formers import registry
 from shapec.formers.options import OptionSpec, specs
 
-HELP = "\n\n".join(
-    (
-        "Form an organism from a swarm, validate the run and record it for replay.",
-        "Every run writes a folder runs/<shape>-<algo>-s<seed>/ with summary.json (the --json "
-        "object), the former's statistics and the .rrd recording. Options marked DAM or A* belong "
-        "to that former only.",
-        "Exit codes: 0 formed, 1 not formed (timeout, infeasible), 2 bad option or input, 3 the "
-        "independent validator refused the plan or the run.",
-        "Examples:",
-        "  shapec form examples/cross.org --algo dam --seed 1",
-        "  shapec form examples/tshape.org --algo astar --heuristic euclid --show-steps",
-        "  shapec form examples/cross.org --algo dam --list-params",
-    )
-)
+HELP = "\n\n".join((
+    "Form an organism from a swarm, validate the run and record it for replay.",
+    "Every run writes a folder runs/<shape>-<algo>-s<seed>/ with summary.json (the --json "
+    "object), the former's statistics and the .rrd recording. Options marked DAM or A* belong "
+    "to that former only.",
+    "Exit codes: 0 formed, 1 not formed (timeout, infeasible), 2 bad option or input, 3 the "
+    "independent validator refused the plan or the run.",
+    "Examples:",
+    "  shapec form examples/cross.org --algo dam --seed 1",
+    "  shapec form examples/tshape.org --algo astar --heuristic euclid --show-steps",
+    "  shapec form examples/cross.org --algo dam --list-params",
+))
 
 LABELS = {"dam": "DAM", "astar": "A*"}
 #: Choices longer than this are listed in the help text, not as the metavar.

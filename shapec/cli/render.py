@@ -25,8 +25,7 @@ def render(
     at: Annotated[
         float | None,
         typer.Option(
-            "--at",
-            metavar="T",
+            "--at", metavar="T",
             help="PNG: the time to draw, simulated seconds (DAM) or plan step (A*). "
             "Default: the end of the run.",
         ),
@@ -37,8 +36,7 @@ def render(
     length: Annotated[
         float,
         typer.Option(
-            "--length",
-            metavar="SECONDS",
+            "--length", metavar="SECONDS",
             help="GIF/MP4: how long the animation lasts; the whole run is sped up to fit "
             "(a short plan gets one frame per step).",
         ),
