@@ -33,7 +33,7 @@ seed { R: chain 2 { R: chain 3, M: chain 2 { R: chain 3, M: chain 2 { R: chain 3
 # A ring around a 3 x 3 cavity; module 15 docks inwards from the top. Written, it comes
 # after the top closes the cavity. Sooner, the west side must come later, and then its
 # modules' way in is closed by the top: no order forms it (the search says it is not
-# exhaustive: the proof needs three modules).
+# exhaustive: the proof needs three modules; it names the written order's cell, the best).
 RING = """organism ring
 seed {
   F: chain 3
@@ -93,7 +93,7 @@ def test_ring_cavity_has_no_formable_order() -> None:
     with pytest.raises(NoFormableOrder) as err:
         formable_order(org)
     assert err.value.message.startswith("found no sibling order that makes every module")
-    assert "the modules at (0, 2), (0, 3) stay closed in" in err.value.message
+    assert "the module at (2, 3) stays closed in" in err.value.message  # the best order found
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
@@ -113,7 +113,7 @@ def test_toes_sharing_an_approach_cell_have_no_order() -> None:
     with pytest.raises(NoFormableOrder) as err:
         formable_order(org)
     assert err.value.message.startswith("no sibling order makes every module reachable")
-    assert "the module at (1, 2) stays closed in" in err.value.message
+    assert "the module at (1, 0) stays closed in" in err.value.message
 
 
 def test_lizard_forms_in_both_recruitments() -> None:
@@ -282,3 +282,20 @@ def test_form_warns_then_runs_and_strict_refuses(tmp_path: Path) -> None:
     assert res.stderr == "" and json.loads(res.stdout)["organism"] == "notch"
     res = shapec("form", src, "--algo", "astar", "--strict")
     assert res.returncode == 2 and "--strict: applies to --algo dam" in res.stderr
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(3, 14), st.integers(3, 14), st.randoms(use_true_random=False))
+def test_ray_tree_of_a_block_forms_in_any_sibling_order(w: int, h: int, rnd) -> None:
+    from shapec.dsl.bitmap import central_cell, ray_tree, read_bitmap
+
+    text = "\n".join("#" * w for _ in range(h))
+    cells, _ = read_bitmap(text, "block.txt")
+    org = ir.build("block", ray_tree(cells, central_cell(cells), "block.txt", text))
+    # Every module comes in straight along its own chain: any order of siblings forms.
+    shuffled = [list(c) for c in org.children]
+    for kids in shuffled:
+        rnd.shuffle(kids)
+    other, _ = relabel(org, shuffled)
+    for candidate in (org, other):
+        assert check(candidate).formable and check(candidate, "parallel").formable

@@ -10,7 +10,7 @@ import typer
 
 from shapec.cli.check import ORDER_HELP, Order
 from shapec.cli.output import emit
-from shapec.errors import OptionError, SourceError, SourceWarning
+from shapec.errors import OptionError, SourceWarning
 
 if TYPE_CHECKING:
     from shapec.dsl.tree import TreeNode
@@ -50,24 +50,29 @@ def import_cmd(
     arrange = None
     if order is Order.formable:
 
-        def arrange(root: TreeNode) -> TreeNode:
-            return _formable(root, bitmap, text)
+        def arrange(trees: list[TreeNode]) -> TreeNode:
+            return _formable(trees, bitmap, text)
 
     source = import_bitmap(text, bitmap, name, arrange)
     emit(source, out, force=force)
 
 
-def _formable(root: TreeNode, path: Path, text: str) -> TreeNode:
-    """The tree in a formable sibling order; if there is none, a warning and the tree."""
+def _formable(trees: list[TreeNode], path: Path, text: str) -> TreeNode:
+    """The first tree with a formable sibling order, in that order; if none has one, a
+    warning naming the cells of the best attempt and the first tree as it is."""
     from shapec.compiler.ir import build
-    from shapec.compiler.order import formable_order, tree_of
+    from shapec.compiler.order import NoFormableOrder, formable_order, tree_of
 
-    try:
-        return tree_of(formable_order(build("imported", root))[0])
-    except SourceError as err:
-        warning = SourceWarning(err.message, err.span, path=path, text=text, notes=err.notes)
-        typer.echo(warning.render(), err=True)
-        return root
+    failures: list[NoFormableOrder] = []
+    for tree in trees:
+        try:
+            return tree_of(formable_order(build("imported", tree))[0])
+        except NoFormableOrder as err:
+            failures.append(err)
+    err = failures[0]
+    warning = SourceWarning(err.message, err.span, path=path, text=text, notes=err.notes)
+    typer.echo(warning.render(), err=True)
+    return trees[0]
 
 
 def register(app: typer.Typer) -> None:

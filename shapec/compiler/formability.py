@@ -38,9 +38,12 @@ from shapec.lattice import DIRECTIONS, Cell
 Recruit = Literal["sequential", "parallel"]
 RECRUIT_MODES: tuple[str, ...] = ("sequential", "parallel")
 #: How many states a search that explains one problem may visit, and how many single-module
-#: explanations it tries.
+#: explanations it tries; problems after the first ``EXPLAINED`` get a short search (``BRIEF``
+#: states) and list the modules it met.
 EXPLAIN_STATES = 50_000
 EXPLAIN_CANDIDATES = 8
+EXPLAINED = 40
+BRIEF_STATES = 300
 _W = 1 << 32  # cell key = (y + _B) * _W + (x + _B): sorted keys run row by row
 _B = 1 << 30
 
@@ -446,10 +449,16 @@ class Checker:
         return lambda j: ident[j] < 0 or lo <= tin[ident[j]] < hi
 
     def explain(
-        self, org: Organism, m: int, free: Callable[[int], bool], ident: list[int]
+        self,
+        org: Organism,
+        m: int,
+        free: Callable[[int], bool],
+        ident: list[int],
+        brief: bool = False,
     ) -> Problem:
         """Which docked modules keep module ``m`` out: the one in its approach cell, the
-        single modules whose absence would let it in, or else all that block a move."""
+        single modules whose absence would let it in, or else all that block a move
+        (``brief``: those met in a short search)."""
         sp = self.space
         approach, out = _approach(org, m)
         cell = org.modules[m].cell
@@ -457,7 +466,8 @@ class Checker:
         if not free(a):
             return Problem(m, cell, approach, (ident[a],), ident[a])
         is_open = self.static_open.__getitem__
-        _, seen = sp.search((a, axis(out)), free, is_open, EXPLAIN_STATES)
+        cap = BRIEF_STATES if brief else EXPLAIN_STATES
+        _, seen = sp.search((a, axis(out)), free, is_open, cap)
         parent = org.modules[m].parent
         walls: set[int] = set()  # docked next to a visited cell: each blocks a move or a turn
         for s in seen:
@@ -467,7 +477,7 @@ class Checker:
         # Rank: the most recently docked first, then try each alone.
         candidates = sorted(walls, reverse=True)
         single = []
-        for b in candidates[:EXPLAIN_CANDIDATES]:
+        for b in candidates[: 0 if brief else EXPLAIN_CANDIDATES]:
             bi = sp.index[org.modules[b].cell]
 
             def without(j: int, bi: int = bi) -> bool:
@@ -490,15 +500,20 @@ class Checker:
         free = lambda j: j not in cells  # noqa: E731
         return sp.search((a, axis(out)), free, self.static_open.__getitem__)[0]
 
-    def check(self, org: Organism | None = None, recruit: str = "sequential") -> Formability:
-        """Check ``org`` (this layout, possibly another sibling order) for ``recruit``."""
+    def check(
+        self, org: Organism | None = None, recruit: str = "sequential", explained: int = EXPLAINED
+    ) -> Formability:
+        """Check ``org`` (this layout, possibly another sibling order) for ``recruit``; the
+        first ``explained`` problems get the full explanation."""
         org = org or self.org
         bad = self._sequential(org) if recruit == "sequential" else self._parallel(org)
         ident = self.ident(org)
         tin, tout = preorder(org)
         problems = tuple(
-            self.explain(org, m, self.docked_before(org, m, recruit, ident, tin, tout), ident)
-            for m in bad
+            self.explain(
+                org, m, self.docked_before(org, m, recruit, ident, tin, tout), ident, k >= explained
+            )
+            for k, m in enumerate(bad)
         )
         return Formability(recruit, problems)
 

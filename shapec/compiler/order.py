@@ -20,6 +20,10 @@ from shapec.errors import Note, SourceError, Span
 
 ORDERS: tuple[str, ...] = ("written", "formable")
 MAX_ROUNDS = 64
+#: Rounds without fewer unreachable modules after which the search stops.
+MAX_STALLED = 4
+#: Problems explained in full in each round (the rest by a short search).
+REPAIR_EXPLAINED = 8
 
 
 def relabel(org: Organism, children: list[list[int]]) -> tuple[Organism, list[int]]:
@@ -126,13 +130,30 @@ def formable_order(org: Organism, checker: Checker | None = None) -> tuple[Organ
     naming the modules left unreachable otherwise (the error has no file attached).
     """
     checker = checker or Checker(org)
-    result = checker.check(org)
+    best, result, old_of = best_order(org, checker)
     if result.formable:
-        return org, result
+        return best, result
+    tree = _Tree.of(org)
+    problems = [_written(p, old_of) for p in result.problems]
+    proved = any(_proved(checker, org, tree, p) for p in problems)
+    raise _no_order(org, problems, proved)
+
+
+def best_order(
+    org: Organism, checker: Checker | None = None
+) -> tuple[Organism, Formability, list[int]]:
+    """The sibling order with the fewest unreachable modules the repair search found (``org``
+    itself if it is formable), its check, and its new id -> written id."""
+    checker = checker or Checker(org)
+    result = checker.check(org)
+    best = (org, result, list(range(len(org.modules))))
+    if result.formable:
+        return best
     tree = _Tree.of(org)
     children = [list(c) for c in org.children]
     constraints: dict[int, set[tuple[int, int]]] = {}
-    cur, old_of = org, list(range(len(org.modules)))
+    old_of = best[2]
+    stalled = 0
     for _ in range(MAX_ROUNDS):
         added = False
         for p in result.problems:
@@ -152,12 +173,14 @@ def formable_order(org: Organism, checker: Checker | None = None) -> tuple[Organ
         if not added:
             break
         cur, old_of = relabel(org, children)
-        result = checker.check(cur)
-        if result.formable:
-            return cur, result
-    problems = [_written(p, old_of) for p in result.problems]
-    proved = any(_proved(checker, org, tree, p) for p in problems)
-    raise _no_order(org, problems, proved)
+        result = checker.check(cur, explained=REPAIR_EXPLAINED)
+        if len(result.problems) < len(best[1].problems):
+            best, stalled = (cur, result, old_of), 0
+        else:
+            stalled += 1
+        if result.formable or stalled >= MAX_STALLED:
+            break
+    return best
 
 
 def _written(p: Problem, old_of: list[int]) -> Problem:

@@ -4,11 +4,14 @@
 north is up. Without ``@`` the seed is a central cell (least BFS eccentricity among the
 cells nearest the centroid). The tree is a breadth-first spanning tree from the seed, so
 every module's branch is as short as the shape allows; among equally short parents a
-module prefers the one it continues straight from, which keeps runs long (``chain k``).
+module prefers one whose approach cell (beyond it) is not nearer the seed, then the one it
+continues straight from, which keeps runs long (``chain k``). ``ray_tree`` is the other
+candidate ``shapec import`` tries: chains that run straight out to the shape's edge.
 """
 
 from __future__ import annotations
 
+import heapq
 import re
 from collections import deque
 from collections.abc import Callable
@@ -134,6 +137,13 @@ def spanning_tree(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: s
             f"{seed_at.column}",
             cells[lost],
         ).with_source(path, text)
+    return _tree(cells, seed, order, parent)
+
+
+def _tree(
+    cells: dict[Cell, Span], seed: Cell, order: list[Cell], parent: dict[Cell, tuple[Cell, str]]
+) -> TreeNode:
+    """``TreeNode``s from parent links (``order``: parents before children)."""
     kids: dict[Cell, list[tuple[str, TreeNode]]] = {c: [] for c in order}
     node: dict[Cell, TreeNode] = {}
     for c in reversed(order):
@@ -144,6 +154,107 @@ def spanning_tree(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: s
             p, letter = parent[c]
             kids[p].append((letter, node[c]))
     return node[seed]
+
+
+def ray_tree(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: str) -> TreeNode:
+    """A spanning tree in which, wherever the shape allows, a module's straight line out
+    (away from its parent) holds only its own chain on M and then nothing: a square drives
+    straight in from open space whatever else is docked, in any recruitment order.
+
+    Grown from the seed: a module claims, on each free side, the whole run of cells out to
+    the shape's edge as a chain, if nothing of the shape lies beyond it on that line and no
+    cell of it is taken. Cells left over join a neighbour in the tree (breadth first) and
+    claim runs from there.
+    """
+    _check_connected(cells, seed, path, text)
+    # Per row and column: where the last run towards each direction starts.
+    rows: dict[int, list[int]] = {}
+    cols: dict[int, list[int]] = {}
+    for x, y in cells:
+        rows.setdefault(y, []).append(x)
+        cols.setdefault(x, []).append(y)
+    edge: dict[tuple[int, int], int] = {}  # (direction, line) -> first coordinate of its last run
+    for lines, lo_dir, hi_dir in ((rows, 3, 1), (cols, 2, 0)):
+        for line, values in lines.items():
+            values.sort()
+            hi = len(values) - 1
+            while hi > 0 and values[hi - 1] == values[hi] - 1:
+                hi -= 1
+            lo = 0
+            while lo < len(values) - 1 and values[lo + 1] == values[lo] + 1:
+                lo += 1
+            edge[(hi_dir, line)] = values[hi]
+            edge[(lo_dir, line)] = values[lo]
+
+    def opens(c: Cell, d: int) -> bool:  # nothing of the shape beyond c's run towards d
+        x, y = c
+        return {0: lambda: y >= edge[(0, x)], 1: lambda: x >= edge[(1, y)],
+                2: lambda: y <= edge[(2, x)], 3: lambda: x <= edge[(3, y)]}[d]()  # fmt: skip
+
+    heading = {seed: 0}
+    entered: dict[Cell, int] = {}
+    parent: dict[Cell, tuple[Cell, str]] = {}
+    order = [seed]
+
+    frontier: list[tuple[int, int, int, Cell, Cell]] = []  # cells touching the tree
+
+    def attach(c: Cell, p: Cell, d: int) -> None:
+        side = (d - heading[p]) % 4
+        parent[c] = (p, SEED_LETTERS[side] if p == seed else CHILD_LETTERS[side])
+        heading[c], entered[c] = (d + 2) % 4, d
+        order.append(c)
+        queue.append(c)
+        for e, n in _neighbours(c):
+            if n in cells and n not in heading:
+                heapq.heappush(frontier, (-n[1], n[0], e, n, c))
+
+    def claim(p: Cell, d: int) -> bool:
+        dx, dy = DIRECTIONS[d]
+        run, c = [], (p[0] + dx, p[1] + dy)
+        while c in cells:
+            if c in heading:
+                return False
+            run.append(c)
+            c = (c[0] + dx, c[1] + dy)
+        if not run or not opens(run[0], d):
+            return False
+        for q in run:
+            attach(q, p, d)
+            p = q
+        return True
+
+    queue: deque[Cell] = deque([seed])
+    for d, n in _neighbours(seed):
+        if n in cells:
+            heapq.heappush(frontier, (-n[1], n[0], d, n, seed))
+    while len(order) < len(cells):
+        while queue:
+            p = queue.popleft()
+            for d in range(4):
+                if p == seed or d != (entered[p] + 2) % 4:
+                    claim(p, d)
+        while frontier:  # a cell no run reaches: join it where it touches the tree
+            c = heapq.heappop(frontier)[3]
+            if c in heading:
+                continue
+            # Best parent: the line on from c leaves the shape soon, or at least is not taken.
+            options = [((c[0] - p[0], c[1] - p[1]), p) for _, p in _neighbours(c) if p in heading]
+            d, p = min(
+                ((DIRECTIONS.index(step), p) for step, p in options),
+                key=lambda dp: (
+                    (c[0] + DIRECTIONS[dp[0]][0], c[1] + DIRECTIONS[dp[0]][1]) in heading,
+                    not opens(c, dp[0]),
+                    dp[0],
+                ),
+            )
+            attach(c, p, d)
+            break
+    return _tree(cells, seed, order, parent)
+
+
+def _check_connected(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: str) -> None:
+    if len(_distances(cells, seed)) < len(cells):
+        spanning_tree(cells, seed, path, text)  # raises the error naming a lost cell
 
 
 def identifier(stem: str) -> str:
@@ -158,16 +269,17 @@ def import_bitmap(
     text: str,
     path: str | Path,
     name: str | None = None,
-    arrange: Callable[[TreeNode], TreeNode] | None = None,
+    arrange: Callable[[list[TreeNode]], TreeNode] | None = None,
 ) -> str:
-    """Organism source (canonical form) for a bitmap drawing; ``arrange`` may re-order the
-    spanning tree's siblings (``shapec import`` passes the compiler's formable order; it
-    returns the same tree object when it cannot)."""
+    """Organism source (canonical form) for a bitmap drawing. ``arrange`` picks a tree from
+    the candidates (the breadth-first tree, then ``ray_tree``) and may re-order its siblings
+    (``shapec import`` passes the compiler's formable order); it returns the first candidate
+    itself when it finds nothing formable."""
     cells, seed = read_bitmap(text, path)
     if seed is None:
         seed = central_cell(cells)
     root = spanning_tree(cells, seed, path, text)
-    arranged = root if arrange is None else arrange(root)
+    arranged = root if arrange is None else arrange([root, ray_tree(cells, seed, path, text)])
     reordered, root = arranged is not root, arranged
     where = cells[seed]
     file = file_from_tree(
