@@ -94,3 +94,14 @@ def test_static_obstacles_are_respected() -> None:
     path = lp.plan((2.0, 5.0, 0.0), GOAL, blocked_cells=CELLS)
     assert path is not None
     assert path[:, 1].max() > 25.5  # round the wall's end
+
+
+def test_a_cramped_start_drives_straight_out_before_turning() -> None:
+    # Between two modules above and below, the square cannot turn: it first drives along its
+    # heading (here +x) to where it can.
+    cells = [(5.3, 6.7), (5.3, 4.7), *CELLS]
+    lp = LatticePlanner(30, 30)
+    path = lp.plan((5.3, 5.7, 0.0), GOAL, blocked_cells=cells)
+    assert path is not None
+    assert abs(path[1, 1] - 5.7) < 1e-9 and abs(path[1, 0] - 5.3) >= 0.5
+    assert lp.turn_free(path[1], np.array(cells), np.zeros((0, 2)))

@@ -20,8 +20,11 @@ Obstacles: arena walls, static polygons (by exact distance from their edges, wit
 covered by its circumscribed disc), the organism's unit squares (separating-axis tests, with
 ``organism_slack`` of allowed contact so that a one-cell channel between two docked modules
 admits a square: docked neighbours of a docking cell touch it exactly), and the robots the
-planning robot senses as discs of ``robot_obstacle_radius``. Robots that touch the start are
-dropped (the planning robot is pressed against them; it will bump and replan if they stay).
+planning robot senses as discs of ``robot_obstacle_radius`` (a little under the 0.707 that
+covers a square at any heading: a robot in a diagonal cell would otherwise close the cell beside
+it). Robots that touch the start are dropped (the planning robot is pressed against them; it
+will bump and replan if they stay). A start too cramped to turn in first drives straight,
+forwards or backwards, to the nearest point where it can turn.
 
 An exhausted search over the whole arena proves the pose unreachable for this footprint and
 motion model (``PlanStatus.UNREACHABLE``). The search is deterministic (no random numbers;
@@ -67,7 +70,7 @@ class LatticePlanner:
         organism_slack: float = 0.05,
         turn_margin: float = 0.05,
         wall_margin: float = 0.03,
-        robot_obstacle_radius: float = 0.71,
+        robot_obstacle_radius: float = 0.68,
         turn_cost: float = 1.0,
         max_expansions: int = 200_000,
     ) -> None:
@@ -182,6 +185,42 @@ class LatticePlanner:
                 return False
         return True
 
+    def turn_free(self, p: np.ndarray, cells: np.ndarray, robots: np.ndarray) -> bool:
+        """Whether the disc a square sweeps turning in place at p is free."""
+        tr, wm = self.turn_radius, self.wall_margin
+        x, y = float(p[0]), float(p[1])
+        if x - tr < wm or y - tr < wm or x + tr > self.width - wm or y + tr > self.height - wm:
+            return False
+        if len(cells):
+            qx = np.maximum(np.abs(cells[:, 0] - x) - 0.5, 0.0)
+            qy = np.maximum(np.abs(cells[:, 1] - y) - 0.5, 0.0)
+            if np.any(qx * qx + qy * qy < tr * tr):
+                return False
+        if len(robots):
+            r = tr + self.robot_obstacle_radius
+            if np.any(np.hypot(robots[:, 0] - x, robots[:, 1] - y) < r):
+                return False
+        if self.polygons:
+            c = self._static_clearance(np.array([x]), np.array([y]))
+            if float(c[0]) < tr + 0.05:
+                return False
+        return True
+
+    def _straight_out(
+        self, s: np.ndarray, phi: float, cells: np.ndarray, robots: np.ndarray
+    ) -> np.ndarray:
+        """The nearest point straight ahead or behind the start where the square can turn and
+        which it reaches without a collision; the start itself when there is none."""
+        u = np.array([math.cos(phi), math.sin(phi)])
+        for dist in (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0):
+            for sign in (1.0, -1.0):
+                q = s + sign * dist * u
+                if self.turn_free(q, cells, robots) and self.segment_free(
+                    s, q, cells, robots, skip_start=0.3
+                ):
+                    return q
+        return s
+
     # ------------------------------------------------------------------ the query
     def plan(
         self,
@@ -212,7 +251,14 @@ class LatticePlanner:
         rob = rob.reshape(-1, 2)
         if len(rob):
             rob = rob[np.hypot(rob[:, 0] - sx, rob[:, 1] - sy) > 1.0]
-        path, status = self._plan(np.array([sx, sy]), sphi, np.array([gx, gy]), hg, cells, rob)
+        start_xy = np.array([sx, sy])
+        first = start_xy
+        if not self.turn_free(start_xy, cells, rob):
+            # Too close to something to turn: first drive straight, forwards or backwards.
+            first = self._straight_out(start_xy, sphi, cells, rob)
+        path, status = self._plan(first, sphi, np.array([gx, gy]), hg, cells, rob)
+        if path is not None and first is not start_xy:
+            path = np.vstack([start_xy[None, :], path])
         self.last_status = status
         self.counts[status] += 1
         return path

@@ -338,6 +338,10 @@ class RecruitBrain:
         carrot = a + u * min(length, max(along, 0.0) + c.carrot_ahead)
         fx, fy = to_robot_frame(pose, float(carrot[0]), float(carrot[1]))
         bearing = math.atan2(fy, fx)
+        if self.vertex == 1 and abs(wrap(bearing + math.pi)) < c.drive_heading_tolerance:
+            # The first segment straight behind: a start too cramped to turn backs out.
+            v = -float(np.clip(1.5 * remaining, 0.25, c.align_speed))
+            return Step(*self._limit(v, TURN_GAIN * wrap(bearing + math.pi)))
         if abs(bearing) > c.drive_heading_tolerance:
             return Step(0.0, self._turn_to(0.0, bearing))
         v = float(np.clip(1.5 * remaining, 0.25, c.follow_speed))
