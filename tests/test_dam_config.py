@@ -13,7 +13,9 @@ def test_defaults_follow_the_thesis_table():
     assert c.recruit_range == 7.0 and c.recruit_half_angle_deg == 90.0
     assert c.reaction_distance == 2.5 and c.recruit_wait == 3.0 and c.timeout == 400.0
     assert c.gain_v == 0.5 and c.gain_w == 0.9 and c.flock_speed == 1.7
-    assert c.recruit == "sequential" and c.approach == "se2" and c.lock_avoidance == "id"
+    assert c.recruit == "auto" and c.approach == "se2" and c.lock_avoidance == "id"
+    assert c.recruit_for(7) == "sequential" and c.recruit_for(11) == "parallel"
+    assert c.robots_for(7) == 35 and c.robots_for(1148) == 1448
     assert c.robots_for(7) == 35  # rule Five
     assert DamConfig(robots=12).robots_for(7) == 12
 
@@ -60,6 +62,8 @@ def test_seed_place_parsing():
 def test_auto_arena_grows_with_the_swarm():
     c = DamConfig()
     assert c.arena_for(10) == (46.0, 46.0)  # calibrated (docs/dam.md)
-    w, h = c.arena_for(4 * 35)
-    assert w == pytest.approx(92.0) and h == pytest.approx(92.0)
+    assert c.arena_for(35) == (46.0, 46.0)
+    w, h = c.arena_for(400)  # 0.04 robots per unit area beyond the calibrated base
+    assert w == pytest.approx(100.0) and h == pytest.approx(100.0)
+    assert c.arena_for(40) == (46.0, 46.0)
     assert DamConfig(arena_width=12, arena_height=9).arena_for(500) == (12.0, 9.0)

@@ -49,6 +49,7 @@ class ExecConfig:
     min_speed: float = 0.5
     arrive_tolerance: float = 0.15  # a move is done this close to the cell centre [sizes]
     heading_tolerance_deg: float = 30.0  # drive only when the axis is this well aligned
+    turn_delay_limit: float = 5.0  # a turn waits at most this long for its neighbours [s]
     timeout: float = 400.0  # simulated seconds
     sample_period: float = 0.2
     robot_size_m: float = 0.1
@@ -194,6 +195,9 @@ def execute_plan(
     tol = cfg.arrive_tolerance
     face_tol = math.radians(cfg.heading_tolerance_deg)
     state[total == 0] = _ARRIVED
+    was_turning = np.zeros(n, dtype=bool)  # robots turning in place in the last step
+    was_driving = np.zeros(n, dtype=bool)  # and robots driving
+    delayed_since = np.full(n, math.inf)  # when each robot began to delay its turn
     while True:
         t = world.time
         if t >= next_sample - 1e-9:
@@ -218,6 +222,7 @@ def execute_plan(
         bumped = world.bumped()
         v = np.zeros(n)
         w = np.zeros(n)
+        turning = np.zeros(n, dtype=bool)
         for i in range(n):
             k = int(done[i])
             ms = moves[i]
@@ -240,9 +245,27 @@ def execute_plan(
             m = ms[k]
             axis = (float(m.dst[0] - m.src[0]), float(m.src[1] - m.dst[1])) if moving else None
             v[i], w[i] = _control(poses[i], target, axis, cfg, face_tol, tol)
+            if moving and axis is not None and _off_axis(float(poses[i, 2]), axis, face_tol):
+                waits_on_me = np.zeros(n, dtype=bool)
+                for j in range(n):
+                    kj = int(done[j])
+                    if state[j] == _WAITING and kj < total[j] and (i, k) in deps[j][kj]:
+                        waits_on_me[j] = True
+                standing = (state == _WAITING) & ~waits_on_me
+                if t - delayed_since[i] < cfg.turn_delay_limit and _turn_blocked(
+                    i, poses, centre(m.src), was_turning | turning, was_driving | standing
+                ):
+                    v[i] = w[i] = 0.0  # delay the turn until the neighbours are clear
+                    if not math.isfinite(delayed_since[i]):
+                        delayed_since[i] = t
+                else:
+                    turning[i] = True
+            else:
+                delayed_since[i] = math.inf
         _yield_to_pushes(world, state, v, w, cfg)
         world.set_velocity(v, w)
         world.step()
+        was_turning, was_driving = turning, np.abs(v) > 0.05
     dist = world.distance_travelled() * cfg.robot_size_m
     trace = SimTrace(
         times=np.array(times), poses=np.stack(poses_s), states=np.stack(states_s),
@@ -253,6 +276,34 @@ def execute_plan(
     final = [tuple(int(c) for c in p[-1, i]) for i in range(n) if state[i] == _DOCKED]
     return ExecResult(status, float(world.time), dist, world.max_overlap(), trace,
                       final, events)  # type: ignore[arg-type]  # fmt: skip
+
+
+def _off_axis(phi: float, axis: tuple[float, float], face_tol: float) -> bool:
+    """Whether the robot must turn in place to drive along the axis (either way)."""
+    err = (phi - math.atan2(axis[1], axis[0])) % math.pi
+    return min(err, math.pi - err) > face_tol
+
+
+def _turn_blocked(
+    i: int,
+    poses: np.ndarray,
+    cell: tuple[float, float],
+    turning: np.ndarray,
+    driving: np.ndarray,
+) -> bool:
+    """A square turning in ``cell`` sweeps 0.21 sizes into its four edge neighbours: wait while
+    one of them holds a robot that drives or waits (``driving``: it will move on) or a robot
+    nearby is turning itself (two squares turning side by side lock each other). Arrived
+    robots, and robots waiting for this one, are pushed and give way."""
+    d = poses[:, :2] - np.asarray(cell)
+    near = np.hypot(d[:, 0], d[:, 1]) < 1.6
+    near[i] = False
+    if np.any(near & turning):
+        return True
+    ax, ay = np.abs(d[:, 0]), np.abs(d[:, 1])
+    beside = ((np.abs(ax - 1.0) < 0.75) & (ay < 0.75)) | ((np.abs(ay - 1.0) < 0.75) & (ax < 0.75))
+    beside[i] = False
+    return bool(np.any(beside & driving))
 
 
 def _yield_to_pushes(

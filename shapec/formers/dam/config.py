@@ -16,7 +16,7 @@ from typing import Any, Literal
 
 from shapec.errors import OptionError
 
-RecruitMode = Literal["sequential", "parallel"]
+RecruitMode = Literal["auto", "sequential", "parallel"]
 ApproachMode = Literal["se2", "ompl", "pcontrol"]
 StartMode = Literal["random", "lines"]
 LockAvoidance = Literal["id", "priority"]
@@ -38,11 +38,13 @@ class DamConfig:
     """All parameters of a DAM run. Field comments give the unit and where the value comes from."""
 
     # --- the swarm and the arena
-    robots: int = 0  # swarm size; 0 = rule Five (5 x modules)
+    robots: int = 0  # swarm size; 0 = rule Five (5 x modules) up to modules + swarm_spare
+    swarm_spare: int = 300  # robots beyond the modules once 5 x modules is more
     arena_width: float = 0.0  # sizes; 0 = auto (calibrated base, grown with the swarm)
     arena_height: float = 0.0  # sizes; 0 = auto
     arena_base: float = 46.0  # auto arena side for up to arena_base_robots robots (calibrated)
-    arena_base_robots: int = 35  # above this the auto arena grows to keep the density
+    arena_base_robots: int = 35  # above this the auto arena grows with the swarm
+    arena_density: float = 0.04  # robots per unit area in an auto arena of more robots
     seed_at: str = "center"  # center|left|right|top|bottom|left-top|right-bottom|X,Y
     seed_wall_margin: float = 3.0  # sizes from the wall to the organism for named places
     start: StartMode = "random"  # random | lines (the thesis' two vertical lines)
@@ -87,7 +89,8 @@ class DamConfig:
     sense_range: float = 7.0  # robots a recruit plans around lie within this [sizes]
 
     # --- recruitment and docking
-    recruit: RecruitMode = "sequential"  # sequential (thesis) | parallel (Liu and Winfield)
+    recruit: RecruitMode = "auto"  # auto | sequential (thesis) | parallel (Liu and Winfield)
+    parallel_above: int = 10  # auto: parallel for organisms of more modules, else sequential
     approach: ApproachMode = "se2"  # se2 (square footprint) | ompl (disc, R2) | pcontrol (thesis)
     lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID | priority
     priority_drop: float = 1.0  # priority: a collision in LocateBeacon lowers it by this
@@ -132,12 +135,24 @@ class DamConfig:
         return dataclasses.asdict(self)
 
     def robots_for(self, modules: int) -> int:
-        """The swarm size for an organism of ``modules`` modules (rule Five when robots is 0)."""
-        return 5 * modules if self.robots == 0 else self.robots
+        """The swarm size for an organism of ``modules`` modules: ``robots``, or when it is 0
+        rule Five (5 x modules) up to modules + ``swarm_spare``."""
+        if self.robots:
+            return self.robots
+        return min(5 * modules, modules + self.swarm_spare)
+
+    def recruit_for(self, modules: int) -> str:
+        """The recruitment mode for ``modules`` modules (``auto`` resolved by size)."""
+        if self.recruit != "auto":
+            return self.recruit
+        return "parallel" if modules > self.parallel_above else "sequential"
 
     def arena_for(self, robots: int) -> tuple[float, float]:
-        """The arena size: the given one, or the calibrated base grown to keep the density."""
-        side = self.arena_base * math.sqrt(max(1.0, robots / self.arena_base_robots))
+        """The arena size: the given one, or the calibrated base for up to arena_base_robots
+        robots, grown to ``arena_density`` robots per unit area for more."""
+        side = self.arena_base
+        if robots > self.arena_base_robots:
+            side = max(side, math.sqrt(robots / self.arena_density))
         w = self.arena_width or side
         h = self.arena_height or side
         return float(w), float(h)
@@ -147,6 +162,7 @@ class DamConfig:
 _POSITIVE = {
     "arena_base",
     "arena_base_robots",
+    "arena_density",
     "timeout",
     "robot_size_m",
     "dt",
@@ -253,7 +269,7 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
                  "grace_distance", "min_speed",
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
                  "path_clearance", "dock_retries", "priority_drop",
-                 "candidate_window"):  # fmt: skip
+                 "candidate_window", "swarm_spare", "parallel_above"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if cfg.recruit_half_angle_deg > 180:

@@ -15,6 +15,8 @@ robots leave it unfinishable (``infeasible``, with the reason) or at the time li
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 import time
 from collections.abc import Callable
@@ -61,6 +63,8 @@ class Harness:
         (MovingAI), stretched over the arena (else a random field when ``cfg.obstacle_density``
         > 0); ``faults``: what to inject."""
         rng, self.seed = run_rng(seed)
+        if cfg.recruit == "auto":
+            cfg = dataclasses.replace(cfg, recruit=cfg.recruit_for(len(org)))
         self.org, self.cfg, self.source = org, cfg, source
         self.fault_spec = faults if faults is not None and faults.active else None
         n = cfg.robots_for(len(org))

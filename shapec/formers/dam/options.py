@@ -31,8 +31,9 @@ class DamOptions:
     """Everything a DAM run can be told besides the model's parameters."""
 
     recruit: str = opt(
-        "sequential", "--recruit", "sequential (the thesis' token) or parallel (Liu and "
-        "Winfield's branches)", choices=typing.get_args(RecruitMode),
+        "auto", "--recruit", "auto (parallel above parallel_above = 10 modules, else "
+        "sequential), sequential (the thesis' token) or parallel (Liu and Winfield's branches)",
+        choices=typing.get_args(RecruitMode),
     )  # fmt: skip
     approach: str = opt(
         "se2", "--approach", "se2 (planned for the square footprint), ompl (planned for a "

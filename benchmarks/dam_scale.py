@@ -1,0 +1,103 @@
+"""DAM on organisms beyond the thesis: lizard, snowflake, imported bitmaps, gear, Table 3.4.
+
+Every row runs the DAM former with its defaults (se2 approach, recruitment by size, the swarm
+size rule, 400 s) unless the row says otherwise, and prints how many seeds formed, the mean
+formation time of the formed runs, the mean redundant recruits and the real-time factor
+(simulated s per wall s, one run per process). The bitmaps (benchmarks/data/*.txt) go through
+``shapec import`` (``import_bitmap``) first. Table 3.4 is Cross with 10 robots and the seed
+near the walls, beside the thesis' mean times.
+
+Targets (issue 11): lizard 10/10, snowflake 5/5, each import 5/5, gear 3/3 with at most 1,500
+robots at >= 10x real time, Table 3.4 >= 95% formed at every place with means within 1.3x the
+thesis'.
+
+    python benchmarks/dam_scale.py [--rows lizard snowflake imports gear table34]
+        [--seeds N] [--jobs 2] [--param NAME=VALUE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from shapec.compiler.load import compile_file, compile_text
+from shapec.dsl.bitmap import import_bitmap
+from shapec.formers.dam.config import DamConfig, apply_params
+from shapec.formers.dam.harness import run_dam
+from shapec.formers.dam.validate import validate
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = ROOT / "examples"
+DATA = Path(__file__).resolve().parent / "data"
+IMPORTS = ("plus2", "block12", "comb", "ring", "word")
+#: Table 3.4 (Cross, 10 robots): the thesis' mean formation time [s] per seed place.
+TABLE34 = {"right": 138, "left": 145, "right-bottom": 169, "left-top": 179}
+
+
+def organism(name: str):
+    if name in IMPORTS:
+        path = DATA / f"{name}.txt"
+        return compile_text(import_bitmap(path.read_text(), path), f"{name}.org")
+    return compile_file(EXAMPLES / f"{name}.org")
+
+
+def one(job: tuple[str, DamConfig, int]) -> tuple[str, float, int, float, bool, int, int]:
+    name, cfg, seed = job
+    org = organism(name)
+    t0 = time.perf_counter()
+    r = run_dam(org, cfg, seed)
+    wall = time.perf_counter() - t0
+    red = r.organism_stats["redundant_recruits"]
+    return (r.status, r.sim_time, red, wall, validate(r).valid, len(r.final_cells), r.robots)
+
+
+def row(pool, label: str, name: str, cfg: DamConfig, seeds: int, thesis: float | None = None):
+    t0 = time.perf_counter()
+    got = list(pool.map(one, [(name, cfg, s) for s in range(seeds)]))
+    formed = [g for g in got if g[0] == "formed" and g[4]]
+    mean = statistics.mean(g[1] for g in formed) if formed else float("nan")
+    rtf = sum(g[1] for g in got) / max(sum(g[3] for g in got), 1e-9)
+    modules = len(organism(name))
+    short = [f"{g[5]}/{modules}" for g in got if g[0] != "formed"]
+    ratio = f"{mean / thesis:5.2f}" if thesis else "    -"
+    print(f"{label:<22} {modules:>5} {got[0][6]:>6} {len(formed):>3}/{seeds:<3} {mean:7.1f} "
+          f"{ratio} {statistics.mean(g[2] for g in got):6.1f} {rtf:6.1f}x "
+          f"{time.perf_counter() - t0:6.0f}  {' '.join(short)}", flush=True)  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", nargs="+", default=["lizard", "snowflake", "imports", "gear",
+                                                 "table34"])  # fmt: skip
+    ap.add_argument("--seeds", type=int, default=0, help="seeds per row (0: the target's)")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--param", action="append", default=[])
+    args = ap.parse_args()
+    base = apply_params(DamConfig(), args.param)
+
+    def n(default: int) -> int:
+        return args.seeds or default
+
+    print(f"{'row':<22} {'mods':>5} {'robots':>6} {'formed':>7} {'mean s':>7} "
+          f"{'/thes':>5} {'redund':>6} {'RTF':>7} {'wall s':>6}  not formed (docked)")  # fmt: skip
+    with ProcessPoolExecutor(args.jobs) as pool:
+        if "lizard" in args.rows:
+            row(pool, "lizard", "lizard", base, n(10))
+        if "snowflake" in args.rows:
+            row(pool, "snowflake", "snowflake", base, n(5))
+        if "imports" in args.rows:
+            for name in IMPORTS:
+                row(pool, f"import {name}", name, base, n(5))
+        if "gear" in args.rows:
+            row(pool, "gear", "gear", base, n(3))
+        if "table34" in args.rows:
+            for place, thesis in TABLE34.items():
+                cfg = apply_params(base, ["robots=10", f"seed_at={place}"])
+                row(pool, f"Table 3.4 {place}", "cross", cfg, n(20), thesis)
+
+
+if __name__ == "__main__":
+    main()
