@@ -16,7 +16,6 @@ robots leave it unfinishable (``infeasible``, with the reason) or at the time li
 from __future__ import annotations
 
 import dataclasses
-
 import math
 import time
 from collections.abc import Callable
