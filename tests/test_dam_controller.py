@@ -28,7 +28,7 @@ from shapec.formers.dam.recruit import RecruitBrain
 from shapec.formers.dam.streams import Streams
 from shapec.lattice import wrap
 
-CFG = DamConfig(approach="pcontrol")
+CFG = DamConfig(approach="pcontrol", recruit="sequential")  # the harness resolves "auto"
 
 
 def frame(poses, *, near=None, wall=None, bumped=None, locked=None, others=()) -> SensorFrame:
