@@ -270,7 +270,16 @@ def test_form_warns_then_runs_and_strict_refuses(tmp_path: Path) -> None:
 
     src = tmp_path / "notch.org"
     src.write_text(NOTCH)
-    common = ["--timeout", "2", "--no-record", "--out", tmp_path / "runs", "--json"]
+    common = [
+        "--timeout",
+        "2",
+        "--no-record",
+        "--out",
+        tmp_path / "runs",
+        "--json",
+        "--recruit",
+        "sequential",
+    ]  # the notch has 11 modules: auto would run parallel
     res = shapec("form", src, "--strict", *common)
     assert res.returncode == 2 and res.stdout == "" and not (tmp_path / "runs").exists()
     assert f"{src}:4:18: error: module 7 at (1, 1) cannot be reached" in res.stderr

@@ -62,7 +62,7 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
                      robots=values["robots"], seed=values["seed"],
                      order=values["order"])  # fmt: skip
     if algo == "dam":
-        _formability(task, options.recruit, values["strict"])
+        _formability(task, _dam_recruit(options, len(task.organism)), values["strict"])
     if values["record"] is not None:  # refused before the run, not after it
         check_target(values["record"], values["force"], "recording file")
     rng = np.random.default_rng(values["seed"])
@@ -81,6 +81,16 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
         if result.statistics.get("recording"):
             print(f"recording: {result.statistics['recording']}")
     return _exit(result)
+
+
+def _dam_recruit(options: Any, modules: int) -> str:
+    """The DAM run's recruitment mode (``auto`` resolved by the organism's size)."""
+    import dataclasses
+
+    from shapec.formers.dam.config import DamConfig, apply_params
+
+    cfg = apply_params(DamConfig(), list(options.params))
+    return dataclasses.replace(cfg, recruit=options.recruit).recruit_for(modules)
 
 
 def _formability(task: Any, recruit: str, strict: bool) -> None:
