@@ -12,6 +12,8 @@ from shapec.compiler import dam, ir
 from shapec.compiler.formability import Checker, approach_path, check, preorder
 from shapec.compiler.load import compile_file, compile_text
 from shapec.compiler.order import NoFormableOrder, formable_order, relabel, tree_of
+from shapec.dsl.tree import TreeNode
+from shapec.lattice import CHILD_SIDES, SEED_SIDES, Cell, child_pose
 from tests.test_compiler_cli import shapec
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -131,18 +133,18 @@ def test_approach_path_enters_straight() -> None:
 
 
 @st.composite
-def compact_trees(draw: st.DrawFn, max_modules: int = 45) -> ir.TreeNode:
+def compact_trees(draw: st.DrawFn, max_modules: int = 45) -> TreeNode:
     """A random tree grown mostly next to the seed, so that cells close each other in."""
     n = draw(st.integers(2, max_modules))
-    poses: list[tuple[ir.Cell, int]] = [((0, 0), 0)]
+    poses: list[tuple[Cell, int]] = [((0, 0), 0)]
     kids: list[list[tuple[str, int]]] = [[]]
     taken = {(0, 0)}
     for _ in range(n - 1):
         options = []
         for i, (cell, heading) in enumerate(poses):
             used = {s for s, _ in kids[i]}
-            for side in ir.SEED_SIDES if i == 0 else ir.CHILD_SIDES:
-                pose = ir.child_pose(cell, heading, side)
+            for side in SEED_SIDES if i == 0 else CHILD_SIDES:
+                pose = child_pose(cell, heading, side)
                 if side not in used and pose[0] not in taken:
                     options.append((abs(pose[0][0]) + abs(pose[0][1]), i, side, pose))
         if not options:
@@ -154,17 +156,17 @@ def compact_trees(draw: st.DrawFn, max_modules: int = 45) -> ir.TreeNode:
         poses.append(pose)
         kids.append([])
         taken.add(pose[0])
-    nodes: list[ir.TreeNode | None] = [None] * len(poses)
+    nodes: list[TreeNode | None] = [None] * len(poses)
     for i in reversed(range(len(poses))):
         order = draw(st.permutations(kids[i]))
-        nodes[i] = ir.TreeNode(children=tuple((s, nodes[k]) for s, k in order))  # type: ignore[misc]
+        nodes[i] = TreeNode(children=tuple((s, nodes[k]) for s, k in order))  # type: ignore[misc]
     assert nodes[0] is not None
     return nodes[0]
 
 
 @settings(max_examples=120, deadline=None)
 @given(compact_trees())
-def test_random_trees_check_equals_dense_search(tree: ir.TreeNode) -> None:
+def test_random_trees_check_equals_dense_search(tree: TreeNode) -> None:
     org = ir.build("random", tree)
     checker = Checker(org)
     for recruit in ("sequential", "parallel"):
@@ -173,7 +175,7 @@ def test_random_trees_check_equals_dense_search(tree: ir.TreeNode) -> None:
 
 @settings(max_examples=120, deadline=None)
 @given(compact_trees())
-def test_formable_order_passes_the_check_and_keeps_the_tree(tree: ir.TreeNode) -> None:
+def test_formable_order_passes_the_check_and_keeps_the_tree(tree: TreeNode) -> None:
     org = ir.build("random", tree)
     written_ok = check(org).formable
     try:

@@ -1,7 +1,8 @@
-"""The import contracts in pyproject.toml (layers, no cycles, who may import rerun and typer)."""
+"""The layering rules: import contracts (pyproject.toml), the architecture doc, one lattice home."""
 
 from __future__ import annotations
 
+import ast
 from pathlib import Path
 
 import pytest
@@ -30,3 +31,39 @@ def test_architecture_doc_places_every_top_level_module() -> None:
         if (p.suffix == ".py" and p.stem != "__init__") or (p / "__init__.py").is_file()
     }
     assert tree <= named, f"not in docs/architecture.md's layer table: {sorted(tree - named)}"
+
+
+#: The lattice facts: defined in shapec.lattice only, imported from there only.
+LATTICE_NAMES = frozenset(
+    {"Cell", "Heading", "SEED_SIDES", "CHILD_SIDES", "SIDE_INDEX", "DIRECTIONS", "MAX_MODULES",
+     "child_pose", "wrap", "wrap_array", "heading_angle"}
+)  # fmt: skip
+
+
+def test_lattice_facts_have_one_home() -> None:
+    offenders: list[str] = []
+    for path in sorted(ROOT.glob("shapec/**/*.py")) + sorted(ROOT.glob("benchmarks/*.py")):
+        if path == ROOT / "shapec" / "lattice.py":
+            continue
+        where = path.relative_to(ROOT)
+        for node in ast.parse(path.read_text(encoding="utf-8")).body:
+            if isinstance(node, ast.FunctionDef | ast.ClassDef):
+                names = {node.name, node.name.lstrip("_")}
+            elif isinstance(node, ast.Assign | ast.AnnAssign):
+                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+                names = {t.id for t in targets if isinstance(t, ast.Name)}
+            else:
+                names = set()
+            offenders += [f"{where}:{node.lineno}: defines {n}" for n in names & LATTICE_NAMES]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (
+                isinstance(node, ast.ImportFrom)
+                and (node.module or "").startswith("shapec")
+                and node.module != "shapec.lattice"
+            ):
+                for alias in node.names:
+                    if alias.name in LATTICE_NAMES:
+                        offenders.append(
+                            f"{where}:{node.lineno}: imports {alias.name} from {node.module}"
+                        )
+    assert offenders == [], "\n".join(offenders)

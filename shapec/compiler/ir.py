@@ -11,16 +11,7 @@ from dataclasses import dataclass, field
 
 from shapec.dsl.tree import TreeNode
 from shapec.errors import Note, SourceError, Span
-from shapec.lattice import (  # noqa: F401  (DIRECTIONS, SIDE_INDEX re-exported until formers/dam moves)
-    CHILD_SIDES,
-    DIRECTIONS,
-    MAX_MODULES,
-    SEED_SIDES,
-    SIDE_INDEX,
-    Cell,
-    Heading,
-    child_pose,
-)
+from shapec.lattice import CHILD_SIDES, MAX_MODULES, SEED_SIDES, Cell, Heading, child_pose
 
 
 @dataclass(frozen=True)
