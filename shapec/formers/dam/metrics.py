@@ -4,7 +4,9 @@
 (LocateBeacon, Alignment, Docking), samples the trace (poses, states, the engaged recruiter's
 approach goal, the state counts, docked modules and recruit attempts) every ``sample_period``,
 keeps the planned approach paths, and assembles the ``DamResult``: the thesis' per-robot and
-per-organism statistics, the ``SimTrace`` and what the validator reads.
+per-organism statistics, the ``SimTrace`` and what the validator reads. Membership of the
+organism in the statistics (organism ids, module states, redundant recruits) is read from the
+world's docked robots, the state the validator checks, not from the controllers' beliefs.
 """
 
 from __future__ import annotations
@@ -19,9 +21,12 @@ from shapec.compiler.ir import Organism
 from shapec.formers.dam.arena import Arena
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import (
+    DISASSEMBLY,
     DOCKING,
     FLOCKING,
+    IN_ORGANISM,
     LOCATE_BEACON,
+    RECRUITMENT,
     STATE_NAMES,
     SwarmController,
 )
@@ -30,6 +35,17 @@ from shapec.formers.dam.faults import FaultSpec
 from shapec.lattice import Cell, heading_angle
 from shapec.sim.world import World
 from shapec.trace import Event, SimTrace
+
+#: Controller states of a robot that is part of the organism.
+MODULE_STATES = frozenset({RECRUITMENT, IN_ORGANISM, DISASSEMBLY})
+
+
+def _state(state: int, docked: bool) -> str:
+    """A robot's state in the statistics: a robot the world has docked is InOrganism until
+    its controller says which module state it is in."""
+    if docked and state not in MODULE_STATES:
+        state = IN_ORGANISM
+    return STATE_NAMES[state]
 
 
 @dataclass
@@ -139,7 +155,17 @@ class Metrics:
         poses = world.poses()
         dist = world.distance_travelled()
         m = cfg.robot_size_m
-        org_ids = {b.robot: b.org_id for b in ctrl.modules.values()}
+        # Who is in the organism comes from the world, as the validator reads it: a robot the
+        # world has docked on its cell is that cell's module even if its controller has not
+        # yet heard (a lost bus message); one the world has not docked is in no organism.
+        docked = world.docked()
+        sx, sy, _ = arena.seed_pose
+        module_at = {mm.cell: mm.id for mm in org.modules}
+        beliefs = {b.robot: b.org_id for b in ctrl.modules.values()}
+        org_ids: dict[int, int] = {}
+        for i in np.flatnonzero(docked):
+            cell = (round(poses[i, 0] - sx), round(poses[i, 1] - sy))
+            org_ids[int(i)] = module_at.get(cell, beliefs.get(int(i), -1))
         time_flock = np.round(self.ticks_flock * cfg.control_period, 9)
         time_recruit = np.round(self.ticks_recruit * cfg.control_period, 9)
         robots = []
@@ -150,7 +176,7 @@ class Metrics:
                 "y": float(poses[i, 1]),
                 "angle_deg": float(math.degrees(poses[i, 2])),
                 "organism_id": org_ids.get(i, -1),
-                "state": STATE_NAMES[int(ctrl.state[i])],
+                "state": _state(int(ctrl.state[i]), bool(docked[i])),
                 "distance_m": float(dist[i] * m),
                 "distance_flocking_m": float(self.dist_flock[i] * m),
                 "distance_recruiting_m": float(self.dist_recruit[i] * m),
@@ -161,7 +187,7 @@ class Metrics:
         docked_events = sum(1 for e in events if e.kind == "docked")
         # attempts - (modules to recruit) for a formed organism; for a time-out the attempts
         # that failed (the one still approaching is not redundant yet).
-        needed = docked_events + len(ctrl.recruits)
+        needed = docked_events + len(set(ctrl.recruits) - set(org_ids))
         org_stats = {
             "name": org.name,
             "modules": len(org),
