@@ -1,0 +1,74 @@
+"""The fuzz property of tests/test_fuzz.py over many more cases: mutated example sources
+must compile or fail with one located error line, each within 10 s and 1 GB.
+
+Prints how many cases compiled and how many failed with which error (by message head), the
+slowest case and the process's peak memory; a failing case is shrunk by hypothesis and shown.
+
+    python benchmarks/fuzz.py [--cases 5000] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import re
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from fuzz_cases import BYTES, cases, check_case, peak_bytes
+from hypothesis import HealthCheck, given, seed, settings
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", type=int, default=5000)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    kinds: collections.Counter[str] = collections.Counter()
+    slowest = (0.0, "")
+    baseline = peak_bytes()
+
+    @seed(args.seed)
+    @settings(max_examples=args.cases, deadline=None, database=None,
+              suppress_health_check=list(HealthCheck))  # fmt: skip
+    @given(cases())
+    def run(case: tuple[str, bytes]) -> None:
+        nonlocal slowest
+        out = check_case(*case)
+        assert peak_bytes() - baseline < BYTES
+        head = out.line if out.kind == "compiled" else re.sub(r"^\S+: error: ", "", out.line)
+        kinds["compiled" if out.kind == "compiled" else _head(head)] += 1
+        if out.seconds > slowest[0]:
+            slowest = (out.seconds, case[0])
+
+    start = time.perf_counter()
+    failed = False
+    try:
+        run()
+    except AssertionError as err:
+        failed = True
+        print(f"FAILED: {err}")
+    wall = time.perf_counter() - start
+    total = sum(kinds.values())
+    compiled = kinds.pop("compiled", 0)
+    verdict = "a failure (above)" if failed else "no failure"
+    print(f"{total} cases (seed {args.seed}) in {wall:.1f} s: {compiled} compiled, "
+          f"{total - compiled} located errors, {verdict}")  # fmt: skip
+    print(f"slowest case {slowest[0] * 1000:.0f} ms ({slowest[1]}); "
+          f"peak memory {peak_bytes() / 2**20:.0f} MiB")  # fmt: skip
+    for what, n in kinds.most_common(12):
+        print(f"  {n:6d}  {what}")
+    return 1 if failed else 0
+
+
+def _head(message: str) -> str:
+    """The message without the parts that name the case (quoted text, numbers)."""
+    message = re.sub(r"'[^']*'|\"[^\"]*\"|`[^`]*`", "…", message)
+    return re.sub(r"(?<![-\w])\d[\d,]*", "N", message)[:70]
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,127 @@
+"""Mutated example sources for the fuzz test and ``benchmarks/fuzz.py``: a hypothesis
+strategy, and the one property both check (a clean located error or a compiled organism).
+
+A case is an example source (``examples/*.org``) with a few edits (mostly after its header
+line): slices deleted or
+duplicated, tokens of the language (and a few hostile ones: huge numbers, a BOM, a NUL, an
+unfinished string) inserted, characters replaced, lines swapped, and sometimes bytes that are
+not UTF-8. ``check_case`` compiles it the way ``shapec compile`` does and says what happened;
+anything but a ``SourceError`` with a place in the file, or an organism whose reports can be
+written, is a failure, as is a case past ``SECONDS`` or a process past ``BYTES`` of memory.
+"""
+
+from __future__ import annotations
+
+import re
+import resource
+import signal
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from hypothesis import strategies as st
+
+from shapec.compiler.listing import json_report, text_report
+from shapec.compiler.load import compile_text
+from shapec.errors import SourceError
+from shapec.textfile import decode
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+SOURCES = {p.name: p.read_bytes() for p in sorted(EXAMPLES.glob("*.org"))}
+SECONDS = 10.0
+BYTES = 1 << 30
+
+TOKENS = (
+    "organism", "seed", "piece", "module", "chain", "{", "}", "(", ")", ",", ";", ":", "=",
+    "+", "-", "*", "F", "R", "B", "L", "M", "F:", "M: module", "x", "n", "leg", "0", "1", "3",
+    "99999999999", "9" * 40, "# note", '"', '"text"', "\n", "\t", " ", "\ufeff", "\x00", "é",
+    "seed { }", "piece p(n) = chain n", "chain 2 * n + 1", "{ L: module }", "(((", ")))",
+)  # fmt: skip
+CHARS = st.sampled_from('{}():;,=+-*#"\n \tFRBLMxn019\x00\ufeffé') | st.characters()
+BAD_BYTES = (b"\xff", b"\xc3", b"\xe9", b"\xed\xa0\x80", b"\xef\xbb\xbf", b"\x80\x80")
+
+
+@st.composite
+def cases(draw: st.DrawFn) -> tuple[str, bytes]:
+    """(example name, mutated bytes)."""
+    name = draw(st.sampled_from(sorted(SOURCES)))
+    whole = SOURCES[name].decode("utf-8")
+    # Nine cases in ten keep the header (up to the end of the `organism` line), so most
+    # edits reach the pieces and the seed rather than stopping at the first line.
+    m = re.search(r"^organism[^\n]*\n", whole, flags=re.M)
+    cut = m.end() if m is not None and draw(st.integers(0, 9)) else 0
+    head, text = whole[:cut], whole[cut:]
+    for _ in range(draw(st.integers(1, 4))):
+        op = draw(st.sampled_from(("delete", "duplicate", "token", "char", "swap")))
+        i = draw(st.integers(0, len(text)))
+        if op == "delete":
+            text = text[:i] + text[i + draw(st.integers(1, 40)) :]
+        elif op == "duplicate":
+            piece = text[i : i + draw(st.integers(1, 80))]
+            j = draw(st.integers(0, len(text)))
+            text = text[:j] + piece * draw(st.integers(1, 3)) + text[j:]
+        elif op == "token":
+            text = text[:i] + draw(st.sampled_from(TOKENS)) + text[i:]
+        elif op == "char":
+            text = text[:i] + draw(CHARS) + text[i + 1 :]
+        else:
+            lines = text.split("\n")
+            a, b = draw(st.integers(0, len(lines) - 1)), draw(st.integers(0, len(lines) - 1))
+            lines[a], lines[b] = lines[b], lines[a]
+            text = "\n".join(lines)
+    data = (head + text).encode("utf-8", errors="surrogatepass")
+    if draw(st.integers(0, 9)) == 0:  # one case in ten: bytes that are not UTF-8
+        k = draw(st.integers(0, len(data)))
+        data = data[:k] + draw(st.sampled_from(BAD_BYTES)) + data[k:]
+    return name, data
+
+
+@dataclass
+class Outcome:
+    """What one case did: ``compiled`` or the error's first line."""
+
+    kind: str  # "compiled" or "error"
+    line: str
+    seconds: float
+
+
+class _TooSlow(BaseException):
+    pass
+
+
+def _alarm(signum: int, frame: object) -> None:
+    raise _TooSlow
+
+
+def peak_bytes() -> int:
+    """This process's peak resident memory so far."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def check_case(name: str, data: bytes) -> Outcome:
+    """Compile one case as ``shapec compile`` would; raise AssertionError unless it is a
+    clean located error or an organism with its reports, within ``SECONDS``."""
+    path = f"fuzz/{name}"
+    previous = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, SECONDS)
+    start = time.perf_counter()
+    try:
+        try:
+            org = compile_text(decode(data, path), path)
+            json_report(org)
+            text_report(org)
+            kind, line = "compiled", f"{len(org.modules)} modules"
+        except SourceError as err:
+            kind, line = "error", err.render().splitlines()[0]
+    except _TooSlow:
+        raise AssertionError(f"{name}: more than {SECONDS:g} s") from None
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    seconds = time.perf_counter() - start
+    if kind == "error":
+        m = re.match(rf"^{re.escape(path)}:(\d+):(\d+): error: \S", line)
+        assert m, f"not a located one-line error: {line!r}"
+        lines = data.count(b"\n") + 1
+        assert 1 <= int(m[1]) <= lines + 1 and int(m[2]) >= 1, line
+    return Outcome(kind, line, seconds)
