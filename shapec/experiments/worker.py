@@ -68,8 +68,10 @@ def execute_run(run: RunSpec, record_path: str | None = None) -> Row:
     started = time.perf_counter()
     row = base_row(run)
     try:
+        # Importing the runner's module is the worker's start-up, not the run: a fresh worker
+        # process on a loaded machine must not turn a quick run into a timeout row.
+        fn = load_runner(run.runner)
         with time_limit(run.run_timeout):
-            fn = load_runner(run.runner)
             result = fn(run, RunContext(Path(record_path) if record_path else None, run.seed))
         row.update(_result_columns(result))
     except RunTimeout:
