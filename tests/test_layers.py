@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import ast
+import re
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -18,15 +20,32 @@ def test_import_contracts_are_kept(capsys: pytest.CaptureFixture[str]) -> None:
     assert "BROKEN" not in out and "0 broken" in out
 
 
-def test_architecture_doc_places_every_top_level_module() -> None:
-    """docs/architecture.md's layer table names each package and module directly under shapec."""
+def _doc_layers() -> list[set[str]]:
+    """The modules of each row of docs/architecture.md's layer table, top row first."""
     doc = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
-    table = [line for line in doc.splitlines() if line.startswith("| ") and "`shapec." in line]
-    named = {
-        word.strip("`") for line in table for word in line.split() if word.startswith("`shapec.")
-    }
+    rows = [
+        re.split(r"(?<!\\)\|", line)[2] for line in doc.splitlines() if re.match(r"\| \d", line)
+    ]
+    return [set(re.findall(r"`shapec\.(\w+)`", row)) for row in rows]
+
+
+def test_architecture_doc_layers_are_the_contracts_layers() -> None:
+    """docs/architecture.md's layer table: the layers contract's rows, in its order."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    contract = next(
+        c
+        for c in config["tool"]["importlinter"]["contracts"]
+        if c["type"] == "layers" and c.get("containers") == ["shapec"]
+    )
+    expected = [{m.strip() for m in layer.split("|")} for layer in contract["layers"]]
+    assert _doc_layers() == expected
+
+
+def test_architecture_doc_places_every_top_level_module() -> None:
+    """Every package and module directly under shapec has a row in the doc's layer table."""
+    named = set().union(*_doc_layers())
     tree = {
-        f"shapec.{p.stem}"
+        p.stem
         for p in (ROOT / "shapec").iterdir()
         if (p.suffix == ".py" and p.stem != "__init__") or (p / "__init__.py").is_file()
     }
