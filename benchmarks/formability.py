@@ -64,7 +64,7 @@ def block(side: int) -> ir.Organism:
 def staircase(modules: int) -> ir.Organism:
     """A chain turning left and right in turn: a diagonal staircase."""
     node = TreeNode()
-    for k in range(modules - 1, 0, -1):
+    for k in range(modules - 2, 0, -1):
         node = TreeNode(children=(("L" if k % 2 else "R", node),))
     return ir.build("staircase", TreeNode(children=(("R", node),)))
 
@@ -112,7 +112,7 @@ def main() -> None:
     measure("slotted disc (import)", bfs_tree(slotted_disc()), args.repeat)
     if args.big:
         measure("block 316 x 316", block(316), args.repeat)
-        measure("staircase chain", staircase(100_000), args.repeat)
+        measure("staircase chain", staircase(100_000), args.repeat)  # seed + 99,999
 
 
 if __name__ == "__main__":

@@ -60,13 +60,19 @@ def import_cmd(
 def _formable(trees: list[TreeNode], path: Path, text: str) -> TreeNode:
     """The first tree with a formable sibling order, in that order; if none has one, a
     warning naming the cells of the best attempt and the first tree as it is."""
+    from shapec.compiler.formability import Checker
     from shapec.compiler.ir import build
     from shapec.compiler.order import NoFormableOrder, formable_order, tree_of
 
+    orgs = [build("imported", tree) for tree in trees]
+    checkers = [Checker(org) for org in orgs]
+    for org, checker in zip(orgs, checkers, strict=True):
+        if checker.check(org, explained=0).formable:  # formable as it is: no search
+            return tree_of(org)
     failures: list[NoFormableOrder] = []
-    for tree in trees:
+    for org, checker in zip(orgs, checkers, strict=True):
         try:
-            return tree_of(formable_order(build("imported", tree))[0])
+            return tree_of(formable_order(org, checker)[0])
         except NoFormableOrder as err:
             failures.append(err)
     err = failures[0]

@@ -20,10 +20,14 @@ from shapec.errors import Note, SourceError, Span
 
 ORDERS: tuple[str, ...] = ("written", "formable")
 MAX_ROUNDS = 64
+#: Rounds x modules the search may spend (so big organisms get fewer rounds, at least 4).
+ROUND_MODULES = 50_000
 #: Rounds without fewer unreachable modules after which the search stops.
 MAX_STALLED = 4
 #: Problems explained in full in each round (the rest by a short search).
 REPAIR_EXPLAINED = 8
+#: Problems left at the end that the proof of "no order exists" is tried on.
+PROVE = 10
 
 
 def relabel(org: Organism, children: list[list[int]]) -> tuple[Organism, list[int]]:
@@ -135,7 +139,7 @@ def formable_order(org: Organism, checker: Checker | None = None) -> tuple[Organ
         return best, result
     tree = _Tree.of(org)
     problems = [_written(p, old_of) for p in result.problems]
-    proved = any(_proved(checker, org, tree, p) for p in problems)
+    proved = any(_proved(checker, org, tree, p) for p in problems[:PROVE])
     raise _no_order(org, problems, proved)
 
 
@@ -154,7 +158,7 @@ def best_order(
     constraints: dict[int, set[tuple[int, int]]] = {}
     old_of = best[2]
     stalled = 0
-    for _ in range(MAX_ROUNDS):
+    for _ in range(max(4, min(MAX_ROUNDS, ROUND_MODULES // len(org.modules)))):
         added = False
         for p in result.problems:
             m = old_of[p.module]
