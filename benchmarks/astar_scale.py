@@ -1,16 +1,22 @@
-"""The ``scalable`` planner at N = 10 ... 1000 robots: time, sum of costs and makespan against
-their lower bounds, on empty and 10%-obstacle maps, for dense goal blocks and for organisms.
+"""The scalable and labelled planners at scale: the issue-12 target table, and a size sweep.
 
-Run: python benchmarks/astar_scale.py [--sizes 10,20,50,100,300,1000] [--seeds 3]
+Run: python benchmarks/astar_scale.py [--seeds 5] [--held-out 2]        (the target table)
+     python benchmarks/astar_scale.py --sweep [--sizes 10,100,1000] [--seeds 3]
 
-Each instance: a square map of side max(10, ceil(2 sqrt(N))) (so 100 robots get 20 x 20 and
-1000 get 64 x 64), empty or with 10% obstacles drawn with a seeded generator keeping the free
-space connected (goal cells are kept free); N starts drawn uniformly from the free cells; the
-goal is either a dense block (a square of N cells in the middle) or an organism (a comb: a
-spine with teeth, a tree on the lattice). Every plan is re-checked by the validator. The
-targets of issue 4 are checked at the end: 100 robots, 20 x 20, dense block: < 1 s, sum of
-costs within 5% of its bound, makespan within 2 of its bound; 1000 robots on 64 x 64: < 30 s,
-valid.
+Instances (seeded generators, as issue 12 asks): a square map of side max(10, ceil(2 sqrt(N)))
+(100 robots get 20 x 20, 1,000 get 64 x 64), empty or with 10% obstacles drawn with
+``shapec.maps.random_map`` (free space kept connected; goal cells kept free); N starts drawn
+uniformly from the free cells; the goal is a dense block (a square of N cells in the middle)
+or an organism (a comb: a spine with teeth). Labelled instances: the same maps, N random
+starts and N random goals, each agent its own. Seeds 0 .. seeds-1 are the ones we tuned on;
+the next ``--held-out`` seeds were not looked at while tuning (marked ``held-out``). Every plan
+is re-checked by the validator. Times are wall seconds on a shared machine, with the CPU
+seconds beside them.
+
+Targets (issue 12): anonymous, 1,000 robots, 64 x 64 + 10%: makespan <= optimum + 1, sum of
+costs <= 1.02 x the true-distance bound, <= 10 s on one core; 100 robots in a dense block on
+20 x 20: at the bounds, < 1 s; labelled, 1,000 agents on the same maps: valid in <= 10 s, sum of
+costs below 3.7 x the labelled bound (aim 1.5 x).
 """
 
 from __future__ import annotations
@@ -78,11 +84,109 @@ def instance(n: int, obstacles: float, goal: str, seed: int) -> GridProblem:
     return GridProblem(grid, tuple(random_starts(n, grid, rng)), tuple(goals))
 
 
+def labelled_instance(n: int, seed: int) -> GridProblem:
+    """N agents, random distinct starts and goals, on the 10%-obstacle map of ``instance``."""
+    base = instance(n, 0.1, "block", seed)
+    rng = np.random.default_rng(10_000 + seed)
+    goals = random_starts(n, base.grid, rng)
+    return GridProblem(base.grid, base.starts, tuple(goals), labelled=True)
+
+
+def optimum_makespan(p: GridProblem, lower: int) -> int:
+    """The least horizon with a feasible time-expanded flow (independent of the planner)."""
+    from shapec.formers.astar.flow import FlowPlanner
+
+    fp = FlowPlanner(p)
+    t = lower
+    while not fp.network(t).feasible():
+        t += 1
+    return t
+
+
+def targets(seeds: int, held_out: int, timeout: float) -> None:
+    from shapec.formers.astar import lacam
+    from shapec.formers.astar.bounds import bounds
+
+    print("== anonymous (scalable), 1,000 robots, 64x64 + 10% obstacles, dense block goal")
+    print(f"{'seed':>4} {'':>8} {'wall s':>7} {'cpu s':>6} {'makespan':>8} {'opt':>4} {'LB':>4} "
+          f"{'SoC':>7} {'LB':>7} {'SoC/LB':>7} {'method':>6} valid")  # fmt: skip
+    rows = []
+    for seed in range(seeds + held_out):
+        p = instance(1000, 0.1, "block", seed)
+        t0, c0 = time.perf_counter(), time.process_time()
+        r = scalable.plan(p, deadline=t0 + timeout)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        b = bounds(p)
+        opt = optimum_makespan(p, b.makespan)
+        ok = r.paths is not None and bool(validate_plan(p.grid, p.starts, p.goals, r.paths))
+        s = path_stats(r.paths, sequential=False) if r.paths is not None else None
+        tag = "held-out" if seed >= seeds else ""
+        mk = s["makespan"] if s else None
+        soc = s["sum_of_costs"] if s else None
+        ratio = soc / b.soc if soc else float("nan")
+        rows.append((wall, cpu, mk, opt, ratio, ok))
+        print(f"{seed:>4} {tag:>8} {wall:>7.2f} {cpu:>6.2f} {mk!s:>8} {opt:>4} {b.makespan:>4} "
+              f"{soc!s:>7} {b.soc:>7} {ratio:>7.4f} {r.message[:6]:>6} {'yes' if ok else 'NO'}",
+              flush=True)  # fmt: skip
+    print(f"  worst: wall {max(r[0] for r in rows):.2f} s, cpu {max(r[1] for r in rows):.2f} s "
+          f"(<= 10), makespan - optimum {max((r[2] or 10**9) - r[3] for r in rows)} (<= 1), "
+          f"SoC/LB {max(r[4] for r in rows):.4f} (<= 1.02), all valid: {all(r[5] for r in rows)}")
+
+    print("\n== anonymous, 100 robots, 20x20 empty, dense block goal")
+    worst = (0.0, 0, 0)
+    for seed in range(seeds + held_out):
+        p = instance(100, 0.0, "block", seed)
+        t0 = time.perf_counter()
+        r = scalable.plan(p, deadline=t0 + timeout)
+        wall = time.perf_counter() - t0
+        b = bounds(p)
+        s = path_stats(r.paths, sequential=False)
+        assert validate_plan(p.grid, p.starts, p.goals, r.paths)
+        worst = (max(worst[0], wall), max(worst[1], s["makespan"] - b.makespan),
+                 max(worst[2], s["sum_of_costs"] - b.soc))  # fmt: skip
+        print(f"  seed {seed}: {wall:.3f} s, makespan {s['makespan']} ({b.makespan}), sum of "
+              f"costs {s['sum_of_costs']} ({b.soc}), {r.message}", flush=True)
+    print(f"  worst: {worst[0]:.3f} s (< 1), makespan - bound {worst[1]}, SoC - bound {worst[2]}"
+          " (0 = at the bounds)")
+
+    print("\n== labelled (lacam), 1,000 agents, 64x64 + 10% obstacles, random starts and goals")
+    print(f"{'seed':>4} {'':>8} {'wall s':>7} {'cpu s':>6} {'makespan':>8} {'LB':>4} "
+          f"{'SoC':>7} {'LB':>7} {'SoC/LB':>7} valid")  # fmt: skip
+    lab = []
+    for seed in range(seeds + held_out):
+        p = labelled_instance(1000, seed)
+        t0, c0 = time.perf_counter(), time.process_time()
+        r = lacam.plan(p, deadline=t0 + timeout, rng=np.random.default_rng(seed))
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        b = bounds(p)
+        ok = r.paths is not None and bool(
+            validate_plan(p.grid, p.starts, p.goals, r.paths, labelled=True)
+        )
+        s = path_stats(r.paths, sequential=False) if r.paths is not None else None
+        soc = s["sum_of_costs"] if s else None
+        ratio = soc / b.soc if soc else float("nan")
+        lab.append((wall, cpu, ratio, ok))
+        tag = "held-out" if seed >= seeds else ""
+        print(f"{seed:>4} {tag:>8} {wall:>7.2f} {cpu:>6.2f} {s['makespan'] if s else '-':>8} "
+              f"{b.makespan:>4} {soc!s:>7} {b.soc:>7} {ratio:>7.3f} {'yes' if ok else 'NO'}",
+              flush=True)  # fmt: skip
+    print(f"  worst: wall {max(r[0] for r in lab):.2f} s, cpu {max(r[1] for r in lab):.2f} s "
+          f"(<= 10), SoC/LB {max(r[2] for r in lab):.3f} (< 3.7, aim 1.5), all valid: "
+          f"{all(r[3] for r in lab)}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sweep", action="store_true", help="the size sweep instead of the targets")
     ap.add_argument("--sizes", default="10,20,50,100,300,1000")
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=None, help="tuned seeds (targets 5, sweep 3)")
+    ap.add_argument("--held-out", type=int, default=2, help="seeds after the tuned ones")
+    ap.add_argument("--timeout", type=float, default=60.0)
     args = ap.parse_args()
+    if not args.sweep:
+        targets(5 if args.seeds is None else args.seeds, args.held_out, args.timeout)
+        return
+    args.seeds = 3 if args.seeds is None else args.seeds
     sizes = [int(v) for v in args.sizes.split(",")]
     head = (f"{'N':>5} {'map':>9} {'goal':>6} {'seed':>4} {'time s':>7} {'makespan':>8} "
             f"{'LB':>4} {'SoC':>7} {'LB':>7} {'gap':>6} {'method':>6} valid")  # fmt: skip

@@ -307,7 +307,8 @@ def astar_heuristics(rows: Sequence[Row], ctx: _Ctx) -> str:
     )  # fmt: skip
     return (
         "Planning time per heuristic (Table 3.5; DNF: no plan within the time limit; our "
-        f"times are this machine's):\n\n{body}"
+        "times are this machine's; the thesis' heuristics in its cost units, weight 5 on h; "
+        f"assignment is ours):\n\n{body}"
     )
 
 
@@ -358,7 +359,8 @@ def astar_robots(rows: Sequence[Row], ctx: _Ctx) -> str:
         or "–"
     )
     return (
-        f"Ten robots against Table 3.6 (our times are this machine's):\n\n{t36}\n\n"
+        "Ten robots against Table 3.6 (our times are this machine's; euclid is the thesis "
+        f"variant, weight 5 on h; assignment is ours):\n\n{t36}\n\n"
         f"Tshape with 10 robots: {thesis.F327_TSHAPE10_EXPANSIONS} expansions in the thesis "
         f"(Fig. 3.27); here: {exp10}.\n\nAll sizes:\n\n{full}\n\n" + "\n".join(figs)
     )

@@ -16,6 +16,7 @@ import numpy as np
 from shapec.formers.astar.problem import (
     UNREACHABLE,
     GridProblem,
+    PlanningStopped,
     assignment,
     bottleneck,
     cost_matrix,
@@ -37,7 +38,11 @@ def bounds(
     """The bounds of ``problem``; ``dist`` is ``goal_distances(problem)`` when already known."""
     if problem.n == 0:
         return Bounds(0, 0)
-    dist = goal_distances(problem) if dist is None else dist
+    if dist is None:
+        try:
+            dist = goal_distances(problem)
+        except PlanningStopped:
+            return Bounds(None, None)  # the distance table would not fit in memory
     cost = cost_matrix(problem, dist)
     if problem.labelled:
         own = np.diagonal(cost).astype(np.int64)

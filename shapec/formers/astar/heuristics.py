@@ -36,7 +36,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from shapec.formers.astar.problem import UNREACHABLE, GridProblem, goal_distances
+from shapec.formers.astar.problem import (
+    MAX_DISTANCE_ENTRIES,
+    UNREACHABLE,
+    GridProblem,
+    PlanningStopped,
+    Status,
+    goal_distances,
+)
 
 NAMES: tuple[str, ...] = (
     "assignment",
@@ -92,13 +99,21 @@ def _cell_goal_offsets(problem: GridProblem) -> tuple[np.ndarray, np.ndarray]:
     return xs[:, None] - gx[None, :], ys[:, None] - gy[None, :]
 
 
-def make(name: str, problem: GridProblem) -> Heuristic:
-    """The heuristic ``name`` for ``problem``; ValueError for an unknown name."""
+def make(name: str, problem: GridProblem, deadline: float | None = None) -> Heuristic:
+    """The heuristic ``name`` for ``problem``; ValueError for an unknown name.
+
+    PlanningStopped when the tables would not fit in memory or ``deadline`` passes.
+    """
     if name not in NAMES:
         raise ValueError(f"unknown heuristic {name!r}; choose one of {', '.join(NAMES)}")
     if name == "assignment":
-        return Heuristic(name, None, goal_distances(problem))
+        return Heuristic(name, None, goal_distances(problem, deadline))
     ncells = problem.grid.width * problem.grid.height
+    if name != "dijkstra" and ncells * problem.n > MAX_DISTANCE_ENTRIES // 2:  # float64 tables
+        raise PlanningStopped(Status.FAILED, (
+            f"the {name} table ({problem.n:,} goal cells x {ncells:,} map cells) would not fit "
+            "in memory: give a smaller map (--map)"
+        ))  # fmt: skip
     if name == "dijkstra":
         return Heuristic(name, np.zeros(ncells))
     dx, dy = _cell_goal_offsets(problem)

@@ -25,7 +25,14 @@ from collections.abc import Callable
 import numpy as np
 
 from shapec.formers.astar import heuristics
-from shapec.formers.astar.problem import GridProblem, PlanResult, Status, diagnose
+from shapec.formers.astar.problem import (
+    GridProblem,
+    PlanningStopped,
+    PlanResult,
+    Status,
+    diagnose,
+    neighbour_table,
+)
 from shapec.trace import Event
 
 State = tuple[int, ...]
@@ -37,18 +44,18 @@ MAX_STATES = 1_000_000
 TIE = "lifo"
 
 
-def _neighbours(problem: GridProblem) -> list[tuple[int, ...]]:
-    grid, w = problem.grid, problem.grid.width
-    out: list[tuple[int, ...]] = []
-    for k in range(grid.width * grid.height):
-        y, x = divmod(k, w)
-        nb = []
-        # Order: up, right, down, left (map rows count down, so "up" is y - 1).
-        for dx, dy in ((0, -1), (1, 0), (0, 1), (-1, 0)):
-            if grid.free((x + dx, y + dy)):
-                nb.append((y + dy) * w + x + dx)
-        out.append(tuple(nb) if grid.free((x, y)) else ())
-    return out
+class _Neighbours:
+    """Free 4-neighbours of a flat cell (up, right, down, left), computed when first asked."""
+
+    def __init__(self, problem: GridProblem) -> None:
+        self.table = neighbour_table(problem)
+        self.cache: dict[int, tuple[int, ...]] = {}
+
+    def __getitem__(self, c: int) -> tuple[int, ...]:
+        got = self.cache.get(c)
+        if got is None:
+            got = self.cache[c] = tuple(int(u) for u in self.table[c] if u >= 0)
+        return got
 
 
 class _Series:
@@ -100,10 +107,14 @@ def plan(
     bad = diagnose(problem)
     if bad is not None:
         return PlanResult(bad[0], "joint", None, 0.0, heuristic, message=bad[1])
-    h = heuristics.make(heuristic, problem)
+    try:
+        h = heuristics.make(heuristic, problem, deadline)
+    except PlanningStopped as stop:
+        elapsed = time.perf_counter() - t0
+        return PlanResult(stop.status, "joint", None, elapsed, heuristic, message=stop.message)
     start: State = tuple(sorted(problem.index(c) for c in problem.starts))
     goal: State = tuple(sorted(problem.index(c) for c in problem.goals))
-    nbrs = _neighbours(problem)
+    nbrs = _Neighbours(problem)
     table = h.table
     h0 = h.of_state(start)
     g_best: dict[State, int] = {start: 0}
@@ -138,7 +149,8 @@ def plan(
         if progress is not None and now - last_report >= PROGRESS_EVERY_S:
             last_report = now
             progress({"phase": "joint", "expansions": expansions, "open": len(heap),
-                      "closed": len(closed), "best_f": f, "elapsed_s": now - t0})  # fmt: skip
+                      "closed": len(closed), "best_f": round(f, 3),
+                      "elapsed_s": round(now - t0, 2)})  # fmt: skip
         if max_expansions is not None and expansions >= max_expansions:
             message = f"the expansion limit ({max_expansions}) was reached"
             break
@@ -191,7 +203,7 @@ def plan(
     events.append(end)
     return PlanResult(
         status, "joint", paths, elapsed, heuristic, expansions, generated, message,
-        sequential=True, events=events, series=series.arrays(),
+        sequential=True, events=events, series=series.arrays(), distances=h.dist,
     )  # fmt: skip
 
 

@@ -30,7 +30,13 @@ from shapec.formers.astar.pibt import (
     order_of,
     to_paths,
 )
-from shapec.formers.astar.problem import GridProblem, PlanResult, Status, diagnose
+from shapec.formers.astar.problem import (
+    GridProblem,
+    PlanningStopped,
+    PlanResult,
+    Status,
+    diagnose,
+)
 from shapec.trace import Event
 
 #: Stop (TIMEOUT, "node limit") beyond this many configurations: each holds the robots'
@@ -77,7 +83,12 @@ def plan(
     if bad is not None:
         return PlanResult(bad[0], "lacam", None, 0.0, message=bad[1])
     rng = rng if rng is not None else np.random.default_rng(0)
-    gen = Generator(problem, labelled_distances(problem), rng)
+    try:
+        dist = labelled_distances(problem, deadline)
+        gen = Generator(problem, dist, rng)
+    except PlanningStopped as stop:
+        return PlanResult(stop.status, "lacam", None, time.perf_counter() - t0,
+                          message=stop.message)  # fmt: skip
     q0: Config = tuple(problem.index(c) for c in problem.starts)
     goal = tuple(gen.goal)
     root = _High(q0, initial_priorities(gen, q0), None)
@@ -146,4 +157,4 @@ def plan(
     ]  # fmt: skip
     return PlanResult(status, "lacam", paths, elapsed, None, expansions=visits,
                       generated=len(explored), message=message or "lacam",
-                      events=events)  # fmt: skip
+                      events=events, distances=dist)  # fmt: skip

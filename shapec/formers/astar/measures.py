@@ -58,9 +58,11 @@ def path_stats(paths: np.ndarray, *, sequential: bool) -> dict[str, int | float]
     }
 
 
-def bounds_stats(problem: GridProblem, *, sequential: bool) -> dict[str, int]:
+def bounds_stats(
+    problem: GridProblem, *, sequential: bool, dist: np.ndarray | None = None
+) -> dict[str, int | None]:
     """The two lower bounds on true grid distances (see the module docstring)."""
-    b = bounds(problem, sequential=sequential)
+    b = bounds(problem, dist, sequential=sequential)
     return {"lower_bound_soc": b.soc, "lower_bound_makespan": b.makespan}
 
 
@@ -82,7 +84,14 @@ def plan_stats(problem: GridProblem, result: PlanResult) -> dict[str, Any]:
                 "robots_never_moved")  # fmt: skip
         out.update(dict.fromkeys(keys))
     if result.status.value not in ("INFEASIBLE", "INVALID_START"):
-        out.update(bounds_stats(problem, sequential=result.sequential))
+        stopped_early = result.status.value == "TIMEOUT" and result.expansions == 0
+        if result.distances is None and result.paths is None and stopped_early:
+            # The deadline passed in the planner's precomputation: computing the distances
+            # now would keep the caller waiting well past its deadline.
+            out.update({"lower_bound_soc": None, "lower_bound_makespan": None})
+        else:
+            out.update(bounds_stats(problem, sequential=result.sequential,
+                                    dist=result.distances))  # fmt: skip
     else:
         out.update({"lower_bound_soc": None, "lower_bound_makespan": None})
     return out

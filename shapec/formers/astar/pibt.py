@@ -23,6 +23,7 @@ import numpy as np
 
 from shapec.formers.astar.problem import (
     GridProblem,
+    PlanningStopped,
     PlanResult,
     Status,
     diagnose,
@@ -163,9 +164,9 @@ def to_paths(problem: GridProblem, configs: Sequence[Config]) -> np.ndarray:
     return np.stack([flat % w, flat // w], axis=2)
 
 
-def labelled_distances(problem: GridProblem) -> np.ndarray:
-    """Row i: true grid distance from robot i's own goal to every cell."""
-    return goal_distances(problem)
+def labelled_distances(problem: GridProblem, deadline: float | None = None) -> np.ndarray:
+    """Row i: true grid distance from robot i's own goal to every cell (or PlanningStopped)."""
+    return goal_distances(problem, deadline)
 
 
 def plan(
@@ -182,7 +183,12 @@ def plan(
     if bad is not None:
         return PlanResult(bad[0], "pibt", None, 0.0, message=bad[1])
     rng = rng if rng is not None else np.random.default_rng(0)
-    gen = Generator(problem, labelled_distances(problem), rng)
+    try:
+        dist = labelled_distances(problem, deadline)
+        gen = Generator(problem, dist, rng)
+    except PlanningStopped as stop:
+        return PlanResult(stop.status, "pibt", None, time.perf_counter() - t0,
+                          message=stop.message)  # fmt: skip
     q: Config = tuple(problem.index(c) for c in problem.starts)
     goal = tuple(gen.goal)
     cap = max_steps if max_steps is not None else 20 * (problem.grid.width + problem.grid.height)
@@ -218,4 +224,4 @@ def plan(
               level="INFO" if paths is not None else "WARN"),
     ]  # fmt: skip
     return PlanResult(status, "pibt", paths, elapsed, None, message=message or "pibt",
-                      events=events)  # fmt: skip
+                      events=events, distances=dist)  # fmt: skip

@@ -10,6 +10,7 @@ the start layouts (the thesis' lines, seeded random cells).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -90,6 +91,8 @@ class PlanResult:
     sequential: bool = False
     events: list[Event] = field(default_factory=list)
     series: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    #: The planner's ``goal_distances`` table when it built one (the bounds reuse it).
+    distances: np.ndarray | None = field(default=None, repr=False)
 
     def trace(self, problem: GridProblem) -> GridTrace:
         """The run trace for the recorder (start cells only when there is no plan).
@@ -196,14 +199,45 @@ def neighbour_table(problem: GridProblem) -> np.ndarray:
     return out.reshape(w * h, 4)
 
 
-def goal_distances(problem: GridProblem) -> np.ndarray:
-    """True grid distance from each goal cell to every cell: shape (goals, width * height)."""
+class PlanningStopped(Exception):
+    """A planner's precomputation stopped: the deadline passed, or a table would not fit."""
+
+    def __init__(self, status: Status, message: str) -> None:
+        super().__init__(message)
+        self.status = status
+        self.message = message
+
+
+#: Largest distance table (goals x cells, 4 bytes an entry) the planners build: 1 GB.
+MAX_DISTANCE_ENTRIES = 250_000_000
+#: BFS sources per batch between two looks at the clock.
+BFS_BATCH = 8
+
+
+def goal_distances(problem: GridProblem, deadline: float | None = None) -> np.ndarray:
+    """True grid distance from each goal cell to every cell: shape (goals, width * height).
+
+    Raises PlanningStopped (TIMEOUT) when ``deadline`` (a ``time.perf_counter()`` value)
+    passes between two batches of BFS, or (FAILED) when the table would exceed
+    ``MAX_DISTANCE_ENTRIES``.
+    """
     goals = [problem.index(g) for g in problem.goals]
-    d = shortest_path(adjacency(problem.grid), unweighted=True, directed=False, indices=goals)
-    d = np.atleast_2d(d)
-    out = np.full(d.shape, UNREACHABLE, dtype=np.int32)
-    finite = np.isfinite(d)
-    out[finite] = d[finite].astype(np.int32)
+    ncells = problem.grid.width * problem.grid.height
+    if len(goals) * ncells > MAX_DISTANCE_ENTRIES:
+        raise PlanningStopped(Status.FAILED, (
+            f"the distance table ({len(goals):,} goal cells x {ncells:,} map cells) would "
+            f"exceed {MAX_DISTANCE_ENTRIES * 4 // 10**9} GB: give a smaller map (--map)"
+        ))  # fmt: skip
+    adj = adjacency(problem.grid)
+    out = np.full((len(goals), ncells), UNREACHABLE, dtype=np.int32)
+    for lo in range(0, len(goals), BFS_BATCH):
+        if deadline is not None and time.perf_counter() > deadline:
+            raise PlanningStopped(Status.TIMEOUT, "the planning deadline passed (distances)")
+        rows = goals[lo : lo + BFS_BATCH]
+        d = np.atleast_2d(shortest_path(adj, unweighted=True, directed=False, indices=rows))
+        finite = np.isfinite(d)
+        block = out[lo : lo + len(rows)]
+        block[finite] = d[finite].astype(np.int32)
     return out
 
 

@@ -37,6 +37,7 @@ from shapec.formers.astar import flow
 from shapec.formers.astar.measures import path_stats
 from shapec.formers.astar.problem import (
     GridProblem,
+    PlanningStopped,
     PlanResult,
     Status,
     bottleneck_assignment,
@@ -318,9 +319,17 @@ def plan(
         if progress is not None:
             progress({"phase": phase, "elapsed_s": time.perf_counter() - t0, "message": text})
 
-    dist = goal_distances(problem)
+    try:
+        dist = goal_distances(problem, deadline)
+    except PlanningStopped as stop:
+        elapsed = time.perf_counter() - t0
+        return PlanResult(stop.status, "scalable", None, elapsed, message=stop.message)
     cost = cost_matrix(problem, dist)
     b, total, goal_of = bottleneck_assignment(cost)
+    if deadline is not None and time.perf_counter() > deadline:
+        return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
+                          message="the planning deadline passed (assignment)",
+                          distances=dist)  # fmt: skip
     n = problem.n
     note(f"scalable: {n} robots, bottleneck {b}, sum {total}", "search_started")
     flat, status, message, method = None, Status.SOLVED, "", "flow"
@@ -364,7 +373,8 @@ def plan(
         )
     )
     return PlanResult(
-        status, "scalable", paths, elapsed, None, message=message or method, events=events
+        status, "scalable", paths, elapsed, None, message=message or method, events=events,
+        distances=dist,
     )
 
 
