@@ -63,6 +63,27 @@ def test_a_generator_runs_as_its_seed():
     assert child.seed != 4 and child.robot_stats != a.robot_stats
 
 
+@pytest.mark.parametrize(
+    "changes, source",
+    [({}, None), ({"start": "lines", "seed_at": "left-top"}, None), ({}, "cross"),
+     ({"obstacle_density": 0.1}, None)],
+)  # fmt: skip
+def test_start_layout_is_the_harness_start(changes, source):
+    """What other formers align to is exactly where the harness puts the robots."""
+    import numpy as np
+
+    from shapec.formers.dam.harness import start_layout
+
+    cfg = DamConfig(robots=12, approach="pcontrol", **changes)
+    org, src = shape("tshape"), shape(source) if source else None
+    h = Harness(org, cfg, 3, source=src)
+    arena, poses = start_layout(org, cfg, 3, source=src)
+    assert np.array_equal(poses, h.world.poses())
+    assert (arena.width, arena.height, arena.seed_pose) == (h.width, h.height, h.seed_pose)
+    assert len(arena.obstacles) == len(h.obstacles) == len(h.world.obstacles)
+    assert all(np.array_equal(a, b) for a, b in zip(arena.obstacles, h.obstacles, strict=True))
+
+
 def test_planned_approach_forms_the_cross():
     org = shape("cross")
     r = run_dam(org, DamConfig(robots=10), 2)

@@ -243,7 +243,7 @@ def _dam_problem(
     one robot per module; the rest stay away."""
     from shapec.formers.astar.problem import GridProblem, place_goal
     from shapec.formers.dam.former import build_config
-    from shapec.formers.dam.harness import Harness
+    from shapec.formers.dam.harness import start_layout
     from shapec.formers.dam.options import DamOptions
     from shapec.maps import GridMap
 
@@ -255,15 +255,14 @@ def _dam_problem(
     cfg = dataclasses.replace(
         build_config(dataclasses.replace(task, robots=None), dam_options), approach="pcontrol"
     )
-    h = Harness(task.organism, cfg, np.random.default_rng(run.seed))
-    sx, sy, _ = h.seed_pose
+    arena, poses = start_layout(task.organism, cfg, np.random.default_rng(run.seed))
+    sx, sy, _ = arena.seed_pose
     ox, oy = (sx - 0.5) % 1.0, (sy - 0.5) % 1.0
-    gw, gh = int(h.width - ox), int(h.height - oy)
+    gw, gh = int(arena.width - ox), int(arena.height - oy)
 
     def cell(x: float, y: float) -> Cell:
         return math.floor(x - ox), gh - 1 - math.floor(y - oy)
 
-    poses = h.world.poses()
     order = [0, *sorted(range(1, len(poses)),
                         key=lambda i: math.hypot(poses[i, 0] - sx, poses[i, 1] - sy))]  # fmt: skip
     starts: list[Cell] = []
@@ -277,5 +276,8 @@ def _dam_problem(
         raise OptionError("dam_starts", "the DAM run has too few robots for the A* problem")
     goals = place_goal(cluster, cell(sx, sy), 0)
     problem = GridProblem(GridMap.empty(gw, gh), tuple(starts), tuple(goals))
-    frame = {"origin": (ox, oy), "arena": (h.width, h.height), "headings": poses[chosen, 2].copy()}
+    frame = {
+        "origin": (ox, oy), "arena": (arena.width, arena.height),
+        "headings": poses[chosen, 2].copy(),
+    }  # fmt: skip
     return problem, frame

@@ -25,7 +25,7 @@ import numpy as np
 
 from shapec.compiler.ir import Organism
 from shapec.errors import InfeasibleError
-from shapec.formers.dam.arena import layout, start_poses
+from shapec.formers.dam.arena import Arena, Pose, layout, start_poses
 from shapec.formers.dam.channels import channels_for
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import RECRUITING, SwarmController
@@ -37,7 +37,7 @@ from shapec.formers.dam.seeding import found
 from shapec.formers.dam.sensors import FaultySensors, Sensors
 from shapec.formers.dam.streams import Streams, run_rng
 from shapec.formers.dam.wheels import FaultyWheels, Wheels
-from shapec.lattice import SIDE_INDEX, Cell
+from shapec.lattice import SIDE_INDEX, Cell, wrap_array
 from shapec.maps import GridMap
 from shapec.sim.world import World
 from shapec.trace import Event
@@ -75,10 +75,8 @@ class Harness:
                 + ")"
             )
         self.n = n
-        cells = list(org.cells()) + (list(source.cells()) if source else [])
-        start_rng, stream_rng = rng.spawn(2)
-        fault_rng, field_rng = rng.spawn(2)  # later children: runs without them are unchanged
-        self.arena = arena = layout(cfg, n, cells, grid, field_rng)
+        start_rng, stream_rng, fault_rng, field_rng = _children(rng)
+        self.arena = arena = layout(cfg, n, _cells(org, source), grid, field_rng)
         self.width, self.height = arena.width, arena.height
         self.seed_pose = arena.seed_pose
         self.obstacles = arena.obstacles
@@ -91,7 +89,7 @@ class Harness:
         )
         self.ctrl = SwarmController(n, cfg, Streams(stream_rng, n), planner)
         self.links = Links(n)
-        self._place_robots(start_rng, cells)
+        self._place_robots(_start_poses(arena, cfg, org, source, start_rng))
         n_fixed = len(source) if source else 1
         self.faults = (
             Faults(self.fault_spec, n, fault_rng, list(range(n_fixed, n)))
@@ -115,20 +113,15 @@ class Harness:
         self.metrics = Metrics(n, self.world, self.ctrl)
         self._bumped = np.zeros(n, dtype=bool)
 
-    def _place_robots(self, rng: np.random.Generator, cells: list[Cell]) -> None:
-        """The start organism's robots first (0..k, docked at their lattice poses), then the
-        free robots at their start poses."""
-        src, arena = self.source, self.arena
-        start_cells = src.cells() if src else [(0, 0)]
-        headings = [m.heading for m in src.modules] if src else [0]
-        for cell, heading in zip(start_cells, headings, strict=True):
-            self.world.add_robot(*arena.lattice_pose(cell, heading))
-        for pose in start_poses(arena, self.cfg, self.n - len(start_cells), cells, rng):
+    def _place_robots(self, poses: list[Pose]) -> None:
+        """Robots 0..N-1 at their start poses; the start organism's (the first) docked there."""
+        for pose in poses:
             self.world.add_robot(*pose)
-        for k, (cell, heading) in enumerate(zip(start_cells, headings, strict=True)):
-            self.world.dock(k, *arena.lattice_pose(cell, heading))
-        if src:
-            for m in src.modules[1:]:
+        fixed = len(self.source) if self.source else 1
+        for k in range(fixed):
+            self.world.dock(k, *poses[k])
+        if self.source:
+            for m in self.source.modules[1:]:
                 assert m.parent is not None and m.side is not None
                 self.links.link(m.parent, SIDE_INDEX[m.side], m.id)
 
@@ -206,6 +199,52 @@ class Harness:
         return docked_cells(self.world, self.arena)
 
 
+def start_layout(
+    org: Organism,
+    cfg: DamConfig,
+    seed: int | np.random.Generator = 0,
+    *,
+    source: Organism | None = None,
+    grid: GridMap | None = None,
+) -> tuple[Arena, np.ndarray]:
+    """The arena of the run ``Harness(org, cfg, seed, ...)`` and its robots' start poses,
+    (N, 3) x, y, phi in [-pi, pi) exactly as the world reports them before the first step,
+    without building the world or the controllers."""
+    rng, _ = run_rng(seed)
+    start_rng, _, _, field_rng = _children(rng)
+    n = cfg.robots_for(len(org))
+    arena = layout(cfg, n, _cells(org, source), grid, field_rng)
+    poses = np.array(_start_poses(arena, cfg, org, source, start_rng), dtype=float)
+    poses[:, 2] = wrap_array(poses[:, 2])
+    return arena, poses
+
+
+def _children(rng: np.random.Generator) -> list[np.random.Generator]:
+    """The run's streams: start poses, robots, faults, obstacle field (the last two spawned
+    later, so that runs without them kept their numbers)."""
+    start_rng, stream_rng = rng.spawn(2)
+    fault_rng, field_rng = rng.spawn(2)
+    return [start_rng, stream_rng, fault_rng, field_rng]
+
+
+def _cells(org: Organism, source: Organism | None) -> list[Cell]:
+    """Every cell the target or the source organism occupies (what the arena keeps free)."""
+    return list(org.cells()) + (list(source.cells()) if source else [])
+
+
+def _start_poses(
+    arena: Arena, cfg: DamConfig, org: Organism, source: Organism | None, rng: np.random.Generator
+) -> list[Pose]:
+    """Robots 0..N-1: the start organism's modules (the seed alone, or the source organism)
+    at their lattice poses, then the free robots at their start poses."""
+    n = cfg.robots_for(len(org))
+    if source is not None:
+        fixed = [arena.lattice_pose(m.cell, m.heading) for m in source.modules]
+    else:
+        fixed = [arena.lattice_pose((0, 0), 0)]
+    return fixed + start_poses(arena, cfg, n - len(fixed), _cells(org, source), rng)
+
+
 def run_dam(
     org: Organism,
     cfg: DamConfig,
@@ -221,4 +260,4 @@ def run_dam(
     return Harness(org, cfg, seed, source=source, grid=grid, faults=faults).run(progress)
 
 
-__all__ = ["RECRUITING", "DamResult", "Harness", "run_dam"]
+__all__ = ["RECRUITING", "DamResult", "Harness", "run_dam", "start_layout"]
