@@ -151,3 +151,17 @@ def test_obstacle_map_is_stretched_over_the_arena_and_avoided():
     assert r.status == "formed" and validate(r).valid
     centres = r.trace.poses[:, :, :2].reshape(-1, 2)
     assert clearance(centres, r.trace.obstacles).min() > 0.45  # nobody drove into them
+
+
+def test_start_lines_through_an_obstacle_are_refused():
+    """A map blocking the thesis' start lines used to put robots inside the obstacle (the
+    validator then refused the run: overlap 1.6); now the start is refused up front."""
+    from shapec.errors import OptionError
+    from shapec.maps import parse_map
+
+    text = "type octile\nheight 4\nwidth 4\nmap\n....\n@...\n@...\n....\n"
+    grid = parse_map(text, "blocks.map")  # column 0 blocked across the left start line
+    cfg = DamConfig(robots=10, start="lines", arena_width=30, arena_height=30)
+    with pytest.raises(OptionError) as err:
+        Harness(shape("snake"), cfg, 0, grid=grid)
+    assert "--start" in err.value.render() and "obstacle" in err.value.render()

@@ -163,5 +163,11 @@ def line_starts(arena: Arena, cfg: DamConfig, k: int, occupied: np.ndarray) -> l
                 raise InfeasibleError(
                     "error: the start lines run through the organism; move the seed"
                 )
+            if arena.obstacles and clearance(np.array([[x, y]]), arena.obstacles)[0] < 0.9:
+                raise OptionError(
+                    "--start",
+                    f"the start lines run through an obstacle at ({x:.1f}, {y:.1f}); "
+                    "use --start random or another map",
+                )
             out.append((x, y, 0.0 if left else math.pi))
     return out
