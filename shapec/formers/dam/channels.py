@@ -32,10 +32,7 @@ class SwarmChannel:
         self.cfg = cfg
 
     def receivers(self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray) -> np.ndarray:
-        """Robot ids that receive ``m``, ascending."""
-        if m.to is not None:
-            d = math.hypot(xy[m.to, 0] - m.origin[0], xy[m.to, 1] - m.origin[1])
-            return np.array([m.to] if d <= m.range else [], dtype=np.intp)
+        """Robot ids that receive the broadcast ``m`` (``m.to`` None), ascending."""
         if m.kind == Kind.RECRUITMENT and m.beacon is not None:
             hit = sensing.in_beacon_sector(
                 xy, m.beacon.point, m.beacon.normal, m.range, self.cfg.recruit_half_angle
@@ -49,6 +46,10 @@ class SwarmChannel:
     def deliver(self, msgs: list[SwarmMessage], xy: np.ndarray, docked: np.ndarray) -> SwarmInbox:
         inbox: SwarmInbox = {}
         for m in msgs:
+            if m.to is not None:  # addressed: arrives if the receiver is in range
+                if math.hypot(xy[m.to, 0] - m.origin[0], xy[m.to, 1] - m.origin[1]) <= m.range:
+                    inbox.setdefault(m.to, []).append(m)
+                continue
             for r in self.receivers(m, xy, docked):
                 inbox.setdefault(int(r), []).append(m)
         return inbox
@@ -63,8 +64,6 @@ class LossySwarm(SwarmChannel):
 
     def receivers(self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray) -> np.ndarray:
         got = self.inner.receivers(m, xy, docked)
-        if m.to is not None:
-            return got
         return got[self.faults.keep_swarm(len(got))]
 
 
