@@ -1,9 +1,14 @@
-"""Approach planner: time per query and success rate around organisms, with sensed robots.
+"""Approach planners: time per query and success rate around organisms, with sensed robots.
 
 Queries go from random free starts to the docking goals in front of the organism's free
-sides (one robot size in front of the docking cell), with 30 robots scattered around as
-obstacles (kept clear of start and goal). Prints, per organism size, how many queries found a
-path, why the others did not, and the median / 90th percentile / maximum time per query.
+sides (one robot size in front of the docking cell, facing it), with 30 robots scattered
+around as obstacles (kept clear of start and goal). Prints, per planner and organism, how many
+queries found a path, why the others did not, and the median / 90th percentile / maximum time
+per query. Planners: ``se2`` (``LatticePlanner``: the square footprint, lattice search and
+smoothing; the default) and ``r2`` (``ApproachPlanner``: OMPL RRTConnect for a disc of radius
+0.71). The ``notched`` organisms are combs whose docking goals sit in one-cell channels
+between two docked modules (the gaps of issue 11): a disc never fits, a square driving
+straight in does.
 
     python benchmarks/approach_speed.py [--queries N]
 """
@@ -11,64 +16,90 @@ path, why the others did not, and the median / 90th percentile / maximum time pe
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import numpy as np
 
 from shapec.formers.dam.geometry import side_geometry
 from shapec.sim.approach import ApproachPlanner
+from shapec.sim.lattice_approach import LatticePlanner
 
 
 def organism(
     modules: int, rng: np.random.Generator, at: tuple[int, int]
 ) -> list[tuple[float, float]]:
-    """A random tree-shaped lattice organism grown from ``at``."""
+    """A random tree-shaped lattice organism grown from ``at`` (off the integer grid)."""
     cells = [at]
     while len(cells) < modules:
         x, y = cells[rng.integers(len(cells))]
         dx, dy = ((1, 0), (-1, 0), (0, 1), (0, -1))[rng.integers(4)]
         if (x + dx, y + dy) not in cells:
             cells.append((x + dx, y + dy))
-    return [(float(x), float(y)) for x, y in cells]
+    return [(float(x) + 0.3, float(y) + 0.7) for x, y in cells]
 
 
-def goals_of(cells: list[tuple[float, float]]) -> list[np.ndarray]:
-    taken = set(cells)
+def comb(teeth: int, at: tuple[int, int]) -> list[tuple[float, float]]:
+    """A spine with teeth of length 2 on every other cell: one-cell channels between them."""
+    x0, y0 = at
+    cells = [(x0 + k, y0) for k in range(2 * teeth - 1)]
+    for k in range(0, 2 * teeth - 1, 2):
+        cells += [(x0 + k, y0 + 1), (x0 + k, y0 + 2)]
+    return [(float(x) + 0.3, float(y) + 0.7) for x, y in cells]
+
+
+def goals_of(cells: list[tuple[float, float]], notched: bool = False) -> list[np.ndarray]:
+    """Approach poses (x, y, heading facing the organism) in front of free docking cells; with
+    ``notched`` only those whose docking cell has organism cells on both sides."""
+    taken = {(round(x, 6), round(y, 6)) for x, y in cells}
     out = []
-    for c in cells:
+    for cx, cy in cells:
         for side in range(4):
-            _, _, goal, dock = side_geometry(c[0], c[1], 0, side, 1.0)
-            if dock[:2] not in taken:
-                out.append(np.array(goal[:2]))
+            _, _, goal, dock = side_geometry(cx, cy, 0, side, 1.0)
+            d = (round(dock[0] - cx), round(dock[1] - cy))
+            key = (round(dock[0], 6), round(dock[1], 6))
+            if key in taken or (round(goal[0], 6), round(goal[1], 6)) in taken:
+                continue
+            if notched:
+                left = (round(dock[0] - d[1], 6), round(dock[1] + d[0], 6))
+                right = (round(dock[0] + d[1], 6), round(dock[1] - d[0], 6))
+                if left not in taken or right not in taken:
+                    continue
+            out.append(np.array(goal))
     return out
 
 
-def run(modules: int, size: float, queries: int, seed: int) -> None:
+def run(name: str, kind: str, cells, size: float, queries: int, seed: int, notched=False) -> None:
     rng = np.random.default_rng(seed)
-    cells = organism(modules, rng, (int(size // 2), int(size // 2)))
     arr = np.array(cells)
-    goals = goals_of(cells)
-    planner = ApproachPlanner(size, size, seed=seed)
-    planner.plan((1.0, 1.0, 0.0), (2.0, 2.0, 0.0))  # imports and first-use costs
+    goals = goals_of(cells, notched)
+    if kind == "se2":
+        planner = LatticePlanner(size, size, seed=seed)
+    else:
+        planner = ApproachPlanner(size, size, seed=seed)
+    planner.plan((1.5, 1.5, 0.0), (3.0, 3.0, 0.0))  # imports and first-use costs
+    planner.counts = dict.fromkeys(planner.counts, 0)
     times, solved = [], 0
     for _ in range(queries):
         goal = goals[rng.integers(len(goals))]
         while True:
             start = rng.uniform(1.0, size - 1.0, 2)
-            if np.min(np.max(np.abs(arr - start), axis=1)) > 1.3 and np.hypot(*(start - goal)) > 2:
+            near = np.min(np.max(np.abs(arr - start), axis=1))
+            if near > 1.3 and np.hypot(*(start - goal[:2])) > 2:
                 break
         robots = rng.uniform(1.0, size - 1.0, (30, 2))
-        keep = (np.hypot(*(robots - start).T) > 1.2) & (np.hypot(*(robots - goal).T) > 1.6)
+        keep = (np.hypot(*(robots - start).T) > 1.2) & (np.hypot(*(robots - goal[:2]).T) > 2.6)
         keep &= np.min(np.max(np.abs(robots[:, None] - arr[None]), axis=2), axis=1) > 1.0
         t0 = time.perf_counter()
-        path = planner.plan((*start, 0.0), (*goal, 0.0), blocked_cells=cells, robots=robots[keep])
+        path = planner.plan((*start, float(rng.uniform(-math.pi, math.pi))), tuple(goal),
+                            blocked_cells=cells, robots=robots[keep])  # fmt: skip
         times.append(time.perf_counter() - t0)
         solved += path is not None
     ms = np.array(times) * 1e3
     why = {k.value: v for k, v in planner.counts.items() if v and k.value != "exact"}
     print(
-        f"{modules:>7} {size:>5.0f} {solved:>4}/{queries:<4} {np.median(ms):>7.2f} "
-        f"{np.percentile(ms, 90):>7.2f} {ms.max():>7.2f}  {why or ''}"
+        f"{name:<12} {kind:<4} {len(cells):>7} {size:>5.0f} {solved:>4}/{queries:<4} "
+        f"{np.median(ms):>7.2f} {np.percentile(ms, 90):>7.2f} {ms.max():>7.2f}  {why or ''}"
     )
 
 
@@ -76,9 +107,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--queries", type=int, default=200)
     args = ap.parse_args()
-    print(f"{'modules':>7} {'arena':>5} {'solved':>9} {'median':>7} {'p90':>7} {'max':>7}  (ms)")
-    run(7, 20.0, args.queries, seed=1)
-    run(50, 30.0, args.queries, seed=2)
+    print(f"{'organism':<12} {'plan':<4} {'modules':>7} {'arena':>5} {'solved':>9} "
+          f"{'median':>7} {'p90':>7} {'max':>7}  (ms)")  # fmt: skip
+    for kind in ("se2", "r2"):
+        rng = np.random.default_rng(1)
+        run("random tree", kind, organism(7, rng, (10, 10)), 20.0, args.queries, seed=1)
+        rng = np.random.default_rng(2)
+        run("random tree", kind, organism(50, rng, (15, 15)), 30.0, args.queries, seed=2)
+        run("notched", kind, comb(6, (9, 14)), 30.0, args.queries, seed=3, notched=True)
 
 
 if __name__ == "__main__":

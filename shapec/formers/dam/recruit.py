@@ -261,7 +261,9 @@ class RecruitBrain:
         ):
             if t - self.last_plan < c.replan_interval:
                 return Step(0.0, 0.0)
-            if self.path is not None:
+            if self.path is not None and c.approach != "se2":
+                # (se2: a robot crossing the path ahead only costs a replan, which is cheap;
+                # bumps and failed plans still count, and the approach time-out bounds it.)
                 self.replans += 1
                 if self.replans > c.max_replans:
                     return Step(0.0, 0.0, "fail", "blocked: too many replans")
