@@ -10,7 +10,7 @@ import pytest
 from shapec.experiments.spec import expand
 from shapec.experiments.spec_file import parse_spec
 from shapec.experiments.worker import execute_run
-from shapec.formers.astar.execute import dependencies, execute_plan, plan_moves
+from shapec.formers.astar.execute import ExecConfig, dependencies, execute_plan, plan_moves
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -139,3 +139,39 @@ def test_executor_defaults_are_the_dam_formers() -> None:
     for name in ("dt", "gain_v", "gain_w", "max_speed", "max_turn", "min_speed", "timeout",
                  "robot_size_m"):  # fmt: skip
         assert getattr(exe, name) == getattr(dam, name), name
+
+
+def test_a_timed_out_execution_is_not_formed_and_never_valid(monkeypatch) -> None:
+    pytest.importorskip("shapec.formers.astar.former")
+    from typer.testing import CliRunner
+
+    from shapec.cli.main import app
+    from shapec.formers.astar import execute as ex
+
+    real = ex.execute_plan_on_map
+    monkeypatch.setattr(
+        ex, "execute_plan_on_map",
+        lambda problem, paths, config=None, frame=None: real(
+            problem, paths, ExecConfig(timeout=0.5), frame),
+    )  # fmt: skip
+    res = CliRunner().invoke(app, [
+        "form", str(ROOT / "examples" / "tshape.org"), "--algo", "astar", "--planner",
+        "scalable", "--start", "vertical", "--execute", "--no-record",
+    ])  # fmt: skip
+    assert res.exit_code == 1, res.output
+    assert "valid: yes" not in res.output
+    assert "valid: NO (the plan is valid; its execution ended timeout)" in res.output
+
+
+def test_turns_wait_for_a_neighbour_driving_past() -> None:
+    from shapec.formers.astar.execute import _turn_blocked
+
+    poses = np.array([[5.0, 5.0, 0.0], [6.0, 5.1, 0.0], [8.0, 8.0, 0.0]])
+    none = np.zeros(3, dtype=bool)
+    # A robot in the next cell that drives (or waits to move on) holds the turn back ...
+    assert _turn_blocked(0, poses, (5.0, 5.0), none, np.array([False, True, False]))
+    # ... one standing there for good (arrived) is pushed and gives way, a far one is ignored.
+    assert not _turn_blocked(0, poses, (5.0, 5.0), none, none)
+    assert not _turn_blocked(0, poses, (5.0, 5.0), none, np.array([False, False, True]))
+    # Two squares never turn side by side.
+    assert _turn_blocked(0, poses, (5.0, 5.0), np.array([False, True, False]), none)

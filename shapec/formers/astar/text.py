@@ -53,8 +53,12 @@ def text_report(result: FormResult, options: AstarOptions) -> str:
     message = f" ({s['message']})" if s.get("message") else ""
     out.append(f"status: {s['status']} [{s['detail']}]{message}")
     out += _stat_lines(s)
+    executed = s.get("executed_status")
     if r.paths is None:
         out.append("valid: - (no plan)")
+    elif executed is not None and executed != "formed":
+        # The plan passed the validator, but the robots did not form it: never "yes".
+        out.append(f"valid: NO (the plan is valid; its execution ended {executed})")
     else:
         out.append(f"valid: {'yes' if result.verdict.valid else 'NO'}")
     out += [f"  validator: {err}" for err in result.verdict.problems]
