@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from shapec.cli.check import ORDER_HELP, STRICT_HELP, Order
+from shapec.cli.check import ORDER_HELP, Order
 from shapec.cli.output import emit
 
 
@@ -27,7 +27,12 @@ def compile_cmd(
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing -o file.")] = False,
     order: Annotated[Order, typer.Option("--order", help=ORDER_HELP)] = Order.written,
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    strict: Annotated[
+        bool,
+        typer.Option(
+            "--strict", help="Refuse an organism that is not provably formable (exit 2, no output)."
+        ),
+    ] = False,
 ) -> None:
     """Compile an organism: modules, DAM plan and symbol sequence, A* goal cluster.
 
