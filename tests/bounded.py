@@ -11,7 +11,21 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-CLI = "from shapec.cli.main import run; run()"
+# The child writes its own /proc/self/status at exit: VmHWM is the peak of its own memory,
+# while ru_maxrss from wait4 also counts the parent's memory at the fork (Linux keeps it
+# across exec).
+CLI = (
+    "import atexit, os\n"
+    "def _hwm():\n"
+    "    try:\n"
+    "        with open('/proc/self/status') as f, open(os.environ['SHAPEC_HWM'], 'w') as out:\n"
+    "            out.write(f.read())\n"
+    "    except OSError:\n"
+    "        pass\n"
+    "atexit.register(_hwm)\n"
+    "from shapec.cli.main import run\n"
+    "run()\n"
+)
 
 
 @dataclass
@@ -23,7 +37,7 @@ class Outcome:
     stderr: str
     seconds: float  # wall clock
     cpu_seconds: float  # user + system: the bound tests check (the machine is shared)
-    peak_bytes: int  # the child's peak resident set size
+    peak_bytes: int  # the child's own peak resident set size (VmHWM)
 
     @property
     def first_line(self) -> str:
@@ -32,9 +46,17 @@ class Outcome:
 
 def run_bounded(args: list[str], timeout: float = 30.0, cwd: Path | None = None) -> Outcome:
     """``shapec ARGS`` in a child; killed (and reported as -9) after ``timeout`` seconds."""
-    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+    with (
+        tempfile.TemporaryFile() as out,
+        tempfile.TemporaryFile() as err,
+        tempfile.TemporaryDirectory() as scratch,
+    ):
+        hwm = Path(scratch) / "status"
+        env = {**os.environ, "SHAPEC_HWM": str(hwm)}
         start = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-c", CLI, *args], stdout=out, stderr=err, cwd=cwd)
+        proc = subprocess.Popen(
+            [sys.executable, "-c", CLI, *args], stdout=out, stderr=err, cwd=cwd, env=env
+        )
         while True:
             pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
             if pid:
@@ -54,5 +76,16 @@ def run_bounded(args: list[str], timeout: float = 30.0, cwd: Path | None = None)
             err.read().decode("utf-8", "replace"),
             seconds,
             usage.ru_utime + usage.ru_stime,
-            usage.ru_maxrss * 1024,  # kilobytes on Linux
+            _peak(hwm, usage.ru_maxrss * 1024),  # ru_maxrss: kilobytes on Linux
         )
+
+
+def _peak(status: Path, fallback: int) -> int:
+    """VmHWM from the child's own status (bytes), else ``fallback``."""
+    try:
+        for line in status.read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return fallback
