@@ -9,8 +9,9 @@ Setting (the thesis gives no arena size): an empty 24 x 24 arena, the goal's see
 centre cell, the start line through that cell (vertical: top to bottom; horizontal). A shape
 smaller than its example takes the example's first k modules in recruitment order; a larger
 one grows the shape's long parts (listed in GROWTH). Once a heuristic runs out of time on a
-shape and start, the larger sizes are not tried (DNF). ``euclid x5`` is the thesis' own
-scale: its pseudocode adds raw cell distances to g counted in 0.2 steps, a weight of 5 on h.
+shape and start, the larger sizes are not tried (DNF). The thesis' heuristics run in its own
+cost units by default (its pseudocode adds raw cell distances to g counted in 0.2 steps, a
+weight of 5 on h); ``euclid x1`` is the unweighted search for contrast.
 """
 
 from __future__ import annotations
@@ -58,7 +59,9 @@ def shape_cells(name: str, n: int) -> list[tuple[int, int]]:
     return cells[:n]
 
 
-def run_one(name: str, n: int, start: str, heuristic: str, weight: float, timeout: float) -> dict:
+def run_one(
+    name: str, n: int, start: str, heuristic: str, weight: float | None, timeout: float
+) -> dict:
     grid = GridMap.empty(ARENA, ARENA)
     at = grid.centre()
     goals = place_goal(shape_cells(name, n), at)
@@ -80,14 +83,15 @@ def fmt(row: dict | None) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--timeout", type=float, default=2.0, help="seconds per plan (DNF after)")
-    ap.add_argument("--heuristics", default=",".join(heuristics.NAMES) + ",euclid x5")
+    ap.add_argument("--heuristics", default=",".join(heuristics.NAMES) + ",euclid x1",
+                    help="names; 'NAME xW' sets the weight (default: the heuristic's own)")
     ap.add_argument("--sizes", default="3-10")
     args = ap.parse_args()
     lo, hi = (int(v) for v in args.sizes.split("-"))
     runs = []
     for h in args.heuristics.split(","):
         name, _, w = h.partition(" x")
-        runs.append((h, name, float(w) if w else 1.0))
+        runs.append((h, name, float(w) if w else None))
     results: dict[tuple, dict | None] = {}
     print(f"joint A*, {ARENA}x{ARENA} arena, limit {args.timeout} s a plan")
     print("each cell: planning time, expansions, cost (0.2 a move)")

@@ -260,3 +260,24 @@ def test_flow_makespan_is_the_least_feasible_horizon(p: GridProblem) -> None:
     assert s["makespan"] <= tswap["makespan"]
     fp = FlowPlanner(p)
     assert s["makespan"] == 0 or not fp.network(s["makespan"] - 1).feasible()
+
+
+def test_progress_reports_expansions_open_size_and_best_f(monkeypatch) -> None:
+    from shapec.formers.astar import lacam
+
+    monkeypatch.setattr(joint, "PROGRESS_EVERY_S", 0.0)  # report at every expansion
+    p = problem(GridMap.empty(6, 6), [(1, 1), (2, 1), (3, 1)], [(2, 2), (2, 3), (3, 3)])
+    seen: list[dict] = []
+    r = joint.plan(p, heuristic="euclid", progress=seen.append)
+    check(p, r)
+    assert seen and {"expansions", "open", "best_f", "elapsed_s"} <= set(seen[-1])
+    assert [s["expansions"] for s in seen] == sorted(s["expansions"] for s in seen)
+    assert seen[-1]["expansions"] <= r.expansions
+    phases: list[dict] = []
+    scalable.plan(p, progress=phases.append)
+    assert phases and all("phase" in s for s in phases)
+    monkeypatch.setattr(lacam, "PROGRESS_EVERY_S", -1.0)
+    lab = GridProblem(p.grid, p.starts, p.goals, labelled=True)
+    steps: list[dict] = []
+    assert lacam.plan(lab, progress=steps.append).status is Status.SOLVED
+    assert steps and "at_goal" in steps[0]
