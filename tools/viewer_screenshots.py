@@ -162,26 +162,32 @@ def main() -> None:
     if not vulkan_available():
         sys.exit("no Vulkan driver: apt-get install -y mesa-vulkan-drivers")
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.rrd is not None:
+        times = args.at or [end_time(args.rrd)]
+        pngs = [args.out / f"{args.rrd.stem}-{t:g}.png" for t in times]
+        shoot_fresh(args.rrd, args.timeline, times, pngs)
+        print("\n".join(map(str, pngs)))
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        for case in CASES:
+            if args.only and case.name not in args.only:
+                continue
+            rrd = make_recording(case, Path(tmp))
+            end = end_time(rrd)
+            times = [end if t < 0 else min(t, end) for t in case.times]
+            labels = ["end" if t < 0 else f"{t:g}" for t in case.times]
+            pngs = [args.out / f"{case.name}-{lab}.png" for lab in labels]
+            shoot_fresh(rrd, case.timeline, times, pngs)
+            for png in pngs:
+                print(f"{png} ({png.stat().st_size // 1024} KiB)")
+
+
+def shoot_fresh(rrd: Path, timeline: str, times: list[float], pngs: list[Path]) -> None:
+    """Shoot one recording in a viewer of its own: a viewer keeps the blueprint of the first
+    recording of an application id it opened, so a second run would show the first's layout."""
     viewer = HeadlessViewer()
     try:
-        if args.rrd is not None:
-            times = args.at or [end_time(args.rrd)]
-            pngs = [args.out / f"{args.rrd.stem}-{t:g}.png" for t in times]
-            viewer.shoot(args.rrd, args.timeline, times, pngs)
-            print("\n".join(map(str, pngs)))
-            return
-        with tempfile.TemporaryDirectory() as tmp:
-            for case in CASES:
-                if args.only and case.name not in args.only:
-                    continue
-                rrd = make_recording(case, Path(tmp))
-                end = end_time(rrd)
-                times = [end if t < 0 else min(t, end) for t in case.times]
-                labels = ["end" if t < 0 else f"{t:g}" for t in case.times]
-                pngs = [args.out / f"{case.name}-{lab}.png" for lab in labels]
-                viewer.shoot(rrd, case.timeline, times, pngs)
-                for png in pngs:
-                    print(f"{png} ({png.stat().st_size // 1024} KiB)")
+        viewer.shoot(rrd, timeline, times, pngs)
     finally:
         viewer.stop()
 

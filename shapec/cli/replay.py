@@ -63,6 +63,15 @@ def web_url(web_port: int, grpc_port: int) -> str:
     return f"http://{LOOPBACK}:{web_port}/?url={proxy}"
 
 
+def free_port() -> int:
+    """A loopback TCP port nobody listens on at the moment."""
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind((LOOPBACK, 0))
+        return int(sock.getsockname()[1])
+
+
 def _check_port(option: str, port: int) -> None:
     if not 1 <= port <= 65535:
         raise OptionError(option, f"a port lies in 1..65535, got {port}")
@@ -153,7 +162,9 @@ def open_native(path: Path) -> int:
             "error: no display for the rerun viewer (neither DISPLAY nor WAYLAND_DISPLAY is "
             f"set); {hint}"
         )
-    code, why = run_rerun([str(path), "--bind", LOOPBACK])
+    # A port of its own: on rerun's default port the command would hand the recording to any
+    # viewer already listening there instead of opening one.
+    code, why = run_rerun([str(path), "--bind", LOOPBACK, "--port", str(free_port())])
     if code:
         raise ShapecError(f"error: the rerun viewer failed to start ({why}); {hint}")
     return 0
@@ -167,15 +178,20 @@ def replay(
     ] = False,
     port: Annotated[int, typer.Option("--port", help="--web: the web viewer's HTTP port.")] = 9090,
     grpc_port: Annotated[
-        int, typer.Option("--grpc-port", help="--web: the port the recording is streamed on.")
-    ] = 9876,
+        int | None,
+        typer.Option(
+            "--grpc-port", metavar="N",
+            help="--web: the port the recording is streamed on (default: a free one).",
+        ),
+    ] = None,
 ) -> None:
     """Replay a recorded run in the rerun viewer.
 
     Example: shapec replay runs/cross-dam-s1/cross.rrd   (or --web without a display)
     """
     check_recording(file)
-    code = serve_web(file, port, grpc_port) if web else open_native(file)
+    grpc = grpc_port if grpc_port is not None else free_port()
+    code = serve_web(file, port, grpc) if web else open_native(file)
     if code:
         raise typer.Exit(code)
 
