@@ -137,8 +137,10 @@ def _env() -> dict[str, str]:
 def _replay_web(cmd: str, cwd: Path) -> None:
     """Start the served viewer, wait for its address, stop it."""
     full = f"{cmd} --port {free_port()}"
-    proc = subprocess.Popen(full, shell=True, cwd=cwd, env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)  # fmt: skip
+    proc = subprocess.Popen(
+        full, shell=True, cwd=cwd, env=_env(), stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True, start_new_session=True,
+    )  # fmt: skip
     try:
         assert proc.stdout is not None
         first = proc.stdout.readline()
