@@ -206,7 +206,7 @@ def text_report(org: Organism) -> str:
         f"  {m}: " + " | ".join(" ".join(_head(seq, a, b)) for a, b in kids) for m, kids in splits
     )
     out += _per_module(rows, len(splits), "recruiters")
-    out += ["", "goal cluster (cells relative to the seed, by id):"]
+    out += ["", "goal cluster (cells (x, y) relative to the seed, x east, y north: y up; by id):"]
     out += _tokens([f"({x},{y})" for x, y in goal_cluster(org)])
     out += ["", "formability (can a square reach each module when it is recruited?):"]
     checker = Checker(org)

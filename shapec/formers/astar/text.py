@@ -43,7 +43,8 @@ def text_report(result: FormResult, options: AstarOptions) -> str:
     p, r = outcome.problem, outcome.result
     box = window(list(p.starts) + list(p.goals), p.grid)
     out = [title(result, options), "", f"legend: {LEGEND}",
-           "cells: (x, y) = (column, row from the top)", "",
+           "cells: (x, y) = (map column, map row from the top, as MovingAI counts; "
+           "shapec compile's y counts up)", "",
            "start layout:", draw(p.grid, p.starts, p.goals, box=box)]  # fmt: skip
     if r.paths is not None:
         final = [tuple(c) for c in r.paths[-1].tolist()]
