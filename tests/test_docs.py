@@ -8,6 +8,9 @@ after a ``<!-- not run: REASON -->`` line is skipped. What the test changes, and
   CMD`` only CMD runs. ``python -m pytest`` is skipped: it is this suite.
 - sweeps that run get ``--seeds 1 --workers 0 --quiet``, and presets ``--organism snake``: the
   same command, cut to minutes' worth of runs.
+- animations (``shapec render ... -o run.gif``) get ``--length 2``: 20 frames, not 80.
+- a ``shapec form`` command already run by an earlier document of this session (docs/dam.md
+  repeats the README's) is not run again.
 - ``shapec replay FILE`` runs without a display and must say so (non-zero exit) after checking the
   recording; ``--web`` must start serving on a free port, then is stopped.
 """
@@ -121,6 +124,8 @@ def adapt(cmd: str) -> str | None:
             part += " --seeds 1 --workers 0 --quiet"
             if "--preset" in words:
                 part += " --organism snake"
+        if words[:2] == ["shapec", "render"] and not part.endswith(".png") and "--at" not in words:
+            part += " --length 2 --quiet"  # 20 frames: the same code path as 80
         out.append(part)
     return " && ".join(out)
 
@@ -150,12 +155,18 @@ def _replay_web(cmd: str, cwd: Path) -> None:
         proc.wait(timeout=30)
 
 
+#: ``shapec form`` commands that already ran and passed in this session (adapted text).
+_PASSED: set[str] = set()
+
+
 def run_document(path: Path, folder: Path) -> None:
     subprocess.run([sys.executable, "-c", "from shapec.cli.main import run; run()", "examples",
                     "copy"], cwd=folder, check=True, capture_output=True)  # fmt: skip
     for command in commands(path):
         cmd = adapt(command.text)
         if cmd is None:
+            continue
+        if cmd in _PASSED:  # a form run is independent of the folder's state: once is enough
             continue
         where = f"{command.doc}:{command.line}: {command.text}"
         if cmd.startswith("shapec replay") and "--web" in cmd:
@@ -168,6 +179,8 @@ def run_document(path: Path, folder: Path) -> None:
             continue
         assert res.returncode == 0, f"{where}\nexit {res.returncode}\n{res.stdout}\n{res.stderr}"
         assert "Traceback" not in res.stderr, f"{where}\n{res.stderr}"
+        if cmd.startswith("shapec form"):
+            _PASSED.add(cmd)
 
 
 def test_the_readme_starts_with_the_two_fresh_machine_commands() -> None:

@@ -89,71 +89,14 @@ def _time_text(run: Playback, t: float) -> str:
     return f"t = {t:.1f} s" if run.seconds else f"step {int(t)}"
 
 
-class FrameDrawer:
-    """Draws frames of one run on one reused figure (``frame(t)`` -> RGB array)."""
+class _ArenaPanel:
+    """One map axes: static shapes drawn once, robots, trails and labels updated per frame."""
 
-    def __init__(self, run: Playback, *, width: int = 1280, height: int = 720) -> None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        self.run = run
-        self.dpi = 100
-        self.fig: Figure = plt.figure(figsize=(width / self.dpi, height / self.dpi), dpi=self.dpi)
-        self.placed = in_place(run)
-        self.docked = docked_counts(run)
-        self.goal = run.goal_extent()
-        x0, _, x1, _ = run.extent()
-        self.zoom = self.goal is not None and (x1 - x0) > ZOOM_RATIO * (
-            self.goal[2] - self.goal[0] + 2
-        )
-        grid = self.fig.add_gridspec(2, 2, width_ratios=[3, 2], height_ratios=[3, 2])
-        self.arena = self.fig.add_subplot(grid[:, 0])
-        self.close = self.fig.add_subplot(grid[0, 1]) if self.zoom else None
-        self.plot = self.fig.add_subplot(grid[1, 1] if self.zoom else grid[:, 1])
-        self.fig.subplots_adjust(left=0.04, right=0.98, top=0.92, bottom=0.08, wspace=0.12)
-
-    def close_figure(self) -> None:
-        import matplotlib.pyplot as plt
-
-        plt.close(self.fig)
-
-    def frame(self, t: float) -> np.ndarray:
-        """The frame at time ``t`` as an (H, W, 3) uint8 array."""
-        k = self.run.index_at(t)
-        now = float(self.run.times[k])
-        self._arena(self.arena, k, labels_all=self.run.robots <= LABEL_ALL, trails=True)
-        x0, y0, x1, y1 = self.run.extent()
-        self._frame_box(self.arena, (x0, y0, x1, y1), 0.6)
-        self.arena.set_title("arena", fontsize=10, loc="left")
-        if self.close is not None and self.goal is not None:
-            self._arena(self.close, k, labels_all=False, trails=False, docked_labels=True)
-            self._frame_box(self.close, self.goal, 2.0)
-            self.close.set_title("organism (goal close-up)", fontsize=10, loc="left")
-        self._series(self.plot, k)
-        docked = int(self.docked[k])
-        goal_n = len(self.run.goal_cells)
-        of = f"{docked} of {goal_n} in place" if goal_n else f"{docked} in place"
-        self.fig.suptitle(f"{self.run.title}   {_time_text(self.run, now)}   {of}", fontsize=12)
-        self.fig.canvas.draw()
-        buf = np.asarray(self.fig.canvas.buffer_rgba())  # type: ignore[attr-defined]
-        return np.ascontiguousarray(buf[:, :, :3])
-
-    @staticmethod
-    def _frame_box(ax: Axes, box: tuple[float, float, float, float], margin: float) -> None:
-        x0, y0, x1, y1 = box
-        ax.set_xlim(x0 - margin, x1 + margin)
-        ax.set_ylim(y0 - margin, y1 + margin)
-        ax.set_aspect("equal", adjustable="box")
-
-    def _arena(
-        self, ax: Axes, k: int, *, labels_all: bool, trails: bool, docked_labels: bool = False
-    ) -> None:
+    def __init__(self, ax: Axes, run: Playback, box: tuple[float, float, float, float],
+                 margin: float, *, trails: bool, labels: str) -> None:  # fmt: skip
         from matplotlib.collections import LineCollection, PolyCollection
 
-        run = self.run
-        ax.cla()
+        self.ax, self.run, self.labels = ax, run, labels
         ax.set_facecolor("white")
         ax.tick_params(labelsize=7)
         if run.obstacle_cells is not None and len(run.obstacle_cells):
@@ -171,40 +114,112 @@ class FrameDrawer:
             )
         if run.goal_outline:
             ax.add_collection(LineCollection(run.goal_outline, colors="0.35", lw=1.2))
-        colours = [_colour(c) for c in run.state_colours] or [(0.3, 0.3, 0.8)]
-        state_rgb = np.asarray(colours)[np.clip(run.states[k], 0, len(colours) - 1)]
-        if trails and k > 0:
+        self.trails = LineCollection([], lw=0.8) if trails else None
+        if self.trails is not None:
+            ax.add_collection(self.trails)
+        self.robots = PolyCollection([], edgecolors="black", lw=0.5)
+        ax.add_collection(self.robots)
+        self.noses = LineCollection([], colors="white", lw=1.2)
+        ax.add_collection(self.noses)
+        self.texts: list[Any] = []
+        x0, y0, x1, y1 = box
+        ax.set_xlim(x0 - margin, x1 + margin)
+        ax.set_ylim(y0 - margin, y1 + margin)
+        ax.set_aspect("equal", adjustable="box")
+
+    def update(self, k: int, state_rgb: np.ndarray, placed: np.ndarray) -> None:
+        run = self.run
+        if self.trails is not None:
             stride = max(1, k // TRAIL_POINTS)
             pts = run.xy[: k + 1 : stride].transpose(1, 0, 2)  # (N, m, 2)
-            ax.add_collection(
-                LineCollection(list(pts), colors=[(*c, 0.25) for c in state_rgb], lw=0.8)
-            )
-        ax.add_collection(
-            PolyCollection(robot_outlines(run, k), facecolors=state_rgb, edgecolors="black", lw=0.5)
-        )
+            self.trails.set_segments(list(pts) if k > 0 else [])
+            self.trails.set_color([(*c, 0.25) for c in state_rgb])
+        self.robots.set_verts(robot_outlines(run, k))
+        self.robots.set_facecolor(state_rgb)
         if run.heading is not None:
-            ax.add_collection(LineCollection(_noses(run, k), colors="white", lw=1.2))
-        placed = self.placed[k]
-        show = np.ones(run.robots, bool) if labels_all else placed if docked_labels else None
-        if show is not None and (labels_all or run.robots <= LABEL_DOCKED or docked_labels):
-            size = 7 if labels_all else 6
-            for i in np.flatnonzero(show):
-                label = run.labels[i] if i < len(run.labels) else str(i)
-                x, y = run.xy[k, i]
-                ax.text(x, y, label, ha="center", va="center", fontsize=size, color="white",
-                        weight="bold", clip_on=True)  # fmt: skip
+            self.noses.set_segments(_noses(run, k))
+        for text in self.texts:
+            text.remove()
+        shown = {"all": np.ones(run.robots, bool), "docked": placed}.get(self.labels)
+        self.texts = []
+        if shown is None:
+            return
+        for i in np.flatnonzero(shown):
+            label = run.labels[i] if i < len(run.labels) else str(i)
+            x, y = run.xy[k, i]
+            self.texts.append(
+                self.ax.text(
+                    x, y, label, ha="center", va="center", fontsize=6, color="white",
+                    weight="bold", clip_on=True,
+                )
+            )
 
-    def _series(self, ax: Axes, k: int) -> None:
+
+class FrameDrawer:
+    """Draws frames of one run on one reused figure (``frame(t)`` -> RGB array)."""
+
+    def __init__(self, run: Playback, *, width: int = 1280, height: int = 720) -> None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        self.run = run
+        self.dpi = 100
+        self.fig: Figure = plt.figure(figsize=(width / self.dpi, height / self.dpi), dpi=self.dpi)
+        self.placed = in_place(run)
+        self.docked = docked_counts(run)
+        colours = [_colour(c) for c in run.state_colours] or [(0.3, 0.3, 0.8)]
+        self.rgb = np.asarray(colours)[np.clip(run.states, 0, len(colours) - 1)]  # (T, N, 3)
+        self.goal = run.goal_extent()
+        x0, _, x1, _ = run.extent()
+        zoom = self.goal is not None and (x1 - x0) > ZOOM_RATIO * (self.goal[2] - self.goal[0] + 2)
+        grid = self.fig.add_gridspec(2, 2, width_ratios=[3, 2], height_ratios=[3, 2])
+        few = run.robots <= LABEL_ALL
+        self.arena = _ArenaPanel(self.fig.add_subplot(grid[:, 0]), run, run.extent(), 0.6,
+                                 trails=True, labels="all" if few else "none")  # fmt: skip
+        self.arena.ax.set_title("arena", fontsize=10, loc="left")
+        self.close: _ArenaPanel | None = None
+        if zoom and self.goal is not None:
+            self.close = _ArenaPanel(self.fig.add_subplot(grid[0, 1]), run, self.goal, 2.0,
+                                     trails=False, labels="docked")  # fmt: skip
+            self.close.ax.set_title("organism (goal close-up)", fontsize=10, loc="left")
+        self._series_setup(self.fig.add_subplot(grid[1, 1] if zoom else grid[:, 1]))
+        self.fig.subplots_adjust(left=0.04, right=0.98, top=0.92, bottom=0.08, wspace=0.12)
+
+    def close_figure(self) -> None:
+        import matplotlib.pyplot as plt
+
+        plt.close(self.fig)
+
+    def frame(self, t: float) -> np.ndarray:
+        """The frame at time ``t`` as an (H, W, 3) uint8 array."""
+        k = self.run.index_at(t)
+        now = float(self.run.times[k])
+        self.arena.update(k, self.rgb[k], self.placed[k])
+        if self.close is not None:
+            self.close.update(k, self.rgb[k], self.placed[k])
+        for line, y in self.lines:
+            line.set_data(self.run.times[: k + 1], y[: k + 1])
+        docked = int(self.docked[k])
+        goal_n = len(self.run.goal_cells)
+        of = f"{docked} of {goal_n} in place" if goal_n else f"{docked} in place"
+        self.fig.suptitle(f"{self.run.title}   {_time_text(self.run, now)}   {of}", fontsize=12)
+        self.fig.canvas.draw()
+        buf = np.asarray(self.fig.canvas.buffer_rgba())  # type: ignore[attr-defined]
+        return np.ascontiguousarray(buf[:, :, :3])
+
+    def _series_setup(self, ax: Axes) -> None:
         run = self.run
-        ax.cla()
         ax.tick_params(labelsize=7)
-        t = run.times[: k + 1]
+        self.lines: list[tuple[Any, np.ndarray]] = []
         for s, name in enumerate(run.state_names):
-            counts = (run.states[: k + 1] == s).sum(axis=1)
-            if not np.any(run.states == s):
-                continue
-            ax.plot(t, counts, color=_colour(run.state_colours[s]), lw=1.2, label=name)
-        ax.plot(t, self.docked[: k + 1], color="black", lw=2.0, ls="--", label="in place")
+            counts = (run.states == s).sum(axis=1)
+            if counts.any():
+                (line,) = ax.plot([], [], color=_colour(run.state_colours[s]), lw=1.2, label=name)
+                self.lines.append((line, counts))
+        (line,) = ax.plot([], [], color="black", lw=2.0, ls="--", label="in place")
+        self.lines.append((line, self.docked))
         ax.set_xlim(float(run.times[0]), max(float(run.times[-1]), float(run.times[0]) + 1e-9))
         ax.set_ylim(0, run.robots * 1.05 + 0.5)
         ax.set_xlabel("simulated time (s)" if run.seconds else "plan step", fontsize=8)
