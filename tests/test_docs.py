@@ -5,7 +5,8 @@ examples (``shapec examples copy``), against files that ship with shapec. A code
 after a ``<!-- not run: REASON -->`` line is skipped. What the test changes, and why:
 
 - ``pip install ...`` is skipped (the suite runs with shapec installed); in ``pip install . &&
-  CMD`` only CMD runs. ``python -m pytest`` is skipped: it is this suite.
+  CMD`` only CMD runs. ``python -m pytest`` is skipped: it is this suite; so are
+  ``python benchmarks/...`` scripts, which print measurements for minutes and are run by hand.
 - sweeps that run get ``--seeds 1 --workers 0 --quiet``, and presets ``--organism snake``: the
   same command, cut to minutes' worth of runs.
 - animations (``shapec render ... -o run.gif``) get ``--length 2``: 20 frames, not 80.
@@ -115,7 +116,7 @@ def adapt(cmd: str) -> str | None:
     """The command as the test runs it (see the module docstring), or None to skip it."""
     parts = [p.strip() for p in cmd.split("&&")]
     parts = [p for p in parts if not p.startswith("pip install")]
-    if not parts or any(p.startswith("python -m pytest") for p in parts):
+    if not parts or any(p.startswith(("python -m pytest", "python benchmarks/")) for p in parts):
         return None
     out = []
     for part in parts:
