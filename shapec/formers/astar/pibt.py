@@ -2,7 +2,8 @@
 
 One step of PIBT moves every robot at once: robots in priority order each take the free
 candidate cell (its neighbours and its own cell) nearest its own goal on true distances
-(BFS), ties broken by preferring a cell nobody stands on, then by a seeded random number; a
+(BFS), ties broken by preferring a cell nobody else stands on, then one whose robot is not
+on its own goal (ours: settled robots are pushed less), then by a seeded random number; a
 robot that takes the cell of a robot not yet planned lends it its priority, and the latter
 must move away or the former tries its next candidate (backtracking). No vertex conflicts, no
 swaps. Priorities grow by one each step a robot is away from its goal and drop to their
@@ -104,9 +105,14 @@ class Generator:
         tie = self._tie
         cands = self.cands[here]
         base = 5 * i
+        goal = self.goal
+
+        def crowd(u: int) -> int:  # 0 free (or our own cell), 1 taken, 2 someone's goal
+            j = now[u]
+            return 0 if j in (NONE, i) else 2 if goal[j] == u else 1
+
         keyed = sorted(
-            range(len(cands)),
-            key=lambda k: (d[cands[k]], now[cands[k]] != NONE, tie[base + k]),
+            range(len(cands)), key=lambda k: (d[cands[k]], crowd(cands[k]), tie[base + k])
         )
         for k in keyed:
             u = cands[k]
