@@ -62,6 +62,12 @@ MCF_SECONDS_PER_EDGE = 2e-5
 #: when better on (makespan, sum of costs): of equally good plans TSWAP's is kept, whose robots
 #: follow one another straight, which the executed pymunk world handles best.
 TSWAP_FIRST = 200
+#: The max flow's expected seconds per move arc (OR-Tools push-relabel, one C call that
+#: cannot see the clock: 4.0 s for gear's 1.6 M arcs on a loaded core), and the assignment's
+#: per cost-matrix entry (0.5 s for 1,148 x 1,148). A phase that would end past the deadline
+#: is not started.
+MAX_FLOW_SECONDS_PER_EDGE = 2.5e-6
+ASSIGNMENT_SECONDS_PER_ENTRY = 4e-7
 
 
 class _Tswap:
@@ -261,6 +267,9 @@ def _flow_plan(
         if te.n_edges > max_edges:
             note(f"flow skipped ({te.n_edges:,} edges > {max_edges:,} at horizon {te.T})")
             return None
+        if not _fits(deadline, MAX_FLOW_SECONDS_PER_EDGE * te.n_edges):
+            note("flow: no time for a max flow before the deadline")
+            return None
         x = te.max_flow()
         if x is not None:
             found = (te, x)
@@ -273,6 +282,8 @@ def _flow_plan(
             break
         mid = (lo + hi) // 2
         te = fp.network(mid)
+        if not _fits(deadline, MAX_FLOW_SECONDS_PER_EDGE * te.n_edges):
+            break
         x = te.max_flow()
         if x is not None:
             hi, hi_te, hi_x = mid, te, x
@@ -325,6 +336,10 @@ def plan(
         elapsed = time.perf_counter() - t0
         return PlanResult(stop.status, "scalable", None, elapsed, message=stop.message)
     cost = cost_matrix(problem, dist)
+    if not _fits(deadline, ASSIGNMENT_SECONDS_PER_ENTRY * cost.size):
+        return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
+                          message="the planning deadline passed (assignment)",
+                          distances=dist)  # fmt: skip
     b, total, goal_of = bottleneck_assignment(cost)
     if deadline is not None and time.perf_counter() > deadline:
         return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
@@ -373,9 +388,20 @@ def plan(
         )
     )
     return PlanResult(
-        status, "scalable", paths, elapsed, None, message=message or method, events=events,
+        status,
+        "scalable",
+        paths,
+        elapsed,
+        None,
+        message=message or method,
+        events=events,
         distances=dist,
     )
+
+
+def _fits(deadline: float | None, seconds: float) -> bool:
+    """Whether a phase expected to take ``seconds`` ends before ``deadline``."""
+    return deadline is None or time.perf_counter() + seconds <= deadline
 
 
 def _stats(problem: GridProblem, flat: np.ndarray) -> tuple[int, int]:
