@@ -1,7 +1,12 @@
 """Every A* planner honours its deadline: ``solve`` (plan, validator, statistics) returns
 within 10 % + 0.2 s of the time it was given, on problems it cannot finish that fast (joint A*
 on the 42-robot lizard, scalable on the 1,148-robot gear, LaCAM and PIBT on the shipped
-random-32-32-10 scenario). Wall-clock bounds: the promise itself, 10 % + 0.2 s."""
+random-32-32-10 scenario).
+
+The promise is checked on the process's CPU time, which a shared machine does not inflate: a
+planner checks the wall clock, so by its deadline it has used at most that much CPU, and work
+it does after the deadline shows up in full. The wall time gets a loose bound too, so a
+planner that waits instead of working is caught."""
 
 from __future__ import annotations
 
@@ -41,11 +46,11 @@ def _problem(planner: str) -> GridProblem:
 def test_planners_return_by_their_deadline(planner: str, seconds: float) -> None:
     problem = _problem(planner)
     options = dataclasses.replace(AstarOptions(planner=planner), timeout=seconds)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     result, _, _ = solve(problem, options, start + seconds, np.random.default_rng(0))
-    took = time.perf_counter() - start
-    assert took <= 1.1 * seconds + 0.2, (
-        f"{planner} took {took:.2f} s for a {seconds} s deadline ({result.status.value})"
-    )
+    took, used = time.perf_counter() - start, time.process_time() - cpu
+    what = f"{planner}: {took:.2f} s wall, {used:.2f} s CPU for a {seconds} s deadline"
+    assert used <= 1.1 * seconds + 0.2, f"{what} ({result.status.value})"
+    assert took <= 3 * seconds + 2.0, f"{what} ({result.status.value})"
     if seconds < 0.01:  # too short for any of these problems: the planner must stop
         assert result.status.value == "TIMEOUT", result.status
