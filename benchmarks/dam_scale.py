@@ -4,7 +4,8 @@ Every row runs the DAM former with its defaults (se2 approach, recruitment by si
 size rule, 400 s) unless the row says otherwise, and prints how many seeds formed, the mean
 formation time of the formed runs, the mean redundant recruits and the real-time factor
 (simulated s per wall s, one run per process). The bitmaps (benchmarks/data/*.txt) go through
-``shapec import`` (``import_bitmap``) first. Table 3.4 is Cross with 10 robots and the seed
+``shapec import`` first (its default: a sibling order that keeps every module reachable
+where one exists). Table 3.4 is Cross with 10 robots and the seed
 near the walls, beside the thesis' mean times.
 
 Targets (issue 11): lizard 10/10, snowflake 5/5, each import 5/5, gear 3/3 with at most 1,500
@@ -23,6 +24,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from shapec.cli.import_ import _formable
 from shapec.compiler.load import compile_file, compile_text
 from shapec.dsl.bitmap import import_bitmap
 from shapec.formers.dam.config import DamConfig, apply_params
@@ -38,9 +40,11 @@ TABLE34 = {"right": 138, "left": 145, "right-bottom": 169, "left-top": 179}
 
 
 def organism(name: str):
-    if name in IMPORTS:
+    if name in IMPORTS:  # as `shapec import` does it: a formable sibling order where one exists
         path = DATA / f"{name}.txt"
-        return compile_text(import_bitmap(path.read_text(), path), f"{name}.org")
+        text = path.read_text()
+        source = import_bitmap(text, path, None, lambda trees: _formable(trees, path, text))
+        return compile_text(source, f"{name}.org")
     return compile_file(EXAMPLES / f"{name}.org")
 
 
