@@ -83,3 +83,18 @@ def test_deeply_nested_source_parses() -> None:
     text += " }" * depth + " }\n"
     org = compile_text(text)
     assert len(org) == 1 + 2 * depth + 1
+
+
+def test_a_stray_name_between_top_level_items_is_an_unknown_keyword() -> None:
+    # After a piece whose body ends in a block, no catalogue example reaches the state.
+    from shapec.compiler.load import compile_text
+
+    for text, col in (
+        ("organism a\npiece t(n) = chain 2 { L: chain n }\nece frond", 1),
+        ("organism a\npiece leg(n = 3) = chain n { L: module }\n    L: leg\nseed { }", 5),
+    ):
+        with pytest.raises(
+            SourceError, match="unknown keyword .*: expected `piece` or `seed`"
+        ) as e:
+            compile_text(text)
+        assert (e.value.span.line, e.value.span.column) == (3, col)

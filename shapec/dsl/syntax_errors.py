@@ -20,6 +20,9 @@ H = "organism a\n"  # a valid header to put in front of the examples below
 
 MISSING_BRACE = "missing '}': a block is not closed"
 TWO_SEEDS = "two seeds: an organism has exactly one `seed { ... }` block"
+UNKNOWN_TOP = "unknown keyword {got}: expected `piece` or `seed` at the top level"
+#: Tokens the parser expects between top-level items.
+TOP_LEVEL = frozenset({"$END", "PIECE", "SEED"})
 
 #: (message, examples). ``{got}`` in a message becomes the offending text.
 CATALOGUE: tuple[tuple[str, tuple[str, ...]], ...] = (
@@ -53,7 +56,7 @@ CATALOGUE: tuple[tuple[str, tuple[str, ...]], ...] = (
         (H, H + "piece p = module", H + "piece p { L: module }", 'organism a "d"'),
     ),
     (
-        "unknown keyword {got}: expected `piece` or `seed` at the top level",
+        UNKNOWN_TOP,
         (
             'organism a "d" seeds { }',
             H + "piece p = module seeds",
@@ -297,9 +300,11 @@ def syntax_error(exc: UnexpectedInput, text: str, parser: Lark) -> SourceError:
     got = _describe(exc, text)
     span = _error_span(exc, text)
     notes: list[Note] = []
+    expected = sorted(getattr(exc, "expected", None) or getattr(exc, "allowed", None) or ())
+    if message is None and expected and set(expected) <= TOP_LEVEL:
+        message = UNKNOWN_TOP  # between top-level items, in a state no example reaches
     if message is None:
         message = f"unexpected {got}"
-        expected = sorted(getattr(exc, "expected", None) or getattr(exc, "allowed", None) or ())
         if expected:
             message += f" (expected {', '.join(expected)})"
     elif message == MISSING_BRACE:
