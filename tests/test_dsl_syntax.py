@@ -94,7 +94,7 @@ def test_a_stray_name_between_top_level_items_is_an_unknown_keyword() -> None:
         ("organism a\npiece leg(n = 3) = chain n { L: module }\n    L: leg\nseed { }", 5),
     ):
         with pytest.raises(
-            SourceError, match="unknown keyword .*: expected `piece` or `seed`"
+            SourceError, match=r"unknown keyword .*: expected `piece` or `seed`"
         ) as e:
             compile_text(text)
         assert (e.value.span.line, e.value.span.column) == (3, col)
