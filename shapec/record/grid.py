@@ -17,6 +17,7 @@ from shapec.record.stream import (
     EXPANSIONS,
     STEP,
     WALL_CLOCK_SERIES,
+    log_id_labels,
     log_series,
     log_state_counts,
     state_counts,
@@ -180,18 +181,4 @@ def log_labels(rec: rr.RecordingStream, trace: GridTrace, states: np.ndarray) ->
     ``style.LABEL_LIMIT`` robots, else only those standing on a goal cell."""
     steps, robots = states.shape
     shown = np.ones(states.shape, dtype=bool) if robots <= style.LABEL_LIMIT else states == ON_GOAL
-    ids = np.broadcast_to(np.arange(robots), states.shape)[shown]
-    rec.log(
-        paths.ROBOT_LABELS,
-        rr.Points2D.from_fields(
-            radii=0.01, colors=style.LABEL, show_labels=True, draw_order=DRAW_LABEL
-        ),
-        static=True,
-    )
-    rec.send_columns(
-        paths.ROBOT_LABELS,
-        indexes=[STEP.column(np.arange(steps))],
-        columns=rr.Points2D.columns(
-            positions=trace.paths[shown].astype(np.float32), labels=[str(i) for i in ids]
-        ).partition(shown.sum(axis=1)),
-    )
+    log_id_labels(rec, STEP.column(np.arange(steps)), trace.paths, shown, DRAW_LABEL)

@@ -11,7 +11,13 @@ import numpy as np
 import rerun as rr
 
 from shapec.record import geometry, paths, style
-from shapec.record.stream import SIM_TIME, log_series, log_state_counts, state_counts
+from shapec.record.stream import (
+    SIM_TIME,
+    log_id_labels,
+    log_series,
+    log_state_counts,
+    state_counts,
+)
 from shapec.trace import SimTrace
 
 #: States in which a robot's approach path is over: it docked, or it gave up and flocks again.
@@ -165,22 +171,7 @@ def log_robots(rec: rr.RecordingStream, trace: SimTrace) -> None:
 def log_labels(rec: rr.RecordingStream, trace: SimTrace, shown: np.ndarray) -> None:
     """The ids of the ``shown`` robots as white labels at their positions, per sample: one
     entity, so a view can leave all labels out (the arena of a big swarm)."""
-    ids = np.broadcast_to(np.arange(trace.poses.shape[1]), shown.shape)[shown]
-    rec.log(
-        paths.ROBOT_LABELS,
-        rr.Points2D.from_fields(
-            radii=0.01, colors=style.LABEL, show_labels=True, draw_order=DRAW_LABEL
-        ),
-        static=True,
-    )
-    rec.send_columns(
-        paths.ROBOT_LABELS,
-        indexes=[SIM_TIME.column(trace.times)],
-        columns=rr.Points2D.columns(
-            positions=trace.poses[:, :, :2][shown].astype(np.float32),
-            labels=[str(i) for i in ids],
-        ).partition(shown.sum(axis=1)),
-    )
+    log_id_labels(rec, SIM_TIME.column(trace.times), trace.poses[:, :, :2], shown, DRAW_LABEL)
 
 
 def log_trails(rec: rr.RecordingStream, trace: SimTrace) -> None:

@@ -241,3 +241,27 @@ def log_state_counts(
         indexes=[timeline.column(times)],
         columns=rr.Scalars.columns(scalars=counts.ravel()).partition(np.full(steps, k)),
     )
+
+
+def log_id_labels(
+    rec: rr.RecordingStream, index: Any, positions: np.ndarray, shown: np.ndarray, order: float
+) -> None:
+    """Robot ids as white labels at ``positions`` (steps, robots, 2) where ``shown``
+    (steps, robots) holds, per step of the ``index`` time column: one entity, so a view can
+    leave all labels out (the arena of a big swarm)."""
+    from shapec.record import style
+
+    ids = np.broadcast_to(np.arange(shown.shape[1]), shown.shape)[shown]
+    rec.log(
+        paths.ROBOT_LABELS,
+        rr.Points2D.from_fields(radii=0.01, colors=style.LABEL, show_labels=True,
+                                draw_order=order),
+        static=True,
+    )
+    rec.send_columns(
+        paths.ROBOT_LABELS,
+        indexes=[index],
+        columns=rr.Points2D.columns(
+            positions=positions[shown].astype(np.float32), labels=[str(i) for i in ids]
+        ).partition(shown.sum(axis=1)),
+    )

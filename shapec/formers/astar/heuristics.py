@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from shapec.formers.astar.options import HEURISTICS
 from shapec.formers.astar.problem import (
     MAX_DISTANCE_ENTRIES,
     UNREACHABLE,
@@ -45,18 +46,8 @@ from shapec.formers.astar.problem import (
     goal_distances,
 )
 
-NAMES: tuple[str, ...] = (
-    "assignment",
-    "euclid",
-    "euclid2",
-    "manhattan",
-    "manhattan-tiebreak",
-    "dijkstra",
-    "euklid_sum",
-    "euklid_avg",
-    "euklid_max",
-    "euklid_w",
-)
+#: The heuristics implemented here, in the order the CLI lists them (declared with the options).
+NAMES: tuple[str, ...] = HEURISTICS
 #: Heuristics that never over-estimate and are consistent: A* with them is optimal.
 ADMISSIBLE = frozenset({"assignment", "euclid", "manhattan", "dijkstra"})
 #: euklid_w's constant per robot off the goal cluster, in cells.

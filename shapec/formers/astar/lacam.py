@@ -23,19 +23,16 @@ import numpy as np
 from shapec.formers.astar.pibt import (
     PROGRESS_EVERY_S,
     Config,
-    Generator,
     initial_priorities,
-    labelled_distances,
     next_priorities,
     order_of,
+    start,
     to_paths,
 )
 from shapec.formers.astar.problem import (
     GridProblem,
-    PlanningStopped,
     PlanResult,
     Status,
-    diagnose,
 )
 from shapec.trace import Event
 
@@ -79,16 +76,11 @@ def plan(
 ) -> PlanResult:
     """Search to a configuration with every robot on its own goal (labelled problems)."""
     t0 = time.perf_counter()
-    bad = diagnose(problem)
-    if bad is not None:
-        return PlanResult(bad[0], "lacam", None, 0.0, message=bad[1])
     rng = rng if rng is not None else np.random.default_rng(0)
-    try:
-        dist = labelled_distances(problem, deadline)
-        gen = Generator(problem, dist, rng)
-    except PlanningStopped as stop:
-        return PlanResult(stop.status, "lacam", None, time.perf_counter() - t0,
-                          message=stop.message)  # fmt: skip
+    started = start(problem, "lacam", t0, deadline, rng)
+    if isinstance(started, PlanResult):
+        return started
+    gen, dist = started
     q0: Config = tuple(problem.index(c) for c in problem.starts)
     goal = tuple(gen.goal)
     root = _High(q0, initial_priorities(gen, q0), None)

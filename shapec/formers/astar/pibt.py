@@ -175,6 +175,27 @@ def labelled_distances(problem: GridProblem, deadline: float | None = None) -> n
     return goal_distances(problem, deadline)
 
 
+def start(
+    problem: GridProblem,
+    planner: str,
+    t0: float,
+    deadline: float | None,
+    rng: np.random.Generator,
+) -> tuple[Generator, np.ndarray] | PlanResult:
+    """A configuration generator for ``problem`` and its distance table, or the result that
+    ends the planner at once (an infeasible problem, or the deadline passed while the distance
+    tables were built)."""
+    bad = diagnose(problem)
+    if bad is not None:
+        return PlanResult(bad[0], planner, None, 0.0, message=bad[1])
+    try:
+        dist = labelled_distances(problem, deadline)
+        return Generator(problem, dist, rng), dist
+    except PlanningStopped as stop:
+        return PlanResult(stop.status, planner, None, time.perf_counter() - t0,
+                          message=stop.message)  # fmt: skip
+
+
 def plan(
     problem: GridProblem,
     *,
@@ -185,16 +206,11 @@ def plan(
 ) -> PlanResult:
     """PIBT alone until every robot stands on its own goal (labelled problems)."""
     t0 = time.perf_counter()
-    bad = diagnose(problem)
-    if bad is not None:
-        return PlanResult(bad[0], "pibt", None, 0.0, message=bad[1])
     rng = rng if rng is not None else np.random.default_rng(0)
-    try:
-        dist = labelled_distances(problem, deadline)
-        gen = Generator(problem, dist, rng)
-    except PlanningStopped as stop:
-        return PlanResult(stop.status, "pibt", None, time.perf_counter() - t0,
-                          message=stop.message)  # fmt: skip
+    started = start(problem, "pibt", t0, deadline, rng)
+    if isinstance(started, PlanResult):
+        return started
+    gen, dist = started
     q: Config = tuple(problem.index(c) for c in problem.starts)
     goal = tuple(gen.goal)
     cap = max_steps if max_steps is not None else 20 * (problem.grid.width + problem.grid.height)
