@@ -61,12 +61,12 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
     task = load_task(values["file"], from_file=values["from_file"], map_file=values["map_file"],
                      robots=values["robots"], seed=values["seed"],
                      order=values["order"])  # fmt: skip
-    if algo == "dam":
-        _formability(task, _dam_recruit(options, len(task.organism)), values["strict"])
-    if values["record"] is not None:  # refused before the run, not after it
-        check_target(values["record"], values["force"], "recording file")
     rng = np.random.default_rng(values["seed"])
     problem = former.prepare(task, options, rng)
+    if algo == "dam":  # the mode the run will use: the problem's config resolves auto by size
+        _formability(task, problem.config.recruit_for(len(task.organism)), values["strict"])
+    if values["record"] is not None:  # refused before the run, not after it
+        check_target(values["record"], values["force"], "recording file")
     deadline = deadline_for(options)
     if values["quiet"] or values["json_out"]:
         result = former.form(problem, options, deadline, rng)
@@ -81,16 +81,6 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
         if result.statistics.get("recording"):
             print(f"recording: {result.statistics['recording']}")
     return _exit(result)
-
-
-def _dam_recruit(options: Any, modules: int) -> str:
-    """The DAM run's recruitment mode (``auto`` resolved by the organism's size)."""
-    import dataclasses
-
-    from shapec.formers.dam.config import DamConfig, apply_params
-
-    cfg = apply_params(DamConfig(), list(options.params))
-    return dataclasses.replace(cfg, recruit=options.recruit).recruit_for(modules)
 
 
 def _formability(task: Any, recruit: str, strict: bool) -> None:
