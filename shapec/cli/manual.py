@@ -63,32 +63,27 @@ def polish(command: Any) -> None:
             param.__class__ = PlainArgument  # same state, plainer help
 
 
-class ManualCommand(TyperCommand):
+class _Manual:
+    """The help conventions of commands and groups alike: plain metavars, none after
+    ``--help``."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        polish(self)
+
+    def get_help_option(self, ctx: Any) -> Any:
+        option = super().get_help_option(ctx)  # type: ignore[misc]
+        if option is not None:
+            option.metavar = ""
+        return option
+
+
+class ManualCommand(_Manual, TyperCommand):
     """A command whose help shows plain metavars, and none after ``--help``."""
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        polish(self)
 
-    def get_help_option(self, ctx: Any) -> Any:
-        option = super().get_help_option(ctx)
-        if option is not None:
-            option.metavar = ""
-        return option
-
-
-class ManualGroup(TyperGroup):
+class ManualGroup(_Manual, TyperGroup):
     """A group (``shapec``, ``shapec examples``) with the same help conventions."""
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        polish(self)
-
-    def get_help_option(self, ctx: Any) -> Any:
-        option = super().get_help_option(ctx)
-        if option is not None:
-            option.metavar = ""
-        return option
 
 
 def install(app: typer.Typer) -> None:
