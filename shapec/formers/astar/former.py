@@ -167,15 +167,13 @@ def solve(
     if options.planner == "joint":
         result = joint.plan(
             problem, heuristic=options.heuristic, deadline=deadline, rng=rng,
-            **_optional(joint.plan, weight=options.weight, progress=report),
+            weight=options.weight, progress=report,
         )  # fmt: skip
     elif options.planner in LABELLED_PLANNERS:
         planner = lacam.plan if options.planner == "lacam" else pibt.plan
         result = planner(problem, deadline=deadline, rng=rng, progress=report)
     else:
-        result = scalable.plan(
-            problem, deadline=deadline, rng=rng, **_optional(scalable.plan, progress=report)
-        )
+        result = scalable.plan(problem, deadline=deadline, rng=rng, progress=report)
     summary = plan_stats(problem, result)
     problems: tuple[str, ...] = ()
     if result.paths is not None:
@@ -194,14 +192,6 @@ def solve(
     if options.planner == "joint" and result.status.value == "TIMEOUT" and problem.n > 12:
         summary["message"] += "; the joint state space grows exponentially: try --planner scalable"
     return result, summary, Verdict(problems)
-
-
-def _optional(fn: Any, **kwargs: Any) -> dict[str, Any]:
-    """The keywords ``fn`` accepts (planners gain ``weight`` / ``progress`` one at a time)."""
-    import inspect
-
-    accepted = inspect.signature(fn).parameters
-    return {k: v for k, v in kwargs.items() if k in accepted and v is not None}
 
 
 def _search_progress(progress: ProgressFn, deadline: float) -> Any:
