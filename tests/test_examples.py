@@ -75,6 +75,15 @@ def test_copy_refuses_a_file_as_the_folder(elsewhere: Path) -> None:
     assert "not a folder" in res.stderr
 
 
+def test_copy_refuses_a_misspelt_name_instead_of_making_a_folder(elsewhere: Path) -> None:
+    res = shapec("examples", "copy", "lizrd")
+    assert res.returncode == 2
+    assert "did you mean lizard?" in res.stderr
+    assert not (elsewhere / "lizrd").exists()
+    assert shapec("examples", "copy", "./lizrd").returncode == 0
+    assert (elsewhere / "lizrd" / "lizard.org").is_file()
+
+
 def test_example_names_work_where_files_are_expected(elsewhere: Path) -> None:
     assert "ok (7 modules)" in shapec("check", "cross", "lizard.org").stdout
     assert shapec("compile", "tshape").stdout.startswith("organism tshape")

@@ -132,6 +132,7 @@ def copy(
     words = list(args or [])
     dest = Path("examples")
     if words and find_example(words[-1]) is None:
+        _refuse_typo(words[-1])
         dest = Path(words.pop())
     unknown = [w for w in words if find_example(w) is None]
     if unknown:
@@ -149,6 +150,29 @@ def copy(
     typer.echo(f"copied {len(written)} example(s) to {dest}/{note}")
     if kept:
         typer.echo(f"kept {kept} file(s) already there (delete them to copy again)")
+
+
+def _refuse_typo(word: str) -> None:
+    """A last word that is not an example is the folder, unless it looks like a misspelt name.
+
+    ``shapec examples copy crosss`` would otherwise copy every example into a new ``crosss/``.
+    A path that exists, or one written with a folder part (``./crosss``), is always the folder.
+    """
+    import difflib
+
+    from shapec.shipped import example_files
+
+    if Path(word).exists() or Path(word).name != word:
+        return
+    names = [p.name for p in example_files()]
+    stems = [p.stem for p in example_files()]
+    close = difflib.get_close_matches(word, [*stems, *names], n=1, cutoff=0.85)
+    if close:
+        raise OptionError(
+            "NAME",
+            f"no example called {word!r} (did you mean {close[0]}?); to copy every example into "
+            f"a new folder, write it as ./{word}",
+        )
 
 
 def register(root: typer.Typer) -> None:
