@@ -8,11 +8,15 @@ and what it must still recruit:
   holder recruits its own entries one after another, then hands each child the part of the plan
   for the child's subtree (computed from the plan alone) and waits for the child's DONE;
 * parallel (Liu and Winfield): a module splits its symbol-sequence branch at its top-level pairs
-  and recruits on all those sides at once, handing each new child its branch.
+  and recruits on all those sides at once, handing each new child its branch and the holds of
+  the child's subtree (``shapec.formers.dam.holds``). A side whose module holds on others is
+  HELD (no beacon) until every module it waits for is in the organism map, and held again if
+  one of them leaves before the side's recruit is engaged.
 
 A recruitment session on one side: CALLING (the beacon is on; candidates answer), INVITED (the
 smallest candidate ID, or with ``--lock-avoidance priority`` the highest priority, was asked),
-ENGAGED (the recruit answered MSG-InRange and approaches; the beacon is off), LOCKING
+HELD (parallel: waiting for the modules the compiler's schedule docks first), ENGAGED (the
+recruit answered MSG-InRange and approaches; the beacon is off), LOCKING
 (MSG-DockingReady came; the docking units lock; if they do not, back to ENGAGED while the
 recruit docks again, at most ``dock_retries`` times), WAITING (after a failed recruit,
 ``recruit_wait`` seconds of silence).
@@ -25,6 +29,7 @@ from dataclasses import dataclass, field
 from shapec.compiler.dam import ZERO, split_branches
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.geometry import direction_of, side_geometry
+from shapec.formers.dam.holds import HoldEntry, Holds, subtree, wire
 from shapec.formers.dam.messages import (
     Beacon,
     BusKind,
@@ -37,6 +42,9 @@ from shapec.lattice import DIRECTIONS, SIDE_INDEX, Cell, child_pose
 PlanEntry = tuple[int, str]
 
 CALLING, INVITED, ENGAGED, LOCKING, WAITING = "calling", "invited", "engaged", "locking", "waiting"
+HELD = "held"
+#: Phases a missing hold sends back to HELD (the recruit is not yet on its way).
+_UNENGAGED = (CALLING, INVITED, WAITING)
 
 
 @dataclass
@@ -47,6 +55,8 @@ class Session:
     letter: str  # plan side letter (F R B L for the seed, L M R for others)
     new_org: int  # organism id the recruited module will get
     branch: tuple[str, ...] = ()  # parallel: what the new module receives
+    size: int = 1  # parallel: modules in the new module's subtree (its ids are contiguous)
+    waits: tuple[HoldEntry, ...] = ()  # parallel: modules docked before this side calls
     phase: str = CALLING
     since: float = 0.0
     invitee: int | None = None
@@ -90,6 +100,7 @@ class ModuleBrain:
     # parallel
     branch: tuple[str, ...] = ()
     open_children: set[int] = field(default_factory=set)  # robots whose DONE is awaited
+    holds: Holds = field(default_factory=dict)  # the own subtree's holds (runtime ids)
     parallel_started: bool = False
     # reconfiguration
     leaving: bool = False
@@ -109,7 +120,8 @@ class ModuleBrain:
 
     @property
     def recruiting(self) -> bool:
-        return bool(self.sessions)
+        """A side is calling or being recruited (held sides do not count: no beacon)."""
+        return any(s.phase != HELD for s in self.sessions.values())
 
     def letter_side(self, letter: str) -> int:
         return SIDE_INDEX[letter]
@@ -134,10 +146,15 @@ class ModuleBrain:
         fx.events.append(("token", f"module {self.org_id} holds the token", "INFO"))
         self._proceed_sequential(t, fx)
 
-    def start_branch(self, branch: tuple[str, ...], t: float, fx: Effects) -> None:
-        """Parallel: split the received branch and recruit on every side at once."""
+    def start_branch(
+        self, branch: tuple[str, ...], t: float, fx: Effects, holds: Holds | None = None
+    ) -> None:
+        """Parallel: split the received branch and recruit on every side at once; a side
+        whose module holds on modules not yet docked starts HELD."""
         self.branch = branch
         self.parallel_started = True
+        if holds is not None:
+            self.holds = dict(holds)
         inner = list(branch) if self.is_seed else list(branch[1:-1])
         pos = 0
         for sub in split_branches(inner):
@@ -146,6 +163,7 @@ class ModuleBrain:
                 letter = "M"
             nonzero_before = sum(1 for s in inner[:pos] if s != ZERO)
             new_org = self.org_id + 1 + nonzero_before
+            size = sum(1 for s in sub if s != ZERO)
             side = self.letter_side(letter)
             pos += len(sub)
             if side in self.children:  # kept module already there: pass its branch on
@@ -153,11 +171,32 @@ class ModuleBrain:
                 self.open_children.add(child)
                 fx.bus.append(
                     BusMessage(BusKind.WELCOME, self.robot, child, org_id=new_org,
-                               branch=tuple(sub), parent=self.robot)
+                               branch=tuple(sub), parent=self.robot,
+                               holds=wire(subtree(self.holds, new_org, size)))
                 )  # fmt: skip
                 continue
-            self.sessions[side] = Session(side, letter, new_org, tuple(sub), since=t)
+            sess = Session(side, letter, new_org, tuple(sub), since=t, size=size,
+                           waits=self.holds.get(new_org, ()))  # fmt: skip
+            self.sessions[side] = sess
+            if self._missing(sess):
+                self._hold(sess, t, fx)
         self._check_parallel_done(fx)
+
+    def _missing(self, sess: Session) -> list[int]:
+        """The modules ``sess`` waits for that are not (or no longer) in the organism map."""
+        return [m for m, cell in sess.waits if self.members.get(cell, -1) < 0]
+
+    def _hold(self, sess: Session, t: float, fx: Effects, again: bool = False) -> None:
+        """Side ``sess`` stops calling until the modules it waits for are docked."""
+        sess.phase, sess.since, sess.invitee = HELD, t, None
+        sess.candidates.clear()
+        sess.priority.clear()
+        missing = self._missing(sess)
+        word = "module" if len(missing) == 1 else "modules"
+        text = f"side {sess.letter} held{' again' if again else ''}: waits for {word} " + (
+            ", ".join(str(m) for m in missing)
+        )
+        fx.events.append(("held", text, "INFO"))
 
     def _check_parallel_done(self, fx: Effects) -> None:
         if self.parallel_started and not self.sessions and not self.open_children:
@@ -330,7 +369,7 @@ class ModuleBrain:
             self.take_token(0, self.target_plan, t, fx)
         else:
             assert self.target_sequence is not None
-            self.start_branch(self.target_sequence, t, fx)
+            self.start_branch(self.target_sequence, t, fx)  # with the holds seeding gave
 
     def confirm_lock(self, side: int, robot: int, ok: bool, t: float, fx: Effects) -> None:
         """The docking units on ``side`` reported whether the lock to ``robot`` held."""
@@ -360,9 +399,11 @@ class ModuleBrain:
         self.members[cell] = sess.new_org
         del self.sessions[side]
         known = tuple((c, o) for c, o in self.members.items())
+        sub = wire(subtree(self.holds, sess.new_org, sess.size)) if self.holds else ()
         fx.bus.append(
             BusMessage(BusKind.WELCOME, self.robot, robot, org_id=sess.new_org, cell=cell,
-                       heading=heading, parent=self.robot, branch=sess.branch, cells=known)
+                       heading=heading, parent=self.robot, branch=sess.branch, cells=known,
+                       holds=sub)
         )  # fmt: skip
         fx.bus.append(BusMessage(BusKind.JOINED, self.robot, None, org_id=sess.new_org, cell=cell))
         fx.events.append(("docked", f"robot {robot} docked as module {sess.new_org}", "INFO"))
@@ -376,6 +417,18 @@ class ModuleBrain:
         """Run the recruitment sessions: beacons, invitations, time-outs."""
         c = self.cfg
         for sess in list(self.sessions.values()):
+            if sess.waits:
+                if sess.phase == HELD:
+                    if self._missing(sess):
+                        continue
+                    sess.phase, sess.since = CALLING, t
+                    done = ", ".join(str(m) for m, _ in sess.waits)
+                    fx.events.append(("released", f"side {sess.letter} released: "
+                                      f"module{'s' if len(sess.waits) > 1 else ''} {done} docked",
+                                      "INFO"))  # fmt: skip
+                elif sess.phase in _UNENGAGED and self._missing(sess):
+                    self._hold(sess, t, fx, again=True)
+                    continue
             if sess.phase == WAITING:
                 if t - sess.since < c.recruit_wait:
                     continue

@@ -31,6 +31,7 @@ import numpy as np
 
 from shapec.formers.dam.brain import Effects, ModuleBrain
 from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.holds import Holds
 from shapec.formers.dam.messages import BusKind, BusMessage, Kind, SwarmMessage
 from shapec.formers.dam.recruit import DOCK_PHASES, Planner, RecruitBrain
 from shapec.formers.dam.streams import Streams
@@ -138,6 +139,9 @@ class SwarmController:
         self.recruits: dict[int, RecruitBrain] = {}
         self.modules: dict[int, ModuleBrain] = {}
         self.leavers: dict[int, Leaver] = {}
+        # Bus frames that reached a robot docked in the world before its WELCOME made it a
+        # member (another module's JOINED in the same tick): read once the brain exists.
+        self.early_bus: dict[int, list[BusMessage]] = {}
         self.formed = False
         # --lock-avoidance priority: lowered after each collision in LocateBeacon.
         self.priority = np.zeros(n)
@@ -157,10 +161,13 @@ class SwarmController:
         self._module_state(brain)
         return fx
 
-    def seed_parallel(self, brain: ModuleBrain, sequence: tuple[str, ...]) -> Effects:
+    def seed_parallel(
+        self, brain: ModuleBrain, sequence: tuple[str, ...], holds: Holds | None = None
+    ) -> Effects:
+        """The seed starts in Recruitment with the whole symbol sequence and every hold."""
         self.add_module(brain)
         fx = Effects()
-        brain.start_branch(sequence, 0.0, fx)
+        brain.start_branch(sequence, 0.0, fx, holds)
         self._module_state(brain)
         return fx
 
@@ -313,11 +320,15 @@ class SwarmController:
         for m in msgs:
             if m.kind == BusKind.WELCOME and i not in self.modules:
                 self._welcome(i, m, t, sensors, act)
+                for early in self.early_bus.pop(i, []):
+                    self._on_bus(i, [early], t, sensors, act)
                 continue
             if m.kind == BusKind.COMPLETE:
                 self.formed = True
             brain = self.modules.get(i)
             if brain is None:
+                if i in self.recruits and m.kind in (BusKind.JOINED, BusKind.LEFT):
+                    self.early_bus.setdefault(i, []).append(m)
                 continue
             fx = Effects()
             brain.on_bus(m, t, fx)
@@ -338,7 +349,7 @@ class SwarmController:
         self.add_module(brain)
         if self.cfg.recruit == "parallel":
             fx = Effects()
-            brain.start_branch(m.branch, t, fx)
+            brain.start_branch(m.branch, t, fx, dict(m.holds))
             self._apply(i, fx, act)
         self._module_state(brain)
 
@@ -405,6 +416,7 @@ class SwarmController:
 
     def _recruit_failed(self, i: int, t: float, why: str, act: Actions, *, tell: bool) -> None:
         brain = self.recruits.pop(i)
+        self.early_bus.pop(i, None)
         self.failed_recruits += 1
         if brain.phase in DOCK_PHASES:
             # Flush against the organism a square cannot turn: back out of the slot first.

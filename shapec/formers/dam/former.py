@@ -1,15 +1,16 @@
 """The DAM former behind the Former protocol: options -> DamConfig, the harness, the validator.
 
 ``prepare`` turns a ``FormTask`` and ``DamOptions`` into a ``DamProblem`` (organism, source,
-map, the effective ``DamConfig`` and parsed faults); ``form`` runs the harness with the run's
-Generator, validates the result independently and gathers the thesis' statistics.
+map, the effective ``DamConfig``, parsed faults and what parallel recruitment waits for);
+``form`` runs the harness with the run's Generator, validates the result independently and
+gathers the thesis' statistics.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +23,7 @@ if TYPE_CHECKING:
     from shapec.compiler.ir import Organism
     from shapec.formers.dam.config import DamConfig
     from shapec.formers.dam.faults import FaultSpec
+    from shapec.formers.dam.holds import Holds
     from shapec.maps import GridMap
 
 _STATUS = {"formed": Status.FORMED, "timeout": Status.TIMEOUT, "infeasible": Status.INFEASIBLE}
@@ -37,6 +39,7 @@ class DamProblem:
     source: Organism | None = None
     grid: GridMap | None = None
     seed: int = 0  # recorded with the run
+    holds: Holds = field(default_factory=dict)  # parallel: runtime id -> modules docked first
 
 
 def build_config(task: FormTask, options: DamOptions) -> DamConfig:
@@ -88,7 +91,7 @@ class DamFormer:
 
         harness = Harness(
             problem.organism, problem.config, rng, source=problem.source, grid=problem.grid,
-            faults=problem.faults,
+            faults=problem.faults, holds=problem.holds,
         )  # fmt: skip
         report = None
         if progress is not None:

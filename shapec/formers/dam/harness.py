@@ -31,6 +31,7 @@ from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import RECRUITING, SwarmController
 from shapec.formers.dam.docking import FaultyLatch, Latch, Links, docked_cells
 from shapec.formers.dam.faults import Faults, FaultSpec
+from shapec.formers.dam.holds import Holds
 from shapec.formers.dam.metrics import DamResult, Metrics
 from shapec.formers.dam.recruit import approach_planner
 from shapec.formers.dam.seeding import found
@@ -56,15 +57,18 @@ class Harness:
         grid: GridMap | None = None,
         planner_factory: Callable[..., Any] | None = None,
         faults: FaultSpec | None = None,
+        holds: Holds | None = None,
     ) -> None:
         """``seed``: an int, or a Generator whose seed sequence names the run
         (``np.random.default_rng(s)`` runs exactly as ``s``); ``grid``: an obstacle map
         (MovingAI), stretched over the arena (else a random field when ``cfg.obstacle_density``
-        > 0); ``faults``: what to inject."""
+        > 0); ``faults``: what to inject; ``holds``: what parallel recruitment waits for
+        (``shapec.formers.dam.holds``; parallel recruitment only)."""
         rng, self.seed = run_rng(seed)
         if cfg.recruit == "auto":
             cfg = dataclasses.replace(cfg, recruit=cfg.recruit_for(len(org)))
         self.org, self.cfg, self.source = org, cfg, source
+        self.holds: Holds = dict(holds or {}) if cfg.recruit == "parallel" else {}
         self.fault_spec = faults if faults is not None and faults.active else None
         n = cfg.robots_for(len(org))
         need = max(len(org), len(source) if source else 0)
@@ -106,7 +110,7 @@ class Harness:
             self.wheels = FaultyWheels(self.world, self.faults, org, cfg, arena)
         self.channels = channels_for(cfg, self.faults)
         self.reason = ""
-        fx, self.kept = found(self.ctrl, org, source, cfg, arena)
+        fx, self.kept = found(self.ctrl, org, source, cfg, arena, self.holds)
         self.channels.post(fx.swarm, fx.bus)
         for kind, text, level in fx.events:
             self.events.append(Event(0.0, kind, text, 0, level))
@@ -254,10 +258,13 @@ def run_dam(
     grid: GridMap | None = None,
     progress: Callable[[float, int], None] | None = None,
     faults: FaultSpec | None = None,
+    holds: Holds | None = None,
 ) -> DamResult:
     """Form ``org`` with the DAM former (from ``source`` when reconfiguring, among the
-    obstacles of ``grid`` when given, with ``faults`` injected)."""
-    return Harness(org, cfg, seed, source=source, grid=grid, faults=faults).run(progress)
+    obstacles of ``grid`` when given, with ``faults`` injected, parallel recruitment waiting
+    for ``holds``)."""
+    harness = Harness(org, cfg, seed, source=source, grid=grid, faults=faults, holds=holds)
+    return harness.run(progress)
 
 
 __all__ = ["RECRUITING", "DamResult", "Harness", "run_dam", "start_layout"]

@@ -10,8 +10,8 @@ of recruit": the recruit gave up and went back to Flocking).
 
 The organism bus links docked robots (wired through the docking units): reliable, delivered to
 organism members one tick later, used for the token with the edited plan, the symbol-sequence
-branch, welcome (the new member's organism id and lattice pose), done and joined notices, and
-disassembly orders.
+branch with the holds of its subtree, welcome (the new member's organism id and lattice pose),
+done and joined notices, and disassembly orders.
 """
 
 from __future__ import annotations
@@ -94,3 +94,5 @@ class BusMessage:
     leaving: frozenset[int] = field(default_factory=frozenset)  # LEAVE: organism ids
     renumber: tuple[tuple[int, int], ...] = ()  # LEAVE: kept modules' (old id, target id)
     cells: tuple[tuple[Cell, int], ...] = ()  # WELCOME: the organism so far (cell, org id)
+    # WELCOME (parallel): the holds of the receiver's subtree, (module id, ((id, cell), ...))
+    holds: tuple[tuple[int, tuple[tuple[int, Cell], ...]], ...] = ()

@@ -1,9 +1,10 @@
 """How a run's organism begins: the seed alone, or the source organism when reconfiguring.
 
 Forming from scratch, the seed robot gets the whole plan (sequential, with the token) or the
-whole symbol sequence (parallel) and starts recruiting. Reconfiguring, every module of the
-source organism gets its brain at its lattice pose, and the seed orders the modules outside
-the largest common rooted subtree (``shapec.formers.dam.reconfig``) to leave before growth.
+whole symbol sequence with every hold (parallel) and starts recruiting. Reconfiguring, every
+module of the source organism gets its brain at its lattice pose, and the seed orders the
+modules outside the largest common rooted subtree (``shapec.formers.dam.reconfig``) to leave
+before growth.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from shapec.formers.dam.arena import Arena
 from shapec.formers.dam.brain import Effects, ModuleBrain
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import SwarmController
+from shapec.formers.dam.holds import Holds
 from shapec.formers.dam.reconfig import common_subtree
 from shapec.lattice import SIDE_INDEX, Cell
 
@@ -24,9 +26,10 @@ def found(
     source: Organism | None,
     cfg: DamConfig,
     arena: Arena,
+    holds: Holds | None = None,
 ) -> tuple[Effects, int]:
     """Give the start organism's robots their brains; the seed's first effects and how many
-    source modules stay."""
+    source modules stay. ``holds``: parallel recruitment's holds (runtime ids) for the target."""
     target_plan = tuple(plan_list(org))
     target_seq = tuple(sequence(org))
 
@@ -39,7 +42,7 @@ def found(
         seed.members = {(0, 0): 0}
         if cfg.recruit == "sequential":
             return ctrl.seed_sequential(seed, target_plan), 0
-        return ctrl.seed_parallel(seed, target_seq), 0
+        return ctrl.seed_parallel(seed, target_seq, holds), 0
     kept = common_subtree(source, org)
     members = {m.cell: m.id for m in source.modules}
     brains = []
@@ -52,6 +55,7 @@ def found(
         brains.append(b)
     seed = brains[0]
     seed.target_plan, seed.target_sequence = target_plan, target_seq
+    seed.holds = dict(holds or {})
     leaving = frozenset(m.id for m in source.modules if m.id not in kept)
     renumber = tuple(sorted(kept.items()))
     return ctrl.seed_reconfigure(seed, leaving, renumber), len(kept)

@@ -1,0 +1,95 @@
+"""What parallel recruitment waits for: the compiler's holds in the runtime's ids and cells.
+
+The compiler's parallel schedule says, per module, which modules must be docked before the
+module's recruitment may start (its ``holds``, in the compiler's token-order ids). The parallel
+runtime names modules by their preorder rank in the symbol sequence (what a module computes from
+its branch alone), so the holds are translated here once, when the problem is prepared, into
+``Holds``: runtime id -> ``(runtime id, lattice cell)`` of every module it waits for. A module
+checks a hold by the cell in its organism map (learned from welcome and joined notices), so the
+check does not depend on ids that a reconfiguration renumbers. Each module receives the holds
+of its own subtree with its branch: the runtime ids of a subtree are one contiguous range.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from shapec.compiler.ir import Organism
+from shapec.lattice import Cell
+
+HoldEntry = tuple[int, Cell]  # (runtime module id, its lattice cell)
+Holds = dict[int, tuple[HoldEntry, ...]]  # runtime module id -> modules docked first
+WireHolds = tuple[tuple[int, tuple[HoldEntry, ...]], ...]  # Holds as a bus message carries it
+
+
+def runtime_ids(org: Organism) -> list[int]:
+    """For each compiler module id, the organism id the parallel runtime gives it: its rank in
+    the depth-first preorder the symbol sequence is written in."""
+    rank = [0] * len(org.modules)
+    stack = [0]
+    k = 0
+    while stack:
+        m = stack.pop()
+        rank[m] = k
+        k += 1
+        stack.extend(reversed(org.children[m]))
+    return rank
+
+
+def to_runtime(org: Organism, holds: Mapping[int, Sequence[int]]) -> Holds:
+    """The compiler's holds (token-order ids) as the runtime's: ids translated, cells attached,
+    empty entries dropped. Raises ``ValueError`` for an unknown id and for holds that could
+    never all be released (a cycle, e.g. a module holding on itself or on its own subtree)."""
+    n = len(org.modules)
+    for m, hs in holds.items():
+        for h in (m, *hs):
+            if not 0 <= h < n:
+                raise ValueError(f"hold names module {h}; the organism has {n}")
+    _check_releasable(org, holds)
+    rank = runtime_ids(org)
+    out: Holds = {}
+    for m in sorted(holds, key=lambda m: rank[m]):
+        hs = sorted(set(holds[m]), key=lambda h: rank[h])
+        if hs:
+            out[rank[m]] = tuple((rank[h], org.modules[h].cell) for h in hs)
+    return out
+
+
+def _check_releasable(org: Organism, holds: Mapping[int, Sequence[int]]) -> None:
+    """Every module's recruitment can start: a module starts after its parent is docked and its
+    holds are; those "after" edges must not form a cycle."""
+    n = len(org.modules)
+    after: list[list[int]] = [[] for _ in range(n)]  # m -> what must be docked before m starts
+    for m in org.modules[1:]:
+        assert m.parent is not None
+        after[m.id].append(m.parent)
+    for m, hs in holds.items():
+        after[m].extend(hs)
+    state = [0] * n  # 0 new, 1 on the stack, 2 done
+    for root in range(n):
+        if state[root]:
+            continue
+        stack = [(root, 0)]
+        state[root] = 1
+        while stack:
+            m, i = stack.pop()
+            if i < len(after[m]):
+                stack.append((m, i + 1))
+                d = after[m][i]
+                if state[d] == 1:
+                    raise ValueError(f"holds wait in a cycle through module {d}")
+                if state[d] == 0:
+                    state[d] = 1
+                    stack.append((d, 0))
+            else:
+                state[m] = 2
+
+
+def subtree(holds: Mapping[int, tuple[HoldEntry, ...]], first: int, size: int) -> Holds:
+    """The holds of the modules with runtime ids ``first`` .. ``first + size - 1`` (a subtree)."""
+    return {m: hs for m, hs in holds.items() if first <= m < first + size}
+
+
+def wire(holds: Mapping[int, tuple[HoldEntry, ...]]) -> WireHolds:
+    """Holds as a hashable tuple for a bus message, in id order."""
+    return tuple(sorted(holds.items()))
