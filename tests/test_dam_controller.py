@@ -369,3 +369,18 @@ def test_alignment_emits_expelling_and_docking_ready_goes_to_the_recruiter():
     assert ctrl.state[0] == State.DOCKING
     (ready,) = act.swarm
     assert ready.kind == Kind.DOCKING_READY and ready.to == 1 and ready.side == b.side
+
+
+def test_organism_points_follow_every_change_of_the_map() -> None:
+    """The beacon's organism points are computed once per change of the module's map: the
+    same tuple while nothing changes, a new one after a join, a leave or a new map."""
+    brain = ModuleBrain(robot=1, org_id=0, cell=(0, 0), heading=0, cfg=DamConfig(),
+                        pose=(5.0, 5.0, 0.0))  # fmt: skip
+    first = brain.organism_points()
+    assert first == ((5.0, 5.0),) and brain.organism_points() is first
+    brain.on_bus(BusMessage(BusKind.JOINED, 2, None, org_id=1, cell=(1, 0)), 0.0, Effects())
+    assert brain.organism_points() == ((5.0, 5.0), (6.0, 5.0))
+    brain.on_bus(BusMessage(BusKind.LEFT, 2, None, org_id=1, cell=(1, 0)), 0.0, Effects())
+    assert brain.organism_points() == ((5.0, 5.0),)
+    brain.members = {(0, 0): 0, (0, -1): 3}
+    assert brain.organism_points() == ((5.0, 5.0), (5.0, 4.0))

@@ -87,3 +87,25 @@ def test_obstacle_distance() -> None:
     assert b[2] == pytest.approx(math.pi / 4)  # heading west, the corner is to its left
     d0, _ = sensing.obstacle_distance(poses, [])
     assert np.isinf(d0).all()
+
+
+def test_organism_index_gives_the_full_comparisons_figures() -> None:
+    """The k-d tree over the modules proposes, the exact distances decide: the same floats as
+    the N x M comparison, ties (a module's lattice neighbours) to the smallest robot id."""
+    rng = np.random.default_rng(7)
+    cells = [(x, y) for x in range(8) for y in range(6)]  # 48 modules on a lattice
+    free = rng.uniform(-4.0, 12.0, (300, 2))
+    poses = np.column_stack(
+        [np.vstack([np.array(cells, dtype=float) + 20.0, free + 20.0]), rng.uniform(-3, 3, 348)]
+    )
+    docked = np.zeros(len(poses), dtype=bool)
+    docked[: len(cells)] = True
+    index = sensing.OrganismIndex()
+    want = sensing.organism_distance(poses, docked)
+    got = sensing.organism_distance(poses, docked, index)
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+    # A module moves (left and docked elsewhere): the tree is rebuilt.
+    poses[3, :2] = (40.0, 40.0)
+    want = sensing.organism_distance(poses, docked)
+    got = sensing.organism_distance(poses, docked, index)
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])

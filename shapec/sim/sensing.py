@@ -29,7 +29,7 @@ def bearing_to(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def proximity(
-    poses: np.ndarray, radius: float, docked: np.ndarray
+    poses: np.ndarray, radius: float, docked: np.ndarray, organism: OrganismIndex | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every robot's two proximity readings: the nearest free robot within ``radius`` (centre
     to centre; inf and bearing 0 if none) and the nearest organism module's surface (its centre
@@ -37,11 +37,12 @@ def proximity(
 
     Returns (free distance, free bearing, organism distance, organism bearing), each (N,). Up
     to ``PAIRWISE_MAX`` robots one N x N distance matrix serves both; above, a k-d tree finds
-    the nearest free robot and the organism is measured against its modules only."""
+    the nearest free robot and ``organism`` (a k-d tree over the modules, kept while they stay
+    where they are) the nearest module."""
     if len(poses) <= PAIRWISE_MAX:
         return pairwise(poses, radius, docked)
     near_d, near_b = nearest(poses, radius, ~docked)
-    org_d, org_b = organism_distance(poses, docked)
+    org_d, org_b = organism_distance(poses, docked, organism)
     return near_d, near_b, org_d, org_b
 
 
@@ -105,21 +106,64 @@ def pairwise(
     )
 
 
-def organism_distance(poses: np.ndarray, docked: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def organism_distance(
+    poses: np.ndarray, docked: np.ndarray, organism: OrganismIndex | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Distance from each robot centre to the nearest organism module's surface (its centre
-    distance less half a size) and its bearing; inf and 0 without an organism."""
+    distance less half a size) and its bearing; inf and 0 without an organism. With
+    ``organism`` (many modules) a k-d tree proposes each robot's nearest few modules and the
+    exact distances choose among them: the same figures as the full N x M comparison."""
     idx = np.flatnonzero(docked)
     n = len(poses)
     if len(idx) == 0:
         return np.full(n, np.inf), np.zeros(n)
+    rows = np.arange(n)
+    if organism is not None and len(idx) > _TREE_MODULES:
+        cand = idx[organism.candidates(poses, idx)]  # (n, k) module robot ids
+        dx = poses[cand, 0] - poses[:, None, 0]
+        dy = poses[cand, 1] - poses[:, None, 1]
+        d = np.hypot(dx, dy)
+        d[cand == rows[:, None]] = np.inf
+        # Ties go to the smallest robot id, as argmin over the ascending ids does.
+        best = d.min(axis=1)
+        k = np.argmin(np.where(d == best[:, None], cand, n), axis=1)
+        b = wrap_array(np.arctan2(dy[rows, k], dx[rows, k]) - poses[:, 2])
+        return best - 0.5, b
     dx = poses[None, idx, 0] - poses[:, None, 0]
     dy = poses[None, idx, 1] - poses[:, None, 1]
     d = np.hypot(dx, dy)
-    d[idx == np.arange(n)[:, None]] = np.inf
+    d[idx == rows[:, None]] = np.inf
     k = np.argmin(d, axis=1)
-    rows = np.arange(n)
     b = wrap_array(np.arctan2(dy[rows, k], dx[rows, k]) - poses[:, 2])
     return d[rows, k] - 0.5, b
+
+
+#: Above this many modules ``organism_distance`` asks the k-d tree.
+_TREE_MODULES = 32
+#: Modules the tree proposes per robot: a module's own four lattice neighbours and four
+#: diagonal ones can tie exactly, and it must see past itself.
+_CANDIDATES = 9
+
+
+class OrganismIndex:
+    """A k-d tree over the organism's module centres, rebuilt only when a module joins, leaves
+    or moves (docked robots are static, so most ticks reuse it)."""
+
+    def __init__(self) -> None:
+        self._key: bytes | None = None
+        self._tree: object | None = None
+
+    def candidates(self, poses: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """(N, k) positions in ``idx`` of each robot's nearest modules (k = min(9, modules))."""
+        from scipy.spatial import cKDTree
+
+        xy = np.ascontiguousarray(poses[idx, :2])
+        key = idx.tobytes() + xy.tobytes()
+        if key != self._key:
+            self._tree, self._key = cKDTree(xy), key
+        k = min(_CANDIDATES, len(idx))
+        _, where = self._tree.query(poses[:, :2], k=k)  # type: ignore[attr-defined]
+        return np.asarray(where).reshape(len(poses), k)
 
 
 def in_beacon_sector(

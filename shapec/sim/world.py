@@ -128,6 +128,8 @@ class World:
         self._bodies: list[pymunk.Body] = []
         self._controls: list[pymunk.Body] = []
         self._joints: list[tuple[pymunk.Constraint, pymunk.Constraint]] = []
+        self._body_ids: list[int] = []  # native ids of the bodies and control bodies (fixed)
+        self._control_ids: list[int] = []
         # Per robot (angle, x, y, vx, vy, w) as read after the last step; angle unwrapped.
         self._state = np.zeros((0, 6))
         self._pose_cache: np.ndarray | None = None
@@ -190,6 +192,8 @@ class World:
         self._bodies.append(body)
         self._controls.append(control)
         self._joints.append(joints)
+        self._body_ids.append(body.id)
+        self._control_ids.append(control.id)
 
         self._state = np.vstack([self._state, [float(phi), x, y, 0.0, 0.0, 0.0]])
         self._pose_cache = None
@@ -336,10 +340,11 @@ class World:
         buf = pb.Buffer()
         pb.get_space_bodies(self._space, pb.BodyFields.BODY_ID, buf)
         ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
-        row_of = {int(b): r for r, b in enumerate(ids)}
-        self._body_rows = np.array([row_of[b.id] for b in self._bodies], dtype=np.intp)
-        self._ctrl_rows = np.array([row_of[c.id] for c in self._controls], dtype=np.intp)
-        robot_ids = np.array([b.id for b in self._bodies], dtype=np.uintp)
+        order = np.argsort(ids, kind="stable")
+        robot_ids = np.array(self._body_ids, dtype=np.uintp)
+        control_ids = np.array(self._control_ids, dtype=np.uintp)
+        self._body_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
+        self._ctrl_rows = order[np.searchsorted(ids, control_ids, sorter=order)].astype(np.intp)
         self._contacts.relayout(robot_ids)
         self._out = np.zeros((len(ids), 3))
         self._write = Batch(self._space, _WRITE_FIELDS, "pmSpaceBodySetIteratorFuncBatched")

@@ -77,6 +77,45 @@ class Effects:
     events: list[tuple[str, str, str]] = field(default_factory=list)  # kind, text, level
 
 
+class MemberMap(dict[Cell, int]):
+    """The organism map a module learned (lattice cell -> org id), counting its changes so
+    that what is derived from it (the beacon's organism points) is computed once per change."""
+
+    version = 0
+
+    def __setitem__(self, key: Cell, value: int) -> None:
+        self.version += 1
+        super().__setitem__(key, value)
+
+    def __delitem__(self, key: Cell) -> None:
+        self.version += 1
+        super().__delitem__(key)
+
+    def pop(self, key: Cell, *default: int) -> int:  # type: ignore[override]
+        self.version += 1
+        return super().pop(key, *default)
+
+    def setdefault(self, key: Cell, default: int) -> int:  # type: ignore[override]
+        self.version += 1
+        return super().setdefault(key, default)
+
+    def popitem(self) -> tuple[Cell, int]:
+        self.version += 1
+        return super().popitem()
+
+    def clear(self) -> None:
+        self.version += 1
+        super().clear()
+
+    def update(self, *args: object, **kwargs: int) -> None:  # type: ignore[override]
+        self.version += 1
+        super().update(*args, **kwargs)  # type: ignore[arg-type]
+
+    def __ior__(self, other: object) -> MemberMap:  # type: ignore[override]
+        self.version += 1
+        return super().__ior__(other)  # type: ignore[return-value]
+
+
 @dataclass
 class ModuleBrain:
     robot: int
@@ -110,6 +149,13 @@ class ModuleBrain:
     complete: bool = False
     attempts: int = 0
     successes: int = 0
+    # organism_points() as last computed, and the map, its version and the pose it came from
+    _points: tuple[object, ...] = field(default=(), init=False, repr=False, compare=False)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        if name == "members" and type(value) is not MemberMap:
+            value = MemberMap(value)  # type: ignore[arg-type]
+        object.__setattr__(self, name, value)
 
     def __post_init__(self) -> None:
         self.members.setdefault(self.cell, self.org_id)
@@ -127,10 +173,18 @@ class ModuleBrain:
         return SIDE_INDEX[letter]
 
     def organism_points(self) -> tuple[tuple[float, float], ...]:
-        """World centres of the organism's modules, from the map and the own pose."""
+        """World centres of the organism's modules, from the map and the own pose (the same
+        tuple until the map or the pose changes)."""
+        members = self.members
+        key = (members, members.version, self.pose, self.cell)
+        cached = self._points
+        if cached and cached[0] is members and cached[1:4] == key[1:]:
+            return cached[4]  # type: ignore[return-value]
         x, y = self.pose[0], self.pose[1]
         cx, cy = self.cell
-        return tuple((x + mx - cx, y + my - cy) for (mx, my) in self.members)
+        points = tuple((x + mx - cx, y + my - cy) for (mx, my) in members)
+        self._points = (*key, points)
+        return points
 
     # ------------------------------------------------------------------ starting work
     def take_token(self, plan_start: int, plan: tuple[PlanEntry, ...], t: float, fx: Effects):

@@ -12,6 +12,7 @@ through it: ``LossySwarm`` drops each broadcast delivery with the fault's probab
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import numpy as np
@@ -23,6 +24,10 @@ from shapec.sim import sensing
 
 SwarmInbox = dict[int, list[SwarmMessage]]
 BusInbox = dict[int, list[BusMessage]]
+
+
+#: Above this many robots the broadcasts of a tick are delivered through one k-d tree.
+INDEX_ABOVE = 200
 
 
 class SwarmChannel:
@@ -43,15 +48,58 @@ class SwarmChannel:
         hit[m.sender] = False
         return np.flatnonzero(hit)
 
+    def receivers_all(
+        self, msgs: list[SwarmMessage], xy: np.ndarray, docked: np.ndarray
+    ) -> list[np.ndarray]:
+        """``receivers`` of each broadcast in ``msgs``: for many robots, one k-d tree over them
+        proposes who is in range of each message and the same exact tests decide."""
+        if len(xy) <= INDEX_ABOVE or len(msgs) < 2:
+            return [self.receivers(m, xy, docked) for m in msgs]
+        from scipy.spatial import cKDTree
+
+        k = len(msgs)
+        cx, cy, rng = np.empty(k), np.empty(k), np.empty(k)
+        cos_n, sin_n = np.zeros(k), np.zeros(k)
+        beacon = np.zeros(k, dtype=bool)
+        sender = np.empty(k, dtype=np.intp)
+        cos_half = math.cos(self.cfg.recruit_half_angle)
+        for q, m in enumerate(msgs):
+            if m.kind == Kind.RECRUITMENT and m.beacon is not None:
+                cx[q], cy[q] = m.beacon.point
+                cos_n[q], sin_n[q] = math.cos(m.beacon.normal), math.sin(m.beacon.normal)
+                beacon[q] = True
+            else:
+                cx[q], cy[q] = m.origin
+            rng[q], sender[q] = m.range, m.sender
+        near = cKDTree(xy).query_ball_point(
+            np.column_stack([cx, cy]), rng * (1.0 + 1e-9) + 1e-9, return_sorted=True
+        )
+        counts = np.fromiter(map(len, near), dtype=np.intp, count=k)
+        cand = np.fromiter(itertools.chain.from_iterable(near), dtype=np.intp,
+                           count=int(counts.sum()))  # fmt: skip
+        owner = np.repeat(np.arange(k), counts)
+        # Exactly the expressions of ``receivers`` (and ``sensing.in_beacon_sector``).
+        dx = xy[cand, 0] - cx[owner]
+        dy = xy[cand, 1] - cy[owner]
+        dist = np.hypot(dx, dy)
+        along = dx * cos_n[owner] + dy * sin_n[owner]
+        sector = (along >= dist * cos_half - 1e-12) & ~docked[cand]
+        hit = (dist <= rng[owner]) & np.where(beacon[owner], sector, True)
+        hit &= cand != sender[owner]
+        got = np.bincount(owner[hit], minlength=k)
+        return np.split(cand[hit], np.cumsum(got)[:-1])
+
     def deliver(self, msgs: list[SwarmMessage], xy: np.ndarray, docked: np.ndarray) -> SwarmInbox:
         inbox: SwarmInbox = {}
+        broadcasts = [m for m in msgs if m.to is None]
+        heard = iter(self.receivers_all(broadcasts, xy, docked))
         for m in msgs:
             if m.to is not None:  # addressed: arrives if the receiver is in range
                 if math.hypot(xy[m.to, 0] - m.origin[0], xy[m.to, 1] - m.origin[1]) <= m.range:
                     inbox.setdefault(m.to, []).append(m)
                 continue
-            for r in self.receivers(m, xy, docked):
-                inbox.setdefault(int(r), []).append(m)
+            for r in next(heard).tolist():
+                inbox.setdefault(r, []).append(m)
         return inbox
 
 
@@ -65,6 +113,13 @@ class LossySwarm(SwarmChannel):
     def receivers(self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray) -> np.ndarray:
         got = self.inner.receivers(m, xy, docked)
         return got[self.faults.keep_swarm(len(got))]
+
+    def receivers_all(
+        self, msgs: list[SwarmMessage], xy: np.ndarray, docked: np.ndarray
+    ) -> list[np.ndarray]:
+        # The losses are drawn message by message, in the order the messages were sent.
+        got = self.inner.receivers_all(msgs, xy, docked)
+        return [g[self.faults.keep_swarm(len(g))] for g in got]
 
 
 class Bus:

@@ -26,13 +26,16 @@ class Sensors:
 
     def __init__(self, cfg: DamConfig, world: World) -> None:
         self.cfg, self.world = cfg, world
+        self._organism = sensing.OrganismIndex()
 
     def frame(self, poses: np.ndarray, bumped: np.ndarray, locked: np.ndarray) -> SensorFrame:
         """The readings at ``poses``; ``bumped``: the last tick's bumps, ``locked``: (N, 4) the
         docking units locked to a neighbour."""
         world = self.world
         docked = world.docked()
-        near_d, near_b, org_d, org_b = sensing.proximity(poses, self.cfg.reaction_distance, docked)
+        near_d, near_b, org_d, org_b = sensing.proximity(
+            poses, self.cfg.reaction_distance, docked, self._organism
+        )
         wall_d, wall_b = sensing.wall_distance(poses, world.width, world.height)
         static = [(org_d, org_b)]
         if world.obstacles:
