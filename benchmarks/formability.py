@@ -4,11 +4,12 @@
 For each organism prints the modules, the band cells searched one by one, and the seconds of
 each stage: ``space`` (band, far-space runs, static union-find with every module docked),
 ``sequential`` (the backward union-find sweep plus the explanation of every problem),
-``parallel`` (the per-module searches), and ``formable`` (``formable_order``: the search for a
-sibling order, or the time until it gives up). The 10,000-module shape is a disc with 24
-one-cell slots cut into its rim, imported as ``shapec import`` does (BFS tree, formable
-order); the big ones are a 316 x 316 block and a 100,000-module staircase chain (its bounding
-box is 50,000 x 50,000 cells, all of it empty but a diagonal). Best of --repeat runs.
+``parallel`` (``schedule.parallel_schedule``: the peeling, the witnesses and the holds, plus
+explaining what is left closed in, if anything), and ``formable`` (``formable_order``: the
+search for a sibling order, or the time until it gives up). The 10,000-module shape is a
+disc with 24 one-cell slots cut into its rim, as its breadth-first tree; the big ones are a
+316 x 316 block and a 100,000-module staircase chain (its bounding box is 50,000 x 50,000
+cells, all of it empty but a diagonal). Best of --repeat runs.
 
     python benchmarks/formability.py [--repeat 1] [--big]
 """
@@ -25,6 +26,7 @@ from shapec.compiler import ir
 from shapec.compiler.formability import Checker
 from shapec.compiler.load import compile_file
 from shapec.compiler.order import NoFormableOrder, formable_order
+from shapec.compiler.schedule import Schedule, parallel_schedule
 from shapec.dsl.bitmap import central_cell, read_bitmap, spanning_tree
 from shapec.dsl.tree import TreeNode
 
@@ -82,7 +84,8 @@ def measure(name: str, org: ir.Organism, repeat: int) -> None:
     t_space, checker = best(lambda: Checker(org), repeat)
     assert isinstance(checker, Checker)
     t_seq, seq = best(lambda: checker.check(org, "sequential"), repeat)
-    t_par, par = best(lambda: checker.check(org, "parallel"), repeat)
+    t_par, par = best(lambda: parallel_schedule(org, checker), repeat)
+    assert isinstance(par, Schedule)
 
     def order() -> str:
         try:
@@ -95,7 +98,7 @@ def measure(name: str, org: ir.Organism, repeat: int) -> None:
     print(
         f"{name:<22} {len(org):>8,} {checker.space.n:>9,} {t_space:>7.2f} {t_seq:>7.2f} "
         f"{t_par:>7.2f} {t_order:>8.2f}  {len(seq.problems):>4} / {len(par.problems):<5} "
-        f"{found}"
+        f"{found:<10} {len(par.holds):>5} {par.critical_path:>5} / {par.depth}"
     )
 
 
@@ -106,7 +109,7 @@ def main() -> None:
     args = ap.parse_args()
     print(
         f"{'organism':<22} {'modules':>8} {'band':>9} {'space':>7} {'seq':>7} {'par':>7} "
-        f"{'formable':>8}  problems (seq / par), order"
+        f"{'formable':>8}  problems (seq / par), order       holds  critical / depth"
     )
     measure("gear.org", compile_file(ROOT / "examples" / "gear.org"), args.repeat)
     measure("slotted disc (import)", bfs_tree(slotted_disc()), args.repeat)

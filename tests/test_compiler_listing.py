@@ -19,9 +19,21 @@ def test_json_keys_are_stable() -> None:
     report = json_report(compile_file(EXAMPLES[0]))
     assert list(report) == ["name", "description", "modules", "dam", "goal_cluster", "formability"]
     assert list(report["formability"]) == ["formable", "problems", "parallel"]
-    assert list(report["formability"]["parallel"]) == ["formable", "problems"]
+    assert list(report["formability"]["parallel"]) == [
+        "formable",
+        "problems",
+        "depth",
+        "critical_path",
+    ]
     assert list(report["modules"][0]) == ["id", "parent", "side", "cell", "heading"]
-    assert list(report["dam"]) == ["plan", "edited_plans", "sequence", "symbols", "branches"]
+    assert list(report["dam"]) == [
+        "plan",
+        "edited_plans",
+        "sequence",
+        "symbols",
+        "branches",
+        "holds",
+    ]
 
 
 def test_cross_json_by_hand() -> None:

@@ -9,9 +9,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from shapec.compiler import dam, ir
-from shapec.compiler.formability import Checker, approach_path, check, preorder
+from shapec.compiler.formability import Checker, approach_path
 from shapec.compiler.load import compile_file, compile_text
 from shapec.compiler.order import NoFormableOrder, formable_order, relabel, tree_of
+from shapec.compiler.schedule import check
 from shapec.dsl.tree import TreeNode
 from shapec.lattice import CHILD_SIDES, SEED_SIDES, Cell, child_pose
 from tests.test_compiler_cli import shapec
@@ -48,17 +49,13 @@ seed { F: chain 3 { L: module { L: module } }, B: module { R: module { R: module
 """
 
 
-def brute_force(org: ir.Organism, recruit: str) -> list[int]:
-    """Unreachable modules by one dense search per module (``approach_path``)."""
+def brute_force(org: ir.Organism) -> list[int]:
+    """Modules unreachable in sequential recruitment, by one dense search per module
+    (``approach_path``). Parallel recruitment: tests/test_schedule.py."""
     cells = org.cells()
-    tin, tout = preorder(org)
     bad = []
     for m in range(1, len(cells)):
-        if recruit == "sequential":
-            occupied = cells[:m]
-        else:
-            occupied = [c for k, c in enumerate(cells) if not tin[m] <= tin[k] < tout[m]]
-        if approach_path(occupied, cells[m], org.modules[m].heading) is None:
+        if approach_path(cells[:m], cells[m], org.modules[m].heading) is None:
             bad.append(m)
     return bad
 
@@ -101,10 +98,8 @@ def test_ring_cavity_has_no_formable_order() -> None:
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
 def test_every_example_agrees_with_the_dense_search(path: Path) -> None:
     org = compile_file(path)
-    checker = Checker(org)
-    for recruit in ("sequential", "parallel"):
-        got = [p.module for p in checker.check(org, recruit).problems]
-        assert got == brute_force(org, recruit), recruit
+    got = [p.module for p in Checker(org).check(org, "sequential").problems]
+    assert got == brute_force(org)
 
 
 def test_toes_sharing_an_approach_cell_have_no_order() -> None:
@@ -168,9 +163,7 @@ def compact_trees(draw: st.DrawFn, max_modules: int = 45) -> TreeNode:
 @given(compact_trees())
 def test_random_trees_check_equals_dense_search(tree: TreeNode) -> None:
     org = ir.build("random", tree)
-    checker = Checker(org)
-    for recruit in ("sequential", "parallel"):
-        assert [p.module for p in checker.check(org, recruit).problems] == brute_force(org, recruit)
+    assert [p.module for p in Checker(org).check(org).problems] == brute_force(org)
 
 
 @settings(max_examples=120, deadline=None)

@@ -48,8 +48,8 @@ def check_file(
     ``shown`` is the name the user typed."""
     # Imported here: lark and numpy are not needed for --version or --help.
     from shapec.compiler.diagnostics import diagnostics
-    from shapec.compiler.formability import check
     from shapec.compiler.load import compile_text
+    from shapec.compiler.schedule import check
     from shapec.dsl.parser import read_source
 
     try:

@@ -83,7 +83,7 @@ def formability_warnings(
     org: Organism, path: str | Path | None, recruit: str = "sequential", text: str | None = None
 ) -> tuple[list[SourceWarning], int]:
     """The first ``LIMIT`` warnings for ``org`` (read from ``path``), and how many more."""
-    from shapec.compiler.formability import check
+    from shapec.compiler.schedule import check
 
     result = check(org, recruit)
     if result.formable:

@@ -278,6 +278,147 @@ class Space:
         return False, order
 
 
+def static_union(sp: Space) -> tuple[_DSU, bytearray]:
+    """The union-find over a space's states (band states, then far components) with every
+    listed cell docked, and which band states it joins with open space: those stay open
+    whatever is docked."""
+    dsu = _DSU(2 * sp.n + sp.components)
+    mod, nb, far = sp.module, sp.nb, sp.far
+    for i in range(sp.n):
+        if mod[i] >= 0:
+            continue
+        turn = True
+        for d in range(4):
+            j = nb[4 * i + d]
+            if j >= 0:
+                if mod[j] >= 0:
+                    turn = False
+                elif d < 2:
+                    dsu.union(2 * i + d, 2 * j + d)
+            else:
+                dsu.union(2 * i + axis(d), 2 * sp.n + far[4 * i + d])
+        if turn:
+            dsu.union(2 * i, 2 * i + 1)
+    root = dsu.find(2 * sp.n + Space.OPEN)
+    return dsu, bytearray(dsu.find(s) == root for s in range(2 * sp.n))
+
+
+class Sweep:
+    """A union-find over a space's states with every listed cell docked, from which cells are
+    freed one at a time (freeing only joins states, so it never undoes a join).
+
+    ``goals[k]`` is the approach state ``(cell index, axis)`` of the module at ``cells[k]``
+    (``of`` fills it for an organism). ``reachable(k)`` asks whether it is joined with open
+    space now; ``reachable_if_freed(k)`` asks the same as if cell ``k`` were freed too,
+    without freeing it.
+    """
+
+    def __init__(self, space: Space, static: _DSU, cells: Sequence[Cell]) -> None:
+        sp = self.space = space
+        self.parent = list(static.parent)
+        self.base = 2 * sp.n
+        nb = sp.nb
+        #: band cell of each listed cell (module)
+        self.at = [sp.index[c] for c in cells]
+        self.docked = docked = bytearray(sp.n)
+        for i in self.at:
+            docked[i] = 1
+        # Docked cells among each cell and its four neighbours: 0 means a square can turn.
+        self.blocked = [
+            docked[i] + sum(docked[j] for j in nb[4 * i : 4 * i + 4] if j >= 0) for i in range(sp.n)
+        ]
+        self.goals: list[tuple[int, int]] = []
+
+    @classmethod
+    def of(cls, checker: Checker, org: Organism) -> Sweep:
+        """The sweep of ``org``'s modules, its goals their approach states."""
+        sweep = cls(checker.space, checker.dsu, org.cells())
+        index = checker.space.index
+        for m in org.modules:
+            out = (m.heading + 2) % 4
+            dx, dy = DIRECTIONS[out]
+            sweep.goals.append((index[(m.cell[0] + dx, m.cell[1] + dy)], out & 1))
+        return sweep
+
+    def find(self, a: int) -> int:
+        parent = self.parent
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    def _join(self, a: int, b: int) -> int:
+        """Join the states' sets; the root that stopped being one (-1: already joined)."""
+        a, b = self.find(a), self.find(b)
+        if a == b:
+            return -1
+        self.parent[max(a, b)] = min(a, b)
+        return max(a, b)
+
+    def _new_edges(self, i: int) -> list[tuple[int, int]]:
+        """The state pairs joined when band cell ``i`` is freed."""
+        sp, docked, blocked = self.space, self.docked, self.blocked
+        nbi, fi = sp.nb[4 * i : 4 * i + 4], sp.far[4 * i : 4 * i + 4]
+        edges = []
+        for d in range(4):
+            j, ax = nbi[d], d & 1
+            if j < 0:
+                edges.append((2 * i + ax, self.base + fi[d]))
+            elif not docked[j]:
+                edges.append((2 * i + ax, 2 * j + ax))
+        for k in (i, *nbi):
+            if k >= 0 and blocked[k] == 1 and (k == i or not docked[k]):
+                edges.append((2 * k, 2 * k + 1))
+        return edges
+
+    def free(self, m: int) -> list[int]:
+        """Free module ``m``'s cell (it must be docked); the roots that stopped being roots."""
+        i = self.at[m]
+        gone = [r for a, b in self._new_edges(i) if (r := self._join(a, b)) >= 0]
+        self.docked[i] = 0
+        for k in (i, *self.space.nb[4 * i : 4 * i + 4]):
+            if k >= 0:
+                self.blocked[k] -= 1
+        return gone
+
+    def roots_if_freed(self, m: int) -> list[int]:
+        """The roots ``reachable_if_freed(m)`` looks at (it may change only if one of them is
+        joined to another, or if a cell within two steps of ``m``'s is freed)."""
+        j, ax = self.goals[m]
+        out = [self.find(2 * j + ax), self.find(self.base + Space.OPEN)]
+        for a, b in self._new_edges(self.at[m]):
+            out += (self.find(a), self.find(b))
+        return out
+
+    def reachable(self, m: int) -> bool:
+        j, ax = self.goals[m]
+        return not self.docked[j] and self.find(2 * j + ax) == self.find(self.base + Space.OPEN)
+
+    def reachable_if_freed(self, m: int) -> bool:
+        return self.open_if_freed(self.at[m], self.goals[m])
+
+    def open_if_freed(self, i: int, goal: tuple[int, int]) -> bool:
+        """Would state ``goal`` be joined with open space if band cell ``i`` were freed?"""
+        j, ax = goal
+        if self.docked[j]:
+            return False
+        goal, open_ = self.find(2 * j + ax), self.find(self.base + Space.OPEN)
+        if goal == open_:
+            return True
+        local: dict[int, int] = {}  # a small union-find over the roots the new edges touch
+
+        def root(a: int) -> int:
+            while local.get(a, a) != a:
+                a = local[a]
+            return a
+
+        for a, b in self._new_edges(i):
+            ra, rb = root(self.find(a)), root(self.find(b))
+            if ra != rb:
+                local[ra] = rb
+        return root(goal) == root(open_)
+
+
 def _approach(org: Organism, m: int) -> tuple[Cell, int]:
     """The approach cell of module ``m`` and the direction of its last move's opposite."""
     mod = org.modules[m]
@@ -312,124 +453,20 @@ class Checker:
     def __init__(self, org: Organism) -> None:
         self.org = org
         self.space = Space(org.cells())
-        sp = self.space
-        self.nodes = 2 * sp.n + sp.components  # band states, then far components
-        # Static union-find with every module docked: what stays open whatever is docked.
-        dsu = _DSU(self.nodes)
-        mod, nb, far = sp.module, sp.nb, sp.far
-        for i in range(sp.n):
-            if mod[i] >= 0:
-                continue
-            turn = True
-            for d in range(4):
-                j = nb[4 * i + d]
-                if j >= 0:
-                    if mod[j] >= 0:
-                        turn = False
-                    elif d < 2:
-                        dsu.union(2 * i + d, 2 * j + d)
-                else:
-                    dsu.union(2 * i + axis(d), 2 * sp.n + far[4 * i + d])
-            if turn:
-                dsu.union(2 * i, 2 * i + 1)
-        self.dsu = dsu
-        root = dsu.find(2 * sp.n + Space.OPEN)
-        self.static_open = bytearray(dsu.find(s) == root for s in range(2 * sp.n))
+        self.dsu, self.static_open = static_union(self.space)
 
     # ------------------------------------------------------------------ sequential
     def _sequential(self, org: Organism) -> list[int]:
         """Modules unreachable in recruitment order (ids), by a backward sweep: free the
         modules from the last recruited down, joining states as they open up."""
-        sp = self.space
-        parent = list(self.dsu.parent)
-
-        def find(a: int) -> int:
-            while parent[a] != a:
-                parent[a] = parent[parent[a]]
-                a = parent[a]
-            return a
-
-        nb, far, base = sp.nb, sp.far, 2 * sp.n
-        index = sp.index
-        at = [index[c] for c in org.cells()]
-        docked = bytearray(sp.n)
-        for i in at:
-            docked[i] = 1
-        # Docked cells among each cell and its four neighbours: 0 means a square can turn.
-        blocked = [
-            docked[i] + sum(docked[j] for j in nb[4 * i : 4 * i + 4] if j >= 0) for i in range(sp.n)
-        ]
-        goals = []
-        for m in org.modules:
-            out = (m.heading + 2) % 4
-            dx, dy = DIRECTIONS[out]
-            goals.append((index[(m.cell[0] + dx, m.cell[1] + dy)], out & 1))
+        sweep = Sweep.of(self, org)
         bad: list[int] = []
-        for m in range(len(at) - 1, 0, -1):
-            i = at[m]
-            docked[i] = 0
-            nbi, fi = nb[4 * i : 4 * i + 4], far[4 * i : 4 * i + 4]
-            for d in range(4):
-                j, ax = nbi[d], d & 1
-                a, b = find(2 * i + ax), find(base + fi[d] if j < 0 else 2 * j + ax)
-                if a != b and (j < 0 or not docked[j]):
-                    parent[max(a, b)] = min(a, b)
-            for k in (i, *nbi):
-                if k >= 0:
-                    blocked[k] -= 1
-                    if blocked[k] == 0:
-                        a, b = find(2 * k), find(2 * k + 1)
-                        if a != b:
-                            parent[max(a, b)] = min(a, b)
-            j, ax = goals[m]
-            if docked[j] or find(2 * j + ax) != find(base + Space.OPEN):
+        for m in range(len(org.modules) - 1, 0, -1):
+            sweep.free(m)
+            if not sweep.reachable(m):
                 bad.append(m)
         bad.reverse()
         return bad
-
-    # ------------------------------------------------------------------ parallel
-    def _parallel(self, org: Organism) -> list[int]:
-        """Modules unreachable while everything outside their subtree may be docked."""
-        sp = self.space
-        tin, tout = preorder(org)
-        ident = self.ident(org)
-        stamp = [-1] * (2 * sp.n)  # post-order time of the query that showed a state open
-        post_order: list[int] = []
-        stack: list[tuple[int, bool]] = [(0, True)]
-        while stack:
-            m, entering = stack.pop()
-            if entering:
-                stack.append((m, False))
-                stack.extend((c, True) for c in org.children[m])
-            else:
-                post_order.append(m)
-        bad: list[int] = []
-        static = self.static_open
-        for t, m in enumerate(post_order):
-            if m == 0:
-                continue
-            lo, hi = tin[m], tout[m]
-            first = t - (hi - lo) + 1  # post-order time of m's first descendant
-
-            def free(j: int, lo: int = lo, hi: int = hi) -> bool:
-                k = ident[j]
-                return k < 0 or lo <= tin[k] < hi
-
-            def known(s: int, first: int = first) -> bool:
-                return bool(static[s]) or stamp[s] >= first
-
-            (ax, ay), out = _approach(org, m)
-            a = sp.index[(ax, ay)]
-            if not free(a):
-                bad.append(m)
-                continue
-            ok, seen = sp.search((a, axis(out)), free, known)
-            if not ok:
-                bad.append(m)
-                continue
-            for s in seen:
-                stamp[s] = t
-        return sorted(bad)
 
     # ------------------------------------------------------------------ explaining
     def ident(self, org: Organism) -> list[int]:
@@ -438,15 +475,6 @@ class Checker:
         for k, c in enumerate(org.cells()):
             ident[self.space.index[c]] = k
         return ident
-
-    def docked_before(
-        self, org: Organism, m: int, recruit: str, ident: list[int], tin: list[int], tout: list[int]
-    ) -> Callable[[int], bool]:
-        """``free(cell index)`` for the moment module ``m`` is recruited."""
-        if recruit == "sequential":
-            return lambda j: ident[j] < 0 or ident[j] >= m
-        lo, hi = tin[m], tout[m]
-        return lambda j: ident[j] < 0 or lo <= tin[ident[j]] < hi
 
     def explain(
         self,
@@ -504,25 +532,18 @@ class Checker:
         self, org: Organism | None = None, recruit: str = "sequential", explained: int = EXPLAINED
     ) -> Formability:
         """Check ``org`` (this layout, possibly another sibling order) for ``recruit``; the
-        first ``explained`` problems get the full explanation."""
-        org = org or self.org
-        bad = self._sequential(org) if recruit == "sequential" else self._parallel(org)
+        first ``explained`` problems get the full explanation. (Parallel recruitment:
+        ``schedule.parallel_schedule``.)"""
+        org, long = org or self.org, explained
+        if recruit != "sequential":
+            raise ValueError("Checker checks sequential recruitment; parallel: compiler.schedule")
+        bad = self._sequential(org)
         ident = self.ident(org)
-        tin, tout = preorder(org)
         problems = tuple(
-            self.explain(
-                org, m, self.docked_before(org, m, recruit, ident, tin, tout), ident, k >= explained
-            )
+            self.explain(org, m, lambda j, m=m: ident[j] < 0 or ident[j] >= m, ident, k >= long)
             for k, m in enumerate(bad)
         )
         return Formability(recruit, problems)
-
-
-def check(org: Organism, recruit: str = "sequential") -> Formability:
-    """Is every module of ``org`` reachable when it is recruited (``recruit`` mode)?"""
-    if recruit not in RECRUIT_MODES:
-        raise ValueError(f"recruit must be one of {RECRUIT_MODES}, not {recruit!r}")
-    return Checker(org).check(org, recruit)
 
 
 def approach_path(

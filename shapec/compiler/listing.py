@@ -5,11 +5,13 @@ parent, side, cell: [x, y], heading}``), ``dam`` (``plan``: ``[[recruiter, side]
 ``edited_plans``: per module id the half-open slice ``[start, end]`` of ``plan`` it receives
 with the token; ``sequence``: side letters joined by spaces; ``symbols``: the 4-character
 symbols joined by spaces; ``branches``: per module id, one ``[start, end]`` slice of the
-sequence tokens per child, in recruitment order), ``goal_cluster`` (``[[x, y], ...]`` by
-id) and ``formability`` (sequential recruitment: ``formable``, ``problems``: ``[{module, cell,
-approach, blockers, occupied_by}]``; ``parallel``: the same two keys for parallel
-recruitment; see ``compiler.formability``). Slices keep the JSON linear in the organism's
-size (lists would be quadratic for long chains).
+sequence tokens per child, in recruitment order; ``holds``: ``{"17": [9, 12], ...}``, the
+modules that must be docked before a module is recruited in parallel, see
+``compiler.schedule``), ``goal_cluster`` (``[[x, y], ...]`` by id) and ``formability``
+(sequential recruitment: ``formable``, ``problems``: ``[{module, cell, approach, blockers,
+occupied_by}]``; ``parallel``: the same two keys for parallel recruitment with the holds, and
+``depth`` and ``critical_path`` of the schedule; see ``compiler.formability``). Slices keep
+the JSON linear in the organism's size (lists would be quadratic for long chains).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from shapec.compiler import dam
 from shapec.compiler.formability import Checker
 from shapec.compiler.goal import goal_cluster
 from shapec.compiler.ir import Organism
+from shapec.compiler.schedule import Schedule, parallel_schedule
 
 ARROWS = "^>v<"  # heading 0..3: the way a module's front faces
 #: Above these sizes the text report abbreviates (the JSON always has everything).
@@ -56,6 +59,8 @@ def branch_slices(org: Organism) -> list[list[tuple[int, int]]]:
 def json_report(org: Organism) -> dict:
     """The organism and its lowerings as plain JSON-ready data."""
     seq = dam.sequence(org)
+    checker = Checker(org)
+    schedule = parallel_schedule(org, checker)
     return {
         "name": org.name,
         "description": org.description,
@@ -75,17 +80,24 @@ def json_report(org: Organism) -> dict:
             "sequence": " ".join(seq),
             "symbols": " ".join(dam.symbols(seq)),
             "branches": [[[a, b] for a, b in kids] for kids in branch_slices(org)],
+            "holds": schedule.holds_json(),
         },
         "goal_cluster": [[x, y] for x, y in goal_cluster(org)],
-        "formability": formability_report(org),
+        "formability": formability_report(org, checker, schedule),
     }
 
 
-def formability_report(org: Organism) -> dict:
-    """``{formable, problems, parallel: {formable, problems}}`` for the JSON report."""
-    checker = Checker(org)
+def formability_report(
+    org: Organism, checker: Checker | None = None, schedule: Schedule | None = None
+) -> dict:
+    """``{formable, problems, parallel: {formable, problems, depth, critical_path}}`` for the
+    JSON report."""
+    checker = checker or Checker(org)
+    schedule = schedule or parallel_schedule(org, checker)
     out = checker.check(org, "sequential").to_json()
-    out["parallel"] = checker.check(org, "parallel").to_json()
+    par = schedule.to_json()
+    del par["holds"]  # in the DAM part
+    out["parallel"] = par
     return out
 
 
@@ -101,7 +113,7 @@ def dumps(report: dict) -> str:
             if key == "modules":
                 rows = [f"{indent}  {one(m)}" for m in value]
                 body = "[\n" + ",\n".join(rows) + f"\n{indent} ]" if rows else "[]"
-            elif isinstance(value, dict):
+            elif isinstance(value, dict) and value:
                 body = "{\n" + ",\n".join(members(value, indent + " ")) + f"\n{indent} }}"
             else:
                 body = one(value)
@@ -210,13 +222,29 @@ def text_report(org: Organism) -> str:
     out += _tokens([f"({x},{y})" for x, y in goal_cluster(org)])
     out += ["", "formability (can a square reach each module when it is recruited?):"]
     checker = Checker(org)
+    schedule = parallel_schedule(org, checker)
     for recruit in ("sequential", "parallel"):
-        result = checker.check(org, recruit)
-        if result.formable:
+        problems = (
+            checker.check(org, recruit).problems if recruit == "sequential" else schedule.problems
+        )
+        if not problems:
             out.append(f"  {recruit}: every module reachable")
             continue
-        out.append(f"  {recruit}: {len(result.problems):,} modules cannot be reached:")
-        out += _per_module(
-            (f"    {p.message()}" for p in result.problems), len(result.problems), "modules"
-        )
+        out.append(f"  {recruit}: {len(problems):,} modules cannot be reached:")
+        out += _per_module((f"    {p.message()}" for p in problems), len(problems), "modules")
+    out += _holds(schedule)
     return "\n".join(out) + "\n"
+
+
+def _holds(schedule: Schedule) -> list[str]:
+    """The parallel schedule's holds, briefly: one module per item."""
+    if not schedule.formable:
+        return []
+    if not schedule.holds:
+        return [f"  parallel holds: none (critical path {schedule.critical_path} dockings)"]
+    head = (
+        f"  parallel holds (module<-modules docked before it is recruited; critical path "
+        f"{schedule.critical_path} dockings, tree depth {schedule.depth}):"
+    )
+    items = [f"{m}<-{','.join(map(str, h))}" for m, h in sorted(schedule.holds.items())]
+    return [head, *_tokens(items, indent="    ")]

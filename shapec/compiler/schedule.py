@@ -1,0 +1,346 @@
+"""Parallel recruitment schedule: an assembly order for an organism's fixed tree and the
+*holds* that make any parallel run of it formable.
+
+In parallel recruitment every docked module calls on all its sides at once, so modules dock
+in any order that puts parents first. A hold ``holds[m] = (k, ...)`` tells module ``m``'s
+parent to call on ``m``'s side only once modules ``k, ...`` are docked. With the holds kept,
+every order the runtime may produce (parents first, holds first) leaves each module's
+approach path free when it docks, in the lattice model of ``compiler.formability``.
+
+The order comes from greedy reverse peeling: from the complete organism, repeatedly remove a
+leaf of the remaining tree whose approach state connects to open space with the remaining
+modules as obstacles; the reverse of the removals is the assembly order. Removing a module
+only frees space, so a leaf that can be removed stays removable, and the peeling finds an
+order whenever one exists for the tree (if an order exists, the remaining module that comes
+last in it is a removable leaf). Each module's *witness* is the set of cells its chosen
+approach path needs free (the cells it drives through and the neighbourhoods of the cells it
+turns in); a module docked later whose cell lies in it must wait for it. The holds kept are
+the transitive reduction of those waits over the tree.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from shapec.compiler.formability import (
+    EXPLAINED,
+    RECRUIT_MODES,
+    Checker,
+    Formability,
+    Problem,
+    Space,
+    Sweep,
+    preorder,
+)
+from shapec.compiler.ir import Organism
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """An assembly order (parents before children), the holds, and the problems (empty:
+    formable; otherwise the modules no order can reach and what closes them in).
+
+    ``holds[m]`` are the modules that must be docked before module ``m`` is recruited, sorted,
+    only those not implied by the tree or by other holds. ``depth`` is the tree's depth (edges
+    from the seed); ``critical_path`` the longest chain of dockings, each after its parent
+    and its holds (``depth`` without holds).
+    """
+
+    order: tuple[int, ...]
+    holds: dict[int, tuple[int, ...]]
+    problems: tuple[Problem, ...] = ()
+    depth: int = 0
+    critical_path: int = 0
+    #: the number of waits before the reduction (each later module in a witness)
+    waits: int = field(default=0, compare=False)
+    #: when no order exists: the modules (a subtree from the seed) left when the peeling
+    #: stalled; each of its leaves is closed in by the others
+    closed: tuple[int, ...] = ()
+
+    @property
+    def formable(self) -> bool:
+        return not self.problems
+
+    def holds_json(self) -> dict[str, list[int]]:
+        """``{"17": [9, 12], ...}``: the holds with string keys, by module id."""
+        return {str(m): list(h) for m, h in sorted(self.holds.items())}
+
+    def to_json(self) -> dict:
+        return {
+            "formable": self.formable,
+            "problems": [p.to_json() for p in self.problems],
+            "holds": self.holds_json(),
+            "depth": self.depth,
+            "critical_path": self.critical_path,
+        }
+
+
+class _Peeler:
+    """The peeling of one organism: a sweep that frees modules and the witness search."""
+
+    def __init__(self, org: Organism, checker: Checker) -> None:
+        self.org, self.checker = org, checker
+        self.space = checker.space
+        self.sweep = Sweep.of(checker, org)
+        self.ident = checker.ident(org)
+        self.tin, self.tout = preorder(org)
+        #: the module whose witness showed a state free of holds from there on (-1: none);
+        #: it holds for that module's ancestors too, whose own subtree is larger
+        self.zero_by = [-1] * (2 * self.space.n)
+        #: preorder time of the module at each band cell (-1: none)
+        self.at_tin = [-1 if k < 0 else self.tin[k] for k in self.ident]
+
+    def witness(self, m: int) -> tuple[list[int], int]:
+        """The modules docked after ``m`` (freed already) that ``m``'s cheapest approach path
+        needs free, not counting ``m``'s own subtree, and how many they are. A cheapest path
+        by Dijkstra: driving into such a module's cell costs 1, turning costs the number of
+        them in the turn cell's neighbourhood; the search stops at a state that is open with
+        every module docked, or from which a descendant's witness went on without holds."""
+        sp, sweep = self.space, self.sweep
+        docked, nb, far, at_tin = sweep.docked, sp.nb, sp.far, self.at_tin
+        lo, hi = self.tin[m], self.tout[m]
+        own = sweep.at[m]
+        static, zero_by, tin = self.checker.static_open, self.zero_by, self.tin
+
+        def cost(j: int) -> int:
+            t = at_tin[j]
+            return 1 if t >= 0 and not docked[j] and not lo <= t < hi else 0
+
+        a, ax = sweep.goals[m]
+        s0 = 2 * a + ax
+        best = {s0: cost(a)}
+        back: dict[int, int] = {s0: -1}
+        heap = [(best[s0], s0)]
+        cavities: set[int] = set()
+        end = -1
+        while heap:
+            c, s = heapq.heappop(heap)
+            if c > best[s]:
+                continue
+            z = zero_by[s]
+            if static[s] or (z >= 0 and lo <= tin[z] < hi):
+                end = s
+                break
+            i, sax = s >> 1, s & 1
+            base = 4 * i
+            nxt: list[tuple[int, int]] = []
+            done = False
+            for d in (sax, sax + 2):
+                j = nb[base + d]
+                if j >= 0:
+                    if not docked[j] or j == own:
+                        nxt.append((2 * j + sax, cost(j)))
+                    continue
+                comp = far[base + d]
+                if comp == Space.OPEN:
+                    done = True
+                    break
+                if comp not in cavities:
+                    cavities.add(comp)
+                    for k, e in sp.cavity_doors[comp]:
+                        if not docked[k] or k == own:
+                            nxt.append((2 * k + (e & 1), cost(k)))
+            if done:
+                end = s
+                break
+            turn = 0
+            for j in nb[base : base + 4]:
+                if j >= 0:
+                    if docked[j] and j != own:
+                        turn = -1
+                        break
+                    turn += cost(j)
+            if turn >= 0:
+                nxt.append((s ^ 1, turn))
+            for t, w in nxt:
+                if c + w < best.get(t, 1 << 60):
+                    best[t] = c + w
+                    back[t] = s
+                    heapq.heappush(heap, (c + w, t))
+        assert end >= 0, "witness asked for a module that cannot be reached"
+        total = best[end]
+        cells: set[int] = set()
+        s = end
+        while s >= 0:
+            if best[s] == total:
+                zero_by[s] = m  # no hold from here on
+            p = back[s]
+            if p >= 0 and p ^ 1 == s:  # a turn: the cell and its four neighbours
+                i = s // 2
+                cells.add(i)
+                cells.update(j for j in nb[4 * i : 4 * i + 4] if j >= 0)
+            else:
+                cells.add(s // 2)
+            s = p
+        if total == 0:
+            for t, c in best.items():
+                if c == 0:
+                    zero_by[t] = m
+        found = sorted(self.ident[j] for j in cells if cost(j))
+        return found, len(found)
+
+
+def _reduce(
+    org: Organism, order: tuple[int, ...], waits: dict[int, set[int]]
+) -> dict[int, tuple[int, ...]]:
+    """The transitive reduction of ``waits`` (module -> modules it waits for) together with
+    the tree: a wait is dropped if another chain of parents and waits implies it."""
+    n = len(org.modules)
+    tin, tout = preorder(org)
+    pos = [0] * n
+    for p, m in enumerate(order):
+        pos[m] = p
+    parent = [-1 if m.parent is None else m.parent for m in org.modules]
+    # Nearest ancestor-or-self with waits, to walk up the tree over modules without any.
+    up = [-1] * n
+    for m in order:
+        if m != 0:
+            q = parent[m]
+            up[m] = q if waits.get(q) else up[q]
+
+    def above(h: int, x: int) -> bool:
+        return tin[h] <= tin[x] < tout[h]
+
+    def reaches(h: int, x: int) -> bool:
+        """Does a chain of parents and waits lead from ``h`` down to ``x``?"""
+        todo, seen = [x], {x}
+        while todo:
+            y = todo.pop()
+            if above(h, y):
+                return True
+            z = y if waits.get(y) else up[y]
+            while z >= 0 and pos[z] > pos[h]:
+                for s in waits[z]:
+                    if s not in seen and pos[s] >= pos[h]:
+                        seen.add(s)
+                        todo.append(s)
+                z = up[z]
+        return False
+
+    out: dict[int, tuple[int, ...]] = {}
+    for m, hs in waits.items():
+        preds = [parent[m], *hs]
+        kept = [h for h in hs if not any(p != h and reaches(h, p) for p in preds)]
+        if kept:
+            out[m] = tuple(sorted(kept))
+    return out
+
+
+def _critical(org: Organism, order: tuple[int, ...], holds: dict[int, tuple[int, ...]]) -> int:
+    """Dockings on the longest chain: each module after its parent and its holds."""
+    finish = [0] * len(org.modules)
+    for m in order[1:]:
+        p = org.modules[m].parent
+        assert p is not None
+        finish[m] = 1 + max([finish[p], *(finish[h] for h in holds.get(m, ()))])
+    return max(finish)
+
+
+def _docked_but(sweep: Sweep, m: int) -> Callable[[int], bool]:
+    """``free(cell index)`` with the sweep's docked modules but ``m`` as obstacles."""
+    own = sweep.at[m]
+    return lambda j: not sweep.docked[j] or j == own
+
+
+def parallel_schedule(org: Organism, checker: Checker | None = None) -> Schedule:
+    """An assembly order and holds for parallel recruitment of ``org``'s tree; ``problems``
+    names the modules left closed in when no order exists (exact for the lattice model).
+
+    Among the leaves that can be removed, the peeling takes first the one whose witness
+    needs the fewest later modules to wait (then the deepest, then the highest id).
+    """
+    checker = checker or Checker(org)
+    peel = _Peeler(org, checker)
+    sweep = peel.sweep
+    n = len(org.modules)
+    depth = [0] * n
+    for mod in org.modules[1:]:
+        assert mod.parent is not None
+        depth[mod.id] = depth[mod.parent] + 1
+    left = [len(c) for c in org.children]
+    heap: list[tuple[int, int, int]] = []  # (holds it needs, -depth, -id)
+    cached: dict[int, tuple[int, list[int]]] = {}  # module -> (removals seen, witness)
+    # Leaves that cannot be removed yet, and what could change that: a join of one of the
+    # roots their test looked at, or a cell freed within two steps of theirs.
+    stuck: set[int] = set()
+    waiting: dict[int, set[int]] = {}
+    stuck_at: dict[int, int] = {}
+    nb = checker.space.nb
+
+    def consider(m: int) -> None:
+        if sweep.reachable_if_freed(m):
+            found, c = peel.witness(m)
+            cached[m] = (len(removed), found)
+            heapq.heappush(heap, (c, -depth[m], -m))
+            return
+        stuck.add(m)
+        stuck_at[sweep.at[m]] = m
+        for r in sweep.roots_if_freed(m):
+            waiting.setdefault(r, set()).add(m)
+
+    removed: list[int] = []
+    waits: dict[int, set[int]] = {}
+    for m in range(1, n):
+        if not left[m]:
+            consider(m)
+    while heap:
+        c, _, neg = heapq.heappop(heap)
+        m = -neg
+        stamp, found = cached.pop(m)
+        if c and stamp != len(removed):
+            found, _ = peel.witness(m)  # cheaper now, if anything
+        for k in found:
+            waits.setdefault(k, set()).add(m)
+        removed.append(m)
+        gone = sweep.free(m)
+        p = org.modules[m].parent
+        assert p is not None
+        left[p] -= 1
+        if p != 0 and not left[p]:
+            consider(p)
+        if not stuck:
+            continue
+        wake: set[int] = set()
+        for r in gone:
+            wake |= waiting.pop(r, set())
+        i = sweep.at[m]
+        ring = {j for j in nb[4 * i : 4 * i + 4] if j >= 0}
+        for j in list(ring):
+            ring.update(k for k in nb[4 * j : 4 * j + 4] if k >= 0)
+        wake.update(stuck_at[j] for j in ring if j in stuck_at)
+        for s in sorted(wake & stuck):
+            stuck.discard(s)
+            del stuck_at[sweep.at[s]]
+            consider(s)
+    done = set(removed)
+    rest = [m for m in range(n) if m not in done]  # ids put parents first
+    order = (*rest, *reversed(removed))
+    problems: tuple[Problem, ...] = ()
+    if len(rest) > 1:
+        problems = tuple(
+            checker.explain(org, m, _docked_but(sweep, m), peel.ident, brief=k >= EXPLAINED)
+            for k, m in enumerate(sorted(stuck))
+        )
+    holds = _reduce(org, order, waits)
+    return Schedule(
+        order=order,
+        holds=holds,
+        problems=problems,
+        depth=max(depth),
+        critical_path=_critical(org, order, holds),
+        waits=sum(len(v) for v in waits.values()),
+        closed=tuple(rest) if problems else (),
+    )
+
+
+def check(org: Organism, recruit: str = "sequential") -> Formability:
+    """Is every module of ``org`` reachable when it is recruited (``recruit`` mode)? In
+    parallel recruitment: does an assembly order with holds exist (``parallel_schedule``)?"""
+    if recruit not in RECRUIT_MODES:
+        raise ValueError(f"recruit must be one of {RECRUIT_MODES}, not {recruit!r}")
+    checker = Checker(org)
+    if recruit == "parallel":
+        return Formability(recruit, parallel_schedule(org, checker).problems)
+    return checker.check(org, recruit)
