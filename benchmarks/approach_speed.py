@@ -3,14 +3,16 @@
 Queries go from random free starts to the docking goals in front of the organism's free
 sides (one robot size in front of the docking cell, facing it), with 30 robots scattered
 around as obstacles (kept clear of start and goal). Prints, per planner and organism, how many
-queries found a path, why the others did not, and the median / 90th percentile / maximum time
-per query. Planners: ``se2`` (``LatticePlanner``: the square footprint, lattice search and
-smoothing; the default) and ``r2`` (``ApproachPlanner``: OMPL RRTConnect for a disc of radius
-0.71). The ``notched`` organisms are combs whose docking goals sit in one-cell channels
-between two docked modules (the gaps of issue 11): a disc never fits, a square driving
-straight in does.
+queries found a path, why the others did not, the mean / median / 90th percentile / maximum
+time per query and the mean path length of the solved ones. Both planners plan for the square
+footprint with the same collision model and motions (turn in place, drive straight; the last
+run straight in from the pre-dock pose): ``se2`` (``LatticePlanner``: lattice search and
+smoothing; the default), ``ompl`` (``OmplPlanner``: OMPL RRTConnect over SE2StateSpace with a
+turn-drive-turn motion validator). The ``notched`` organisms are combs whose docking goals sit
+in one-cell channels between two docked modules (the gaps of issue 11). Every returned path
+is re-checked with ``SquareFootprint.path_free``; a path that fails counts as ``bad``.
 
-    python benchmarks/approach_speed.py [--queries N]
+    python benchmarks/approach_speed.py [--queries N] [--planners se2,ompl]
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import time
 import numpy as np
 
 from shapec.formers.dam.geometry import side_geometry
-from shapec.sim.approach import ApproachPlanner
+from shapec.sim.approach import OmplPlanner
 from shapec.sim.lattice_approach import LatticePlanner
 
 
@@ -73,13 +75,14 @@ def run(name: str, kind: str, cells, size: float, queries: int, seed: int, notch
     rng = np.random.default_rng(seed)
     arr = np.array(cells)
     goals = goals_of(cells, notched)
+    planner: LatticePlanner | OmplPlanner
     if kind == "se2":
         planner = LatticePlanner(size, size, seed=seed)
     else:
-        planner = ApproachPlanner(size, size, seed=seed)
-    planner.plan((1.5, 1.5, 0.0), (3.0, 3.0, 0.0))  # imports and first-use costs
+        planner = OmplPlanner(size, size, seed=seed)
+    planner.plan((1.5, 1.5, 0.0), (8.0, 3.0, 0.0), robots=np.array([[4.5, 2.0]]))  # first use
     planner.counts = dict.fromkeys(planner.counts, 0)
-    times, solved = [], 0
+    times, lengths, solved, bad = [], [], 0, 0
     for _ in range(queries):
         goal = goals[rng.integers(len(goals))]
         while True:
@@ -90,26 +93,38 @@ def run(name: str, kind: str, cells, size: float, queries: int, seed: int, notch
         robots = rng.uniform(1.0, size - 1.0, (30, 2))
         keep = (np.hypot(*(robots - start).T) > 1.2) & (np.hypot(*(robots - goal[:2]).T) > 2.6)
         keep &= np.min(np.max(np.abs(robots[:, None] - arr[None]), axis=2), axis=1) > 1.0
+        phi = float(rng.uniform(-math.pi, math.pi))
         t0 = time.perf_counter()
-        path = planner.plan((*start, float(rng.uniform(-math.pi, math.pi))), tuple(goal),
-                            blocked_cells=cells, robots=robots[keep])  # fmt: skip
+        path = planner.plan((*start, phi), tuple(goal), blocked_cells=cells, robots=robots[keep])
         times.append(time.perf_counter() - t0)
-        solved += path is not None
+        if path is not None:
+            solved += 1
+            lengths.append(float(np.sum(np.hypot(*np.diff(path, axis=0).T))))
+            near = planner.drop_touching(robots[keep], (start[0], start[1]))
+            bad += not planner.path_free(path, phi, float(goal[2]), arr, near)
     ms = np.array(times) * 1e3
     why = {k.value: v for k, v in planner.counts.items() if v and k.value != "exact"}
+    length = f"{np.mean(lengths):.1f}" if lengths else "-"
     print(
-        f"{name:<12} {kind:<4} {len(cells):>7} {size:>5.0f} {solved:>4}/{queries:<4} "
-        f"{np.median(ms):>7.2f} {np.percentile(ms, 90):>7.2f} {ms.max():>7.2f}  {why or ''}"
+        f"{name:<12} {kind:<8} {len(cells):>7} {size:>5.0f} {solved:>4}/{queries:<4} "
+        f"{ms.mean():>7.2f} {np.median(ms):>7.2f} {np.percentile(ms, 90):>7.2f} "
+        f"{ms.max():>7.2f} {length:>6} {bad:>3}  {why or ''}"
     )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--queries", type=int, default=200)
+    ap.add_argument("--planners", default="se2,ompl", help="comma-separated: se2, ompl")
     args = ap.parse_args()
-    print(f"{'organism':<12} {'plan':<4} {'modules':>7} {'arena':>5} {'solved':>9} "
-          f"{'median':>7} {'p90':>7} {'max':>7}  (ms)")  # fmt: skip
-    for kind in ("se2", "r2"):
+    kinds = [k.strip() for k in args.planners.split(",") if k.strip()]
+    unknown = sorted(set(kinds) - {"se2", "ompl"})
+    if unknown:
+        ap.error(f"--planners: unknown planner {', '.join(unknown)}")
+    print(f"{'organism':<12} {'plan':<8} {'modules':>7} {'arena':>5} {'solved':>9} "
+          f"{'mean':>7} {'median':>7} {'p90':>7} {'max':>7} {'length':>6} {'bad':>3}"
+          "  (ms)")  # fmt: skip
+    for kind in kinds:
         rng = np.random.default_rng(1)
         run("random tree", kind, organism(7, rng, (10, 10)), 20.0, args.queries, seed=1)
         rng = np.random.default_rng(2)

@@ -189,7 +189,7 @@ def test_planned_approach_follows_the_path_and_docks():
     brain = RecruitBrain(3, beacon(), cfg, 0.0, planner)
     st, _, phases = drive(brain, (18.0, 13.0, 2.0))
     assert st.outcome == "ready" and planner.calls == 1
-    assert phases[0] == "follow" and "align" in phases and phases[-1] == "wait_lock"
+    assert phases[0] == "follow" and "face" in phases and phases[-1] == "wait_lock"
 
 
 def test_planned_approach_gives_up_when_no_path_exists():

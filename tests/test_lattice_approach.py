@@ -1,5 +1,5 @@
-"""The SE2 lattice approach planner: the square footprint reaches one-cell notches a disc
-cannot, impossible poses are proven unreachable, and paths end straight along the goal heading."""
+"""The SE2 lattice approach planner: the square footprint reaches one-cell notches, impossible
+poses are proven unreachable, and paths end straight along the goal heading."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from shapec.sim.approach import ApproachPlanner, PlanStatus
+from shapec.sim.footprint import PlanStatus
 from shapec.sim.lattice_approach import LatticePlanner, axis_heading
 
 # A U opening north (offset off the integer grid, as a seed place is): the notch (10, 11) is
@@ -50,11 +50,6 @@ def test_reaches_a_notch_straight_in(start: tuple[float, float, float]) -> None:
         assert lp.segment_free(a, b, cells, np.zeros((0, 2)), 0.3 if k == 0 else 0.0)
     for p in path[1:-1]:  # every turn happens where the swept disc is clear
         assert _turn_clear(p, CELLS)
-
-
-def test_the_disc_planner_cannot_reach_the_notch() -> None:
-    rp = ApproachPlanner(30, 30)
-    assert rp.plan((3.0, 3.0, 0.0), GOAL, blocked_cells=CELLS) is None
 
 
 def test_a_pose_that_needs_a_turn_in_a_channel_is_unreachable() -> None:

@@ -136,7 +136,7 @@ def test_executor_defaults_are_the_dam_formers() -> None:
     from shapec.formers.dam.config import DamConfig
 
     exe, dam = ExecConfig(), DamConfig()
-    for name in ("dt", "gain_v", "gain_w", "max_speed", "max_turn", "min_speed", "timeout",
+    for name in ("dt", "gain_v", "gain_w", "max_speed", "max_turn", "timeout",
                  "robot_size_m"):  # fmt: skip
         assert getattr(exe, name) == getattr(dam, name), name
 

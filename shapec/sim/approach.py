@@ -1,208 +1,53 @@
-"""Collision-free approach paths for a recruited robot: OMPL RRTConnect on a clearance grid.
+"""SE2 approach paths for the square robot with OMPL: RRTConnect over SE2StateSpace.
 
-The robot is a disc of radius 0.71 (it covers the unit square at any heading, so a robot that
-turns on the spot can follow the path) moving in R2; obstacles are the static polygons and
-arena walls, the organism's unit squares and the robots it senses (discs of radius 0.71).
+The footprint and the motion model are those of the lattice planner
+(``shapec.sim.footprint.SquareFootprint``): the unit square turns in place (sweeping the disc
+of radius sqrt(0.5) + margin) and drives straight (sweeping an oriented rectangle). A state is
+valid when the oriented square at it overlaps nothing; a motion between two SE2 states is a
+turn in place at the first, a straight drive to the second, and a turn in place there, checked
+exactly by a custom ``ompl.base.MotionValidator`` (a turn only where the disc is free, the
+drive's swept rectangle free), so OMPL never interpolates sideways.
 
 How a query runs:
-1. A clearance grid (exact distance from each 0.05-unit cell centre to the nearest obstacle)
-   over a window around start, goal and organism: the static part is computed once, the
-   organism and robots are stamped per query. The OMPL checker is then one pure-Python lookup.
-2. Start and goal often sit close to something (a robot beside the recruit, organism modules
-   beside the docking cell: the docking goal is only 0.707 from their corners). The footprint
-   therefore narrows near them: r(p) = min(r, c_s + k |p - s|, c_g + k |p - g|), where c_s,
-   c_g are the clearances available at start and goal; the path has to widen its clearance as
-   it leaves the start and may narrow it only as it closes in on the goal.
-3. Unreachable goals (on an obstacle, or inside an enclosed cavity) are filtered by a flood
-   fill of the grid before OMPL is asked, so they cost no planning time.
-4. RRTConnect with a validity resolution of 0.03 units; the grid lookup is padded by the cell
-   half-diagonal and half that resolution, so points between checked states are safe too.
-5. ``reduceVertices`` + ``partialShortcutPath`` (cheaper than ``simplifySolution``), the
-   states copied out at once, and every path re-checked independently against the exact
-   geometry, sampled every 0.01 units along each segment.
+1. The goal (the approach pose in front of the docking side, facing it) must leave the square
+   free. The pre-dock pose is the nearest point straight behind the goal, along the docking
+   side's normal, where the square can turn and from which the drive to the goal is free; the
+   path ends with that straight run, like the lattice planner's.
+2. A start too cramped to turn first drives straight forwards or backwards to where it can.
+3. If the direct motion reaches the pre-dock pose (facing the docking side there), that is the
+   path; otherwise OMPL plans from the start state to the pre-dock state in a window around
+   them (the first third of the check budget; then the whole arena), and the path is shortened
+   with ``reduceVertices`` (which uses the motion validator; OMPL's other simplifiers
+   interpolate plain SE2 motions) and a greedy pass of straight drives between turnable vertices.
+4. The path's vertices are re-checked independently (``SquareFootprint.path_free``).
 
-Determinism: ``ompl.util.RNG.setSeed`` re-seeds OMPL's seed generator on this build (tried:
-two queries each preceded by ``setSeed(5)`` give identical paths even after other planning in
-the same process). Each query calls it with a seed hashed from the planner's seed and the
-query's inputs, and builds every OMPL object afterwards, so the same seed and inputs give the
-same path in any order, any number of times. The search stops after a budget of validity
-checks: ``check_budget`` (default 40,000), or fewer if ``time_limit`` x 800,000 (about what
-this machine's checker does in that time) is smaller, so the outcome does not depend on the
-machine's load; a wall-clock cap of 5 x time_limit + 0.1 s is only a safety net against
-stalls.
+Determinism: each OMPL search calls ``ompl.util.RNG.setSeed`` with a hash of the planner's
+seed and every input of the query, and builds every OMPL object afterwards, so the same inputs
+give the same path in any order. The search stops after ``check_budget`` state and motion
+checks, never on the clock.
 """
 
 from __future__ import annotations
 
 import hashlib
-import itertools
 import math
-import time
 from collections.abc import Sequence
-from enum import Enum
 
 import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
-from scipy import ndimage
 
-#: Radius of the disc that covers a unit square at any heading (sqrt(0.5) = 0.7071).
-ROBOT_RADIUS = 0.71
-_RES = 0.05  # clearance grid cell size
-_MOTION_RES = 0.03  # OMPL validity checking resolution along motions, in units
-_RECHECK_STEP = 0.01
-_SLOPE = 0.5  # how fast the footprint may widen / must narrow near start and goal
-_EPS = 1e-4
-_MAX_BASE_CELLS = 4_000_000  # keep the static clearance of arenas up to 100 x 100 units
+from shapec.lattice import wrap
+from shapec.sim.footprint import PlanStatus, SquareFootprint
+
+_TURN_TOL = 1e-3  # heading changes below this need no turn [rad]
+_PREDOCK_STEP = 0.5  # the pre-dock pose is searched this far apart behind the goal
 
 
-class PlanStatus(Enum):
-    """Outcome of the last query."""
-
-    EXACT = "exact"
-    START_BLOCKED = "start_blocked"  # the start centre has (almost) no clearance
-    GOAL_BLOCKED = "goal_blocked"  # the goal square would overlap something
-    UNREACHABLE = "unreachable"  # the goal lies in another free region (e.g. a cavity)
-    TIMEOUT = "timeout"  # no path within the check budget or the time limit
-    RECHECK_FAILED = "recheck_failed"  # OMPL's path clipped an obstacle (never seen)
-
-
-def _box_sdf(px: np.ndarray, py: np.ndarray, cx: float, cy: float, ca: float, sa: float):
-    """Signed distance from points to a unit square centred at (cx, cy) rotated by (ca, sa)."""
-    dx = px - cx
-    dy = py - cy
-    qx = np.abs(dx * ca + dy * sa) - 0.5
-    qy = np.abs(-dx * sa + dy * ca) - 0.5
-    outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
-    return outside + np.minimum(np.maximum(qx, qy), 0.0)
-
-
-def _segments_sdf(px: np.ndarray, py: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance from points (shape S) to the nearest of the segments a[k] -> b[k]."""
-    ab = b - a
-    length2 = np.maximum(np.sum(ab * ab, axis=1), 1e-12)
-    ex = px[..., None] - a[:, 0]
-    ey = py[..., None] - a[:, 1]
-    t = np.clip((ex * ab[:, 0] + ey * ab[:, 1]) / length2, 0.0, 1.0)
-    return np.min(np.hypot(ex - t * ab[:, 0], ey - t * ab[:, 1]), axis=-1)
-
-
-def _inside_polygon(px: np.ndarray, py: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    x0, y0 = poly[:, 0], poly[:, 1]
-    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
-    x, y = px[..., None], py[..., None]
-    crosses = (y0 > y) != (y1 > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xi = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-    return np.sum(crosses & (x < xi), axis=-1) % 2 == 1
-
-
-class _Scene:
-    """The obstacles of one query, with exact signed clearance of points."""
-
-    def __init__(
-        self,
-        planner: ApproachPlanner,
-        cells: np.ndarray,
-        cell_angle: float,
-        robots: np.ndarray,
-    ) -> None:
-        self.planner = planner
-        self.cells = cells
-        self.ca, self.sa = math.cos(cell_angle), math.sin(cell_angle)
-        self.robots = robots
-
-    def clearance(self, px: np.ndarray, py: np.ndarray) -> np.ndarray:
-        """Exact distance from each point (1-D px, py) to the nearest obstacle (negative
-        inside one); only obstacles near the points' bounding box are looked at."""
-        p = self.planner
-        c = np.minimum(np.minimum(px, p.width - px), np.minimum(py, p.height - py))
-        if len(px) == 0:
-            return c
-        lo = np.array([px.min(), py.min()]) - p.cap - 1.0
-        hi = np.array([px.max(), py.max()]) + p.cap + 1.0
-        for poly, a, b in p.polygons:
-            if np.any(poly.max(axis=0) < lo) or np.any(poly.min(axis=0) > hi):
-                continue
-            d = _segments_sdf(px, py, a, b)
-            c = np.minimum(c, np.where(_inside_polygon(px, py, poly), -d, d))
-        near = np.all((self.cells >= lo) & (self.cells <= hi), axis=1)
-        if near.any():
-            cx, cy = self.cells[near, 0], self.cells[near, 1]
-            d = _box_sdf(px[:, None], py[:, None], cx, cy, self.ca, self.sa)
-            c = np.minimum(c, d.min(axis=1))
-        near = np.all((self.robots >= lo) & (self.robots <= hi), axis=1)
-        if near.any():
-            r = self.robots[near]
-            dr = np.hypot(px[:, None] - r[:, 0], py[:, None] - r[:, 1])
-            c = np.minimum(c, dr.min(axis=1) - p.robot_obstacle_radius)
-        return c
-
-    def stamp(self, field: np.ndarray, x0: float, y0: float, cap: float) -> None:
-        """Lower field (cell clearances, origin x0, y0 on the _RES grid) by the organism cells
-        and robots, touching only cells where the result can fall below cap."""
-        reach_robot = cap + self.planner.robot_obstacle_radius
-        cells = self.cells
-        if len(cells) and self._on_grid_lattice(cells):
-            self._stamp_lattice(field, x0, y0, cap)
-        else:
-            for cx, cy in cells:
-                self._stamp_one(field, x0, y0, cx, cy, cap + math.sqrt(0.5), True)
-        for rx, ry in self.robots:
-            self._stamp_one(field, x0, y0, rx, ry, reach_robot, False)
-
-    def _on_grid_lattice(self, cells: np.ndarray) -> bool:
-        """Axis-aligned cells whose centres differ by whole grid steps share one template."""
-        if abs(self.sa) > 1e-12:
-            return False
-        steps = (cells - cells[0]) / _RES
-        return bool(np.all(np.abs(steps - np.round(steps)) < 1e-6))
-
-    def _stamp_lattice(self, field: np.ndarray, x0: float, y0: float, cap: float) -> None:
-        """One exact template of a unit square's clearance, shifted to every cell."""
-        ny, nx = field.shape
-        reach = cap + 0.5
-        cx, cy = self.cells[0]
-        i0 = math.floor((cx - reach - x0) / _RES)
-        j0 = math.floor((cy - reach - y0) / _RES)
-        size = math.ceil(2 * reach / _RES) + 2
-        px = (x0 + (np.arange(i0, i0 + size) + 0.5) * _RES)[None, :]
-        py = (y0 + (np.arange(j0, j0 + size) + 0.5) * _RES)[:, None]
-        template = _box_sdf(px, py, cx, cy, 1.0, 0.0)
-        shifts = np.round((self.cells - self.cells[0]) / _RES).astype(int)
-        for di, dj in shifts:
-            a0, b0 = i0 + di, j0 + dj
-            a, b = max(a0, 0), max(b0, 0)
-            a1, b1 = min(a0 + size, nx), min(b0 + size, ny)
-            if a >= a1 or b >= b1:
-                continue
-            view = field[b:b1, a:a1]
-            np.minimum(view, template[b - b0 : b1 - b0, a - a0 : a1 - a0], out=view)
-
-    def _stamp_one(
-        self, field: np.ndarray, x0: float, y0: float, cx: float, cy: float, reach: float, box: bool
-    ) -> None:
-        ny, nx = field.shape
-        i0 = max(int((cx - reach - x0) / _RES), 0)
-        i1 = min(int((cx + reach - x0) / _RES) + 1, nx)
-        j0 = max(int((cy - reach - y0) / _RES), 0)
-        j1 = min(int((cy + reach - y0) / _RES) + 1, ny)
-        if i0 >= i1 or j0 >= j1:
-            return
-        px = (x0 + (np.arange(i0, i1) + 0.5) * _RES)[None, :]
-        py = (y0 + (np.arange(j0, j1) + 0.5) * _RES)[:, None]
-        if box:
-            d = _box_sdf(px, py, cx, cy, self.ca, self.sa)
-        else:
-            d = np.hypot(px - cx, py - cy) - self.planner.robot_obstacle_radius
-        view = field[j0:j1, i0:i1]
-        np.minimum(view, d, out=view)
-
-
-class ApproachPlanner:
-    """OMPL RRTConnect (R2, disc footprint) around static obstacles, organism cells and
-    sensed robots. One instance per run; ``plan`` may be called any number of times."""
+class OmplPlanner(SquareFootprint):
+    """OMPL approach paths for the oriented unit square (see the module docstring). One
+    instance per run; ``plan`` may be called any number of times."""
 
     def __init__(
         self,
@@ -210,64 +55,35 @@ class ApproachPlanner:
         height: float,
         *,
         static_obstacles: Sequence[np.ndarray] = (),
-        robot_radius: float = ROBOT_RADIUS,
-        robot_obstacle_radius: float = ROBOT_RADIUS,
         seed: int = 0,
-        margin: float = 3.0,
-        check_budget: int = 40_000,
-        checks_per_second: float = 800_000.0,
+        margin: float = 4.0,
+        check_budget: int = 20_000,
+        predock_reach: float = 8.0,
+        organism_slack: float = 0.05,
+        turn_margin: float = 0.05,
+        wall_margin: float = 0.03,
+        robot_obstacle_radius: float = 0.68,
     ) -> None:
-        """``margin``: how far beyond the box of start, goal and organism a path may go;
-        ``check_budget``: validity checks one query may spend (the deterministic limit of the
-        search); ``checks_per_second`` lowers it for queries with a short time_limit."""
-        self.width = float(width)
-        self.height = float(height)
-        self.robot_radius = float(robot_radius)
-        self.robot_obstacle_radius = float(robot_obstacle_radius)
+        """``margin``: how far beyond the box of start, pre-dock pose and goal the first
+        window reaches; ``check_budget``: state and motion checks one query may spend;
+        ``predock_reach``: how far behind the goal the pre-dock pose is looked for."""
+        super().__init__(
+            width,
+            height,
+            static_obstacles=static_obstacles,
+            organism_slack=organism_slack,
+            turn_margin=turn_margin,
+            wall_margin=wall_margin,
+            robot_obstacle_radius=robot_obstacle_radius,
+        )
         self.seed = int(seed)
         self.margin = float(margin)
         self.check_budget = int(check_budget)
-        self.checks_per_second = float(checks_per_second)
-        self.polygons: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        for poly in static_obstacles:
-            poly = np.asarray(poly, dtype=float)
-            self.polygons.append((poly, poly, np.roll(poly, -1, axis=0)))
-        # Grid lookups may be off by the cell half-diagonal, and OMPL checks motions only every
-        # _MOTION_RES (the footprint radius changes with slope _SLOPE along it).
-        self.pad = _RES * math.sqrt(0.5) + 0.5 * _MOTION_RES * (1.0 + _SLOPE) + _EPS
-        self.cap = self.robot_radius + self.pad
-        self.nx = max(math.ceil(self.width / _RES), 1)
-        self.ny = max(math.ceil(self.height / _RES), 1)
-        small = self.nx * self.ny <= _MAX_BASE_CELLS
-        self.base = self._static_field(0, 0, self.nx, self.ny) if small else None
+        self.predock_reach = float(predock_reach)
         self.last_status = PlanStatus.EXACT
         self.last_checks = 0
+        self.last_predock: tuple[float, float] | None = None
         self.counts: dict[PlanStatus, int] = dict.fromkeys(PlanStatus, 0)
-
-    def _static_field(self, i0: int, j0: int, i1: int, j1: int) -> np.ndarray:
-        """Clearance from walls and static obstacles (capped) of grid cells [i0, i1) x
-        [j0, j1): the whole arena once at construction, or one window per query when the
-        arena is too large to keep (more than _MAX_BASE_CELLS cells)."""
-        xs = (np.arange(i0, i1) + 0.5) * _RES
-        ys = (np.arange(j0, j1) + 0.5) * _RES
-        field = np.minimum(
-            np.minimum(xs, self.width - xs)[None, :], np.minimum(ys, self.height - ys)[:, None]
-        )
-        field = np.minimum(field, self.cap + 1.0).astype(np.float64)
-        for poly, a, b in self.polygons:
-            lo = poly.min(axis=0) - self.cap - _RES
-            hi = poly.max(axis=0) + self.cap + _RES
-            a0, b0 = max(int(lo[0] / _RES), i0), max(int(lo[1] / _RES), j0)
-            a1, b1 = min(int(hi[0] / _RES) + 1, i1), min(int(hi[1] / _RES) + 1, j1)
-            if a0 >= a1 or b0 >= b1:
-                continue
-            px = xs[a0 - i0 : a1 - i0][None, :]
-            py = ys[b0 - j0 : b1 - j0][:, None]
-            d = _segments_sdf(px, py, a, b)
-            d = np.where(_inside_polygon(px, py, poly), -d, d)
-            view = field[b0 - j0 : b1 - j0, a0 - i0 : a1 - i0]
-            np.minimum(view, d, out=view)
-        return field
 
     # ------------------------------------------------------------------ the query
     def plan(
@@ -280,266 +96,262 @@ class ApproachPlanner:
         time_limit: float = 0.05,
         cell_angle: float = 0.0,
     ) -> np.ndarray | None:
-        """Waypoints (m, 2) from start to goal (both included exactly), collision-free for the
-        disc footprint (narrowed near start and goal, see the module docstring), or None when
-        the goal is blocked or unreachable or no path was found; ``last_status`` says which.
+        """Vertices (m, 2) from start to goal (both included exactly): turn in place at each,
+        drive straight to the next; the last segment runs along the goal heading from the
+        pre-dock pose (unless the square can turn at the goal itself). None when the goal is
+        blocked or unreachable or the check budget ran out (``last_status`` says which).
 
-        ``blocked_cells``: centres of the organism's unit squares (rotated by ``cell_angle``);
-        ``robots``: (k, 2) centres of the robots the planning robot senses (not itself)."""
-        sx, sy = float(start[0]), float(start[1])
-        gx, gy = float(goal[0]), float(goal[1])
-        if not all(map(math.isfinite, (sx, sy, gx, gy))):
+        ``cell_angle`` must be a multiple of 90 degrees (the organism is axis-aligned);
+        ``time_limit`` is accepted for the planner protocol (the search is limited by checks)."""
+        sx, sy, sphi = (float(v) for v in start)
+        gx, gy, gphi = (float(v) for v in goal)
+        if not all(map(math.isfinite, (sx, sy, sphi, gx, gy, gphi))):
             raise ValueError(f"start and goal must be finite, got {start} and {goal}")
+        if abs(wrap(4.0 * cell_angle)) > 1e-3:
+            raise ValueError("the SE2 planner needs an axis-aligned organism")
         cells = np.asarray(blocked_cells, dtype=float).reshape(-1, 2)
-        rob = np.zeros((0, 2)) if robots is None else np.asarray(robots, dtype=float)
-        rob = rob.reshape(-1, 2)
-        scene = _Scene(self, cells, cell_angle, rob)
-        path, status = self._plan(scene, sx, sy, gx, gy, time_limit)
+        rob = self.drop_touching(robots, (sx, sy))
+        self.last_checks = 0
+        self.last_predock = None
+        path, status = self._plan((sx, sy, wrap(sphi)), (gx, gy, wrap(gphi)), cells, rob)
         self.last_status = status
         self.counts[status] += 1
         return path
 
     def _plan(
-        self, scene: _Scene, sx: float, sy: float, gx: float, gy: float, time_limit: float
-    ) -> tuple[np.ndarray | None, PlanStatus]:
-        ends = scene.clearance(np.array([sx, gx]), np.array([sy, gy]))
-        slack = self._slack()
-        c_start = min(self.robot_radius, float(ends[0]) - slack)
-        c_goal = min(self.robot_radius, float(ends[1]) - slack)
-        if c_start <= 0.02:
-            return None, PlanStatus.START_BLOCKED
-        # The goal must leave room for the unit square itself (axis-aligned arrival).
-        if float(ends[1]) < 0.5 - 1e-9 or c_goal <= 0.02:
-            return None, PlanStatus.GOAL_BLOCKED
-        funnel = (sx, sy, c_start, gx, gy, c_goal)
-
-        budget = min(self.check_budget, max(int(time_limit * self.checks_per_second), 1000))
-        deadline = time.perf_counter() + 5.0 * time_limit + 0.1
-        status = PlanStatus.UNREACHABLE
-        for window in self._windows(scene, sx, sy, gx, gy):
-            path, status = self._plan_in(scene, window, funnel, budget, deadline)
-            if path is not None:
-                return path, status
-        return None, status
-
-    def _plan_in(
         self,
-        scene: _Scene,
-        window: tuple[float, float, float, float],
-        funnel: tuple[float, ...],
-        budget: int,
-        deadline: float,
+        start: tuple[float, float, float],
+        goal: tuple[float, float, float],
+        cells: np.ndarray,
+        rob: np.ndarray,
     ) -> tuple[np.ndarray | None, PlanStatus]:
-        x0, y0, x1, y1 = window
-        i0, j0 = int(x0 / _RES), int(y0 / _RES)
-        i1 = min(math.ceil(x1 / _RES), self.nx)
-        j1 = min(math.ceil(y1 / _RES), self.ny)
-        if self.base is not None:
-            field = self.base[j0:j1, i0:i1].copy()
-        else:
-            field = self._static_field(i0, j0, i1, j1)
-        ox, oy = i0 * _RES, j0 * _RES
-        scene.stamp(field, ox, oy, self.cap)
-        if not self._connected(field, ox, oy, funnel):
+        s = np.array(start[:2])
+        g = np.array(goal[:2])
+        gphi = goal[2]
+        if not self.square_free(g, gphi, cells, rob):
+            return None, PlanStatus.GOAL_BLOCKED
+        pre = self._predock(g, gphi, cells, rob)
+        if pre is None:
             return None, PlanStatus.UNREACHABLE
-        seed = self._query_seed(funnel, scene, (i0, j0, i1, j1))
-        raw = self._ompl(field, ox, oy, (i0, j0, i1, j1), funnel, seed, budget, deadline)
-        if raw is None:
-            return None, PlanStatus.TIMEOUT
-        raw[0] = funnel[0:2]
-        raw[-1] = funnel[3:5]
-        if not self.check_path(raw, scene=scene, funnel=funnel):
+        self.last_predock = (float(pre[0]), float(pre[1]))
+        first = s
+        if not self.turn_free(s, cells, rob):
+            first = self.straight_out(s, start[2], cells, rob)
+        motions = _Motions(self, cells, rob, first, skip=0.3 if first is s else 0.0)
+        a = (float(first[0]), float(first[1]), start[2])
+        b = (float(pre[0]), float(pre[1]), gphi)
+        if motions.motion(a, b):
+            middle: list[tuple[float, float]] = [a[:2], b[:2]]
+        else:
+            found = None
+            windows = self._windows(first, pre, g)
+            for k, window in enumerate(windows):
+                # The first window may hold no path (a long wall): it gets a third of the budget.
+                last = k == len(windows) - 1
+                limit = self.check_budget if last else self.check_budget // 3
+                found = self._ompl(a, b, window, motions, cells, rob, limit)
+                if found is not None:
+                    break
+            self.last_checks = motions.checks
+            if found is None:
+                return None, PlanStatus.TIMEOUT
+            middle = self._shortcut(found, start[2], motions)
+        out = [s] if first is not s else []
+        out += [np.array(p) for p in middle]
+        if float(np.hypot(*(g - pre))) > 1e-9:
+            out.append(g)
+        path = np.array(out, dtype=float)
+        keep = np.ones(len(path), dtype=bool)
+        keep[1:] = np.hypot(*np.diff(path, axis=0).T) > 1e-9
+        path = path[keep]
+        if not self.path_free(path, start[2], gphi, cells, rob):
             return None, PlanStatus.RECHECK_FAILED
-        return raw, PlanStatus.EXACT
+        return path, PlanStatus.EXACT
 
-    @property
-    def end_slack(self) -> float:
-        """How much clearance a path may give up near its start and goal (see ``_slack``)."""
-        return self._slack()
+    def _shortcut(
+        self, pts: list[tuple[float, float]], heading: float, motions: _Motions
+    ) -> list[tuple[float, float]]:
+        """From each vertex the farthest later vertex a straight drive reaches (turning only
+        where the square can); OMPL's own shortcuts are random and leave detours."""
+        out = [pts[0]]
+        i, n = 0, len(pts)
+        while i < n - 1:
+            j = i + 1
+            for k in range(n - 1, i + 1, -1):
+                if k < n - 1 and not motions.turn(*pts[k]):
+                    continue
+                h = math.atan2(pts[k][1] - pts[i][1], pts[k][0] - pts[i][0])
+                if abs(wrap(h - heading)) > _TURN_TOL and not motions.turn(*pts[i]):
+                    continue
+                skip = motions.skip if i == 0 else 0.0
+                a, b = np.array(pts[i]), np.array(pts[k])
+                if self.segment_free(a, b, motions.cells, motions.rob, skip):
+                    j = k
+                    break
+            heading = math.atan2(pts[j][1] - pts[i][1], pts[j][0] - pts[i][0])
+            out.append(pts[j])
+            i = j
+        return out
 
-    def _slack(self) -> float:
-        """Clearance held back at start and goal so that the grid (looked up at cell centres,
-        up to a half-diagonal away, where the funnel is up to _SLOPE times that wider) still
-        sees them as free."""
-        return _RES * math.sqrt(0.5) * (1.0 + _SLOPE) + self.pad + _EPS
+    def _predock(
+        self, g: np.ndarray, gphi: float, cells: np.ndarray, rob: np.ndarray
+    ) -> np.ndarray | None:
+        """The nearest point behind the goal along its heading where the square can turn and
+        from which it drives straight to the goal; None if there is none within reach."""
+        u = np.array([math.cos(gphi), math.sin(gphi)])
+        for k in range(int(self.predock_reach / _PREDOCK_STEP) + 1):
+            p = g - k * _PREDOCK_STEP * u
+            if k and not self.segment_free(p, g, cells, rob):
+                return None
+            if self.turn_free(p, cells, rob):
+                return p
+        return None
 
     def _windows(
-        self, scene: _Scene, sx: float, sy: float, gx: float, gy: float
+        self, first: np.ndarray, pre: np.ndarray, g: np.ndarray
     ) -> list[tuple[float, float, float, float]]:
-        """Where to plan: first the box around start, goal and organism plus the margin; then,
-        if that box is smaller, a wider one (a way round a large static obstacle): the whole
-        arena when its grid is kept, else the box grown by 10 units."""
-        xs = [sx, gx, *(scene.cells[:, 0] - 0.71), *(scene.cells[:, 0] + 0.71)]
-        ys = [sy, gy, *(scene.cells[:, 1] - 0.71), *(scene.cells[:, 1] + 0.71)]
-        boxes = []
-        for m in (self.margin, self.margin + 10.0):
-            boxes.append(
-                (
-                    max(min(xs) - m, 0.0),
-                    max(min(ys) - m, 0.0),
-                    min(max(xs) + m, self.width),
-                    min(max(ys) + m, self.height),
-                )
-            )
-        full = (0.0, 0.0, self.width, self.height)
-        wide = full if self.base is not None else boxes[1]
-        return [boxes[0], wide] if boxes[0] != wide else [wide]
-
-    def _radius(self, px: np.ndarray, py: np.ndarray, funnel: tuple[float, ...]) -> np.ndarray:
-        sx, sy, cs, gx, gy, cg = funnel
-        r = np.minimum(
-            cs + _SLOPE * np.hypot(px - sx, py - sy), cg + _SLOPE * np.hypot(px - gx, py - gy)
+        """Where to plan: the box of start, pre-dock pose and goal plus the margin, then the
+        whole arena."""
+        lo = np.minimum(np.minimum(first, pre), g) - self.margin
+        hi = np.maximum(np.maximum(first, pre), g) + self.margin
+        box = (
+            max(float(lo[0]), 0.0),
+            max(float(lo[1]), 0.0),
+            min(float(hi[0]), self.width),
+            min(float(hi[1]), self.height),
         )
-        return np.minimum(r, self.robot_radius)
-
-    def _connected(
-        self, field: np.ndarray, ox: float, oy: float, funnel: tuple[float, ...]
-    ) -> bool:
-        """Whether start and goal lie in one free region of the grid (4-connected)."""
-        ny, nx = field.shape
-        free = field - self.pad >= self.robot_radius
-        # The footprint is narrower only within (r - c) / slope of start and goal.
-        sx, sy, cs, gx, gy, cg = funnel
-        for cx, cy, c in ((sx, sy, cs), (gx, gy, cg)):
-            reach = (self.robot_radius - c) / _SLOPE + _RES
-            i0, i1 = (
-                max(int((cx - reach - ox) / _RES), 0),
-                min(int((cx + reach - ox) / _RES) + 1, nx),
-            )
-            j0, j1 = (
-                max(int((cy - reach - oy) / _RES), 0),
-                min(int((cy + reach - oy) / _RES) + 1, ny),
-            )
-            if i0 >= i1 or j0 >= j1:
-                continue
-            px = (ox + (np.arange(i0, i1) + 0.5) * _RES)[None, :]
-            py = (oy + (np.arange(j0, j1) + 0.5) * _RES)[:, None]
-            free[j0:j1, i0:i1] |= field[j0:j1, i0:i1] - self.pad >= self._radius(px, py, funnel)
-        labels, _ = ndimage.label(free)  # 4-connected: a diagonal touch is no passage
-        ls = labels[min(int((sy - oy) / _RES), ny - 1), min(int((sx - ox) / _RES), nx - 1)]
-        lg = labels[min(int((gy - oy) / _RES), ny - 1), min(int((gx - ox) / _RES), nx - 1)]
-        return bool(ls != 0 and ls == lg)
+        full = (0.0, 0.0, self.width, self.height)
+        return [box, full] if box != full else [full]
 
     def _query_seed(
-        self, funnel: tuple[float, ...], scene: _Scene, window: tuple[int, int, int, int]
+        self,
+        a: tuple[float, float, float],
+        b: tuple[float, float, float],
+        window: tuple[float, float, float, float],
+        cells: np.ndarray,
+        rob: np.ndarray,
     ) -> int:
-        """OMPL seed for one query: a hash of the planner seed and every input of the query."""
+        """OMPL seed for one search: a hash of the planner seed and every input of the query."""
         h = hashlib.blake2b(digest_size=8)
-        head = [self.seed, *funnel, scene.ca, scene.sa, *window]
-        h.update(np.array(head, dtype=np.float64).tobytes())
-        h.update(np.ascontiguousarray(scene.cells, dtype=np.float64).tobytes())
+        h.update(np.array([self.seed, *a, *b, *window], dtype=np.float64).tobytes())
+        h.update(np.ascontiguousarray(cells, dtype=np.float64).tobytes())
         h.update(b"|")
-        h.update(np.ascontiguousarray(scene.robots, dtype=np.float64).tobytes())
+        h.update(np.ascontiguousarray(rob, dtype=np.float64).tobytes())
         return int.from_bytes(h.digest(), "little") % (2**31 - 1) + 1
 
     def _ompl(
         self,
-        field: np.ndarray,
-        ox: float,
-        oy: float,
-        window: tuple[int, int, int, int],
-        funnel: tuple[float, ...],
-        seed: int,
-        budget: int,
-        deadline: float,
-    ) -> np.ndarray | None:
-        """RRTConnect on the grid; the OMPL objects live only inside this call."""
+        a: tuple[float, float, float],
+        b: tuple[float, float, float],
+        window: tuple[float, float, float, float],
+        motions: _Motions,
+        cells: np.ndarray,
+        rob: np.ndarray,
+        limit: int,
+    ) -> list[tuple[float, float]] | None:
+        """One OMPL search from a to b inside window, until the query has spent ``limit``
+        checks; the path's (x, y) vertices or None. The OMPL objects live only inside this
+        call."""
         ou.setLogLevel(ou.LOG_NONE)
-        ou.RNG.setSeed(seed)
-        ny, nx = field.shape
-        i0, j0, i1, j1 = window
-        space = ob.RealVectorStateSpace(2)
+        ou.RNG.setSeed(self._query_seed(a, b, window, cells, rob))
+        space = ob.SE2StateSpace()
         bounds = ob.RealVectorBounds(2)
-        bounds.setLow(0, i0 * _RES)
-        bounds.setHigh(0, i1 * _RES)
-        bounds.setLow(1, j0 * _RES)
-        bounds.setHigh(1, j1 * _RES)
+        bounds.setLow(0, window[0])
+        bounds.setHigh(0, window[2])
+        bounds.setLow(1, window[1])
+        bounds.setHigh(1, window[3])
         space.setBounds(bounds)
-        ss = og.SimpleSetup(space)
-        lookup = memoryview(np.ascontiguousarray(field, dtype=np.float64).reshape(-1))
-        pad, r0, inv = self.pad, self.robot_radius, 1.0 / _RES
-        sx, sy, cs, gx, gy, cg = funnel
-        hypot = math.hypot
-        checks = [0]
+        si = ob.SpaceInformation(space)
 
         def valid(state: object) -> bool:
-            checks[0] += 1
-            x = state[0]  # type: ignore[index]
-            y = state[1]  # type: ignore[index]
-            ix = int((x - ox) * inv)
-            iy = int((y - oy) * inv)
-            if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
-                return False
-            c = lookup[iy * nx + ix] - pad
-            if c >= r0:
-                return True
-            return c >= cs + _SLOPE * hypot(x - sx, y - sy) or c >= cg + _SLOPE * hypot(
-                x - gx, y - gy
-            )
+            motions.checks += 1
+            se2 = state  # an SE2 state: getX, getY, getYaw
+            return motions.state(se2.getX(), se2.getY(), se2.getYaw())  # type: ignore[attr-defined]
 
-        ss.setStateValidityChecker(valid)
-        si = ss.getSpaceInformation()
-        si.setStateValidityCheckingResolution(_MOTION_RES / space.getMaximumExtent())
+        si.setStateValidityChecker(valid)
+        validator = _Validator(si, motions)
+        si.setMotionValidator(validator)
+        si.setup()
+        ss = og.SimpleSetup(si)
         start = space.allocState()
-        start[0], start[1] = sx, sy
+        start.setXY(a[0], a[1])
+        start.setYaw(a[2])
         goal = space.allocState()
-        goal[0], goal[1] = gx, gy
+        goal.setXY(b[0], b[1])
+        goal.setYaw(b[2])
         ss.setStartAndGoalStates(start, goal)
         ss.setPlanner(og.RRTConnect(si))
 
         def stop() -> bool:
-            return checks[0] >= budget or time.perf_counter() > deadline
+            return motions.checks >= limit
 
-        solved = ss.solve(ob.PlannerTerminationCondition(stop))
-        self.last_checks = checks[0]
-        if not solved or not ss.haveExactSolutionPath():
+        ss.solve(ob.PlannerTerminationCondition(stop))
+        if not ss.haveExactSolutionPath():
+            del ss, validator, si, space
             return None
         path = ss.getSolutionPath()
-        simplifier = og.PathSimplifier(si)
-        simplifier.reduceVertices(path)
-        simplifier.partialShortcutPath(path)
-        out = np.array(
-            [(path.getState(k)[0], path.getState(k)[1]) for k in range(path.getStateCount())]
-        )
-        del path, simplifier, ss, si, space
+        og.PathSimplifier(si).reduceVertices(path)
+        out = [(st.getX(), st.getY()) for st in path.getStates()]
+        del path, ss, validator, si, space
         return out
 
-    # ------------------------------------------------------------------ re-check
-    def check_path(
+
+class _Motions:
+    """The motion model of one query: turn in place, drive straight, turn in place."""
+
+    def __init__(
         self,
-        path: np.ndarray,
-        *,
-        scene: _Scene | None = None,
-        funnel: tuple[float, ...] | None = None,
-        blocked_cells: Sequence[tuple[float, float]] = (),
-        robots: np.ndarray | None = None,
-        cell_angle: float = 0.0,
-    ) -> bool:
-        """Independent check of a path against the exact geometry: every point along every
-        segment, sampled each 0.01 units, keeps the footprint's clearance (the funnel near
-        the path's own start and goal included)."""
-        path = np.asarray(path, dtype=float)
-        if scene is None:
-            cells = np.asarray(blocked_cells, dtype=float).reshape(-1, 2)
-            rob = np.zeros((0, 2)) if robots is None else np.asarray(robots, dtype=float)
-            scene = _Scene(self, cells, cell_angle, rob.reshape(-1, 2))
-        if funnel is None:
-            ends = scene.clearance(path[[0, -1], 0], path[[0, -1], 1])
-            slack = self._slack()
-            funnel = (
-                path[0, 0],
-                path[0, 1],
-                min(self.robot_radius, float(ends[0]) - slack),
-                path[-1, 0],
-                path[-1, 1],
-                min(self.robot_radius, float(ends[1]) - slack),
-            )
-        pts = [path[:1]]
-        for a, b in itertools.pairwise(path):
-            k = max(math.ceil(float(np.hypot(*(b - a))) / _RECHECK_STEP), 1)
-            t = np.arange(1, k + 1)[:, None] / k
-            pts.append(a + t * (b - a))
-        p = np.concatenate(pts)
-        clear = scene.clearance(p[:, 0], p[:, 1])
-        need = self._radius(p[:, 0], p[:, 1], funnel)
-        return bool(np.all(clear >= need - 1e-9))
+        fp: SquareFootprint,
+        cells: np.ndarray,
+        rob: np.ndarray,
+        first: np.ndarray,
+        skip: float,
+    ) -> None:
+        self.fp, self.cells, self.rob = fp, cells, rob
+        self.first = (float(first[0]), float(first[1]))
+        self.skip = skip
+        self.checks = 0
+        self._turns: dict[tuple[float, float], bool] = {}
+
+    def state(self, x: float, y: float, yaw: float) -> bool:
+        if (x, y) == self.first:
+            return True  # the start as it is (it may touch what it is pressed against)
+        return self.fp.square_free(np.array([x, y]), yaw, self.cells, self.rob)
+
+    def turn(self, x: float, y: float) -> bool:
+        key = (x, y)
+        if key not in self._turns:
+            self._turns[key] = self.fp.turn_free(np.array([x, y]), self.cells, self.rob)
+        return self._turns[key]
+
+    def motion(self, a: tuple[float, float, float], b: tuple[float, float, float]) -> bool:
+        """Turn at a to face b, drive straight to b, turn to b's heading."""
+        dx, dy = b[0] - a[0], b[1] - a[1]
+        if math.hypot(dx, dy) < 1e-9:
+            return abs(wrap(b[2] - a[2])) < _TURN_TOL or self.turn(a[0], a[1])
+        h = math.atan2(dy, dx)
+        if abs(wrap(h - a[2])) > _TURN_TOL and not self.turn(a[0], a[1]):
+            return False
+        skip = self.skip if (a[0], a[1]) == self.first else 0.0
+        pa, pb = np.array(a[:2]), np.array(b[:2])
+        if not self.fp.segment_free(pa, pb, self.cells, self.rob, skip):
+            return False
+        return abs(wrap(b[2] - h)) < _TURN_TOL or self.turn(b[0], b[1])
+
+
+class _Validator(ob.MotionValidator):
+    """OMPL's view of ``_Motions`` (keep a Python reference while OMPL holds it)."""
+
+    def __init__(self, si: ob.SpaceInformation, motions: _Motions) -> None:
+        super().__init__(si)
+        self.motions = motions
+
+    def checkMotion(self, s1: object, s2: object, *last_valid: object) -> bool:
+        m = self.motions
+        m.checks += 1
+        a = (s1.getX(), s1.getY(), s1.getYaw())  # type: ignore[attr-defined]
+        b = (s2.getX(), s2.getY(), s2.getYaw())  # type: ignore[attr-defined]
+        return m.motion(a, b)
+
+
+__all__ = ["OmplPlanner", "PlanStatus"]

@@ -16,15 +16,15 @@ possible that a straight drive reaches (swept oriented rectangle free) becomes t
 vertex; the final run from the pre-dock pose is kept as it is. The path the robot follows is
 the vertices: turn in place at each, drive straight to the next.
 
-Obstacles: arena walls, static polygons (by exact distance from their edges, with the square
-covered by its circumscribed disc), the organism's unit squares (separating-axis tests, with
+Obstacles and motions are checked by ``shapec.sim.footprint.SquareFootprint`` (shared with the
+OMPL planner): arena walls, static polygons, the organism's unit squares (with
 ``organism_slack`` of allowed contact so that a one-cell channel between two docked modules
-admits a square: docked neighbours of a docking cell touch it exactly), and the robots the
-planning robot senses as discs of ``robot_obstacle_radius`` (a little under the 0.707 that
-covers a square at any heading: a robot in a diagonal cell would otherwise close the cell beside
-it). Robots that touch the start are dropped (the planning robot is pressed against them; it
-will bump and replan if they stay). A start too cramped to turn in first drives straight,
-forwards or backwards, to the nearest point where it can turn.
+admits a square), and the robots the planning robot senses as discs of
+``robot_obstacle_radius`` (a little under the 0.707 that covers a square at any heading: a robot
+in a diagonal cell would otherwise close the cell beside it). Robots that touch the start are
+dropped (the planning robot is pressed against them; it will bump and replan if they stay). A
+start too cramped to turn in first drives straight, forwards or backwards, to the nearest point
+where it can turn.
 
 An exhausted search over the whole arena proves the pose unreachable for this footprint and
 motion model (``PlanStatus.UNREACHABLE``). The search is deterministic (no random numbers;
@@ -40,9 +40,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from shapec.lattice import wrap as _wrap
-from shapec.sim.approach import PlanStatus, _inside_polygon, _segments_sdf
+from shapec.sim.footprint import PlanStatus, SquareFootprint
 
-_HALF_DIAG = math.sqrt(0.5)
 #: Axis headings 0..3 as world angles (0, pi/2, pi, -pi/2) and unit steps.
 _DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1))
 _ANGLES = (0.0, math.pi / 2, math.pi, -math.pi / 2)
@@ -54,7 +53,7 @@ def axis_heading(angle: float) -> int | None:
     return k if abs(_wrap(angle - _ANGLES[k])) < 1e-3 else None
 
 
-class LatticePlanner:
+class LatticePlanner(SquareFootprint):
     """Approach paths for the oriented unit square (see the module docstring). One instance per
     run; ``plan`` may be called any number of times."""
 
@@ -80,22 +79,20 @@ class LatticePlanner:
         search draws no random numbers)."""
         if not (0.0 < res <= 1.0) or abs(1.0 / res - round(1.0 / res)) > 1e-9:
             raise ValueError(f"res must divide 1, got {res}")
-        self.width, self.height = float(width), float(height)
+        super().__init__(
+            width,
+            height,
+            static_obstacles=static_obstacles,
+            organism_slack=organism_slack,
+            turn_margin=turn_margin,
+            wall_margin=wall_margin,
+            robot_obstacle_radius=robot_obstacle_radius,
+        )
         self.res = float(res)
         self.margin = float(margin)
-        self.organism_slack = float(organism_slack)
-        self.turn_radius = _HALF_DIAG + float(turn_margin)
-        self.wall_margin = float(wall_margin)
-        self.robot_obstacle_radius = float(robot_obstacle_radius)
         self.turn_cost = float(turn_cost)
         self.max_expansions = int(max_expansions)
         self.seed = int(seed)
-        self.polygons: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        for poly in static_obstacles:
-            poly = np.asarray(poly, dtype=float)
-            self.polygons.append((poly, poly, np.roll(poly, -1, axis=0)))
-        # A square is covered by its circumscribed disc; samples along a drive lie 0.05 apart.
-        self.static_need = _HALF_DIAG + 0.05
         self._static_cache: dict[tuple[float, float], np.ndarray] = {}
         self.last_status = PlanStatus.EXACT
         self.last_expansions = 0
@@ -103,14 +100,6 @@ class LatticePlanner:
         self.counts: dict[PlanStatus, int] = dict.fromkeys(PlanStatus, 0)
 
     # ------------------------------------------------------------------ geometry
-    def _static_clearance(self, px: np.ndarray, py: np.ndarray) -> np.ndarray:
-        """Exact distance from points to the static polygons (negative inside); inf if none."""
-        c = np.full(px.shape, np.inf)
-        for poly, a, b in self.polygons:
-            d = _segments_sdf(px, py, a, b)
-            c = np.minimum(c, np.where(_inside_polygon(px, py, poly), -d, d))
-        return c
-
     def _static_nodes(self, ox: float, oy: float) -> np.ndarray:
         """Static clearance of every arena node of the grid with this offset (cached)."""
         key = (round(ox % self.res, 6), round(oy % self.res, 6))
@@ -127,99 +116,6 @@ class LatticePlanner:
                 field = np.full((len(ys), len(xs)), np.inf)
             self._static_cache[key] = field
         return self._static_cache[key]
-
-    def segment_free(
-        self,
-        a: np.ndarray,
-        b: np.ndarray,
-        cells: np.ndarray,
-        robots: np.ndarray,
-        skip_start: float = 0.0,
-    ) -> bool:
-        """Whether the unit square driving straight from a to b (facing along a -> b) sweeps
-        free space; the first ``skip_start`` of the sweep's back is not checked."""
-        d = b - a
-        length = float(math.hypot(d[0], d[1]))
-        if length < 1e-9:
-            return True
-        u = d / length
-        n = np.array([-u[1], u[0]])
-        back = min(skip_start, length)
-        centre = a + u * (back + length) / 2.0
-        hl = (length - back) / 2.0 + 0.5
-        hw = 0.5
-        ex = hl * abs(u[0]) + hw * abs(n[0])  # half extents of the swept rectangle's box
-        ey = hl * abs(u[1]) + hw * abs(n[1])
-        wm = self.wall_margin
-        if (
-            centre[0] - ex < wm
-            or centre[0] + ex > self.width - wm
-            or centre[1] - ey < wm
-            or centre[1] + ey > self.height - wm
-        ):
-            return False
-        if len(cells):
-            delta = cells - centre
-            near = (np.abs(delta[:, 0]) < ex + 0.5) & (np.abs(delta[:, 1]) < ey + 0.5)
-            if near.any():
-                dl = delta[near]
-                s = self.organism_slack
-                sep = np.abs(dl @ u) >= hl + 0.5 * (abs(u[0]) + abs(u[1])) - s
-                sep |= np.abs(dl @ n) >= hw + 0.5 * (abs(n[0]) + abs(n[1])) - s
-                sep |= np.abs(dl[:, 0]) >= 0.5 + ex - s
-                sep |= np.abs(dl[:, 1]) >= 0.5 + ey - s
-                if not sep.all():
-                    return False
-        if len(robots):
-            r = self.robot_obstacle_radius
-            delta = robots - centre
-            qa = np.maximum(np.abs(delta @ u) - hl, 0.0)
-            qb = np.maximum(np.abs(delta @ n) - hw, 0.0)
-            if np.any(qa * qa + qb * qb < r * r):
-                return False
-        if self.polygons:
-            k = max(math.ceil((length - back) / 0.1), 1)
-            t = back + (length - back) * np.arange(k + 1) / k
-            pts = a + t[:, None] * u
-            if np.any(self._static_clearance(pts[:, 0], pts[:, 1]) < self.static_need):
-                return False
-        return True
-
-    def turn_free(self, p: np.ndarray, cells: np.ndarray, robots: np.ndarray) -> bool:
-        """Whether the disc a square sweeps turning in place at p is free."""
-        tr, wm = self.turn_radius, self.wall_margin
-        x, y = float(p[0]), float(p[1])
-        if x - tr < wm or y - tr < wm or x + tr > self.width - wm or y + tr > self.height - wm:
-            return False
-        if len(cells):
-            qx = np.maximum(np.abs(cells[:, 0] - x) - 0.5, 0.0)
-            qy = np.maximum(np.abs(cells[:, 1] - y) - 0.5, 0.0)
-            if np.any(qx * qx + qy * qy < tr * tr):
-                return False
-        if len(robots):
-            r = tr + self.robot_obstacle_radius
-            if np.any(np.hypot(robots[:, 0] - x, robots[:, 1] - y) < r):
-                return False
-        if self.polygons:
-            c = self._static_clearance(np.array([x]), np.array([y]))
-            if float(c[0]) < tr + 0.05:
-                return False
-        return True
-
-    def _straight_out(
-        self, s: np.ndarray, phi: float, cells: np.ndarray, robots: np.ndarray
-    ) -> np.ndarray:
-        """The nearest point straight ahead or behind the start where the square can turn and
-        which it reaches without a collision; the start itself when there is none."""
-        u = np.array([math.cos(phi), math.sin(phi)])
-        for dist in (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0):
-            for sign in (1.0, -1.0):
-                q = s + sign * dist * u
-                if self.turn_free(q, cells, robots) and self.segment_free(
-                    s, q, cells, robots, skip_start=0.3
-                ):
-                    return q
-        return s
 
     # ------------------------------------------------------------------ the query
     def plan(
@@ -247,15 +143,12 @@ class LatticePlanner:
         if hg is None or axis_heading(cell_angle) is None:
             raise ValueError("the lattice planner needs an axis-aligned goal and organism")
         cells = np.asarray(blocked_cells, dtype=float).reshape(-1, 2)
-        rob = np.zeros((0, 2)) if robots is None else np.asarray(robots, dtype=float)
-        rob = rob.reshape(-1, 2)
-        if len(rob):
-            rob = rob[np.hypot(rob[:, 0] - sx, rob[:, 1] - sy) > 1.0]
+        rob = self.drop_touching(robots, (sx, sy))
         start_xy = np.array([sx, sy])
         first = start_xy
         if not self.turn_free(start_xy, cells, rob):
             # Too close to something to turn: first drive straight, forwards or backwards.
-            first = self._straight_out(start_xy, sphi, cells, rob)
+            first = self.straight_out(start_xy, sphi, cells, rob)
         path, status = self._plan(first, sphi, np.array([gx, gy]), hg, cells, rob)
         if path is not None and first is not start_xy:
             path = np.vstack([start_xy[None, :], path])

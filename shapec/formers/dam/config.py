@@ -71,13 +71,11 @@ class DamConfig:
     grace_distance: float = 1.3  # for this long, so a boxed-in robot can drive out [s, sizes]
     gain_v: float = 0.5  # P-controller: v = gain_v * Px'
     gain_w: float = 0.9  # P-controller: w = gain_w * Py'
-    min_speed: float = 0.5  # OMPL following: speed floor so the approach does not crawl
-    lookahead: float = 3.0  # OMPL following: carrot distance along the path [sizes]
     align_speed: float = 1.0  # axis-aligned moves and the final docking drive [sizes/s]
-    follow_speed: float = 1.5  # se2: driving speed between path vertices [sizes/s]
-    vertex_tolerance: float = 0.06  # se2: a vertex is reached this close along the path [sizes]
-    carrot_ahead: float = 0.4  # se2: the heading aims this far ahead on the segment [sizes]
-    drive_heading_tolerance: float = 0.15  # se2: turn in place above this bearing error [rad]
+    follow_speed: float = 1.5  # se2/ompl: driving speed between path vertices [sizes/s]
+    vertex_tolerance: float = 0.06  # se2/ompl: a vertex is reached this close [sizes]
+    carrot_ahead: float = 0.4  # se2/ompl: the heading aims this far ahead on the segment [sizes]
+    drive_heading_tolerance: float = 0.15  # se2/ompl: turn in place above this bearing error
 
     # --- sensing and messages
     recruit_range: float = 7.0  # beacon range [sizes]
@@ -91,7 +89,7 @@ class DamConfig:
     # --- recruitment and docking
     recruit: RecruitMode = "auto"  # auto | sequential (thesis) | parallel (Liu and Winfield)
     parallel_above: int = 10  # auto: parallel for organisms of more modules, else sequential
-    approach: ApproachMode = "se2"  # se2 (square footprint) | ompl (disc, R2) | pcontrol (thesis)
+    approach: ApproachMode = "se2"  # se2 (lattice) | ompl (OMPL RRTConnect) in SE2 | pcontrol
     lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID | priority
     priority_drop: float = 1.0  # priority: a collision in LocateBeacon lowers it by this
     candidate_window: float = 0.5  # priority: candidates gathered this long before inviting [s]
@@ -105,11 +103,9 @@ class DamConfig:
     dock_angle_tolerance_deg: float = 5.0  # and within this heading error
     dock_retries: int = 3  # a docking whose units do not lock is tried again this often
     lock_wait: float = 0.5  # a docked-in recruit waits this long for its units to lock [s]
-    max_replans: int = 6  # OMPL: replans before a recruit gives up
-    replan_interval: float = 0.5  # OMPL: at most one replan per this long [s]
-    plan_time_limit: float = 1.0  # OMPL: wall-clock safety net per query (the planner's
-    # deterministic check budget is the real limit)
-    path_clearance: float = 1.1  # OMPL: a sensed robot this close to the path blocks it
+    max_replans: int = 6  # se2/ompl: bumps or failed plans before a recruit gives up
+    replan_interval: float = 0.5  # se2/ompl: at most one replan per this long [s]
+    path_clearance: float = 1.1  # se2/ompl: a sensed robot this close to the path blocks it
 
     # --- obstacles
     obstacle_density: float = 0.0  # a random obstacle field blocking this arena fraction
@@ -175,7 +171,6 @@ _POSITIVE = {
     "recover_max",
     "gain_v",
     "gain_w",
-    "lookahead",
     "align_speed",
     "follow_speed",
     "vertex_tolerance",
@@ -192,7 +187,6 @@ _POSITIVE = {
     "align_tolerance",
     "dock_tolerance",
     "dock_angle_tolerance_deg",
-    "plan_time_limit",
     "leave_distance",
     "leave_speed",
     "invite_timeout",
@@ -266,7 +260,7 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
             raise OptionError(option, f"{name} must be positive, got {getattr(cfg, name)}")
     for name in ("robots", "arena_width", "arena_height", "seed_wall_margin", "start_clearance",
                  "recover_min", "recover_speed", "recover_backoff", "recover_grace",
-                 "grace_distance", "min_speed",
+                 "grace_distance",
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
                  "path_clearance", "dock_retries", "priority_drop",
                  "candidate_window", "swarm_spare", "parallel_above"):  # fmt: skip

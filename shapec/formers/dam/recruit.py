@@ -6,14 +6,12 @@ its own pose, bump sensor, the robots its range sensor reports, and the recruite
 * ``pcontrol`` (the thesis): turn to the goal, navigate with the P-controller until
   ``nav_switch_distance`` from it, then axis-aligned moves (x, then y), turn the front to the
   docking side, drive in. Any bump before Docking is a collision: the robot gives up.
-* ``se2`` (default): plan in SE2 for the square footprint (``shapec.sim.lattice_approach``)
-  around the organism and the robots it senses; follow the vertices (turn in place, drive
-  straight), replan when blocked like ``ompl``; at the pre-dock vertex face the docking side
-  and drive in along its normal.
-* ``ompl``: plan a collision-free path for a disc with the R2 planner around the organism and the
-  robots it senses, follow it with the P-controller (carrot point, speed floor), replan when
-  blocked (a bump, or a sensed robot on the path ahead), give up after ``max_replans``; then a
-  straight fine alignment to the goal, turn, drive in.
+* ``se2`` (default) and ``ompl``: plan in SE2 for the square footprint around the organism and
+  the robots it senses (``se2``: the lattice search of ``shapec.sim.lattice_approach``;
+  ``ompl``: OMPL RRTConnect, ``shapec.sim.approach``; the same collision model and path
+  contract); follow the vertices (turn in place, drive straight), replan when blocked (a bump,
+  or a sensed robot on the path ahead), give up after ``max_replans`` bumps or failed plans; at
+  the pre-dock vertex face the docking side and drive in along its normal.
 
 Docking is the one state without Recover (thesis): bumps are ignored there; only the approach
 time-out ends it. ``approach_planner`` builds the planner the ``se2`` or ``ompl`` mode follows.
@@ -42,7 +40,6 @@ class Planner(Protocol):
         *,
         blocked_cells: list[tuple[float, float]] | tuple[()] = (),
         robots: np.ndarray | None = None,
-        time_limit: float = 0.05,
     ) -> np.ndarray | None: ...
 
 
@@ -55,7 +52,7 @@ def approach_planner(
     factory: Callable[..., Planner] | None = None,
 ) -> Planner | None:
     """The run's approach planner over the arena and its static obstacles: none for
-    ``pcontrol``, the SE2 lattice planner for ``se2``, the R2 OMPL planner for ``ompl``, or
+    ``pcontrol``, the SE2 lattice planner for ``se2``, the OMPL SE2 planner for ``ompl``, or
     ``factory(width, height, seed, obstacles)`` when given."""
     if cfg.approach == "pcontrol":
         return None
@@ -67,15 +64,9 @@ def approach_planner(
 def _ompl_planner(
     width: float, height: float, seed: int, obstacles: list[np.ndarray] | None = None
 ) -> Planner:
-    # Import what the planner loads lazily now: a first query that pays for the imports can
-    # run into its wall-clock safety limit, and then the run depends on the machine's speed.
-    import ompl.base
-    import ompl.geometric  # noqa: F401
-    import scipy.ndimage  # noqa: F401
+    from shapec.sim.approach import OmplPlanner
 
-    from shapec.sim.approach import ApproachPlanner
-
-    return ApproachPlanner(width, height, seed=seed, static_obstacles=obstacles or ())
+    return OmplPlanner(width, height, seed=seed, static_obstacles=obstacles or ())
 
 
 def _lattice_planner(
@@ -88,7 +79,7 @@ def _lattice_planner(
 
 # Phases, grouped by the FSM state they belong to.
 LOCATE_PHASES = ("turn", "navigate", "follow")
-ALIGN_PHASES = ("align_x", "align_y", "align")
+ALIGN_PHASES = ("align_x", "align_y")
 DOCK_PHASES = ("face", "drive_in", "wait_lock", "back_off")
 
 TURN_GAIN = 3.0
@@ -122,8 +113,8 @@ class RecruitBrain:
     queries: int = 0
     dock_tries: int = 0  # dockings whose units did not lock
     locked_now: bool = False  # own front docking unit locked (sensor)
-    vertex: int = 1  # se2: index of the path vertex being driven to
-    predock: int = 0  # se2: index of the pre-dock vertex (the final straight run starts there)
+    vertex: int = 1  # planned: index of the path vertex being driven to
+    predock: int = 0  # planned: index of the pre-dock vertex (the final straight run starts)
 
     def __post_init__(self) -> None:
         self.phase = "turn" if self.cfg.approach == "pcontrol" else "follow"
@@ -213,7 +204,7 @@ class RecruitBrain:
     def _align_y(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
         return self._axis_move(t, pose, self.beacon.goal[1] - pose[1], math.pi / 2, "face")
 
-    # --- planned approach (ompl)
+    # --- planned approach (se2, ompl)
     def _plan(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> np.ndarray | None:
         c = self.cfg
         assert self.planner is not None
@@ -232,7 +223,6 @@ class RecruitBrain:
             (gx, gy, wrap(gphi)),
             blocked_cells=list(self.beacon.organism),
             robots=others if len(others) else None,
-            time_limit=c.plan_time_limit,
         )
         return path
 
@@ -261,12 +251,8 @@ class RecruitBrain:
         ):
             if t - self.last_plan < c.replan_interval:
                 return Step(0.0, 0.0)
-            if self.path is not None and c.approach != "se2":
-                # (se2: a robot crossing the path ahead only costs a replan, which is cheap;
-                # bumps and failed plans still count, and the approach time-out bounds it.)
-                self.replans += 1
-                if self.replans > c.max_replans:
-                    return Step(0.0, 0.0, "fail", "blocked: too many replans")
+            # A robot crossing the path ahead only costs a replan; bumps and failed plans
+            # count towards max_replans, and the approach time-out bounds it.
             path = self._plan(t, pose, scan)
             if path is None:
                 self.plan_failures += 1
@@ -278,32 +264,14 @@ class RecruitBrain:
                 return Step(0.0, 0.0)
             self.path = np.asarray(path, dtype=float)
             planned = self.path
-            if c.approach == "se2":
-                self._start_vertices()
+            self._start_vertices()
         assert self.path is not None
-        if c.approach == "se2":
-            step = self._drive_vertices(t, pose, scan)
-            step.planned = planned
-            return step
-        gx, gy, _ = self.beacon.goal
-        dist = math.hypot(gx - pose[0], gy - pose[1])
-        if dist < 0.5:
-            self._goto("align", t)
-            step = self._align(t, pose, scan)
-            step.planned = planned
-            return step
-        cx, cy = _carrot(self.path, pose, c.lookahead)
-        fx, fy = to_robot_frame(pose, cx, cy)
-        bearing = math.atan2(fy, fx)
-        if abs(bearing) > 0.9:
-            return Step(0.0, self._turn_to(0.0, bearing), planned=planned)
-        v = max(c.min_speed, c.gain_v * fx)
-        w = c.gain_w * fy
-        v, w = self._limit(v, w)
-        return Step(v, w, planned=planned)
+        step = self._drive_vertices(t, pose, scan)
+        step.planned = planned
+        return step
 
     def _start_vertices(self) -> None:
-        """se2: drive to vertex 1 first; the pre-dock vertex is where the last segment (along
+        """Drive to vertex 1 first; the pre-dock vertex is where the last segment (along
         the docking heading) starts, or the goal itself when the square can turn there."""
         assert self.path is not None
         self.vertex = 1
@@ -316,7 +284,7 @@ class RecruitBrain:
                 self.predock = n - 2
 
     def _drive_vertices(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
-        """se2: turn in place towards the next vertex, drive straight to it; at the pre-dock
+        """Turn in place towards the next vertex, drive straight to it; at the pre-dock
         vertex face the docking side and drive in (Docking)."""
         c = self.cfg
         assert self.path is not None
@@ -348,24 +316,6 @@ class RecruitBrain:
             return Step(0.0, self._turn_to(0.0, bearing))
         v = float(np.clip(1.5 * remaining, 0.25, c.follow_speed))
         return Step(*self._limit(v, TURN_GAIN * bearing))
-
-    def _align(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
-        """Straight fine alignment onto the goal point (ompl)."""
-        c = self.cfg
-        gx, gy, _ = self.beacon.goal
-        dist = math.hypot(gx - pose[0], gy - pose[1])
-        if dist < c.align_tolerance:
-            self._goto("face", t)
-            return Step(0.0, 0.0)
-        fx, fy = to_robot_frame(pose, gx, gy)
-        bearing = math.atan2(fy, fx)
-        if abs(bearing) > 0.35:
-            if abs(bearing) > math.pi - 0.35 and dist < 0.3:
-                # Just past the goal: back up instead of turning around.
-                return Step(-max(0.1, min(c.align_speed, 1.2 * dist)), 0.0)
-            return Step(0.0, self._turn_to(0.0, bearing))
-        v = max(0.1, min(c.align_speed, 1.2 * dist))
-        return Step(v, self._turn_to(0.0, bearing))
 
     # --- docking
     def _face(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
@@ -425,22 +375,3 @@ def _resample(path: np.ndarray, step: float) -> np.ndarray:
     q = np.arange(0.0, s[-1], step)
     q = np.append(q, s[-1])
     return np.stack([np.interp(q, s, path[:, 0]), np.interp(q, s, path[:, 1])], axis=1)
-
-
-def _carrot(path: np.ndarray, pose: Pose, lookahead: float) -> tuple[float, float]:
-    """The point ``lookahead`` along the path beyond the robot's nearest point on it."""
-    seg = np.diff(path, axis=0)
-    length = np.hypot(seg[:, 0], seg[:, 1])
-    s = np.concatenate([[0.0], np.cumsum(length)])
-    if s[-1] <= 1e-9:
-        return float(path[-1, 0]), float(path[-1, 1])
-    p = np.array(pose[:2])
-    a = path[:-1]
-    safe = np.where(length > 1e-12, length, 1.0)
-    u = np.clip(np.einsum("ij,ij->i", p - a, seg) / safe**2, 0.0, 1.0)
-    proj = a + seg * u[:, None]
-    k = int(np.argmin(np.hypot(*(proj - p).T)))
-    target = s[k] + u[k] * length[k] + lookahead
-    if target >= s[-1]:
-        return float(path[-1, 0]), float(path[-1, 1])
-    return float(np.interp(target, s, path[:, 0])), float(np.interp(target, s, path[:, 1]))

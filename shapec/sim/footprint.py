@@ -1,0 +1,267 @@
+"""The collision model of a recruit's approach: the unit square that turns in place and drives.
+
+Both SE2 approach planners (``lattice_approach.LatticePlanner`` and ``approach.OmplPlanner``)
+check their motions here, so they agree on what is free:
+
+* a straight drive sweeps an oriented rectangle (the square's width, the drive's length plus
+  the square), tested exactly against the organism's unit squares (separating axes, with
+  ``organism_slack`` of allowed contact: the docked neighbours of a docking cell touch it
+  exactly), against sensed robots as discs of ``robot_obstacle_radius`` and against the arena
+  walls (``wall_margin``); static polygons by exact distance from their edges at points 0.1
+  apart along the drive, the square covered by its circumscribed disc (plus 0.05);
+* a turn in place sweeps the disc of radius sqrt(0.5) + ``turn_margin``.
+
+``PlanStatus`` is the outcome both planners report for a query.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from enum import Enum
+
+import numpy as np
+
+HALF_DIAG = math.sqrt(0.5)
+#: Heading changes up to this need no free turning disc: the corners move at most 0.035,
+#: within the organism slack (the lattice planner joins nodes "aligned" within it) [rad].
+SMALL_TURN = 0.05
+
+
+class PlanStatus(Enum):
+    """Outcome of the last query."""
+
+    EXACT = "exact"
+    START_BLOCKED = "start_blocked"  # the start cannot move at all
+    GOAL_BLOCKED = "goal_blocked"  # the goal square would overlap something
+    UNREACHABLE = "unreachable"  # no motion of the square reaches the goal
+    TIMEOUT = "timeout"  # no path within the search budget
+    RECHECK_FAILED = "recheck_failed"  # the planner's path failed the independent check
+
+
+def segments_distance(px: np.ndarray, py: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from points (shape S) to the nearest of the segments a[k] -> b[k]."""
+    ab = b - a
+    length2 = np.maximum(np.sum(ab * ab, axis=1), 1e-12)
+    ex = px[..., None] - a[:, 0]
+    ey = py[..., None] - a[:, 1]
+    t = np.clip((ex * ab[:, 0] + ey * ab[:, 1]) / length2, 0.0, 1.0)
+    return np.min(np.hypot(ex - t * ab[:, 0], ey - t * ab[:, 1]), axis=-1)
+
+
+def inside_polygon(px: np.ndarray, py: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Whether each point lies inside the polygon (even-odd rule)."""
+    x0, y0 = poly[:, 0], poly[:, 1]
+    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
+    x, y = px[..., None], py[..., None]
+    crosses = (y0 > y) != (y1 > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xi = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+    return np.sum(crosses & (x < xi), axis=-1) % 2 == 1
+
+
+class SquareFootprint:
+    """Free-space tests for the unit square over one arena and its static obstacles."""
+
+    def __init__(
+        self,
+        width: float,
+        height: float,
+        *,
+        static_obstacles: Sequence[np.ndarray] = (),
+        organism_slack: float = 0.05,
+        turn_margin: float = 0.05,
+        wall_margin: float = 0.03,
+        robot_obstacle_radius: float = 0.68,
+    ) -> None:
+        self.width, self.height = float(width), float(height)
+        self.organism_slack = float(organism_slack)
+        self.turn_radius = HALF_DIAG + float(turn_margin)
+        self.wall_margin = float(wall_margin)
+        self.robot_obstacle_radius = float(robot_obstacle_radius)
+        self.polygons: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        for poly in static_obstacles:
+            poly = np.asarray(poly, dtype=float)
+            self.polygons.append((poly, poly, np.roll(poly, -1, axis=0)))
+        # A square is covered by its circumscribed disc; samples along a drive lie 0.05 apart.
+        self.static_need = HALF_DIAG + 0.05
+
+    def _static_clearance(self, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+        """Exact distance from points to the static polygons (negative inside); inf if none."""
+        c = np.full(px.shape, np.inf)
+        for poly, a, b in self.polygons:
+            d = segments_distance(px, py, a, b)
+            c = np.minimum(c, np.where(inside_polygon(px, py, poly), -d, d))
+        return c
+
+    @staticmethod
+    def drop_touching(robots: np.ndarray | None, start: tuple[float, float]) -> np.ndarray:
+        """The sensed robots as a (k, 2) array without those that touch the start (the
+        planning robot is pressed against them; it bumps and replans if they stay)."""
+        rob = np.zeros((0, 2)) if robots is None else np.asarray(robots, dtype=float)
+        rob = rob.reshape(-1, 2)
+        if len(rob):
+            rob = rob[np.hypot(rob[:, 0] - start[0], rob[:, 1] - start[1]) > 1.0]
+        return rob
+
+    def segment_free(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        cells: np.ndarray,
+        robots: np.ndarray,
+        skip_start: float = 0.0,
+    ) -> bool:
+        """Whether the unit square driving straight from a to b (facing along a -> b) sweeps
+        free space; the first ``skip_start`` of the sweep's back is not checked."""
+        d = b - a
+        length = float(math.hypot(d[0], d[1]))
+        if length < 1e-9:
+            return True
+        u = d / length
+        back = min(skip_start, length)
+        centre = a + u * (back + length) / 2.0
+        return self._rect_free(centre, u, (length - back) / 2.0 + 0.5, cells, robots, a, back)
+
+    def square_free(self, p: np.ndarray, phi: float, cells: np.ndarray, robots: np.ndarray) -> bool:
+        """Whether the unit square at p with heading phi overlaps nothing."""
+        u = np.array([math.cos(phi), math.sin(phi)])
+        return self._rect_free(np.asarray(p, dtype=float), u, 0.5, cells, robots, p, 0.0)
+
+    def _rect_free(
+        self,
+        centre: np.ndarray,
+        u: np.ndarray,
+        hl: float,
+        cells: np.ndarray,
+        robots: np.ndarray,
+        a: np.ndarray,
+        back: float,
+    ) -> bool:
+        """The rectangle of half length ``hl`` along u and half width 0.5 at ``centre`` is
+        free; static polygons are sampled along the centre line from a (+ back)."""
+        n = np.array([-u[1], u[0]])
+        hw = 0.5
+        ex = hl * abs(u[0]) + hw * abs(n[0])  # half extents of the rectangle's box
+        ey = hl * abs(u[1]) + hw * abs(n[1])
+        wm = self.wall_margin
+        if (
+            centre[0] - ex < wm
+            or centre[0] + ex > self.width - wm
+            or centre[1] - ey < wm
+            or centre[1] + ey > self.height - wm
+        ):
+            return False
+        if len(cells):
+            delta = cells - centre
+            near = (np.abs(delta[:, 0]) < ex + 0.5) & (np.abs(delta[:, 1]) < ey + 0.5)
+            if near.any():
+                dl = delta[near]
+                s = self.organism_slack
+                sep = np.abs(dl @ u) >= hl + 0.5 * (abs(u[0]) + abs(u[1])) - s
+                sep |= np.abs(dl @ n) >= hw + 0.5 * (abs(n[0]) + abs(n[1])) - s
+                sep |= np.abs(dl[:, 0]) >= 0.5 + ex - s
+                sep |= np.abs(dl[:, 1]) >= 0.5 + ey - s
+                if not sep.all():
+                    return False
+        if len(robots):
+            r = self.robot_obstacle_radius
+            delta = robots - centre
+            qa = np.maximum(np.abs(delta @ u) - hl, 0.0)
+            qb = np.maximum(np.abs(delta @ n) - hw, 0.0)
+            if np.any(qa * qa + qb * qb < r * r):
+                return False
+        if self.polygons:
+            length = 2.0 * (hl - 0.5)
+            k = max(math.ceil(length / 0.1), 1)
+            t = back + length * np.arange(k + 1) / k
+            pts = np.asarray(a, dtype=float) + t[:, None] * u
+            if np.any(self._static_clearance(pts[:, 0], pts[:, 1]) < self.static_need):
+                return False
+        return True
+
+    def turn_free(self, p: np.ndarray, cells: np.ndarray, robots: np.ndarray) -> bool:
+        """Whether the disc a square sweeps turning in place at p is free."""
+        tr, wm = self.turn_radius, self.wall_margin
+        x, y = float(p[0]), float(p[1])
+        if x - tr < wm or y - tr < wm or x + tr > self.width - wm or y + tr > self.height - wm:
+            return False
+        if len(cells):
+            qx = np.maximum(np.abs(cells[:, 0] - x) - 0.5, 0.0)
+            qy = np.maximum(np.abs(cells[:, 1] - y) - 0.5, 0.0)
+            if np.any(qx * qx + qy * qy < tr * tr):
+                return False
+        if len(robots):
+            r = tr + self.robot_obstacle_radius
+            if np.any(np.hypot(robots[:, 0] - x, robots[:, 1] - y) < r):
+                return False
+        if self.polygons:
+            c = self._static_clearance(np.array([x]), np.array([y]))
+            if float(c[0]) < tr + 0.05:
+                return False
+        return True
+
+    def path_free(
+        self,
+        path: np.ndarray,
+        start_heading: float,
+        goal_heading: float,
+        cells: np.ndarray,
+        robots: np.ndarray,
+        skip_start: float = 0.3,
+    ) -> bool:
+        """Independent check of an approach path (vertices: turn in place at each, drive
+        straight to the next): every drive sweeps free space (the first ``skip_start`` of the
+        first one unchecked, the start is pressed against what it touches), and every vertex
+        where the heading changes (from ``start_heading`` at the start, to ``goal_heading`` at
+        the pre-dock vertex) by more than ``SMALL_TURN`` has room to turn. A first drive straight
+        backwards needs no turn."""
+        path = np.asarray(path, dtype=float)
+        heading = float(start_heading)
+        for k in range(len(path) - 1):
+            a, b = path[k], path[k + 1]
+            d = b - a
+            if math.hypot(d[0], d[1]) < 1e-9:
+                continue
+            h = math.atan2(d[1], d[0])
+            change = _angle_gap(h, heading)
+            if k == 0 and abs(change - math.pi) < 1e-3:
+                change = 0.0  # backs out along its own heading
+            if change > SMALL_TURN and not self.turn_free(a, cells, robots):
+                return False
+            if not self.segment_free(a, b, cells, robots, skip_start if k == 0 else 0.0):
+                return False
+            heading = h
+        if _angle_gap(goal_heading, heading) > SMALL_TURN:
+            return self.turn_free(path[-1], cells, robots)
+        return True
+
+    def straight_out(
+        self, s: np.ndarray, phi: float, cells: np.ndarray, robots: np.ndarray
+    ) -> np.ndarray:
+        """The nearest point straight ahead or behind the start where the square can turn and
+        which it reaches without a collision; the start itself when there is none."""
+        u = np.array([math.cos(phi), math.sin(phi)])
+        for dist in (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0):
+            for sign in (1.0, -1.0):
+                q = s + sign * dist * u
+                if self.turn_free(q, cells, robots) and self.segment_free(
+                    s, q, cells, robots, skip_start=0.3
+                ):
+                    return q
+        return s
+
+
+def _angle_gap(a: float, b: float) -> float:
+    """The absolute angle between two headings, in [0, pi]."""
+    return abs((a - b + math.pi) % (2.0 * math.pi) - math.pi)
+
+
+__all__ = [
+    "HALF_DIAG",
+    "SMALL_TURN",
+    "PlanStatus",
+    "SquareFootprint",
+    "inside_polygon",
+    "segments_distance",
+]
