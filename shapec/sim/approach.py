@@ -16,7 +16,7 @@ How a query runs:
 2. A start too cramped to turn first drives straight forwards or backwards to where it can.
 3. If the direct motion reaches the pre-dock pose (facing the docking side there), that is the
    path; otherwise OMPL plans from the start state to the pre-dock state in a window around
-   them (the first third of the check budget; then the whole arena), and the path is shortened
+   them and the organism (the first third of the check budget; then the whole arena), and the path is shortened
    with ``reduceVertices`` (which uses the motion validator; OMPL's other simplifiers
    interpolate plain SE2 motions) and a greedy pass of straight drives between turnable vertices.
 4. The path's vertices are re-checked independently (``SquareFootprint.path_free``).
@@ -57,7 +57,7 @@ class OmplPlanner(SquareFootprint):
         static_obstacles: Sequence[np.ndarray] = (),
         seed: int = 0,
         margin: float = 4.0,
-        check_budget: int = 20_000,
+        check_budget: int = 5_000,
         predock_reach: float = 8.0,
         organism_slack: float = 0.05,
         turn_margin: float = 0.05,
@@ -144,7 +144,7 @@ class OmplPlanner(SquareFootprint):
             middle: list[tuple[float, float]] = [a[:2], b[:2]]
         else:
             found = None
-            windows = self._windows(first, pre, g)
+            windows = self._windows(first, pre, g, cells)
             for k, window in enumerate(windows):
                 # The first window may hold no path (a long wall): it gets a third of the budget.
                 last = k == len(windows) - 1
@@ -208,12 +208,13 @@ class OmplPlanner(SquareFootprint):
         return None
 
     def _windows(
-        self, first: np.ndarray, pre: np.ndarray, g: np.ndarray
+        self, first: np.ndarray, pre: np.ndarray, g: np.ndarray, cells: np.ndarray
     ) -> list[tuple[float, float, float, float]]:
-        """Where to plan: the box of start, pre-dock pose and goal plus the margin, then the
-        whole arena."""
-        lo = np.minimum(np.minimum(first, pre), g) - self.margin
-        hi = np.maximum(np.maximum(first, pre), g) + self.margin
+        """Where to plan: the box of start, pre-dock pose, goal and organism plus the margin
+        (a way round the organism lies in it), then the whole arena."""
+        pts = np.vstack([first, pre, g, cells.reshape(-1, 2)])
+        lo = pts.min(axis=0) - self.margin
+        hi = pts.max(axis=0) + self.margin
         box = (
             max(float(lo[0]), 0.0),
             max(float(lo[1]), 0.0),
