@@ -9,10 +9,11 @@ footprint with the same collision model and motions (turn in place, drive straig
 run straight in from the pre-dock pose): ``se2`` (``LatticePlanner``: lattice search and
 smoothing; the default), ``ompl`` (``OmplPlanner``: OMPL RRTConnect over SE2StateSpace with a
 turn-drive-turn motion validator). The ``notched`` organisms are combs whose docking goals sit
-in one-cell channels between two docked modules (the gaps of issue 11). Every returned path
-is re-checked with ``SquareFootprint.path_free``; a path that fails counts as ``bad``.
+in one-cell channels between two docked modules (the gaps of issue 11); ``hemmed start`` rings
+each start with 12 robots, so that no query is feasible. Every returned path is re-checked with
+``SquareFootprint.path_free``; a path that fails counts as ``bad``.
 
-    python benchmarks/approach_speed.py [--queries N] [--planners se2,ompl]
+    python benchmarks/approach_speed.py [--queries N] [--planners se2,ompl] [--ompl-range R]
 """
 
 from __future__ import annotations
@@ -71,7 +72,19 @@ def goals_of(cells: list[tuple[float, float]], notched: bool = False) -> list[np
     return out
 
 
-def run(name: str, kind: str, cells, size: float, queries: int, seed: int, notched=False) -> None:
+def run(
+    name: str,
+    kind: str,
+    cells,
+    size: float,
+    queries: int,
+    seed: int,
+    notched: bool = False,
+    hemmed: bool = False,
+    rrt_range: float = 0.0,
+) -> None:
+    """One table row; ``hemmed``: the start is ringed by 12 robots (no way out for the square),
+    so every query is infeasible and the row shows what a planner spends to find out."""
     rng = np.random.default_rng(seed)
     arr = np.array(cells)
     goals = goals_of(cells, notched)
@@ -79,7 +92,7 @@ def run(name: str, kind: str, cells, size: float, queries: int, seed: int, notch
     if kind == "se2":
         planner = LatticePlanner(size, size, seed=seed)
     else:
-        planner = OmplPlanner(size, size, seed=seed)
+        planner = OmplPlanner(size, size, seed=seed, rrt_range=rrt_range)
     planner.plan((1.5, 1.5, 0.0), (8.0, 3.0, 0.0), robots=np.array([[4.5, 2.0]]))  # first use
     planner.counts = dict.fromkeys(planner.counts, 0)
     times, lengths, solved, bad = [], [], 0, 0
@@ -88,11 +101,17 @@ def run(name: str, kind: str, cells, size: float, queries: int, seed: int, notch
         while True:
             start = rng.uniform(1.0, size - 1.0, 2)
             near = np.min(np.max(np.abs(arr - start), axis=1))
-            if near > 1.3 and np.hypot(*(start - goal[:2])) > 2:
+            clear = 4.0 if hemmed else 1.3  # a ring of robots fits between start and organism
+            far = np.min(start) > 3.5 and np.max(start) < size - 3.5 if hemmed else True
+            if near > clear and far and np.hypot(*(start - goal[:2])) > 2:
                 break
         robots = rng.uniform(1.0, size - 1.0, (30, 2))
         keep = (np.hypot(*(robots - start).T) > 1.2) & (np.hypot(*(robots - goal[:2]).T) > 2.6)
         keep &= np.min(np.max(np.abs(robots[:, None] - arr[None]), axis=2), axis=1) > 1.0
+        if hemmed:
+            ring = np.linspace(0.0, 2.0 * math.pi, 12, endpoint=False)
+            robots = start + 2.2 * np.stack([np.cos(ring), np.sin(ring)], axis=1)
+            keep = np.ones(len(robots), dtype=bool)
         phi = float(rng.uniform(-math.pi, math.pi))
         t0 = time.perf_counter()
         path = planner.plan((*start, phi), tuple(goal), blocked_cells=cells, robots=robots[keep])
@@ -116,6 +135,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--queries", type=int, default=200)
     ap.add_argument("--planners", default="se2,ompl", help="comma-separated: se2, ompl")
+    ap.add_argument("--ompl-range", type=float, default=0.0,
+                    help="RRTConnect's range (0: OMPL's default)")  # fmt: skip
     args = ap.parse_args()
     kinds = [k.strip() for k in args.planners.split(",") if k.strip()]
     unknown = sorted(set(kinds) - {"se2", "ompl"})
@@ -126,10 +147,14 @@ def main() -> None:
           "  (ms)")  # fmt: skip
     for kind in kinds:
         rng = np.random.default_rng(1)
-        run("random tree", kind, organism(7, rng, (10, 10)), 20.0, args.queries, seed=1)
+        r = args.ompl_range
+        run("random tree", kind, organism(7, rng, (10, 10)), 20.0, args.queries, 1, rrt_range=r)
         rng = np.random.default_rng(2)
-        run("random tree", kind, organism(50, rng, (15, 15)), 30.0, args.queries, seed=2)
-        run("notched", kind, comb(6, (9, 14)), 30.0, args.queries, seed=3, notched=True)
+        tree = organism(50, rng, (15, 15))
+        run("random tree", kind, tree, 30.0, args.queries, 2, rrt_range=r)
+        run("notched", kind, comb(6, (9, 14)), 30.0, args.queries, 3, notched=True, rrt_range=r)
+        few = max(args.queries // 5, 1)
+        run("hemmed start", kind, tree, 30.0, few, 4, hemmed=True, rrt_range=r)
 
 
 if __name__ == "__main__":

@@ -16,9 +16,10 @@ How a query runs:
 2. A start too cramped to turn first drives straight forwards or backwards to where it can.
 3. If the direct motion reaches the pre-dock pose (facing the docking side there), that is the
    path; otherwise OMPL plans from the start state to the pre-dock state in a window around
-   them and the organism (the first third of the check budget; then the whole arena), and the path is shortened
-   with ``reduceVertices`` (which uses the motion validator; OMPL's other simplifiers
-   interpolate plain SE2 motions) and a greedy pass of straight drives between turnable vertices.
+   them and the organism (the first third of the check budget; then the whole arena), and the
+   path is shortened with ``reduceVertices`` (which uses the motion validator; OMPL's other
+   simplifiers interpolate plain SE2 motions) and a greedy pass of straight drives between
+   turnable vertices.
 4. The path's vertices are re-checked independently (``SquareFootprint.path_free``).
 
 Determinism: each OMPL search calls ``ompl.util.RNG.setSeed`` with a hash of the planner's
@@ -58,6 +59,7 @@ class OmplPlanner(SquareFootprint):
         seed: int = 0,
         margin: float = 4.0,
         check_budget: int = 5_000,
+        rrt_range: float = 0.0,
         predock_reach: float = 8.0,
         organism_slack: float = 0.05,
         turn_margin: float = 0.05,
@@ -66,7 +68,8 @@ class OmplPlanner(SquareFootprint):
     ) -> None:
         """``margin``: how far beyond the box of start, pre-dock pose and goal the first
         window reaches; ``check_budget``: state and motion checks one query may spend;
-        ``predock_reach``: how far behind the goal the pre-dock pose is looked for."""
+        ``predock_reach``: how far behind the goal the pre-dock pose is looked for;
+        ``rrt_range``: RRTConnect's step (0: OMPL's default, a fifth of the window's extent)."""
         super().__init__(
             width,
             height,
@@ -79,6 +82,7 @@ class OmplPlanner(SquareFootprint):
         self.seed = int(seed)
         self.margin = float(margin)
         self.check_budget = int(check_budget)
+        self.rrt_range = float(rrt_range)
         self.predock_reach = float(predock_reach)
         self.last_status = PlanStatus.EXACT
         self.last_checks = 0
@@ -281,7 +285,10 @@ class OmplPlanner(SquareFootprint):
         goal.setXY(b[0], b[1])
         goal.setYaw(b[2])
         ss.setStartAndGoalStates(start, goal)
-        ss.setPlanner(og.RRTConnect(si))
+        rrt = og.RRTConnect(si)
+        if self.rrt_range > 0:
+            rrt.setRange(self.rrt_range)
+        ss.setPlanner(rrt)
 
         def stop() -> bool:
             return motions.checks >= limit

@@ -36,8 +36,9 @@ class DamOptions:
         choices=typing.get_args(RecruitMode),
     )  # fmt: skip
     approach: str = opt(
-        "se2", "--approach", "se2 (planned for the square footprint), ompl (planned for a "
-        "disc in R2) or pcontrol (the thesis' P-controller)", choices=typing.get_args(ApproachMode),
+        "se2", "--approach", "se2 (the square footprint planned by a lattice search), ompl (the "
+        "same planned by OMPL RRTConnect in SE2) or pcontrol (the thesis' P-controller)",
+        choices=typing.get_args(ApproachMode),
     )  # fmt: skip
     timeout: float = opt(400.0, "--timeout", "simulated time limit [s]", check=duration)
     start: str = opt(
