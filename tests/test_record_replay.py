@@ -133,3 +133,25 @@ def test_web_viewer_serves_the_recording_until_stopped(recording: Path, sig: int
     # the viewer went with it: nothing serves the port any more
     with pytest.raises(OSError), socket.create_connection(("127.0.0.1", web), timeout=2):
         pass
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.05, 0.3])
+def test_a_signal_as_the_viewer_starts_stops_it(recording: Path, delay: float) -> None:
+    # The address is printed before the viewer's own process group exists: a SIGTERM then
+    # (as a test harness or a quick Ctrl-C sends) must still end the viewer, not orphan it.
+    web, grpc = _free_port(), _free_port()
+    proc = subprocess.Popen(
+        [SHAPEC, "replay", str(recording), "--web", "--port", str(web), "--grpc-port", str(grpc)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(),
+    )  # fmt: skip
+    assert proc.stdout is not None
+    assert proc.stdout.readline().startswith("serving ")
+    time.sleep(delay)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=30)
+    time.sleep(2.0)  # a child forked as shapec died has exec'd the viewer by now
+    left = subprocess.run(["pgrep", "-f", f"web-viewer-port {web} "], capture_output=True,
+                          text=True, check=False).stdout.split()  # fmt: skip
+    for pid in left:  # do not leave them running even when the test fails
+        os.kill(int(pid), signal.SIGKILL)
+    assert not left, "a rerun viewer outlived shapec replay"

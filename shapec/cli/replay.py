@@ -84,37 +84,60 @@ def run_rerun(args: list[str]) -> tuple[int, str]:
     and Ctrl-C (or SIGTERM) here ends the whole group: nothing is left serving. Its log goes to
     a temporary file, not a pipe, which a viewer left open for hours would fill and stall on.
     """
+    stop = _Stop()
+    previous = _on_signals(stop)  # before the child exists: a signal then still stops it
     with tempfile.TemporaryFile(mode="w+", encoding="utf-8", errors="replace") as log:
-        proc = subprocess.Popen(
-            [*rerun_command(), *args],
-            stdin=subprocess.DEVNULL,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-        previous = _on_sigterm(_interrupt)
+        proc: subprocess.Popen[bytes] | None = None
         try:
+            proc = subprocess.Popen(
+                [*rerun_command(), *args],
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+            stop.proc = proc
+            if stop.requested:
+                raise KeyboardInterrupt
             code = proc.wait()
         except KeyboardInterrupt:
-            _stop(proc)
             return 0, ""
         finally:
-            _on_sigterm(previous)
-            if proc.poll() is None:
+            _restore(previous)
+            if proc is not None and proc.poll() is None:
                 _stop(proc)
         log.seek(0)
         return code, last_error(log.read())
 
 
-def _interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
+class _Stop:
+    """SIGTERM/SIGINT handler: interrupts the wait for the viewer, or, while the viewer is
+    still being started, asks for it to be stopped as soon as it exists (a signal raised inside
+    ``Popen`` would leave the new process group serving with nobody to end it)."""
+
+    def __init__(self) -> None:
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.requested = False
+
+    def __call__(self, signum: int, frame: object) -> None:
+        self.requested = True
+        if self.proc is not None:
+            raise KeyboardInterrupt
 
 
-def _on_sigterm(handler: Any) -> Any:
-    """Install a SIGTERM handler (main thread only); return the one it replaced."""
+_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+
+
+def _on_signals(stop: _Stop) -> dict[int, Any]:
+    """Let ``stop`` handle SIGTERM and SIGINT (main thread only); return the handlers replaced."""
     if threading.current_thread() is not threading.main_thread():
-        return None
-    return signal.signal(signal.SIGTERM, handler if handler is not None else signal.SIG_DFL)
+        return {}
+    return {sig: signal.signal(sig, stop) for sig in _SIGNALS}
+
+
+def _restore(previous: dict[int, Any]) -> None:
+    for sig, handler in previous.items():
+        signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
 
 def _stop(proc: subprocess.Popen[bytes]) -> None:
