@@ -105,11 +105,11 @@ class HeadlessViewer:
             optimise(png)
 
     def stop(self) -> None:
-        with contextlib.suppress(Exception):
-            self.proc.terminate()
-            self.proc.wait(timeout=10)
-        if self.proc.poll() is None:
-            self.proc.kill()
+        """End the viewer's whole process group: ``rerun`` is a Python wrapper around the viewer
+        binary, which outlives a wrapper ended alone and may ignore SIGTERM."""
+        from shapec.cli.replay import stop_group
+
+        stop_group(self.proc)
 
 
 def optimise(png: Path) -> None:

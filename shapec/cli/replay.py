@@ -15,6 +15,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 from typing import Annotated, Any
 from urllib.parse import quote
@@ -105,7 +106,7 @@ def run_rerun(args: list[str]) -> tuple[int, str]:
         finally:
             _restore(previous)
             if proc is not None and proc.poll() is None:
-                _stop(proc)
+                stop_group(proc)
         log.seek(0)
         return code, last_error(log.read())
 
@@ -140,16 +141,28 @@ def _restore(previous: dict[int, Any]) -> None:
         signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
 
-def _stop(proc: subprocess.Popen[bytes]) -> None:
-    """End the rerun process group: politely, then for sure."""
-    for sig, wait in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, sig)
-        try:
-            proc.wait(timeout=wait)
-            return
-        except subprocess.TimeoutExpired:
-            continue
+def stop_group(proc: subprocess.Popen[bytes]) -> None:
+    """End the process group ``proc`` leads (started with ``start_new_session``): SIGTERM,
+    then SIGKILL for whatever is left, the wrapper's child too (the wrapper exiting first
+    proves nothing about the viewer binary it started)."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGTERM)
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline and _group_alive(proc):
+        time.sleep(0.05)
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    with contextlib.suppress(subprocess.TimeoutExpired):
+        proc.wait(timeout=5.0)
+
+
+def _group_alive(proc: subprocess.Popen[bytes]) -> bool:
+    proc.poll()  # reap the leader if it exited, so only live members keep the group
+    try:
+        os.killpg(proc.pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 def last_error(log: str) -> str:
