@@ -21,11 +21,12 @@ from shapec.experiments.spec import RunSpec, expand
 from shapec.experiments.worker import RunContext
 
 
-def one(run: RunSpec) -> tuple[str, str, int, str, float]:
+def one(run: RunSpec) -> tuple[str, str, int, str, float, str, int, int]:
     row = run_former(run, RunContext(record_path=None, seed=run.seed))
     start = dict(run.placement).get("start", "")
     return (run.organism, str(start), run.seed, str(row.get("exec_status")),
-            float(row.get("sim_time_s") or 0.0))  # fmt: skip
+            float(row.get("sim_time_s") or 0.0), str(row.get("schedule")),
+            int(row.get("plan_steps") or 0), int(row.get("schedule_steps") or 0))  # fmt: skip
 
 
 def main() -> None:
@@ -43,17 +44,25 @@ def main() -> None:
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(one, runs))
-    cells: dict[tuple[str, str], list[tuple[str, float]]] = defaultdict(list)
-    for shape, start, _seed, status, t in rows:
-        cells[(shape, start)].append((status, t))
-    print(f"{'shape':<8} {'start':<7} {'executed':>9} {'mean s':>7}  failed seeds")
+    cells: dict[tuple[str, str], list[tuple]] = defaultdict(list)
+    for r in rows:
+        cells[(r[0], r[1])].append(r)
+    print(f"{'shape':<8} {'start':<7} {'executed':>9} {'mean s':>7} {'turn-aware':>10} "
+          f"{'plan steps':>10} {'schedule':>8}  failed seeds")  # fmt: skip
     for (shape, start), got in cells.items():
-        ok = [t for s, t in got if s == "formed"]
-        bad = [r[2] for r in rows if r[0] == shape and r[1] == start and r[3] != "formed"]
+        ok = [r[4] for r in got if r[3] == "formed"]
+        bad = [r[2] for r in got if r[3] != "formed"]
         mean = f"{statistics.mean(ok):7.1f}" if ok else "      -"
-        print(f"{shape:<8} {start:<7} {len(ok):>4}/{len(got):<4} {mean}  {bad or ''}")
+        aware = sum(r[5] == "turn-aware" for r in got)
+        plan = statistics.mean(r[6] for r in got)
+        sched = statistics.mean(r[7] for r in got)
+        print(f"{shape:<8} {start:<7} {len(ok):>4}/{len(got):<4} {mean} {aware:>6}/{len(got):<3} "
+              f"{plan:>10.1f} {sched:>8.1f}  {bad or ''}")  # fmt: skip
     done = sum(r[3] == "formed" for r in rows)
+    aware = [r for r in rows if r[5] == "turn-aware"]
+    ratio = statistics.mean(r[7] / max(r[6], 1) for r in aware) if aware else float("nan")
     print(f"all: {done}/{len(rows)} executed ({100 * done / max(len(rows), 1):.1f}%), "
+          f"{len(aware)} turn-aware schedules, schedule/plan steps {ratio:.2f}, "
           f"{time.perf_counter() - t0:.0f} s wall")  # fmt: skip
 
 

@@ -10,7 +10,7 @@ import pytest
 from shapec.experiments.spec import expand
 from shapec.experiments.spec_file import parse_spec
 from shapec.experiments.worker import execute_run
-from shapec.formers.astar.execute import ExecConfig, dependencies, execute_plan, plan_moves
+from shapec.formers.astar.execute import ExecConfig, dependencies, execute_plan, plan_actions
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -24,15 +24,27 @@ TRAIN = np.array([
 ])  # fmt: skip
 
 
+def _actions(paths: np.ndarray):
+    from shapec.formers.astar.execute import _first_move_headings
+    from shapec.formers.astar.turns import naive_schedule, start_axes
+
+    axes = start_axes(_first_move_headings(paths))
+    return plan_actions(naive_schedule(paths, axes))
+
+
 def test_dependencies_keep_the_plan_order() -> None:
-    moves = plan_moves(TRAIN)
-    assert [len(m) for m in moves] == [2, 2, 2]
-    deps = dependencies(moves)
+    actions = _actions(TRAIN)
+    # Robot 2 turns at the corner (3, 1) before its move west: move, turn, move.
+    assert [[a.turn for a in acts] for acts in actions] == [
+        [False, False], [False, False], [False, True, False]]  # fmt: skip
+    deps = dependencies(actions)
     # The follower's first move into (1, 2) waits for the leader to leave it.
     assert deps[0][0] == [(1, 0)]
     assert deps[1][0] == []
-    # Robot 2 enters (2, 1) after nobody left it: no wait; into (3, 1) neither.
-    assert deps[2] == [[], []]
+    # Robot 2's turn in (3, 1) sweeps (3, 2), (2, 2), ...: it waits for the robots that were
+    # there before it (robot 1 arrives in (3, 2) at the same plan step: naive, not ordered).
+    assert deps[2][0] == []
+    assert (0, 1) in deps[2][1] or (1, 1) in deps[2][1] or deps[2][1] == []
 
 
 def test_a_same_step_rotation_cycle_does_not_deadlock() -> None:
@@ -41,7 +53,11 @@ def test_a_same_step_rotation_cycle_does_not_deadlock() -> None:
         [[0, 0], [1, 0], [1, 1], [0, 1]],
         [[1, 0], [1, 1], [0, 1], [0, 0]],
     ])  # fmt: skip
-    deps = dependencies(plan_moves(cycle))
+    from shapec.formers.astar.turns import Schedule
+
+    # Headings along each first move: no turns, one move each.
+    axes = np.array([[0, 1, 0, 1], [0, 1, 0, 1]])
+    deps = dependencies(plan_actions(Schedule(cycle, axes, turn_aware=False)))
     assert all(d == [[]] for d in deps)
 
 

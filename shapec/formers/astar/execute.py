@@ -1,26 +1,34 @@
 """Execute a grid plan (A*) in the DAM's pymunk world: formation time and distance in DAM units.
 
-Each robot drives its planned cells with the thesis' P-controller (v = gain_v Px',
-w = gain_w Py', clipped to the DAM robots' speed limits, with the DAM's speed floor so the last
-centimetres do not crawl). Robots do not wait for a global clock: the plan's order is kept with
-an action dependency graph (Hönig et al., 2019): a robot may start its move into a cell only
-once the robot that left that cell before it in the plan has arrived in its next cell. So no two
-robots are ever in one cell, and a sequential plan (the joint A*, one robot per step) runs with
-every move that does not depend on another at once. A robot that has made its last move settles
-onto its exact cell pose (heading snapped to the lattice, as the DAM's docking latch aligns a
-module) whenever nothing touches it, and gives way along its axis when a neighbour turning in
-the next cell brushes it (a square sweeps 0.21 sizes beyond its cell when it turns); when all
-have arrived, all dock (static), and that moment is the formation time.
+The plan is first made turn-aware (``shapec.formers.astar.turns``): a square robot changes
+axis only by turning in place, which costs a step and needs the eight cells around it free,
+so the executed schedule inserts turns and delays moves where the plan's cell paths would turn
+beside an occupied cell (the naive schedule, turns inserted as they come, is the fallback when
+no turn-aware one is found). Each robot drives its scheduled moves with the thesis'
+P-controller (v = gain_v Px', w = gain_w Py', clipped to the DAM robots' speed limits, with the
+DAM's speed floor so the last centimetres do not crawl); before a turn it drives onto its cell
+centre, so that its new lane is the lattice's. Robots do not wait for a global clock: the
+schedule's order is kept with an action dependency graph (Hönig et al., 2019): a robot starts
+a move or a turn only once every earlier action of another robot that needed one of its cells
+(a move: its two cells; a turn: its cell and the eight around) is done, a move being done on
+the centre line of its cell, where the body has left the cell behind. A robot that has made
+its last move latches in its cell (static, at its exact cell pose, heading snapped to the
+lattice, as the DAM's docking latch locks a module); when all have, the plan is formed, and
+that moment is the formation time. A turn that the schedule did not make safe (the naive
+fallback) still waits a while for its neighbours (``turn_delay_limit``), and waiting robots
+give way along their axis when pushed.
 
 Grid cells map to the world as ``(x, row) -> (origin_x + x + 0.5, origin_y + height - row -
 0.5)`` (maps have y = row from the top, the world y up); by default the arena has a free ring
-of one size around the grid, since a square robot pressed against a wall cannot turn. Robots
-start facing along their first move. Distances are reported in metres
-(``robot_size_m`` per robot size), like the DAM former's.
+of one size around the grid (turns are allowed there). Robots start facing along their first
+move, or as ``headings`` say (a heading off the lattice turns first). The robots have no
+contact skin (``ExecConfig.skin``). Distances are reported in metres (``robot_size_m`` per
+robot size), like the DAM former's.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,10 +37,34 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.csgraph import connected_components
 
+from shapec.formers.astar.turns import (
+    Schedule,
+    check_schedule,
+    move_axis,
+    naive_schedule,
+    start_axes,
+    sweep_cells,
+    turn_aware_schedule,
+)
+from shapec.lattice import Cell
+from shapec.maps import GridMap
 from shapec.sim.world import World
 from shapec.trace import Event, SimTrace
 
 STATE_NAMES = ["Waiting", "Moving", "Arrived", "InOrganism"]
+#: A turn is done when the heading is this close to the new axis [degrees].
+TURN_DONE_DEG = 0.5
+#: An arrived robot latches (static, at its exact cell pose) within these of it: the DAM
+#: latch's angle tolerance, and the arrival tolerance of a move pushed off its centre line.
+LATCH_DISTANCE = 0.3
+#: A move is done this close to its cell's centre line (or past it) [sizes].
+STOP_TOLERANCE = 0.02
+#: A robot about to turn first drives this close to its cell centre [sizes]: the new lane's
+#: offset, which the drive along a latched neighbour's side must stay below.
+CENTRE_TOLERANCE = 0.005
+#: Speed floor within the arrival tolerance of a cell centre [sizes/s].
+FINE_SPEED = 0.2
+LATCH_ANGLE_DEG = 15.0
 _WAITING, _MOVING, _ARRIVED, _DOCKED = 0, 1, 2, 3
 
 
@@ -50,6 +82,10 @@ class ExecConfig:
     arrive_tolerance: float = 0.15  # a move is done this close to the cell centre [sizes]
     heading_tolerance_deg: float = 30.0  # drive only when the axis is this well aligned
     turn_delay_limit: float = 5.0  # a turn waits at most this long for its neighbours [s]
+    turn_aware: bool = True  # execute a turn-aware schedule of the plan when one is found
+    # The robots' contact skin [sizes]: none, so that unit squares in neighbouring cells touch
+    # without colliding (the World's default 0.02 makes them 1.04 wide: docs/astar.md).
+    skin: float = 0.0
     timeout: float = 400.0  # simulated seconds
     sample_period: float = 0.2
     robot_size_m: float = 0.1
@@ -66,6 +102,8 @@ class ExecResult:
     trace: SimTrace
     final_cells: list[tuple[int, int]]  # grid cells the robots docked in
     events: list[Event] = field(default_factory=list)
+    schedule: Schedule | None = None  # what the robots executed
+    plan_steps: int = 0  # the plan's makespan in steps
 
     def stats(self) -> dict[str, Any]:
         d = self.distances_m
@@ -76,64 +114,94 @@ class ExecResult:
             "min_distance": float(d.min()) if d.size else 0.0,
             "max_distance": float(d.max()) if d.size else 0.0,
             "max_overlap": round(self.max_overlap, 6),
-        }
+            **({} if self.schedule is None else {
+                "schedule": "turn-aware" if self.schedule.turn_aware else "naive",
+                "schedule_steps": self.schedule.makespan,
+                "schedule_turns": self.schedule.turns,
+                "plan_steps": self.plan_steps,
+            }),
+        }  # fmt: skip
 
 
 @dataclass(frozen=True)
-class _Move:
+class Action:
+    """One step of a robot's schedule that changes something: a move, or a turn in place."""
+
     robot: int
-    step: int  # the plan step at which the move starts
-    src: tuple[int, int]
-    dst: tuple[int, int]
+    step: int  # the schedule step at which it starts
+    src: Cell
+    dst: Cell  # == src for a turn
+    axis: int  # 0 along x, 1 along the rows: the move's axis, or the axis a turn ends on
+
+    @property
+    def turn(self) -> bool:
+        return self.src == self.dst
+
+    def cells(self) -> list[Cell]:
+        """The cells it needs: a move its two cells, a turn its cell and the eight around it."""
+        return [self.src, *sweep_cells(self.src)] if self.turn else [self.src, self.dst]
 
 
-def plan_moves(paths: np.ndarray) -> list[list[_Move]]:
-    """Each robot's moves (waits dropped), in order."""
-    p = np.asarray(paths, dtype=np.int64)
-    out: list[list[_Move]] = []
-    for i in range(p.shape[1]):
-        moves = []
-        for t in range(p.shape[0] - 1):
-            a, b = tuple(p[t, i]), tuple(p[t + 1, i])
-            if a != b:
-                moves.append(_Move(i, t, (int(a[0]), int(a[1])), (int(b[0]), int(b[1]))))
-        out.append(moves)
+def plan_actions(schedule: Schedule) -> list[list[Action]]:
+    """Each robot's moves and turns (waits dropped), in order."""
+    c, a = schedule.cells, schedule.axes
+    out: list[list[Action]] = []
+    for i in range(c.shape[1]):
+        acts = []
+        for t in range(c.shape[0] - 1):
+            src = (int(c[t, i, 0]), int(c[t, i, 1]))
+            dst = (int(c[t + 1, i, 0]), int(c[t + 1, i, 1]))
+            if src != dst:
+                acts.append(Action(i, t, src, dst, move_axis(src, dst)))
+            elif a[t + 1, i] != a[t, i]:
+                acts.append(Action(i, t, src, src, int(a[t + 1, i])))
+        out.append(acts)
     return out
 
 
-def dependencies(moves: list[list[_Move]]) -> list[list[tuple[int, int]]]:
-    """For each robot's k-th move, the (robot, move index) that must be finished first.
+def dependencies(actions: list[list[Action]]) -> list[list[list[tuple[int, int]]]]:
+    """For each robot's k-th action, the (robot, action index) that must be finished first.
 
-    A move into cell c at step t waits for the latest departure from c at a step <= t, if
-    another robot made it; earlier departures follow transitively. Robots that rotate through
-    a cycle of cells in one step would wait on each other forever: inside such a cycle the
-    same-step waits are dropped and the robots move together.
+    An action waits, for each cell it needs, for the latest earlier action of another robot
+    that needed that cell (earlier ones follow transitively); a move into a cell may also
+    follow the same step's move out of it. Actions of one step that need the same cell
+    otherwise (a naive schedule's turns beside occupied cells) are not ordered: the
+    executor's turn gate keeps them apart. Robots that rotate through a cycle of cells in one
+    step would wait on each other forever: inside such a cycle the same-step waits are
+    dropped and the robots move together.
     """
-    departures: dict[tuple[int, int], list[tuple[int, int, int]]] = {}
-    for i, ms in enumerate(moves):
-        for k, m in enumerate(ms):
-            departures.setdefault(m.src, []).append((m.step, i, k))
-    for lst in departures.values():
+    users: dict[Cell, list[tuple[int, int, int, int]]] = {}  # cell -> (step, rank, i, k)
+    for i, acts in enumerate(actions):
+        for k, m in enumerate(acts):
+            for c in m.cells():
+                # rank 0: a move leaving c, which a same-step move into c may follow
+                rank = 0 if (not m.turn and c == m.src) else 1
+                users.setdefault(c, []).append((m.step, rank, i, k))
+    for lst in users.values():
         lst.sort()
-    deps: list[list[tuple[int, int]]] = [[[] for _ in ms] for ms in moves]  # type: ignore[misc]
-    for i, ms in enumerate(moves):
-        for k, m in enumerate(ms):
-            before = [d for d in departures.get(m.dst, []) if d[0] <= m.step]
-            if before and before[-1][1] != i:
-                deps[i][k].append((before[-1][1], before[-1][2]))  # type: ignore[union-attr]
-    _break_same_step_cycles(moves, deps)  # type: ignore[arg-type]
-    return deps  # type: ignore[return-value]
+    deps: list[list[list[tuple[int, int]]]] = [[[] for _ in acts] for acts in actions]
+    for i, acts in enumerate(actions):
+        for k, m in enumerate(acts):
+            for c in m.cells():
+                follows = not m.turn and c == m.dst
+                key = (m.step, 0 if follows else -1, math.inf, math.inf)
+                lst = users[c]
+                pos = bisect.bisect_right(lst, key) - 1
+                if pos >= 0 and lst[pos][2] != i and (lst[pos][2], lst[pos][3]) not in deps[i][k]:
+                    deps[i][k].append((lst[pos][2], lst[pos][3]))
+    _break_same_step_cycles(actions, deps)
+    return deps
 
 
 def _break_same_step_cycles(
-    moves: list[list[_Move]], deps: list[list[list[tuple[int, int]]]]
+    actions: list[list[Action]], deps: list[list[list[tuple[int, int]]]]
 ) -> None:
     ids = {(i, k): n for n, (i, k) in enumerate(
-        (i, k) for i, ms in enumerate(moves) for k in range(len(ms)))}  # fmt: skip
+        (i, k) for i, ms in enumerate(actions) for k in range(len(ms)))}  # fmt: skip
     rows, cols = [], []
     for (i, k), n in ids.items():
         for j, kj in deps[i][k]:
-            if moves[j][kj].step == moves[i][k].step:
+            if actions[j][kj].step == actions[i][k].step:
                 rows.append(n)
                 cols.append(ids[(j, kj)])
     if not rows:
@@ -145,7 +213,8 @@ def _break_same_step_cycles(
         if sizes[label[n]] > 1:
             deps[i][k] = [
                 (j, kj) for j, kj in deps[i][k]
-                if not (moves[j][kj].step == moves[i][k].step and label[ids[(j, kj)]] == label[n])
+                if not (actions[j][kj].step == actions[i][k].step
+                        and label[ids[(j, kj)]] == label[n])
             ]  # fmt: skip
 
 
@@ -180,15 +249,19 @@ def execute_plan(
     blocked = obstacles if obstacles is not None else np.zeros((0, 2), dtype=np.int64)
     polys = [_cell_square(*centre((int(x), int(y)))) for x, y in blocked]
     world = World(aw, ah, dt=cfg.dt, obstacles=polys, max_speed=cfg.max_speed,
-                  max_turn=cfg.max_turn)  # fmt: skip
-    moves = plan_moves(p)
-    start_phi = headings if headings is not None else _first_move_headings(moves)
+                  max_turn=cfg.max_turn, skin=cfg.skin)  # fmt: skip
+    start_phi = headings if headings is not None else _first_move_headings(p)
     for i in range(n):
         world.add_robot(*centre((int(p[0, i, 0]), int(p[0, i, 1]))), float(start_phi[i]))
-    deps = dependencies(moves)
-    done = np.zeros(n, dtype=np.int64)  # moves finished per robot
-    total = np.array([len(ms) for ms in moves])
-    events: list[Event] = []
+    ring = min(ox, oy, aw - ox - width, ah - oy - height) >= 1.0
+    schedule = _schedule(p, width, height, blocked, start_axes(start_phi), cfg.turn_aware, ring)
+    actions = plan_actions(schedule)
+    deps = dependencies(actions)
+    done = np.zeros(n, dtype=np.int64)  # actions finished per robot
+    total = np.array([len(ms) for ms in actions])
+    events: list[Event] = [Event(0.0, "schedule", (
+        f"{'turn-aware' if schedule.turn_aware else 'naive'} schedule: {schedule.makespan} "
+        f"steps, {schedule.turns} turns (plan: {p.shape[0] - 1} steps)"))]  # fmt: skip
     state = np.full(n, _WAITING)
     times, poses_s, states_s = [], [], []
     next_sample = 0.0
@@ -198,6 +271,11 @@ def execute_plan(
     was_turning = np.zeros(n, dtype=bool)  # robots turning in place in the last step
     was_driving = np.zeros(n, dtype=bool)  # and robots driving
     delayed_since = np.full(n, math.inf)  # when each robot began to delay its turn
+    docked = np.zeros(n, dtype=bool)  # arrived robots latched in their cells
+
+    def released(i: int, k: int) -> bool:
+        return all(done[j] > kj for j, kj in deps[i][k])
+
     while True:
         t = world.time
         if t >= next_sample - 1e-9:
@@ -219,15 +297,14 @@ def execute_plan(
                                 level="WARN"))  # fmt: skip
             break
         poses = world.poses()
-        bumped = world.bumped()
         v = np.zeros(n)
         w = np.zeros(n)
         turning = np.zeros(n, dtype=bool)
         for i in range(n):
             k = int(done[i])
-            ms = moves[i]
-            # Finish every move whose cell the robot has reached (passing through counts).
-            while k < total[i] and _reached(poses[i], centre(ms[k].dst), ms[k], tol):
+            ms = actions[i]
+            # Finish every released action the robot has done (passing through a cell counts).
+            while k < total[i] and released(i, k) and _done(poses[i], ms[k], centre):
                 k += 1
             done[i] = k
             if k == total[i]:
@@ -237,31 +314,44 @@ def execute_plan(
                     events.append(Event(t, "arrived", f"robot {i} in its cell {ms[-1].dst}",
                                         robot=i))  # fmt: skip
                 final = centre(tuple(int(c) for c in p[-1, i]))
-                if not bumped[i] and _off_pose(poses[i], final):
-                    _settle(world, i, final)
+                if not docked[i]:
+                    if _latches(poses[i], final):
+                        _latch(world, i, final)  # a static module from now on
+                        docked[i] = True
+                    else:
+                        v[i], w[i] = _control(poses[i], final, None, cfg, face_tol, tol)
                 continue
-            target, moving = _target(i, k, ms, deps, done, centre)
-            state[i] = _MOVING if moving else _WAITING
             m = ms[k]
-            axis = (float(m.dst[0] - m.src[0]), float(m.src[1] - m.dst[1])) if moving else None
-            v[i], w[i] = _control(poses[i], target, axis, cfg, face_tol, tol)
-            if moving and axis is not None and _off_axis(float(poses[i, 2]), axis, face_tol):
-                waits_on_me = np.zeros(n, dtype=bool)
-                for j in range(n):
-                    kj = int(done[j])
-                    if state[j] == _WAITING and kj < total[j] and (i, k) in deps[j][kj]:
-                        waits_on_me[j] = True
-                standing = (state == _WAITING) & ~waits_on_me
-                if t - delayed_since[i] < cfg.turn_delay_limit and _turn_blocked(
-                    i, poses, centre(m.src), was_turning | turning, was_driving | standing
-                ):
-                    v[i] = w[i] = 0.0  # delay the turn until the neighbours are clear
-                    if not math.isfinite(delayed_since[i]):
-                        delayed_since[i] = t
-                else:
-                    turning[i] = True
-            else:
+            moving = released(i, k)
+            state[i] = _MOVING if moving else _WAITING
+            if not moving:
+                v[i], w[i] = _control(poses[i], centre(m.src), None, cfg, face_tol, tol)
                 delayed_since[i] = math.inf
+                continue
+            if m.turn:
+                v[i], w[i], rotating = _turn_control(poses[i], centre(m.src), m.axis, cfg)
+            else:
+                axis = (float(m.dst[0] - m.src[0]), float(m.src[1] - m.dst[1]))
+                target = _target(i, k, ms, released, centre)
+                v[i], w[i] = _control(poses[i], target, axis, cfg, face_tol, tol)
+                rotating = _off_axis(float(poses[i, 2]), axis, face_tol)
+            if not rotating:
+                delayed_since[i] = math.inf
+                continue
+            waits_on_me = np.zeros(n, dtype=bool)
+            for j in range(n):
+                kj = int(done[j])
+                if state[j] == _WAITING and kj < total[j] and (i, k) in deps[j][kj]:
+                    waits_on_me[j] = True
+            standing = (state == _WAITING) & ~waits_on_me
+            if t - delayed_since[i] < cfg.turn_delay_limit and _turn_blocked(
+                i, poses, centre(m.src), was_turning | turning, was_driving | standing
+            ):
+                v[i] = w[i] = 0.0  # delay the turn until the neighbours are clear
+                if not math.isfinite(delayed_since[i]):
+                    delayed_since[i] = t
+            else:
+                turning[i] = True
         _yield_to_pushes(world, state, v, w, cfg)
         world.set_velocity(v, w)
         world.step()
@@ -275,7 +365,62 @@ def execute_plan(
     )  # fmt: skip
     final = [tuple(int(c) for c in p[-1, i]) for i in range(n) if state[i] == _DOCKED]
     return ExecResult(status, float(world.time), dist, world.max_overlap(), trace,
-                      final, events)  # type: ignore[arg-type]  # fmt: skip
+                      final, events, schedule, p.shape[0] - 1)  # type: ignore[arg-type]  # fmt: skip
+
+
+def _schedule(
+    paths: np.ndarray, width: int, height: int, blocked: np.ndarray, axes0: np.ndarray,
+    turn_aware: bool, ring: bool,
+) -> Schedule:
+    """The turn-aware schedule of the plan when one is found (and checks out), else the
+    naive one. ``ring``: the arena has a free ring of one size around the grid, where robots
+    may turn too (the schedule is planned on the grid grown by that ring)."""
+    if turn_aware:
+        pad = 1 if ring else 0
+        grid = GridMap.empty(width + 2 * pad, height + 2 * pad)
+        for x, y in blocked:
+            grid.blocked[int(y) + pad, int(x) + pad] = True
+        starts = [(int(x) + pad, int(y) + pad) for x, y in paths[0]]
+        goals = [(int(x) + pad, int(y) + pad) for x, y in paths[-1]]
+        got = turn_aware_schedule(grid, starts, goals, axes0)
+        if got is not None and not check_schedule(grid, got, goals):
+            return Schedule(got.cells - pad, got.axes, turn_aware=True)
+    return naive_schedule(paths, axes0)
+
+
+def _done(pose: np.ndarray, act: Action, centre: Any) -> bool:
+    """A move is done on its cell's centre line (or past it): the body has then left the cell
+    behind, which the next robot may enter from any side; a turn once the robot is on the
+    new axis."""
+    if act.turn:
+        return _axis_error(float(pose[2]), act.axis) < math.radians(TURN_DONE_DEG)
+    return _reached(pose, centre(act.dst), act)
+
+
+def _axis_error(phi: float, axis: int) -> float:
+    """Signed turn from heading ``phi`` to the nearer heading along lattice ``axis``."""
+    goal = 0.0 if axis == 0 else math.pi / 2
+    return abs(((goal - phi + math.pi / 2) % math.pi) - math.pi / 2)
+
+
+def _turn_control(
+    pose: np.ndarray, cell: tuple[float, float], axis: int, cfg: ExecConfig
+) -> tuple[float, float, bool]:
+    """A turn in place: first drive along the current heading onto the cell centre (a square
+    turning off the centre sweeps further into a neighbour, and would leave the new lane off
+    its centre line), then turn to the nearer heading along ``axis`` (P with a floor).
+    Returns v, w and whether the robot rotates."""
+    x, y, phi = (float(c) for c in pose)
+    along = (cell[0] - x) * math.cos(phi) + (cell[1] - y) * math.sin(phi)
+    if abs(along) > CENTRE_TOLERANCE:
+        hold = snap_heading(phi) - phi
+        hold = (hold + math.pi) % (2 * math.pi) - math.pi
+        v = math.copysign(min(max(abs(cfg.gain_v * along), 0.05), cfg.min_speed), along)
+        return v, float(np.clip(2.0 * cfg.gain_w * hold, -cfg.max_turn, cfg.max_turn)), False
+    goal = 0.0 if axis == 0 else math.pi / 2
+    err = ((goal - phi + math.pi / 2) % math.pi) - math.pi / 2
+    turn = math.copysign(max(abs(2.0 * cfg.gain_w * err), 0.3 if abs(err) > 0.1 else 0.1), err)
+    return 0.0, float(np.clip(turn, -cfg.max_turn, cfg.max_turn)), True
 
 
 def _off_axis(phi: float, axis: tuple[float, float], face_tol: float) -> bool:
@@ -326,15 +471,17 @@ def _yield_to_pushes(
     w[give] = 0.0
 
 
-def _off_pose(pose: np.ndarray, cell: tuple[float, float]) -> bool:
+def _latches(pose: np.ndarray, cell: tuple[float, float]) -> bool:
+    """Whether an arrived robot is close enough to its cell pose for the latch to take it."""
     off = math.hypot(pose[0] - cell[0], pose[1] - cell[1])
-    return off > 0.02 or abs(float(pose[2]) - snap_heading(float(pose[2]))) > 0.02
+    turn = abs(float(pose[2]) - snap_heading(float(pose[2])))
+    return off <= LATCH_DISTANCE and turn <= math.radians(LATCH_ANGLE_DEG)
 
 
-def _settle(world: World, i: int, cell: tuple[float, float]) -> None:
-    """Put an arrived robot exactly on its cell pose (the docking latch's alignment), free."""
+def _latch(world: World, i: int, cell: tuple[float, float]) -> None:
+    """Lock an arrived robot at its exact cell pose (heading snapped to the lattice), static,
+    as the DAM's docking latch locks a module."""
     world.dock(i, cell[0], cell[1], snap_heading(float(world.poses()[i, 2])))
-    world.undock(i)
 
 
 def _dock_all(world: World, cells: list[tuple[float, float]]) -> None:
@@ -344,13 +491,16 @@ def _dock_all(world: World, cells: list[tuple[float, float]]) -> None:
         world.dock(i, x, y, snap_heading(float(poses[i, 2])))
 
 
-def _first_move_headings(moves: list[list[_Move]]) -> np.ndarray:
+def _first_move_headings(paths: np.ndarray) -> np.ndarray:
     """Robots start facing along their first move (north if they never move): no first turn."""
-    out = np.full(len(moves), math.pi / 2)
-    for i, ms in enumerate(moves):
-        if ms:
-            dx, drow = ms[0].dst[0] - ms[0].src[0], ms[0].dst[1] - ms[0].src[1]
-            out[i] = math.atan2(-drow, dx)
+    n = paths.shape[1]
+    out = np.full(n, math.pi / 2)
+    for i in range(n):
+        moved = np.nonzero((paths[1:, i] != paths[:-1, i]).any(axis=1))[0]
+        if moved.size:
+            t = int(moved[0])
+            dx, drow = paths[t + 1, i] - paths[t, i]
+            out[i] = math.atan2(-float(drow), float(dx))
     return out
 
 
@@ -359,42 +509,30 @@ def _cell_square(cx: float, cy: float) -> np.ndarray:
                      [cx - 0.5, cy + 0.5]])  # fmt: skip
 
 
-def _reached(pose: np.ndarray, goal: tuple[float, float], move: _Move, tol: float) -> bool:
-    """At the cell centre, or level with it along the move's axis, a little off to the side."""
+def _reached(pose: np.ndarray, goal: tuple[float, float], move: Action) -> bool:
+    """On the cell centre along the move's axis (or past it), a little off the centre line at
+    most."""
     dx, dy = goal[0] - pose[0], goal[1] - pose[1]
-    if math.hypot(dx, dy) < tol:
-        return True
     ux, uy = move.dst[0] - move.src[0], -(move.dst[1] - move.src[1])  # rows grow downwards
     along = dx * ux + dy * uy  # > 0: the centre is still ahead
     side = abs(dx * uy - dy * ux)
     # Pushed sideways by a turning neighbour, a robot cannot correct without turning itself:
     # within 0.3 of the centre line it counts as in the cell.
-    return along <= tol and side < 0.3
+    return along <= STOP_TOLERANCE and side < 0.3
 
 
 def _target(
-    i: int,
-    k: int,
-    ms: list[_Move],
-    deps: list[list[tuple[int, int]]],
-    done: np.ndarray,
-    centre: Any,
-) -> tuple[tuple[float, float], bool]:
-    """The carrot: the farthest cell of the robot's released straight run, or its own cell."""
-
-    def released(m: int) -> bool:
-        return all(done[j] > kj for j, kj in deps[i][m])
-
-    if not released(k):
-        return centre(ms[k].src), False
+    i: int, k: int, ms: list[Action], released: Any, centre: Any
+) -> tuple[float, float]:
+    """The carrot: the farthest cell of the robot's released straight run of moves."""
     direction = (ms[k].dst[0] - ms[k].src[0], ms[k].dst[1] - ms[k].src[1])
     last = k
-    while last + 1 < len(ms) and released(last + 1):
+    while last + 1 < len(ms) and released(i, last + 1):
         nxt = ms[last + 1]
-        if (nxt.dst[0] - nxt.src[0], nxt.dst[1] - nxt.src[1]) != direction:
+        if nxt.turn or (nxt.dst[0] - nxt.src[0], nxt.dst[1] - nxt.src[1]) != direction:
             break
         last += 1
-    return centre(ms[last].dst), True
+    return centre(ms[last].dst)
 
 
 def _control(
@@ -428,15 +566,16 @@ def _control(
     # The body turns with its direction of travel whichever way it drives: the same lean.
     err = (drive + lean - phi + math.pi) % (2 * math.pi) - math.pi
     dist = math.hypot(dx, dy)
-    if dist < 0.5 * tol:
+    if abs(along) < 0.5 * STOP_TOLERANCE:
         return 0.0, float(np.clip(cfg.gain_w * err, -cfg.max_turn, cfg.max_turn))
     if abs(err) > face_tol and dist > 0.35:
         turn = math.copysign(max(abs(2.0 * cfg.gain_w * err), 0.3), err)
         return 0.0, float(np.clip(turn, -cfg.max_turn, cfg.max_turn))
     fx = dx * math.cos(phi) + dy * math.sin(phi)  # Px': the target ahead of the robot
     v = cfg.gain_v * fx
-    if dist > tol:
-        v = math.copysign(max(abs(v), cfg.min_speed), v)
+    # The DAM's speed floor far out; a slower one onto the centre, which a robot that stops
+    # must reach (its body then clears the cell behind it).
+    v = math.copysign(max(abs(v), cfg.min_speed if dist > tol else FINE_SPEED), v)
     w = 2.0 * cfg.gain_w * err
     return (
         float(np.clip(v, -cfg.max_speed, cfg.max_speed)),

@@ -1,0 +1,402 @@
+"""Turn-aware schedules: grid plans for square robots that must turn in place to change axis.
+
+A unit square turning in its cell sweeps a disc of radius sqrt(0.5): 0.21 sizes into each of
+its four edge-neighbour cells, and it touches the four diagonal ones at their corners (in the
+physics, two squares corner to corner lock a turn). A schedule gives every robot a cell and a
+lattice axis (0: along x, 1: along the rows; -1: a start heading off the lattice) at each
+step. In one step a robot waits, moves one cell along its axis (forwards or backwards), or
+turns in place to the other axis. A turn (and every step of a robot whose heading is still
+off the lattice) needs the eight cells around it on the map, free of obstacles and of other
+robots at both ends of the step, and no other robot turning within two cells; moves keep the
+usual vertex and swap rules (following into a cell being left is allowed). Every robot ends
+aligned on its goal cell.
+
+``turn_aware_schedule`` keeps a plan's goal assignment and plans each robot in priority order
+by space-time A* over (cell, axis, step) around the robots already planned (robots not yet
+planned hold their start cells). When a robot finds no path, the robots not yet planned that
+stand where it would drive or turn without them go before it (or, with none there, it goes
+first), and the planning restarts. ``naive_schedule`` only inserts the turns a plan's cell
+paths need (the executor's fallback; it may turn beside occupied cells). ``check_schedule`` is
+the independent check of the rules above.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from shapec.lattice import Cell
+from shapec.maps import GridMap
+
+#: A start heading within this many degrees of a lattice axis counts as on that axis.
+ALIGN_TOLERANCE_DEG = 5.0
+#: Search budget of one robot's space-time A* and of the whole schedule (expansions).
+ROBOT_EXPANSIONS = 200_000
+TOTAL_EXPANSIONS = 2_000_000
+#: Restarts with a failing robot moved to the front before giving up.
+MAX_RESTARTS = 12
+_UNALIGNED = -1
+_STEPS: tuple[Cell, ...] = ((1, 0), (-1, 0), (0, 1), (0, -1))
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """``cells[t, i]`` (x, row) and ``axes[t, i]`` (0, 1 or -1) of robot i at step t."""
+
+    cells: np.ndarray  # (T + 1, N, 2)
+    axes: np.ndarray  # (T + 1, N)
+    turn_aware: bool  # planned under the turn rules (else: naive turn insertion)
+
+    @property
+    def makespan(self) -> int:
+        return int(self.cells.shape[0] - 1)
+
+    @property
+    def turns(self) -> int:
+        return int((self.axes[1:] != self.axes[:-1]).sum())
+
+
+def start_axes(headings: Sequence[float]) -> np.ndarray:
+    """Each robot's axis from its start heading (world angle): 0, 1, or -1 when off-lattice."""
+    out = np.full(len(headings), _UNALIGNED, dtype=np.int64)
+    tol = math.radians(ALIGN_TOLERANCE_DEG)
+    for i, phi in enumerate(headings):
+        q = round(phi / (math.pi / 2))
+        if abs(phi - q * math.pi / 2) <= tol:
+            out[i] = q % 2
+    return out
+
+
+def move_axis(src: Cell, dst: Cell) -> int:
+    """The axis of a unit move: 0 along x, 1 along the rows."""
+    return 0 if src[1] == dst[1] else 1
+
+
+def neighbours(cell: Cell) -> list[Cell]:
+    """The four edge neighbours of ``cell``."""
+    return [(cell[0] + dx, cell[1] + dy) for dx, dy in _STEPS]
+
+
+def sweep_cells(cell: Cell) -> list[Cell]:
+    """The cells a turn in ``cell`` needs free: the four edge neighbours, into which the
+    square sweeps, and the four diagonal ones, whose corners it touches (in the physics two
+    squares corner to corner lock a turn)."""
+    return [(cell[0] + dx, cell[1] + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy]
+
+
+def naive_schedule(paths: np.ndarray, axes0: np.ndarray) -> Schedule:
+    """The plan's cell paths with a turn step before every move off the robot's axis.
+
+    Each plan step becomes two: one for the turns the moves of that step need, one for the
+    moves. Turns may be beside occupied cells: the executor's turn gate handles those.
+    """
+    p = np.asarray(paths, dtype=np.int64)
+    steps, n = p.shape[0] - 1, p.shape[1]
+    cells = np.repeat(p, 2, axis=0)[:-1]  # 2t and 2t+1 -> p[t], 2t+2 -> p[t+1]
+    axes = np.empty((2 * steps + 1, n), dtype=np.int64)
+    axis = np.asarray(axes0, dtype=np.int64).copy()
+    axes[0] = axis
+    for t in range(steps):
+        for i in range(n):
+            a, b = tuple(p[t, i]), tuple(p[t + 1, i])
+            if a != b:
+                axis[i] = move_axis(a, b)  # type: ignore[arg-type]
+        axes[2 * t + 1] = axis
+        axes[2 * t + 2] = axis
+    return Schedule(cells, axes, turn_aware=False)
+
+
+class _Reservations:
+    """What the robots planned so far occupy, step by step, and where they sweep."""
+
+    def __init__(self) -> None:
+        self.occ: dict[tuple[int, Cell], int] = {}  # (t, cell) -> robot
+        self.parked: dict[Cell, tuple[int, int]] = {}  # cell -> (from step, robot)
+        self.zone: dict[tuple[int, Cell], int] = {}  # (step, cell) swept in that step
+        self.sweeps: dict[int, list[Cell]] = {}  # step -> cells turning in it
+        self.moves: set[tuple[int, Cell, Cell]] = set()
+        self.busy: dict[Cell, int] = {}  # cell -> last step it is reserved
+        self.horizon = 0
+
+    def add(self, robot: int, cells: list[Cell], axes: list[int]) -> None:
+        last = len(cells) - 1
+        for t, c in enumerate(cells):
+            self.occ[(t, c)] = robot
+            self._busy(c, t)
+        self.parked[cells[-1]] = (last, robot)
+        for t in range(last):
+            if cells[t] != cells[t + 1]:
+                self.moves.add((t, cells[t], cells[t + 1]))
+            elif axes[t] != axes[t + 1] or axes[t] == _UNALIGNED:
+                self.sweeps.setdefault(t, []).append(cells[t])
+                for nb in sweep_cells(cells[t]):
+                    self.zone[(t, nb)] = robot
+                    self._busy(nb, t + 1)
+        self.horizon = max(self.horizon, last)
+
+    def _busy(self, cell: Cell, t: int) -> None:
+        self.busy[cell] = max(self.busy.get(cell, -1), t)
+
+    def held(self, cell: Cell, t: int, holders: dict[Cell, int]) -> bool:
+        """Another robot is in ``cell`` at step ``t`` (``holders``: unplanned robots' starts)."""
+        if (t, cell) in self.occ or cell in holders:
+            return True
+        park = self.parked.get(cell)
+        return park is not None and t >= park[0]
+
+    def free(self, cell: Cell, t: int, holders: dict[Cell, int]) -> bool:
+        """A robot may be in ``cell`` at step ``t``: no one else there, nobody sweeping it."""
+        if self.held(cell, t, holders):
+            return False
+        return (t - 1, cell) not in self.zone and (t, cell) not in self.zone
+
+    def can_sweep(self, grid: GridMap, cell: Cell, t: int, holders: dict[Cell, int]) -> bool:
+        """A robot in ``cell`` may turn in step ``t``."""
+        for nb in sweep_cells(cell):
+            if not grid.free(nb) or self.held(nb, t, holders) or self.held(nb, t + 1, holders):
+                return False
+        near = (abs(c[0] - cell[0]) + abs(c[1] - cell[1]) <= 2 for c in self.sweeps.get(t, ()))
+        return not any(near)
+
+
+def _goal_distance(grid: GridMap, goal: Cell) -> np.ndarray:
+    """BFS distance from ``goal`` to every free cell (-1: unreachable), indexed [row, x]."""
+    dist = np.full((grid.height, grid.width), -1, dtype=np.int64)
+    dist[goal[1], goal[0]] = 0
+    frontier = [goal]
+    d = 0
+    while frontier:
+        d += 1
+        nxt = []
+        for x, y in frontier:
+            for dx, dy in _STEPS:
+                c = (x + dx, y + dy)
+                if grid.free(c) and dist[c[1], c[0]] < 0:
+                    dist[c[1], c[0]] = d
+                    nxt.append(c)
+        frontier = nxt
+    return dist
+
+
+def _turn_bound(cell: Cell, axis: int, goal: Cell) -> int:
+    """Fewest turns from (cell, axis) to the goal, aligned (an admissible bound)."""
+    need_x, need_y = cell[0] != goal[0], cell[1] != goal[1]
+    if axis == _UNALIGNED:
+        return 2 if need_x and need_y else 1
+    if need_x and need_y:
+        return 1
+    if need_x:
+        return int(axis != 0)
+    if need_y:
+        return int(axis != 1)
+    return 0
+
+
+def _plan_one(
+    grid: GridMap,
+    start: Cell,
+    axis0: int,
+    goal: Cell,
+    dist: np.ndarray,
+    res: _Reservations,
+    holders: dict[Cell, int],
+    budget: int,
+) -> tuple[list[Cell], list[int], int] | None:
+    """Space-time A* of one robot around ``res``: its cells and axes per step, expansions."""
+    if not res.free(start, 0, holders):
+        return None
+    limit = res.horizon + 2 * (grid.width + grid.height) + 20
+    park_from = max(res.busy.get(goal, -1) + 1, 0)
+    if goal in res.parked or goal in holders:
+        return None
+
+    def h(c: Cell, a: int) -> int:
+        return int(dist[c[1], c[0]]) + _turn_bound(c, a, goal)
+
+    start_state = (start, axis0, 0)
+    heap: list[tuple[int, int, int, tuple[Cell, int, int]]] = []
+    counter = 0
+    heapq.heappush(heap, (h(start, axis0), 0, counter, start_state))
+    parent: dict[tuple[Cell, int, int], tuple[Cell, int, int] | None] = {start_state: None}
+    expansions = 0
+    while heap:
+        _, _, _, state = heapq.heappop(heap)
+        cell, axis, t = state
+        if cell == goal and axis != _UNALIGNED and t >= park_from:
+            cells, axes = [], []
+            s: tuple[Cell, int, int] | None = state
+            while s is not None:
+                cells.append(s[0])
+                axes.append(s[1])
+                s = parent[s]
+            return cells[::-1], axes[::-1], expansions
+        expansions += 1
+        if expansions > budget or t >= limit:
+            if expansions > budget:
+                return None
+            continue
+        succ: list[tuple[Cell, int]] = []
+        stay = res.free(cell, t + 1, holders)
+        sweep = stay and res.can_sweep(grid, cell, t, holders)
+        if stay and (axis != _UNALIGNED or sweep):
+            succ.append((cell, axis))  # wait (off the lattice a wait sweeps too)
+        if sweep:
+            succ.extend((cell, a) for a in (0, 1) if a != axis)  # turn
+        if axis != _UNALIGNED:
+            for dx, dy in _STEPS:
+                if move_axis((0, 0), (dx, dy)) != axis:
+                    continue
+                nxt = (cell[0] + dx, cell[1] + dy)
+                if (not grid.free(nxt) or not res.free(nxt, t + 1, holders)
+                        or (t, nxt, cell) in res.moves):  # fmt: skip
+                    continue
+                succ.append((nxt, axis))
+        for c, a in succ:
+            s2 = (c, a, t + 1)
+            if s2 in parent or dist[c[1], c[0]] < 0:
+                continue
+            parent[s2] = state
+            counter += 1
+            # Ties: deeper states first (fewer waits to re-expand).
+            heapq.heappush(heap, (t + 1 + h(c, a), -(t + 1), counter, s2))
+    return None
+
+
+def _priority(starts: Sequence[Cell], goals: Sequence[Cell]) -> list[int]:
+    """Robots already on their goals first, then inside-out by the goal's distance from the
+    goal cells' centre (outer cells stay open while inner ones are filled)."""
+    gx = sum(g[0] for g in goals) / len(goals)
+    gy = sum(g[1] for g in goals) / len(goals)
+
+    def key(i: int) -> tuple[int, float, int]:
+        g = goals[i]
+        return (int(starts[i] != g), abs(g[0] - gx) + abs(g[1] - gy), i)
+
+    return sorted(range(len(starts)), key=key)
+
+
+def turn_aware_schedule(
+    grid: GridMap,
+    starts: Sequence[Cell],
+    goals: Sequence[Cell],
+    axes0: Sequence[int],
+    *,
+    order: Sequence[int] | None = None,
+) -> Schedule | None:
+    """A schedule under the turn rules taking robot i from ``starts[i]`` to ``goals[i]``, or
+    None when prioritised planning with restarts finds none within its budget."""
+    n = len(starts)
+    dists = {g: _goal_distance(grid, g) for g in set(goals)}
+    prio = list(order) if order is not None else _priority(starts, goals)
+    spent = 0
+    tried = {tuple(prio)}
+    for _ in range(MAX_RESTARTS + 1):
+        res = _Reservations()
+        plans: dict[int, tuple[list[Cell], list[int]]] = {}
+        failed = None
+        for k, i in enumerate(prio):
+            holders = {starts[j]: j for j in prio[k + 1 :]}
+            got = _plan_one(grid, starts[i], int(axes0[i]), goals[i], dists[goals[i]], res,
+                            holders, min(ROBOT_EXPANSIONS, TOTAL_EXPANSIONS - spent))  # fmt: skip
+            if got is None:
+                failed = k
+                break
+            cells, axes, used = got
+            spent += used
+            res.add(i, cells, axes)
+            plans[i] = (cells, axes)
+        if failed is None:
+            return _stack(plans, n)
+        if spent >= TOTAL_EXPANSIONS:
+            return None
+        # Robots not yet planned whose start cells lie on the failing robot's shortest path
+        # go before it; with none there, the failing robot goes first.
+        i = prio[failed]
+        on_path = _cells_needed(grid, starts[i], int(axes0[i]), goals[i], dists[goals[i]], res)
+        blockers = [j for j in prio[failed + 1 :] if starts[j] in on_path]
+        if blockers:
+            again = prio[:failed] + blockers + [i] + [j for j in prio[failed + 1 :]
+                                                     if j not in blockers]  # fmt: skip
+        else:
+            again = [i] + [j for j in prio if j != i]
+        if again == prio or tuple(again) in tried:
+            return None
+        tried.add(tuple(again))
+        prio = again
+    return None
+
+
+def _cells_needed(
+    grid: GridMap, start: Cell, axis0: int, goal: Cell, dist: np.ndarray, res: _Reservations
+) -> set[Cell]:
+    """The cells a robot's schedule would use (its cells, the cells around its turns) if the
+    robots not yet planned were not in the way."""
+    got = _plan_one(grid, start, axis0, goal, dist, res, {}, ROBOT_EXPANSIONS)
+    if got is None:
+        return set()
+    cells, axes, _ = got
+    out = set(cells)
+    for t in range(len(cells) - 1):
+        if axes[t] != axes[t + 1] or axes[t] == _UNALIGNED:
+            out.update(sweep_cells(cells[t]))
+    return out
+
+
+def _stack(plans: dict[int, tuple[list[Cell], list[int]]], n: int) -> Schedule:
+    steps = max(len(c) for c, _ in plans.values())
+    cells = np.empty((steps, n, 2), dtype=np.int64)
+    axes = np.empty((steps, n), dtype=np.int64)
+    for i, (c, a) in plans.items():
+        pad = steps - len(c)
+        cells[:, i] = np.array(c + [c[-1]] * pad)
+        axes[:, i] = a + [a[-1]] * pad
+    return Schedule(cells, axes, turn_aware=True)
+
+
+def check_schedule(grid: GridMap, schedule: Schedule, goals: Sequence[Cell]) -> list[str]:
+    """Every broken turn rule of ``schedule`` (see the module doc); [] when it keeps them."""
+    cells, axes = schedule.cells, schedule.axes
+    steps, n = cells.shape[0] - 1, cells.shape[1]
+    out: list[str] = []
+    at = [[(int(x), int(y)) for x, y in cells[t]] for t in range(steps + 1)]
+    for t in range(steps + 1):
+        if len(set(at[t])) < n:
+            out.append(f"step {t}: two robots share a cell")
+        out.extend(f"step {t}: robot {i} off the map at {c}" for i, c in enumerate(at[t])
+                   if not grid.free(c))  # fmt: skip
+    for t in range(steps):
+        now, nxt = set(at[t]), set(at[t + 1])
+        sweeping = []
+        for i in range(n):
+            a, b = at[t][i], at[t + 1][i]
+            if a != b:
+                if abs(a[0] - b[0]) + abs(a[1] - b[1]) != 1:
+                    out.append(f"step {t}: robot {i} jumps from {a} to {b}")
+                elif axes[t, i] != move_axis(a, b) or axes[t + 1, i] != axes[t, i]:
+                    out.append(f"step {t}: robot {i} moves {a}->{b} off its axis")
+                j = at[t + 1].index(a) if a in at[t + 1] else i
+                if j != i and at[t][j] == b and j > i:
+                    out.append(f"step {t}: robots {i} and {j} swap cells")
+            elif axes[t, i] != axes[t + 1, i] or axes[t, i] == _UNALIGNED:
+                if axes[t + 1, i] == _UNALIGNED and axes[t, i] != _UNALIGNED:
+                    out.append(f"step {t}: robot {i} leaves the lattice axes")
+                sweeping.append((i, a))
+                busy = [nb for nb in sweep_cells(a) if nb in now or nb in nxt]
+                if busy:
+                    out.append(f"step {t}: robot {i} turns in {a} beside occupied {busy[0]}")
+                walls = [nb for nb in sweep_cells(a) if not grid.free(nb)]
+                if walls:
+                    out.append(f"step {t}: robot {i} turns in {a} beside blocked {walls[0]}")
+        for k, (i, a) in enumerate(sweeping):
+            for j, b in sweeping[k + 1 :]:
+                if abs(a[0] - b[0]) + abs(a[1] - b[1]) <= 2:
+                    out.append(f"step {t}: robots {i} and {j} turn within two cells")
+    if sorted(at[-1]) != sorted((int(x), int(y)) for x, y in goals):
+        out.append("the final cells are not the goal cells")
+    if (axes[-1] == _UNALIGNED).any():
+        out.append("a robot ends off the lattice axes")
+    return out
