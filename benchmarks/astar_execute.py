@@ -1,24 +1,32 @@
 """A* plans executed in the DAM's physics (``--execute``): the compare preset's A* runs only.
 
 Expands ``shapec sweep --preset compare`` and runs its A* cells (scalable planner, DAM starts,
-executed): per shape and start, how many plans the robots executed within the limit, and
-the mean executed formation time of those. Target: at least 95% executed.
+executed): per shape and start, how many plans the robots executed within the limit, the
+mean executed formation time of those, how many schedules were turn-aware, and the plan's and
+the executed schedule's steps. Target: at least 95% executed.
 
-    python benchmarks/astar_execute.py [--seeds N] [--jobs 2] [--shapes a b]
+    python benchmarks/astar_execute.py [--seeds N] [--first-seed S] [--jobs 2] [--shapes a b]
+    python benchmarks/astar_execute.py --first-seed 10 --cut lizard:10 --cut snowflake:10
+
+``--first-seed`` runs other seeds than the preset's (held-out cases); ``--cut NAME:N`` adds a
+shipped organism cut to its first N modules (the DAM layout has 10 robots: N <= 10).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import time
 from collections import defaultdict
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 from shapec.experiments.adapters import run_former
 from shapec.experiments.presets import load_preset
-from shapec.experiments.spec import RunSpec, expand
+from shapec.experiments.spec import OrganismRef, RunSpec, expand
 from shapec.experiments.worker import RunContext
+from shapec.ranges import Seeds
 
 
 def one(run: RunSpec) -> tuple[str, str, int, str, float, str, int, int]:
@@ -34,13 +42,24 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=0, help="first N seeds (0: the preset's)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--shapes", nargs="+", default=None)
+    ap.add_argument("--first-seed", type=int, default=0, help="seeds from S (default 0)")
+    ap.add_argument("--cut", action="append", default=[], metavar="NAME:N",
+                    help="also a shipped organism cut to its first N modules")  # fmt: skip
     args = ap.parse_args()
     spec = load_preset("compare")
+    shipped = Path(spec.organisms[0].path).parent
+    cuts = []
+    for text in args.cut:
+        name, _, modules = text.partition(":")
+        cuts.append(OrganismRef(name, str(shipped / f"{name}.org"), int(modules)))
+    count = args.seeds or len(spec.seeds)
+    spec = dataclasses.replace(
+        spec, organisms=spec.organisms + tuple(cuts),
+        seeds=Seeds(args.first_seed, args.first_seed + count),
+    )  # fmt: skip
     runs = [r for r in expand(spec) if r.algo == "astar"]
     if args.shapes:
         runs = [r for r in runs if r.organism in args.shapes]
-    if args.seeds:
-        runs = [r for r in runs if r.seed < args.seeds]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(one, runs))

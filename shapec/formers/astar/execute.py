@@ -20,8 +20,10 @@ give way along their axis when pushed.
 
 Grid cells map to the world as ``(x, row) -> (origin_x + x + 0.5, origin_y + height - row -
 0.5)`` (maps have y = row from the top, the world y up); by default the arena has a free ring
-of one size around the grid (turns are allowed there). Robots start facing along their first
-move, or as ``headings`` say (a heading off the lattice turns first). The robots have no
+of one size around the grid (robots in the grid's edge cells may turn, their sweep reaching
+into it; so they may wherever a frame's arena leaves ``TURN_MARGIN`` beyond the grid).
+Robots start facing along their first move, or as ``headings`` say (a heading off the
+lattice turns first). The robots have no
 contact skin (``ExecConfig.skin``). Distances are reported in metres (``robot_size_m`` per
 robot size), like the DAM former's.
 """
@@ -57,6 +59,9 @@ TURN_DONE_DEG = 0.5
 #: An arrived robot latches (static, at its exact cell pose) within these of it: the DAM
 #: latch's angle tolerance, and the arrival tolerance of a move pushed off its centre line.
 LATCH_DISTANCE = 0.3
+#: A robot in a cell on the grid's edge may turn when the arena reaches this far beyond the
+#: edge [sizes]: its sweep, 0.21 beyond its cell, then stays off the wall.
+TURN_MARGIN = 0.25
 #: A move is done this close to its cell's centre line (or past it) [sizes].
 STOP_TOLERANCE = 0.02
 #: A robot about to turn first drives this close to its cell centre [sizes]: the new lane's
@@ -187,8 +192,16 @@ def dependencies(actions: list[list[Action]]) -> list[list[list[tuple[int, int]]
                 key = (m.step, 0 if follows else -1, math.inf, math.inf)
                 lst = users[c]
                 pos = bisect.bisect_right(lst, key) - 1
-                if pos >= 0 and lst[pos][2] != i and (lst[pos][2], lst[pos][3]) not in deps[i][k]:
-                    deps[i][k].append((lst[pos][2], lst[pos][3]))
+                # Every action of the latest earlier step that needed c (turns two cells
+                # apart share cells in one step), or the same step's move out of c.
+                last = lst[pos][0] if pos >= 0 else None
+                while pos >= 0 and lst[pos][0] == last:
+                    j, kj = lst[pos][2], lst[pos][3]
+                    if j != i and (j, kj) not in deps[i][k]:
+                        deps[i][k].append((j, kj))
+                    if last == m.step:
+                        break  # following: the one robot leaving c
+                    pos -= 1
     _break_same_step_cycles(actions, deps)
     return deps
 
@@ -253,8 +266,9 @@ def execute_plan(
     start_phi = headings if headings is not None else _first_move_headings(p)
     for i in range(n):
         world.add_robot(*centre((int(p[0, i, 0]), int(p[0, i, 1]))), float(start_phi[i]))
-    ring = min(ox, oy, aw - ox - width, ah - oy - height) >= 1.0
-    schedule = _schedule(p, width, height, blocked, start_axes(start_phi), cfg.turn_aware, ring)
+    margins = (ox, aw - ox - width, ah - oy - height, oy)  # left, right, top, bottom
+    schedule = _schedule(p, width, height, blocked, start_axes(start_phi), cfg.turn_aware,
+                         margins)  # fmt: skip
     actions = plan_actions(schedule)
     deps = dependencies(actions)
     done = np.zeros(n, dtype=np.int64)  # actions finished per robot
@@ -370,21 +384,22 @@ def execute_plan(
 
 def _schedule(
     paths: np.ndarray, width: int, height: int, blocked: np.ndarray, axes0: np.ndarray,
-    turn_aware: bool, ring: bool,
+    turn_aware: bool, margins: tuple[float, float, float, float],
 ) -> Schedule:
     """The turn-aware schedule of the plan when one is found (and checks out), else the
-    naive one. ``ring``: the arena has a free ring of one size around the grid, where robots
-    may turn too (the schedule is planned on the grid grown by that ring)."""
+    naive one. ``margins``: the arena's room beyond the grid's left, right, top and bottom
+    edges [sizes]; a robot in an edge cell may turn there when it is at least
+    ``TURN_MARGIN``."""
     if turn_aware:
-        pad = 1 if ring else 0
-        grid = GridMap.empty(width + 2 * pad, height + 2 * pad)
+        grid = GridMap.empty(width, height)
         for x, y in blocked:
-            grid.blocked[int(y) + pad, int(x) + pad] = True
-        starts = [(int(x) + pad, int(y) + pad) for x, y in paths[0]]
-        goals = [(int(x) + pad, int(y) + pad) for x, y in paths[-1]]
-        got = turn_aware_schedule(grid, starts, goals, axes0)
-        if got is not None and not check_schedule(grid, got, goals):
-            return Schedule(got.cells - pad, got.axes, turn_aware=True)
+            grid.blocked[int(y), int(x)] = True
+        edges = tuple(m >= TURN_MARGIN for m in margins)
+        starts = [(int(x), int(y)) for x, y in paths[0]]
+        goals = [(int(x), int(y)) for x, y in paths[-1]]
+        got = turn_aware_schedule(grid, starts, goals, axes0, open_edges=edges)  # type: ignore[arg-type]
+        if got is not None and not check_schedule(grid, got, goals, edges):  # type: ignore[arg-type]
+            return got
     return naive_schedule(paths, axes0)
 
 

@@ -6,10 +6,11 @@ physics, two squares corner to corner lock a turn). A schedule gives every robot
 lattice axis (0: along x, 1: along the rows; -1: a start heading off the lattice) at each
 step. In one step a robot waits, moves one cell along its axis (forwards or backwards), or
 turns in place to the other axis. A turn (and every step of a robot whose heading is still
-off the lattice) needs the eight cells around it on the map, free of obstacles and of other
-robots at both ends of the step, and no other robot turning within two cells; moves keep the
-usual vertex and swap rules (following into a cell being left is allowed). Every robot ends
-aligned on its goal cell.
+off the lattice) needs the eight cells around it free of obstacles (on the map, or beyond an
+edge the arena has room at) and of other robots at both ends of the step (two robots turning
+two cells apart do not touch: their discs are 2 apart); moves keep the usual vertex and swap
+rules (following into a cell being left is allowed). Every robot ends aligned on its goal
+cell.
 
 ``turn_aware_schedule`` keeps a plan's goal assignment and plans each robot in priority order
 by space-time A* over (cell, axis, step) around the robots already planned (robots not yet
@@ -110,6 +111,23 @@ def naive_schedule(paths: np.ndarray, axes0: np.ndarray) -> Schedule:
     return Schedule(cells, axes, turn_aware=False)
 
 
+@dataclass(frozen=True)
+class _Room:
+    """Where a turning robot may sweep: free map cells, and cells beyond the map's edges
+    ``open_edges`` (left, right, top, bottom) says the arena has room for."""
+
+    grid: GridMap
+    open_edges: tuple[bool, bool, bool, bool] = (False, False, False, False)
+
+    def sweepable(self, cell: Cell) -> bool:
+        x, y = cell
+        if self.grid.inside(cell):
+            return self.grid.free(cell)
+        left, right, top, bottom = self.open_edges
+        return ((x >= 0 or left) and (x < self.grid.width or right)
+                and (y >= 0 or top) and (y < self.grid.height or bottom))  # fmt: skip
+
+
 class _Reservations:
     """What the robots planned so far occupy, step by step, and where they sweep."""
 
@@ -117,7 +135,6 @@ class _Reservations:
         self.occ: dict[tuple[int, Cell], int] = {}  # (t, cell) -> robot
         self.parked: dict[Cell, tuple[int, int]] = {}  # cell -> (from step, robot)
         self.zone: dict[tuple[int, Cell], int] = {}  # (step, cell) swept in that step
-        self.sweeps: dict[int, list[Cell]] = {}  # step -> cells turning in it
         self.moves: set[tuple[int, Cell, Cell]] = set()
         self.busy: dict[Cell, int] = {}  # cell -> last step it is reserved
         self.horizon = 0
@@ -132,7 +149,6 @@ class _Reservations:
             if cells[t] != cells[t + 1]:
                 self.moves.add((t, cells[t], cells[t + 1]))
             elif axes[t] != axes[t + 1] or axes[t] == _UNALIGNED:
-                self.sweeps.setdefault(t, []).append(cells[t])
                 for nb in sweep_cells(cells[t]):
                     self.zone[(t, nb)] = robot
                     self._busy(nb, t + 1)
@@ -154,13 +170,12 @@ class _Reservations:
             return False
         return (t - 1, cell) not in self.zone and (t, cell) not in self.zone
 
-    def can_sweep(self, grid: GridMap, cell: Cell, t: int, holders: dict[Cell, int]) -> bool:
+    def can_sweep(self, room: _Room, cell: Cell, t: int, holders: dict[Cell, int]) -> bool:
         """A robot in ``cell`` may turn in step ``t``."""
         for nb in sweep_cells(cell):
-            if not grid.free(nb) or self.held(nb, t, holders) or self.held(nb, t + 1, holders):
+            if not room.sweepable(nb) or self.held(nb, t, holders) or self.held(nb, t + 1, holders):
                 return False
-        near = (abs(c[0] - cell[0]) + abs(c[1] - cell[1]) <= 2 for c in self.sweeps.get(t, ()))
-        return not any(near)
+        return True
 
 
 def _goal_distance(grid: GridMap, goal: Cell) -> np.ndarray:
@@ -197,7 +212,7 @@ def _turn_bound(cell: Cell, axis: int, goal: Cell) -> int:
 
 
 def _plan_one(
-    grid: GridMap,
+    room: _Room,
     start: Cell,
     axis0: int,
     goal: Cell,
@@ -207,6 +222,7 @@ def _plan_one(
     budget: int,
 ) -> tuple[list[Cell], list[int], int] | None:
     """Space-time A* of one robot around ``res``: its cells and axes per step, expansions."""
+    grid = room.grid
     if not res.free(start, 0, holders):
         return None
     limit = res.horizon + 2 * (grid.width + grid.height) + 20
@@ -241,7 +257,7 @@ def _plan_one(
             continue
         succ: list[tuple[Cell, int]] = []
         stay = res.free(cell, t + 1, holders)
-        sweep = stay and res.can_sweep(grid, cell, t, holders)
+        sweep = stay and res.can_sweep(room, cell, t, holders)
         if stay and (axis != _UNALIGNED or sweep):
             succ.append((cell, axis))  # wait (off the lattice a wait sweeps too)
         if sweep:
@@ -286,10 +302,14 @@ def turn_aware_schedule(
     axes0: Sequence[int],
     *,
     order: Sequence[int] | None = None,
+    open_edges: tuple[bool, bool, bool, bool] = (False, False, False, False),
 ) -> Schedule | None:
     """A schedule under the turn rules taking robot i from ``starts[i]`` to ``goals[i]``, or
-    None when prioritised planning with restarts finds none within its budget."""
+    None when prioritised planning with restarts finds none within its budget.
+    ``open_edges`` (left, right, top, bottom): beyond those edges of the map the arena has
+    room for a turning robot's sweep (not for a robot)."""
     n = len(starts)
+    room = _Room(grid, tuple(open_edges))  # type: ignore[arg-type]
     dists = {g: _goal_distance(grid, g) for g in set(goals)}
     prio = list(order) if order is not None else _priority(starts, goals)
     spent = 0
@@ -300,7 +320,7 @@ def turn_aware_schedule(
         failed = None
         for k, i in enumerate(prio):
             holders = {starts[j]: j for j in prio[k + 1 :]}
-            got = _plan_one(grid, starts[i], int(axes0[i]), goals[i], dists[goals[i]], res,
+            got = _plan_one(room, starts[i], int(axes0[i]), goals[i], dists[goals[i]], res,
                             holders, min(ROBOT_EXPANSIONS, TOTAL_EXPANSIONS - spent))  # fmt: skip
             if got is None:
                 failed = k
@@ -316,7 +336,7 @@ def turn_aware_schedule(
         # Robots not yet planned whose start cells lie on the failing robot's shortest path
         # go before it; with none there, the failing robot goes first.
         i = prio[failed]
-        on_path = _cells_needed(grid, starts[i], int(axes0[i]), goals[i], dists[goals[i]], res)
+        on_path = _cells_needed(room, starts[i], int(axes0[i]), goals[i], dists[goals[i]], res)
         blockers = [j for j in prio[failed + 1 :] if starts[j] in on_path]
         if blockers:
             again = prio[:failed] + blockers + [i] + [j for j in prio[failed + 1 :]
@@ -331,11 +351,11 @@ def turn_aware_schedule(
 
 
 def _cells_needed(
-    grid: GridMap, start: Cell, axis0: int, goal: Cell, dist: np.ndarray, res: _Reservations
+    room: _Room, start: Cell, axis0: int, goal: Cell, dist: np.ndarray, res: _Reservations
 ) -> set[Cell]:
     """The cells a robot's schedule would use (its cells, the cells around its turns) if the
     robots not yet planned were not in the way."""
-    got = _plan_one(grid, start, axis0, goal, dist, res, {}, ROBOT_EXPANSIONS)
+    got = _plan_one(room, start, axis0, goal, dist, res, {}, ROBOT_EXPANSIONS)
     if got is None:
         return set()
     cells, axes, _ = got
@@ -357,8 +377,14 @@ def _stack(plans: dict[int, tuple[list[Cell], list[int]]], n: int) -> Schedule:
     return Schedule(cells, axes, turn_aware=True)
 
 
-def check_schedule(grid: GridMap, schedule: Schedule, goals: Sequence[Cell]) -> list[str]:
+def check_schedule(
+    grid: GridMap,
+    schedule: Schedule,
+    goals: Sequence[Cell],
+    open_edges: tuple[bool, bool, bool, bool] = (False, False, False, False),
+) -> list[str]:
     """Every broken turn rule of ``schedule`` (see the module doc); [] when it keeps them."""
+    room = _Room(grid, tuple(open_edges))  # type: ignore[arg-type]
     cells, axes = schedule.cells, schedule.axes
     steps, n = cells.shape[0] - 1, cells.shape[1]
     out: list[str] = []
@@ -370,7 +396,6 @@ def check_schedule(grid: GridMap, schedule: Schedule, goals: Sequence[Cell]) -> 
                    if not grid.free(c))  # fmt: skip
     for t in range(steps):
         now, nxt = set(at[t]), set(at[t + 1])
-        sweeping = []
         for i in range(n):
             a, b = at[t][i], at[t + 1][i]
             if a != b:
@@ -384,17 +409,12 @@ def check_schedule(grid: GridMap, schedule: Schedule, goals: Sequence[Cell]) -> 
             elif axes[t, i] != axes[t + 1, i] or axes[t, i] == _UNALIGNED:
                 if axes[t + 1, i] == _UNALIGNED and axes[t, i] != _UNALIGNED:
                     out.append(f"step {t}: robot {i} leaves the lattice axes")
-                sweeping.append((i, a))
                 busy = [nb for nb in sweep_cells(a) if nb in now or nb in nxt]
                 if busy:
                     out.append(f"step {t}: robot {i} turns in {a} beside occupied {busy[0]}")
-                walls = [nb for nb in sweep_cells(a) if not grid.free(nb)]
+                walls = [nb for nb in sweep_cells(a) if not room.sweepable(nb)]
                 if walls:
                     out.append(f"step {t}: robot {i} turns in {a} beside blocked {walls[0]}")
-        for k, (i, a) in enumerate(sweeping):
-            for j, b in sweeping[k + 1 :]:
-                if abs(a[0] - b[0]) + abs(a[1] - b[1]) <= 2:
-                    out.append(f"step {t}: robots {i} and {j} turn within two cells")
     if sorted(at[-1]) != sorted((int(x), int(y)) for x, y in goals):
         out.append("the final cells are not the goal cells")
     if (axes[-1] == _UNALIGNED).any():
