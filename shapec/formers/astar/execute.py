@@ -247,8 +247,11 @@ def execute_plan(
     arena: tuple[float, float] | None = None,
     headings: np.ndarray | None = None,
     config: ExecConfig | None = None,
+    labelled: bool = False,
 ) -> ExecResult:
-    """Drive ``paths[t, i]`` (grid cells, rows from the top) in a World; see the module doc."""
+    """Drive ``paths[t, i]`` (grid cells, rows from the top) in a World; see the module doc.
+    Robots are interchangeable unless ``labelled``: the turn-aware schedule may then give
+    them other goal cells of the plan's (the same cells in the end)."""
     cfg = config or ExecConfig()
     p = np.asarray(paths, dtype=np.int64)
     n = p.shape[1]
@@ -268,7 +271,8 @@ def execute_plan(
         world.add_robot(*centre((int(p[0, i, 0]), int(p[0, i, 1]))), float(start_phi[i]))
     margins = (ox, aw - ox - width, ah - oy - height, oy)  # left, right, top, bottom
     schedule = _schedule(p, width, height, blocked, start_axes(start_phi), cfg.turn_aware,
-                         margins)  # fmt: skip
+                         margins, not labelled)  # fmt: skip
+    ends = [(int(x), int(y)) for x, y in schedule.cells[-1]]  # each robot's final cell
     actions = plan_actions(schedule)
     deps = dependencies(actions)
     done = np.zeros(n, dtype=np.int64)  # actions finished per robot
@@ -298,7 +302,7 @@ def execute_plan(
             states_s.append(state.copy())
             next_sample += cfg.sample_period
         if (state == _ARRIVED).all():
-            _dock_all(world, [centre(tuple(int(c) for c in p[-1, i])) for i in range(n)])
+            _dock_all(world, [centre(ends[i]) for i in range(n)])
             state[:] = _DOCKED
             times.append(t)
             poses_s.append(world.poses())
@@ -327,7 +331,7 @@ def execute_plan(
                     state[i] = _ARRIVED
                     events.append(Event(t, "arrived", f"robot {i} in its cell {ms[-1].dst}",
                                         robot=i))  # fmt: skip
-                final = centre(tuple(int(c) for c in p[-1, i]))
+                final = centre(ends[i])
                 if not docked[i]:
                     if _latches(poses[i], final):
                         _latch(world, i, final)  # a static module from now on
@@ -374,17 +378,17 @@ def execute_plan(
     trace = SimTrace(
         times=np.array(times), poses=np.stack(poses_s), states=np.stack(states_s),
         state_names=list(STATE_NAMES), arena=(aw, ah), obstacles=polys,
-        goal_cells=[centre((int(x), int(y))) for x, y in p[-1]],
+        goal_cells=[centre(c) for c in ends],
         goal_headings=[math.pi / 2] * n, events=events,
     )  # fmt: skip
-    final = [tuple(int(c) for c in p[-1, i]) for i in range(n) if state[i] == _DOCKED]
+    final = [ends[i] for i in range(n) if state[i] == _DOCKED]
     return ExecResult(status, float(world.time), dist, world.max_overlap(), trace,
                       final, events, schedule, p.shape[0] - 1)  # type: ignore[arg-type]  # fmt: skip
 
 
 def _schedule(
     paths: np.ndarray, width: int, height: int, blocked: np.ndarray, axes0: np.ndarray,
-    turn_aware: bool, margins: tuple[float, float, float, float],
+    turn_aware: bool, margins: tuple[float, float, float, float], reassign: bool,
 ) -> Schedule:
     """The turn-aware schedule of the plan when one is found (and checks out), else the
     naive one. ``margins``: the arena's room beyond the grid's left, right, top and bottom
@@ -397,10 +401,23 @@ def _schedule(
         edges = tuple(m >= TURN_MARGIN for m in margins)
         starts = [(int(x), int(y)) for x, y in paths[0]]
         goals = [(int(x), int(y)) for x, y in paths[-1]]
-        got = turn_aware_schedule(grid, starts, goals, axes0, open_edges=edges)  # type: ignore[arg-type]
+        got = turn_aware_schedule(grid, starts, goals, axes0, orders=plan_orders(paths),
+                                  open_edges=edges, reassign=reassign)  # type: ignore[arg-type]  # fmt: skip
         if got is not None and not check_schedule(grid, got, goals, edges):  # type: ignore[arg-type]
             return got
     return naive_schedule(paths, axes0)
+
+
+def plan_orders(paths: np.ndarray) -> list[list[int]]:
+    """The plan's own orders of the robots: by first move (who leaves first makes room), and
+    by last move (who is in place first)."""
+    moved = (paths[1:] != paths[:-1]).any(axis=2)  # (T, N)
+    steps = moved.shape[0]
+    first = np.where(moved.any(axis=0), moved.argmax(axis=0), steps)
+    last = np.where(moved.any(axis=0), steps - 1 - moved[::-1].argmax(axis=0), -1)
+    n = paths.shape[1]
+    return [sorted(range(n), key=lambda i: (int(first[i]), i)),
+            sorted(range(n), key=lambda i: (int(last[i]), i))]  # fmt: skip
 
 
 def _done(pose: np.ndarray, act: Action, centre: Any) -> bool:
@@ -608,6 +625,7 @@ def execute_plan_on_map(
     origin, arena and headings) when given."""
     grid = problem.grid
     if frame is not None:
-        return execute_plan(paths, grid.width, grid.height, config=config, **frame)
+        return execute_plan(paths, grid.width, grid.height, config=config,
+                            labelled=problem.labelled, **frame)  # fmt: skip
     return execute_plan(paths, grid.width, grid.height, obstacles=grid.obstacle_cells(),
-                        config=config)  # fmt: skip
+                        config=config, labelled=problem.labelled)  # fmt: skip

@@ -14,9 +14,11 @@ cell.
 
 ``turn_aware_schedule`` keeps a plan's goal assignment and plans each robot in priority order
 by space-time A* over (cell, axis, step) around the robots already planned (robots not yet
-planned hold their start cells). When a robot finds no path, the robots not yet planned that
-stand where it would drive or turn without them go before it (or, with none there, it goes
-first), and the planning restarts. ``naive_schedule`` only inserts the turns a plan's cell
+planned hold their start cells); it tries the orders it is given (the executor gives the
+plan's orders of departures and arrivals), inside-out, then seeded random ones. When a robot
+finds no path, the robots not yet planned that stand where it would drive or turn without
+them go before it (or, with none there, it goes first), and the planning restarts.
+``naive_schedule`` only inserts the turns a plan's cell
 paths need (the executor's fallback; it may turn beside occupied cells). ``check_schedule`` is
 the independent check of the rules above.
 """
@@ -38,8 +40,10 @@ ALIGN_TOLERANCE_DEG = 5.0
 #: Search budget of one robot's space-time A* and of the whole schedule (expansions).
 ROBOT_EXPANSIONS = 200_000
 TOTAL_EXPANSIONS = 2_000_000
-#: Restarts with a failing robot moved to the front before giving up.
+#: Restarts of one priority order (failing robots moved forward) before the next order.
 MAX_RESTARTS = 12
+#: Seeded random priority orders tried after the given and the inside-out ones.
+RANDOM_ORDERS = 8
 _UNALIGNED = -1
 _STEPS: tuple[Cell, ...] = ((1, 0), (-1, 0), (0, 1), (0, -1))
 
@@ -301,19 +305,91 @@ def turn_aware_schedule(
     goals: Sequence[Cell],
     axes0: Sequence[int],
     *,
-    order: Sequence[int] | None = None,
+    orders: Sequence[Sequence[int]] = (),
     open_edges: tuple[bool, bool, bool, bool] = (False, False, False, False),
+    reassign: bool = False,
 ) -> Schedule | None:
     """A schedule under the turn rules taking robot i from ``starts[i]`` to ``goals[i]``, or
     None when prioritised planning with restarts finds none within its budget.
+
+    The priority orders tried, each with its restarts: ``orders`` (e.g. the plan's own order
+    of departures), inside-out (``_priority``), then ``RANDOM_ORDERS`` seeded shuffles.
     ``open_edges`` (left, right, top, bottom): beyond those edges of the map the arena has
-    room for a turning robot's sweep (not for a robot)."""
-    n = len(starts)
+    room for a turning robot's sweep (not for a robot). ``reassign`` (anonymous goals): when
+    the given assignment finds no schedule, try the nearest one (``_nearest_assignment``)."""
     room = _Room(grid, tuple(open_edges))  # type: ignore[arg-type]
     dists = {g: _goal_distance(grid, g) for g in set(goals)}
-    prio = list(order) if order is not None else _priority(starts, goals)
-    spent = 0
-    tried = {tuple(prio)}
+    budget = [TOTAL_EXPANSIONS]
+    got = _schedule_for(room, starts, goals, axes0, dists, orders, budget)
+    if got is None and reassign and budget[0] > 0:
+        near = _nearest_assignment(starts, goals, dists)
+        if list(near) != list(goals):
+            got = _schedule_for(room, starts, near, axes0, dists, (), budget)
+    return got
+
+
+def _nearest_assignment(
+    starts: Sequence[Cell], goals: Sequence[Cell], dists: dict[Cell, np.ndarray]
+) -> list[Cell]:
+    """Robots on goal cells keep them (they need not move nor turn); the others take the rest
+    at the least sum of distances (ties: the smaller sum of squares)."""
+    from scipy.optimize import linear_sum_assignment
+
+    out = list(goals)
+    free = set(goals)
+    keep = [i for i, s in enumerate(starts) if s in free]
+    for i in keep:
+        out[i] = starts[i]
+    rest = [i for i in range(len(starts)) if i not in keep]
+    cells = [g for g in goals if g not in {starts[i] for i in keep}]
+    if rest:
+        d = np.array([[float(dists[g][starts[i][1], starts[i][0]]) for g in cells] for i in rest])
+        cost = np.where(d < 0, 1e12, 1000.0 * d + d**2)
+        rows, cols = linear_sum_assignment(cost)
+        for r, c in zip(rows, cols, strict=True):
+            out[rest[int(r)]] = cells[int(c)]
+    return out
+
+
+def _schedule_for(
+    room: _Room,
+    starts: Sequence[Cell],
+    goals: Sequence[Cell],
+    axes0: Sequence[int],
+    dists: dict[Cell, np.ndarray],
+    orders: Sequence[Sequence[int]],
+    budget: list[int],
+) -> Schedule | None:
+    """Prioritised planning over the priority orders (see ``turn_aware_schedule``)."""
+    n = len(starts)
+    rng = np.random.default_rng(n)
+    bases = [list(o) for o in orders] + [_priority(starts, goals)]
+    bases += [[int(i) for i in rng.permutation(n)] for _ in range(RANDOM_ORDERS)]
+    tried: set[tuple[int, ...]] = set()
+    for prio in bases:
+        if tuple(prio) in tried:
+            continue
+        got = _prioritised(room, starts, goals, axes0, dists, prio, tried, budget)
+        if got is not None:
+            return got
+        if budget[0] <= 0:
+            return None
+    return None
+
+
+def _prioritised(
+    room: _Room,
+    starts: Sequence[Cell],
+    goals: Sequence[Cell],
+    axes0: Sequence[int],
+    dists: dict[Cell, np.ndarray],
+    prio: list[int],
+    tried: set[tuple[int, ...]],
+    budget: list[int],
+) -> Schedule | None:
+    """Prioritised planning from the order ``prio``, with restarts; ``budget[0]``: the
+    expansions left (spent in place)."""
+    tried.add(tuple(prio))
     for _ in range(MAX_RESTARTS + 1):
         res = _Reservations()
         plans: dict[int, tuple[list[Cell], list[int]]] = {}
@@ -321,29 +397,30 @@ def turn_aware_schedule(
         for k, i in enumerate(prio):
             holders = {starts[j]: j for j in prio[k + 1 :]}
             got = _plan_one(room, starts[i], int(axes0[i]), goals[i], dists[goals[i]], res,
-                            holders, min(ROBOT_EXPANSIONS, TOTAL_EXPANSIONS - spent))  # fmt: skip
+                            holders, min(ROBOT_EXPANSIONS, budget[0]))  # fmt: skip
             if got is None:
                 failed = k
                 break
             cells, axes, used = got
-            spent += used
+            budget[0] -= used
             res.add(i, cells, axes)
             plans[i] = (cells, axes)
         if failed is None:
-            return _stack(plans, n)
-        if spent >= TOTAL_EXPANSIONS:
+            return _stack(plans, len(starts))
+        if budget[0] <= 0:
             return None
-        # Robots not yet planned whose start cells lie on the failing robot's shortest path
-        # go before it; with none there, the failing robot goes first.
+        # Robots not yet planned that stand where the failing robot would drive or turn go
+        # before it; with none there, the failing robot goes first.
         i = prio[failed]
-        on_path = _cells_needed(room, starts[i], int(axes0[i]), goals[i], dists[goals[i]], res)
+        on_path = _cells_needed(room, starts[i], int(axes0[i]), goals[i], dists[goals[i]], res,
+                                budget)  # fmt: skip
         blockers = [j for j in prio[failed + 1 :] if starts[j] in on_path]
         if blockers:
             again = prio[:failed] + blockers + [i] + [j for j in prio[failed + 1 :]
                                                      if j not in blockers]  # fmt: skip
         else:
             again = [i] + [j for j in prio if j != i]
-        if again == prio or tuple(again) in tried:
+        if tuple(again) in tried:
             return None
         tried.add(tuple(again))
         prio = again
@@ -351,14 +428,16 @@ def turn_aware_schedule(
 
 
 def _cells_needed(
-    room: _Room, start: Cell, axis0: int, goal: Cell, dist: np.ndarray, res: _Reservations
+    room: _Room, start: Cell, axis0: int, goal: Cell, dist: np.ndarray, res: _Reservations,
+    budget: list[int],
 ) -> set[Cell]:
     """The cells a robot's schedule would use (its cells, the cells around its turns) if the
     robots not yet planned were not in the way."""
-    got = _plan_one(room, start, axis0, goal, dist, res, {}, ROBOT_EXPANSIONS)
+    got = _plan_one(room, start, axis0, goal, dist, res, {}, min(ROBOT_EXPANSIONS, budget[0]))
     if got is None:
         return set()
-    cells, axes, _ = got
+    cells, axes, used = got
+    budget[0] -= used
     out = set(cells)
     for t in range(len(cells) - 1):
         if axes[t] != axes[t + 1] or axes[t] == _UNALIGNED:
