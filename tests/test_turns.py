@@ -113,3 +113,19 @@ def test_the_corner_plan_executes_turn_aware_and_forms() -> None:
 def test_start_axes_snap_only_near_the_lattice() -> None:
     deg = np.radians([0.0, 4.0, 90.0, -178.0, 45.0, 12.0])
     assert start_axes(deg).tolist() == [0, 0, 1, 0, -1, -1]
+
+
+def test_a_line_through_the_goal_cells_gets_a_schedule_by_reassigning() -> None:
+    # Seven robots in a column through a plus of goal cells, each assigned the next goal in
+    # the list (the robots on goal cells would have to swap around).
+    grid = GridMap.empty(9, 11)
+    starts = [(4, y) for y in range(2, 9)]
+    goals = [(4, 4), (4, 5), (4, 6), (3, 5), (5, 5), (6, 5), (4, 7)][::-1]
+    axes = np.ones(7, dtype=np.int64)
+    schedule = turn_aware_schedule(grid, starts, goals, axes, reassign=True)
+    assert schedule is not None
+    assert check_schedule(grid, schedule, goals) == []
+    ends = [tuple(c) for c in schedule.cells[-1]]
+    assert sorted(ends) == sorted(goals)
+    # Robots that start on goal cells stay there.
+    assert all(ends[i] == s for i, s in enumerate(starts) if s in goals)
