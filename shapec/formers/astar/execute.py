@@ -56,9 +56,11 @@ from shapec.trace import Event, SimTrace
 STATE_NAMES = ["Waiting", "Moving", "Arrived", "InOrganism"]
 #: A turn is done when the heading is this close to the new axis [degrees].
 TURN_DONE_DEG = 0.5
-#: An arrived robot latches (static, at its exact cell pose) within these of it: the DAM
-#: latch's angle tolerance, and the arrival tolerance of a move pushed off its centre line.
+#: An arrived robot latches (static, at its exact cell pose) within these of it: the
+#: distance a move pushed off its centre line still counts as in its cell, and the DAM
+#: latch's angle tolerance.
 LATCH_DISTANCE = 0.3
+LATCH_ANGLE_DEG = 15.0
 #: A robot in a cell on the grid's edge may turn when the arena reaches this far beyond the
 #: edge [sizes]: its sweep, 0.21 beyond its cell, then stays off the wall.
 TURN_MARGIN = 0.25
@@ -67,9 +69,8 @@ STOP_TOLERANCE = 0.02
 #: A robot about to turn first drives this close to its cell centre [sizes]: the new lane's
 #: offset, which the drive along a latched neighbour's side must stay below.
 CENTRE_TOLERANCE = 0.005
-#: Speed floor within the arrival tolerance of a cell centre [sizes/s].
+#: Speed floor within ``arrive_tolerance`` of the target [sizes/s].
 FINE_SPEED = 0.2
-LATCH_ANGLE_DEG = 15.0
 _WAITING, _MOVING, _ARRIVED, _DOCKED = 0, 1, 2, 3
 
 
@@ -84,7 +85,7 @@ class ExecConfig:
     max_speed: float = 3.0
     max_turn: float = 3.0
     min_speed: float = 0.5
-    arrive_tolerance: float = 0.15  # a move is done this close to the cell centre [sizes]
+    arrive_tolerance: float = 0.15  # the DAM's speed floor ends this close to a target
     heading_tolerance_deg: float = 30.0  # drive only when the axis is this well aligned
     turn_delay_limit: float = 5.0  # a turn waits at most this long for its neighbours [s]
     turn_aware: bool = True  # execute a turn-aware schedule of the plan when one is found
