@@ -9,7 +9,8 @@ left, right-bottom, left-top. The variant is chosen with --approach/--recruit (t
 Targets: at least 97% formed within 400 s at rule Five for every shape, mean times no worse
 than Table 3.3.
 
-    python benchmarks/dam_thesis.py [--seeds 40] [--approach ompl|pcontrol] [--jobs 2]
+    python benchmarks/dam_thesis.py [--seeds 40] [--first-seed 0] [--approach se2|pcontrol]
+        [--jobs 2] [--tables 3.3 3.4]
 """
 
 from __future__ import annotations
@@ -45,8 +46,8 @@ def one(job: tuple[str, DamConfig, int]) -> tuple[str, float, float, int, bool]:
     return r.status, r.sim_time, dist, red, validate(r).valid
 
 
-def batch(pool, name: str, cfg: DamConfig, seeds: int) -> dict[str, float]:
-    rows = list(pool.map(one, [(name, cfg, s) for s in range(seeds)]))
+def batch(pool, name: str, cfg: DamConfig, seeds: range) -> dict[str, float]:
+    rows = list(pool.map(one, [(name, cfg, s) for s in seeds]))
     formed = [r for r in rows if r[0] == "formed"]
     times = [r[1] for r in rows]
     return {
@@ -68,35 +69,39 @@ def fmt(b: dict[str, float]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=40)
+    ap.add_argument("--first-seed", type=int, default=0, help="seeds first .. first + seeds - 1")
     ap.add_argument("--approach", default="se2")
     ap.add_argument("--recruit", default="sequential")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--shapes", nargs="+", default=list(SHAPES))
     ap.add_argument("--param", action="append", default=[])
-    ap.add_argument("--no-seed-table", action="store_true")
+    ap.add_argument("--tables", nargs="+", choices=["3.3", "3.4"], default=["3.3", "3.4"])
+    ap.add_argument("--no-seed-table", action="store_true", help="same as --tables 3.3")
     args = ap.parse_args()
+    tables = ["3.3"] if args.no_seed_table else args.tables
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
     base = apply_params(DamConfig(approach=args.approach, recruit=args.recruit), args.param)
     t0 = time.perf_counter()
-    print(f"DAM {args.approach}/{args.recruit}, {args.seeds} seeds, arena "
+    print(f"DAM {args.approach}/{args.recruit}, seeds {seeds.start}-{seeds.stop - 1}, arena "
           f"{base.arena_for(10)[0]:g} (10 robots); columns: formed%, mean s, min s, "
           "mean distance m, redundant recruits")  # fmt: skip
     head = f"{'shape':8} | {'10 robots, random':33} | {'10 robots, two lines':33} | "
-    print(head + f"{'rule Five, random':33} | thesis 3.3 random/lines, 3.2 best")
+    if "3.3" in tables:
+        print(head + f"{'rule Five, random':33} | thesis 3.3 random/lines, 3.2 best")
     with ProcessPoolExecutor(args.jobs) as pool:
-        for name in args.shapes:
-            rnd = batch(pool, name, dataclasses.replace(base, robots=10), args.seeds)
-            lines = batch(pool, name, dataclasses.replace(base, robots=10, start="lines"),
-                          args.seeds)  # fmt: skip
-            five = batch(pool, name, dataclasses.replace(base, robots=0), args.seeds)
+        for name in args.shapes if "3.3" in tables else ():
+            rnd = batch(pool, name, dataclasses.replace(base, robots=10), seeds)
+            lines = batch(pool, name, dataclasses.replace(base, robots=10, start="lines"), seeds)
+            five = batch(pool, name, dataclasses.replace(base, robots=0), seeds)
             m = MEAN[name]
             print(f"{name:8} | {fmt(rnd):33} | {fmt(lines):33} | {fmt(five):33} | "
                   f"{m[1]} / {m[0]}, {BEST[name]}", flush=True)  # fmt: skip
-        if not args.no_seed_table:
+        if "3.4" in tables:
             print("\nTable 3.4, Cross, 10 robots: ours (formed%, mean s, min s, distance m, "
                   "redundant) | thesis (distance m, mean s, min s)")  # fmt: skip
             for place, ref in SEED_PLACES.items():
                 cfg = dataclasses.replace(base, robots=10, seed_at=place)
-                b = batch(pool, "cross", cfg, args.seeds)
+                b = batch(pool, "cross", cfg, seeds)
                 print(f"{place:12} | {fmt(b):33} | {ref[0]} / {ref[1]} / {ref[2]}", flush=True)
     print(f"\n{time.perf_counter() - t0:.0f} s wall")
 

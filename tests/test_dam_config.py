@@ -61,9 +61,9 @@ def test_seed_place_parsing():
 
 def test_auto_arena_grows_with_the_swarm():
     c = DamConfig()
-    assert c.arena_for(10) == (46.0, 46.0)  # calibrated (docs/dam.md)
-    assert c.arena_for(35) == (46.0, 46.0)
+    assert c.arena_for(10) == (45.0, 45.0)  # calibrated (docs/dam.md)
+    assert c.arena_for(35) == (45.0, 45.0)
     w, h = c.arena_for(400)  # 0.04 robots per unit area beyond the calibrated base
     assert w == pytest.approx(100.0) and h == pytest.approx(100.0)
-    assert c.arena_for(40) == (46.0, 46.0)
+    assert c.arena_for(40) == (45.0, 45.0)
     assert DamConfig(arena_width=12, arena_height=9).arena_for(500) == (12.0, 9.0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -26,7 +27,8 @@ from shapec.formers.dam.messages import Beacon, BusKind, BusMessage, Kind, Swarm
 from shapec.formers.dam.reconfig import common_subtree
 from shapec.formers.dam.recruit import RecruitBrain
 from shapec.formers.dam.streams import Streams
-from shapec.lattice import wrap
+from shapec.lattice import wrap, wrap_array
+from shapec.sim import sensing
 
 CFG = DamConfig(approach="pcontrol", recruit="sequential")  # the harness resolves "auto"
 
@@ -98,6 +100,49 @@ def test_recover_backs_off_before_turning_when_bumped_ahead():
     assert act.v[0] < 0  # still within the back-off
     act = ctrl.step(0.6, 6, frame([[5, 5, 0], [9, 9, 0]], near=([1.5, 9], [0.0, 0])), {}, {})
     assert ctrl.state[0] == State.RECOVER and act.v[0] > 0 and act.w[0] != 0.0  # now turns
+
+
+def test_flocking_follows_a_wall_it_turned_away_from():
+    # Robots driving at the west wall turn away in Recover, then keep the wall beside them at
+    # wall_follow_distance for their random follow time, sensing only their own distance and
+    # bearing to it (the thesis' kinematics integrated here, the wall sensed by shapec.sim).
+    cfg = DamConfig(approach="pcontrol", recruit="sequential", wall_follow=5.0)
+    n = 12
+    poses = np.column_stack([np.full(n, 6.0), np.linspace(15, 35, n), np.full(n, math.pi - 0.4)])
+    poses[::2, 2] = -math.pi + 0.4  # half of them come in from the other side
+    ctrl = swarm(n, cfg)
+    followed = np.zeros(n)  # seconds spent following, over all episodes
+    since = np.zeros(n)  # seconds into the current follow episode
+    until = ctrl.follow_until.copy()
+    for tick in range(120):
+        t = round(tick * cfg.control_period, 9)
+        wd, wb = sensing.wall_distance(poses, 50.0, 50.0)
+        act = ctrl.step(t, tick, frame(poses, wall=(wd, wb)), {}, {})
+        since = np.where(ctrl.follow_until != until, 0.0, since)
+        until = ctrl.follow_until.copy()
+        following = (ctrl.state == State.FLOCKING) & (t < until)
+        band = (wd > cfg.wall_reaction) & (wd < 2.0 * cfg.wall_follow_distance)
+        assert not np.any(following & ~band & (since > 1.0))  # once on it, it stays beside
+        since += np.where(following, cfg.control_period, 0.0)
+        followed += np.where(following, cfg.control_period, 0.0)
+        poses[:, 0] += act.v * np.cos(poses[:, 2]) * cfg.control_period
+        poses[:, 1] += act.v * np.sin(poses[:, 2]) * cfg.control_period
+        poses[:, 2] = wrap_array(poses[:, 2] + act.w * cfg.control_period)
+    assert np.count_nonzero(followed > 2.0) >= n // 2  # most drove along it for seconds
+    # Without wall following they leave it at once, drifting by their random turns only.
+    plain = swarm(1, dataclasses.replace(cfg, wall_follow=0.0))
+    plain.step(0.0, 0, frame([[1.0, 20, math.pi]], wall=([1.0], [0.0])), {}, {})
+    assert plain.state[0] == State.RECOVER
+    act = plain.step(1.0, 10, frame([[1.6, 20, math.pi / 2]], wall=([1.6], [math.pi / 2])), {}, {})
+    assert plain.state[0] == State.FLOCKING and abs(act.w[0]) <= cfg.flock_turn
+
+
+def test_a_robot_turning_from_a_robot_does_not_follow_it():
+    ctrl = swarm(1, DamConfig(approach="pcontrol", wall_follow=5.0))
+    ctrl.step(0.0, 0, frame([[5, 5, 0]], near=([1.5], [0.2])), {}, {})
+    assert ctrl.state[0] == State.RECOVER
+    ctrl.step(1.0, 10, frame([[5, 5, 0]], wall=([1.6], [math.pi / 2])), {}, {})
+    assert ctrl.state[0] == State.FLOCKING and ctrl.follow_until[0] < 1.0
 
 
 def test_expelling_pushes_a_flocking_robot_into_recover():

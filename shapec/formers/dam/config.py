@@ -42,7 +42,7 @@ class DamConfig:
     swarm_spare: int = 300  # robots beyond the modules once 5 x modules is more
     arena_width: float = 0.0  # sizes; 0 = auto (calibrated base, grown with the swarm)
     arena_height: float = 0.0  # sizes; 0 = auto
-    arena_base: float = 46.0  # auto arena side for up to arena_base_robots robots (calibrated)
+    arena_base: float = 45.0  # auto arena side for up to arena_base_robots robots (calibrated)
     arena_base_robots: int = 35  # above this the auto arena grows with the swarm
     arena_density: float = 0.04  # robots per unit area in an auto arena of more robots
     seed_at: str = "center"  # center|left|right|top|bottom|left-top|right-bottom|X,Y
@@ -61,10 +61,14 @@ class DamConfig:
     flock_speed: float = 1.7  # cruise speed in Flocking [sizes/s] (calibration: docs/dam.md)
     max_speed: float = 3.0  # speed limit of every controller [sizes/s]
     max_turn: float = 3.0  # turn-rate limit [rad/s]
-    flock_turn: float = 1.2  # largest random turn rate in Flocking [rad/s]
+    flock_turn: float = 0.3  # largest random turn rate in Flocking [rad/s] (docs/dam.md)
     flock_turn_change: float = 1.0  # mean time between random turn changes [s]
     recover_min: float = 0.4  # Recover turns at least this long [s]
     recover_max: float = 2.5  # and at most this long before trying Flocking again [s]
+    wall_follow: float = 5.0  # after turning away from a wall, follow it for up to this [s]
+    wall_follow_distance: float = 1.6  # keeping this far from it [sizes]
+    wall_follow_gain: float = 3.0  # turn rate per radian of heading error along the wall
+    wall_follow_gain_d: float = 1.0  # and per size of distance error [rad/s]
     recover_speed: float = 0.2  # forward speed while turning away [sizes/s]
     recover_backoff: float = 0.5  # a robot bumped ahead in Recover first backs off this long [s]
     recover_grace: float = 0.8  # after Recover, robots farther than grace_distance are ignored

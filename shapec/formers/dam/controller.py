@@ -35,7 +35,7 @@ from shapec.formers.dam.holds import Holds
 from shapec.formers.dam.messages import BusKind, BusMessage, Kind, SwarmMessage
 from shapec.formers.dam.recruit import DOCK_PHASES, Planner, RecruitBrain
 from shapec.formers.dam.streams import Streams
-from shapec.lattice import Cell, wrap
+from shapec.lattice import Cell, wrap, wrap_array
 
 
 class State(IntEnum):
@@ -134,6 +134,9 @@ class SwarmController:
         self.turn = np.zeros(n)
         self.recover_dir = np.ones(n)
         self.recover_t0 = np.zeros(n)
+        self.by_wall = np.zeros(n, dtype=bool)  # this Recover turns away from a wall
+        self.follow_until = np.full(n, -1.0)  # Flocking follows the wall until then
+        self.follow_side = np.ones(n)  # +1: the wall is on the left, -1: on the right
         self.grace_until = np.full(n, -1.0)
         self.reverse_until = np.full(n, -1.0)  # Recover backs straight out first until then
         self.recruits: dict[int, RecruitBrain] = {}
@@ -483,6 +486,8 @@ class SwarmController:
             )
             self.recover_dir = np.where(enter, np.where(b >= 0, -1.0, 1.0), self.recover_dir)
             self.recover_t0 = np.where(enter, t, self.recover_t0)
+            self.by_wall = np.where(enter, wall_ahead & ~robot_ahead, self.by_wall)
+            self.follow_until = np.where(enter, -1.0, self.follow_until)
             st[enter] = RECOVER
             flock &= ~enter
         rec = st == RECOVER
@@ -491,9 +496,17 @@ class SwarmController:
             done = rec & (((elapsed >= c.recover_min) & ~threat) | (elapsed >= c.recover_max))
             st[done] = FLOCKING
             self.grace_until = np.where(done, t + c.recover_grace, self.grace_until)
+            if c.wall_follow > 0:
+                follow = done & self.by_wall
+                until = t + col[:, 2] * c.wall_follow  # a random follow time
+                self.follow_until = np.where(follow, until, self.follow_until)
+                side = np.where(sensors.wall_bearing >= 0, 1.0, -1.0)
+                self.follow_side = np.where(follow, side, self.follow_side)
             rec &= ~done
         act.v = np.where(flock, c.flock_speed, act.v)
         act.w = np.where(flock, self.turn, act.w)
+        if c.wall_follow > 0:
+            self._follow_walls(t, flock, sensors, act)
         act.v = np.where(rec, c.recover_speed, act.v)
         act.w = np.where(rec, self.recover_dir * c.max_turn * 0.8, act.w)
         # A square pressed against something ahead cannot turn (its corners would have to
@@ -506,6 +519,24 @@ class SwarmController:
         if back.any():
             act.v = np.where(back, -0.5 * c.align_speed, act.v)
             act.w = np.where(back, 0.0, act.w)
+
+    def _follow_walls(
+        self, t: float, flock: np.ndarray, sensors: SensorFrame, act: Actions
+    ) -> None:
+        """Wall following: a Flocking robot that has just turned away from a static surface
+        (wall, obstacle, organism) keeps it beside it at ``wall_follow_distance`` until its
+        random follow time is over (or it loses the surface), steering on its own proximity
+        reading only: the surface's bearing held at +-90 degrees, its distance at the set one."""
+        c = self.cfg
+        near = sensors.wall_dist < 2.0 * c.wall_follow_distance
+        follow = flock & (t < self.follow_until) & near
+        if not follow.any():
+            return
+        side = self.follow_side
+        heading_error = wrap_array(sensors.wall_bearing - side * (np.pi / 2))
+        w = c.wall_follow_gain * heading_error
+        w = w + side * c.wall_follow_gain_d * (sensors.wall_dist - c.wall_follow_distance)
+        act.w = np.where(follow, np.clip(w, -c.max_turn, c.max_turn), act.w)
 
 
 def _xy(sensors: SensorFrame, i: int) -> tuple[float, float]:
