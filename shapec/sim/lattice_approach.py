@@ -431,6 +431,9 @@ class _Grid:
         ci, cj = np.round(fi).astype(int), np.round(fj).astype(int)
         if np.any(np.abs(fi - ci) > 1e-6) or np.any(np.abs(fj - cj) > 1e-6):
             raise ValueError("organism cells must lie on the planner's lattice")
+        # Only cells whose stamp reaches into the window change anything.
+        near = (ci >= -k) & (ci < self.nx + k) & (cj >= -k) & (cj < self.ny + k)
+        ci, cj = ci[near], cj[near]
         for mask, target in ((block_free, free), (block_turn, turn)):
             dj, di = np.nonzero(mask)
             ii = (ci[:, None] + di[None, :] - k).ravel()

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -29,7 +30,11 @@ def bearing_to(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def proximity(
-    poses: np.ndarray, radius: float, docked: np.ndarray, organism: OrganismIndex | None = None
+    poses: np.ndarray,
+    radius: float,
+    docked: np.ndarray,
+    organism: OrganismIndex | None = None,
+    near: Neighbourhood | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every robot's two proximity readings: the nearest free robot within ``radius`` (centre
     to centre; inf and bearing 0 if none) and the nearest organism module's surface (its centre
@@ -37,24 +42,30 @@ def proximity(
 
     Returns (free distance, free bearing, organism distance, organism bearing), each (N,). Up
     to ``PAIRWISE_MAX`` robots one N x N distance matrix serves both; above, a k-d tree finds
-    the nearest free robot and ``organism`` (a k-d tree over the modules, kept while they stay
-    where they are) the nearest module."""
+    the nearest free robot (``near``: the tick's tree over every robot, shared with the range
+    sensor and the swarm channel) and ``organism`` (a k-d tree over the modules, kept while they
+    stay where they are) the nearest module."""
     if len(poses) <= PAIRWISE_MAX:
         return pairwise(poses, radius, docked)
-    near_d, near_b = nearest(poses, radius, ~docked)
+    near_d, near_b = nearest(poses, radius, ~docked, near)
     org_d, org_b = organism_distance(poses, docked, organism)
     return near_d, near_b, org_d, org_b
 
 
-def nearest(poses: np.ndarray, radius: float, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def nearest(
+    poses: np.ndarray, radius: float, cols: np.ndarray, near: Neighbourhood | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Distance and bearing from every robot to the nearest other robot among ``cols`` (a
-    boolean mask) within ``radius``; inf and 0 where none is in range."""
+    boolean mask) within ``radius``; inf and 0 where none is in range. With ``near`` (many
+    robots) from the pairs within ``radius`` of its tree over every robot."""
     n = len(poses)
     rows = np.arange(n)
     idx = np.flatnonzero(cols)
     if len(idx) == 0:
         return np.full(n, np.inf), np.zeros(n)
-    if n > PAIRWISE_MAX:
+    if near is not None and n > PAIRWISE_MAX:
+        d, j = near.nearest(radius, cols)
+    elif n > PAIRWISE_MAX:
         from scipy.spatial import cKDTree
 
         tree = cKDTree(poses[idx, :2])
@@ -110,60 +121,141 @@ def organism_distance(
     poses: np.ndarray, docked: np.ndarray, organism: OrganismIndex | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Distance from each robot centre to the nearest organism module's surface (its centre
-    distance less half a size) and its bearing; inf and 0 without an organism. With
-    ``organism`` (many modules) a k-d tree proposes each robot's nearest few modules and the
-    exact distances choose among them: the same figures as the full N x M comparison."""
+    distance less half a size) and its bearing; inf and 0 without an organism. ``organism``
+    (for many modules) gives the same figures through a k-d tree over the modules."""
     idx = np.flatnonzero(docked)
     n = len(poses)
     if len(idx) == 0:
         return np.full(n, np.inf), np.zeros(n)
-    rows = np.arange(n)
     if organism is not None and len(idx) > _TREE_MODULES:
-        cand = idx[organism.candidates(poses, idx)]  # (n, k) module robot ids
-        dx = poses[cand, 0] - poses[:, None, 0]
-        dy = poses[cand, 1] - poses[:, None, 1]
-        d = np.hypot(dx, dy)
-        d[cand == rows[:, None]] = np.inf
-        # Ties go to the smallest robot id, as argmin over the ascending ids does.
-        best = d.min(axis=1)
-        k = np.argmin(np.where(d == best[:, None], cand, n), axis=1)
-        b = wrap_array(np.arctan2(dy[rows, k], dx[rows, k]) - poses[:, 2])
-        return best - 0.5, b
-    dx = poses[None, idx, 0] - poses[:, None, 0]
-    dy = poses[None, idx, 1] - poses[:, None, 1]
+        return organism.distance(poses, idx)
+    return _nearest_module(poses, np.arange(n), idx)
+
+
+def _nearest_module(
+    poses: np.ndarray, rows: np.ndarray, idx: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``organism_distance`` of the robots ``rows`` against every module ``idx`` (ascending):
+    exact distances, ties to the smallest robot id (argmin's first)."""
+    dx = poses[None, idx, 0] - poses[rows, None, 0]
+    dy = poses[None, idx, 1] - poses[rows, None, 1]
     d = np.hypot(dx, dy)
     d[idx == rows[:, None]] = np.inf
     k = np.argmin(d, axis=1)
-    b = wrap_array(np.arctan2(dy[rows, k], dx[rows, k]) - poses[:, 2])
-    return d[rows, k] - 0.5, b
+    r = np.arange(len(rows))
+    b = wrap_array(np.arctan2(dy[r, k], dx[r, k]) - poses[rows, 2])
+    return d[r, k] - 0.5, b
 
 
 #: Above this many modules ``organism_distance`` asks the k-d tree.
 _TREE_MODULES = 32
-#: Modules the tree proposes per robot: a module's own four lattice neighbours and four
-#: diagonal ones can tie exactly, and it must see past itself.
-_CANDIDATES = 9
 
 
 class OrganismIndex:
-    """A k-d tree over the organism's module centres, rebuilt only when a module joins, leaves
-    or moves (docked robots are static, so most ticks reuse it)."""
+    """``organism_distance`` through a k-d tree over the module centres. Docked robots are
+    static: the tree and the modules' own readings are kept until a module joins, leaves or
+    moves. A free robot's nearest module is the tree's nearest when the second nearest is
+    clearly farther; the rare near-ties are decided by the full comparison."""
 
     def __init__(self) -> None:
         self._key: bytes | None = None
         self._tree: object | None = None
+        self._modules: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
 
-    def candidates(self, poses: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        """(N, k) positions in ``idx`` of each robot's nearest modules (k = min(9, modules))."""
+    def distance(self, poses: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``organism_distance(poses, docked)`` with the modules ``idx`` (ascending)."""
         from scipy.spatial import cKDTree
 
-        xy = np.ascontiguousarray(poses[idx, :2])
-        key = idx.tobytes() + xy.tobytes()
+        n = len(poses)
+        fixed = np.ascontiguousarray(poses[idx])
+        key = idx.tobytes() + fixed.tobytes()
         if key != self._key:
-            self._tree, self._key = cKDTree(xy), key
-        k = min(_CANDIDATES, len(idx))
-        _, where = self._tree.query(poses[:, :2], k=k)  # type: ignore[attr-defined]
-        return np.asarray(where).reshape(len(poses), k)
+            self._tree, self._key = cKDTree(fixed[:, :2]), key
+            self._modules = _nearest_module(poses, idx, idx)
+        dist, bear = np.empty(n), np.empty(n)
+        dist[idx], bear[idx] = self._modules
+        free = np.ones(n, dtype=bool)
+        free[idx] = False
+        rows = np.flatnonzero(free)
+        if len(rows):
+            far, where = self._tree.query(poses[rows, :2], k=2)  # type: ignore[attr-defined]
+            j = idx[where[:, 0]]
+            dx = poses[j, 0] - poses[rows, 0]
+            dy = poses[j, 1] - poses[rows, 1]
+            dist[rows] = np.hypot(dx, dy) - 0.5
+            bear[rows] = wrap_array(np.arctan2(dy, dx) - poses[rows, 2])
+            # Unless the second nearest is clearly farther, the exact comparison decides.
+            tied = ~(far[:, 1] > far[:, 0] * (1.0 + 1e-9))
+            if tied.any():
+                dist[rows[tied]], bear[rows[tied]] = _nearest_module(poses, rows[tied], idx)
+        return dist, bear
+
+
+class Neighbourhood:
+    """One tick's k-d tree over every robot centre (built when first asked for), shared by the
+    proximity sensor, the range sensor and the swarm channel."""
+
+    def __init__(self, xy: np.ndarray) -> None:
+        self.xy = xy
+        self._tree: object | None = None
+
+    @property
+    def tree(self) -> Any:
+        if self._tree is None:
+            from scipy.spatial import cKDTree
+
+            self._tree = cKDTree(self.xy)
+        return self._tree
+
+    def nearest(self, radius: float, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per robot the distance to the nearest other robot among ``cols`` closer than
+        ``radius`` (inf if none) and its id (any where none): the figures of a k-d tree query
+        with ``distance_upper_bound=radius`` (squared distances below radius**2)."""
+        xy = self.xy
+        n = len(xy)
+        pairs = self.tree.query_pairs(radius * (1.0 + 1e-9) + 1e-9, output_type="ndarray")
+        a = np.concatenate([pairs[:, 0], pairs[:, 1]])
+        b = np.concatenate([pairs[:, 1], pairs[:, 0]])
+        keep = cols[b]
+        a, b = a[keep], b[keep]
+        dx = xy[a, 0] - xy[b, 0]
+        dy = xy[a, 1] - xy[b, 1]
+        d2 = dx * dx + dy * dy
+        inside = d2 < radius**2
+        a, b, d2 = a[inside], b[inside], d2[inside]
+        order = np.lexsort((b, d2, a))
+        a, b, d2 = a[order], b[order], d2[order]
+        first = np.ones(len(a), dtype=bool)
+        first[1:] = a[1:] != a[:-1]
+        dist = np.full(n, np.inf)
+        j = np.zeros(n, dtype=np.intp)
+        dist[a[first]] = np.sqrt(d2[first])
+        j[a[first]] = b[first]
+        return dist, j
+
+
+class RangeSensor:
+    """Every robot's range sensor in one tick: ``scan(i, r)`` is the (k, 2) centres of the
+    other robots within r of robot i, in robot id order. Up to ``PAIRWISE_MAX`` robots each
+    scan measures every robot; above, a k-d tree built at the first scan of the tick proposes
+    the robots in range and the same exact distances decide."""
+
+    def __init__(self, xy: np.ndarray, near: Neighbourhood | None = None) -> None:
+        self.xy = xy
+        self.near = near if near is not None else Neighbourhood(xy)
+
+    def scan(self, i: int, radius: float) -> np.ndarray:
+        xy = self.xy
+        if len(xy) <= PAIRWISE_MAX:
+            d = np.hypot(xy[:, 0] - xy[i, 0], xy[:, 1] - xy[i, 1])
+            d[i] = np.inf
+            return xy[d <= radius].copy()
+        near = self.near.tree.query_ball_point(
+            xy[i], radius * (1.0 + 1e-9) + 1e-9, return_sorted=True
+        )
+        cand = np.asarray(near, dtype=np.intp)
+        d = np.hypot(xy[cand, 0] - xy[i, 0], xy[cand, 1] - xy[i, 1])
+        return xy[cand[(d <= radius) & (cand != i)]]
 
 
 def in_beacon_sector(

@@ -64,6 +64,8 @@ class Session:
     priority: dict[int, float] = field(default_factory=dict)  # candidate -> its priority
     lock_failures: int = 0  # dockings of the current recruit whose units did not lock
     first_candidate: float = 0.0  # when the first of the current candidates answered
+    # The last beacon message and what it was made from (phase, invitee, organism points).
+    message: tuple[object, ...] = field(default=(), repr=False, compare=False)
 
 
 @dataclass
@@ -521,13 +523,26 @@ class ModuleBrain:
         return min(sess.candidates)
 
     def _beacon_message(self, sess: Session) -> SwarmMessage:
+        """The session's beacon (messages are immutable: the same one while nothing it
+        tells has changed)."""
+        points = self.organism_points()
+        last = sess.message
+        if last and last[0] == sess.phase and last[1] == sess.invitee and last[2] is points:
+            return last[3]  # type: ignore[return-value]
+        msg = self._new_beacon_message(sess, points)
+        sess.message = (sess.phase, sess.invitee, points, msg)
+        return msg
+
+    def _new_beacon_message(
+        self, sess: Session, points: tuple[tuple[float, float], ...]
+    ) -> SwarmMessage:
         c = self.cfg
         x, y, _ = self.pose
         face, normal, goal, dock = side_geometry(x, y, self.heading, sess.side, c.approach_gap)
         cell, heading = child_pose(self.cell, self.heading, sess.letter)
         beacon = Beacon(
             recruiter=self.robot, side=sess.side, point=face, normal=normal, goal=goal,
-            dock=dock, cell=cell, heading=heading, organism=self.organism_points(),
+            dock=dock, cell=cell, heading=heading, organism=points,
         )  # fmt: skip
         if sess.phase == INVITED:
             return SwarmMessage(Kind.RECRUITMENT, self.robot, face, c.comm_range,

@@ -49,14 +49,19 @@ class SwarmChannel:
         return np.flatnonzero(hit)
 
     def receivers_all(
-        self, msgs: list[SwarmMessage], xy: np.ndarray, docked: np.ndarray
+        self,
+        msgs: list[SwarmMessage],
+        xy: np.ndarray,
+        docked: np.ndarray,
+        near: sensing.Neighbourhood | None = None,
     ) -> list[np.ndarray]:
         """``receivers`` of each broadcast in ``msgs``: for many robots, one k-d tree over them
-        proposes who is in range of each message and the same exact tests decide."""
+        (``near``'s, when the tick shares one) proposes who is in range of each message and the
+        same exact tests decide."""
         if len(xy) <= INDEX_ABOVE or len(msgs) < 2:
             return [self.receivers(m, xy, docked) for m in msgs]
-        from scipy.spatial import cKDTree
-
+        if near is None:
+            near = sensing.Neighbourhood(xy)
         k = len(msgs)
         cx, cy, rng = np.empty(k), np.empty(k), np.empty(k)
         cos_n, sin_n = np.zeros(k), np.zeros(k)
@@ -71,11 +76,11 @@ class SwarmChannel:
             else:
                 cx[q], cy[q] = m.origin
             rng[q], sender[q] = m.range, m.sender
-        near = cKDTree(xy).query_ball_point(
+        found = near.tree.query_ball_point(
             np.column_stack([cx, cy]), rng * (1.0 + 1e-9) + 1e-9, return_sorted=True
         )
-        counts = np.fromiter(map(len, near), dtype=np.intp, count=k)
-        cand = np.fromiter(itertools.chain.from_iterable(near), dtype=np.intp,
+        counts = np.fromiter(map(len, found), dtype=np.intp, count=k)
+        cand = np.fromiter(itertools.chain.from_iterable(found), dtype=np.intp,
                            count=int(counts.sum()))  # fmt: skip
         owner = np.repeat(np.arange(k), counts)
         # Exactly the expressions of ``receivers`` (and ``sensing.in_beacon_sector``).
@@ -89,10 +94,16 @@ class SwarmChannel:
         got = np.bincount(owner[hit], minlength=k)
         return np.split(cand[hit], np.cumsum(got)[:-1])
 
-    def deliver(self, msgs: list[SwarmMessage], xy: np.ndarray, docked: np.ndarray) -> SwarmInbox:
+    def deliver(
+        self,
+        msgs: list[SwarmMessage],
+        xy: np.ndarray,
+        docked: np.ndarray,
+        near: sensing.Neighbourhood | None = None,
+    ) -> SwarmInbox:
         inbox: SwarmInbox = {}
         broadcasts = [m for m in msgs if m.to is None]
-        heard = iter(self.receivers_all(broadcasts, xy, docked))
+        heard = iter(self.receivers_all(broadcasts, xy, docked, near))
         for m in msgs:
             if m.to is not None:  # addressed: arrives if the receiver is in range
                 if math.hypot(xy[m.to, 0] - m.origin[0], xy[m.to, 1] - m.origin[1]) <= m.range:
@@ -115,10 +126,14 @@ class LossySwarm(SwarmChannel):
         return got[self.faults.keep_swarm(len(got))]
 
     def receivers_all(
-        self, msgs: list[SwarmMessage], xy: np.ndarray, docked: np.ndarray
+        self,
+        msgs: list[SwarmMessage],
+        xy: np.ndarray,
+        docked: np.ndarray,
+        near: sensing.Neighbourhood | None = None,
     ) -> list[np.ndarray]:
         # The losses are drawn message by message, in the order the messages were sent.
-        got = self.inner.receivers_all(msgs, xy, docked)
+        got = self.inner.receivers_all(msgs, xy, docked, near)
         return [g[self.faults.keep_swarm(len(g))] for g in got]
 
 
@@ -127,14 +142,17 @@ class Bus:
 
     def deliver(self, msgs: list[BusMessage], docked: np.ndarray) -> BusInbox:
         inbox: BusInbox = {}
+        members: list[int] | None = None
         for m in msgs:
             if m.to is not None:
                 if docked[m.to]:
                     inbox.setdefault(m.to, []).append(m)
                 continue
-            for r in np.flatnonzero(docked):
+            if members is None:
+                members = np.flatnonzero(docked).tolist()
+            for r in members:
                 if r != m.sender:
-                    inbox.setdefault(int(r), []).append(m)
+                    inbox.setdefault(r, []).append(m)
         return inbox
 
 
@@ -182,11 +200,14 @@ class Channels:
     def post(self, swarm: list[SwarmMessage], bus: list[BusMessage]) -> None:
         self.outbox = (list(swarm), list(bus))
 
-    def deliver(self, poses: np.ndarray, docked: np.ndarray) -> tuple[SwarmInbox, BusInbox]:
-        """The inboxes of the messages posted last, for robots at ``poses``."""
+    def deliver(
+        self, poses: np.ndarray, docked: np.ndarray, near: sensing.Neighbourhood | None = None
+    ) -> tuple[SwarmInbox, BusInbox]:
+        """The inboxes of the messages posted last, for robots at ``poses`` (``near``: the
+        tick's tree over them, if one is shared)."""
         swarm, bus = self.outbox
         self.outbox = ([], [])
-        return self.swarm.deliver(swarm, poses[:, :2], docked), self.bus.deliver(bus, docked)
+        return self.swarm.deliver(swarm, poses[:, :2], docked, near), self.bus.deliver(bus, docked)
 
 
 def channels_for(cfg: DamConfig, faults: Faults | None) -> Channels:

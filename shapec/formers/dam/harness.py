@@ -40,6 +40,7 @@ from shapec.formers.dam.streams import Streams, run_rng
 from shapec.formers.dam.wheels import FaultyWheels, Wheels
 from shapec.lattice import SIDE_INDEX, Cell, wrap_array
 from shapec.maps import GridMap
+from shapec.sim import sensing
 from shapec.sim.world import World
 from shapec.trace import Event
 
@@ -178,8 +179,9 @@ class Harness:
     def _tick(self, t: float, tick: int, substeps: int) -> None:
         self.events.extend(self.wheels.update(t))
         poses = self.world.poses()
-        sensors = self.sensors.frame(poses, self._bumped, self.links.locked)
-        s_in, b_in = self.channels.deliver(poses, self.world.docked())
+        near = sensing.Neighbourhood(poses[:, :2])  # one k-d tree a tick, built if needed
+        sensors = self.sensors.frame(poses, self._bumped, self.links.locked, near)
+        s_in, b_in = self.channels.deliver(poses, self.world.docked(), near)
         act = self.ctrl.step(t, tick, sensors, s_in, b_in)
         self.channels.post(act.swarm, act.bus)
         for robot, kind, text, level in act.events:

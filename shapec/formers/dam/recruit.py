@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -115,6 +115,9 @@ class RecruitBrain:
     locked_now: bool = False  # own front docking unit locked (sensor)
     vertex: int = 1  # planned: index of the path vertex being driven to
     predock: int = 0  # planned: index of the pre-dock vertex (the final straight run starts)
+    _samples: tuple[np.ndarray | None, np.ndarray] = field(
+        default=(None, np.zeros((0, 2))), repr=False, compare=False
+    )  # the path and its points every 0.25 (what _blocked_ahead checks)
 
     def __post_init__(self) -> None:
         self.phase = "turn" if self.cfg.approach == "pcontrol" else "follow"
@@ -233,7 +236,9 @@ class RecruitBrain:
         others = scan(4.0)
         if not len(others):
             return False
-        pts = _resample(self.path, 0.25)
+        if self._samples[0] is not self.path:  # resampled once per path
+            self._samples = (self.path, _resample(self.path, 0.25))
+        pts = self._samples[1]
         d0 = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
         k = int(np.argmin(d0))
         ahead = pts[k : k + 12]

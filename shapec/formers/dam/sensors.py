@@ -28,13 +28,22 @@ class Sensors:
         self.cfg, self.world = cfg, world
         self._organism = sensing.OrganismIndex()
 
-    def frame(self, poses: np.ndarray, bumped: np.ndarray, locked: np.ndarray) -> SensorFrame:
+    def frame(
+        self,
+        poses: np.ndarray,
+        bumped: np.ndarray,
+        locked: np.ndarray,
+        near: sensing.Neighbourhood | None = None,
+    ) -> SensorFrame:
         """The readings at ``poses``; ``bumped``: the last tick's bumps, ``locked``: (N, 4) the
-        docking units locked to a neighbour."""
+        docking units locked to a neighbour; ``near``: the tick's tree over the robots, if one
+        is shared."""
         world = self.world
         docked = world.docked()
+        if near is None:
+            near = sensing.Neighbourhood(poses[:, :2])
         near_d, near_b, org_d, org_b = sensing.proximity(
-            poses, self.cfg.reaction_distance, docked, self._organism
+            poses, self.cfg.reaction_distance, docked, self._organism, near
         )
         wall_d, wall_b = sensing.wall_distance(poses, world.width, world.height)
         static = [(org_d, org_b)]
@@ -45,13 +54,7 @@ class Sensors:
             wall_d, wall_b = np.where(closer, od, wall_d), np.where(closer, ob, wall_b)
         normals = world.bump_normals()
         bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
-        xy = poses[:, :2]
-
-        def scan(i: int, radius: float) -> np.ndarray:
-            d = np.hypot(xy[:, 0] - xy[i, 0], xy[:, 1] - xy[i, 1])
-            d[i] = np.inf
-            return xy[d <= radius].copy()
-
+        scan = sensing.RangeSensor(poses[:, :2], near).scan
         return SensorFrame(
             pose=poses, near_dist=near_d, near_bearing=near_b, wall_dist=wall_d,
             wall_bearing=wall_b, bumped=bumped.copy(), bump_bearing=bump_b,
@@ -66,8 +69,14 @@ class FaultySensors(Sensors):
     def __init__(self, inner: Sensors, faults: Faults) -> None:
         self.inner, self.faults = inner, faults
 
-    def frame(self, poses: np.ndarray, bumped: np.ndarray, locked: np.ndarray) -> SensorFrame:
-        frame = self.inner.frame(poses, bumped, locked)
+    def frame(
+        self,
+        poses: np.ndarray,
+        bumped: np.ndarray,
+        locked: np.ndarray,
+        near: sensing.Neighbourhood | None = None,
+    ) -> SensorFrame:
+        frame = self.inner.frame(poses, bumped, locked, near)
         f = self.faults
         frame.wheels_locked = f.failed.copy()
         if not f.spec.noisy:
