@@ -123,20 +123,3 @@ def test_range_sensor_tree_equals_measuring_every_robot() -> None:
         d[i] = np.inf
         assert np.array_equal(big.scan(i, 5.0), xy[d <= 5.0])
     assert any((big.scan(0, 5.0) == xy[1]).all(axis=1))
-
-
-def test_neighbourhood_pairs_give_the_tree_querys_nearest() -> None:
-    """The nearest free robot from the pairs of the tick's shared tree: the same floats as a
-    k-d tree query with distance_upper_bound (which leaves out a robot exactly at the radius)."""
-    rng = np.random.default_rng(1)
-    n = sensing.PAIRWISE_MAX + 400
-    side = math.sqrt(n / 0.04)
-    poses = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-3, 3, n)])
-    poses[1, :2] = poses[0, :2] + (1.5, 2.0)  # exactly 2.5 apart
-    poses[3, :2] = poses[2, :2]  # on top of each other
-    cols = rng.random(n) < 0.7
-    cols[:4] = True
-    want = sensing.nearest(poses, 2.5, cols)
-    got = sensing.nearest(poses, 2.5, cols, sensing.Neighbourhood(poses[:, :2]))
-    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
-    assert got[0][2] == 0.0 and np.isfinite(got[0]).sum() > 100

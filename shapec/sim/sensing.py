@@ -30,11 +30,7 @@ def bearing_to(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def proximity(
-    poses: np.ndarray,
-    radius: float,
-    docked: np.ndarray,
-    organism: OrganismIndex | None = None,
-    near: Neighbourhood | None = None,
+    poses: np.ndarray, radius: float, docked: np.ndarray, organism: OrganismIndex | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every robot's two proximity readings: the nearest free robot within ``radius`` (centre
     to centre; inf and bearing 0 if none) and the nearest organism module's surface (its centre
@@ -42,30 +38,24 @@ def proximity(
 
     Returns (free distance, free bearing, organism distance, organism bearing), each (N,). Up
     to ``PAIRWISE_MAX`` robots one N x N distance matrix serves both; above, a k-d tree finds
-    the nearest free robot (``near``: the tick's tree over every robot, shared with the range
-    sensor and the swarm channel) and ``organism`` (a k-d tree over the modules, kept while they
-    stay where they are) the nearest module."""
+    the nearest free robot and ``organism`` (a k-d tree over the modules, kept while they stay
+    where they are) the nearest module."""
     if len(poses) <= PAIRWISE_MAX:
         return pairwise(poses, radius, docked)
-    near_d, near_b = nearest(poses, radius, ~docked, near)
+    near_d, near_b = nearest(poses, radius, ~docked)
     org_d, org_b = organism_distance(poses, docked, organism)
     return near_d, near_b, org_d, org_b
 
 
-def nearest(
-    poses: np.ndarray, radius: float, cols: np.ndarray, near: Neighbourhood | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+def nearest(poses: np.ndarray, radius: float, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distance and bearing from every robot to the nearest other robot among ``cols`` (a
-    boolean mask) within ``radius``; inf and 0 where none is in range. With ``near`` (many
-    robots) from the pairs within ``radius`` of its tree over every robot."""
+    boolean mask) within ``radius``; inf and 0 where none is in range."""
     n = len(poses)
     rows = np.arange(n)
     idx = np.flatnonzero(cols)
     if len(idx) == 0:
         return np.full(n, np.inf), np.zeros(n)
-    if near is not None and n > PAIRWISE_MAX:
-        d, j = near.nearest(radius, cols)
-    elif n > PAIRWISE_MAX:
+    if n > PAIRWISE_MAX:
         from scipy.spatial import cKDTree
 
         tree = cKDTree(poses[idx, :2])
@@ -149,6 +139,8 @@ def _nearest_module(
 
 #: Above this many modules ``organism_distance`` asks the k-d tree.
 _TREE_MODULES = 32
+#: Modules the tree proposes for a module's own reading.
+_CANDIDATES = 9
 
 
 class OrganismIndex:
@@ -171,7 +163,7 @@ class OrganismIndex:
         key = idx.tobytes() + fixed.tobytes()
         if key != self._key:
             self._tree, self._key = cKDTree(fixed[:, :2]), key
-            self._modules = _nearest_module(poses, idx, idx)
+            self._modules = self._own(poses, idx)
         dist, bear = np.empty(n), np.empty(n)
         dist[idx], bear[idx] = self._modules
         free = np.ones(n, dtype=bool)
@@ -190,10 +182,27 @@ class OrganismIndex:
                 dist[rows[tied]], bear[rows[tied]] = _nearest_module(poses, rows[tied], idx)
         return dist, bear
 
+    def _own(self, poses: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The modules' own readings: each module's nearest other module among the tree's
+        nearest few (itself, its four lattice neighbours and four diagonal ones can tie
+        exactly), ties to the smallest robot id as in the full comparison."""
+        k = min(_CANDIDATES, len(idx))
+        _, where = self._tree.query(poses[idx, :2], k=k)  # type: ignore[attr-defined]
+        cand = idx[np.asarray(where).reshape(len(idx), k)]
+        dx = poses[cand, 0] - poses[idx, None, 0]
+        dy = poses[cand, 1] - poses[idx, None, 1]
+        d = np.hypot(dx, dy)
+        d[cand == idx[:, None]] = np.inf
+        best = d.min(axis=1)
+        r = np.arange(len(idx))
+        c = np.argmin(np.where(d == best[:, None], cand, len(poses)), axis=1)
+        return best - 0.5, wrap_array(np.arctan2(dy[r, c], dx[r, c]) - poses[idx, 2])
+
 
 class Neighbourhood:
     """One tick's k-d tree over every robot centre (built when first asked for), shared by the
-    proximity sensor, the range sensor and the swarm channel."""
+    range sensor and the swarm channel (which ask it for the robots within a radius: the
+    tree's shape does not change the answer, so it is built the quick way)."""
 
     def __init__(self, xy: np.ndarray) -> None:
         self.xy = xy
@@ -204,34 +213,8 @@ class Neighbourhood:
         if self._tree is None:
             from scipy.spatial import cKDTree
 
-            self._tree = cKDTree(self.xy)
+            self._tree = cKDTree(self.xy, balanced_tree=False, compact_nodes=False)
         return self._tree
-
-    def nearest(self, radius: float, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per robot the distance to the nearest other robot among ``cols`` closer than
-        ``radius`` (inf if none) and its id (any where none): the figures of a k-d tree query
-        with ``distance_upper_bound=radius`` (squared distances below radius**2)."""
-        xy = self.xy
-        n = len(xy)
-        pairs = self.tree.query_pairs(radius * (1.0 + 1e-9) + 1e-9, output_type="ndarray")
-        a = np.concatenate([pairs[:, 0], pairs[:, 1]])
-        b = np.concatenate([pairs[:, 1], pairs[:, 0]])
-        keep = cols[b]
-        a, b = a[keep], b[keep]
-        dx = xy[a, 0] - xy[b, 0]
-        dy = xy[a, 1] - xy[b, 1]
-        d2 = dx * dx + dy * dy
-        inside = d2 < radius**2
-        a, b, d2 = a[inside], b[inside], d2[inside]
-        order = np.lexsort((b, d2, a))
-        a, b, d2 = a[order], b[order], d2[order]
-        first = np.ones(len(a), dtype=bool)
-        first[1:] = a[1:] != a[:-1]
-        dist = np.full(n, np.inf)
-        j = np.zeros(n, dtype=np.intp)
-        dist[a[first]] = np.sqrt(d2[first])
-        j[a[first]] = b[first]
-        return dist, j
 
 
 class RangeSensor:

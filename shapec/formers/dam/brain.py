@@ -24,6 +24,7 @@ recruit docks again, at most ``dock_retries`` times), WAITING (after a failed re
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 from shapec.compiler.dam import ZERO, split_branches
@@ -80,41 +81,35 @@ class Effects:
 
 
 class MemberMap(dict[Cell, int]):
-    """The organism map a module learned (lattice cell -> org id), counting its changes so
-    that what is derived from it (the beacon's organism points) is computed once per change."""
+    """The organism map a module learned (lattice cell -> org id). It counts the changes that
+    may drop or reorder cells (``rewrites``); new cells only ever go to the end, so what is
+    derived from the cells in order (the beacon's organism points) can be extended instead of
+    computed again."""
 
-    version = 0
-
-    def __setitem__(self, key: Cell, value: int) -> None:
-        self.version += 1
-        super().__setitem__(key, value)
+    rewrites = 0
 
     def __delitem__(self, key: Cell) -> None:
-        self.version += 1
+        self.rewrites += 1
         super().__delitem__(key)
 
     def pop(self, key: Cell, *default: int) -> int:  # type: ignore[override]
-        self.version += 1
+        self.rewrites += 1
         return super().pop(key, *default)
 
-    def setdefault(self, key: Cell, default: int) -> int:  # type: ignore[override]
-        self.version += 1
-        return super().setdefault(key, default)
-
     def popitem(self) -> tuple[Cell, int]:
-        self.version += 1
+        self.rewrites += 1
         return super().popitem()
 
     def clear(self) -> None:
-        self.version += 1
+        self.rewrites += 1
         super().clear()
 
     def update(self, *args: object, **kwargs: int) -> None:  # type: ignore[override]
-        self.version += 1
+        self.rewrites += 1
         super().update(*args, **kwargs)  # type: ignore[arg-type]
 
     def __ior__(self, other: object) -> MemberMap:  # type: ignore[override]
-        self.version += 1
+        self.rewrites += 1
         return super().__ior__(other)  # type: ignore[return-value]
 
 
@@ -176,15 +171,20 @@ class ModuleBrain:
 
     def organism_points(self) -> tuple[tuple[float, float], ...]:
         """World centres of the organism's modules, from the map and the own pose (the same
-        tuple until the map or the pose changes)."""
+        tuple until the map or the pose changes; cells that joined are appended to it)."""
         members = self.members
-        key = (members, members.version, self.pose, self.cell)
+        key = (members, members.rewrites, self.pose, self.cell)
         cached = self._points
-        if cached and cached[0] is members and cached[1:4] == key[1:]:
-            return cached[4]  # type: ignore[return-value]
         x, y = self.pose[0], self.pose[1]
         cx, cy = self.cell
-        points = tuple((x + mx - cx, y + my - cy) for (mx, my) in members)
+        if cached and cached[0] is members and cached[1:4] == key[1:]:
+            points: tuple[tuple[float, float], ...] = cached[4]  # type: ignore[assignment]
+            if len(points) == len(members):
+                return points
+            new = itertools.islice(members, len(points), None)
+            points += tuple((x + mx - cx, y + my - cy) for (mx, my) in new)
+        else:
+            points = tuple((x + mx - cx, y + my - cy) for (mx, my) in members)
         self._points = (*key, points)
         return points
 

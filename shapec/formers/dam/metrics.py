@@ -121,7 +121,8 @@ class Metrics:
         self._states.append(states)
         target = (math.nan, math.nan)
         for i in sorted(self.ctrl.modules):
-            goal = self.ctrl.modules[i].beacon_target()
+            brain = self.ctrl.modules[i]
+            goal = brain.beacon_target() if brain.sessions else None
             if goal is not None:
                 target = goal
                 break

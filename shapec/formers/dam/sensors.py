@@ -43,7 +43,7 @@ class Sensors:
         if near is None:
             near = sensing.Neighbourhood(poses[:, :2])
         near_d, near_b, org_d, org_b = sensing.proximity(
-            poses, self.cfg.reaction_distance, docked, self._organism, near
+            poses, self.cfg.reaction_distance, docked, self._organism
         )
         wall_d, wall_b = sensing.wall_distance(poses, world.width, world.height)
         static = [(org_d, org_b)]
