@@ -121,12 +121,6 @@ def _common_parameters() -> list[inspect.Parameter]:
         p("json_out", Annotated[bool, opt("--json", help="Print one JSON summary object.")],
           False),
         p("quiet", Annotated[bool, opt("--quiet", help="No progress display.")], False),
-        p("order", Annotated[str, opt("--order", metavar="written|formable",
-          help="DAM: written = recruit in the source's order; formable = re-order siblings so "
-          "that every module stays reachable. Not provably formable: warnings, then the run.")],
-          "written"),
-        p("strict", Annotated[bool, opt("--strict", help="DAM: refuse an organism that is not "
-          "provably formable (exit 2).")], False),
         p("list_params", Annotated[bool, opt("--list-params", rich_help_panel="Former options",
           help="DAM: list every model parameter (name, default, unit) and exit.")], False),
         p("list_faults", Annotated[bool, opt("--list-faults", rich_help_panel="Former options",

@@ -33,11 +33,6 @@ def run_form(values: dict[str, Any], flags: dict) -> int:
         raise OptionError("--record", "cannot be combined with --no-record")
     if values["robots"] is not None:  # DAM: 0 = rule Five; A* checks its own count
         values["robots"] = ranges.robots("--robots", values["robots"])
-    if values["order"] not in ("written", "formable"):
-        raise OptionError("--order", f"must be written or formable, got {values['order']!r}")
-    if algo != "dam" and (values["order"] != "written" or values["strict"]):
-        flag = "--strict" if values["strict"] else "--order"
-        raise OptionError(flag, f"applies to --algo dam, not --algo {algo}")
     cls = registry.options_type(algo)
     options = build(cls, {name: values.get(name) for name in _fields(flags, algo)})
     return _run(algo, options, values)
@@ -60,11 +55,14 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
             values[key] = resolve_file(values[key], (suffix,))
     task = load_task(values["file"], from_file=values["from_file"], map_file=values["map_file"],
                      robots=values["robots"], seed=values["seed"],
-                     order=values["order"])  # fmt: skip
+                     order=getattr(options, "order", "written"))  # fmt: skip
     rng = np.random.default_rng(values["seed"])
     problem = former.prepare(task, options, rng)
-    if algo == "dam":  # the mode the run will use: the problem's config resolves auto by size
-        _formability(task, problem.config.recruit_for(len(task.organism)), values["strict"])
+    if algo == "dam":
+        from shapec.formers.dam.formability import formability_warnings
+
+        for line in formability_warnings(task, problem, options.strict):
+            print(line, file=sys.stderr)
     if values["record"] is not None:  # refused before the run, not after it
         check_target(values["record"], values["force"], "recording file")
     deadline = deadline_for(options)
@@ -81,22 +79,6 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
         if result.statistics.get("recording"):
             print(f"recording: {result.statistics['recording']}")
     return _exit(result)
-
-
-def _formability(task: Any, recruit: str, strict: bool) -> None:
-    """Warn about modules a square cannot reach (then run); ``--strict`` refuses them."""
-    from shapec.compiler.diagnostics import NotFormable, formability_warnings
-    from shapec.compiler.formability import RECRUIT_MODES
-
-    if recruit not in RECRUIT_MODES:
-        return
-    found, more = formability_warnings(task.organism, task.file, recruit)
-    if strict and found:
-        raise NotFormable([w.as_error() for w in found], more)
-    for warning in found:
-        print(warning.render(), file=sys.stderr)
-    if more:
-        print(f"warning: ... and {more:,} more modules that cannot be reached", file=sys.stderr)
 
 
 def _write_folder(result: FormResult, algo: str, task: Any, values: dict[str, Any]) -> None:

@@ -7,7 +7,9 @@ thesis grew its A* shapes to 10 modules), prepares, forms, records when asked an
 former's statistics as one flat row. Sweep-only keys of the A* former: ``arena`` (an empty
 square map of that side), ``from_at`` (where the ``from`` organism stands), ``dam_starts`` (the
 problem of the DAM run with the same seed: its arena and start poses; ``recruit``, ``approach``
-and ``params`` then configure that DAM run). Imported only inside worker processes.
+and ``params`` then configure that DAM run). A DAM run's ``order`` applies when the organism
+is compiled; ``strict`` refuses, before any run of the sweep starts, an organism that is not
+provably formable (with every diagnostic). Imported only inside worker processes.
 """
 
 from __future__ import annotations
@@ -71,11 +73,13 @@ def grow(org: Organism, cells: list[Cell], name: str) -> Organism:
     return Organism(name, tuple(modules), org.description)
 
 
-def load_organism(run: RunSpec) -> Organism:
-    """The run's organism: cut to its first ``run.modules`` modules, or grown with GROWTH."""
+def load_organism(run: RunSpec, order: str = "written") -> Organism:
+    """The run's organism in the recruitment ``order`` (``formable``: siblings re-ordered so
+    that every module stays reachable), then cut to its first ``run.modules`` modules, or grown
+    with GROWTH."""
     from shapec.compiler.load import compile_file
 
-    org = compile_file(Path(run.organism_path))
+    org = compile_file(Path(run.organism_path), order)
     if run.modules is None or run.modules == len(org):
         return org
     if run.modules < len(org):
@@ -149,8 +153,9 @@ def _prepare(run: RunSpec) -> tuple[Any, FormTask, Any, np.random.Generator]:
 
     former = registry.get(run.algo)
     options, extras, source_path = run_options(run)
+    organism = load_organism(run, getattr(options, "order", "written"))
     task = FormTask(
-        load_organism(run), compile_file(source_path) if source_path else None,
+        organism, compile_file(source_path) if source_path else None,
         robots=run.robots, seed=run.seed, source_file=source_path,
     )  # fmt: skip
     rng = np.random.default_rng(run.seed)
@@ -158,11 +163,17 @@ def _prepare(run: RunSpec) -> tuple[Any, FormTask, Any, np.random.Generator]:
         problem = _astar_problem(run, task, options, extras, rng)
     else:
         problem = former.prepare(task, options, rng)
+    if getattr(options, "strict", False):
+        # A sweep cannot refuse runs one by one: check_run raises this before any run starts.
+        from shapec.formers.dam.formability import formability_warnings
+
+        formability_warnings(task, problem, strict=True, path=Path(run.organism_path))
     return options, task, problem, rng
 
 
 def row(result: FormResult, task: FormTask) -> dict[str, Any]:
-    """The flat row of a finished run: shared columns, then the former's scalars."""
+    """The flat row of a finished run: shared columns, then the former's own
+    (``registry.sweep_row``; a former without one: its statistics' scalars)."""
     s = result.statistics
     out: dict[str, Any] = {
         "status": result.status.value,
@@ -171,42 +182,13 @@ def row(result: FormResult, task: FormTask) -> dict[str, Any]:
         "recording": s.get("recording"),
         "modules": len(task.organism),
     }
-    if result.former == "dam":
-        out.update(_dam_row(result))
-    elif result.former == "astar":
-        out.update(_astar_row(result))
+    own = registry.sweep_row(result.former)
+    if own is not None:
+        out.update(own(result))
     else:
         out.update({k: v for k, v in s.items() if isinstance(v, str | int | float | bool)})
     out["valid"] = s.get("valid", result.verdict.valid)
     out["problems"] = "; ".join(result.verdict.problems) or result.message or None
-    return out
-
-
-def _dam_row(result: FormResult) -> dict[str, Any]:
-    s = result.statistics
-    dists = [r["distance_m"] for r in result.native.robot_stats]
-    keys = ("sim_time_s", "recruit_attempts", "redundant_recruits", "mean_distance",
-            "max_overlap")  # fmt: skip
-    return {
-        "robots_used": s["robots"], **{k: s[k] for k in keys},
-        "min_distance": min(dists) if dists else None,
-        "max_distance": max(dists) if dists else None, "wall_s": s["wall_s"],
-    }  # fmt: skip
-
-
-def _astar_row(result: FormResult) -> dict[str, Any]:
-    s = result.statistics
-    out: dict[str, Any] = {"robots_used": s["robots"], "wall_plan_time_s": s.get("plan_time_s")}
-    for key in ("expansions", "generated", "cost", "moves", "steps", "makespan", "sum_of_costs",
-                "lower_bound_soc", "lower_bound_makespan", "max_robot_travel",
-                "robots_never_moved"):  # fmt: skip
-        out[key] = s.get(key)
-    for key, value in s.items():
-        if key.startswith("executed_"):
-            out[key.removeprefix("executed_")] = value
-    if "executed_status" in s:
-        out["exec_status"] = s["executed_status"]
-        out.pop("status", None)
     return out
 
 

@@ -1,18 +1,20 @@
 """The registry of formers: the one place that names them; the CLI and the sweeps use it.
 
-Each entry names a former's options class (light: the CLI builds its flags from it at start-up)
-and its Former object (imported only when a run needs it). Adding a former means adding an
+Each entry names a former's options class (light: the CLI builds its flags from it at start-up),
+its Former object (imported only when a run needs it) and the function that turns a finished
+run into the former's columns of a sweep table. Adding a former means adding an
 entry here and its package under ``shapec.formers``; nothing else changes.
 """
 
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from shapec.errors import OptionError
-from shapec.formers.base import Former
+from shapec.formers.base import Former, FormResult
 
 
 @dataclass(frozen=True)
@@ -23,16 +25,19 @@ class Entry:
     description: str
     options: str  # "module:Class"
     former: str  # "module:object"
+    row: str = ""  # "module:function": FormResult -> the former's sweep columns
 
 
 ENTRIES: tuple[Entry, ...] = (
     Entry(
         "dam", "Distributed Autonomous Morphogenesis: each robot its own state machine",
         "shapec.formers.dam.options:DamOptions", "shapec.formers.dam.former:FORMER",
+        "shapec.formers.dam.row:sweep_row",
     ),
     Entry(
         "astar", "central grid planning: the thesis' joint A* or the scalable planner",
         "shapec.formers.astar.options:AstarOptions", "shapec.formers.astar.former:FORMER",
+        "shapec.formers.astar.row:sweep_row",
     ),
 )  # fmt: skip
 
@@ -61,3 +66,10 @@ def options_type(name: str) -> type:
 def get(name: str) -> Former:
     """The Former called ``name`` (imports its package)."""
     return _load(entry(name).former)
+
+
+def sweep_row(name: str) -> Callable[[FormResult], dict[str, Any]] | None:
+    """The function giving former ``name``'s sweep columns of a finished run, or None when
+    it declares none (then a sweep keeps the statistics' scalars)."""
+    target = entry(name).row
+    return _load(target) if target else None

@@ -1,6 +1,7 @@
 """The DAM former's options (``shapec form --algo dam``, sweep specs): declared once, typed.
 
-The options say how the run is set up (recruitment, approach, seed place, faults); the model's
+The options say how the run is set up (recruitment and its order, approach, seed place,
+faults, whether an organism that is not provably formable is refused); the model's
 parameters live in ``DamConfig`` and are reached with ``--param NAME=VALUE``. Light on purpose:
 the CLI reads it at start-up to build its flags.
 """
@@ -52,6 +53,15 @@ class DamOptions:
     lock_avoidance: str = opt(
         "id", "--lock-avoidance", "id (ascending ID, the thesis) or priority (collisions "
         "lower a robot's priority)", choices=typing.get_args(LockAvoidance),
+    )  # fmt: skip
+    order: str = opt(
+        "written", "--order", "written = recruit in the source's order; formable = re-order "
+        "siblings so that every module stays reachable. Not provably formable: warnings, then "
+        "the run", choices=("written", "formable"),
+    )  # fmt: skip
+    strict: bool = opt(
+        False, "--strict", "refuse an organism that is not provably formable (exit 2; a sweep "
+        "refuses such a run before any runs)",
     )  # fmt: skip
     params: tuple[str, ...] = opt(
         (), "--param", "override a model parameter, NAME=VALUE (repeatable; --list-params)",
