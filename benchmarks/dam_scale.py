@@ -24,9 +24,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from shapec.cli.import_ import _formable
+from shapec.cli.import_ import imported_source
 from shapec.compiler.load import compile_file, compile_text
-from shapec.dsl.bitmap import import_bitmap
 from shapec.formers.dam.config import DamConfig, apply_params
 from shapec.formers.dam.harness import run_dam
 from shapec.formers.dam.validate import validate
@@ -40,10 +39,10 @@ TABLE34 = {"right": 138, "left": 145, "right-bottom": 169, "left-top": 179}
 
 
 def organism(name: str):
-    if name in IMPORTS:  # as `shapec import` does it: a formable sibling order where one exists
+    if name in IMPORTS:  # as `shapec import` writes it
         path = DATA / f"{name}.txt"
         text = path.read_text()
-        source = import_bitmap(text, path, None, lambda trees: _formable(trees, path, text))
+        source = imported_source(text, path)
         return compile_text(source, f"{name}.org")
     return compile_file(EXAMPLES / f"{name}.org")
 

@@ -11,6 +11,10 @@ disc with 24 one-cell slots cut into its rim, as its breadth-first tree; the big
 316 x 316 block and a 100,000-module staircase chain (its bounding box is 50,000 x 50,000
 cells, all of it empty but a diagonal). Best of --repeat runs.
 
+A second table times ``shapec import``'s peeled tree (``dsl.bitmap.peel_tree`` with
+``compiler.formability.DrawingPeel``) and the schedule of the tree it gives, for the drawings
+of benchmarks/data, examples/gear.txt and (with --big) the slotted disc.
+
     python benchmarks/formability.py [--repeat 1] [--big]
 """
 
@@ -23,11 +27,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 from shapec.compiler import ir
-from shapec.compiler.formability import Checker
+from shapec.compiler.formability import Checker, DrawingPeel
 from shapec.compiler.load import compile_file
 from shapec.compiler.order import NoFormableOrder, formable_order
 from shapec.compiler.schedule import Schedule, parallel_schedule
-from shapec.dsl.bitmap import central_cell, read_bitmap, spanning_tree
+from shapec.dsl.bitmap import central_cell, peel_tree, read_bitmap, spanning_tree
 from shapec.dsl.tree import TreeNode
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -102,6 +106,24 @@ def measure(name: str, org: ir.Organism, repeat: int) -> None:
     )
 
 
+def measure_peel(name: str, text: str, repeat: int) -> None:
+    cells, seed = read_bitmap(text, "shape.txt")
+    seed = seed or central_cell(cells)
+    t_peel, tree = best(
+        lambda: peel_tree(cells, seed, "shape.txt", text, DrawingPeel(list(cells))), repeat
+    )
+    if not isinstance(tree, TreeNode):
+        print(f"{name:<22} {len(cells):>8,}  the peeling stalls")
+        return
+    org = ir.build("shape", tree)
+    t_par, par = best(lambda: parallel_schedule(org), repeat)
+    assert isinstance(par, Schedule)
+    print(
+        f"{name:<22} {len(cells):>8,} {t_peel:>7.2f} {t_par:>8.2f} {par.formable!s:>9} "
+        f"{len(par.holds):>6} {par.critical_path:>5} / {par.depth}"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=1)
@@ -116,6 +138,16 @@ def main() -> None:
     if args.big:
         measure("block 316 x 316", block(316), args.repeat)
         measure("staircase chain", staircase(100_000), args.repeat)  # seed + 99,999
+    print()
+    print(
+        f"{'drawing (peeled tree)':<22} {'cells':>8} {'peel':>7} {'schedule':>8} {'formable':>9} "
+        f"{'holds':>6}  critical / depth"
+    )
+    drawings = sorted((ROOT / "benchmarks" / "data").glob("*.txt"))
+    for path in [*drawings, ROOT / "examples" / "gear.txt"]:
+        measure_peel(path.name, path.read_text(), args.repeat)
+    if args.big:
+        measure_peel("slotted disc", slotted_disc(), args.repeat)
 
 
 if __name__ == "__main__":

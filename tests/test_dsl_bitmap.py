@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from shapec.cli.import_ import imported_source
 from shapec.compiler.load import compile_file, compile_text
 from shapec.dsl.bitmap import identifier, import_bitmap
 from shapec.errors import SourceError
@@ -82,4 +83,29 @@ def test_gear_example_is_its_bitmap() -> None:
     org = compile_file(EXAMPLES / "gear.org")
     assert len(org) > 1000
     assert _normalised(set(org.cells())) == _normalised(_drawn(drawing))
-    assert (EXAMPLES / "gear.org").read_text() == import_bitmap(drawing, EXAMPLES / "gear.txt")
+    # As `shapec import` writes it: the peeled tree.
+    assert (EXAMPLES / "gear.org").read_text() == imported_source(drawing, EXAMPLES / "gear.txt")
+
+
+def test_peel_tree_covers_the_drawing_and_keeps_a_stalled_peel_apart() -> None:
+    from shapec.compiler.formability import DrawingPeel
+    from shapec.dsl.bitmap import peel_tree, read_bitmap
+
+    drawing = "#####\n#...#\n#.#.#\n#####\n"  # a spur inside a ring, facing the top row
+    cells, _ = read_bitmap(drawing, "spur.txt")
+    tree = peel_tree(cells, (0, -3), "spur.txt", drawing, DrawingPeel(list(cells)))
+    assert tree is not None
+    org = compile_text(imported_source(drawing, Path("spur.txt")))
+    assert _normalised(set(org.cells())) == _normalised(_drawn(drawing))
+
+    class Never:  # a model in which nothing can leave: the peeling stalls at once
+        def can_leave(self, cell: tuple[int, int], parent: tuple[int, int]) -> bool:
+            return False
+
+        def straight_out(self, cell: tuple[int, int], parent: tuple[int, int]) -> bool:
+            return False
+
+        def remove(self, cell: tuple[int, int]) -> None:
+            raise AssertionError("nothing leaves")
+
+    assert peel_tree(cells, (0, -3), "spur.txt", drawing, Never()) is None

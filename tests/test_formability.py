@@ -244,20 +244,29 @@ def test_compile_formable_on_a_formable_example_is_byte_identical() -> None:
     )
 
 
-def test_import_orders_siblings_formably_by_default(tmp_path: Path) -> None:
+def test_import_chooses_a_formable_tree_by_default(tmp_path: Path) -> None:
+    # 17 modules: parallel recruitment, so the tree must have a schedule.
     drawing = tmp_path / "spiral.txt"
     drawing.write_text("#####\n#...#\n#.#.#\n#.#.#\n###.#\n")
     written, formable = tmp_path / "w.org", tmp_path / "f.org"
     assert shapec("import", "--order", "written", drawing, "-o", written).returncode == 0
     assert "3 modules not reachable" in shapec("check", written).stdout
+    assert "a breadth-first tree from the seed" in written.read_text()
     res = shapec("import", drawing, "-o", formable)
     assert res.returncode == 0 and res.stderr == ""
-    assert "every module stays reachable" in formable.read_text()
-    assert shapec("check", "--strict", formable).stdout == f"{formable}: ok (17 modules)\n"
-    # No order at all (gear's BFS tree): a warning naming the cells, and the tree as it is.
+    head = formable.read_text().split("organism")[0]
+    assert "peeled off the drawing" in head and "reachable in parallel recruitment" in head
+    res = shapec("check", "--strict", "--recruit", "parallel", formable)
+    assert res.stdout == f"{formable}: ok (17 modules)\n"
+    # 9 modules: sequential recruitment, so siblings are put in a formable order.
+    small, out = tmp_path / "small.txt", tmp_path / "small.org"
+    small.write_text("####\n#..#\n##.#\n")
+    assert shapec("import", small, "-o", out).returncode == 0
+    assert "every module stays reachable" in out.read_text()
+    assert shapec("check", "--strict", out).stdout == f"{out}: ok (9 modules)\n"
+    # gear: the peeled tree has a schedule (its breadth-first tree had none).
     res = shapec("import", ROOT / "examples" / "gear.txt")
-    assert res.returncode == 0 and ": warning: no sibling order makes" in res.stderr
-    assert "(2, -12)" in res.stderr.splitlines()[0]
+    assert res.returncode == 0 and res.stderr == ""
 
 
 def test_form_warns_then_runs_and_strict_refuses(tmp_path: Path) -> None:

@@ -157,3 +157,34 @@ def test_frame_needs_holds_and_they_suffice() -> None:
     later = after(org, bare)
     everything = set(range(len(org)))
     assert any(not reachable(org, m, everything - later[m] - {m}) for m in range(1, len(org)))
+
+
+IMPORTED = [
+    *sorted((ROOT / "benchmarks" / "data").glob("*.txt")),
+    ROOT / "examples" / "letter.txt",
+]
+
+
+@pytest.mark.parametrize("path", IMPORTED, ids=lambda p: p.stem)
+def test_imported_drawings_schedule(path: Path) -> None:
+    from shapec.cli.import_ import imported_source
+    from shapec.compiler.load import compile_text
+
+    source = imported_source(path.read_text(), path)
+    assert "a tree peeled off the drawing" in source.split("organism")[0]
+    org = compile_text(source)
+    schedule = parallel_schedule(org)
+    assert_sound(org, schedule)
+    random_runs(org, schedule, 2, seed=3)
+
+
+def test_gear_schedules_with_few_holds() -> None:
+    org = compile_file(ROOT / "examples" / "gear.org")
+    schedule = parallel_schedule(org)
+    assert schedule.formable and len(schedule.holds) < 100
+    assert schedule.depth <= schedule.critical_path <= schedule.depth + 10
+    assert_reduced(org, schedule)
+    later = after(org, schedule)
+    everything = set(range(len(org)))
+    for m in range(1, len(org), 37):  # a sample: the dense search is slow at this size
+        assert reachable(org, m, everything - later[m] - {m}), m

@@ -419,6 +419,47 @@ class Sweep:
         return root(goal) == root(open_)
 
 
+class DrawingPeel:
+    """The drawn cells of ``shapec import``, all docked at first, peeled one at a time
+    (``dsl.bitmap.peel_tree``): may a cell be docked last, with the cells still drawn
+    docked, if its parent is a given neighbour?"""
+
+    def __init__(self, cells: Sequence[Cell]) -> None:
+        cells = list(cells)
+        self.space = Space(cells)
+        dsu, _ = static_union(self.space)
+        self.sweep = Sweep(self.space, dsu, cells)
+        self.number = {c: k for k, c in enumerate(cells)}
+        xs, ys = [c[0] for c in cells], [c[1] for c in cells]
+        self.box = (min(xs), max(xs), min(ys), max(ys))
+
+    def _goal(self, cell: Cell, parent: Cell) -> tuple[int, int]:
+        dx, dy = cell[0] - parent[0], cell[1] - parent[1]
+        return self.space.index[(cell[0] + dx, cell[1] + dy)], 0 if dx == 0 else 1
+
+    def can_leave(self, cell: Cell, parent: Cell) -> bool:
+        """Is the approach state of ``cell`` (docking to ``parent``) joined with open space
+        once ``cell`` itself is free?"""
+        k = self.number[cell]
+        return self.sweep.open_if_freed(self.sweep.at[k], self._goal(cell, parent))
+
+    def straight_out(self, cell: Cell, parent: Cell) -> bool:
+        """Is the line from ``cell`` away from ``parent`` free out of the drawing's box?"""
+        dx, dy = cell[0] - parent[0], cell[1] - parent[1]
+        index, docked = self.space.index, self.sweep.docked
+        x0, x1, y0, y1 = self.box
+        x, y = cell[0] + dx, cell[1] + dy
+        while x0 <= x <= x1 and y0 <= y <= y1:
+            i = index.get((x, y))
+            if i is not None and docked[i]:
+                return False
+            x, y = x + dx, y + dy
+        return True
+
+    def remove(self, cell: Cell) -> None:
+        self.sweep.free(self.number[cell])
+
+
 def _approach(org: Organism, m: int) -> tuple[Cell, int]:
     """The approach cell of module ``m`` and the direction of its last move's opposite."""
     mod = org.modules[m]

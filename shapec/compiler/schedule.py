@@ -248,8 +248,10 @@ def parallel_schedule(org: Organism, checker: Checker | None = None) -> Schedule
     """An assembly order and holds for parallel recruitment of ``org``'s tree; ``problems``
     names the modules left closed in when no order exists (exact for the lattice model).
 
-    Among the leaves that can be removed, the peeling takes first the one whose witness
-    needs the fewest later modules to wait (then the deepest, then the highest id).
+    Among the leaves that can be removed, the peeling takes first the deepest (it docks
+    last), then the one whose witness makes the fewest later modules wait, then the highest
+    id: modules then dock roughly in the order parallel recruitment reaches them anyway, and
+    few holds lengthen the critical path.
     """
     checker = checker or Checker(org)
     peel = _Peeler(org, checker)
@@ -260,7 +262,7 @@ def parallel_schedule(org: Organism, checker: Checker | None = None) -> Schedule
         assert mod.parent is not None
         depth[mod.id] = depth[mod.parent] + 1
     left = [len(c) for c in org.children]
-    heap: list[tuple[int, int, int]] = []  # (holds it needs, -depth, -id)
+    heap: list[tuple[int, int, int]] = []  # (-depth, holds it needs, -id)
     cached: dict[int, tuple[int, list[int]]] = {}  # module -> (removals seen, witness)
     # Leaves that cannot be removed yet, and what could change that: a join of one of the
     # roots their test looked at, or a cell freed within two steps of theirs.
@@ -273,7 +275,7 @@ def parallel_schedule(org: Organism, checker: Checker | None = None) -> Schedule
         if sweep.reachable_if_freed(m):
             found, c = peel.witness(m)
             cached[m] = (len(removed), found)
-            heapq.heappush(heap, (c, -depth[m], -m))
+            heapq.heappush(heap, (-depth[m], c, -m))
             return
         stuck.add(m)
         stuck_at[sweep.at[m]] = m
@@ -286,7 +288,7 @@ def parallel_schedule(org: Organism, checker: Checker | None = None) -> Schedule
         if not left[m]:
             consider(m)
     while heap:
-        c, _, neg = heapq.heappop(heap)
+        _, c, neg = heapq.heappop(heap)
         m = -neg
         stamp, found = cached.pop(m)
         if c and stamp != len(removed):

@@ -2,20 +2,25 @@
 
 ``#`` is a module, ``@`` a module that is the seed (optional), ``.`` or a space is empty;
 north is up. Without ``@`` the seed is a central cell (least BFS eccentricity among the
-cells nearest the centroid). The tree is a breadth-first spanning tree from the seed, so
-every module's branch is as short as the shape allows; among equally short parents a
-module prefers one whose approach cell (beyond it) is not nearer the seed, then the one it
-continues straight from, which keeps runs long (``chain k``). ``ray_tree`` is the other
-candidate ``shapec import`` tries: chains that run straight out to the shape's edge.
+cells nearest the centroid). Candidate trees: ``peel_tree`` peels the drawing from the
+cells farthest from the seed, giving each a parent it can still be reached through (its
+reachability test comes from the caller: ``PeelSpace``); ``spanning_tree`` is breadth-first
+from the seed (among equally short parents a module prefers one whose approach cell, beyond
+it, is not nearer the seed, then the one it continues straight from, which keeps runs long:
+``chain k``); ``ray_tree`` grows chains that run straight out to the shape's edge. The caller
+(``shapec import``) picks one through ``arrange``; without it the breadth-first tree is written.
 """
 
 from __future__ import annotations
 
 import heapq
 import re
+import textwrap
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Protocol
 
 from shapec.dsl.check import KEYWORDS
 from shapec.dsl.format import format_ast
@@ -257,6 +262,106 @@ def _check_connected(cells: dict[Cell, Span], seed: Cell, path: str | Path, text
         spanning_tree(cells, seed, path, text)  # raises the error naming a lost cell
 
 
+class PeelSpace(Protocol):
+    """The lattice model around the drawn cells, all docked at first
+    (``compiler.formability.DrawingPeel``): may a cell be docked last with a given parent,
+    and removing it."""
+
+    def can_leave(self, cell: Cell, parent: Cell) -> bool: ...
+
+    def straight_out(self, cell: Cell, parent: Cell) -> bool: ...
+
+    def remove(self, cell: Cell) -> None: ...
+
+
+def _stays_connected(left: set[Cell], c: Cell) -> bool:
+    """Is ``left`` (connected) without ``c`` still connected?"""
+    near = [n for _, n in _neighbours(c) if n in left]
+    if len(near) <= 1:
+        return True
+    # Around c, the 8 cells in turn: edge neighbours in one run of drawn cells are joined.
+    x, y = c
+    ring = [(x, y + 1), (x + 1, y + 1), (x + 1, y), (x + 1, y - 1),
+            (x, y - 1), (x - 1, y - 1), (x - 1, y), (x - 1, y + 1)]  # fmt: skip
+    inside = [r in left for r in ring]
+    if all(inside):
+        return True
+    k0 = inside.index(False)
+    runs, in_run, edge = 0, False, False
+    for k in range(1, 9):
+        i = (k0 + k) % 8
+        if inside[i]:
+            edge = (edge and in_run) or i % 2 == 0
+            in_run = True
+        else:
+            runs += in_run and edge
+            in_run, edge = False, False
+    if runs <= 1:
+        return True
+    want, seen, todo = set(near[1:]), {c, near[0]}, [near[0]]
+    while todo and want:
+        a = todo.pop()
+        for _, n in _neighbours(a):
+            if n in left and n not in seen:
+                seen.add(n)
+                want.discard(n)
+                todo.append(n)
+    return not want
+
+
+def peel_tree(
+    cells: dict[Cell, Span], seed: Cell, path: str | Path, text: str, space: PeelSpace
+) -> TreeNode | None:
+    """A spanning tree peeled off the drawing, or None if the peeling stalls.
+
+    The cells farthest from the seed (in steps through the drawing) go first, each with a
+    parent among its remaining neighbours (the nearest to the seed, for a shallow tree; then
+    one whose line out is straight to open space) such that a square can still reach it
+    from open space with the remaining cells docked, and only if the rest stays connected.
+    The reverse of the removals is an order in which every module can dock, so parallel
+    recruitment of the tree has a schedule. A cell that cannot go yet waits until another
+    has gone.
+    """
+    _check_connected(cells, seed, path, text)
+    dist = _distances(cells, seed)
+    left = set(cells)
+    heap = [(-dist[c], -c[1], c[0], c) for c in cells if c != seed]
+    heapq.heapify(heap)
+    waiting: list[tuple[int, int, int, Cell]] = []
+    parent: dict[Cell, Cell] = {}
+    removed: list[Cell] = []
+    while heap:
+        item = heapq.heappop(heap)
+        c = item[3]
+        options = sorted(
+            (n for _, n in _neighbours(c) if n in left),
+            key=lambda n: (dist[n], not space.straight_out(c, n), -n[1], n[0]),
+        )
+        p = next((n for n in options if space.can_leave(c, n)), None)
+        if p is None or not _stays_connected(left, c):
+            waiting.append(item)
+            continue
+        left.discard(c)
+        space.remove(c)
+        parent[c] = p
+        removed.append(c)
+        for w in waiting:
+            heapq.heappush(heap, w)
+        waiting = []
+    if len(left) > 1:
+        return None
+    order = [seed, *reversed(removed)]
+    heading = {seed: 0}
+    links: dict[Cell, tuple[Cell, str]] = {}
+    for c in order[1:]:
+        p = parent[c]
+        d = DIRECTIONS.index((c[0] - p[0], c[1] - p[1]))
+        side = (d - heading[p]) % 4
+        links[c] = (p, SEED_LETTERS[side] if p == seed else CHILD_LETTERS[side])
+        heading[c] = (d + 2) % 4
+    return _tree(cells, seed, order, links)
+
+
 def identifier(stem: str) -> str:
     """An organism name made from a file name."""
     name = re.sub(r"[^A-Za-z0-9_]+", "_", stem).strip("_") or "shape"
@@ -265,33 +370,58 @@ def identifier(stem: str) -> str:
     return name + "_shape" if name in KEYWORDS else name
 
 
+@dataclass(frozen=True)
+class Candidate:
+    """A spanning tree for a drawing, and how the source's header describes it."""
+
+    tree: TreeNode
+    what: str
+
+    def with_tree(self, tree: TreeNode) -> Candidate:
+        return replace(self, tree=tree)
+
+
+BFS = "a breadth-first tree from the seed"
+PEELED = "a tree peeled off the drawing from the farthest cells in"
+RAYS = "a tree of straight runs from the seed"
+
+
 def import_bitmap(
     text: str,
     path: str | Path,
     name: str | None = None,
-    arrange: Callable[[list[TreeNode]], TreeNode] | None = None,
+    arrange: Callable[[list[Candidate]], tuple[Candidate, str | None]] | None = None,
+    peel: Callable[[Sequence[Cell]], PeelSpace] | None = None,
 ) -> str:
     """Organism source (canonical form) for a bitmap drawing. ``arrange`` picks a tree from
-    the candidates (the breadth-first tree, then ``ray_tree``) and may re-order its siblings
-    (``shapec import`` passes the compiler's formable order); it returns the first candidate
-    itself when it finds nothing formable."""
+    the candidates (the peeled tree if ``peel`` is given and the peeling finishes, the
+    breadth-first tree, ``ray_tree``), perhaps with its siblings re-ordered, and a sentence
+    for the header saying why it is formable, if it is (``shapec import`` checks with the
+    compiler); without it the breadth-first tree is written."""
     cells, seed = read_bitmap(text, path)
     if seed is None:
         seed = central_cell(cells)
-    root = spanning_tree(cells, seed, path, text)
-    arranged = root if arrange is None else arrange([root, ray_tree(cells, seed, path, text)])
-    reordered, root = arranged is not root, arranged
+    bfs = Candidate(spanning_tree(cells, seed, path, text), BFS)
+    chosen, note = bfs, None
+    if arrange is not None:
+        candidates = []
+        if peel is not None:
+            peeled = peel_tree(cells, seed, path, text, peel(list(cells)))
+            if peeled is not None:
+                candidates.append(Candidate(peeled, PEELED))
+        candidates += [bfs, Candidate(ray_tree(cells, seed, path, text), RAYS)]
+        chosen, note = arrange(candidates)
     where = cells[seed]
     file = file_from_tree(
         name or identifier(Path(path).stem),
-        root,
+        chosen.tree,
         f"{len(cells)} modules drawn in {Path(path).name}",
     )
-    head = (
-        f"# Imported from {Path(path).name} by `shapec import`: {len(cells)} modules, a\n"
-        f"# breadth-first tree from the seed, the cell at line {where.line}, column"
-        f" {where.column}.\n"
+    about = (
+        f"Imported from {Path(path).name} by `shapec import`: {len(cells)} modules, "
+        f"{chosen.what}; the seed is the cell at line {where.line}, column {where.column}."
     )
-    if reordered:
-        head += "# Siblings are in an order in which every module stays reachable.\n"
+    if note:
+        about += " " + note
+    head = "".join(f"# {line}\n" for line in textwrap.wrap(about, 92))
     return head + format_ast(file)
