@@ -13,9 +13,11 @@ cells, all of it empty but a diagonal). Best of --repeat runs.
 
 A second table times ``shapec import``'s peeled tree (``dsl.bitmap.peel_tree`` with
 ``compiler.formability.DrawingPeel``) and the schedule of the tree it gives, for the drawings
-of benchmarks/data, examples/gear.txt and (with --big) the slotted disc.
+of benchmarks/data, examples/gear.txt and (with --big) the slotted disc. ``--first`` instead
+compares the schedule's removal orders (``parallel_schedule(first=...)``) on the imports of
+benchmarks/data and examples/letter.txt and on examples gear, snowflake and lizard.
 
-    python benchmarks/formability.py [--repeat 1] [--big]
+    python benchmarks/formability.py [--repeat 1] [--big] [--first]
 """
 
 from __future__ import annotations
@@ -124,11 +126,35 @@ def measure_peel(name: str, text: str, repeat: int) -> None:
     )
 
 
+def compare_first() -> None:
+    """Holds and critical paths of each removal order on the imports and big examples."""
+    from shapec.cli.import_ import imported_source
+    from shapec.compiler.load import compile_text
+    from shapec.compiler.schedule import FIRST
+
+    data = sorted((ROOT / "benchmarks" / "data").glob("*.txt"))
+    drawings = [*data, ROOT / "examples" / "letter.txt"]
+    orgs = {p.stem: compile_text(imported_source(p.read_text(), p)) for p in drawings}
+    for name in ("gear", "snowflake", "lizard"):
+        orgs[name] = compile_file(ROOT / "examples" / f"{name}.org")
+    print(f"{'first':<8} {'holds':>6} {'critical - depth':>17}  per organism: holds critical/depth")
+    for first in FIRST:
+        rows = {name: parallel_schedule(org, first=first) for name, org in orgs.items()}
+        holds = sum(len(s.holds) for s in rows.values())
+        excess = sum(s.critical_path - s.depth for s in rows.values())
+        each = ", ".join(f"{n} {len(s.holds)} {s.critical_path}/{s.depth}" for n, s in rows.items())
+        print(f"{first:<8} {holds:>6} {excess:>17}  {each}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--big", action="store_true", help="also the 100,000-module organisms")
+    ap.add_argument("--first", action="store_true", help="compare the removal orders only")
     args = ap.parse_args()
+    if args.first:
+        compare_first()
+        return
     print(
         f"{'organism':<22} {'modules':>8} {'band':>9} {'space':>7} {'seq':>7} {'par':>7} "
         f"{'formable':>8}  problems (seq / par), order       holds  critical / depth"

@@ -8,11 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from shapec.compiler import ir
 from shapec.compiler.formability import approach_path
 from shapec.compiler.load import compile_file
-from shapec.compiler.schedule import Schedule, check, parallel_schedule
+from shapec.compiler.schedule import FIRST, Schedule, check, parallel_schedule
 from shapec.dsl.bitmap import read_bitmap, spanning_tree
 from shapec.dsl.tree import TreeNode
 from tests.test_formability import compact_trees
@@ -118,10 +119,10 @@ def test_peeling_finds_an_order_exactly_when_one_exists(tree: TreeNode) -> None:
 
 
 @settings(max_examples=120, deadline=None)
-@given(compact_trees(max_modules=45))
-def test_holds_keep_every_runtime_order_formable(tree: TreeNode) -> None:
+@given(compact_trees(max_modules=45), st.sampled_from(FIRST))
+def test_holds_keep_every_runtime_order_formable(tree: TreeNode, first: str) -> None:
     org = ir.build("random", tree)
-    schedule = parallel_schedule(org)
+    schedule = parallel_schedule(org, first=first)
     if not schedule.formable:  # proven: every leaf of what is left is closed in by the rest
         closed = set(schedule.closed)
         leaves = {m for m in closed - {0} if not closed & set(org.children[m])}

@@ -244,7 +244,14 @@ def _docked_but(sweep: Sweep, m: int) -> Callable[[int], bool]:
     return lambda j: not sweep.docked[j] or j == own
 
 
-def parallel_schedule(org: Organism, checker: Checker | None = None) -> Schedule:
+#: Which removable leaf the peeling takes first: ``deepest`` (then the fewest waits) or
+#: ``fewest`` (the fewest waits, then the deepest); ties go to the highest id.
+FIRST: tuple[str, ...] = ("deepest", "fewest")
+
+
+def parallel_schedule(
+    org: Organism, checker: Checker | None = None, first: str = "deepest"
+) -> Schedule:
     """An assembly order and holds for parallel recruitment of ``org``'s tree; ``problems``
     names the modules left closed in when no order exists (exact for the lattice model).
 
@@ -262,7 +269,10 @@ def parallel_schedule(org: Organism, checker: Checker | None = None) -> Schedule
         assert mod.parent is not None
         depth[mod.id] = depth[mod.parent] + 1
     left = [len(c) for c in org.children]
-    heap: list[tuple[int, int, int]] = []  # (-depth, holds it needs, -id)
+    if first not in FIRST:
+        raise ValueError(f"first must be one of {FIRST}, not {first!r}")
+    deepest = first == "deepest"
+    heap: list[tuple[int, int, int, int]] = []  # (key, key, -id, holds it needs)
     cached: dict[int, tuple[int, list[int]]] = {}  # module -> (removals seen, witness)
     # Leaves that cannot be removed yet, and what could change that: a join of one of the
     # roots their test looked at, or a cell freed within two steps of theirs.
@@ -275,7 +285,7 @@ def parallel_schedule(org: Organism, checker: Checker | None = None) -> Schedule
         if sweep.reachable_if_freed(m):
             found, c = peel.witness(m)
             cached[m] = (len(removed), found)
-            heapq.heappush(heap, (-depth[m], c, -m))
+            heapq.heappush(heap, (-depth[m], c, -m, c) if deepest else (c, -depth[m], -m, c))
             return
         stuck.add(m)
         stuck_at[sweep.at[m]] = m
@@ -288,7 +298,7 @@ def parallel_schedule(org: Organism, checker: Checker | None = None) -> Schedule
         if not left[m]:
             consider(m)
     while heap:
-        _, c, neg = heapq.heappop(heap)
+        _, _, neg, c = heapq.heappop(heap)
         m = -neg
         stamp, found = cached.pop(m)
         if c and stamp != len(removed):
