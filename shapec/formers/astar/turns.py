@@ -38,8 +38,8 @@ from shapec.maps import GridMap
 #: A start heading within this many degrees of a lattice axis counts as on that axis.
 ALIGN_TOLERANCE_DEG = 5.0
 #: Search budget of one robot's space-time A* and of the whole schedule (expansions).
-ROBOT_EXPANSIONS = 200_000
-TOTAL_EXPANSIONS = 2_000_000
+ROBOT_EXPANSIONS = 20_000
+TOTAL_EXPANSIONS = 200_000
 #: Restarts of one priority order (failing robots moved forward) before the next order.
 MAX_RESTARTS = 12
 #: Seeded random priority orders tried after the given and the inside-out ones.
