@@ -108,6 +108,9 @@ class DamConfig:
     dock_retries: int = 3  # a docking whose units do not lock is tried again this often
     lock_wait: float = 0.5  # a docked-in recruit waits this long for its units to lock [s]
     max_replans: int = 6  # se2/ompl: bumps or failed plans before a recruit gives up
+    graze_angle_deg: float = 60.0  # se2: a bump this far or more from ahead and behind grazes
+    # the side (a flush lane beside docked modules) and does not stop the recruit
+    stall_time: float = 2.0  # se2: a recruit told to move that has not moved this long replans
     replan_interval: float = 0.5  # se2/ompl: at most one replan per this long [s]
     path_clearance: float = 1.1  # se2/ompl: a sensed robot this close to the path blocks it
 
@@ -125,6 +128,10 @@ class DamConfig:
     @property
     def recruit_half_angle(self) -> float:
         return math.radians(self.recruit_half_angle_deg)
+
+    @property
+    def graze_angle(self) -> float:
+        return math.radians(self.graze_angle_deg)
 
     @property
     def dock_angle_tolerance(self) -> float:
@@ -196,6 +203,7 @@ _POSITIVE = {
     "invite_timeout",
     "overlap_tolerance",
     "lock_wait",
+    "stall_time",
     "obstacle_cell",
 }
 
@@ -270,6 +278,8 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
                  "candidate_window", "swarm_spare", "parallel_above"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
+    if not 0.0 <= cfg.graze_angle_deg <= 90.0:
+        raise OptionError(option, f"graze_angle_deg must be in [0, 90], got {cfg.graze_angle_deg}")
     if cfg.recruit_half_angle_deg > 180:
         raise OptionError(option, "recruit_half_angle_deg must be at most 180")
     if cfg.control_period < cfg.dt - 1e-12:

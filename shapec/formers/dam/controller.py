@@ -400,7 +400,8 @@ class SwarmController:
             self.priority[i] -= self.cfg.priority_drop
         pose = sensors.beacon_pose(i, brain.beacon.point)
         step = brain.tick(t, pose, bumped, lambda r: sensors.scan(i, r),
-                          locked=bool(sensors.locked[i, 0]))  # fmt: skip
+                          locked=bool(sensors.locked[i, 0]),
+                          bump_bearing=float(sensors.bump_bearing[i]))  # fmt: skip
         if step.planned is not None:
             act.planned.append((i, step.planned))
         if step.outcome == "fail":

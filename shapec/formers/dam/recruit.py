@@ -118,6 +118,9 @@ class RecruitBrain:
     _samples: tuple[np.ndarray | None, np.ndarray] = field(
         default=(None, np.zeros((0, 2))), repr=False, compare=False
     )  # the path and its points every 0.25 (what _blocked_ahead checks)
+    touching: bool = False  # se2: the last tick's bump (a contact that lasts counts once)
+    moved_at: tuple[float, float, float, float] | None = None  # se2: (t, x, y, phi) of the
+    # last progress: a recruit that drives or turns without moving is wedged
 
     def __post_init__(self) -> None:
         self.phase = "turn" if self.cfg.approach == "pcontrol" else "follow"
@@ -152,9 +155,11 @@ class RecruitBrain:
         bumped: bool,
         scan: Callable[[float], np.ndarray],
         locked: bool = False,
+        bump_bearing: float = 0.0,
     ) -> Step:
         """One control tick. ``scan(radius)`` returns the (k, 2) robot centres the robot senses;
-        ``locked``: the front docking unit reports a lock."""
+        ``locked``: the front docking unit reports a lock; ``bump_bearing``: where the bump
+        sensor felt the contact (robot frame, 0 ahead)."""
         c = self.cfg
         self.locked_now = locked
         if t - self.t_start > c.approach_timeout:
@@ -162,13 +167,44 @@ class RecruitBrain:
         if self.phase in LOCATE_PHASES + ALIGN_PHASES and bumped:
             if c.approach == "pcontrol":
                 return Step(0.0, 0.0, "fail", f"collision in {self.fsm_state}")
-            self.replans += 1
-            if self.replans > c.max_replans:
-                return Step(0.0, 0.0, "fail", "blocked: too many replans")
-            self.path = None
-            self._goto("follow", t)
+            graze = c.approach == "se2" and abs(math.cos(bump_bearing)) < math.cos(c.graze_angle)
+            if not graze:
+                # se2: a contact that lasts (the robot stands still to replan) counts once.
+                if not (c.approach == "se2" and self.touching):
+                    self.replans += 1
+                    if self.replans > c.max_replans:
+                        return Step(0.0, 0.0, "fail", "blocked: too many replans")
+                self.path = None
+                self._goto("follow", t)
+        self.touching = bumped
         handler = getattr(self, f"_{self.phase}")
-        return handler(t, pose, scan)
+        step = handler(t, pose, scan)
+        if c.approach == "se2" and step.outcome is None and self.phase in LOCATE_PHASES:
+            return self._watch_progress(t, pose, step)
+        return step
+
+    def _watch_progress(self, t: float, pose: Pose, step: Step) -> Step:
+        """se2: a recruit told to move that has not moved for ``stall_time`` (a square wedged
+        against a module cannot turn) is blocked: it counts as a replan and plans again."""
+        c = self.cfg
+        ref = self.moved_at
+        if (
+            ref is None
+            or math.hypot(pose[0] - ref[1], pose[1] - ref[2]) > 0.05
+            or abs(wrap(pose[2] - ref[3])) > 0.05
+            or (step.v == 0.0 and step.w == 0.0)
+        ):
+            self.moved_at = (t, pose[0], pose[1], pose[2])
+            return step
+        if t - ref[0] < c.stall_time:
+            return step
+        self.moved_at = None
+        self.replans += 1
+        if self.replans > c.max_replans:
+            return Step(0.0, 0.0, "fail", "blocked: wedged")
+        self.path = None
+        self._goto("follow", t)
+        return Step(0.0, 0.0)
 
     # --- thesis' controller (pcontrol)
     def _turn(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
@@ -285,8 +321,16 @@ class RecruitBrain:
         self.predock = n - 1
         if n >= 2:
             d = self.path[-1] - self.path[-2]
-            if abs(wrap(math.atan2(d[1], d[0]) - gphi)) < 1e-3:
+            if abs(wrap(math.atan2(d[1], d[0]) - gphi)) < 1e-3 or self._on_final_line(n - 2):
                 self.predock = n - 2
+
+    def _on_final_line(self, k: int) -> bool:
+        """Path vertex ``k`` lies on the docking side's normal line, facing it, within the
+        docking tolerance (a replan from a pose just off the line): the rest is Docking."""
+        assert self.path is not None
+        gx, gy, gphi = self.beacon.goal
+        along, lateral = to_robot_frame((gx, gy, gphi), *self.path[k])
+        return along < 0 and abs(lateral) <= self.cfg.dock_tolerance
 
     def _drive_vertices(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
         """Turn in place towards the next vertex, drive straight to it; at the pre-dock

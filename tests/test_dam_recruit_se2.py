@@ -1,0 +1,88 @@
+"""The se2 recruit's bump and progress rules on hand-made paths (no world): a graze along a
+docked module does not stop it, a lasting contact counts once, a path that ends just off the
+docking line docks from there, and a recruit that does not move although told to replans."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.geometry import side_geometry
+from shapec.formers.dam.messages import Beacon
+from shapec.formers.dam.recruit import DOCK_PHASES, RecruitBrain
+
+CFG = DamConfig(approach="se2")
+NOBODY = np.zeros((0, 2))
+
+
+def beacon() -> Beacon:
+    # recruiter at (10, 10), its side R faces +x: goal (12, 10) facing -x, dock pose (11, 10)
+    face, normal, goal, dock = side_geometry(10.0, 10.0, 0, 1, 1.0)
+    return Beacon(0, 1, face, normal, goal, dock, (1, 0), 3, ((10.0, 10.0),))
+
+
+class ToGoal:
+    """A planner that drives straight from the start to the goal."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def plan(self, start, goal, **kw):
+        self.calls += 1
+        return np.array([start[:2], goal[:2]])
+
+
+def recruit(cfg: DamConfig = CFG) -> tuple[RecruitBrain, ToGoal]:
+    planner = ToGoal()
+    return RecruitBrain(3, beacon(), cfg, 0.0, planner), planner
+
+
+FAR = (16.0, 13.0, math.atan2(10.0 - 13.0, 12.0 - 16.0))  # 5 away, facing the goal
+
+
+def test_a_side_graze_does_not_stop_an_se2_recruit():
+    brain, _ = recruit()
+    brain.tick(0.0, FAR, False, lambda r: NOBODY)
+    st = brain.tick(0.1, FAR, True, lambda r: NOBODY, bump_bearing=math.pi / 2)
+    assert st.outcome is None and st.v > 0 and brain.replans == 0 and brain.path is not None
+
+
+def test_a_lasting_contact_ahead_counts_once():
+    brain, _ = recruit()
+    for k in range(2 * CFG.max_replans):  # a contact ahead for many ticks
+        st = brain.tick(0.1 * k, FAR, True, lambda r: NOBODY, bump_bearing=0.0)
+        assert st.outcome is None
+    assert brain.replans == 1
+    brain.tick(1.2, FAR, False, lambda r: NOBODY)
+    brain.tick(1.3, FAR, True, lambda r: NOBODY, bump_bearing=0.2)  # a new contact
+    assert brain.replans == 2
+
+
+def test_a_path_that_ends_just_off_the_docking_line_docks_from_there():
+    brain, _ = recruit()
+    # 1.5 behind the goal on the docking normal, 0.05 to the side, facing the organism
+    start = (13.5, 10.05, math.pi)
+    brain.tick(0.0, start, False, lambda r: NOBODY)
+    assert brain.phase in DOCK_PHASES  # Docking: a graze beside a module no longer counts
+    brain_far, _ = recruit()
+    brain_far.tick(0.0, (13.5, 10.5, math.pi), False, lambda r: NOBODY)
+    assert brain_far.phase == "follow"  # farther off the line it drives the segment
+
+
+def test_a_recruit_told_to_turn_that_does_not_move_replans():
+    brain, planner = recruit()
+    wedged = (16.0, 13.0, 0.0)  # facing away from the goal: it must turn first
+    t, st = 0.0, None
+    while t < CFG.stall_time + 0.5:
+        st = brain.tick(t, wedged, False, lambda r: NOBODY)
+        t = round(t + 0.1, 9)
+    assert st is not None and brain.replans == 1 and planner.calls >= 2
+    cfg = DamConfig(approach="se2", max_replans=0)
+    brain, _ = recruit(cfg)
+    t = 0.0
+    while st.outcome is None and t < 10.0:
+        st = brain.tick(t, wedged, False, lambda r: NOBODY)
+        t = round(t + 0.1, 9)
+    assert st.outcome == "fail" and st.reason == "blocked: wedged"
