@@ -157,3 +157,24 @@ def test_same_seed_same_run_with_holds():
     assert [(e.time, e.kind, e.text) for e in a.trace.events] == [
         (e.time, e.kind, e.text) for e in b.trace.events
     ]
+
+
+def test_the_prepared_problem_carries_the_schedules_holds_for_parallel_recruitment_only():
+    import numpy as np
+
+    from shapec.compiler.schedule import parallel_schedule
+    from shapec.formers.base import FormTask
+    from shapec.formers.dam.former import FORMER
+    from shapec.formers.dam.holds import recruit_holds
+    from shapec.formers.dam.options import DamOptions
+
+    org = compile_file(ROOT / "examples" / "gear.org")
+    want = to_runtime(org, parallel_schedule(org).holds)
+    assert want  # gear's schedule holds some sides back
+    task = FormTask(organism=org, seed=0)
+    problem = FORMER.prepare(task, DamOptions(), np.random.default_rng(0))  # auto: parallel
+    assert problem.holds == want
+    off = FORMER.prepare(task, DamOptions(params=("holds=off",)), np.random.default_rng(0))
+    assert off.holds == {}
+    assert recruit_holds(org, DamConfig(recruit="sequential")) == {}
+    assert recruit_holds(cross(), DamConfig()) == {}  # 7 modules: sequential at auto

@@ -93,6 +93,8 @@ class DamConfig:
     # --- recruitment and docking
     recruit: RecruitMode = "auto"  # auto | sequential (thesis) | parallel (Liu and Winfield)
     parallel_above: int = 10  # auto: parallel for organisms of more modules, else sequential
+    holds: bool = True  # parallel: a side waits for the modules the compiler's schedule docks
+    # first (off: every side calls at once, as Liu and Winfield)
     approach: ApproachMode = "se2"  # se2 (lattice) | ompl (OMPL RRTConnect) in SE2 | pcontrol
     lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID | priority
     priority_drop: float = 1.0  # priority: a collision in LocateBeacon lowers it by this

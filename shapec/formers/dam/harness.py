@@ -31,7 +31,7 @@ from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import RECRUITING, SwarmController
 from shapec.formers.dam.docking import FaultyLatch, Latch, Links, docked_cells
 from shapec.formers.dam.faults import Faults, FaultSpec
-from shapec.formers.dam.holds import Holds
+from shapec.formers.dam.holds import Holds, recruit_holds
 from shapec.formers.dam.metrics import DamResult, Metrics
 from shapec.formers.dam.recruit import approach_planner
 from shapec.formers.dam.seeding import found
@@ -64,12 +64,15 @@ class Harness:
         (``np.random.default_rng(s)`` runs exactly as ``s``); ``grid``: an obstacle map
         (MovingAI), stretched over the arena (else a random field when ``cfg.obstacle_density``
         > 0); ``faults``: what to inject; ``holds``: what parallel recruitment waits for
-        (``shapec.formers.dam.holds``; parallel recruitment only)."""
+        (``shapec.formers.dam.holds``, parallel recruitment only; None: the compiler's schedule,
+        ``recruit_holds``)."""
         rng, self.seed = run_rng(seed)
         if cfg.recruit == "auto":
             cfg = dataclasses.replace(cfg, recruit=cfg.recruit_for(len(org)))
         self.org, self.cfg, self.source = org, cfg, source
-        self.holds: Holds = dict(holds or {}) if cfg.recruit == "parallel" else {}
+        if holds is None:
+            holds = recruit_holds(org, cfg)
+        self.holds: Holds = dict(holds) if cfg.recruit == "parallel" else {}
         self.fault_spec = faults if faults is not None and faults.active else None
         n = cfg.robots_for(len(org))
         need = max(len(org), len(source) if source else 0)
@@ -264,7 +267,7 @@ def run_dam(
 ) -> DamResult:
     """Form ``org`` with the DAM former (from ``source`` when reconfiguring, among the
     obstacles of ``grid`` when given, with ``faults`` injected, parallel recruitment waiting
-    for ``holds``)."""
+    for ``holds``, by default the compiler's schedule)."""
     harness = Harness(org, cfg, seed, source=source, grid=grid, faults=faults, holds=holds)
     return harness.run(progress)
 

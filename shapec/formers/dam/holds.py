@@ -15,11 +15,23 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 from shapec.compiler.ir import Organism
+from shapec.formers.dam.config import DamConfig
 from shapec.lattice import Cell
 
 HoldEntry = tuple[int, Cell]  # (runtime module id, its lattice cell)
 Holds = dict[int, tuple[HoldEntry, ...]]  # runtime module id -> modules docked first
 WireHolds = tuple[tuple[int, tuple[HoldEntry, ...]], ...]  # Holds as a bus message carries it
+
+
+def recruit_holds(org: Organism, cfg: DamConfig) -> Holds:
+    """What a run of ``org`` waits for: the compiler's parallel schedule
+    (``shapec.compiler.schedule``) when ``cfg`` recruits in parallel with ``holds`` on, else
+    nothing."""
+    if cfg.recruit_for(len(org)) != "parallel" or not cfg.holds:
+        return {}
+    from shapec.compiler.schedule import parallel_schedule
+
+    return to_runtime(org, parallel_schedule(org).holds)
 
 
 def runtime_ids(org: Organism) -> list[int]:
