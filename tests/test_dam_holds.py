@@ -178,3 +178,12 @@ def test_the_prepared_problem_carries_the_schedules_holds_for_parallel_recruitme
     assert off.holds == {}
     assert recruit_holds(org, DamConfig(recruit="sequential")) == {}
     assert recruit_holds(cross(), DamConfig()) == {}  # 7 modules: sequential at auto
+
+
+def test_a_reconfiguration_with_holds_on_kept_modules_grows_without_waiting():
+    tshape = compile_file(ROOT / "examples" / "tshape.org")
+    holds = to_runtime(tshape, {5: (1, 2)})  # the new stem tip waits for two kept modules
+    r = run_dam(tshape, PARALLEL, 0, source=cross(), holds=holds)
+    assert r.status == "formed" and sorted(r.final_cells) == sorted(tshape.cells())
+    kinds = [e.kind for e in r.trace.events]
+    assert "undocked" in kinds and "held" not in kinds  # kept modules are in every map
