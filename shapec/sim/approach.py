@@ -107,14 +107,11 @@ class OmplPlanner(SquareFootprint):
 
         ``cell_angle`` must be a multiple of 90 degrees (the organism is axis-aligned);
         ``time_limit`` is accepted for the planner protocol (the search is limited by checks)."""
-        sx, sy, sphi = (float(v) for v in start)
-        gx, gy, gphi = (float(v) for v in goal)
-        if not all(map(math.isfinite, (sx, sy, sphi, gx, gy, gphi))):
-            raise ValueError(f"start and goal must be finite, got {start} and {goal}")
+        (sx, sy, sphi), (gx, gy, gphi), cells, rob = self.query_inputs(
+            start, goal, blocked_cells, robots
+        )
         if abs(wrap(4.0 * cell_angle)) > 1e-3:
             raise ValueError("the SE2 planner needs an axis-aligned organism")
-        cells = np.asarray(blocked_cells, dtype=float).reshape(-1, 2)
-        rob = self.drop_touching(robots, (sx, sy))
         self.last_checks = 0
         self.last_predock = None
         path, status = self._plan((sx, sy, wrap(sphi)), (gx, gy, wrap(gphi)), cells, rob)

@@ -94,6 +94,22 @@ class SquareFootprint:
             c = np.minimum(c, np.where(inside_polygon(px, py, poly), -d, d))
         return c
 
+    def query_inputs(
+        self,
+        start: tuple[float, float, float],
+        goal: tuple[float, float, float],
+        blocked_cells: Sequence[tuple[float, float]],
+        robots: np.ndarray | None,
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float], np.ndarray, np.ndarray]:
+        """A query's inputs as both planners take them: start and goal as finite floats, the
+        organism's cells as an (n, 2) array, the sensed robots without those touching the start."""
+        s = (float(start[0]), float(start[1]), float(start[2]))
+        g = (float(goal[0]), float(goal[1]), float(goal[2]))
+        if not all(map(math.isfinite, (*s, *g))):
+            raise ValueError(f"start and goal must be finite, got {start} and {goal}")
+        cells = np.asarray(blocked_cells, dtype=float).reshape(-1, 2)
+        return s, g, cells, self.drop_touching(robots, (s[0], s[1]))
+
     @staticmethod
     def drop_touching(robots: np.ndarray | None, start: tuple[float, float]) -> np.ndarray:
         """The sensed robots as a (k, 2) array without those that touch the start (the

@@ -135,15 +135,12 @@ class LatticePlanner(SquareFootprint):
         ``goal``'s heading must be an axis direction and ``cell_angle`` a multiple of 90
         degrees (the organism is axis-aligned); ``time_limit`` is accepted for the planner
         protocol (the search is limited by expansions)."""
-        sx, sy, sphi = (float(v) for v in start)
-        gx, gy, gphi = (float(v) for v in goal)
-        if not all(map(math.isfinite, (sx, sy, sphi, gx, gy, gphi))):
-            raise ValueError(f"start and goal must be finite, got {start} and {goal}")
+        (sx, sy, sphi), (gx, gy, gphi), cells, rob = self.query_inputs(
+            start, goal, blocked_cells, robots
+        )
         hg = axis_heading(gphi)
         if hg is None or axis_heading(cell_angle) is None:
             raise ValueError("the lattice planner needs an axis-aligned goal and organism")
-        cells = np.asarray(blocked_cells, dtype=float).reshape(-1, 2)
-        rob = self.drop_touching(robots, (sx, sy))
         start_xy = np.array([sx, sy])
         first = start_xy
         if not self.turn_free(start_xy, cells, rob):
