@@ -115,10 +115,18 @@ class _DSU:
             a = parent[a]
         return a
 
-    def union(self, a: int, b: int) -> None:
+    def union(self, a: int, b: int) -> int:
+        """Join the sets; the root that stopped being one (-1: already joined)."""
         ra, rb = self.find(a), self.find(b)
-        if ra != rb:
-            self.parent[max(ra, rb)] = min(ra, rb)
+        if ra == rb:
+            return -1
+        self.parent[max(ra, rb)] = min(ra, rb)
+        return max(ra, rb)
+
+    def copy(self) -> _DSU:
+        out = _DSU(0)
+        out.parent = list(self.parent)
+        return out
 
 
 class Space:
@@ -315,7 +323,8 @@ class Sweep:
 
     def __init__(self, space: Space, static: _DSU, cells: Sequence[Cell]) -> None:
         sp = self.space = space
-        self.parent = list(static.parent)
+        self.dsu = static.copy()
+        self.find = self.dsu.find
         self.base = 2 * sp.n
         nb = sp.nb
         #: band cell of each listed cell (module)
@@ -340,21 +349,6 @@ class Sweep:
             sweep.goals.append((index[(m.cell[0] + dx, m.cell[1] + dy)], out & 1))
         return sweep
 
-    def find(self, a: int) -> int:
-        parent = self.parent
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    def _join(self, a: int, b: int) -> int:
-        """Join the states' sets; the root that stopped being one (-1: already joined)."""
-        a, b = self.find(a), self.find(b)
-        if a == b:
-            return -1
-        self.parent[max(a, b)] = min(a, b)
-        return max(a, b)
-
     def _new_edges(self, i: int) -> list[tuple[int, int]]:
         """The state pairs joined when band cell ``i`` is freed."""
         sp, docked, blocked = self.space, self.docked, self.blocked
@@ -374,7 +368,7 @@ class Sweep:
     def free(self, m: int) -> list[int]:
         """Free module ``m``'s cell (it must be docked); the roots that stopped being roots."""
         i = self.at[m]
-        gone = [r for a, b in self._new_edges(i) if (r := self._join(a, b)) >= 0]
+        gone = [r for a, b in self._new_edges(i) if (r := self.dsu.union(a, b)) >= 0]
         self.docked[i] = 0
         for k in (i, *self.space.nb[4 * i : 4 * i + 4]):
             if k >= 0:
