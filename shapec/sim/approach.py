@@ -84,10 +84,7 @@ class OmplPlanner(SquareFootprint):
         self.check_budget = int(check_budget)
         self.rrt_range = float(rrt_range)
         self.predock_reach = float(predock_reach)
-        self.last_status = PlanStatus.EXACT
         self.last_checks = 0
-        self.last_predock: tuple[float, float] | None = None
-        self.counts: dict[PlanStatus, int] = dict.fromkeys(PlanStatus, 0)
 
     # ------------------------------------------------------------------ the query
     def plan(
@@ -115,8 +112,7 @@ class OmplPlanner(SquareFootprint):
         self.last_checks = 0
         self.last_predock = None
         path, status = self._plan((sx, sy, wrap(sphi)), (gx, gy, wrap(gphi)), cells, rob)
-        self.last_status = status
-        self.counts[status] += 1
+        self.record(status)
         return path
 
     def _plan(
@@ -216,12 +212,7 @@ class OmplPlanner(SquareFootprint):
         pts = np.vstack([first, pre, g, cells.reshape(-1, 2)])
         lo = pts.min(axis=0) - self.margin
         hi = pts.max(axis=0) + self.margin
-        box = (
-            max(float(lo[0]), 0.0),
-            max(float(lo[1]), 0.0),
-            min(float(hi[0]), self.width),
-            min(float(hi[1]), self.height),
-        )
+        box = self.clip_box(lo, hi)
         full = (0.0, 0.0, self.width, self.height)
         return [box, full] if box != full else [full]
 

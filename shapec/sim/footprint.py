@@ -85,6 +85,24 @@ class SquareFootprint:
             self.polygons.append((poly, poly, np.roll(poly, -1, axis=0)))
         # A square is covered by its circumscribed disc; samples along a drive lie 0.05 apart.
         self.static_need = HALF_DIAG + 0.05
+        # What the planners report of their queries (the ``Planner`` protocol of recruit.py).
+        self.last_status = PlanStatus.EXACT
+        self.last_predock: tuple[float, float] | None = None
+        self.counts: dict[PlanStatus, int] = dict.fromkeys(PlanStatus, 0)
+
+    def record(self, status: PlanStatus) -> None:
+        """Note a query's outcome: ``last_status`` and the count of each status."""
+        self.last_status = status
+        self.counts[status] += 1
+
+    def clip_box(self, lo: np.ndarray, hi: np.ndarray) -> tuple[float, float, float, float]:
+        """The box from ``lo`` to ``hi`` cut to the arena: (x0, y0, x1, y1)."""
+        return (
+            max(float(lo[0]), 0.0),
+            max(float(lo[1]), 0.0),
+            min(float(hi[0]), self.width),
+            min(float(hi[1]), self.height),
+        )
 
     def _static_clearance(self, px: np.ndarray, py: np.ndarray) -> np.ndarray:
         """Exact distance from points to the static polygons (negative inside); inf if none."""

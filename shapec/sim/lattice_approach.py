@@ -94,10 +94,7 @@ class LatticePlanner(SquareFootprint):
         self.max_expansions = int(max_expansions)
         self.seed = int(seed)
         self._static_cache: dict[tuple[float, float], np.ndarray] = {}
-        self.last_status = PlanStatus.EXACT
         self.last_expansions = 0
-        self.last_predock: tuple[float, float] | None = None
-        self.counts: dict[PlanStatus, int] = dict.fromkeys(PlanStatus, 0)
 
     # ------------------------------------------------------------------ geometry
     def _static_nodes(self, ox: float, oy: float) -> np.ndarray:
@@ -149,8 +146,7 @@ class LatticePlanner(SquareFootprint):
         path, status = self._plan(first, sphi, np.array([gx, gy]), hg, cells, rob)
         if path is not None and first is not start_xy:
             path = np.vstack([start_xy[None, :], path])
-        self.last_status = status
-        self.counts[status] += 1
+        self.record(status)
         return path
 
     def _windows(self, s: np.ndarray, g: np.ndarray, cells: np.ndarray) -> list[tuple]:
@@ -164,12 +160,7 @@ class LatticePlanner(SquareFootprint):
         boxes.append((np.array([0.0, 0.0]), np.array([self.width, self.height])))
         out: list[tuple] = []
         for blo, bhi in boxes:
-            box = (
-                max(float(blo[0]), 0.0),
-                max(float(blo[1]), 0.0),
-                min(float(bhi[0]), self.width),
-                min(float(bhi[1]), self.height),
-            )
+            box = self.clip_box(blo, bhi)
             if not out or box != out[-1]:
                 out.append(box)
         return out
