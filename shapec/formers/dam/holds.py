@@ -13,6 +13,7 @@ of its own subtree with its branch: the runtime ids of a subtree are one contigu
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from graphlib import CycleError, TopologicalSorter
 
 from shapec.compiler.ir import Organism
 from shapec.formers.dam.config import DamConfig
@@ -36,15 +37,10 @@ def recruit_holds(org: Organism, cfg: DamConfig) -> Holds:
 
 def runtime_ids(org: Organism) -> list[int]:
     """For each compiler module id, the organism id the parallel runtime gives it: its rank in
-    the depth-first preorder the symbol sequence is written in."""
+    the depth-first preorder the symbol sequence is written in (``Organism.subtree``'s order)."""
     rank = [0] * len(org.modules)
-    stack = [0]
-    k = 0
-    while stack:
-        m = stack.pop()
+    for k, m in enumerate(org.subtree(0)):
         rank[m] = k
-        k += 1
-        stack.extend(reversed(org.children[m]))
     return rank
 
 
@@ -70,31 +66,16 @@ def to_runtime(org: Organism, holds: Mapping[int, Sequence[int]]) -> Holds:
 def _check_releasable(org: Organism, holds: Mapping[int, Sequence[int]]) -> None:
     """Every module's recruitment can start: a module starts after its parent is docked and its
     holds are; those "after" edges must not form a cycle."""
-    n = len(org.modules)
-    after: list[list[int]] = [[] for _ in range(n)]  # m -> what must be docked before m starts
+    after: dict[int, list[int]] = {m.id: [] for m in org.modules}  # what is docked before m starts
     for m in org.modules[1:]:
         assert m.parent is not None
         after[m.id].append(m.parent)
     for m, hs in holds.items():
         after[m].extend(hs)
-    state = [0] * n  # 0 new, 1 on the stack, 2 done
-    for root in range(n):
-        if state[root]:
-            continue
-        stack = [(root, 0)]
-        state[root] = 1
-        while stack:
-            m, i = stack.pop()
-            if i < len(after[m]):
-                stack.append((m, i + 1))
-                d = after[m][i]
-                if state[d] == 1:
-                    raise ValueError(f"holds wait in a cycle through module {d}")
-                if state[d] == 0:
-                    state[d] = 1
-                    stack.append((d, 0))
-            else:
-                state[m] = 2
+    try:
+        TopologicalSorter(after).prepare()
+    except CycleError as err:
+        raise ValueError(f"holds wait in a cycle through module {err.args[1][0]}") from None
 
 
 def subtree(holds: Mapping[int, tuple[HoldEntry, ...]], first: int, size: int) -> Holds:
