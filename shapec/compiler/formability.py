@@ -344,9 +344,8 @@ class Sweep:
         sweep = cls(checker.space, checker.dsu, org.cells())
         index = checker.space.index
         for m in org.modules:
-            out = (m.heading + 2) % 4
-            dx, dy = DIRECTIONS[out]
-            sweep.goals.append((index[(m.cell[0] + dx, m.cell[1] + dy)], out & 1))
+            approach, out = _approach(org, m.id)
+            sweep.goals.append((index[approach], out & 1))
         return sweep
 
     def _new_edges(self, i: int) -> list[tuple[int, int]]:
