@@ -100,3 +100,73 @@ def test_a_cramped_start_drives_straight_out_before_turning() -> None:
     assert path is not None
     assert abs(path[1, 1] - 5.7) < 1e-9 and abs(path[1, 0] - 5.3) >= 0.5
     assert lp.turn_free(path[1], np.array(cells), np.zeros((0, 2)))
+
+
+def _ring(cx: int, cy: int, r: int) -> list[tuple[float, float]]:
+    """The cells of a square ring of modules with half size r around (cx, cy), offset by OFF."""
+    out = []
+    for i in range(-r, r + 1):
+        for j in range(-r, r + 1):
+            if max(abs(i), abs(j)) == r:
+                out.append((cx + i + OFF[0], cy + j + OFF[1]))
+    return out
+
+
+def test_an_enclosed_goal_fails_fast_as_unreachable() -> None:
+    # The goal inside a closed ring of modules: the search never reaches the window's edge,
+    # so it stops there instead of searching up to the whole arena.
+    cells = _ring(50, 50, 3)
+    goal = (50.3, 50.7, 0.0)
+    fast = LatticePlanner(120, 120)
+    assert fast.plan((5.0, 5.0, 0.0), goal, blocked_cells=cells) is None
+    assert fast.last_status is PlanStatus.UNREACHABLE
+    slow = LatticePlanner(120, 120, early_exit=False)
+    assert slow.plan((5.0, 5.0, 0.0), goal, blocked_cells=cells) is None
+    assert slow.last_status is PlanStatus.UNREACHABLE
+    assert fast.last_expansions < slow.last_expansions / 2
+
+
+def test_an_enclosed_start_fails_fast_as_unreachable() -> None:
+    # The start inside a ring of modules, the goal outside in the open: the backward search
+    # from the goal would flood the arena; the forward fill from the start proves it enclosed.
+    cells = _ring(60, 60, 3)
+    goal = (20.3, 20.7, 0.0)
+    fast = LatticePlanner(120, 120)
+    assert fast.plan((60.3, 60.7, 0.0), goal, blocked_cells=cells) is None
+    assert fast.last_status is PlanStatus.UNREACHABLE
+    slow = LatticePlanner(120, 120, early_exit=False)
+    assert slow.plan((60.3, 60.7, 0.0), goal, blocked_cells=cells) is None
+    assert slow.last_status in (PlanStatus.UNREACHABLE, PlanStatus.TIMEOUT)
+    assert fast.last_expansions < slow.last_expansions / 2
+
+
+def _pose(rng: np.random.Generator, cx: int, cy: int) -> tuple[float, float, float]:
+    """An axis-aligned pose on a lattice cell within 4 of (cx, cy)."""
+    x, y = rng.integers(-4, 5, 2)
+    return (cx + int(x) + OFF[0], cy + int(y) + OFF[1], float(rng.integers(0, 4)) * math.pi / 2)
+
+
+def test_early_exits_give_the_exhaustive_searchs_paths_and_outcomes() -> None:
+    # Random small organisms (rings with gaps, scattered modules) and robots: the planner with
+    # its early exits returns exactly what searching every window to exhaustion returns.
+    rng = np.random.default_rng(11)
+    fast = LatticePlanner(40, 40)
+    slow = LatticePlanner(40, 40, early_exit=False)
+    outcomes: set[PlanStatus] = set()
+    for _ in range(60):
+        cx, cy = (int(v) for v in rng.integers(12, 28, 2))
+        cells = [c for c in _ring(cx, cy, int(rng.integers(2, 5))) if rng.random() < 0.9]
+        cells += [(int(x) + OFF[0], int(y) + OFF[1]) for x, y in rng.integers(3, 37, (12, 2))]
+        robots = rng.uniform(2, 38, (int(rng.integers(0, 15)), 2))
+        start, goal = _pose(rng, cx, cy), _pose(rng, cx, cy)
+        if rng.random() < 0.5:
+            x, y = rng.uniform(2, 38, 2)
+            start = (float(x), float(y), float(rng.uniform(-3, 3)))
+        a = slow.plan(start, goal, blocked_cells=cells, robots=robots)
+        b = fast.plan(start, goal, blocked_cells=cells, robots=robots)
+        assert (a is None) == (b is None)
+        if a is not None and b is not None:
+            assert np.array_equal(a, b)
+        assert fast.last_status is slow.last_status
+        outcomes.add(fast.last_status)
+    assert {PlanStatus.EXACT, PlanStatus.UNREACHABLE, PlanStatus.GOAL_BLOCKED} <= outcomes

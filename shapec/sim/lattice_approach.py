@@ -26,9 +26,14 @@ dropped (the planning robot is pressed against them; it will bump and replan if 
 start too cramped to turn in first drives straight, forwards or backwards, to the nearest point
 where it can turn.
 
-An exhausted search over the whole arena proves the pose unreachable for this footprint and
-motion model (``PlanStatus.UNREACHABLE``). The search is deterministic (no random numbers;
-ties broken by insertion order) and limited by ``max_expansions``, not the clock.
+The search runs in growing windows (around start and goal, around the organism too, the whole
+arena). An exhausted search proves the pose unreachable for this footprint and motion model
+(``PlanStatus.UNREACHABLE``) when it never reached past its window's edge (a bigger window
+adds nothing), or in the whole arena; before a bigger window, a bounded forward fill from the
+start proves the start enclosed (every state it reaches lies inside the window, the goal not
+among them). Neither exit changes a path or an outcome of searching every window. The search is
+deterministic (no random numbers; ties broken by insertion order) and limited by
+``max_expansions``, not the clock.
 """
 
 from __future__ import annotations
@@ -72,11 +77,16 @@ class LatticePlanner(SquareFootprint):
         robot_obstacle_radius: float = 0.68,
         turn_cost: float = 1.0,
         max_expansions: int = 200_000,
+        enclosed_states: int = 20_000,
+        early_exit: bool = True,
     ) -> None:
         """``res``: node spacing (a divisor of the lattice's 1); ``margin``: how far beyond the
         box of start and goal the first search window reaches; ``turn_cost``: a quarter turn
-        costs as much as driving this far; ``seed`` is accepted for the planner protocol (the
-        search draws no random numbers)."""
+        costs as much as driving this far; ``enclosed_states``: the bound on the forward fill
+        that proves a start enclosed; ``early_exit=False`` searches every window to exhaustion
+        instead (the reference the early exits are tested against: same paths, same
+        outcomes); ``seed`` is accepted for the planner protocol (the search draws no random
+        numbers)."""
         if not (0.0 < res <= 1.0) or abs(1.0 / res - round(1.0 / res)) > 1e-9:
             raise ValueError(f"res must divide 1, got {res}")
         super().__init__(
@@ -95,6 +105,10 @@ class LatticePlanner(SquareFootprint):
         self.seed = int(seed)
         self._static_cache: dict[tuple[float, float], np.ndarray] = {}
         self.last_expansions = 0
+        self.last_leaked = False  # the last search reached past its window's edge
+        self.join_reach = 2.5  # the start joins lattice nodes within this distance
+        self.enclosed_states = int(enclosed_states)
+        self.early_exit = bool(early_exit)
 
     # ------------------------------------------------------------------ geometry
     def _static_nodes(self, ox: float, oy: float) -> np.ndarray:
@@ -176,11 +190,17 @@ class LatticePlanner(SquareFootprint):
     ) -> tuple[np.ndarray | None, PlanStatus]:
         status = PlanStatus.UNREACHABLE
         self.last_expansions = 0
-        for window in self._windows(s, g, cells):
+        for k, window in enumerate(self._windows(s, g, cells)):
             grid = _Grid(self, window, g, cells, rob)
             gi, gj = grid.index(g)
             if not grid.inside(gi, gj) or not grid.free[gj][gi]:
                 return None, PlanStatus.GOAL_BLOCKED
+            if (
+                k > 0
+                and self.early_exit
+                and self._start_enclosed(grid, s, sphi, (gi, gj, hg), cells, rob)
+            ):
+                return None, PlanStatus.UNREACHABLE
             found = self._search(grid, s, sphi, (gi, gj, hg), cells, rob)
             if found is None:
                 status = (
@@ -188,11 +208,82 @@ class LatticePlanner(SquareFootprint):
                     if self.last_expansions >= self.max_expansions
                     else PlanStatus.UNREACHABLE
                 )
-                if status is PlanStatus.TIMEOUT:
+                if status is PlanStatus.TIMEOUT or (self.early_exit and not self.last_leaked):
+                    # A search that never reached past the window's edge explored everything
+                    # the goal is reachable from: a bigger window adds nothing.
                     break
                 continue
             return self._smooth(grid, s, found, cells, rob), PlanStatus.EXACT
         return None, status
+
+    def _joins(
+        self, grid: _Grid, s: np.ndarray, cells: np.ndarray, rob: np.ndarray
+    ) -> list[tuple[int, int, int]]:
+        """The states the start joins the lattice at (as the search accepts them): free
+        nodes within reach that a straight drive from the start reaches, at every heading
+        where the square can turn there, else along the drive's direction only."""
+        res, reach = self.res, self.join_reach
+        sx, sy = float(s[0]), float(s[1])
+        i0 = max(math.floor((sx - reach - grid.ox) / res), 0)
+        i1 = min(math.ceil((sx + reach - grid.ox) / res) + 1, grid.nx)
+        j0 = max(math.floor((sy - reach - grid.oy) / res), 0)
+        j1 = min(math.ceil((sy + reach - grid.oy) / res) + 1, grid.ny)
+        out: list[tuple[int, int, int]] = []
+        for j in range(j0, j1):
+            for i in range(i0, i1):
+                px, py = grid.ox + i * res, grid.oy + j * res
+                dist = math.hypot(px - sx, py - sy)
+                if dist > reach or not grid.free[j][i]:
+                    continue
+                if not self.segment_free(s, np.array([px, py]), cells, rob, skip_start=0.3):
+                    continue
+                if dist < 1e-6 or grid.turn[j][i]:
+                    out.extend((i, j, hd) for hd in range(4))
+                    continue
+                ang = math.atan2(py - sy, px - sx)
+                out.extend((i, j, hd) for hd in range(4) if abs(_wrap(ang - _ANGLES[hd])) < 0.05)
+        return out
+
+    def _start_enclosed(
+        self,
+        grid: _Grid,
+        s: np.ndarray,
+        sphi: float,
+        goal: tuple[int, int, int],
+        cells: np.ndarray,
+        rob: np.ndarray,
+    ) -> bool:
+        """Whether the states the start reaches (forwards, from where it joins the lattice)
+        are all inside this window, at most ``enclosed_states`` of them, and exclude the goal:
+        then no window reaches the goal. False when unsure (the fill left the window or grew
+        past the bound)."""
+        free, turn = grid.free, grid.turn
+        nx, ny = grid.nx, grid.ny
+        seen = set(self._joins(grid, s, cells, rob))
+        stack = list(seen)
+        while stack:
+            st = stack.pop()
+            if st == goal:
+                return False
+            i, j, hd = st
+            dx, dy = _DIRS[hd]
+            ni, nj = i + dx, j + dy
+            nexts: list[tuple[int, int, int]] = []
+            if 0 <= ni < nx and 0 <= nj < ny:
+                if free[nj][ni]:
+                    nexts.append((ni, nj, hd))
+            elif grid.wall_free(ni, nj):
+                return False  # leaves the window
+            if turn[j][i]:
+                nexts.append((i, j, (hd + 1) % 4))
+                nexts.append((i, j, (hd + 3) % 4))
+            for nst in nexts:
+                if nst not in seen:
+                    seen.add(nst)
+                    stack.append(nst)
+            if len(seen) > self.enclosed_states:
+                return False
+        return True
 
     def _search(
         self,
@@ -210,7 +301,8 @@ class LatticePlanner(SquareFootprint):
         nx, ny = grid.nx, grid.ny
         ox, oy = grid.ox, grid.oy
         sx, sy = float(s[0]), float(s[1])
-        reach = 2.5
+        reach = self.join_reach
+        leaked = False
         best_g: dict[tuple[int, int, int], float] = {goal: 0.0}
         nxt: dict[tuple[int, int, int], tuple[int, int, int] | None] = {goal: None}
         joins: dict[tuple[int, int], float | None] = {}
@@ -232,6 +324,7 @@ class LatticePlanner(SquareFootprint):
             expansions += 1
             if expansions > self.max_expansions:
                 self.last_expansions = expansions
+                self.last_leaked = True
                 return None
             i, j, hd = st
             px, py = ox + i * res, oy + j * res
@@ -261,8 +354,11 @@ class LatticePlanner(SquareFootprint):
             dx, dy = _DIRS[hd]
             pi_, pj = i - dx, j - dy
             preds: list[tuple[tuple[int, int, int], float]] = []
-            if 0 <= pi_ < nx and 0 <= pj < ny and free[pj][pi_]:
-                preds.append(((pi_, pj, hd), res))
+            if 0 <= pi_ < nx and 0 <= pj < ny:
+                if free[pj][pi_]:
+                    preds.append(((pi_, pj, hd), res))
+            elif not leaked and grid.wall_free(pi_, pj):
+                leaked = True  # a bigger window might continue here
             if turn[j][i]:
                 preds.append(((i, j, (hd + 1) % 4), tc))
                 preds.append(((i, j, (hd + 3) % 4), tc))
@@ -274,6 +370,7 @@ class LatticePlanner(SquareFootprint):
                     count += 1
                     heapq.heappush(heap, (ng + h(pst[0], pst[1]), count, ng, pst))
         self.last_expansions = expansions
+        self.last_leaked = leaked
         if best is None:
             return None
         seq = [best[1]]
@@ -372,6 +469,7 @@ class _Grid:
         X, Y = np.meshgrid(xs, ys)
         wm, tr = planner.wall_margin, planner.turn_radius
         W, H = planner.width, planner.height
+        self.wm, self.width, self.height = wm, W, H
         free = (wm <= X - 0.5) & (W - wm >= X + 0.5) & (wm <= Y - 0.5) & (H - wm >= Y + 0.5)
         turn = (X - tr >= wm) & (X + tr <= W - wm) & (Y - tr >= wm) & (Y + tr <= H - wm)
         if planner.polygons:
@@ -437,6 +535,15 @@ class _Grid:
 
     def inside(self, i: int, j: int) -> bool:
         return 0 <= i < self.nx and 0 <= j < self.ny
+
+    def wall_free(self, i: int, j: int) -> bool:
+        """Whether the node (i, j), in or beyond the window, keeps the square off the arena
+        walls (so a window reaching further could hold it free)."""
+        x, y = self.ox + i * self.res, self.oy + j * self.res
+        return (
+            self.wm <= x - 0.5 <= self.width - self.wm - 1.0
+            and self.wm <= y - 0.5 <= self.height - self.wm - 1.0
+        )
 
     def point(self, i: int, j: int) -> np.ndarray:
         return np.array([self.ox + i * self.res, self.oy + j * self.res])
