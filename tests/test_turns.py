@@ -129,3 +129,31 @@ def test_a_line_through_the_goal_cells_gets_a_schedule_by_reassigning() -> None:
     assert sorted(ends) == sorted(goals)
     # Robots that start on goal cells stay there.
     assert all(ends[i] == s for i, s in enumerate(starts) if s in goals)
+
+
+def _walled_line() -> tuple[GridMap, list, list]:
+    """Nine robots in a packed row; the two at (4, 6) and (8, 6) stand on their own goals, so
+    whichever of them is planned, the three robots between them can neither drive out of the
+    row nor turn in it. Their goals are a column off the row."""
+    grid = GridMap.empty(13, 13)
+    starts = [(x, 6) for x in range(2, 11)]
+    column = [(6, y) for y in (7, 8, 9, 10, 2, 3, 4)]
+    goals = [column.pop(0) if s not in ((4, 6), (8, 6)) else s for s in starts]
+    return grid, starts, goals
+
+
+def test_a_walled_in_line_is_staged_through_open_cells() -> None:
+    grid, starts, goals = _walled_line()
+    schedule = turn_aware_schedule(grid, starts, goals, np.zeros(9, dtype=np.int64))
+    assert schedule is not None and schedule.turn_aware
+    assert check_schedule(grid, schedule, goals) == []
+    assert _independent_violations(schedule, grid) == []
+    assert [tuple(c) for c in schedule.cells[-1]] == goals  # labelled goals are kept
+    # The robots on their goals leave them for a while: the row unwinds first.
+    on_goal = [i for i, (s, g) in enumerate(zip(starts, goals, strict=True)) if s == g]
+    left = [any(tuple(schedule.cells[t, i]) != starts[i] for t in range(schedule.makespan))
+            for i in on_goal]  # fmt: skip
+    assert all(left)
+    # Somewhere mid-schedule no robot stands in the row any more.
+    rows = schedule.cells[:, :, 1]
+    assert any((rows[t] != 6).all() for t in range(schedule.makespan))

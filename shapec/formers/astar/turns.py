@@ -17,7 +17,9 @@ by space-time A* over (cell, axis, step) around the robots already planned (robo
 planned hold their start cells); it tries the orders it is given (the executor gives the
 plan's orders of departures and arrivals), inside-out, then seeded random ones. When a robot
 finds no path, the robots not yet planned that stand where it would drive or turn without
-them go before it (or, with none there, it goes first), and the planning restarts.
+them go before it (or, with none there, it goes first), and the planning restarts. When no
+order works (a packed start that walls robots in), the schedule is staged: every robot first
+to a staging cell away from the goals and the starts, then on to its goal.
 ``naive_schedule`` only inserts the turns a plan's cell
 paths need (the executor's fallback; it may turn beside occupied cells). ``check_schedule`` is
 the independent check of the rules above.
@@ -325,7 +327,78 @@ def turn_aware_schedule(
         near = _nearest_assignment(starts, goals, dists)
         if list(near) != list(goals):
             got = _schedule_for(room, starts, near, axes0, dists, (), budget)
+    if got is None:
+        got = _staged_schedule(room, starts, goals, axes0, dists)
     return got
+
+
+def _staged_schedule(
+    room: _Room,
+    starts: Sequence[Cell],
+    goals: Sequence[Cell],
+    axes0: Sequence[int],
+    dists: dict[Cell, np.ndarray],
+) -> Schedule | None:
+    """Two schedules one after the other: every robot first to a staging cell away from the
+    goals, where it can turn, then from there to its goal (each with a budget of its own).
+
+    Prioritised planning cannot undo a start that walls robots in: a robot standing on its
+    goal in a packed line parks there at once and traps the robots on both sides. Staged,
+    the line first unwinds from its ends into open cells, and the goals are then filled from
+    spread-out starts, which prioritised planning handles."""
+    stage = _staging_cells(room, starts, goals)
+    if stage is None:
+        return None
+    stage_dists = {g: _goal_distance(room.grid, g) for g in stage}
+    first = _schedule_for(room, starts, stage, axes0, stage_dists, (), [TOTAL_EXPANSIONS])
+    if first is None:
+        return None
+    second = _schedule_for(room, stage, goals, first.axes[-1], dists, (), [TOTAL_EXPANSIONS])
+    if second is None:
+        return None
+    cells = np.concatenate([first.cells, second.cells[1:]])
+    axes = np.concatenate([first.axes, second.axes[1:]])
+    return Schedule(cells, axes, turn_aware=True)
+
+
+def _staging_cells(
+    room: _Room, starts: Sequence[Cell], goals: Sequence[Cell]
+) -> list[Cell] | None:
+    """A staging cell for every robot (the nearest by path length, in sum), or None when the
+    map has too few: cells two apart on both axes (so that every robot can turn in its own),
+    whose eight neighbours are free, at least three cells (Chebyshev) from every goal cell, so
+    that robots waiting there never stand where a goal is entered or a robot turns to, and
+    off every start cell and its eight neighbours (a robot staying where it stands, in a
+    packed start, would wall in its neighbours again)."""
+    grid = room.grid
+    goal_set, start_set = set(goals), set(starts)
+    cands = []
+    for y in range(1, grid.height - 1, 2):
+        for x in range(1, grid.width - 1, 2):
+            c = (x, y)
+            if not grid.free(c) or not all(room.sweepable(nb) for nb in sweep_cells(c)):
+                continue
+            if any(abs(x - gx) <= 2 and abs(y - gy) <= 2 for gx, gy in goal_set):
+                continue
+            if any(abs(x - sx) <= 1 and abs(y - sy) <= 1 for sx, sy in start_set):
+                continue
+            cands.append(c)
+    if len(cands) < len(starts):
+        return None
+    from scipy.optimize import linear_sum_assignment
+
+    cost = np.empty((len(starts), len(cands)))
+    for i, s in enumerate(starts):
+        d = _goal_distance(grid, s)
+        row = np.array([float(d[c[1], c[0]]) for c in cands])
+        cost[i] = np.where(row < 0, 1e12, 1000.0 * row + row**2)
+    rows, cols = linear_sum_assignment(cost)
+    if (cost[rows, cols] >= 1e12).any():
+        return None
+    out: list[Cell] = [starts[0]] * len(starts)
+    for r, c in zip(rows, cols, strict=True):
+        out[int(r)] = cands[int(c)]
+    return out
 
 
 def _nearest_assignment(
