@@ -102,6 +102,22 @@ def test_recover_backs_off_before_turning_when_bumped_ahead():
     assert ctrl.state[0] == State.RECOVER and act.v[0] > 0 and act.w[0] != 0.0  # now turns
 
 
+def test_recover_turns_for_recover_min_after_its_back_off_even_with_nothing_ahead():
+    # At a notch's mouth the surface it bumped is out of reach once backed off: it must turn
+    # anyway, or it drives straight back in (Hshape, 10 robots, seed 28: 150 s at the notch).
+    cfg = DamConfig(approach="pcontrol", recover_backoff=0.5, recover_min=0.4)
+    ctrl = swarm(1, cfg)
+    f = frame([[5, 5, 0]], bumped=[True])
+    f.bump_bearing[:] = [0.0]
+    ctrl.step(0.0, 0, f, {}, {})
+    act = ctrl.step(0.5, 5, frame([[5, 5, 0]]), {}, {})  # backed off; nothing sensed
+    assert ctrl.state[0] == State.RECOVER and act.v[0] > 0 and act.w[0] != 0.0
+    ctrl.step(0.8, 8, frame([[5, 5, 0]]), {}, {})
+    assert ctrl.state[0] == State.RECOVER  # 0.3 s of turning: not yet recover_min
+    ctrl.step(1.0, 10, frame([[5, 5, 0]]), {}, {})
+    assert ctrl.state[0] == State.FLOCKING
+
+
 def test_flocking_follows_a_wall_it_turned_away_from():
     # Robots driving at the west wall turn away in Recover, then keep the wall beside them at
     # wall_follow_distance for their random follow time, sensing only their own distance and

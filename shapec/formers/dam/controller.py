@@ -494,7 +494,10 @@ class SwarmController:
         rec = st == RECOVER
         if rec.any():
             elapsed = t - self.recover_t0
-            done = rec & (((elapsed >= c.recover_min) & ~threat) | (elapsed >= c.recover_max))
+            # Turning time: a back-off (below) does not count, or a robot that bumped into a
+            # notch's mouth backs off, sees nothing ahead and drives in again, for minutes.
+            turned = t - np.maximum(self.recover_t0, self.reverse_until)
+            done = rec & (((turned >= c.recover_min) & ~threat) | (elapsed >= c.recover_max))
             st[done] = FLOCKING
             self.grace_until = np.where(done, t + c.recover_grace, self.grace_until)
             if c.wall_follow > 0:
