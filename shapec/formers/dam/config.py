@@ -113,6 +113,7 @@ class DamConfig:
     graze_angle_deg: float = 60.0  # se2: a bump this far or more from ahead and behind grazes
     # the side (a flush lane beside docked modules) and does not stop the recruit
     stall_time: float = 2.0  # se2: a recruit told to move that has not moved this long replans
+    beacon_filter: float = 1.0  # a recruit's beacon fixes: running mean against its odometry [s]
     replan_interval: float = 0.5  # se2/ompl: at most one replan per this long [s]
     path_clearance: float = 1.1  # se2/ompl: a sensed robot this close to the path blocks it
 
@@ -277,7 +278,7 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
                  "grace_distance",
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
                  "path_clearance", "dock_retries", "priority_drop",
-                 "candidate_window", "swarm_spare", "parallel_above"):  # fmt: skip
+                 "candidate_window", "swarm_spare", "parallel_above", "beacon_filter"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if not 0.0 <= cfg.graze_angle_deg <= 90.0:

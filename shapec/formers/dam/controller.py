@@ -29,6 +29,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from shapec.formers.dam.beacon_fix import BeaconFix
 from shapec.formers.dam.brain import Effects, ModuleBrain
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.holds import Holds
@@ -149,6 +150,8 @@ class SwarmController:
         # --lock-avoidance priority: lowered after each collision in LocateBeacon.
         self.priority = np.zeros(n)
         self.recruit_attempts = 0  # counted by the recruits (each LocateBeacon entry)
+        # Each recruit's beacon fixes fused with its odometry (shapec.formers.dam.beacon_fix).
+        self.fixes: dict[int, tuple[RecruitBrain, BeaconFix]] = {}
         self.failed_recruits = 0
 
     # ------------------------------------------------------------------ setup
@@ -398,7 +401,13 @@ class SwarmController:
             # Alignment end) lowers the robot's priority for later invitations, by one step
             # per control tick in contact.
             self.priority[i] -= self.cfg.priority_drop
-        pose = sensors.beacon_pose(i, brain.beacon.point)
+        held = self.fixes.get(i)
+        if held is None or held[0] is not brain:  # a new recruitment: a new estimate
+            fix = BeaconFix.for_period(self.cfg.control_period, self.cfg.beacon_filter)
+            held = self.fixes[i] = (brain, fix)
+        own = sensors.pose[i]
+        pose = held[1].update((float(own[0]), float(own[1]), float(own[2])),
+                              sensors.beacon_pose(i, brain.beacon.point))  # fmt: skip
         step = brain.tick(t, pose, bumped, lambda r: sensors.scan(i, r),
                           locked=bool(sensors.locked[i, 0]),
                           bump_bearing=float(sensors.bump_bearing[i]))  # fmt: skip
