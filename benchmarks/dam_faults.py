@@ -16,6 +16,7 @@ Targets: at 20% message loss and with one locked robot at least 90% of runs form
 priority lock avoidance cuts redundant recruits against ascending-ID order.
 
     python benchmarks/dam_faults.py [--seeds 40] [--jobs 2] [--tables 1,2,3]
+        [--faults none,noise] [--param NAME=VALUE]
 """
 
 from __future__ import annotations
@@ -83,13 +84,17 @@ def cell(s: dict[str, float]) -> str:
     return f"{100 * s['rate']:.0f}%, {s['mean']:.0f} s, {s['red']:.2f} red.{extra}{bad}"
 
 
-def fault_table(pool, base: DamConfig, seeds: int) -> dict[tuple[str, str], dict[str, float]]:
+def fault_table(
+    pool, base: DamConfig, seeds: int, groups: set[str]
+) -> dict[tuple[str, str], dict[str, float]]:
     print(f"\n## Faults (rule Five, {seeds} seeds: formed within {LIMIT:.0f} s, mean time of "
           "the formed runs, redundant recruits, infeasible runs)\n")  # fmt: skip
     print("| fault | " + " | ".join(SHAPES) + " |")
     print("| --- | " + " | ".join("---" for _ in SHAPES) + " |")
     out = {}
-    for _, label, faults in FAULTS:
+    for group, label, faults in FAULTS:
+        if group not in groups:
+            continue
         row = []
         for shape in SHAPES:
             s = batch(pool, shape, base, faults, seeds)
@@ -139,15 +144,22 @@ def main() -> None:
     ap.add_argument("--tables", default="1,2,3", help="which tables: 1 faults, 2 obstacles, 3 "
                     "lock avoidance")  # fmt: skip
     ap.add_argument("--param", action="append", default=[], help="NAME=VALUE for DamConfig")
+    ap.add_argument("--faults", default=",".join(dict.fromkeys(g for g, _, _ in FAULTS)),
+                    help="table 1's rows: fault groups, comma-separated")  # fmt: skip
     args = ap.parse_args()
     base = apply_params(dataclasses.replace(DamConfig(), timeout=LIMIT), args.param)
     tables = {t.strip() for t in args.tables.split(",")}
+    groups = {g.strip() for g in args.faults.split(",")}
+    if unknown := groups - {g for g, _, _ in FAULTS}:
+        ap.error(f"--faults: unknown group {', '.join(sorted(unknown))}")
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         if "1" in tables:
-            res = fault_table(pool, base, args.seeds)
-            print("\nTargets (>= 90% formed within 400 s):")
-            for label in ("loss 20%", "1 locked"):
+            res = fault_table(pool, base, args.seeds, groups)
+            targets = [label for label in ("loss 20%", "1 locked") if (label, SHAPES[0]) in res]
+            if targets:
+                print("\nTargets (>= 90% formed within 400 s):")
+            for label in targets:
                 for shape in SHAPES:
                     rate = res[(label, shape)]["rate"]
                     verdict = "ok" if rate >= 0.9 else "MISSED"

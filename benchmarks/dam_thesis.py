@@ -7,10 +7,13 @@ side 10 cm) and redundant recruits. Then Table 3.4: Cross with 10 robots and the
 left, right-bottom, left-top. The variant is chosen with --approach/--recruit (the thesis:
 ``--approach pcontrol --recruit sequential``); ``--param NAME=VALUE`` overrides the config.
 Targets: at least 97% formed within 400 s at rule Five for every shape, mean times no worse
-than Table 3.3.
+than Table 3.3. ``--waits`` adds, under each 10-robot cell, why its runs take long: the seeds
+that timed out, the wait from a docking (or the start) to the next robot recruited, by recruit
+number, and free robots that stood still (Flocking or Recover, under 0.5 sizes in 10 s) for 20 s
+or more.
 
     python benchmarks/dam_thesis.py [--seeds 40] [--first-seed 0] [--approach se2|pcontrol]
-        [--jobs 2] [--tables 3.3 3.4]
+        [--jobs 2] [--tables 3.3 3.4] [--waits]
 """
 
 from __future__ import annotations
@@ -21,11 +24,16 @@ import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from shapec.compiler.load import compile_file
 from shapec.formers.dam.config import DamConfig, apply_params
 from shapec.formers.dam.harness import run_dam
+from shapec.formers.dam.metrics import DamResult
 from shapec.formers.dam.validate import validate
+from shapec.trace import SimTrace
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SHAPES = ("tshape", "hshape", "ishape", "snake", "cross")
@@ -38,15 +46,48 @@ SEED_PLACES = {"right": (23.68, 138, 101), "left": (24.57, 145, 97),
                "right-bottom": (28.8, 169, 110), "left-top": (31.18, 179, 101)}  # fmt: skip
 
 
-def one(job: tuple[str, DamConfig, int]) -> tuple[str, float, float, int, bool]:
+Row = tuple[str, float, float, int, bool, int, list[float], list[tuple[int, float]]]
+
+
+def one(job: tuple[str, DamConfig, int]) -> Row:
     name, cfg, seed = job
     r = run_dam(compile_file(EXAMPLES / f"{name}.org"), cfg, seed)
     dist = statistics.mean(x["distance_m"] for x in r.robot_stats)
     red = r.organism_stats["redundant_recruits"]
-    return r.status, r.sim_time, dist, red, validate(r).valid
+    return (r.status, r.sim_time, dist, red, validate(r).valid, seed, waits(r),
+            still(r.trace))  # fmt: skip
 
 
-def batch(pool, name: str, cfg: DamConfig, seeds: range) -> dict[str, float]:
+def waits(r: DamResult) -> list[float]:
+    """Seconds from each docking (or the start) to the next robot recruited; a run that timed
+    out waiting ends with the wait it was still in (cut at the limit)."""
+    out, since, busy = [], 0.0, False
+    for e in r.trace.events:
+        if e.kind == "recruit":
+            out.append(e.time - since)
+            busy = True
+        elif e.kind == "docked":
+            since, busy = e.time, False
+    if r.status != "formed" and not busy:
+        out.append(r.sim_time - since)
+    return out
+
+
+def still(trace: SimTrace, window: float = 10.0, moved: float = 0.5) -> list[tuple[int, float]]:
+    """(robot, seconds) for each free robot (Flocking or Recover) that moved less than
+    ``moved`` sizes in ``window`` s for 20 s or more of the run (stuck somewhere)."""
+    free = [trace.state_names.index(s) for s in ("Flocking", "Recover")]
+    w = round(window / (trace.times[1] - trace.times[0]))
+    if len(trace.times) <= w:
+        return []
+    xy = trace.poses[:, :, :2]
+    short = np.linalg.norm(xy[w:] - xy[:-w], axis=2) < moved
+    short &= np.isin(trace.states[:-w], free) & np.isin(trace.states[w:], free)
+    secs = short.sum(axis=0) * (trace.times[1] - trace.times[0])
+    return [(int(i), float(secs[i])) for i in np.flatnonzero(secs >= 20.0)]
+
+
+def batch(pool, name: str, cfg: DamConfig, seeds: range) -> dict[str, Any]:
     rows = list(pool.map(one, [(name, cfg, s) for s in seeds]))
     formed = [r for r in rows if r[0] == "formed"]
     times = [r[1] for r in rows]
@@ -57,10 +98,28 @@ def batch(pool, name: str, cfg: DamConfig, seeds: range) -> dict[str, float]:
         "dist": statistics.mean(r[2] for r in rows),
         "red": statistics.mean(r[3] for r in rows),
         "invalid": sum(not r[4] for r in rows),
+        "rows": rows,
     }
 
 
-def fmt(b: dict[str, float]) -> str:
+def why_slow(b: dict[str, Any]) -> str:
+    """The --waits lines of one cell."""
+    rows: list[Row] = b["rows"]
+    late = [r[5] for r in rows if r[0] != "formed"]
+    by_k: dict[int, list[float]] = {}
+    for r in rows:
+        for k, w in enumerate(r[6]):
+            by_k.setdefault(k, []).append(w)
+    cols = ", ".join(f"{k + 1}: {statistics.mean(v):.0f}/{np.percentile(v, 90):.0f}/{max(v):.0f}"
+                     for k, v in sorted(by_k.items()))  # fmt: skip
+    stuck = [f"seed {r[5]} robot {i} {s:.0f} s" for r in rows for i, s in r[7]]
+    return (
+        f"    time-outs: {late or 'none'}; wait for recruit k, mean/p90/max s: {cols}\n"
+        f"    free robots standing still >= 20 s: {', '.join(stuck) or 'none'}"
+    )
+
+
+def fmt(b: dict[str, Any]) -> str:
     bad = f" INVALID {b['invalid']}" if b["invalid"] else ""
     return (f"{100 * b['rate']:5.1f}% {b['mean']:6.1f} {b['min']:6.1f} {b['dist']:6.2f} "
             f"{b['red']:5.1f}{bad}")  # fmt: skip
@@ -77,6 +136,7 @@ def main() -> None:
     ap.add_argument("--param", action="append", default=[])
     ap.add_argument("--tables", nargs="+", choices=["3.3", "3.4"], default=["3.3", "3.4"])
     ap.add_argument("--no-seed-table", action="store_true", help="same as --tables 3.3")
+    ap.add_argument("--waits", action="store_true", help="why the 10-robot runs take long")
     args = ap.parse_args()
     tables = ["3.3"] if args.no_seed_table else args.tables
     seeds = range(args.first_seed, args.first_seed + args.seeds)
@@ -96,6 +156,8 @@ def main() -> None:
             m = MEAN[name]
             print(f"{name:8} | {fmt(rnd):33} | {fmt(lines):33} | {fmt(five):33} | "
                   f"{m[1]} / {m[0]}, {BEST[name]}", flush=True)  # fmt: skip
+            if args.waits:
+                print(f"  random:\n{why_slow(rnd)}\n  two lines:\n{why_slow(lines)}", flush=True)
         if "3.4" in tables:
             print("\nTable 3.4, Cross, 10 robots: ours (formed%, mean s, min s, distance m, "
                   "redundant) | thesis (distance m, mean s, min s)")  # fmt: skip
@@ -103,6 +165,8 @@ def main() -> None:
                 cfg = dataclasses.replace(base, robots=10, seed_at=place)
                 b = batch(pool, "cross", cfg, seeds)
                 print(f"{place:12} | {fmt(b):33} | {ref[0]} / {ref[1]} / {ref[2]}", flush=True)
+                if args.waits:
+                    print(why_slow(b), flush=True)
     print(f"\n{time.perf_counter() - t0:.0f} s wall")
 
 
