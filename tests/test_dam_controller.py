@@ -33,15 +33,19 @@ from shapec.sim import sensing
 CFG = DamConfig(approach="pcontrol", recruit="sequential")  # the harness resolves "auto"
 
 
-def frame(poses, *, near=None, wall=None, bumped=None, locked=None, others=()) -> SensorFrame:
+def frame(
+    poses, *, near=None, wall=None, module=None, bumped=None, locked=None, others=()
+) -> SensorFrame:
     poses = np.asarray(poses, dtype=float)
     n = len(poses)
     nd, nb = near if near is not None else (np.full(n, np.inf), np.zeros(n))
     wd, wb = wall if wall is not None else (np.full(n, 10.0), np.zeros(n))
+    md, mb = module if module is not None else (np.full(n, np.inf), np.zeros(n))
     pts = np.asarray(others, dtype=float).reshape(-1, 2)
     return SensorFrame(
         pose=poses, near_dist=np.asarray(nd, float), near_bearing=np.asarray(nb, float),
         wall_dist=np.asarray(wd, float), wall_bearing=np.asarray(wb, float),
+        module_dist=np.asarray(md, float), module_bearing=np.asarray(mb, float),
         bumped=np.zeros(n, bool) if bumped is None else np.asarray(bumped),
         bump_bearing=np.zeros(n), locked=np.zeros((n, 4), bool) if locked is None else locked,
         scan=lambda i, r: pts,
@@ -159,6 +163,25 @@ def test_a_robot_turning_from_a_robot_does_not_follow_it():
     assert ctrl.state[0] == State.RECOVER
     ctrl.step(1.0, 10, frame([[5, 5, 0]], wall=([1.6], [math.pi / 2])), {}, {})
     assert ctrl.state[0] == State.FLOCKING and ctrl.follow_until[0] < 1.0
+
+
+def test_a_robot_turning_from_an_organism_module_does_not_follow_it():
+    # A docked module is avoided like a wall, but only passive walls are followed afterwards:
+    # robots running along the organism would stand in the lanes its recruits drive in.
+    cfg = DamConfig(approach="pcontrol", wall_follow=5.0)
+    ctrl = swarm(2, cfg)
+    ahead = ([0.8, 10.0], [0.1, 0.0])
+    f = frame([[5, 5, 0], [15, 5, 0]], module=ahead, wall=([10.0, 0.8], [0.0, 0.1]))
+    ctrl.step(0.0, 0, f, {}, {})
+    assert list(ctrl.state) == [State.RECOVER, State.RECOVER]  # both turn away
+    assert not ctrl.by_wall[0] and ctrl.by_wall[1]
+    beside = frame([[5, 5, 0], [15, 5, 0]], module=([1.6, 10.0], [math.pi / 2, 0.0]),
+                   wall=([10.0, 1.6], [0.0, math.pi / 2]))  # fmt: skip
+    act = ctrl.step(1.0, 10, beside, {}, {})
+    assert list(ctrl.state) == [State.FLOCKING, State.FLOCKING]
+    assert ctrl.follow_until[0] < 1.0  # the module is not followed
+    assert ctrl.follow_until[1] > 1.0  # the wall is, for a random time
+    assert abs(act.w[0]) <= cfg.flock_turn
 
 
 def test_expelling_pushes_a_flocking_robot_into_recover():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from shapec.compiler.goal import goal_cluster
@@ -11,6 +12,7 @@ from shapec.compiler.load import compile_file
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.harness import Harness, run_dam
 from shapec.formers.dam.validate import validate
+from shapec.sim import sensing
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -165,3 +167,19 @@ def test_start_lines_through_an_obstacle_are_refused():
     with pytest.raises(OptionError) as err:
         Harness(shape("snake"), cfg, 0, grid=grid)
     assert "--start" in err.value.render() and "obstacle" in err.value.render()
+
+
+def test_sensors_read_docked_modules_apart_from_the_walls():
+    # The seed module answers the proximity sensor as a module, never as a wall: the wall
+    # reading is the arena's alone, so Flocking follows only the arena walls.
+    h = Harness(shape("cross"), DamConfig(robots=10), 3)
+    poses = h.world.poses()
+    f = h.sensors.frame(poses, np.zeros(h.n, dtype=bool), h.links.locked)
+    docked = h.world.docked()
+    free = ~docked
+    assert docked.sum() == 1
+    seed = poses[docked][0]
+    want = np.hypot(poses[free, 0] - seed[0], poses[free, 1] - seed[1]) - 0.5
+    assert np.allclose(f.module_dist[free], want)
+    wall_d, _ = sensing.wall_distance(poses, h.world.width, h.world.height)
+    assert np.array_equal(f.wall_dist, wall_d)

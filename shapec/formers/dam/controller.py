@@ -82,8 +82,11 @@ class SensorFrame:
     pose: np.ndarray  # (N, 3) own pose (positioning sensor)
     near_dist: np.ndarray  # (N,) nearest other free robot, centre to centre (inf if none)
     near_bearing: np.ndarray  # (N,)
-    wall_dist: np.ndarray  # (N,) nearest static surface: wall, obstacle, organism module
+    wall_dist: np.ndarray  # (N,) nearest passive surface: arena wall or obstacle
     wall_bearing: np.ndarray  # (N,)
+    # Nearest docked module's surface (inf if none): modules answer with their own IR.
+    module_dist: np.ndarray  # (N,)
+    module_bearing: np.ndarray  # (N,)
     bumped: np.ndarray  # (N,) bool: touched something in the last tick
     bump_bearing: np.ndarray  # (N,)
     locked: np.ndarray  # (N, 4) bool: own docking units F R B L locked to a neighbour
@@ -483,19 +486,25 @@ class SwarmController:
         # Just out of Recover, only robots very close count: a boxed-in robot drives out.
         reach = np.where(t < self.grace_until, c.grace_distance, c.reaction_distance)
         robot_ahead = (sensors.near_dist < reach) & (np.abs(sensors.near_bearing) < np.pi / 2)
-        wall_ahead = (sensors.wall_dist < c.wall_reaction) & (
-            np.abs(sensors.wall_bearing) < np.pi / 2
-        )
-        threat = robot_ahead | wall_ahead
+        # Static surfaces: the passive ones (walls, obstacles) and the docked modules, which a
+        # robot avoids alike but tells apart (a module answers with its own IR).
+        module_closer = sensors.module_dist < sensors.wall_dist
+        surface_d = np.where(module_closer, sensors.module_dist, sensors.wall_dist)
+        surface_b = np.where(module_closer, sensors.module_bearing, sensors.wall_bearing)
+        surface_ahead = (surface_d < c.wall_reaction) & (np.abs(surface_b) < np.pi / 2)
+        threat = robot_ahead | surface_ahead
         enter = flock & (threat | sensors.bumped)
         if enter.any():
             b = np.where(
                 robot_ahead,
                 sensors.near_bearing,
-                np.where(wall_ahead, sensors.wall_bearing, sensors.bump_bearing),
+                np.where(surface_ahead, surface_b, sensors.bump_bearing),
             )
             self.recover_dir = np.where(enter, np.where(b >= 0, -1.0, 1.0), self.recover_dir)
             self.recover_t0 = np.where(enter, t, self.recover_t0)
+            # Only a passive wall is followed afterwards: running along the organism would
+            # fill the lanes its recruits need.
+            wall_ahead = surface_ahead & ~module_closer
             self.by_wall = np.where(enter, wall_ahead & ~robot_ahead, self.by_wall)
             self.follow_until = np.where(enter, -1.0, self.follow_until)
             st[enter] = RECOVER
@@ -536,10 +545,11 @@ class SwarmController:
     def _follow_walls(
         self, t: float, flock: np.ndarray, sensors: SensorFrame, act: Actions
     ) -> None:
-        """Wall following: a Flocking robot that has just turned away from a static surface
-        (wall, obstacle, organism) keeps it beside it at ``wall_follow_distance`` until its
-        random follow time is over (or it loses the surface), steering on its own proximity
-        reading only: the surface's bearing held at +-90 degrees, its distance at the set one."""
+        """Wall following: a Flocking robot that has just turned away from a passive surface
+        (arena wall or obstacle, never an organism module) keeps it beside it at
+        ``wall_follow_distance`` until its random follow time is over (or it loses the
+        surface), steering on its own proximity reading only: the surface's bearing held at
+        +-90 degrees, its distance at the set one."""
         c = self.cfg
         near = sensors.wall_dist < 2.0 * c.wall_follow_distance
         follow = flock & (t < self.follow_until) & near

@@ -2,11 +2,12 @@
 
 ``Sensors`` turns the world's poses, contacts and docking units into one ``SensorFrame`` per
 tick with the models of ``shapec.sim.sensing``: the nearest free robot within the reaction
-distance, the nearest static surface (wall, obstacle or organism module: the organism is sensed
-like a wall, else no robot could pass between it and a wall), the bump sensor and the range
-sensor. ``FaultySensors`` decorates it with the fault injector's sensor hook: the wheel encoders
-report locked wheels, and with noise the proximity readings, the range sensor and the beacon
-receiver are noisy.
+distance, the nearest passive surface (arena wall or obstacle), the nearest docked module (a
+module is a robot: it answers the proximity sensor with its own IR, which a passive surface
+does not, so a robot tells the two apart locally), the bump sensor and the range sensor.
+``FaultySensors`` decorates it with the fault injector's sensor hook: the wheel encoders report
+locked wheels, and with noise the proximity readings, the range sensor and the beacon receiver
+are noisy.
 """
 
 from __future__ import annotations
@@ -46,10 +47,8 @@ class Sensors:
             poses, self.cfg.reaction_distance, docked, self._organism
         )
         wall_d, wall_b = sensing.wall_distance(poses, world.width, world.height)
-        static = [(org_d, org_b)]
         if world.obstacles:
-            static.append(sensing.obstacle_distance(poses, world.obstacles))
-        for od, ob in static:
+            od, ob = sensing.obstacle_distance(poses, world.obstacles)
             closer = od < wall_d
             wall_d, wall_b = np.where(closer, od, wall_d), np.where(closer, ob, wall_b)
         normals = world.bump_normals()
@@ -57,7 +56,8 @@ class Sensors:
         scan = sensing.RangeSensor(poses[:, :2], near).scan
         return SensorFrame(
             pose=poses, near_dist=near_d, near_bearing=near_b, wall_dist=wall_d,
-            wall_bearing=wall_b, bumped=bumped.copy(), bump_bearing=bump_b,
+            wall_bearing=wall_b, module_dist=org_d, module_bearing=org_b,
+            bumped=bumped.copy(), bump_bearing=bump_b,
             locked=locked.copy(), scan=scan,
         )  # fmt: skip
 
@@ -83,6 +83,9 @@ class FaultySensors(Sensors):
             return frame
         frame.near_dist, frame.near_bearing = f.proximity(frame.near_dist, frame.near_bearing)
         frame.wall_dist, frame.wall_bearing = f.proximity(frame.wall_dist, frame.wall_bearing)
+        frame.module_dist, frame.module_bearing = f.proximity(
+            frame.module_dist, frame.module_bearing
+        )
         frame.scan = f.scan(frame.scan, poses)
         frame.beacon_view = f.beacon_view(poses)
         return frame
