@@ -197,3 +197,50 @@ def test_docking_against_a_docked_robot_is_no_overlap() -> None:
     w.dock(1, 11.0, 10.0, math.pi)
     run(w, 2.0)
     assert w.max_overlap() < OVERLAP_TOL
+
+
+@pytest.mark.parametrize("lateral, yaw_deg", [(0.0, 0.0), (0.008, 0.0), (0.0, 1.0)])
+def test_a_robot_drives_straight_into_a_slot_one_cell_wide(lateral: float, yaw_deg: float) -> None:
+    # A notch: the cells beside the docking cell are docked modules. A body narrower than
+    # the lattice pitch (the DAM's 0.98) drives straight in; the former default, 1.04 wide with
+    # its skin, meets both neighbours at the mouth and stays there.
+    def drive_in(body: float | None) -> float:
+        w = World(10, 10, body=body)
+        for x in (4.0, 6.0):
+            i = w.add_robot(x, 5.0, math.pi / 2)
+            w.dock(i, x, 5.0, math.pi / 2)
+        robot = w.add_robot(5.0 + lateral, 7.5, -math.pi / 2 + math.radians(yaw_deg))
+        for _ in range(round(3.0 / w.dt)):
+            w.set_velocity(np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 0.0]))
+            w.step()
+        assert w.max_overlap() < OVERLAP_TOL
+        return float(w.poses()[robot][1])
+
+    assert drive_in(0.98) == pytest.approx(5.0 - 0.5, abs=0.1)  # through the slot and beyond
+    assert drive_in(None) > 5.5  # jammed at the mouth (the neighbours' faces end at 5.5)
+
+
+def test_a_robot_drives_flush_along_a_docked_row_without_touching_it() -> None:
+    # A lane: the lattice row beside a docked row. The 0.98 body passes it straight without a
+    # contact; the former 1.04 one rubs the modules and their corners tilt it.
+    def drive_along(body: float | None) -> tuple[float, float, int]:
+        w = World(14, 10, body=body)
+        for x in range(3, 10):
+            i = w.add_robot(float(x), 4.0, math.pi / 2)
+            w.dock(i, float(x), 4.0, math.pi / 2)
+        robot = w.add_robot(1.5, 5.0, 0.0)
+        n = w.n
+        v = np.zeros(n)
+        v[robot] = 1.0
+        bumps = 0
+        for _ in range(round(9.0 / w.dt)):
+            w.set_velocity(v, np.zeros(n))
+            w.step()
+            bumps += int(w.bumped()[robot])
+        x, _y, phi = w.poses()[robot]
+        return float(x), abs(float(phi)), bumps
+
+    x, tilt, bumps = drive_along(0.98)
+    assert x > 10.0 and tilt < 1e-9 and bumps == 0
+    x, tilt, bumps = drive_along(None)
+    assert bumps > 0 and tilt > math.radians(1.0)

@@ -93,6 +93,7 @@ class World:
         iterations: int = 4,
         substeps: int = 2,
         skin: float = 0.02,
+        body: float | None = None,
     ) -> None:
         """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert (the
         joints' max_force): at 60 a robot reaches 3 sizes/s within one 0.05 s step, and two
@@ -111,6 +112,9 @@ class World:
         self.friction = float(friction)
         self.substeps = int(substeps)
         self.skin = float(skin)
+        self.body = 1.0 + 2.0 * self.skin if body is None else float(body)
+        if not 2.0 * self.skin < self.body <= 1.0 + 2.0 * self.skin:
+            raise ValueError(f"body must be in (2 skin, 1 + 2 skin], got {body}")
         self.time = 0.0
         self.steps = 0
         self.obstacles: list[np.ndarray] = [np.asarray(p, dtype=float) for p in obstacles]
@@ -180,7 +184,8 @@ class World:
         body.angle = float(phi)
         # The square with a thin rounded skin: contacts start a little before the squares
         # touch, which keeps the squares' own overlap small at speed (see max_overlap).
-        shape = pymunk.Poly.create_box(body, (1.0, 1.0), radius=self.skin)
+        core = self.body - 2.0 * self.skin
+        shape = pymunk.Poly.create_box(body, (core, core), radius=self.skin)
         shape.mass = 1.0
         shape.friction = self.friction
         shape.collision_type = _ROBOT_TYPE

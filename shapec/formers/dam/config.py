@@ -61,6 +61,9 @@ class DamConfig:
     flock_speed: float = 1.7  # cruise speed in Flocking [sizes/s] (calibration: docs/dam.md)
     max_speed: float = 3.0  # speed limit of every controller [sizes/s]
     max_turn: float = 3.0  # turn-rate limit [rad/s]
+    # A robot's body, its 0.02 contact skin included, is this wide; the lattice pitch (a
+    # docked module's cell) is 1: the docking units bridge the gap (docs/dam.md, "Notches").
+    body: float = 0.98
     flock_turn: float = 0.3  # largest random turn rate in Flocking [rad/s] (docs/dam.md)
     flock_turn_change: float = 1.0  # mean time between random turn changes [s]
     recover_min: float = 0.4  # Recover turns at least this long [s]
@@ -181,6 +184,7 @@ _POSITIVE = {
     "flock_speed",
     "max_speed",
     "max_turn",
+    "body",
     "flock_turn_change",
     "recover_max",
     "gain_v",
@@ -283,6 +287,8 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if not 0.0 <= cfg.graze_angle_deg <= 90.0:
         raise OptionError(option, f"graze_angle_deg must be in [0, 90], got {cfg.graze_angle_deg}")
+    if not 0.04 < cfg.body <= 1.04:
+        raise OptionError(option, f"body must be in (0.04, 1.04] (skin included), got {cfg.body}")
     if cfg.recruit_half_angle_deg > 180:
         raise OptionError(option, "recruit_half_angle_deg must be at most 180")
     if cfg.control_period < cfg.dt - 1e-12:

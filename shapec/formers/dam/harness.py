@@ -90,7 +90,7 @@ class Harness:
         self.obstacles = arena.obstacles
         self.world = World(
             arena.width, arena.height, dt=cfg.dt, max_speed=cfg.max_speed,
-            max_turn=cfg.max_turn, obstacles=arena.obstacles,
+            max_turn=cfg.max_turn, obstacles=arena.obstacles, body=cfg.body,
         )  # fmt: skip
         planner = approach_planner(
             cfg, arena.width, arena.height, self.seed, arena.obstacles, planner_factory
