@@ -4,6 +4,7 @@ docking line docks from there, and a recruit that does not move although told to
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -86,3 +87,16 @@ def test_a_recruit_told_to_turn_that_does_not_move_replans():
         st = brain.tick(t, wedged, False, lambda r: NOBODY)
         t = round(t + 0.1, 9)
     assert st.outcome == "fail" and st.reason == "blocked: wedged"
+
+
+def test_organism_modules_beside_the_path_do_not_block_it():
+    # A lane flush beside a docked module passes 1.0 from its centre, inside path_clearance:
+    # the range sensor reports the module, but the path was planned around its cell.
+    brain, _ = recruit()
+    module = (12.0, 11.0)  # beside the path's lane x = 13, 1.0 from it
+    brain.beacon = dataclasses.replace(brain.beacon, organism=((10.0, 10.0), module))
+    brain.path = np.array([[13.0, 12.0], [13.0, 10.0], [12.0, 10.0]])
+    pose = (13.0, 12.0, -math.pi / 2)
+    assert not brain._blocked_ahead(pose, lambda r: np.array([module]))
+    # A free robot at the same distance does block it.
+    assert brain._blocked_ahead(pose, lambda r: np.array([[14.0, 10.5]]))

@@ -249,13 +249,7 @@ class RecruitBrain:
         assert self.planner is not None
         self.last_plan = t
         self.queries += 1
-        others = scan(c.sense_range)
-        if len(others):
-            # Robots overlapping the organism squares are modules: the cells cover them.
-            org = np.asarray(self.beacon.organism, dtype=float).reshape(-1, 2)
-            if len(org):
-                d = np.min(np.hypot(*(others[:, None, :] - org[None, :, :]).transpose(2, 0, 1)), 1)
-                others = others[d > 0.3]
+        others = self._free(scan(c.sense_range))
         gx, gy, gphi = self.beacon.goal
         path = self.planner.plan(
             (pose[0], pose[1], wrap(pose[2])),
@@ -265,11 +259,22 @@ class RecruitBrain:
         )
         return path
 
+    def _free(self, others: np.ndarray) -> np.ndarray:
+        """The sensed robots that are not organism modules: robots overlapping the organism's
+        squares are modules (the planner has their cells already)."""
+        org = np.asarray(self.beacon.organism, dtype=float).reshape(-1, 2)
+        if not len(others) or not len(org):
+            return others
+        d = np.min(np.hypot(*(others[:, None, :] - org[None, :, :]).transpose(2, 0, 1)), 1)
+        return others[d > 0.3]
+
     def _blocked_ahead(self, pose: Pose, scan: Callable[[float], np.ndarray]) -> bool:
-        """A sensed robot lies on the next part of the path (within path_clearance of it)."""
+        """A sensed free robot lies on the next part of the path (within path_clearance of
+        it); the organism's modules do not block: the path was planned around their cells
+        (a lane flush beside them passes at 1.0, inside path_clearance)."""
         if self.path is None or len(self.path) < 2:
             return False
-        others = scan(4.0)
+        others = self._free(scan(4.0))
         if not len(others):
             return False
         if self._samples[0] is not self.path:  # resampled once per path
