@@ -136,6 +136,9 @@ class Faults:
         """``free``: the robots not docked at the start (wheel faults hit only those)."""
         self.spec, self.n = spec, n
         self._loss, self._noise, wheel, self._dock = rng.spawn(4)
+        # The readings of docked modules draw from their own stream, spawned after the
+        # others: the other readings keep their numbers.
+        (self._module_noise,) = rng.spawn(1)
         k = min(spec.lock, len(free))
         pool = np.array(sorted(free), dtype=np.int64)
         victims = wheel.permutation(pool)
@@ -170,14 +173,18 @@ class Faults:
         return lost
 
     # ------------------------------------------------------------------ sensors
-    def proximity(self, dist: np.ndarray, bearing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Noisy copies of one range/bearing reading per robot (no reading stays none)."""
+    def proximity(
+        self, dist: np.ndarray, bearing: np.ndarray, *, modules: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Noisy copies of one range/bearing reading per robot (no reading stays none);
+        ``modules``: a reading of docked modules."""
         if not self.spec.noisy:
             return dist, bearing
         n = len(dist)
         seen = np.isfinite(dist)
-        d = dist + self._noise.normal(0.0, self.spec.range_noise, n) * seen
-        b = bearing + self._noise.normal(0.0, self._bearing, n) * seen
+        noise = self._module_noise if modules else self._noise
+        d = dist + noise.normal(0.0, self.spec.range_noise, n) * seen
+        b = bearing + noise.normal(0.0, self._bearing, n) * seen
         return np.where(seen, np.maximum(d, 0.0), dist), wrap_array(b)
 
     def scan(

@@ -84,7 +84,7 @@ class FaultySensors(Sensors):
         frame.near_dist, frame.near_bearing = f.proximity(frame.near_dist, frame.near_bearing)
         frame.wall_dist, frame.wall_bearing = f.proximity(frame.wall_dist, frame.wall_bearing)
         frame.module_dist, frame.module_bearing = f.proximity(
-            frame.module_dist, frame.module_bearing
+            frame.module_dist, frame.module_bearing, modules=True
         )
         frame.scan = f.scan(frame.scan, poses)
         frame.beacon_view = f.beacon_view(poses)
