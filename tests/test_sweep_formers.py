@@ -153,7 +153,7 @@ def test_executor_defaults_are_the_dam_formers() -> None:
 
     exe, dam = ExecConfig(), DamConfig()
     for name in ("dt", "gain_v", "gain_w", "max_speed", "max_turn", "timeout",
-                 "robot_size_m"):  # fmt: skip
+                 "robot_size_m", "body"):  # fmt: skip
         assert getattr(exe, name) == getattr(dam, name), name
 
 

@@ -157,3 +157,4 @@ def test_a_walled_in_line_is_staged_through_open_cells() -> None:
     # Somewhere mid-schedule no robot stands in the row any more.
     rows = schedule.cells[:, :, 1]
     assert any((rows[t] != 6).all() for t in range(schedule.makespan))
+

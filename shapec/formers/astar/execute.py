@@ -92,6 +92,7 @@ class ExecConfig:
     # The robots' contact skin [sizes]: none, so that unit squares in neighbouring cells touch
     # without colliding (the World's default 0.02 makes them 1.04 wide: docs/astar.md).
     skin: float = 0.0
+    body: float = 0.98  # the robot's outer width, skin included [sizes]
     timeout: float = 400.0  # simulated seconds
     sample_period: float = 0.2
     robot_size_m: float = 0.1
@@ -266,7 +267,7 @@ def execute_plan(
     blocked = obstacles if obstacles is not None else np.zeros((0, 2), dtype=np.int64)
     polys = [_cell_square(*centre((int(x), int(y)))) for x, y in blocked]
     world = World(aw, ah, dt=cfg.dt, obstacles=polys, max_speed=cfg.max_speed,
-                  max_turn=cfg.max_turn, skin=cfg.skin)  # fmt: skip
+                  max_turn=cfg.max_turn, skin=cfg.skin, body=cfg.body)  # fmt: skip
     start_phi = headings if headings is not None else _first_move_headings(p)
     for i in range(n):
         world.add_robot(*centre((int(p[0, i, 0]), int(p[0, i, 1]))), float(start_phi[i]))
