@@ -13,7 +13,7 @@ number, and free robots that stood still (Flocking or Recover, under 0.5 sizes i
 or more.
 
     python benchmarks/dam_thesis.py [--seeds 40] [--first-seed 0] [--approach se2|pcontrol]
-        [--jobs 2] [--tables 3.3 3.4] [--waits]
+        [--jobs 2] [--tables 3.3 3.4] [--columns random lines five] [--waits]
 """
 
 from __future__ import annotations
@@ -44,6 +44,12 @@ MEAN = {"tshape": (146, 156), "hshape": (176, 212), "ishape": (194, 234),
 #: Table 3.4: Cross, 10 robots: mean distance [m], mean time [s], min time [s].
 SEED_PLACES = {"right": (23.68, 138, 101), "left": (24.57, 145, 97),
                "right-bottom": (28.8, 169, 110), "left-top": (31.18, 179, 101)}  # fmt: skip
+#: Table 3.3's columns: their swarm size (0: rule Five) and start.
+COLUMNS: dict[str, dict[str, Any]] = {
+    "random": {"robots": 10},
+    "lines": {"robots": 10, "start": "lines"},
+    "five": {"robots": 0},
+}
 
 
 Row = tuple[str, float, float, int, bool, int, list[float], list[tuple[int, float]]]
@@ -137,6 +143,8 @@ def main() -> None:
     ap.add_argument("--tables", nargs="+", choices=["3.3", "3.4"], default=["3.3", "3.4"])
     ap.add_argument("--no-seed-table", action="store_true", help="same as --tables 3.3")
     ap.add_argument("--waits", action="store_true", help="why the 10-robot runs take long")
+    ap.add_argument("--columns", nargs="+", choices=COLUMNS, default=list(COLUMNS),
+                    help="Table 3.3 columns to run (an arena re-fit needs random)")  # fmt: skip
     args = ap.parse_args()
     tables = ["3.3"] if args.no_seed_table else args.tables
     seeds = range(args.first_seed, args.first_seed + args.seeds)
@@ -150,14 +158,17 @@ def main() -> None:
         print(head + f"{'rule Five, random':33} | thesis 3.3 random/lines, 3.2 best")
     with ProcessPoolExecutor(args.jobs) as pool:
         for name in args.shapes if "3.3" in tables else ():
-            rnd = batch(pool, name, dataclasses.replace(base, robots=10), seeds)
-            lines = batch(pool, name, dataclasses.replace(base, robots=10, start="lines"), seeds)
-            five = batch(pool, name, dataclasses.replace(base, robots=0), seeds)
+            got = {
+                col: batch(pool, name, dataclasses.replace(base, **COLUMNS[col]), seeds)
+                for col in COLUMNS
+                if col in args.columns
+            }
             m = MEAN[name]
-            print(f"{name:8} | {fmt(rnd):33} | {fmt(lines):33} | {fmt(five):33} | "
-                  f"{m[1]} / {m[0]}, {BEST[name]}", flush=True)  # fmt: skip
-            if args.waits:
-                print(f"  random:\n{why_slow(rnd)}\n  two lines:\n{why_slow(lines)}", flush=True)
+            cells = " | ".join(f"{fmt(got[c]) if c in got else '-':33}" for c in COLUMNS)
+            print(f"{name:8} | {cells} | {m[1]} / {m[0]}, {BEST[name]}", flush=True)
+            for col, label in (("random", "random"), ("lines", "two lines")):
+                if args.waits and col in got:
+                    print(f"  {label}:\n{why_slow(got[col])}", flush=True)
         if "3.4" in tables:
             print("\nTable 3.4, Cross, 10 robots: ours (formed%, mean s, min s, distance m, "
                   "redundant) | thesis (distance m, mean s, min s)")  # fmt: skip
