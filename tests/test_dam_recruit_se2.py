@@ -100,3 +100,72 @@ def test_organism_modules_beside_the_path_do_not_block_it():
     assert not brain._blocked_ahead(pose, lambda r: np.array([module]))
     # A free robot at the same distance does block it.
     assert brain._blocked_ahead(pose, lambda r: np.array([[14.0, 10.5]]))
+
+
+class Recorder:
+    """A planner that records what it was asked to plan around, and drives straight."""
+
+    def __init__(self) -> None:
+        self.cells: list[tuple[float, float]] = []
+        self.robots: np.ndarray | None = None
+
+    def plan(self, start, goal, *, blocked_cells=(), robots=None, **kw):
+        self.cells, self.robots = list(blocked_cells), robots
+        return np.array([start[:2], goal[:2]])
+
+
+def test_modules_docked_since_the_beacon_are_planned_as_cells_not_robots():
+    # The beacon's organism is the recruiter alone; a module docked beside the goal since
+    # then is reported by the range sensor as a module (it answers with its own IR): the
+    # planner gets its lattice cell, and it is not one of the robots to avoid.
+    planner = Recorder()
+    brain = RecruitBrain(3, beacon(), CFG, 0.0, planner)
+    module = np.array([[11.0, 11.01]])  # docked at (11, 11), a hair of sensor error
+    robot = np.array([[15.0, 15.0]])
+    both = np.concatenate([module, robot])
+    brain.tick(0.0, FAR, False, lambda r: both, modules=lambda r: module)
+    assert (11.0, 11.0) in planner.cells and (10.0, 10.0) in planner.cells
+    assert planner.robots is not None and np.array_equal(planner.robots, robot)
+    # Without the module reading the module is one more robot to avoid.
+    planner = Recorder()
+    RecruitBrain(3, beacon(), CFG, 0.0, planner).tick(0.0, FAR, False, lambda r: both)
+    assert planner.cells == [(10.0, 10.0)] and len(planner.robots) == 2
+
+
+
+class RobotsInTheWay:
+    """A planner that finds no path while it is given robots to avoid (the goal blocked by
+    them), and a straight one without; ``closed``: none either way (the organism)."""
+
+    def __init__(self, closed: bool = False) -> None:
+        from shapec.sim.footprint import PlanStatus
+
+        self.closed = closed
+        self.last_status = PlanStatus.EXACT
+        self.blocked = PlanStatus.GOAL_BLOCKED
+
+    def plan(self, start, goal, *, robots=None, **kw):
+        if robots is not None or self.closed:
+            self.last_status = self.blocked
+            return None
+        return np.array([start[:2], goal[:2]])
+
+
+def test_a_goal_blocked_by_robots_is_waited_out_for_a_while_and_by_the_organism_is_not():
+    def outcome(planner: RobotsInTheWay) -> tuple[str | None, float]:
+        brain = RecruitBrain(3, beacon(), CFG, 0.0, planner)
+        on_goal = np.array([[12.3, 10.2]])  # a free robot standing on the goal (12, 10)
+        t = 0.0
+        for tick in range(400):
+            t = tick * CFG.control_period
+            step = brain.tick(t, FAR, False, lambda r: on_goal)
+            if step.outcome == "fail":
+                return step.reason, t
+        return None, t
+
+    quick = (CFG.max_replans + 2) * CFG.replan_interval
+    why, t = outcome(RobotsInTheWay())  # the robot may move on: waited out, then counted
+    assert why == "no approach path (goal_blocked)"
+    assert CFG.robot_wait <= t <= CFG.robot_wait + quick
+    why, t = outcome(RobotsInTheWay(closed=True))  # closed in by the organism: at once
+    assert why == "no approach path (goal_blocked)" and t <= quick

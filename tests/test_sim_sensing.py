@@ -123,3 +123,17 @@ def test_range_sensor_tree_equals_measuring_every_robot() -> None:
         d[i] = np.inf
         assert np.array_equal(big.scan(i, 5.0), xy[d <= 5.0])
     assert any((big.scan(0, 5.0) == xy[1]).all(axis=1))
+
+
+@pytest.mark.parametrize("n", [40, sensing.PAIRWISE_MAX + 150])
+def test_range_sensor_tells_docked_modules_from_free_robots(n: int) -> None:
+    rng = np.random.default_rng(12)
+    xy = rng.uniform(0, 60, (n, 2))
+    docked = rng.random(n) < 0.3
+    sensor = sensing.RangeSensor(xy, docked=docked)
+    for i in range(0, n, 5):
+        d = np.hypot(xy[:, 0] - xy[i, 0], xy[:, 1] - xy[i, 1])
+        d[i] = np.inf
+        assert np.array_equal(sensor.scan(i, 6.0), xy[d <= 6.0])
+        assert np.array_equal(sensor.modules(i, 6.0), xy[(d <= 6.0) & docked])
+    assert len(sensing.RangeSensor(xy).modules(0, 60.0)) == 0  # no docked flags: none

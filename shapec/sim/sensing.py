@@ -219,26 +219,43 @@ class Neighbourhood:
 
 class RangeSensor:
     """Every robot's range sensor in one tick: ``scan(i, r)`` is the (k, 2) centres of the
-    other robots within r of robot i, in robot id order. Up to ``PAIRWISE_MAX`` robots each
-    scan measures every robot; above, a k-d tree built at the first scan of the tick proposes
-    the robots in range and the same exact distances decide."""
+    other robots within r of robot i, in robot id order; ``modules(i, r)`` those of them that
+    are docked modules (``docked``: a module answers with its own IR, so the sensor tells it
+    from a free robot). Up to ``PAIRWISE_MAX`` robots each scan measures every robot; above, a
+    k-d tree built at the first scan of the tick proposes the robots in range and the same
+    exact distances decide."""
 
-    def __init__(self, xy: np.ndarray, near: Neighbourhood | None = None) -> None:
+    def __init__(
+        self, xy: np.ndarray, near: Neighbourhood | None = None, docked: np.ndarray | None = None
+    ) -> None:
         self.xy = xy
         self.near = near if near is not None else Neighbourhood(xy)
+        self.docked = docked
 
-    def scan(self, i: int, radius: float) -> np.ndarray:
+    def _within(self, i: int, radius: float) -> np.ndarray:
+        """Ids of the other robots within ``radius`` of robot i, ascending."""
         xy = self.xy
         if len(xy) <= PAIRWISE_MAX:
             d = np.hypot(xy[:, 0] - xy[i, 0], xy[:, 1] - xy[i, 1])
             d[i] = np.inf
-            return xy[d <= radius].copy()
+            return np.flatnonzero(d <= radius)
         near = self.near.tree.query_ball_point(
             xy[i], radius * (1.0 + 1e-9) + 1e-9, return_sorted=True
         )
         cand = np.asarray(near, dtype=np.intp)
         d = np.hypot(xy[cand, 0] - xy[i, 0], xy[cand, 1] - xy[i, 1])
-        return xy[cand[(d <= radius) & (cand != i)]]
+        return cand[(d <= radius) & (cand != i)]
+
+    def scan(self, i: int, radius: float) -> np.ndarray:
+        return self.xy[self._within(i, radius)]
+
+    def modules(self, i: int, radius: float) -> np.ndarray:
+        """The centres of the docked modules within ``radius`` of robot i (none without
+        ``docked``)."""
+        if self.docked is None:
+            return np.zeros((0, 2))
+        ids = self._within(i, radius)
+        return self.xy[ids[self.docked[ids]]]
 
 
 def in_beacon_sector(

@@ -119,6 +119,9 @@ class DamConfig:
     beacon_filter: float = 1.0  # a recruit's beacon fixes: running mean against its odometry [s]
     replan_interval: float = 0.5  # se2/ompl: at most one replan per this long [s]
     path_clearance: float = 1.1  # se2/ompl: a sensed robot this close to the path blocks it
+    robot_wait: float = 10.0  # se2/ompl: failed plans waited out while robots are in the way [s]
+    dock_speed: float = 1.5  # se2/ompl: top speed of the final drive in [sizes/s]
+    dock_gain: float = 3.0  # se2/ompl: and its speed per size still to go [1/s]
 
     # --- obstacles
     obstacle_density: float = 0.0  # a random obstacle field blocking this arena fraction
@@ -211,6 +214,8 @@ _POSITIVE = {
     "overlap_tolerance",
     "lock_wait",
     "stall_time",
+    "dock_speed",
+    "dock_gain",
     "obstacle_cell",
 }
 
@@ -282,7 +287,8 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
                  "grace_distance",
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
                  "path_clearance", "dock_retries", "priority_drop",
-                 "candidate_window", "swarm_spare", "parallel_above", "beacon_filter"):  # fmt: skip
+                 "candidate_window", "swarm_spare", "parallel_above", "beacon_filter",
+                 "robot_wait"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if not 0.0 <= cfg.graze_angle_deg <= 90.0:

@@ -91,6 +91,8 @@ class SensorFrame:
     bump_bearing: np.ndarray  # (N,)
     locked: np.ndarray  # (N, 4) bool: own docking units F R B L locked to a neighbour
     scan: Callable[[int, float], np.ndarray]
+    # ``modules(i, r)``: the docked modules among them (they answer with their own IR).
+    modules: Callable[[int, float], np.ndarray] | None = None
     # Fault injection (shapec.formers.dam.faults): the wheel encoders report locked wheels;
     # the IR receiver's view of the own position relative to a beacon at a point.
     wheels_locked: np.ndarray | None = None
@@ -411,9 +413,11 @@ class SwarmController:
         own = sensors.pose[i]
         pose = held[1].update((float(own[0]), float(own[1]), float(own[2])),
                               sensors.beacon_pose(i, brain.beacon.point))  # fmt: skip
+        modules = sensors.modules
         step = brain.tick(t, pose, bumped, lambda r: sensors.scan(i, r),
                           locked=bool(sensors.locked[i, 0]),
-                          bump_bearing=float(sensors.bump_bearing[i]))  # fmt: skip
+                          bump_bearing=float(sensors.bump_bearing[i]),
+                          modules=None if modules is None else lambda r: modules(i, r))  # fmt: skip
         if step.planned is not None:
             act.planned.append((i, step.planned))
         if step.outcome == "fail":

@@ -136,8 +136,8 @@ class Faults:
         """``free``: the robots not docked at the start (wheel faults hit only those)."""
         self.spec, self.n = spec, n
         self._loss, self._noise, wheel, self._dock = rng.spawn(4)
-        # The readings of docked modules draw from their own stream, spawned after the
-        # others: the other readings keep their numbers.
+        # The readings of docked modules (proximity, range sensor) draw from their own
+        # stream, spawned after the others: the other readings keep their numbers.
         (self._module_noise,) = rng.spawn(1)
         k = min(spec.lock, len(free))
         pool = np.array(sorted(free), dtype=np.int64)
@@ -188,28 +188,33 @@ class Faults:
         return np.where(seen, np.maximum(d, 0.0), dist), wrap_array(b)
 
     def scan(
-        self, scan: Callable[[int, float], np.ndarray], poses: np.ndarray
+        self, scan: Callable[[int, float], np.ndarray], poses: np.ndarray, *, modules: bool = False
     ) -> Callable[[int, float], np.ndarray]:
-        """Robot i's range sensor with noise on each reported robot's range and bearing."""
+        """Robot i's range sensor with noise on each reported robot's range and bearing;
+        ``modules``: the sensor's docked-module reading."""
         if not self.spec.noisy:
             return scan
+        noise = self._module_noise if modules else self._noise
 
         def noisy(i: int, radius: float) -> np.ndarray:
             pts = scan(i, radius)
             if not len(pts):
                 return pts
             return np.array(
-                [self._polar(poses[i, 0], poses[i, 1], p[0], p[1]) for p in pts]
+                [self._polar(poses[i, 0], poses[i, 1], p[0], p[1], noise) for p in pts]
             ).reshape(-1, 2)
 
         return noisy
 
-    def _polar(self, ox: float, oy: float, x: float, y: float) -> Point:
+    def _polar(
+        self, ox: float, oy: float, x: float, y: float, noise: np.random.Generator | None = None
+    ) -> Point:
         """(x, y) as seen from (ox, oy) through a noisy range and bearing sensor."""
+        noise = self._noise if noise is None else noise
         r = math.hypot(x - ox, y - oy)
         a = math.atan2(y - oy, x - ox)
-        r = max(0.0, r + float(self._noise.normal(0.0, self.spec.range_noise)))
-        a += float(self._noise.normal(0.0, self._bearing))
+        r = max(0.0, r + float(noise.normal(0.0, self.spec.range_noise)))
+        a += float(noise.normal(0.0, self._bearing))
         return ox + r * math.cos(a), oy + r * math.sin(a)
 
     def beacon_view(self, poses: np.ndarray) -> Callable[[int, Point], Pose]:

@@ -110,6 +110,7 @@ class RecruitBrain:
     ready_since: float = -1.0
     phase_since: float = 0.0
     plan_failures: int = 0
+    waited: float = 0.0  # se2/ompl: seconds of failed plans waited out (robots in the way)
     queries: int = 0
     dock_tries: int = 0  # dockings whose units did not lock
     locked_now: bool = False  # own front docking unit locked (sensor)
@@ -118,6 +119,9 @@ class RecruitBrain:
     _samples: tuple[np.ndarray | None, np.ndarray] = field(
         default=(None, np.zeros((0, 2))), repr=False, compare=False
     )  # the path and its points every 0.25 (what _blocked_ahead checks)
+    sensed_modules: Callable[[float], np.ndarray] | None = field(
+        default=None, repr=False, compare=False
+    )  # this tick's range sensor for docked modules (see tick)
     touching: bool = False  # se2: the last tick's bump (a contact that lasts counts once)
     moved_at: tuple[float, float, float, float] | None = None  # se2: (t, x, y, phi) of the
     # last progress: a recruit that drives or turns without moving is wedged
@@ -156,12 +160,16 @@ class RecruitBrain:
         scan: Callable[[float], np.ndarray],
         locked: bool = False,
         bump_bearing: float = 0.0,
+        modules: Callable[[float], np.ndarray] | None = None,
     ) -> Step:
         """One control tick. ``scan(radius)`` returns the (k, 2) robot centres the robot senses;
         ``locked``: the front docking unit reports a lock; ``bump_bearing``: where the bump
-        sensor felt the contact (robot frame, 0 ahead)."""
+        sensor felt the contact (robot frame, 0 ahead); ``modules(radius)``: the docked
+        modules among the sensed robots (modules docked since the beacon's organism was sent
+        are planned around as organism cells, not as robots)."""
         c = self.cfg
         self.locked_now = locked
+        self.sensed_modules = modules
         if t - self.t_start > c.approach_timeout:
             return Step(0.0, 0.0, "fail", "approach timed out")
         if self.phase in LOCATE_PHASES + ALIGN_PHASES and bumped:
@@ -249,20 +257,58 @@ class RecruitBrain:
         assert self.planner is not None
         self.last_plan = t
         self.queries += 1
-        others = self._free(scan(c.sense_range))
+        cells = self._organism(c.sense_range)
+        others = self._free(scan(c.sense_range), cells)
         gx, gy, gphi = self.beacon.goal
         path = self.planner.plan(
             (pose[0], pose[1], wrap(pose[2])),
             (gx, gy, wrap(gphi)),
-            blocked_cells=list(self.beacon.organism),
+            blocked_cells=[(float(x), float(y)) for x, y in cells],
             robots=others if len(others) else None,
         )
         return path
 
-    def _free(self, others: np.ndarray) -> np.ndarray:
-        """The sensed robots that are not organism modules: robots overlapping the organism's
-        squares are modules (the planner has their cells already)."""
+    def _organism(self, radius: float) -> np.ndarray:
+        """(k, 2) centres of the organism's cells as the recruit knows them: the beacon's,
+        and the docked modules its range sensor reports within ``radius`` (on the lattice of
+        the beacon's cells: modules sit at exact lattice poses)."""
         org = np.asarray(self.beacon.organism, dtype=float).reshape(-1, 2)
+        if self.sensed_modules is None or not len(org):
+            return org
+        seen = np.asarray(self.sensed_modules(radius), dtype=float).reshape(-1, 2)
+        if not len(seen):
+            return org
+        snapped = org[0] + np.round(seen - org[0])
+        both = np.concatenate([org, snapped])
+        _, first = np.unique(np.round(both, 6), axis=0, return_index=True)
+        return both[np.sort(first)]
+
+    def _robots_in_the_way(self, pose: Pose, scan: Callable[[float], np.ndarray]) -> bool:
+        """The plan failed because of the robots the recruit senses, not the organism: the
+        same query without them finds a path. Robots move on (a neighbour's recruit docking,
+        a Flocking robot passing), so such failures are waited out, up to ``robot_wait`` in
+        all (two recruits can block each other), before they count. A goal the organism
+        closes in counts at once."""
+        assert self.planner is not None
+        status = getattr(self.planner, "last_status", None)
+        if getattr(status, "name", "") not in ("GOAL_BLOCKED", "UNREACHABLE"):
+            return False
+        reach = self.cfg.sense_range  # what the planner was given
+        cells = self._organism(reach)
+        if not len(self._free(scan(reach), cells)):
+            return False
+        gx, gy, gphi = self.beacon.goal
+        path = self.planner.plan(
+            (pose[0], pose[1], wrap(pose[2])),
+            (gx, gy, wrap(gphi)),
+            blocked_cells=[(float(x), float(y)) for x, y in cells],
+        )
+        self.planner.last_status = status  # type: ignore[attr-defined]
+        return path is not None
+
+    def _free(self, others: np.ndarray, org: np.ndarray) -> np.ndarray:
+        """The sensed robots that are not organism modules: robots overlapping the organism's
+        squares ``org`` are modules (the planner has their cells already)."""
         if not len(others) or not len(org):
             return others
         d = np.min(np.hypot(*(others[:, None, :] - org[None, :, :]).transpose(2, 0, 1)), 1)
@@ -274,7 +320,7 @@ class RecruitBrain:
         (a lane flush beside them passes at 1.0, inside path_clearance)."""
         if self.path is None or len(self.path) < 2:
             return False
-        others = self._free(scan(4.0))
+        others = self._free(scan(4.0), self._organism(4.0))
         if not len(others):
             return False
         if self._samples[0] is not self.path:  # resampled once per path
@@ -301,7 +347,10 @@ class RecruitBrain:
             # count towards max_replans, and the approach time-out bounds it.
             path = self._plan(t, pose, scan)
             if path is None:
-                self.plan_failures += 1
+                if self.waited < c.robot_wait and self._robots_in_the_way(pose, scan):
+                    self.waited += c.replan_interval
+                else:
+                    self.plan_failures += 1
                 self.path = None
                 if self.plan_failures > c.max_replans:
                     status = getattr(self.planner, "last_status", None)
@@ -390,7 +439,11 @@ class RecruitBrain:
             self._goto("wait_lock", t)
             self.ready_since = t
             return Step(0.0, 0.0, "ready")
-        v = float(np.clip(1.5 * along, -c.align_speed, c.align_speed))
+        if c.approach == "pcontrol":  # the thesis' controller, as calibrated
+            gain, top = 1.5, c.align_speed
+        else:
+            gain, top = c.dock_gain, c.dock_speed
+        v = float(np.clip(gain * along, -top, top))
         if abs(v) < 0.15:
             v = math.copysign(0.15, along)
         w = self._turn_to(pose[2], dphi) + c.gain_w * lateral * (1.0 if along > 0 else -1.0)

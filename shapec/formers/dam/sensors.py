@@ -4,7 +4,8 @@
 tick with the models of ``shapec.sim.sensing``: the nearest free robot within the reaction
 distance, the nearest passive surface (arena wall or obstacle), the nearest docked module (a
 module is a robot: it answers the proximity sensor with its own IR, which a passive surface
-does not, so a robot tells the two apart locally), the bump sensor and the range sensor.
+does not, so a robot tells the two apart locally), the bump sensor and the range sensor (every
+robot in range, and which of them are docked modules, told apart the same way).
 ``FaultySensors`` decorates it with the fault injector's sensor hook: the wheel encoders report
 locked wheels, and with noise the proximity readings, the range sensor and the beacon receiver
 are noisy.
@@ -53,12 +54,12 @@ class Sensors:
             wall_d, wall_b = np.where(closer, od, wall_d), np.where(closer, ob, wall_b)
         normals = world.bump_normals()
         bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
-        scan = sensing.RangeSensor(poses[:, :2], near).scan
+        ranges = sensing.RangeSensor(poses[:, :2], near, docked)
         return SensorFrame(
             pose=poses, near_dist=near_d, near_bearing=near_b, wall_dist=wall_d,
             wall_bearing=wall_b, module_dist=org_d, module_bearing=org_b,
             bumped=bumped.copy(), bump_bearing=bump_b,
-            locked=locked.copy(), scan=scan,
+            locked=locked.copy(), scan=ranges.scan, modules=ranges.modules,
         )  # fmt: skip
 
 
@@ -87,5 +88,7 @@ class FaultySensors(Sensors):
             frame.module_dist, frame.module_bearing, modules=True
         )
         frame.scan = f.scan(frame.scan, poses)
+        if frame.modules is not None:
+            frame.modules = f.scan(frame.modules, poses, modules=True)
         frame.beacon_view = f.beacon_view(poses)
         return frame
