@@ -11,6 +11,7 @@ Layouts (the docking cell N is north of the recruiter P at the origin):
 * ``lane``: N at the end of a lane flush along a docked column: P and the column (1, 0..6)
   docked; no cell of the lane x = 0 below y = 7 can turn (its east neighbour is docked), so the
   robot drives the last 6 cells straight down, flush with the column.
+* ``channel``: the same with a docked column on both sides: a channel one cell wide, 6 deep.
 
 For each layout it prints the share of runs in which the robot reported itself in place (the
 docking units would lock: within the latch's tolerance of the dock pose), the mean time to
@@ -41,6 +42,7 @@ LAYOUTS: dict[str, list[tuple[int, int]]] = {
     "open": [(0, 0)],
     "notch": [(0, 0), (-1, 0), (1, 0), (-1, 1), (1, 1)],
     "lane": [(0, 0)] + [(1, y) for y in range(7)],
+    "channel": [(0, 0)] + [(x, y) for x in (-1, 1) for y in range(7)],
 }
 POSITION_TOLERANCE = 0.15  # the latch's (shapec.formers.dam.docking)
 ANGLE_TOLERANCE_DEG = 8.0

@@ -105,7 +105,21 @@ def test_peel_tree_covers_the_drawing_and_keeps_a_stalled_peel_apart() -> None:
         def straight_out(self, cell: tuple[int, int], parent: tuple[int, int]) -> bool:
             return False
 
+        def turns_at_approach(self, cell: tuple[int, int], parent: tuple[int, int]) -> bool:
+            return False
+
         def remove(self, cell: tuple[int, int]) -> None:
             raise AssertionError("nothing leaves")
 
     assert peel_tree(cells, (0, -3), "spur.txt", drawing, Never()) is None
+
+
+def test_a_two_wide_band_docks_one_row_across_from_the_other() -> None:
+    # Two parallel chains would dock the top row along itself, flush with the bottom row
+    # docked beside it: a lane no robot can turn in. The peeled tree prefers a parent from
+    # which the approach cell can turn, so the top row docks from below, out of open space.
+    org = compile_text(imported_source("########\n@#######\n", Path("band.txt")))
+    cell = {m.id: m.cell for m in org.modules}
+    parent = {m.cell: cell[m.parent] for m in org.modules if m.parent is not None}
+    assert all(parent[(x, 1)] == (x, 0) for x in range(7))
+    assert all(parent[(x, 0)] == (x - 1, 0) for x in range(1, 8))

@@ -449,6 +449,19 @@ class DrawingPeel:
             x, y = x + dx, y + dy
         return True
 
+    def turns_at_approach(self, cell: Cell, parent: Cell) -> bool:
+        """Can a square turn in the approach cell of ``cell`` (docking to ``parent``) with
+        the cells still drawn docked, ``cell`` itself free: is no edge neighbour of it docked?
+        Otherwise the docking run starts flush along docked cells, farther back."""
+        dx, dy = cell[0] - parent[0], cell[1] - parent[1]
+        ax, ay = cell[0] + dx, cell[1] + dy
+        index, docked = self.space.index, self.sweep.docked
+        for n in ((ax + 1, ay), (ax - 1, ay), (ax, ay + 1), (ax, ay - 1)):
+            i = index.get(n)
+            if n != cell and i is not None and docked[i]:
+                return False
+        return True
+
     def remove(self, cell: Cell) -> None:
         self.sweep.free(self.number[cell])
 

@@ -271,6 +271,8 @@ class PeelSpace(Protocol):
 
     def straight_out(self, cell: Cell, parent: Cell) -> bool: ...
 
+    def turns_at_approach(self, cell: Cell, parent: Cell) -> bool: ...
+
     def remove(self, cell: Cell) -> None: ...
 
 
@@ -335,7 +337,10 @@ def peel_tree(
         c = item[3]
         options = sorted(
             (n for _, n in _neighbours(c) if n in left),
-            key=lambda n: (dist[n], not space.straight_out(c, n), -n[1], n[0]),
+            key=lambda n: (
+                dist[n], not space.straight_out(c, n), not space.turns_at_approach(c, n),
+                -n[1], n[0],
+            ),
         )
         p = next((n for n in options if space.can_leave(c, n)), None)
         if p is None or not _stays_connected(left, c):
