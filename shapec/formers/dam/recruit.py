@@ -122,6 +122,9 @@ class RecruitBrain:
     sensed_modules: Callable[[float], np.ndarray] | None = field(
         default=None, repr=False, compare=False
     )  # this tick's range sensor for docked modules (see tick)
+    _known: tuple[object, np.ndarray, set[tuple[int, int]]] = field(
+        default=(None, np.zeros((0, 2)), set()), repr=False, compare=False
+    )  # the beacon's organism cells: (the tuple, as an array, as lattice offsets)
     touching: bool = False  # se2: the last tick's bump (a contact that lasts counts once)
     moved_at: tuple[float, float, float, float] | None = None  # se2: (t, x, y, phi) of the
     # last progress: a recruit that drives or turns without moving is wedged
@@ -272,16 +275,22 @@ class RecruitBrain:
         """(k, 2) centres of the organism's cells as the recruit knows them: the beacon's,
         and the docked modules its range sensor reports within ``radius`` (on the lattice of
         the beacon's cells: modules sit at exact lattice poses)."""
-        org = np.asarray(self.beacon.organism, dtype=float).reshape(-1, 2)
+        cells = self.beacon.organism
+        if self._known[0] is not cells:
+            org = np.asarray(cells, dtype=float).reshape(-1, 2)
+            offsets = np.round(org - org[0]).astype(int).tolist() if len(org) else []
+            keys = {(a, b) for a, b in offsets}
+            self._known = (cells, org, keys)
+        _, org, keys = self._known
         if self.sensed_modules is None or not len(org):
             return org
         seen = np.asarray(self.sensed_modules(radius), dtype=float).reshape(-1, 2)
         if not len(seen):
             return org
-        snapped = org[0] + np.round(seen - org[0])
-        both = np.concatenate([org, snapped])
-        _, first = np.unique(np.round(both, 6), axis=0, return_index=True)
-        return both[np.sort(first)]
+        new = sorted({(a, b) for a, b in np.round(seen - org[0]).astype(int).tolist()} - keys)
+        if not new:
+            return org
+        return np.concatenate([org, org[0] + np.asarray(new, dtype=float)])
 
     def _robots_in_the_way(self, pose: Pose, scan: Callable[[float], np.ndarray]) -> bool:
         """The plan failed because of the robots the recruit senses, not the organism: the
