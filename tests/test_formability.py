@@ -196,16 +196,18 @@ def test_relabel_with_the_written_order_is_the_identity() -> None:
 def test_check_warns_strict_errors_and_formable_order(tmp_path: Path) -> None:
     src = tmp_path / "notch.org"
     src.write_text(NOTCH)
-    res = shapec("check", src)
+    # 11 modules: `form --algo dam` recruits them in parallel, and the schedule has an order.
+    assert shapec("check", src).stdout == f"{src}: ok (11 modules)\n"
+    res = shapec("check", "--recruit", "sequential", src)
     assert res.returncode == 0
     assert res.stdout.startswith(
         f"{src}:4:18: warning: module 7 at (1, 1) cannot be reached once module 4 is docked\n"
     )
     assert f"{src}:3:19: note: module 4 docks at (2, 1), module 7's approach cell" in res.stdout
     assert "^" in res.stdout
-    res = shapec("check", "--strict", src)
+    res = shapec("check", "--strict", "--recruit", "sequential", src)
     assert res.returncode == 1 and f"{src}:4:18: error: module 7" in res.stdout
-    res = shapec("check", "--strict", "--order", "formable", src)
+    res = shapec("check", "--strict", "--recruit", "sequential", "--order", "formable", src)
     assert res.returncode == 0 and res.stdout == f"{src}: ok (11 modules)\n"
     ring = tmp_path / "ring.org"
     ring.write_text(RING)
@@ -250,7 +252,8 @@ def test_import_chooses_a_formable_tree_by_default(tmp_path: Path) -> None:
     drawing.write_text("#####\n#...#\n#.#.#\n#.#.#\n###.#\n")
     written, formable = tmp_path / "w.org", tmp_path / "f.org"
     assert shapec("import", "--order", "written", drawing, "-o", written).returncode == 0
-    assert "3 modules not reachable" in shapec("check", written).stdout
+    res = shapec("check", "--recruit", "sequential", written)
+    assert "3 modules not reachable, sequential recruitment" in res.stdout
     assert "a breadth-first tree from the seed" in written.read_text()
     res = shapec("import", drawing, "-o", formable)
     assert res.returncode == 0 and res.stderr == ""

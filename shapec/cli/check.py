@@ -24,6 +24,7 @@ class Order(StrEnum):
 
 
 class Recruit(StrEnum):
+    auto = "auto"
     sequential = "sequential"
     parallel = "parallel"
 
@@ -32,7 +33,11 @@ ORDER_HELP = (
     "written: recruit in the order the source lists sides; formable: re-order siblings so "
     "that every module stays reachable."
 )
-RECRUIT_HELP = "Recruitment whose formability is checked: sequential (the token) or parallel."
+RECRUIT_HELP = (
+    "Recruitment whose formability is checked: auto (what shapec form --algo dam uses for the "
+    "organism's size: sequential up to 10 modules, else parallel), sequential (the token) or "
+    "parallel."
+)
 STRICT_HELP = "Formability warnings are errors (exit 1)."
 
 
@@ -41,11 +46,12 @@ def check_file(
     shown: Path | None = None,
     *,
     order: str = "written",
-    recruit: str = "sequential",
+    recruit: str = "auto",
     strict: bool = False,
 ) -> tuple[bool, list[str]]:
     """(passed, the lines to print) for one file: diagnostics, then its summary line;
-    ``shown`` is the name the user typed."""
+    ``shown`` is the name the user typed; ``recruit`` "auto" is the DAM former's choice for
+    the organism's size."""
     # Imported here: lark and numpy are not needed for --version or --help.
     from shapec.compiler.diagnostics import diagnostics
     from shapec.compiler.load import compile_text
@@ -57,6 +63,10 @@ def check_file(
         org = compile_text(text, path, order)
     except ShapecError as err:
         return False, [err.render().splitlines()[0]]
+    if recruit == "auto":
+        from shapec.formers.dam.config import DamConfig
+
+        recruit = DamConfig().recruit_for(len(org.modules))
     result = check(org, recruit)
     found = diagnostics(org, result, path, text)
     lines = [(w.as_error() if strict else w).render() for w in found[:MAX_WARNINGS]]
@@ -76,7 +86,7 @@ def check(
     files: Annotated[list[Path], typer.Argument(help="Organism source files (.org).")],
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     order: Annotated[Order, typer.Option("--order", help=ORDER_HELP)] = Order.written,
-    recruit: Annotated[Recruit, typer.Option("--recruit", help=RECRUIT_HELP)] = Recruit.sequential,
+    recruit: Annotated[Recruit, typer.Option("--recruit", help=RECRUIT_HELP)] = Recruit.auto,
 ) -> None:
     """Check organism files: one line per file, exit status 1 if any fails.
 
