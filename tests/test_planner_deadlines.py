@@ -18,6 +18,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# The planners import their modules (and OR-Tools) lazily, on their first call. Imported here,
+# so that the first timed call measures the planner, not Python compiling and loading modules
+# (in a fresh venv, with no .pyc yet, that took 0.3 s of the 0.001 s case's 0.2 s allowance).
+import shapec.formers.astar.joint
+import shapec.formers.astar.lacam
+import shapec.formers.astar.pibt
+import shapec.formers.astar.scalable  # noqa: F401
 from shapec.compiler.load import compile_file
 from shapec.formers.astar.former import FORMER, solve
 from shapec.formers.astar.options import AstarOptions
