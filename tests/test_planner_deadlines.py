@@ -19,8 +19,7 @@ import numpy as np
 import pytest
 
 # The planners import their modules (and OR-Tools) lazily, on their first call. Imported here,
-# so that the first timed call measures the planner, not Python compiling and loading modules
-# (in a fresh venv, with no .pyc yet, that took 0.3 s of the 0.001 s case's 0.2 s allowance).
+# so that the first timed call measures the planner, not Python compiling and loading modules.
 import shapec.formers.astar.joint
 import shapec.formers.astar.lacam
 import shapec.formers.astar.pibt

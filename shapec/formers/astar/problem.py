@@ -229,7 +229,10 @@ def goal_distances(problem: GridProblem, deadline: float | None = None) -> np.nd
             f"exceed {MAX_DISTANCE_ENTRIES * 4 // 10**9} GB: give a smaller map (--map)"
         ))  # fmt: skip
     adj = adjacency(problem.grid)
-    out = np.full((len(goals), ncells), UNREACHABLE, dtype=np.int32)
+    # Left unwritten here and filled batch by batch: writing a table of hundreds of MB at
+    # once (gear: 1,148 rows) costs a quarter of a second of page faults before the first
+    # look at the clock.
+    out = np.empty((len(goals), ncells), dtype=np.int32)
     for lo in range(0, len(goals), BFS_BATCH):
         if deadline is not None and time.perf_counter() > deadline:
             raise PlanningStopped(Status.TIMEOUT, "the planning deadline passed (distances)")
@@ -237,6 +240,7 @@ def goal_distances(problem: GridProblem, deadline: float | None = None) -> np.nd
         d = np.atleast_2d(shortest_path(adj, unweighted=True, directed=False, indices=rows))
         finite = np.isfinite(d)
         block = out[lo : lo + len(rows)]
+        block[:] = UNREACHABLE
         block[finite] = d[finite].astype(np.int32)
     return out
 
