@@ -255,21 +255,31 @@ class RecruitBrain:
         return self._axis_move(t, pose, self.beacon.goal[1] - pose[1], math.pi / 2, "face")
 
     # --- planned approach (se2, ompl)
-    def _plan(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> np.ndarray | None:
+    def _plan(
+        self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]
+    ) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
+        """A path to the beacon's goal around what the recruit senses; also the organism
+        cells and the free robots it planned around."""
         c = self.cfg
-        assert self.planner is not None
         self.last_plan = t
         self.queries += 1
         cells = self._organism(c.sense_range)
         others = self._free(scan(c.sense_range), cells)
+        return self._query(pose, cells, others if len(others) else None), cells, others
+
+    def _query(
+        self, pose: Pose, cells: np.ndarray, robots: np.ndarray | None
+    ) -> np.ndarray | None:
+        """The planner's path from ``pose`` to the beacon's goal around the organism cells
+        ``cells`` and the robots ``robots`` (None: none)."""
+        assert self.planner is not None
         gx, gy, gphi = self.beacon.goal
-        path = self.planner.plan(
+        return self.planner.plan(
             (pose[0], pose[1], wrap(pose[2])),
             (gx, gy, wrap(gphi)),
             blocked_cells=[(float(x), float(y)) for x, y in cells],
-            robots=others if len(others) else None,
+            robots=robots,
         )
-        return path
 
     def _organism(self, radius: float) -> np.ndarray:
         """(k, 2) centres of the organism's cells as the recruit knows them: the beacon's,
@@ -292,26 +302,19 @@ class RecruitBrain:
             return org
         return np.concatenate([org, org[0] + np.asarray(new, dtype=float)])
 
-    def _robots_in_the_way(self, pose: Pose, scan: Callable[[float], np.ndarray]) -> bool:
-        """The plan failed because of the robots the recruit senses, not the organism: the
-        same query without them finds a path. Robots move on (a neighbour's recruit docking,
-        a Flocking robot passing), so such failures are waited out, up to ``robot_wait`` in
-        all (two recruits can block each other), before they count. A goal the organism
-        closes in counts at once."""
+    def _robots_in_the_way(self, pose: Pose, cells: np.ndarray, others: np.ndarray) -> bool:
+        """The plan around ``cells`` and ``others`` failed because of the robots the recruit
+        senses, not the organism: the same query without them finds a path. Robots move on
+        (a neighbour's recruit docking, a Flocking robot passing), so such failures are
+        waited out, up to ``robot_wait`` in all (two recruits can block each other), before
+        they count. A goal the organism closes in counts at once."""
         assert self.planner is not None
         status = getattr(self.planner, "last_status", None)
         if getattr(status, "name", "") not in ("GOAL_BLOCKED", "UNREACHABLE"):
             return False
-        reach = self.cfg.sense_range  # what the planner was given
-        cells = self._organism(reach)
-        if not len(self._free(scan(reach), cells)):
+        if not len(others):
             return False
-        gx, gy, gphi = self.beacon.goal
-        path = self.planner.plan(
-            (pose[0], pose[1], wrap(pose[2])),
-            (gx, gy, wrap(gphi)),
-            blocked_cells=[(float(x), float(y)) for x, y in cells],
-        )
+        path = self._query(pose, cells, None)
         self.planner.last_status = status  # type: ignore[attr-defined]
         return path is not None
 
@@ -354,9 +357,9 @@ class RecruitBrain:
                 return Step(0.0, 0.0)
             # A robot crossing the path ahead only costs a replan; bumps and failed plans
             # count towards max_replans, and the approach time-out bounds it.
-            path = self._plan(t, pose, scan)
+            path, cells, others = self._plan(t, pose, scan)
             if path is None:
-                if self.waited < c.robot_wait and self._robots_in_the_way(pose, scan):
+                if self.waited < c.robot_wait and self._robots_in_the_way(pose, cells, others):
                     self.waited += c.replan_interval
                 else:
                     self.plan_failures += 1
