@@ -47,6 +47,8 @@ MAX_RESTARTS = 12
 #: Seeded random priority orders tried after the given and the inside-out ones.
 RANDOM_ORDERS = 8
 _UNALIGNED = -1
+#: Assignment cost of an unreachable goal: above any sum of real path costs.
+_UNREACHABLE_COST = 1e12
 _STEPS: tuple[Cell, ...] = ((1, 0), (-1, 0), (0, 1), (0, -1))
 
 
@@ -385,19 +387,27 @@ def _staging_cells(
             cands.append(c)
     if len(cands) < len(starts):
         return None
-    from scipy.optimize import linear_sum_assignment
-
-    cost = np.empty((len(starts), len(cands)))
+    dist = np.empty((len(starts), len(cands)))
     for i, s in enumerate(starts):
         d = _goal_distance(grid, s)
-        row = np.array([float(d[c[1], c[0]]) for c in cands])
-        cost[i] = np.where(row < 0, 1e12, 1000.0 * row + row**2)
+        dist[i] = [float(d[c[1], c[0]]) for c in cands]
+    cols = _least_distance_assignment(dist)
+    return None if cols is None else [cands[c] for c in cols]
+
+
+def _least_distance_assignment(dist: np.ndarray) -> list[int] | None:
+    """The column each row takes at the least sum of the path lengths ``dist`` (-1:
+    unreachable; ties: the smaller sum of squares), or None when some row has to take an
+    unreachable column."""
+    from scipy.optimize import linear_sum_assignment
+
+    cost = np.where(dist < 0, _UNREACHABLE_COST, 1000.0 * dist + dist**2)
     rows, cols = linear_sum_assignment(cost)
-    if (cost[rows, cols] >= 1e12).any():
+    if (cost[rows, cols] >= _UNREACHABLE_COST).any():
         return None
-    out: list[Cell] = [starts[0]] * len(starts)
+    out = [0] * dist.shape[0]
     for r, c in zip(rows, cols, strict=True):
-        out[int(r)] = cands[int(c)]
+        out[int(r)] = int(c)
     return out
 
 
@@ -405,9 +415,8 @@ def _nearest_assignment(
     starts: Sequence[Cell], goals: Sequence[Cell], dists: dict[Cell, np.ndarray]
 ) -> list[Cell]:
     """Robots on goal cells keep them (they need not move nor turn); the others take the rest
-    at the least sum of distances (ties: the smaller sum of squares)."""
-    from scipy.optimize import linear_sum_assignment
-
+    at the least sum of distances (ties: the smaller sum of squares). ``goals`` as given
+    when that leaves some robot a goal it cannot reach."""
     out = list(goals)
     free = set(goals)
     keep = [i for i, s in enumerate(starts) if s in free]
@@ -417,10 +426,11 @@ def _nearest_assignment(
     cells = [g for g in goals if g not in {starts[i] for i in keep}]
     if rest:
         d = np.array([[float(dists[g][starts[i][1], starts[i][0]]) for g in cells] for i in rest])
-        cost = np.where(d < 0, 1e12, 1000.0 * d + d**2)
-        rows, cols = linear_sum_assignment(cost)
-        for r, c in zip(rows, cols, strict=True):
-            out[rest[int(r)]] = cells[int(c)]
+        cols = _least_distance_assignment(d)
+        if cols is None:  # some robot reaches no goal left: no assignment of these works
+            return list(goals)
+        for i, c in zip(rest, cols, strict=True):
+            out[i] = cells[c]
     return out
 
 
