@@ -16,6 +16,7 @@ from shapec.compiler.load import compile_file
 from shapec.compiler.schedule import FIRST, Schedule, check, parallel_schedule
 from shapec.dsl.bitmap import read_bitmap, spanning_tree
 from shapec.dsl.tree import TreeNode
+from shapec.lattice import DIRECTIONS
 from tests.test_formability import compact_trees
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -179,10 +180,52 @@ def test_imported_drawings_schedule(path: Path) -> None:
     random_runs(org, schedule, 2, seed=3)
 
 
+def channel_sides(org: ir.Organism, m: int) -> tuple[int, int] | None:
+    """The two modules beside module ``m``'s approach cell, across its docking axis (the
+    walls of a one-cell channel once both are docked), or None if one is not a module."""
+    mod = org.modules[m]
+    out = (mod.heading + 2) % 4
+    (ox, oy), at = DIRECTIONS[out], {k.cell: k.id for k in org.modules}
+    ax, ay = mod.cell[0] + ox, mod.cell[1] + oy
+    sides = [at.get((ax + dx, ay + dy)) for dx, dy in (DIRECTIONS[out ^ 1], DIRECTIONS[out ^ 3])]
+    return None if None in sides else (sides[0], sides[1])  # type: ignore[return-value]
+
+
+def channelled(org: ir.Organism, schedule: Schedule) -> list[int]:
+    """Modules whose approach cell may lie between two docked modules when they dock: both
+    its side modules may dock first (neither is forced after it)."""
+    later = after(org, schedule)
+    out = []
+    for m in range(1, len(org)):
+        sides = channel_sides(org, m)
+        if sides is not None and not set(sides) & later[m]:
+            out.append(m)
+    return out
+
+
+BLOCK = "#######\n" * 6 + "@######\n"
+
+
+def test_lane_holds_keep_approach_cells_out_of_channels() -> None:
+    cells, seed = read_bitmap(BLOCK, "block.txt")
+    assert seed is not None
+    org = ir.build("block", spanning_tree(cells, seed, "block.txt", BLOCK))
+    bare = parallel_schedule(org, lanes=False)
+    assert channelled(org, bare)  # columns grow on their own: one may lag both neighbours
+    schedule = parallel_schedule(org)
+    assert channelled(org, schedule) == []
+    assert schedule.order == bare.order and len(schedule.holds) > len(bare.holds)
+    assert_sound(org, schedule)
+    assert_reduced(org, schedule)
+    random_runs(org, schedule, 5, seed=2)
+
+
 def test_gear_schedules_with_few_holds() -> None:
     org = compile_file(ROOT / "examples" / "gear.org")
+    bare = parallel_schedule(org, lanes=False)  # the holds formability needs
+    assert bare.formable and len(bare.holds) < 100
     schedule = parallel_schedule(org)
-    assert schedule.formable and len(schedule.holds) < 100
+    assert channelled(org, schedule) == []
     assert schedule.depth <= schedule.critical_path <= schedule.depth + 10
     assert_reduced(org, schedule)
     later = after(org, schedule)

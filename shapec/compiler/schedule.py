@@ -35,6 +35,7 @@ from shapec.compiler.formability import (
     preorder,
 )
 from shapec.compiler.ir import Organism
+from shapec.lattice import DIRECTIONS
 
 
 @dataclass(frozen=True)
@@ -238,6 +239,35 @@ def _critical(org: Organism, order: tuple[int, ...], holds: dict[int, tuple[int,
     return max(finish)
 
 
+def _lane_waits(org: Organism, order: tuple[int, ...], waits: dict[int, set[int]]) -> int:
+    """Add the waits that keep approach cells out of one-cell channels; how many were added.
+
+    Module ``m``'s recruit ends its approach in ``m``'s approach cell, driving along the
+    docking axis. When the two cells beside that cell (across the axis) are both docked, the
+    recruit must come down a lane one robot wide: Flocking robots seldom enter one, and a
+    beacon at its far end rarely finds a candidate (a 12 x 12 block filled such a lagging
+    column at 25 s a cell against 8-10 s in the open). So the later of those two modules in
+    ``order`` waits for ``m`` (when one comes after it): a column may lag its neighbours by
+    one cell (a notch, which a square enters), never by two.
+    """
+    pos = {m: p for p, m in enumerate(order)}
+    at = {mod.cell: mod.id for mod in org.modules}
+    added = 0
+    for mod in org.modules[1:]:
+        out = (mod.heading + 2) % 4  # away from the parent: the approach cell's side
+        ox, oy = DIRECTIONS[out]
+        ax, ay = mod.cell[0] + ox, mod.cell[1] + oy
+        across = (DIRECTIONS[out ^ 1], DIRECTIONS[out ^ 3])
+        sides = [at.get((ax + dx, ay + dy)) for dx, dy in across]
+        if None in sides:
+            continue  # one side stays open: a flush lane, not a channel
+        later = [k for k in sides if k is not None and pos[k] > pos[mod.id]]
+        if later:
+            waits.setdefault(max(later, key=pos.__getitem__), set()).add(mod.id)
+            added += 1
+    return added
+
+
 def _docked_but(sweep: Sweep, m: int) -> Callable[[int], bool]:
     """``free(cell index)`` with the sweep's docked modules but ``m`` as obstacles."""
     own = sweep.at[m]
@@ -250,7 +280,7 @@ FIRST: tuple[str, ...] = ("deepest", "fewest")
 
 
 def parallel_schedule(
-    org: Organism, checker: Checker | None = None, first: str = "deepest"
+    org: Organism, checker: Checker | None = None, first: str = "deepest", lanes: bool = True
 ) -> Schedule:
     """An assembly order and holds for parallel recruitment of ``org``'s tree; ``problems``
     names the modules left closed in when no order exists (exact for the lattice model).
@@ -258,7 +288,8 @@ def parallel_schedule(
     Among the leaves that can be removed, the peeling takes first the deepest (it docks
     last), then the one whose witness makes the fewest later modules wait, then the highest
     id: modules then dock roughly in the order parallel recruitment reaches them anyway, and
-    few holds lengthen the critical path.
+    few holds lengthen the critical path. With ``lanes`` (the default) a formable schedule
+    also keeps every approach cell out of one-cell channels (``_lane_waits``).
     """
     checker = checker or Checker(org)
     peel = _Peeler(org, checker)
@@ -335,6 +366,8 @@ def parallel_schedule(
             checker.explain(org, m, _docked_but(sweep, m), peel.ident, brief=k >= EXPLAINED)
             for k, m in enumerate(sorted(stuck))
         )
+    if lanes and not problems:
+        _lane_waits(org, order, waits)
     holds = _reduce(org, order, waits)
     return Schedule(
         order=order,
