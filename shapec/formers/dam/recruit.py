@@ -81,6 +81,8 @@ def _lattice_planner(
 LOCATE_PHASES = ("turn", "navigate", "follow")
 ALIGN_PHASES = ("align_x", "align_y")
 DOCK_PHASES = ("face", "drive_in", "wait_lock", "back_off")
+#: se2: phases in which a recruit that does not move when told to is wedged (see _watch_progress)
+WATCHED_PHASES = (*LOCATE_PHASES, "face")
 
 TURN_GAIN = 3.0
 
@@ -190,13 +192,16 @@ class RecruitBrain:
         self.touching = bumped
         handler = getattr(self, f"_{self.phase}")
         step = handler(t, pose, scan)
-        if c.approach == "se2" and step.outcome is None and self.phase in LOCATE_PHASES:
+        if c.approach == "se2" and step.outcome is None and self.phase in WATCHED_PHASES:
             return self._watch_progress(t, pose, step)
         return step
 
     def _watch_progress(self, t: float, pose: Pose, step: Step) -> Step:
         """se2: a recruit told to move that has not moved for ``stall_time`` (a square wedged
-        against a module cannot turn) is blocked: it counts as a replan and plans again."""
+        against a module cannot turn) is blocked: it counts as a replan and plans again. This
+        covers the turn to the docking side at the pre-dock vertex too: a module that docked
+        beside that vertex after the plan was made leaves no room to turn there, and the
+        recruit used to turn against it until the approach timed out (60 s)."""
         c = self.cfg
         ref = self.moved_at
         if (
