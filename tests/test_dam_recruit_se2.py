@@ -89,6 +89,22 @@ def test_a_recruit_told_to_turn_that_does_not_move_replans():
     assert st.outcome == "fail" and st.reason == "blocked: wedged"
 
 
+def test_a_turn_to_the_docking_side_that_does_not_turn_replans():
+    """At the pre-dock vertex a module docked since the plan may leave no room to turn: the
+    recruit plans again after stall_time instead of turning until the approach times out."""
+    brain, planner = recruit()
+    predock = (13.0, 10.0, math.pi / 2)  # on the docking line, facing +y: must turn to -x
+    brain.tick(0.0, predock, False, lambda r: NOBODY)
+    assert brain.phase == "face"
+    t = 0.1
+    while brain.phase == "face" and t < 10.0:
+        st = brain.tick(t, predock, False, lambda r: NOBODY)
+        assert st.outcome is None and (st.w != 0.0 or brain.phase != "face")
+        t = round(t + 0.1, 9)
+    assert CFG.stall_time <= t < CFG.stall_time + 0.5
+    assert brain.replans == 1 and planner.calls == 1 and brain.path is None
+
+
 def test_organism_modules_beside_the_path_do_not_block_it():
     # A lane flush beside a docked module passes 1.0 from its centre, inside path_clearance:
     # the range sensor reports the module, but the path was planned around its cell.
