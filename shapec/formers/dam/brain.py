@@ -24,6 +24,7 @@ recruit docks again, at most ``dock_retries`` times), WAITING (after a failed re
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from dataclasses import dataclass, field
 
@@ -38,6 +39,7 @@ from shapec.formers.dam.messages import (
     Kind,
     SwarmMessage,
 )
+from shapec.formers.dam.relay import mouth
 from shapec.lattice import DIRECTIONS, SIDE_INDEX, Cell, child_pose
 
 PlanEntry = tuple[int, str]
@@ -67,6 +69,9 @@ class Session:
     first_candidate: float = 0.0  # when the first of the current candidates answered
     # The last beacon message and what it was made from (phase, invitee, organism points).
     message: tuple[object, ...] = field(default=(), repr=False, compare=False)
+    relayed: bool = False  # called relay_after with no candidate: relayed from then on
+    # The relayed beacon and what it was made from (the beacon message, the map's version).
+    relay: tuple[object, ...] = field(default=(), repr=False, compare=False)
 
 
 @dataclass
@@ -503,6 +508,8 @@ class ModuleBrain:
                 sess.phase, sess.since = INVITED, t
             if sess.phase in (CALLING, INVITED):
                 fx.swarm.append(self._beacon_message(sess))
+            if sess.phase == CALLING:
+                self._relay(sess, t, fx)
 
     def _chosen(self, sess: Session, t: float) -> bool:
         """Time to invite: at once by ID. By priority at once too when a candidate has the top
@@ -550,6 +557,36 @@ class ModuleBrain:
         return SwarmMessage(
             Kind.RECRUITMENT, self.robot, face, c.recruit_range, recruiter=self.robot, beacon=beacon
         )
+
+    def _relay(self, sess: Session, t: float, fx: Effects) -> None:
+        """A side calling ``relay_after`` with no candidate: the organism shines its beacon
+        from the mouth of the side's pocket too (``relay.mouth``; none outside a pocket)."""
+        c = self.cfg
+        if not sess.relayed:
+            if c.relay_after <= 0 or sess.candidates or t - sess.since < c.relay_after:
+                return
+            sess.relayed = True
+        beacon = self._beacon_message(sess)
+        members = self.members
+        key = (beacon, len(members), getattr(members, "rewrites", 0))
+        if sess.relay and sess.relay[:3] == key:
+            msg = sess.relay[3]
+        else:
+            msg = self._new_relay_message(sess, beacon)
+            if msg is not None and not sess.relay:
+                fx.events.append(("relayed", f"side {sess.letter} relayed: nobody answered "
+                                  f"for {t - sess.since:.0f} s", "INFO"))  # fmt: skip
+            sess.relay = (*key, msg)
+        if msg is not None:
+            fx.swarm.append(msg)  # type: ignore[arg-type]
+
+    def _new_relay_message(self, sess: Session, beacon: SwarmMessage) -> SwarmMessage | None:
+        assert beacon.beacon is not None
+        found = mouth(self.members, beacon.beacon.cell)
+        if found is None:
+            return None
+        x, y = self.pose[0] + found[0] - self.cell[0], self.pose[1] + found[1] - self.cell[1]
+        return dataclasses.replace(beacon, origin=(x, y), relayed=True)
 
     def beacon_target(self) -> tuple[float, float] | None:
         """The approach goal of the first engaged session (the thesis' black cross)."""

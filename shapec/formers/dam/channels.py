@@ -3,8 +3,12 @@
 What the controllers send in one tick arrives in the next (``Channels.post`` then
 ``Channels.deliver``). The swarm channel gives a message to the robots within its range of the
 sender's position when sent (a ``to`` message only to that robot, if in range); the recruiting
-beacon reaches only free robots inside its half disc in front of the docking face. The bus gives
-a frame to organism members (docked robots). Faults decorate delivery instead of branching
+beacon reaches only free robots inside its half disc in front of the docking face, a relayed
+beacon the free robots around its pocket's mouth. With relays on (``relay_after`` > 0) the
+organism carries the answers: a message between a module and a free robot that are out of
+range of each other still arrives when a module is in range of the free robot (the organism's
+bus passes it on; it is not delayed further). The bus gives a frame to organism members
+(docked robots). Faults decorate delivery instead of branching
 through it: ``LossySwarm`` drops each broadcast delivery with the fault's probability, and
 ``LossyBus`` loses frames that the wired bus then resends, in order, next tick.
 """
@@ -38,13 +42,15 @@ class SwarmChannel:
 
     def receivers(self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray) -> np.ndarray:
         """Robot ids that receive the broadcast ``m`` (``m.to`` None), ascending."""
-        if m.kind == Kind.RECRUITMENT and m.beacon is not None:
+        if m.kind == Kind.RECRUITMENT and m.beacon is not None and not m.relayed:
             hit = sensing.in_beacon_sector(
                 xy, m.beacon.point, m.beacon.normal, m.range, self.cfg.recruit_half_angle
             )
             hit &= ~docked  # the IR beacon shines outward; members sit behind it
         else:
             hit = np.hypot(xy[:, 0] - m.origin[0], xy[:, 1] - m.origin[1]) <= m.range
+            if m.relayed:
+                hit &= ~docked
         hit[m.sender] = False
         return np.flatnonzero(hit)
 
@@ -66,15 +72,17 @@ class SwarmChannel:
         cx, cy, rng = np.empty(k), np.empty(k), np.empty(k)
         cos_n, sin_n = np.zeros(k), np.zeros(k)
         beacon = np.zeros(k, dtype=bool)
+        relayed = np.zeros(k, dtype=bool)
         sender = np.empty(k, dtype=np.intp)
         cos_half = math.cos(self.cfg.recruit_half_angle)
         for q, m in enumerate(msgs):
-            if m.kind == Kind.RECRUITMENT and m.beacon is not None:
+            if m.kind == Kind.RECRUITMENT and m.beacon is not None and not m.relayed:
                 cx[q], cy[q] = m.beacon.point
                 cos_n[q], sin_n[q] = math.cos(m.beacon.normal), math.sin(m.beacon.normal)
                 beacon[q] = True
             else:
                 cx[q], cy[q] = m.origin
+                relayed[q] = m.relayed
             rng[q], sender[q] = m.range, m.sender
         found = near.tree.query_ball_point(
             np.column_stack([cx, cy]), rng * (1.0 + 1e-9) + 1e-9, return_sorted=True
@@ -91,6 +99,7 @@ class SwarmChannel:
         sector = (along >= dist * cos_half - 1e-12) & ~docked[cand]
         hit = (dist <= rng[owner]) & np.where(beacon[owner], sector, True)
         hit &= cand != sender[owner]
+        hit &= ~(relayed[owner] & docked[cand])
         got = np.bincount(owner[hit], minlength=k)
         return np.split(cand[hit], np.cumsum(got)[:-1])
 
@@ -104,14 +113,44 @@ class SwarmChannel:
         inbox: SwarmInbox = {}
         broadcasts = [m for m in msgs if m.to is None]
         heard = iter(self.receivers_all(broadcasts, xy, docked, near))
+        relays = self.cfg.relay_after > 0
         for m in msgs:
             if m.to is not None:  # addressed: arrives if the receiver is in range
-                if math.hypot(xy[m.to, 0] - m.origin[0], xy[m.to, 1] - m.origin[1]) <= m.range:
+                if math.hypot(
+                    xy[m.to, 0] - m.origin[0], xy[m.to, 1] - m.origin[1]
+                ) <= m.range or (relays and self._carried(m, m.to, xy, docked, near)):
                     inbox.setdefault(m.to, []).append(m)
                 continue
-            for r in next(heard).tolist():
+            got = next(heard).tolist()
+            for r in got:
                 inbox.setdefault(r, []).append(m)
+            to = m.recruiter
+            if (
+                relays and m.kind == Kind.IN_RANGE and to is not None
+                and math.hypot(xy[to, 0] - m.origin[0], xy[to, 1] - m.origin[1]) > m.range
+                and self._carried(m, to, xy, docked, near)
+            ):  # fmt: skip
+                inbox.setdefault(to, []).append(m)  # a far recruit's answer (not a lost one)
         return inbox
+
+    @staticmethod
+    def _carried(
+        m: SwarmMessage,
+        to: int,
+        xy: np.ndarray,
+        docked: np.ndarray,
+        near: sensing.Neighbourhood | None,
+    ) -> bool:
+        """Does the organism carry ``m`` to ``to``: one end a module, the free end within
+        ``m.range`` of some module (which passes it over the bus)?"""
+        if docked[to] == docked[m.sender]:
+            return False
+        px, py = m.origin if docked[to] else (float(xy[to, 0]), float(xy[to, 1]))
+        if near is not None:
+            idx = near.tree.query_ball_point((px, py), m.range)
+            return bool(np.any(docked[idx])) if idx else False
+        d = np.hypot(xy[:, 0] - px, xy[:, 1] - py)
+        return bool(np.any(docked & (d <= m.range)))
 
 
 class LossySwarm(SwarmChannel):
@@ -120,6 +159,7 @@ class LossySwarm(SwarmChannel):
 
     def __init__(self, inner: SwarmChannel, faults: Faults) -> None:
         self.inner, self.faults = inner, faults
+        self.cfg = inner.cfg
 
     def receivers(self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray) -> np.ndarray:
         got = self.inner.receivers(m, xy, docked)

@@ -64,6 +64,9 @@ class SwarmMessage:
     org_id: int | None = None  # UnDocked: the organism id the sender had
     beacon: Beacon | None = None  # Recruitment only
     priority: float = 0.0  # Candidate: the sender's priority (--lock-avoidance priority)
+    # Recruitment: the organism relays the beacon from its pocket's mouth (``origin``), to
+    # every free robot within ``range`` of it (``shapec.formers.dam.relay``)
+    relayed: bool = False
 
 
 class BusKind(StrEnum):
