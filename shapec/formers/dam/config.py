@@ -98,12 +98,14 @@ class DamConfig:
     parallel_above: int = 10  # auto: parallel for organisms of more modules, else sequential
     holds: bool = True  # parallel: a side waits for the modules the compiler's schedule docks
     # first (off: every side calls at once, as Liu and Winfield)
+    lane_holds: bool = True  # and the schedule's lane holds: no approach cell between two
+    # docked modules (off: only the holds formability needs)
     approach: ApproachMode = "se2"  # se2 (lattice) | ompl (OMPL RRTConnect) in SE2 | pcontrol
     lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID | priority
     priority_drop: float = 1.0  # priority: a collision in LocateBeacon lowers it by this
     candidate_window: float = 0.5  # priority: candidates gathered this long before inviting [s]
     recruit_wait: float = 3.0  # recruiter waits after a failed recruit [s]
-    relay_after: float = 20.0  # a side in a pocket calling this long with no candidate has
+    relay_after: float = 8.0  # a side in a pocket calling this long with no candidate has
     # its call relayed from the pocket's mouth (shapec.formers.dam.relay) [s]; 0 = never
     invite_timeout: float = 0.5  # an invited robot that does not answer is dropped [s]
     approach_timeout: float = 60.0  # a recruit gives up after this long [s]

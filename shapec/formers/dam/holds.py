@@ -26,13 +26,13 @@ WireHolds = tuple[tuple[int, tuple[HoldEntry, ...]], ...]  # Holds as a bus mess
 
 def recruit_holds(org: Organism, cfg: DamConfig) -> Holds:
     """What a run of ``org`` waits for: the compiler's parallel schedule
-    (``shapec.compiler.schedule``) when ``cfg`` recruits in parallel with ``holds`` on, else
-    nothing."""
+    (``shapec.compiler.schedule``, its lane holds too unless ``lane_holds`` is off) when
+    ``cfg`` recruits in parallel with ``holds`` on, else nothing."""
     if cfg.recruit_for(len(org)) != "parallel" or not cfg.holds:
         return {}
     from shapec.compiler.schedule import parallel_schedule
 
-    return to_runtime(org, parallel_schedule(org).holds)
+    return to_runtime(org, parallel_schedule(org, lanes=cfg.lane_holds).holds)
 
 
 def runtime_ids(org: Organism) -> list[int]:
