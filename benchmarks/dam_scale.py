@@ -1,7 +1,9 @@
 """DAM on organisms beyond the thesis: lizard, snowflake, imported bitmaps, gear, Table 3.4.
 
 Every row runs the DAM former with its defaults (se2 approach, recruitment by size, the swarm
-size rule, 400 s) unless the row says otherwise, and prints how many seeds formed, the mean
+size rule, the time limit by size: 4 s a module, at least 400 s) unless the row (or
+``--param timeout=S``) says otherwise, and prints how many seeds formed (and how many of them
+within the thesis' 400 s), the mean
 formation time of the formed runs, the mean redundant recruits and the real-time factor
 (simulated s per wall s, one run per process). The bitmaps (benchmarks/data/*.txt) go through
 ``shapec import`` first (its default: a sibling order that keeps every module reachable
@@ -26,7 +28,7 @@ from pathlib import Path
 
 from shapec.cli.import_ import imported_source
 from shapec.compiler.load import compile_file, compile_text
-from shapec.formers.dam.config import DamConfig, apply_params
+from shapec.formers.dam.config import THESIS_TIMEOUT, DamConfig, apply_params
 from shapec.formers.dam.harness import run_dam
 from shapec.formers.dam.validate import validate
 
@@ -61,12 +63,14 @@ def row(pool, label: str, name: str, cfg: DamConfig, seeds: int, thesis: float |
     t0 = time.perf_counter()
     got = list(pool.map(one, [(name, cfg, s) for s in range(seeds)]))
     formed = [g for g in got if g[0] == "formed" and g[4]]
+    early = sum(1 for g in formed if g[1] <= THESIS_TIMEOUT)
     mean = statistics.mean(g[1] for g in formed) if formed else float("nan")
     rtf = sum(g[1] for g in got) / max(sum(g[3] for g in got), 1e-9)
     modules = len(organism(name))
     short = [f"{g[5]}/{modules}" for g in got if g[0] != "formed"]
     ratio = f"{mean / thesis:5.2f}" if thesis else "    -"
-    print(f"{label:<22} {modules:>5} {got[0][6]:>6} {len(formed):>3}/{seeds:<3} {mean:7.1f} "
+    print(f"{label:<22} {modules:>5} {got[0][6]:>6} {len(formed):>3}/{seeds:<3} {early:>5} "
+          f"{mean:7.1f} "
           f"{ratio} {statistics.mean(g[2] for g in got):6.1f} {rtf:6.1f}x "
           f"{time.perf_counter() - t0:6.0f}  {' '.join(short)}", flush=True)  # fmt: skip
 
@@ -84,7 +88,7 @@ def main() -> None:
     def n(default: int) -> int:
         return args.seeds or default
 
-    print(f"{'row':<22} {'mods':>5} {'robots':>6} {'formed':>7} {'mean s':>7} "
+    print(f"{'row':<22} {'mods':>5} {'robots':>6} {'formed':>7} {'<=400':>5} {'mean s':>7} "
           f"{'/thes':>5} {'redund':>6} {'RTF':>7} {'wall s':>6}  not formed (docked)")  # fmt: skip
     with ProcessPoolExecutor(args.jobs) as pool:
         if "lizard" in args.rows:

@@ -51,7 +51,7 @@ def test_json_summary_and_statistics_files(tmp_path: Path):
         (["--seed-at", "nowhere"], "--seed-at"),
         (["--start", "diagonal"], "--start"),
         (["--robots", "3"], "cannot form"),
-        (["--timeout", "0"], "--timeout"),
+        (["--timeout", "-1"], "--timeout"),
     ],
 )
 def test_bad_options_exit_nonzero_with_a_message(args, words, tmp_path: Path):

@@ -11,7 +11,7 @@ from shapec.formers.dam.config import DamConfig, apply_params, parse_seed_at
 def test_defaults_follow_the_thesis_table():
     c = DamConfig()
     assert c.recruit_range == 7.0 and c.recruit_half_angle_deg == 90.0
-    assert c.reaction_distance == 2.5 and c.recruit_wait == 3.0 and c.timeout == 400.0
+    assert c.reaction_distance == 2.5 and c.recruit_wait == 3.0 and c.timeout_for(14) == 400.0
     assert c.gain_v == 0.5 and c.gain_w == 0.9 and c.flock_speed == 1.7
     assert c.recruit == "auto" and c.approach == "se2" and c.lock_avoidance == "id"
     assert c.recruit_for(7) == "sequential" and c.recruit_for(11) == "parallel"
@@ -67,3 +67,11 @@ def test_auto_arena_grows_with_the_swarm():
     assert w == pytest.approx(100.0) and h == pytest.approx(100.0)
     assert c.arena_for(40) == (45.0, 45.0)
     assert DamConfig(arena_width=12, arena_height=9).arena_for(500) == (12.0, 9.0)
+
+
+def test_the_default_time_limit_grows_with_the_organism() -> None:
+    c = DamConfig()
+    assert c.timeout == 0.0  # auto
+    assert [c.timeout_for(n) for n in (7, 100, 144, 1148)] == [400.0, 400.0, 576.0, 4592.0]
+    assert DamConfig(timeout=250.0).timeout_for(1148) == 250.0
+    assert DamConfig(timeout_per_module=2.0).timeout_for(1148) == 2296.0

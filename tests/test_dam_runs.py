@@ -183,3 +183,13 @@ def test_sensors_read_docked_modules_apart_from_the_walls():
     assert np.allclose(f.module_dist[free], want)
     wall_d, _ = sensing.wall_distance(poses, h.world.width, h.world.height)
     assert np.array_equal(f.wall_dist, wall_d)
+
+
+def test_the_run_takes_the_limit_of_its_organisms_size() -> None:
+    """The default limit (0 = auto) is resolved when the run is built: 4 s a module, at least
+    the thesis' 400 s; a limit given is kept."""
+    gear = compile_file(EXAMPLES / "gear.org")
+    cross = compile_file(EXAMPLES / "cross.org")
+    assert Harness(cross, DamConfig(), 0).cfg.timeout == 400.0
+    assert Harness(gear, DamConfig(robots=1200), 0).cfg.timeout == 4 * len(gear)
+    assert Harness(gear, DamConfig(robots=1200, timeout=30.0), 0).cfg.timeout == 30.0

@@ -49,4 +49,4 @@ def test_form_lists_every_former_choice() -> None:
     assert "dam|astar" in text
     assert "random|lines|vertical|horizontal" in text  # both formers' starts
     assert "manhattan-tiebreak" in text  # the heuristics, listed
-    assert "[s] (default: 400.0)" in text  # units survive rich markup
+    assert "limit [s]; 0 = auto" in text  # units survive rich markup

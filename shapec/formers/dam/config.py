@@ -17,6 +17,8 @@ from typing import Any, Literal
 from shapec.errors import OptionError
 
 RecruitMode = Literal["auto", "sequential", "parallel"]
+#: The thesis' run limit [simulated s], the least ``timeout_for`` gives.
+THESIS_TIMEOUT = 400.0
 ApproachMode = Literal["se2", "ompl", "pcontrol"]
 StartMode = Literal["random", "lines"]
 LockAvoidance = Literal["id", "priority"]
@@ -49,7 +51,9 @@ class DamConfig:
     seed_wall_margin: float = 3.0  # sizes from the wall to the organism for named places
     start: StartMode = "random"  # random | lines (the thesis' two vertical lines)
     start_clearance: float = 1.6  # sizes: minimum centre distance between random starts
-    timeout: float = 400.0  # simulated seconds (the thesis' run limit)
+    timeout: float = 0.0  # simulated seconds; 0 = auto (timeout_for): timeout_per_module s a
+    # module, at least the thesis' 400 s
+    timeout_per_module: float = 4.0
     robot_size_m: float = 0.1  # metres per robot size (reported distances in metres)
 
     # --- time
@@ -161,6 +165,14 @@ class DamConfig:
             return self.robots
         return min(5 * modules, modules + self.swarm_spare)
 
+    def timeout_for(self, modules: int) -> float:
+        """The simulated time limit for ``modules`` modules: ``timeout``, or when it is 0
+        ``timeout_per_module`` seconds a module, at least the thesis' 400 s (so up to 100
+        modules it is 400 s; docs/dam.md, "Big organisms", has what it was chosen on)."""
+        if self.timeout:
+            return self.timeout
+        return max(THESIS_TIMEOUT, self.timeout_per_module * modules)
+
     def recruit_for(self, modules: int) -> str:
         """The recruitment mode for ``modules`` modules (``auto`` resolved by size)."""
         if self.recruit != "auto":
@@ -183,7 +195,7 @@ _POSITIVE = {
     "arena_base",
     "arena_base_robots",
     "arena_density",
-    "timeout",
+    "timeout_per_module",
     "robot_size_m",
     "dt",
     "control_period",
@@ -292,7 +304,7 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
                  "path_clearance", "dock_retries", "priority_drop",
                  "candidate_window", "swarm_spare", "parallel_above", "beacon_filter",
-                 "robot_wait", "relay_after"):  # fmt: skip
+                 "robot_wait", "relay_after", "timeout"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if not 0.0 <= cfg.graze_angle_deg <= 90.0:

@@ -97,7 +97,8 @@ class DamFormer:
         )  # fmt: skip
         report = None
         if progress is not None:
-            total, modules = problem.config.timeout, len(problem.organism)
+            modules = len(problem.organism)
+            total = problem.config.timeout_for(modules)
 
             def report(t: float, docked: int) -> None:
                 progress(Progress(t, total, "s sim", {"docked": f"{docked}/{modules}"}))

@@ -69,6 +69,8 @@ class Harness:
         rng, self.seed = run_rng(seed)
         if cfg.recruit == "auto":
             cfg = dataclasses.replace(cfg, recruit=cfg.recruit_for(len(org)))
+        if not cfg.timeout:
+            cfg = dataclasses.replace(cfg, timeout=cfg.timeout_for(len(org)))
         self.org, self.cfg, self.source = org, cfg, source
         if holds is None:
             holds = recruit_holds(org, cfg)

@@ -27,6 +27,11 @@ def _seed_place(text: str) -> str | None:
     return None
 
 
+def _limit(value: float) -> str | None:
+    """``duration``, or 0 for the limit by organism size (``DamConfig.timeout_for``)."""
+    return None if value == 0 else duration(value)
+
+
 @dataclass(frozen=True)
 class DamOptions:
     """Everything a DAM run can be told besides the model's parameters."""
@@ -41,7 +46,10 @@ class DamOptions:
         "same planned by OMPL RRTConnect in SE2) or pcontrol (the thesis' P-controller)",
         choices=typing.get_args(ApproachMode),
     )  # fmt: skip
-    timeout: float = opt(400.0, "--timeout", "simulated time limit [s]", check=duration)
+    timeout: float = opt(
+        0.0, "--timeout", "simulated time limit [s]; 0 = auto: 4 s a module, at least the "
+        "thesis' 400 s", check=_limit,
+    )  # fmt: skip
     start: str = opt(
         "random", "--start", "start layout: random or lines (the thesis' two vertical lines)",
         choices=typing.get_args(StartMode),
