@@ -246,12 +246,13 @@ def _lane_waits(org: Organism, order: tuple[int, ...], waits: dict[int, set[int]
     docking axis. When the two cells beside that cell (across the axis) are both docked, the
     recruit must come down a lane one robot wide: Flocking robots seldom enter one, and a
     beacon at its far end rarely finds a candidate (a 12 x 12 block filled such a lagging
-    column at 25 s a cell against 8-10 s in the open). So one of those two modules waits for
-    ``m`` (when one comes after it in ``order``): a column may lag its neighbours by one cell
-    (a notch, which a square enters), never by two. Which one pairs the lanes: across the
-    axis, ``m`` at an even coordinate holds its neighbour at +1, at an odd one its neighbour
-    at -1 (the other if that one docks earlier). Holding always the later one chained every
-    column of the block to the one before it, so one slow column held all the others back.
+    column at 25 s a cell against 8-10 s in the open). So the later of those two modules in
+    ``order`` waits for ``m`` (when one comes after it): a column may lag its neighbours by
+    one cell (a notch, which a square enters), never by two. In the block, where the later
+    one is always the right one, no band of any width can fall behind both its sides.
+    (Pairing the lanes instead, holding the neighbour at +1 or -1 by the parity of ``m``'s
+    coordinate, lets a pair of columns fall behind as a two-wide band: gear, seed 0, stalled
+    at 1,136 of 1,148 in one.)
     """
     pos = {m: p for p, m in enumerate(order)}
     at = {mod.cell: mod.id for mod in org.modules}
@@ -264,16 +265,10 @@ def _lane_waits(org: Organism, order: tuple[int, ...], waits: dict[int, set[int]
         sides = [at.get((ax + dx, ay + dy)) for dx, dy in across]
         if None in sides:
             continue  # one side stays open: a flush lane, not a channel
-        # across[0] lies at +1 along the crossing axis for out 0 and 1, at -1 for 2 and 3
-        coord = mod.cell[0] if out % 2 == 0 else mod.cell[1]
-        plus = 0 if out in (0, 1) else 1
-        first = plus if coord % 2 == 0 else 1 - plus
-        for k in (sides[first], sides[1 - first]):
-            assert k is not None
-            if pos[k] > pos[mod.id]:
-                waits.setdefault(k, set()).add(mod.id)
-                added += 1
-                break
+        later = [k for k in sides if k is not None and pos[k] > pos[mod.id]]
+        if later:
+            waits.setdefault(max(later, key=pos.__getitem__), set()).add(mod.id)
+            added += 1
     return added
 
 
