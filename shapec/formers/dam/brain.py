@@ -568,15 +568,15 @@ class ModuleBrain:
             sess.relayed = True
         beacon = self._beacon_message(sess)
         members = self.members
-        key = (beacon, len(members), getattr(members, "rewrites", 0))
-        if sess.relay and sess.relay[:3] == key:
+        key = (len(members), members.rewrites)  # the map's version: what the mouth is from
+        if sess.relay and sess.relay[0] is beacon and sess.relay[1:3] == key:
             msg = sess.relay[3]
         else:
             msg = self._new_relay_message(sess, beacon)
             if msg is not None and not sess.relay:
                 fx.events.append(("relayed", f"side {sess.letter} relayed: nobody answered "
                                   f"for {t - sess.since:.0f} s", "INFO"))  # fmt: skip
-            sess.relay = (*key, msg)
+            sess.relay = (beacon, *key, msg)
         if msg is not None:
             fx.swarm.append(msg)  # type: ignore[arg-type]
 
