@@ -152,9 +152,9 @@ def test_executor_defaults_are_the_dam_formers() -> None:
     from shapec.formers.dam.config import DamConfig
 
     exe, dam = ExecConfig(), DamConfig()
-    for name in ("dt", "gain_v", "gain_w", "max_speed", "max_turn", "timeout",
-                 "robot_size_m", "body"):  # fmt: skip
+    for name in ("dt", "gain_v", "gain_w", "max_speed", "max_turn", "robot_size_m", "body"):
         assert getattr(exe, name) == getattr(dam, name), name
+    assert exe.timeout == dam.timeout_for(14)  # the DAM's limit for the thesis' sizes
 
 
 def test_a_timed_out_execution_is_not_formed_and_never_valid(monkeypatch) -> None:
