@@ -29,7 +29,10 @@ def _seed_place(text: str) -> str | None:
 
 def _limit(value: float) -> str | None:
     """``duration``, or 0 for the limit by organism size (``DamConfig.timeout_for``)."""
-    return None if value == 0 else duration(value)
+    if value == 0:
+        return None
+    why = duration(value)
+    return None if why is None else f"0 (by the organism's size) or a time limit: {why}"
 
 
 @dataclass(frozen=True)
