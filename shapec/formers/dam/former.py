@@ -97,8 +97,7 @@ class DamFormer:
         )  # fmt: skip
         report = None
         if progress is not None:
-            modules = len(problem.organism)
-            total = problem.config.timeout_for(modules)
+            total, modules = harness.cfg.timeout, len(problem.organism)  # the limit resolved
 
             def report(t: float, docked: int) -> None:
                 progress(Progress(t, total, "s sim", {"docked": f"{docked}/{modules}"}))
