@@ -239,8 +239,8 @@ def _critical(org: Organism, order: tuple[int, ...], holds: dict[int, tuple[int,
     return max(finish)
 
 
-def _lane_waits(org: Organism, order: tuple[int, ...], waits: dict[int, set[int]]) -> int:
-    """Add the waits that keep approach cells out of one-cell channels; how many were added.
+def _lane_waits(org: Organism, order: tuple[int, ...], waits: dict[int, set[int]]) -> None:
+    """Add to ``waits`` the waits that keep approach cells out of one-cell channels.
 
     Module ``m``'s recruit ends its approach in ``m``'s approach cell, driving along the
     docking axis. When the two cells beside that cell (across the axis) are both docked, the
@@ -256,7 +256,6 @@ def _lane_waits(org: Organism, order: tuple[int, ...], waits: dict[int, set[int]
     """
     pos = {m: p for p, m in enumerate(order)}
     at = {mod.cell: mod.id for mod in org.modules}
-    added = 0
     for mod in org.modules[1:]:
         out = (mod.heading + 2) % 4  # away from the parent: the approach cell's side
         ox, oy = DIRECTIONS[out]
@@ -268,8 +267,6 @@ def _lane_waits(org: Organism, order: tuple[int, ...], waits: dict[int, set[int]
         later = [k for k in sides if k is not None and pos[k] > pos[mod.id]]
         if later:
             waits.setdefault(max(later, key=pos.__getitem__), set()).add(mod.id)
-            added += 1
-    return added
 
 
 def _docked_but(sweep: Sweep, m: int) -> Callable[[int], bool]:
