@@ -116,19 +116,15 @@ class SwarmChannel:
         relays = self.cfg.relay_after > 0
         for m in msgs:
             if m.to is not None:  # addressed: arrives if the receiver is in range
-                if math.hypot(
-                    xy[m.to, 0] - m.origin[0], xy[m.to, 1] - m.origin[1]
-                ) <= m.range or (relays and self._carried(m, m.to, xy, docked, near)):
+                if _reaches(m, m.to, xy) or (relays and self._carried(m, m.to, xy, docked, near)):
                     inbox.setdefault(m.to, []).append(m)
                 continue
-            got = next(heard).tolist()
-            for r in got:
+            for r in next(heard).tolist():
                 inbox.setdefault(r, []).append(m)
             to = m.recruiter
             if (
                 relays and m.kind == Kind.IN_RANGE and to is not None
-                and math.hypot(xy[to, 0] - m.origin[0], xy[to, 1] - m.origin[1]) > m.range
-                and self._carried(m, to, xy, docked, near)
+                and not _reaches(m, to, xy) and self._carried(m, to, xy, docked, near)
             ):  # fmt: skip
                 inbox.setdefault(to, []).append(m)  # a far recruit's answer (not a lost one)
         return inbox
@@ -151,6 +147,11 @@ class SwarmChannel:
             return bool(np.any(docked[idx])) if idx else False
         d = np.hypot(xy[:, 0] - px, xy[:, 1] - py)
         return bool(np.any(docked & (d <= m.range)))
+
+
+def _reaches(m: SwarmMessage, to: int, xy: np.ndarray) -> bool:
+    """Robot ``to`` is within ``m``'s range of where it was sent from."""
+    return math.hypot(xy[to, 0] - m.origin[0], xy[to, 1] - m.origin[1]) <= m.range
 
 
 class LossySwarm(SwarmChannel):
