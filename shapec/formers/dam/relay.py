@@ -3,7 +3,7 @@
 A recruiting beacon shines ``recruit_range`` into the half disc in front of its side. A side at
 the closed end of a pocket (a one-cell lane, or gear's last four-wide band between two rows of
 docked modules) faces docked walls: Flocking robots seldom enter the pocket, and its beacon
-reaches few of them. Such a side called for 350 s with nobody answering while 340 robots
+reaches few of them. Such a side called for 350 s with nobody answering while 342 robots
 flocked outside (gear, seed 0, 1,106 of 1,148 docked). After ``relay_after`` seconds of calling
 with no candidate, the organism relays the call: the module at the pocket's mouth shines the
 same beacon (the recruiter's, with its goal and docking pose) into open space, and the organism
