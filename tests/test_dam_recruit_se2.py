@@ -126,7 +126,8 @@ class Recorder:
         self.robots: np.ndarray | None = None
 
     def plan(self, start, goal, *, blocked_cells=(), robots=None, **kw):
-        self.cells, self.robots = list(blocked_cells), robots
+        self.cells = [tuple(map(float, c)) for c in np.asarray(blocked_cells).reshape(-1, 2)]
+        self.robots = robots
         return np.array([start[:2], goal[:2]])
 
 

@@ -116,7 +116,7 @@ class SquareFootprint:
         self,
         start: tuple[float, float, float],
         goal: tuple[float, float, float],
-        blocked_cells: Sequence[tuple[float, float]],
+        blocked_cells: Sequence[tuple[float, float]] | np.ndarray,
         robots: np.ndarray | None,
     ) -> tuple[tuple[float, float, float], tuple[float, float, float], np.ndarray, np.ndarray]:
         """A query's inputs as both planners take them: start and goal as finite floats, the

@@ -134,7 +134,7 @@ class LatticePlanner(SquareFootprint):
         start: tuple[float, float, float],
         goal: tuple[float, float, float],
         *,
-        blocked_cells: Sequence[tuple[float, float]] = (),
+        blocked_cells: Sequence[tuple[float, float]] | np.ndarray = (),
         robots: np.ndarray | None = None,
         time_limit: float = 0.05,
         cell_angle: float = 0.0,

@@ -147,6 +147,7 @@ class SwarmController:
         self.reverse_until = np.full(n, -1.0)  # Recover backs straight out first until then
         self.recruits: dict[int, RecruitBrain] = {}
         self.modules: dict[int, ModuleBrain] = {}
+        self._members: list[ModuleBrain] | None = None  # self.modules by robot id, cached
         self.leavers: dict[int, Leaver] = {}
         # Bus frames that reached a robot docked in the world before its WELCOME made it a
         # member (another module's JOINED in the same tick): read once the brain exists.
@@ -162,6 +163,7 @@ class SwarmController:
     # ------------------------------------------------------------------ setup
     def add_module(self, brain: ModuleBrain) -> None:
         self.modules[brain.robot] = brain
+        self._members = None
         self.state[brain.robot] = State.IN_ORGANISM
 
     def seed_sequential(self, brain: ModuleBrain, plan: tuple[tuple[int, str], ...]) -> Effects:
@@ -221,10 +223,11 @@ class SwarmController:
             self._on_swarm(i, swarm_inbox[i], t, sensors, act)
         for i in sorted(bus_inbox):
             self._on_bus(i, bus_inbox[i], t, sensors, act)
-        for i in sorted(self.modules):
-            brain = self.modules[i]
-            if brain.sessions or brain.leaving:  # idle members have nothing to do
-                self._tick_module(brain, t, sensors, act)
+        if self._members is None:
+            self._members = [self.modules[i] for i in sorted(self.modules)]
+        # Idle members have nothing to do; a member's tick changes no other member.
+        for brain in [b for b in self._members if b.sessions or b.leaving]:
+            self._tick_module(brain, t, sensors, act)
         for i in sorted(self.recruits):
             self._tick_recruit(i, t, sensors, act)
         for i in sorted(self.leavers):
@@ -462,6 +465,7 @@ class SwarmController:
         if gone or late:
             del self.leavers[i]
             brain = self.modules.pop(i)
+            self._members = None
             act.swarm.append(
                 SwarmMessage(
                     Kind.UNDOCKED,

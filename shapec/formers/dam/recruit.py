@@ -20,7 +20,7 @@ time-out ends it. ``approach_planner`` builds the planner the ``se2`` or ``ompl`
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -38,7 +38,7 @@ class Planner(Protocol):
         start: tuple[float, float, float],
         goal: tuple[float, float, float],
         *,
-        blocked_cells: list[tuple[float, float]] | tuple[()] = (),
+        blocked_cells: Sequence[tuple[float, float]] | np.ndarray = (),
         robots: np.ndarray | None = None,
     ) -> np.ndarray | None: ...
 
@@ -127,6 +127,13 @@ class RecruitBrain:
     _known: tuple[object, np.ndarray, set[tuple[int, int]]] = field(
         default=(None, np.zeros((0, 2)), set()), repr=False, compare=False
     )  # the beacon's organism cells: (the tuple, as an array, as lattice offsets)
+    _seen: tuple[object, tuple[tuple[int, int], ...], np.ndarray] = field(
+        default=(None, (), np.zeros((0, 2))), repr=False, compare=False
+    )  # the last organism with sensed modules added: (the beacon's tuple, the added offsets,
+    # the array), so the same knowledge is the same array from tick to tick
+    _index: tuple[object, dict[tuple[int, int], int]] = field(
+        default=(None, {}), repr=False, compare=False
+    )  # an organism array and its rows by lattice offset from its first cell (see _free)
     touching: bool = False  # se2: the last tick's bump (a contact that lasts counts once)
     moved_at: tuple[float, float, float, float] | None = None  # se2: (t, x, y, phi) of the
     # last progress: a recruit that drives or turns without moving is wedged
@@ -282,7 +289,7 @@ class RecruitBrain:
         return self.planner.plan(
             (pose[0], pose[1], wrap(pose[2])),
             (gx, gy, wrap(gphi)),
-            blocked_cells=[(float(x), float(y)) for x, y in cells],
+            blocked_cells=cells,
             robots=robots,
         )
 
@@ -302,10 +309,14 @@ class RecruitBrain:
         seen = np.asarray(self.sensed_modules(radius), dtype=float).reshape(-1, 2)
         if not len(seen):
             return org
-        new = sorted({(a, b) for a, b in np.round(seen - org[0]).astype(int).tolist()} - keys)
+        sensed = {(a, b) for a, b in np.round(seen - org[0]).astype(int).tolist()}
+        new = tuple(sorted(sensed - keys))
         if not new:
             return org
-        return np.concatenate([org, org[0] + np.asarray(new, dtype=float)])
+        if self._seen[0] is not cells or self._seen[1] != new:
+            more = np.concatenate([org, org[0] + np.asarray(new, dtype=float)])
+            self._seen = (cells, new, more)
+        return self._seen[2]
 
     def _robots_in_the_way(self, pose: Pose, cells: np.ndarray, others: np.ndarray) -> bool:
         """The plan around ``cells`` and ``others`` failed because of the robots the recruit
@@ -328,8 +339,21 @@ class RecruitBrain:
         squares ``org`` are modules (the planner has their cells already)."""
         if not len(others) or not len(org):
             return others
-        d = np.min(np.hypot(*(others[:, None, :] - org[None, :, :]).transpose(2, 0, 1)), 1)
-        return others[d > 0.3]
+        if self._index[0] is not org:
+            offsets = np.round(org - org[0]).astype(int).tolist()
+            rows: dict[tuple[int, int], int] = {}
+            for r, (a, b) in enumerate(offsets):
+                rows.setdefault((a, b), r)
+            self._index = (org, rows)
+        rows = self._index[1]
+        # Cells lie on a unit lattice: a robot within 0.3 of a cell rounds to that cell's
+        # offset, so only that cell is measured (the same test as against every cell).
+        keep = np.ones(len(others), dtype=bool)
+        for k, (a, b) in enumerate(np.round(others - org[0]).astype(int).tolist()):
+            r = rows.get((a, b))
+            if r is not None:
+                keep[k] = math.hypot(*(others[k] - org[r])) > 0.3
+        return others[keep]
 
     def _blocked_ahead(self, pose: Pose, scan: Callable[[float], np.ndarray]) -> bool:
         """A sensed free robot lies on the next part of the path (within path_clearance of
