@@ -11,7 +11,8 @@ from shapec.sim import sensing
 
 
 def _brute(poses: np.ndarray, radius: float, docked: np.ndarray):
-    """Nearest free robot within radius and nearest organism surface, one robot at a time."""
+    """Nearest free robot within radius (none for a module) and nearest organism surface,
+    one robot at a time."""
     n = len(poses)
     out = np.full((4, n), np.inf)
     out[1] = out[3] = 0.0
@@ -24,7 +25,7 @@ def _brute(poses: np.ndarray, radius: float, docked: np.ndarray):
             b = (b + math.pi) % (2 * math.pi) - math.pi
             if docked[j] and d - 0.5 < out[2, i]:
                 out[2, i], out[3, i] = d - 0.5, b
-            if not docked[j] and d <= radius and d < out[0, i]:
+            if not docked[i] and not docked[j] and d <= radius and d < out[0, i]:
                 out[0, i], out[1, i] = d, b
     return out
 
@@ -33,7 +34,8 @@ def test_proximity_on_hand_built_poses() -> None:
     poses = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, math.pi / 2], [9, 9, 0]])
     docked = np.array([False, False, True, False])
     near_d, near_b, org_d, org_b = sensing.proximity(poses, 3.0, docked)
-    assert near_d.tolist() == [2.0, 2.0, 1.0, math.inf]  # robot 2 is docked: nobody sees it
+    # Robot 2 is docked: no free robot senses it, and a module takes no free-robot reading.
+    assert near_d.tolist() == [2.0, 2.0, math.inf, math.inf]
     assert near_b[0] == pytest.approx(0.0)  # robot 1 straight ahead of robot 0
     assert abs(near_b[1]) == pytest.approx(math.pi)  # and robot 0 behind robot 1
     assert org_d[0] == pytest.approx(0.5)  # the module's centre 1 away, its surface 0.5
@@ -52,7 +54,7 @@ def test_proximity_matches_brute_force(n: int) -> None:
     got = np.array(sensing.proximity(poses, 2.5, docked))
     assert got == pytest.approx(_brute(poses, 2.5, docked))
     # The matrix and the tree agree with each other too.
-    tree = sensing.nearest(poses, 2.5, ~docked), sensing.organism_distance(poses, docked)
+    tree = sensing.nearest(poses, 2.5, ~docked, ~docked), sensing.organism_distance(poses, docked)
     assert np.concatenate(tree) == pytest.approx(got)
 
 

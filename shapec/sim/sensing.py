@@ -33,50 +33,59 @@ def proximity(
     poses: np.ndarray, radius: float, docked: np.ndarray, organism: OrganismIndex | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every robot's two proximity readings: the nearest free robot within ``radius`` (centre
-    to centre; inf and bearing 0 if none) and the nearest organism module's surface (its centre
-    distance less half a size: the organism is sensed like a wall; inf if there is none).
+    to centre; inf and bearing 0 if none, and for a docked module, which reacts to no robot)
+    and the nearest organism module's surface (its centre distance less half a size: the
+    organism is sensed like a wall; inf if there is none).
 
     Returns (free distance, free bearing, organism distance, organism bearing), each (N,). Up
     to ``PAIRWISE_MAX`` robots one N x N distance matrix serves both; above, a k-d tree finds
     the nearest free robot and ``organism`` (a k-d tree over the modules, kept while they stay
     where they are) the nearest module."""
     if len(poses) <= PAIRWISE_MAX:
-        return pairwise(poses, radius, docked)
-    near_d, near_b = nearest(poses, radius, ~docked)
+        near_d, near_b, org_d, org_b = pairwise(poses, radius, docked)
+        return np.where(docked, np.inf, near_d), np.where(docked, 0.0, near_b), org_d, org_b
+    near_d, near_b = nearest(poses, radius, ~docked, rows=~docked)
     org_d, org_b = organism_distance(poses, docked, organism)
     return near_d, near_b, org_d, org_b
 
 
-def nearest(poses: np.ndarray, radius: float, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance and bearing from every robot to the nearest other robot among ``cols`` (a
-    boolean mask) within ``radius``; inf and 0 where none is in range."""
+def nearest(
+    poses: np.ndarray, radius: float, cols: np.ndarray, rows: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Distance and bearing from every robot (or the robots of the mask ``rows``; the others
+    read inf and 0) to the nearest other robot among ``cols`` (a boolean mask) within
+    ``radius``; inf and 0 where none is in range."""
     n = len(poses)
-    rows = np.arange(n)
+    who = np.arange(n) if rows is None else np.flatnonzero(rows)
     idx = np.flatnonzero(cols)
-    if len(idx) == 0:
-        return np.full(n, np.inf), np.zeros(n)
+    out_d, out_b = np.full(n, np.inf), np.zeros(n)
+    if len(idx) == 0 or len(who) == 0:
+        return out_d, out_b
+    m = len(who)
     if n > PAIRWISE_MAX:
         from scipy.spatial import cKDTree
 
         tree = cKDTree(poses[idx, :2])
         k = min(2, len(idx))
-        dist, where = tree.query(poses[:, :2], k=k, distance_upper_bound=float(radius))
-        dist, where = dist.reshape(n, k), where.reshape(n, k)
+        dist, where = tree.query(poses[who, :2], k=k, distance_upper_bound=float(radius))
+        dist, where = dist.reshape(m, k), where.reshape(m, k)
         safe = np.minimum(where, len(idx) - 1)
-        own = idx[safe[:, 0]] == rows
+        own = idx[safe[:, 0]] == who
         d = np.where(own, dist[:, -1], dist[:, 0]) if k == 2 else np.where(own, np.inf, dist[:, 0])
         j = idx[np.where(own, safe[:, -1], safe[:, 0])]
     else:
-        dx = poses[None, idx, 0] - poses[:, None, 0]
-        dy = poses[None, idx, 1] - poses[:, None, 1]
+        dx = poses[None, idx, 0] - poses[who, None, 0]
+        dy = poses[None, idx, 1] - poses[who, None, 1]
         d2 = dx * dx + dy * dy
-        d2[idx == rows[:, None]] = np.inf
+        d2[idx == who[:, None]] = np.inf
         jj = np.argmin(d2, axis=1)
-        d = np.sqrt(d2[rows, jj])
+        d = np.sqrt(d2[np.arange(m), jj])
         j = idx[jj]
-    b = wrap_array(np.arctan2(poses[j, 1] - poses[:, 1], poses[j, 0] - poses[:, 0]) - poses[:, 2])
+    p = poses[who]
+    b = wrap_array(np.arctan2(poses[j, 1] - p[:, 1], poses[j, 0] - p[:, 0]) - p[:, 2])
     far = ~(d <= radius)
-    return np.where(far, np.inf, d), np.where(far, 0.0, b)
+    out_d[who], out_b[who] = np.where(far, np.inf, d), np.where(far, 0.0, b)
+    return out_d, out_b
 
 
 def pairwise(

@@ -147,7 +147,9 @@ class SwarmController:
         self.reverse_until = np.full(n, -1.0)  # Recover backs straight out first until then
         self.recruits: dict[int, RecruitBrain] = {}
         self.modules: dict[int, ModuleBrain] = {}
-        self._members: list[ModuleBrain] | None = None  # self.modules by robot id, cached
+        # The members with recruitment sessions or leaving: the only ones a tick runs. Every
+        # call into a member's brain ends in _module_state, which keeps this set.
+        self._busy: set[int] = set()
         self.leavers: dict[int, Leaver] = {}
         # Bus frames that reached a robot docked in the world before its WELCOME made it a
         # member (another module's JOINED in the same tick): read once the brain exists.
@@ -163,8 +165,8 @@ class SwarmController:
     # ------------------------------------------------------------------ setup
     def add_module(self, brain: ModuleBrain) -> None:
         self.modules[brain.robot] = brain
-        self._members = None
         self.state[brain.robot] = State.IN_ORGANISM
+        self._mark_busy(brain)
 
     def seed_sequential(self, brain: ModuleBrain, plan: tuple[tuple[int, str], ...]) -> Effects:
         """The seed starts in Recruitment with the token and the whole plan."""
@@ -200,7 +202,14 @@ class SwarmController:
         self._module_state(brain)
         return fx
 
+    def _mark_busy(self, brain: ModuleBrain) -> None:
+        if brain.sessions or brain.leaving:
+            self._busy.add(brain.robot)
+        else:
+            self._busy.discard(brain.robot)
+
     def _module_state(self, brain: ModuleBrain) -> None:
+        self._mark_busy(brain)
         if brain.robot in self.leavers:
             self.state[brain.robot] = State.DISASSEMBLY
         else:
@@ -223,11 +232,9 @@ class SwarmController:
             self._on_swarm(i, swarm_inbox[i], t, sensors, act)
         for i in sorted(bus_inbox):
             self._on_bus(i, bus_inbox[i], t, sensors, act)
-        if self._members is None:
-            self._members = [self.modules[i] for i in sorted(self.modules)]
         # Idle members have nothing to do; a member's tick changes no other member.
-        for brain in [b for b in self._members if b.sessions or b.leaving]:
-            self._tick_module(brain, t, sensors, act)
+        for i in sorted(self._busy):
+            self._tick_module(self.modules[i], t, sensors, act)
         for i in sorted(self.recruits):
             self._tick_recruit(i, t, sensors, act)
         for i in sorted(self.leavers):
@@ -465,7 +472,7 @@ class SwarmController:
         if gone or late:
             del self.leavers[i]
             brain = self.modules.pop(i)
-            self._members = None
+            self._busy.discard(i)
             act.swarm.append(
                 SwarmMessage(
                     Kind.UNDOCKED,
