@@ -54,7 +54,7 @@ def test_proximity_matches_brute_force(n: int) -> None:
     got = np.array(sensing.proximity(poses, 2.5, docked))
     assert got == pytest.approx(_brute(poses, 2.5, docked))
     # The matrix and the tree agree with each other too.
-    tree = sensing.nearest(poses, 2.5, ~docked, ~docked), sensing.organism_distance(poses, docked)
+    tree = sensing.nearest(poses, 2.5, ~docked), sensing.organism_distance(poses, docked)
     assert np.concatenate(tree) == pytest.approx(got)
 
 

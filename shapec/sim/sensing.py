@@ -44,48 +44,57 @@ def proximity(
     if len(poses) <= PAIRWISE_MAX:
         near_d, near_b, org_d, org_b = pairwise(poses, radius, docked)
         return np.where(docked, np.inf, near_d), np.where(docked, 0.0, near_b), org_d, org_b
-    near_d, near_b = nearest(poses, radius, ~docked, rows=~docked)
+    near_d, near_b = nearest(poses, radius, ~docked)
     org_d, org_b = organism_distance(poses, docked, organism)
     return near_d, near_b, org_d, org_b
 
 
-def nearest(
-    poses: np.ndarray, radius: float, cols: np.ndarray, rows: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Distance and bearing from every robot (or the robots of the mask ``rows``; the others
-    read inf and 0) to the nearest other robot among ``cols`` (a boolean mask) within
-    ``radius``; inf and 0 where none is in range."""
+def nearest(poses: np.ndarray, radius: float, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance and bearing from every robot among ``cols`` (a boolean mask) to the nearest
+    other robot among them within ``radius``; inf and 0 where none is in range and for the
+    robots outside ``cols``. Above ``PAIRWISE_MAX`` robots a k-d tree lists the pairs in range
+    (robots are sparse at this range: a few pairs, where a nearest-neighbour query per robot
+    cost three times as much) and the nearest of each robot's pairs is taken."""
     n = len(poses)
-    who = np.arange(n) if rows is None else np.flatnonzero(rows)
     idx = np.flatnonzero(cols)
     out_d, out_b = np.full(n, np.inf), np.zeros(n)
-    if len(idx) == 0 or len(who) == 0:
+    if len(idx) < 2:
         return out_d, out_b
-    m = len(who)
+    xy = poses[idx, :2]
     if n > PAIRWISE_MAX:
-        from scipy.spatial import cKDTree
-
-        tree = cKDTree(poses[idx, :2])
-        k = min(2, len(idx))
-        dist, where = tree.query(poses[who, :2], k=k, distance_upper_bound=float(radius))
-        dist, where = dist.reshape(m, k), where.reshape(m, k)
-        safe = np.minimum(where, len(idx) - 1)
-        own = idx[safe[:, 0]] == who
-        d = np.where(own, dist[:, -1], dist[:, 0]) if k == 2 else np.where(own, np.inf, dist[:, 0])
-        j = idx[np.where(own, safe[:, -1], safe[:, 0])]
+        a, b, d = _nearest_pairs(xy, radius)
     else:
-        dx = poses[None, idx, 0] - poses[who, None, 0]
-        dy = poses[None, idx, 1] - poses[who, None, 1]
+        dx = xy[None, :, 0] - xy[:, None, 0]
+        dy = xy[None, :, 1] - xy[:, None, 1]
         d2 = dx * dx + dy * dy
-        d2[idx == who[:, None]] = np.inf
-        jj = np.argmin(d2, axis=1)
-        d = np.sqrt(d2[np.arange(m), jj])
-        j = idx[jj]
-    p = poses[who]
-    b = wrap_array(np.arctan2(poses[j, 1] - p[:, 1], poses[j, 0] - p[:, 0]) - p[:, 2])
-    far = ~(d <= radius)
-    out_d[who], out_b[who] = np.where(far, np.inf, d), np.where(far, 0.0, b)
+        np.fill_diagonal(d2, np.inf)
+        b = np.argmin(d2, axis=1)
+        a = np.arange(len(idx))
+        d = np.sqrt(d2[a, b])
+        a, b, d = a[d <= radius], b[d <= radius], d[d <= radius]
+    ang = np.arctan2(xy[b, 1] - xy[a, 1], xy[b, 0] - xy[a, 0]) - poses[idx[a], 2]
+    out_d[idx[a]], out_b[idx[a]] = d, wrap_array(ang)
     return out_d, out_b
+
+
+def _nearest_pairs(xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(a, b, d): each point a with another point within ``radius``, its nearest such point b
+    (ties to the smaller index) and their distance (the k-d tree's own formula)."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(xy).query_pairs(radius * (1.0 + 1e-9) + 1e-9, output_type="ndarray")
+    a = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    b = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    dx = xy[b, 0] - xy[a, 0]
+    dy = xy[b, 1] - xy[a, 1]
+    d = np.sqrt(dx * dx + dy * dy)
+    keep = d <= radius
+    a, b, d = a[keep], b[keep], d[keep]
+    order = np.lexsort((b, d, a))
+    a, b, d = a[order], b[order], d[order]
+    first = np.ones(len(a), dtype=bool)
+    first[1:] = a[1:] != a[:-1]
+    return a[first], b[first], d[first]
 
 
 def pairwise(
