@@ -325,11 +325,12 @@ class World:
         phi = self._state[:, 0]
         out = self._out
         out[:] = self._rows[:, 3:6]  # every body keeps its velocity ...
-        ctrl = self._ctrl_rows  # ... but the control bodies get the commands
-        v = self._v
+        ctrl = self._ctrl_rows  # ... but the free robots' control bodies get the commands
+        free = self._ctrl_robots
+        v, phi = self._v[free], phi[free]
         out[ctrl, 0] = v * np.cos(phi)
         out[ctrl, 1] = v * np.sin(phi)
-        out[ctrl, 2] = self._w
+        out[ctrl, 2] = self._w[free]
         self._write.put()
         for _ in range(self.substeps):
             self._space.step(self._h)
@@ -347,7 +348,9 @@ class World:
         ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
         order = np.argsort(ids, kind="stable")
         robot_ids = np.array(self._body_ids, dtype=np.uintp)
-        control_ids = np.array(self._control_ids, dtype=np.uintp)
+        # Docked robots' control bodies are out of the space (see dock).
+        self._ctrl_robots = np.flatnonzero(~self._docked)
+        control_ids = np.array(self._control_ids, dtype=np.uintp)[self._ctrl_robots]
         self._body_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
         self._ctrl_rows = order[np.searchsorted(ids, control_ids, sorter=order)].astype(np.intp)
         self._contacts.relayout(robot_ids)
@@ -386,6 +389,8 @@ class World:
         body = self._bodies[i]
         if not self._docked[i]:
             self._space.remove(*self._joints[i])
+            # Its control body drives nothing now: out of the space, out of every step.
+            self._space.remove(self._controls[i])
             body.velocity = (0.0, 0.0)
             body.angular_velocity = 0.0
             body.body_type = pymunk.Body.STATIC
@@ -413,7 +418,7 @@ class World:
         body.moment = pymunk.moment_for_box(1.0, (1.0, 1.0))
         body.velocity = (0.0, 0.0)
         body.angular_velocity = 0.0
-        self._space.add(*self._joints[i])
+        self._space.add(self._controls[i], *self._joints[i])
         self._docked[i] = False
         self._free[i] = 1.0
         self._any_docked = bool(self._docked.any())
