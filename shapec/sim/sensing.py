@@ -42,8 +42,7 @@ def proximity(
     the nearest free robot and ``organism`` (a k-d tree over the modules, kept while they stay
     where they are) the nearest module."""
     if len(poses) <= PAIRWISE_MAX:
-        near_d, near_b, org_d, org_b = pairwise(poses, radius, docked)
-        return np.where(docked, np.inf, near_d), np.where(docked, 0.0, near_b), org_d, org_b
+        return pairwise(poses, radius, docked)
     near_d, near_b = nearest(poses, radius, ~docked)
     org_d, org_b = organism_distance(poses, docked, organism)
     return near_d, near_b, org_d, org_b
@@ -115,7 +114,7 @@ def pairwise(
     rr = np.concatenate([rows, rows])
     bear = wrap_array(np.arctan2(dy[rr, sel], dx[rr, sel]) - poses[rr, 2])
     d = np.sqrt(free[rows, j])
-    far = ~(d <= radius)
+    far = ~(d <= radius) | docked  # a module takes no free-robot reading
     od = np.sqrt(fixed[rows, k]) - 0.5
     return (
         np.where(far, np.inf, d),

@@ -326,11 +326,13 @@ class World:
         out = self._out
         out[:] = self._rows[:, 3:6]  # every body keeps its velocity ...
         ctrl = self._ctrl_rows  # ... but the free robots' control bodies get the commands
-        free = self._ctrl_robots
-        v, phi = self._v[free], phi[free]
+        v, w = self._v, self._w
+        if self._any_docked:
+            free = self._ctrl_robots
+            v, w, phi = v[free], w[free], phi[free]
         out[ctrl, 0] = v * np.cos(phi)
         out[ctrl, 1] = v * np.sin(phi)
-        out[ctrl, 2] = self._w[free]
+        out[ctrl, 2] = w
         self._write.put()
         for _ in range(self.substeps):
             self._space.step(self._h)
