@@ -70,7 +70,8 @@ def nearest(poses: np.ndarray, radius: float, cols: np.ndarray) -> tuple[np.ndar
         b = np.argmin(d2, axis=1)
         a = np.arange(len(idx))
         d = np.sqrt(d2[a, b])
-        a, b, d = a[d <= radius], b[d <= radius], d[d <= radius]
+        near = d <= radius
+        a, b, d = a[near], b[near], d[near]
     ang = np.arctan2(xy[b, 1] - xy[a, 1], xy[b, 0] - xy[a, 0]) - poses[idx[a], 2]
     out_d[idx[a]], out_b[idx[a]] = d, wrap_array(ang)
     return out_d, out_b
