@@ -31,6 +31,9 @@ from shapec.formers.dam.geometry import Pose, p_control, to_robot_frame
 from shapec.formers.dam.messages import Beacon
 from shapec.lattice import wrap
 
+#: Rows of an organism's cell array by lattice offset from its first cell.
+Rows = dict[tuple[int, int], int]
+
 
 class Planner(Protocol):
     def plan(
@@ -124,16 +127,13 @@ class RecruitBrain:
     sensed_modules: Callable[[float], np.ndarray] | None = field(
         default=None, repr=False, compare=False
     )  # this tick's range sensor for docked modules (see tick)
-    _known: tuple[object, np.ndarray, set[tuple[int, int]]] = field(
-        default=(None, np.zeros((0, 2)), set()), repr=False, compare=False
-    )  # the beacon's organism cells: (the tuple, as an array, as lattice offsets)
-    _seen: tuple[object, tuple[tuple[int, int], ...], np.ndarray] = field(
-        default=(None, (), np.zeros((0, 2))), repr=False, compare=False
+    _known: tuple[object, np.ndarray, Rows] = field(
+        default=(None, np.zeros((0, 2)), {}), repr=False, compare=False
+    )  # the beacon's organism cells: (the tuple, as an array, its rows by lattice offset)
+    _seen: tuple[object, tuple[tuple[int, int], ...], np.ndarray, Rows] = field(
+        default=(None, (), np.zeros((0, 2)), {}), repr=False, compare=False
     )  # the last organism with sensed modules added: (the beacon's tuple, the added offsets,
-    # the array), so the same knowledge is the same array from tick to tick
-    _index: tuple[object, dict[tuple[int, int], int]] = field(
-        default=(None, {}), repr=False, compare=False
-    )  # an organism array and its rows by lattice offset from its first cell (see _free)
+    # the array, its rows), so the same knowledge is the same array from tick to tick
     touching: bool = False  # se2: the last tick's bump (a contact that lasts counts once)
     moved_at: tuple[float, float, float, float] | None = None  # se2: (t, x, y, phi) of the
     # last progress: a recruit that drives or turns without moving is wedged
@@ -275,8 +275,8 @@ class RecruitBrain:
         c = self.cfg
         self.last_plan = t
         self.queries += 1
-        cells = self._organism(c.sense_range)
-        others = self._free(scan(c.sense_range), cells)
+        cells, rows = self._organism(c.sense_range)
+        others = self._free(scan(c.sense_range), cells, rows)
         return self._query(pose, cells, others if len(others) else None), cells, others
 
     def _query(
@@ -293,30 +293,34 @@ class RecruitBrain:
             robots=robots,
         )
 
-    def _organism(self, radius: float) -> np.ndarray:
+    def _organism(self, radius: float) -> tuple[np.ndarray, Rows]:
         """(k, 2) centres of the organism's cells as the recruit knows them: the beacon's,
         and the docked modules its range sensor reports within ``radius`` (on the lattice of
-        the beacon's cells: modules sit at exact lattice poses)."""
+        the beacon's cells: modules sit at exact lattice poses); and their rows by lattice
+        offset from the first."""
         cells = self.beacon.organism
         if self._known[0] is not cells:
             org = np.asarray(cells, dtype=float).reshape(-1, 2)
             offsets = np.round(org - org[0]).astype(int).tolist() if len(org) else []
-            keys = {(a, b) for a, b in offsets}
-            self._known = (cells, org, keys)
-        _, org, keys = self._known
+            rows: Rows = {}
+            for r, (a, b) in enumerate(offsets):
+                rows.setdefault((a, b), r)
+            self._known = (cells, org, rows)
+        _, org, rows = self._known
         if self.sensed_modules is None or not len(org):
-            return org
+            return org, rows
         seen = np.asarray(self.sensed_modules(radius), dtype=float).reshape(-1, 2)
         if not len(seen):
-            return org
+            return org, rows
         sensed = {(a, b) for a, b in np.round(seen - org[0]).astype(int).tolist()}
-        new = tuple(sorted(sensed - keys))
+        new = tuple(sorted(sensed - rows.keys()))
         if not new:
-            return org
+            return org, rows
         if self._seen[0] is not cells or self._seen[1] != new:
             more = np.concatenate([org, org[0] + np.asarray(new, dtype=float)])
-            self._seen = (cells, new, more)
-        return self._seen[2]
+            added = {o: len(org) + i for i, o in enumerate(new)}
+            self._seen = (cells, new, more, {**rows, **added})
+        return self._seen[2], self._seen[3]
 
     def _robots_in_the_way(self, pose: Pose, cells: np.ndarray, others: np.ndarray) -> bool:
         """The plan around ``cells`` and ``others`` failed because of the robots the recruit
@@ -334,18 +338,13 @@ class RecruitBrain:
         self.planner.last_status = status  # type: ignore[attr-defined]
         return path is not None
 
-    def _free(self, others: np.ndarray, org: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _free(others: np.ndarray, org: np.ndarray, rows: Rows) -> np.ndarray:
         """The sensed robots that are not organism modules: robots overlapping the organism's
-        squares ``org`` are modules (the planner has their cells already)."""
+        squares ``org`` (``rows``: their rows by lattice offset from ``org[0]``) are modules
+        (the planner has their cells already)."""
         if not len(others) or not len(org):
             return others
-        if self._index[0] is not org:
-            offsets = np.round(org - org[0]).astype(int).tolist()
-            rows: dict[tuple[int, int], int] = {}
-            for r, (a, b) in enumerate(offsets):
-                rows.setdefault((a, b), r)
-            self._index = (org, rows)
-        rows = self._index[1]
         # Cells lie on a unit lattice: a robot within 0.3 of a cell rounds to that cell's
         # offset, so only that cell is measured (the same test as against every cell).
         keep = np.ones(len(others), dtype=bool)
@@ -361,7 +360,7 @@ class RecruitBrain:
         (a lane flush beside them passes at 1.0, inside path_clearance)."""
         if self.path is None or len(self.path) < 2:
             return False
-        others = self._free(scan(4.0), self._organism(4.0))
+        others = self._free(scan(4.0), *self._organism(4.0))
         if not len(others):
             return False
         if self._samples[0] is not self.path:  # resampled once per path
