@@ -105,6 +105,28 @@ def test_a_turn_to_the_docking_side_that_does_not_turn_replans():
     assert brain.replans == 1 and planner.calls == 1 and brain.path is None
 
 
+def test_a_drive_in_pressed_off_the_docking_line_backs_out_and_plans_again():
+    """A recruit pushed sideways on its way in (a neighbour's recruit brushed it) ends at the
+    docking face off the line: pushing on cannot mend that, so after stall_time without
+    moving it plans again (word seed 0 lost 60 s twice this way)."""
+    brain, planner = recruit()
+    t = 0.0
+    while brain.phase != "drive_in" and t < 1.0:  # at the goal, facing in
+        brain.tick(t, (12.0, 10.0, math.pi), False, lambda r: NOBODY)
+        t = round(t + 0.1, 9)
+    assert brain.phase == "drive_in"
+    pressed = (11.05, 10.35, math.pi)  # at the face, 0.35 off the docking line
+    t0, st = t, None
+    while brain.phase == "drive_in" and t < 10.0:
+        st = brain.tick(t, pressed, False, lambda r: NOBODY)
+        assert st.outcome is None and (st.v > 0.0 or brain.phase != "drive_in")  # told to move
+        t = round(t + 0.1, 9)
+    assert CFG.stall_time <= t - t0 < CFG.stall_time + 0.5
+    assert brain.phase == "follow" and brain.replans == 1 and brain.path is None
+    brain.tick(t, pressed, False, lambda r: NOBODY)
+    assert planner.calls == 2 and brain.path is not None  # planned again from where it is
+
+
 def test_organism_modules_beside_the_path_do_not_block_it():
     # A lane flush beside a docked module passes 1.0 from its centre, inside path_clearance:
     # the range sensor reports the module, but the path was planned around its cell.

@@ -85,7 +85,7 @@ LOCATE_PHASES = ("turn", "navigate", "follow")
 ALIGN_PHASES = ("align_x", "align_y")
 DOCK_PHASES = ("face", "drive_in", "wait_lock", "back_off")
 #: se2: phases in which a recruit that does not move when told to is wedged (see _watch_progress)
-WATCHED_PHASES = (*LOCATE_PHASES, "face")
+WATCHED_PHASES = (*LOCATE_PHASES, "face", "drive_in")
 
 TURN_GAIN = 3.0
 
