@@ -64,7 +64,7 @@ def test_a_call_nobody_answers_is_relayed_from_the_mouth() -> None:
 
 
 def test_relay_off_and_a_candidate_keep_the_call_at_the_side() -> None:
-    off = DamConfig(relay_after=0.0)
+    off = DamConfig(relay_after=0.0, wide_call_after=0.0)
     brain, _ = _seed_calling(off)
     fx = Effects()
     brain.tick(100.0, fx)

@@ -72,6 +72,8 @@ class Session:
     relayed: bool = False  # called relay_after with no candidate: relayed from then on
     # The relayed beacon and what it was made from (the beacon message, the map's version).
     relay: tuple[object, ...] = field(default=(), repr=False, compare=False)
+    # Called wide_call_after with no candidate: the beacon it was made from and the wide call.
+    wide: tuple[object, ...] = field(default=(), repr=False, compare=False)
 
 
 @dataclass
@@ -510,6 +512,7 @@ class ModuleBrain:
                 fx.swarm.append(self._beacon_message(sess))
             if sess.phase == CALLING:
                 self._relay(sess, t, fx)
+                self._call_wide(sess, t, fx)
 
     def _chosen(self, sess: Session, t: float) -> bool:
         """Time to invite: at once by ID. By priority at once too when a candidate has the top
@@ -579,6 +582,30 @@ class ModuleBrain:
             sess.relay = (beacon, *key, msg)
         if msg is not None:
             fx.swarm.append(msg)  # type: ignore[arg-type]
+
+    def _call_wide(self, sess: Session, t: float, fx: Effects) -> None:
+        """A side calling ``wide_call_after`` with no candidate: from then on the whole
+        organism shines its beacon, to every free robot within ``recruit_range`` of a module
+        (the organism's bus carries the answers). Only in sequential recruitment, where the
+        whole organism waits for the one side that calls: in parallel recruitment many sides
+        call at once, pockets are relayed, and a big organism's call heard all around it
+        brought recruits from other pockets that could not reach the side (gear seed 0 stalled
+        at 1,129 of 1,148). A recruit heard from afar plans its approach around the
+        organism's map, so the thesis' P-controller, which drives straight at the goal, never
+        calls wide."""
+        c = self.cfg
+        if not sess.wide:
+            if (c.wide_call_after <= 0 or c.recruit != "sequential" or c.approach == "pcontrol"
+                    or sess.candidates or t - sess.since < c.wide_call_after):  # fmt: skip
+                return
+            why = f"nobody answered for {t - sess.since:.0f} s"
+            fx.events.append(
+                ("called wide", f"side {sess.letter} called from the whole organism: {why}", "INFO")
+            )
+        beacon = self._beacon_message(sess)
+        if not sess.wide or sess.wide[0] is not beacon:
+            sess.wide = (beacon, dataclasses.replace(beacon, wide=True))
+        fx.swarm.append(sess.wide[1])  # type: ignore[arg-type]
 
     def _new_relay_message(self, sess: Session, beacon: SwarmMessage) -> SwarmMessage | None:
         assert beacon.beacon is not None

@@ -20,6 +20,7 @@ import itertools
 import math
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.faults import Faults
@@ -42,6 +43,8 @@ class SwarmChannel:
 
     def receivers(self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray) -> np.ndarray:
         """Robot ids that receive the broadcast ``m`` (``m.to`` None), ascending."""
+        if m.wide:
+            return np.flatnonzero(near_modules(xy, docked, m.range))
         if m.kind == Kind.RECRUITMENT and m.beacon is not None and not m.relayed:
             hit = sensing.in_beacon_sector(
                 xy, m.beacon.point, m.beacon.normal, m.range, self.cfg.recruit_half_angle
@@ -66,6 +69,13 @@ class SwarmChannel:
         same exact tests decide."""
         if len(xy) <= INDEX_ABOVE or len(msgs) < 2:
             return [self.receivers(m, xy, docked) for m in msgs]
+        if any(m.wide for m in msgs):  # the organism's calls apart, the rest through the tree
+            narrow = iter(self.receivers_all([m for m in msgs if not m.wide], xy, docked, near))
+            wide: dict[float, np.ndarray] = {}
+            for m in msgs:
+                if m.wide and m.range not in wide:
+                    wide[m.range] = np.flatnonzero(near_modules(xy, docked, m.range))
+            return [wide[m.range] if m.wide else next(narrow) for m in msgs]
         if near is None:
             near = sensing.Neighbourhood(xy)
         k = len(msgs)
@@ -147,6 +157,18 @@ class SwarmChannel:
             return bool(np.any(docked[idx])) if idx else False
         d = np.hypot(xy[:, 0] - px, xy[:, 1] - py)
         return bool(np.any(docked & (d <= m.range)))
+
+
+def near_modules(xy: np.ndarray, docked: np.ndarray, radius: float) -> np.ndarray:
+    """Mask of the free robots within ``radius`` of a docked one (centre to centre)."""
+    free = ~docked
+    hit = np.zeros(len(xy), dtype=bool)
+    if not free.any() or not docked.any():
+        return hit
+    modules = cKDTree(xy[docked])
+    dist, _ = modules.query(xy[free], distance_upper_bound=radius * (1.0 + 1e-9) + 1e-9)
+    hit[free] = dist <= radius
+    return hit
 
 
 def _reaches(m: SwarmMessage, to: int, xy: np.ndarray) -> bool:

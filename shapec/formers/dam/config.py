@@ -111,6 +111,9 @@ class DamConfig:
     recruit_wait: float = 3.0  # recruiter waits after a failed recruit [s]
     relay_after: float = 8.0  # a side in a pocket calling this long with no candidate has
     # its call relayed from the pocket's mouth (shapec.formers.dam.relay) [s]; 0 = never
+    wide_call_after: float = 60.0  # sequential, se2/ompl: a side calling this long with no
+    # candidate is called from the whole organism from then on (every free robot within
+    # recruit_range of a module hears it) [s]; 0 = never
     invite_timeout: float = 0.5  # an invited robot that does not answer is dropped [s]
     approach_timeout: float = 60.0  # a recruit gives up after this long [s]
     approach_gap: float = 1.0  # goal: this many sizes in front of the docking side
@@ -304,7 +307,7 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
                  "path_clearance", "dock_retries", "priority_drop",
                  "candidate_window", "swarm_spare", "parallel_above", "beacon_filter",
-                 "robot_wait", "relay_after", "timeout"):  # fmt: skip
+                 "robot_wait", "relay_after", "wide_call_after", "timeout"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if not 0.0 <= cfg.graze_angle_deg <= 90.0:

@@ -67,6 +67,9 @@ class SwarmMessage:
     # Recruitment: the organism relays the beacon from its pocket's mouth (``origin``), to
     # every free robot within ``range`` of it (``shapec.formers.dam.relay``)
     relayed: bool = False
+    # Recruitment: the organism shines the beacon from every module, to every free robot within
+    # ``range`` of one (a side nobody answered for ``wide_call_after``)
+    wide: bool = False
 
 
 class BusKind(StrEnum):
