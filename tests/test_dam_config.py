@@ -75,3 +75,16 @@ def test_the_default_time_limit_grows_with_the_organism() -> None:
     assert [c.timeout_for(n) for n in (7, 100, 144, 1148)] == [400.0, 400.0, 576.0, 4592.0]
     assert DamConfig(timeout=250.0).timeout_for(1148) == 250.0
     assert DamConfig(timeout_per_module=2.0).timeout_for(1148) == 2296.0
+
+
+def test_every_parameter_is_listed_with_its_own_note() -> None:
+    """``--list-params`` reads the field comments: a comment block above a field without a
+    trailing comment is that field's, not a continuation of the field before."""
+    from shapec.formers.dam.listing import fault_rows, param_rows
+
+    notes = {name: note for name, _, note in param_rows()}
+    assert all(notes.values()), [n for n, v in notes.items() if not v]
+    assert notes["max_turn"] == "turn-rate limit [rad/s]"
+    assert notes["body"].startswith("A robot's body")
+    assert notes["timeout"].endswith("at least the thesis' 400 s")
+    assert "fmt" not in " ".join(note for _, _, note in fault_rows())

@@ -53,7 +53,7 @@ class DamConfig:
     start_clearance: float = 1.6  # sizes: minimum centre distance between random starts
     timeout: float = 0.0  # simulated seconds; 0 = auto (timeout_for): timeout_per_module s a
     # module, at least the thesis' 400 s
-    timeout_per_module: float = 4.0
+    timeout_per_module: float = 4.0  # the auto limit per module (timeout = 0) [s]
     robot_size_m: float = 0.1  # metres per robot size (reported distances in metres)
 
     # --- time

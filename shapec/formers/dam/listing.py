@@ -15,25 +15,37 @@ _FIELD = re.compile(r"^\s+(\w+)\s*:")
 
 
 def _comments(cls: type) -> dict[str, str]:
-    """Field name -> its trailing comment (continuation comment lines appended)."""
+    """Field name -> its note: the comment trailing its line, with the comment lines after it
+    appended; a field whose line has no comment takes the comment lines just above it."""
     out: dict[str, str] = {}
-    current = None
+    current: str | None = None  # the last field with a trailing comment
+    field: str | None = None  # the field whose line is being read
+    commented = False  # that line has a trailing comment
+    pending: list[str] = []  # comment lines since the last field line
     for tok in tokenize.generate_tokens(io.StringIO(inspect.getsource(cls)).readline):
-        if tok.type == tokenize.COMMENT:
-            match = _FIELD.match(tok.line)
+        if tok.type == tokenize.NAME and tok.start[1] == 4:
+            if _FIELD.match(tok.line):
+                field, commented = tok.string, False
+            else:  # the fields are over (a method, a property)
+                current, pending = None, []
+        elif tok.type == tokenize.COMMENT:
             text = tok.string.lstrip("#").strip()
             if text.startswith("---"):  # a section heading, not a field's note
-                current = None
-                continue
-            if match and match.group(1) in out:
-                continue
-            if match:
-                current = match.group(1)
-                out[current] = text
-            elif current is not None and tok.line.strip().startswith("#") and out[current]:
-                out[current] += " " + text
-        elif tok.type == tokenize.NAME and tok.start[1] == 4:
-            current = None
+                current, pending = None, []
+            elif field is not None and not commented:  # trailing the field's line
+                if current is not None and pending:
+                    out[current] += " " + " ".join(pending)
+                current, commented, pending = field, True, []
+                out.setdefault(field, text)
+            elif tok.start[1] == 4:  # a comment line between the fields
+                pending.append(text)
+        elif tok.type == tokenize.NEWLINE and field is not None:
+            if not commented:  # the lines above are this field's note
+                out.setdefault(field, " ".join(pending))
+                current, pending = None, []
+            field = None
+    if current is not None and pending:
+        out[current] += " " + " ".join(pending)
     return out
 
 
