@@ -4,7 +4,8 @@ What the controllers send in one tick arrives in the next (``Channels.post`` the
 ``Channels.deliver``). The swarm channel gives a message to the robots within its range of the
 sender's position when sent (a ``to`` message only to that robot, if in range); the recruiting
 beacon reaches only free robots inside its half disc in front of the docking face, a relayed
-beacon the free robots around its pocket's mouth. With relays on (``relay_after`` > 0) the
+beacon the free robots around its pocket's mouth, a wide call (``wide``) the free robots within
+its range of any module. With relays on (``relay_after`` > 0) the
 organism carries the answers: a message between a module and a free robot that are out of
 range of each other still arrives when a module is in range of the free robot (the organism's
 bus passes it on; it is not delayed further). The bus gives a frame to organism members
