@@ -208,7 +208,9 @@ class RecruitBrain:
         against a module cannot turn) is blocked: it counts as a replan and plans again. This
         covers the turn to the docking side at the pre-dock vertex too: a module that docked
         beside that vertex after the plan was made leaves no room to turn there, and the
-        recruit used to turn against it until the approach timed out (60 s)."""
+        recruit used to turn against it until the approach timed out (60 s); and the drive in:
+        a recruit brushed sideways on its way in ends at the docking face off the docking
+        line, where pushing on cannot mend it (the word's seed 0 lost two 60 s approaches)."""
         c = self.cfg
         ref = self.moved_at
         if (
