@@ -18,6 +18,7 @@ from shapec.formers.dam.channels import INDEX_ABOVE, SwarmChannel, near_modules
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.messages import Beacon, Kind, SwarmMessage
 from shapec.formers.dam.relay import MIN_DEPTH, mouth
+from shapec.lattice import Cell
 
 #: The walls of a one-cell lane six cells deep, closed below (0, 0).
 LANE = {(x, y) for x in (-1, 1) for y in range(7)} | {(0, -1)}
@@ -37,10 +38,12 @@ def test_no_relay_near_open_space_or_from_a_closed_pocket() -> None:
     assert mouth(LANE, (1, 3)) is None  # a module's own cell
 
 
-def _seed_calling(cfg: DamConfig) -> tuple[ModuleBrain, Effects]:
+def _seed_calling(cfg: DamConfig, walls: set[Cell] = LANE) -> tuple[ModuleBrain, Effects]:
+    """A seed at (0, -1) calling on its side F, up the lane's pocket (or, without ``walls``,
+    into open space: no pocket, so no relay)."""
     org = build("stick", T((("F", T()),)))
     brain = ModuleBrain(0, 0, (0, -1), 0, cfg, (20.0, 19.0, math.pi / 2))
-    brain.members = {c: k for k, c in enumerate(sorted(LANE))}
+    brain.members = {c: k for k, c in enumerate(sorted(walls))}
     brain.members[(0, -1)] = 0
     fx = Effects()
     brain.take_token(0, tuple(plan_list(org)), 0.0, fx)
@@ -134,17 +137,9 @@ def test_the_organism_carries_answers_between_far_ends() -> None:
 SEQUENTIAL = DamConfig(recruit="sequential")
 
 
-def _seed_calling_in_the_open(cfg: DamConfig) -> ModuleBrain:
-    """A seed in open space (no pocket, so no relay) calling on its side F."""
-    org = build("stick", T((("F", T()),)))
-    brain = ModuleBrain(0, 0, (0, 0), 0, cfg, (20.0, 20.0, math.pi / 2))
-    brain.take_token(0, tuple(plan_list(org)), 0.0, Effects())
-    return brain
-
-
 def test_a_call_nobody_answers_goes_wide_once_and_stays_wide() -> None:
     cfg = SEQUENTIAL
-    brain = _seed_calling_in_the_open(cfg)
+    brain, _ = _seed_calling(cfg, walls=set())
     (sess,) = brain.sessions.values()
     assert sess.phase == CALLING
     fx = Effects()
@@ -168,11 +163,11 @@ def test_no_wide_call_when_off_in_parallel_for_pcontrol_or_with_a_candidate() ->
         DamConfig(recruit="parallel"),
     )
     for cfg in off:
-        brain = _seed_calling_in_the_open(cfg)
+        brain, _ = _seed_calling(cfg, walls=set())
         fx = Effects()
         brain.tick(1000.0, fx)
         assert not any(m.wide for m in fx.swarm) and len(fx.swarm) == 1
-    brain = _seed_calling_in_the_open(SEQUENTIAL)
+    brain, _ = _seed_calling(SEQUENTIAL, walls=set())
     answer = SwarmMessage(Kind.CANDIDATE, 5, (0, 0), 12, to=0, recruiter=0, side=0)
     brain.on_swarm(answer, 100.0, Effects())
     fx = Effects()
