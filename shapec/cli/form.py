@@ -16,6 +16,7 @@ from typing import Annotated, Any
 
 import typer
 
+from shapec.cli.progress import PROGRESS_HELP
 from shapec.formers import registry
 from shapec.formers.options import OptionSpec, specs
 
@@ -121,6 +122,8 @@ def _common_parameters() -> list[inspect.Parameter]:
         p("json_out", Annotated[bool, opt("--json", help="Print one JSON summary object.")],
           False),
         p("quiet", Annotated[bool, opt("--quiet", help="No progress display.")], False),
+        p("progress", Annotated[str, opt("--progress", metavar="auto|plain|off",
+          help="Progress on stderr: " + PROGRESS_HELP)], "auto"),
         p("list_params", Annotated[bool, opt("--list-params", rich_help_panel="Former options",
           help="DAM: list every model parameter (name, default, unit) and exit.")], False),
         p("list_faults", Annotated[bool, opt("--list-faults", rich_help_panel="Former options",

@@ -66,10 +66,12 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
     if values["record"] is not None:  # refused before the run, not after it
         check_target(values["record"], values["force"], "recording file")
     deadline = deadline_for(options)
-    if values["quiet"] or values["json_out"]:
+    mode = progress_mode(values)
+    if mode == "off":
         result = former.form(problem, options, deadline, rng)
     else:
-        result = _with_progress(former, problem, options, deadline, rng, task.organism.name)
+        result = _with_progress(former, problem, options, deadline, rng, task.organism.name,
+                                mode)  # fmt: skip
     _write_folder(result, algo, task, values)
     if values["json_out"]:
         print(json.dumps(result.statistics))
@@ -79,6 +81,14 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
         if result.statistics.get("recording"):
             print(f"recording: {result.statistics['recording']}")
     return _exit(result)
+
+
+def progress_mode(values: dict[str, Any]) -> str:
+    """--progress, turned off by --quiet and --json (stdout and stderr stay clean)."""
+    from shapec.cli.progress import check_mode
+
+    mode = check_mode("--progress", values.get("progress") or "auto")
+    return "off" if values["quiet"] or values["json_out"] else mode
 
 
 def _write_folder(result: FormResult, algo: str, task: Any, values: dict[str, Any]) -> None:
@@ -111,29 +121,15 @@ def _exit(result: FormResult) -> int:
     return result.exit_code
 
 
-def _with_progress(former: Any, problem: Any, options: Any, deadline: Any, rng: Any, shape: str):
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+def _with_progress(
+    former: Any, problem: Any, options: Any, deadline: Any, rng: Any, shape: str, mode: str
+) -> FormResult:
+    """Form with the progress display: docked modules (DAM) or robots at goal (A*)."""
+    from shapec.cli.progress import live_progress
 
-    from shapec.formers.base import Progress as Report
-
-    with Progress(
-        TextColumn(f"[bold]{former.name}[/] {shape}"),
-        BarColumn(),
-        TextColumn("{task.fields[where]}"),
-        TextColumn("{task.fields[extra]}"),
-        TimeElapsedColumn(),
-        transient=True,
-        console=Console(stderr=True),
-    ) as bar:
-        task = bar.add_task("run", total=None, where="", extra="")
-
-        def show(report: Report) -> None:
-            total = f"/{report.total:.0f}" if report.total is not None else ""
-            extra = "  ".join(f"{k} {v}" for k, v in report.fields.items())
-            bar.update(task, total=report.total, completed=report.done,
-                       where=f"{report.done:5.1f}{total} {report.unit}", extra=extra)  # fmt: skip
-
+    grid = getattr(problem, "grid", None)
+    robots = getattr(grid, "n", None)  # A*: the robot count; DAM reports its own total
+    with live_progress(mode, f"{former.name} {shape}", robots) as show:
         return former.form(problem, options, deadline, rng, show)
 
 

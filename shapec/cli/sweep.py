@@ -7,10 +7,11 @@ and writes the sweep folder's report.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from shapec.cli.progress import PROGRESS_HELP
 from shapec.errors import OptionError
 
 if TYPE_CHECKING:
@@ -56,6 +57,10 @@ def sweep(
         bool, typer.Option("--no-report", help="Do not write report.md after the sweep.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    progress: Annotated[
+        str, typer.Option("--progress", metavar="auto|plain|off", help="Runs done on stderr: "
+                          + PROGRESS_HELP)
+    ] = "auto",
     name: Annotated[str | None, typer.Option("--name", help="Sweep name (folder).")] = None,
     organism: Annotated[
         list[str] | None,
@@ -134,7 +139,10 @@ def sweep(
     if dry_run:
         _dry_run(spec, out_dir)
         return
-    summary = _run(spec, out_dir, workers, cluster, record, retry_failed, quiet)
+    from shapec.cli.progress import check_mode
+
+    mode = "off" if quiet else check_mode("--progress", progress)
+    summary = _run(spec, out_dir, workers, cluster, record, retry_failed, mode)
     report_note = ""
     if not no_report:
         from shapec.experiments.report import write_report
@@ -142,7 +150,7 @@ def sweep(
         report_note = f"; report {write_report(out_dir, out_dir)}"
     counts = ", ".join(f"{n} {s}" for s, n in sorted(summary.counts.items())) or "nothing new"
     typer.echo(
-        f"sweep {spec.name}: {summary.total} runs, {summary.skipped} already done, "
+        f"sweep done: {summary.total} runs, {summary.skipped} already done, "
         f"{counts}; table {summary.table}{report_note}"
     )
     crashed = summary.counts.get("crashed", 0)
@@ -162,42 +170,18 @@ def _run(
     cluster: str | None,
     record: bool,
     retry_failed: bool,
-    quiet: bool,
+    mode: str,
 ) -> SweepSummary:
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
+    from shapec.cli.progress import RunCounter
     from shapec.experiments.sweep import run_sweep
 
-    if quiet:
+    if mode == "off":
         return run_sweep(spec, out_dir, workers=workers, cluster=cluster, record=record,
                          retry_failed=retry_failed)  # fmt: skip
-    progress = Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-        TextColumn("{task.fields[counts]}"), TimeElapsedColumn(), TextColumn("left"),
-        TimeRemainingColumn(), transient=False,
-    )  # fmt: skip
-    counts: dict[str, int] = {}
-    task_box: list[int] = []
-
-    def on_start(todo: int, skipped: int) -> None:
-        label = f"{spec.name}" + (f" ({skipped} done before)" if skipped else "")
-        task_box.append(progress.add_task(label, total=todo, counts=""))
-
-    def on_row(row: dict[str, Any]) -> None:
-        counts[row["status"]] = counts.get(row["status"], 0) + 1
-        text = " ".join(f"{s}:{n}" for s, n in sorted(counts.items()))
-        progress.update(task_box[0], advance=1, counts=text)
-
-    with progress:
+    with RunCounter(spec.name, mode) as counter:
         return run_sweep(spec, out_dir, workers=workers, cluster=cluster, record=record,
-                         retry_failed=retry_failed, on_start=on_start, on_row=on_row)  # fmt: skip
+                         retry_failed=retry_failed, on_start=counter.start,
+                         on_row=counter.row)  # fmt: skip
 
 
 def _dry_run(spec: SweepSpec, out_dir: Path) -> None:

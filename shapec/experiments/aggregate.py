@@ -8,6 +8,7 @@ in its options, so ``start``, ``seed_at`` or ``heuristic`` group as easily as ``
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -23,13 +24,15 @@ class Summary:
     mean: float | None
     min: float | None
     max: float | None
+    integer: bool = False  # every value a whole number (a count): printed without decimals
 
     @classmethod
     def of(cls, values: Iterable[float]) -> Summary:
         vals = [float(v) for v in values]
         if not vals:
             return cls(0, None, None, None)
-        return cls(len(vals), math.fsum(vals) / len(vals), min(vals), max(vals))
+        whole = all(v.is_integer() for v in vals)
+        return cls(len(vals), math.fsum(vals) / len(vals), min(vals), max(vals), whole)
 
 
 @dataclass(frozen=True)
@@ -66,16 +69,23 @@ def _number(v: Any) -> float | None:
     return None
 
 
+def natural(text: str) -> tuple[tuple[int, float, str], ...]:
+    """A text's sort key with its numbers compared as numbers: "3 locked" before "15 slipping"."""
+    parts = re.findall(r"\d+(?:\.\d+)?|\D+", text)
+    return tuple((0, float(p), "") if p[0].isdigit() else (1, 0.0, p) for p in parts)
+
+
 def _sort_key(key: tuple[Any, ...]) -> tuple[tuple[int, Any], ...]:
-    # Numbers before text, None last, so 10 < 20 < 30 and mixed columns still sort.
-    out = []
+    # Numbers before text, None last, so 10 < 20 < 30 and mixed columns still sort; numbers
+    # inside text sort as numbers (dam-faults' labels: 1, 3, 5, 6, 15 robots).
+    out: list[tuple[int, Any]] = []
     for v in key:
         if v is None:
-            out.append((2, ""))
+            out.append((2, ()))
         elif isinstance(v, int | float) and not isinstance(v, bool):
             out.append((0, v))
         else:
-            out.append((1, str(v)))
+            out.append((1, natural(str(v))))
     return tuple(out)
 
 

@@ -3,14 +3,19 @@
 RESULTS is a sweep folder, a results.csv, or a folder holding several sweep folders; each
 table gets a section laid out by its preset (``[report] kind`` in the spec, else its name;
 unknown sweeps get a generic table). Statistics are over completed runs (see ``aggregate``), with
-the completion rate beside them. Figures are matplotlib PNGs (Agg, headless): the mean with a
-min-max band per series, as the thesis drew them.
+the completion rate beside them; a cell "mean (min–max)" says so in the section's first line, and
+counts print as whole numbers. Figures are matplotlib PNGs (Agg, headless): the mean with a
+labelled min-max band per series along a numeric axis, points with min-max bars along a
+categorical one (shapes, seed places), and the thesis' own values as black crosses where it gave
+them. ``report.html`` beside ``report.md`` holds the same text with the figures inline.
 """
 
 from __future__ import annotations
 
+import base64
 import json
 import math
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,8 +51,32 @@ def write_report(results: Path, out_dir: Path | None = None) -> Path:
         sec = section_for(table, figures, out)
         parts += [f"## {sec.title}", "", sec.body, ""]
     path = out / "report.md"
-    atomic_write_text(path, "\n".join(parts), force=True)
+    text = "\n".join(parts)
+    atomic_write_text(path, text, force=True)
+    atomic_write_text(out / "report.html", to_html(text, out), force=True)
     return path
+
+
+def to_html(markdown: str, base: Path) -> str:
+    """The report as one HTML page: the figures inline (PNG data), so it travels as one file."""
+    from markdown_it import MarkdownIt
+
+    def inline(match: re.Match[str]) -> str:
+        png = base / match.group(2)
+        if not png.is_file():
+            return match.group(0)
+        data = base64.b64encode(png.read_bytes()).decode("ascii")
+        return f"![{match.group(1)}](data:image/png;base64,{data})"
+
+    body = MarkdownIt("commonmark").enable("table").render(
+        re.sub(r"!\[([^\]]*)\]\(([^)\s]+\.png)\)", inline, markdown)
+    )
+    style = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}"
+             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;"
+             "padding:.2em .5em;text-align:right}td:first-child,th:first-child{text-align:left}"
+             "img{max-width:100%}")  # fmt: skip
+    return (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>shapec sweep report"
+            f"</title><style>{style}</style></head><body>\n{body}</body></html>\n")  # fmt: skip
 
 
 def section_for(table: Path, figures: Path, out: Path) -> Section:
@@ -56,9 +85,15 @@ def section_for(table: Path, figures: Path, out: Path) -> Section:
     name = str(meta.get("name") or table.parent.name)
     kind = str((meta.get("report") or {}).get("kind") or name)
     writer = KINDS.get(kind, generic)
-    head = (
-        f"{meta.get('description', '')}\n\n" if meta.get("description") else ""
-    ) + f"Table: `{table}`; {len(rows)} runs ({_status_counts(rows)}).\n\n"
+    seeds = sorted({int(r["seed"]) for r in rows if isinstance(r.get("seed"), int)})
+    description = str(meta.get("description") or "")
+    if description:  # a preset's "40 seeds" is what it asks for, not what this sweep ran
+        description = re.sub(r"\b\d+ seeds\b", _seeds(seeds), description)
+    head = (f"{description}\n\n" if description else "") + (
+        f"Table: `{table}`; {len(rows)} runs ({_status_counts(rows)}), {_seeds(seeds)}"
+        f"{_seed_range(seeds)}. A cell \"m (a–b)\" is the mean m over the completed runs of "
+        "its row and their smallest (a) and largest (b) value; counts are whole numbers.\n\n"
+    )
     ctx = _Ctx(name=name, figures=figures, out=out)
     return Section(title=name, body=head + writer(rows, ctx))
 
@@ -89,6 +124,18 @@ def _meta(table: Path) -> dict[str, Any]:
         ) from None
 
 
+def _seeds(seeds: Sequence[int]) -> str:
+    return f"{len(seeds)} seed{'s' if len(seeds) != 1 else ''}"
+
+
+def _seed_range(seeds: Sequence[int]) -> str:
+    if not seeds:
+        return ""
+    if seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return f" ({seeds[0]}–{seeds[-1]})" if len(seeds) > 1 else f" ({seeds[0]})"
+    return f" ({', '.join(map(str, seeds[:8]))}{', ...' if len(seeds) > 8 else ''})"
+
+
 def _status_counts(rows: Sequence[Row]) -> str:
     counts: dict[str, int] = {}
     for r in rows:
@@ -108,8 +155,12 @@ def fmt(v: float | None, digits: int = 1) -> str:
 
 
 def band(s: Summary, digits: int = 1) -> str:
+    """``mean (min–max)``; a count's bounds without decimals, its mean with one if needed."""
     if s.n == 0:
         return "–"
+    if s.integer and s.min is not None and s.max is not None and s.mean is not None:
+        mean = str(int(s.mean)) if s.mean.is_integer() else f"{s.mean:.1f}"
+        return f"{mean} ({int(s.min)}–{int(s.max)})"
     return f"{fmt(s.mean, digits)} ({fmt(s.min, digits)}–{fmt(s.max, digits)})"
 
 
@@ -126,6 +177,9 @@ def rate(g: Group) -> str:
 # ---------------------------------------------------------------- figures
 
 
+Points = dict[str, list[tuple[float, float]]]
+
+
 def band_plot(
     path: Path,
     series: dict[str, list[tuple[float, Summary]]],
@@ -135,32 +189,68 @@ def band_plot(
     title: str,
     xticks: Sequence[str] | None = None,
     log: bool = False,
+    thesis_points: Points | None = None,
+    thesis_span: tuple[float, float] | None = None,
+    thesis_label: str = "thesis",
 ) -> Path:
-    """Mean line with a shaded min-max band per series (headless Agg backend)."""
+    """One figure of ``series`` (headless Agg backend).
+
+    Along a numeric axis: the mean as a line with a shaded min-max band; along a categorical
+    one (``xticks``): the mean as a point with a min-max bar, side by side per series, no line
+    (shapes are not a scale). ``thesis_points``: series label -> the thesis' (x, value) for that
+    series, black crosses beside its points; ``thesis_span``: a range the thesis gave, hatched.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
-    for label, pts in series.items():
-        pts = sorted(((x, s) for x, s in pts if s.n > 0), key=lambda p: p[0])
-        if not pts:
-            continue
-        xs = [x for x, _ in pts]
-        (line,) = ax.plot(xs, [s.mean for _, s in pts], marker="o", label=label)
-        ax.fill_between(xs, [s.min for _, s in pts], [s.max for _, s in pts],
-                        color=line.get_color(), alpha=0.18, linewidth=0)  # fmt: skip
+    drawn = [(label, sorted(((x, s) for x, s in pts if s.n > 0), key=lambda p: p[0]))
+             for label, pts in series.items()]  # fmt: skip
+    drawn = [(label, pts) for label, pts in drawn if pts]
+    width = 0.6 / max(1, len(drawn))
+    for n, (label, pts) in enumerate(drawn):
+        means = [s.mean for _, s in pts]
+        if xticks is not None:
+            xs = [x + (n - (len(drawn) - 1) / 2) * width for x, _ in pts]
+            low = [m - s.min for m, (_, s) in zip(means, pts, strict=True)]
+            high = [s.max - m for m, (_, s) in zip(means, pts, strict=True)]
+            ax.errorbar(xs, means, yerr=[low, high], fmt="o", capsize=3, label=label)
+        else:
+            xs = [x for x, _ in pts]
+            (line,) = ax.plot(xs, means, marker="o", label=label)
+            ax.fill_between(xs, [s.min for _, s in pts], [s.max for _, s in pts],
+                            color=line.get_color(), alpha=0.18, linewidth=0)  # fmt: skip
+    handles, labels = ax.get_legend_handles_labels()
+    if drawn:
+        what = "bars" if xticks is not None else "band"
+        handles.append(Patch(color="0.6", alpha=0.4 if what == "band" else 1.0))
+        labels.append(f"{what}: min–max over completed runs")
+    offset = {label: (n - (len(drawn) - 1) / 2) * width if xticks is not None else 0.0
+              for n, (label, _) in enumerate(drawn)}  # fmt: skip
+    crosses = [(x + offset.get(label, 0.0), y)
+               for label, pts in (thesis_points or {}).items() for x, y in pts]  # fmt: skip
+    if crosses:
+        handles.append(ax.scatter([x for x, _ in crosses], [y for _, y in crosses], marker="x",
+                                  s=60, color="black", linewidths=1.8, zorder=5))  # fmt: skip
+        labels.append(thesis_label)
+    if thesis_span is not None:
+        handles.append(ax.axhspan(thesis_span[0], thesis_span[1], facecolor="none",
+                                  edgecolor="0.55", hatch="//", linewidth=0.8))  # fmt: skip
+        labels.append(thesis_label)
     if xticks is not None:
         ax.set_xticks(range(len(xticks)), list(xticks))
+        ax.set_xlim(-0.6, len(xticks) - 0.4)
     if log:
         ax.set_yscale("log")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.set_title(title)
+    ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
-    if series:
-        ax.legend(fontsize="small")
+    if handles:
+        ax.legend(handles, labels, fontsize="x-small", loc="best", framealpha=0.85)
     fig.tight_layout()
     data = png_bytes(fig)
     plt.close(fig)
@@ -215,7 +305,9 @@ def dam_robots(rows: Sequence[Row], ctx: _Ctx) -> str:
     ):
         series = _series(groups, metric, series_at=0, x_at=1, x_of=x_of)
         title = f"DAM: {label} (Figs. 3.19/3.21/3.22)"
-        path = band_plot(ctx.figure(stem), series, xlabel="robots", ylabel=label, title=title)
+        span = thesis.F322_REDUNDANT_RANGE if metric == "redundant_recruits" else None
+        path = band_plot(ctx.figure(stem), series, xlabel="robots", ylabel=label, title=title,
+                         thesis_span=span, thesis_label="thesis' range (Fig. 3.22)")  # fmt: skip
         figs.append(ctx.link(path, label))
     lo, hi = thesis.F322_REDUNDANT_RANGE
     return (
@@ -241,9 +333,13 @@ def dam_starts(rows: Sequence[Row], ctx: _Ctx) -> str:
                 if (s, start) in groups]
         for start in ("lines", "random")
     }  # fmt: skip
+    marks = {start: [(i, thesis.T33_MEAN_TIME_S[s][k]) for i, s in enumerate(shapes)
+                     if s in thesis.T33_MEAN_TIME_S]
+             for k, start in enumerate(("lines", "random"))}  # fmt: skip
     title = "DAM, 10 robots: two lines vs random (Table 3.3)"
     path = band_plot(ctx.figure("time"), series, xlabel="shape", ylabel="formation time [s]",
-                     title=title, xticks=shapes)  # fmt: skip
+                     title=title, xticks=shapes, thesis_points=marks,
+                     thesis_label="thesis' mean (Table 3.3)")  # fmt: skip
     return f"Mean formation time (Table 3.3):\n\n{body}\n\n{ctx.link(path, 'formation time')}"
 
 
@@ -266,10 +362,13 @@ def dam_seed_position(rows: Sequence[Row], ctx: _Ctx) -> str:
         out_rows.append(cells)
     out_rows.append(["formed"] + [rate(groups[p]) for p in places])
     body = md_table(["statistic (thesis / ours)", *map(str, places)], out_rows)
-    series = {"time": [(i, groups[p].metrics["sim_time_s"]) for i, p in enumerate(places)]}
+    series = {"ours": [(i, groups[p].metrics["sim_time_s"]) for i, p in enumerate(places)]}
+    marks = {"ours": [(i, thesis.T34_CROSS[str(p)][1]) for i, p in enumerate(places)
+                      if str(p) in thesis.T34_CROSS]}  # fmt: skip
     path = band_plot(ctx.figure("time"), series, xlabel="seed position", ylabel="time [s]",
                      title="DAM Cross, 10 robots, by seed position (Table 3.4)",
-                     xticks=[str(p) for p in places])  # fmt: skip
+                     xticks=[str(p) for p in places], thesis_points=marks,
+                     thesis_label="thesis' mean (Table 3.4)")  # fmt: skip
     return f"Cross by seed position (Table 3.4):\n\n{body}\n\n{ctx.link(path, 'time by seed')}"
 
 
@@ -347,8 +446,10 @@ def astar_robots(rows: Sequence[Row], ctx: _Ctx) -> str:
         ("expansions", "expansions", "expansions", True),
     ):
         series = _series(labelled, metric, series_at=0, x_at=1, x_of=float)
+        marks, source = _astar_marks(metric, series)
         path = band_plot(ctx.figure(stem), series, xlabel="modules (robots)", ylabel=label,
-                         title=f"joint A*: {label} (Figs. 3.24/3.26/3.27)", log=log)  # fmt: skip
+                         title=f"joint A*: {label} (Figs. 3.24/3.26/3.27)", log=log,
+                         thesis_points=marks, thesis_label=source)  # fmt: skip
         figs.append(ctx.link(path, label))
     exp10 = (
         ", ".join(
@@ -364,6 +465,20 @@ def astar_robots(rows: Sequence[Row], ctx: _Ctx) -> str:
         f"Tshape with 10 robots: {thesis.F327_TSHAPE10_EXPANSIONS} expansions in the thesis "
         f"(Fig. 3.27); here: {exp10}.\n\nAll sizes:\n\n{full}\n\n" + "\n".join(figs)
     )
+
+
+def _astar_marks(metric: str, series: dict[str, Any]) -> tuple[Points, str]:
+    """The thesis' values on the A* figures: Table 3.6's ten-robot times on the euclid series
+    (its variant), Fig. 3.27's Tshape expansion count on the first Tshape euclid series."""
+    if metric == "time_us":
+        marks = {f"{s} {start} euclid": [(10.0, thesis.T36_TIME_US[s][k])]
+                 for s in thesis.SHAPES for k, start in enumerate(("vertical", "horizontal"))}
+        return {k: v for k, v in marks.items() if k in series}, "thesis, 10 robots (Table 3.6)"
+    if metric == "expansions":
+        first = next((k for k in series if k.startswith("tshape ") and k.endswith(" euclid")), "")
+        marks = {first: [(10.0, float(thesis.F327_TSHAPE10_EXPANSIONS))]} if first else {}
+        return marks, "thesis, Tshape 10 robots (Fig. 3.27)"
+    return {}, "thesis"
 
 
 def compare(rows: Sequence[Row], ctx: _Ctx) -> str:

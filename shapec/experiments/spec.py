@@ -90,7 +90,9 @@ class RunSpec:
     @property
     def key(self) -> str:
         digest = hashlib.sha256(canonical_json(self.identity()).encode()).hexdigest()[:12]
-        return f"{slug(self.organism_name)}-{slug(self.algo)}-r{self.robots}-s{self.seed}-{digest}"
+        # robots None: the former's default count; "rNone" in a file name tells nobody anything
+        robots = "" if self.robots is None else f"-r{self.robots}"
+        return f"{slug(self.organism_name)}-{slug(self.algo)}{robots}-s{self.seed}-{digest}"
 
     def params(self) -> dict[str, Scalar]:
         """Options and placement merged: what a run function reads."""
