@@ -105,3 +105,43 @@ def test_bad_options_are_refused_and_nothing_is_written(dam_rrd, tmp_path: Path)
     assert (tmp_path / "old.png").read_bytes() == b"keep"
     res = shapec("render", tmp_path / "old.png", "-o", tmp_path / "y.png")
     assert res.returncode != 0 and "not a rerun recording" in res.stderr
+
+
+def test_gif_colours_come_from_one_fixed_palette(dam_rrd, tmp_path: Path) -> None:
+    """Every GIF frame maps onto the same palette, so a state keeps its colour (issue 28:
+    LocateBeacon turned Flocking-blue in the last frame of an adaptive-palette GIF)."""
+    from shapec.record.render import fixed_palette
+
+    path, _ = dam_rrd
+    gif = tmp_path / "run.gif"
+    res = shapec("render", path, "-o", gif, "--fps", "2", "--length", "3", "--quiet")
+    assert res.returncode == 0, res.stderr
+    run = read_playback(path)
+    palette = np.asarray(fixed_palette(run).getpalette()[: 256 * 3]).reshape(-1, 3)
+    for rgb in run.state_colours:  # each state colour is in the palette exactly
+        assert (palette == np.asarray(rgb)).all(axis=1).any()
+    with Image.open(gif) as im:
+        assert im.n_frames == 6  # --length 3 at 2 fps, whatever the run's length
+        allowed = {tuple(c) for c in palette.tolist()}
+        for k in range(im.n_frames):
+            im.seek(k)
+            pixels = np.asarray(im.convert("RGB")).reshape(-1, 3)
+            assert {tuple(c) for c in np.unique(pixels, axis=0).tolist()} <= allowed
+
+
+def test_grid_render_draws_the_text_reports_rows(grid_rrd: Path, tmp_path: Path) -> None:
+    """A* pictures count y as map rows from the top, as the text report does."""
+    from shapec.record.render import FrameDrawer, map_top
+
+    run = read_playback(grid_rrd)
+    top = map_top(run)
+    assert top is not None
+    drawer = FrameDrawer(run)
+    try:
+        drawer.frame(float(run.times[-1]))
+        ax = drawer.arena.ax
+        assert "row from the top" in ax.get_ylabel()
+        formatter = ax.yaxis.get_major_formatter()
+        assert formatter(top, 0) == "0" and formatter(top - 3, 0) == "3"
+    finally:
+        drawer.close_figure()

@@ -12,6 +12,7 @@ import typer
 from shapec.errors import OptionError
 
 SUFFIXES = (".png", ".gif", ".mp4")
+DEFAULT_LENGTH_S = 10.0  # shapec.record.render.DEFAULT_LENGTH_S (not imported: start-up time)
 
 
 def render(
@@ -37,10 +38,10 @@ def render(
         float,
         typer.Option(
             "--length", metavar="SECONDS",
-            help="GIF/MP4: how long the animation lasts; the whole run is sped up to fit "
-            "(a short plan gets one frame per step).",
+            help="GIF/MP4: how long the animation lasts, whatever the run's length: the whole "
+            "run is sped up (or a short plan slowed down, robots gliding between steps) to fit.",
         ),
-    ] = 8.0,
+    ] = DEFAULT_LENGTH_S,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing OUT.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
 ) -> None:
