@@ -4,7 +4,7 @@ Layout (checked with headless-viewer screenshots, ``tools/viewer_screenshots.py`
 arena on the left (y up through the world's flip transform); in the middle a close-up of the
 goal cluster, where the organism forms, above the event log and the documents (final
 statistics, configuration, compiled plan); on the right robots per state and, on a plot of
-their own, the modules docked (A*: the search series). Ids are labelled where they can be
+their own, the modules docked. Ids are labelled where they can be
 read: on every robot in small swarms, else only on docked modules in the organism view.
 """
 
@@ -35,7 +35,7 @@ class RunShape:
     goal: Bounds | None = None  # (x0, y0, x1, y1) of the goal cells' centres
     robots: int = 0
     modules: int = 0
-    search: bool = False  # A*: a plot of the search series (timeline ``expansions``)
+    search: bool = False  # A*: search series logged (timeline ``expansions``; no view of them)
     docked_series: bool = False  # a ``modules_docked`` series was logged
 
 
@@ -108,23 +108,18 @@ def _plots(run: RunShape) -> rrb.Container | rrb.View:
     others = [f"+ /{paths.SERIES}/**", f"- /{paths.ROBOTS_PER_STATE}"]
     if run.docked_series:
         others.append(f"- /{paths.series('modules_docked')}")
-    if not run.search:
-        below.append(
-            rrb.TimeSeriesView(
-                origin=paths.SERIES,
-                contents=others,
-                name="Other series",
-                plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
-            )
+    # No view of the A* search series (``/search``): a time-series view plots against the
+    # active timeline, and the search's own (``expansions``) is not the replay's (``step``),
+    # so such a panel was always empty. The series stay in the recording for a view made by
+    # hand on that timeline; the final counts are in the statistics document.
+    below.append(
+        rrb.TimeSeriesView(
+            origin=paths.SERIES,
+            contents=others,
+            name="Other series",
+            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
         )
-    else:
-        below.append(
-            rrb.TimeSeriesView(
-                origin=paths.SEARCH,
-                name=f"Search (timeline {paths.EXPANSIONS})",
-                plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
-            )
-        )
+    )
     lower = below[0] if len(below) == 1 else rrb.Tabs(*below)
     return rrb.Vertical(states, lower, row_shares=[1, 1])
 

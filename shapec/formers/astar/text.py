@@ -19,14 +19,20 @@ if TYPE_CHECKING:
 STAT_LINES = (
     ("total cost (0.2 per move)", "cost"),
     ("expansions", "expansions"),
-    ("moves (travel)", "moves"),
+    ("moves (travel: cell moves of all robots)", "moves"),
     ("longest single-robot travel", "max_robot_travel"),
     ("robots that never moved", "robots_never_moved"),
     ("number of steps", "steps"),
-    ("makespan (bound)", "makespan"),
-    ("sum of costs (bound)", "sum_of_costs"),
+    ("makespan (lower bound)", "makespan"),
+    ("sum of costs (lower bound)", "sum_of_costs"),
     ("planning time [s]", "plan_time_s"),
 )
+#: What the makespan and sum-of-costs lines mean (measures.py defines them).
+MEANING = (
+    "note: makespan = the step of the last move; sum of costs = per robot the step after which "
+    "it never moves again, summed (waits count); (in brackets) lower bounds from true distances"
+)
+SEQUENTIAL = "note: one robot moves per step here, so makespan = sum of costs = moves"
 
 
 def title(result: FormResult, options: AstarOptions) -> str:
@@ -43,8 +49,9 @@ def text_report(result: FormResult, options: AstarOptions) -> str:
     p, r = outcome.problem, outcome.result
     box = window(list(p.starts) + list(p.goals), p.grid)
     out = [title(result, options), "", f"legend: {LEGEND}",
-           "cells: (x, y) = (map column, map row from the top, as MovingAI counts; "
-           "shapec compile's y counts up)", "",
+           "cells: (x, y) = (map column, map row from the top, as MovingAI counts, in the "
+           "text, --json and shapec render; shapec compile's y counts up)",
+           _crop_line(p.grid, box), "",
            "start layout:", draw(p.grid, p.starts, p.goals, box=box)]  # fmt: skip
     if r.paths is not None:
         final = [tuple(c) for c in r.paths[-1].tolist()]
@@ -54,6 +61,9 @@ def text_report(result: FormResult, options: AstarOptions) -> str:
     message = f" ({s['message']})" if s.get("message") else ""
     out.append(f"status: {s['status']} [{s['detail']}]{message}")
     out += _stat_lines(s)
+    if s.get("makespan") is not None:
+        sequential = r.paths is not None and getattr(r, "sequential", False)
+        out += [MEANING] + ([SEQUENTIAL] if sequential else [])
     executed = s.get("executed_status")
     if r.paths is None:
         out.append("valid: - (no plan)")
@@ -65,6 +75,16 @@ def text_report(result: FormResult, options: AstarOptions) -> str:
     out += [f"  validator: {err}" for err in result.verdict.problems]
     out += [f"{key}: {s[key]}" for key in s if key.startswith("executed_")]
     return "\n".join(out)
+
+
+def _crop_line(grid: object, box: tuple[int, int, int, int]) -> str:
+    """Which part of the map the layouts show (the step lines use whole-map cells)."""
+    x0, y0, x1, y1 = box
+    w, h = getattr(grid, "width", 0), getattr(grid, "height", 0)
+    if (x0, y0, x1, y1) == (0, 0, w - 1, h - 1):
+        return f"layouts: the whole {w} x {h} map"
+    return (f"layouts: columns {x0}-{x1}, rows {y0}-{y1} of the {w} x {h} map (the top-left "
+            f"character is cell ({x0}, {y0}))")  # fmt: skip
 
 
 def _stat_lines(s: dict) -> list[str]:
