@@ -204,3 +204,52 @@ def test_every_command_of_the_document_runs(doc: Path, tmp_path: Path) -> None:
     if not commands(doc):
         pytest.skip(f"{doc.name} has no shell commands")
     run_document(doc, tmp_path)
+
+
+# -- the README's claims that can be checked without running anything -------------------------
+
+
+def _readme() -> str:
+    return (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+@pytest.mark.quick
+def test_the_readme_lists_every_preset() -> None:
+    """The ``shapec sweep --list`` comment names what the command prints, no more, no less."""
+    from shapec.experiments.presets import preset_names
+
+    text = _readme()
+    start = text.index("shapec sweep --list")
+    comment = " ".join(
+        line.split("#", 1)[1] for line in text[start:].splitlines()[:4] if "#" in line
+    )
+    named = set(re.findall(r"\b(?:dam|astar)-[a-z-]+[a-z]\b|\bcompare\b", comment))
+    assert named == set(preset_names()), comment
+
+
+@pytest.mark.quick
+def test_the_readme_exit_codes_are_the_code_s() -> None:
+    """The exit-code table says what ``formers.base`` returns, and docs/dam.md agrees with it."""
+    from shapec.formers import base
+
+    rows = dict(re.findall(r"^\| (\d) \| (.+) \|$", _readme(), flags=re.M))
+    assert set(rows) == {"0", "1", "2", "3"}
+    assert base.EXIT_OK == 0 and "formed" in rows["0"]
+    assert base.EXIT_NOT_FORMED == 1 and "timeout" in rows["1"]
+    assert base.EXIT_USAGE == 2 and "option" in rows["2"]
+    assert base.EXIT_INVALID == 3 and "validator" in rows["3"]
+    dam = (ROOT / "docs" / "dam.md").read_text(encoding="utf-8")
+    assert "an infeasible run or an invalid run" not in dam  # an invalid run exits 3, not 1
+    assert "3\nwhen the validator refuses the run" in dam or "3 when the validator" in dam
+
+
+@pytest.mark.quick
+def test_the_readme_states_the_suites_time_and_the_quick_subset() -> None:
+    """Both test commands are named with a measured time, and the quick marker exists."""
+    text = _readme()
+    assert re.search(r"python -m pytest -q -m quick\b", text)
+    assert re.search(r"quick subset[^.]*\b\d+ s(econds)? here", text, flags=re.S), text[:2000]
+    assert re.search(r"full suite[^.]*\b\d+ minutes here", text, flags=re.S)
+    assert "a few minutes" not in text.split("## Commands")[0]
+    pyproject = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    assert '"quick:' in pyproject

@@ -96,7 +96,8 @@ def _common_parameters() -> list[inspect.Parameter]:
         inspect.Parameter(
             "file", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None,
             annotation=Annotated[Path | None, typer.Argument(
-                help="Organism source file (.org).", metavar="FILE", show_default=False)],
+                help="Organism source file (.org), or a shipped example's name (cross, lizard; "
+                "shapec examples lists them).", metavar="FILE", show_default=False)],
         ),
         p("algo", Annotated[str, opt("--algo", metavar=algos, help="The former: "
           + "; ".join(f"{e.name} = {e.description}" for e in registry.ENTRIES)

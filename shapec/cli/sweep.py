@@ -78,7 +78,11 @@ def sweep(
             "--algo", help="NAME[:K=V,...], a|b varies, e.g. astar:heuristic=euclid|manhattan."
         ),
     ] = None,
-    start: Annotated[str | None, typer.Option("--start", help="Starts, comma list.")] = None,
+    start: Annotated[
+        str | None,
+        typer.Option("--start", help="Start layouts, comma list: DAM random, lines; A* vertical, "
+                     "horizontal, random."),
+    ] = None,
     seed_at: Annotated[
         str | None, typer.Option("--seed-at", help="DAM seed places, comma list.")
     ] = None,

@@ -49,7 +49,7 @@ class AstarOptions:
         "the thesis' heuristics, its cost units; 1 for assignment)", kind=float, check=positive,
     )  # fmt: skip
     timeout: float = opt(
-        DEFAULT_TIMEOUT_S, "--timeout", "planning time limit [s] (inf: none)",
+        DEFAULT_TIMEOUT_S, "--timeout", "planning time limit, wall-clock seconds (inf: none)",
         check=planning_time,
     )  # fmt: skip
     start: str | None = opt(
