@@ -50,24 +50,11 @@ def read_text(path: str | Path, limit: int = MAX_TEXT_BYTES) -> str:
             data = fh.read(limit + 1)  # a pipe or a growing file has no trustworthy size
     except OSError as exc:
         reason = exc.strerror or str(exc)
-        reason = reason[:1].lower() + reason[1:] + _example_hint(path, exc)
+        reason = reason[:1].lower() + reason[1:]
         raise SourceError(f"cannot read the file: {reason}", Span(1, 1), path=path) from None
     if len(data) > limit:
         raise _too_large(path, f"more than {limit / 1e6:,.0f} MB", limit)
     return decode(data, path)
-
-
-def _example_hint(path: Path, exc: OSError) -> str:
-    """For a missing ``examples/cross.org`` outside the repository: the example's own name."""
-    if not isinstance(exc, FileNotFoundError):
-        return ""
-    from shapec.shipped import find_example
-
-    found = find_example(path.name)
-    if found is None:
-        return ""
-    return (f" (a shipped example is called {found.stem!r}: give just {found.stem}, "
-            f"or copy it here with: shapec examples copy {found.stem} .)")  # fmt: skip
 
 
 def _too_large(path: Path, size: str, limit: int) -> SourceError:

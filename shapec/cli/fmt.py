@@ -20,7 +20,11 @@ def fmt(
         bool, typer.Option("--write", "-w", help="Rewrite FILE in place (atomically).")
     ] = False,
     check: Annotated[
-        bool, typer.Option("--check", help="Write nothing to stdout; exit 1 with one line on stderr if FILE is not canonical.")
+        bool,
+        typer.Option(
+            "--check",
+            help="Write nothing to stdout; exit 1 with a line on stderr if FILE is not canonical.",
+        ),
     ] = False,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing -o file.")] = False,
 ) -> None:

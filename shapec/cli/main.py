@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -77,5 +78,20 @@ def run() -> None:
     try:
         app()
     except ShapecError as err:
+        _example_hint(err)
         print(err.render(), file=sys.stderr)
         sys.exit(err.exit_code)
+
+
+def _example_hint(err: ShapecError) -> None:
+    """``examples/cross.org`` typed outside the repository: name the shipped example instead."""
+    from shapec.errors import SourceError
+
+    if not isinstance(err, SourceError) or "no such file" not in err.message:
+        return
+    from shapec.shipped import find_example
+
+    found = find_example(Path(err.path).name)
+    if found is not None:
+        err.message += (f" (a shipped example is called {found.stem!r}: give just {found.stem},"
+                        f" or copy it here: shapec examples copy {found.stem} .)")  # fmt: skip

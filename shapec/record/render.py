@@ -174,9 +174,12 @@ class _ArenaPanel:
         ax.set_aspect("equal", adjustable="box")
         top = map_top(run)
         if top is not None:  # A*: the text report's cells, y = map row from the top
-            from matplotlib.ticker import FuncFormatter, MaxNLocator
+            from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator
 
-            ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+            lo, hi = ax.get_ylim()
+            rows = MaxNLocator(nbins=8, integer=True).tick_values(top - hi, top - lo)
+            rows = rows[(rows >= max(0.0, top - hi)) & (rows <= top - lo)]
+            ax.yaxis.set_major_locator(FixedLocator(top - rows))  # round rows, not round y
             ax.xaxis.set_major_locator(MaxNLocator(integer=True))
             ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{top - y:g}"))
             ax.set_xlabel("x: map column", fontsize=8)
