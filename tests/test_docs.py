@@ -9,7 +9,7 @@ after a ``<!-- not run: REASON -->`` line is skipped. What the test changes, and
   ``python benchmarks/...`` scripts, which print measurements for minutes and are run by hand.
 - sweeps that run get ``--seeds 1 --workers 0 --quiet``, and presets ``--organism snake``: the
   same command, cut to minutes' worth of runs.
-- animations (``shapec render ... -o run.gif``) get ``--length 2``: 20 frames, not 80.
+- animations (``shapec render ... -o run.gif``) get ``--length 2``: 20 frames, not 100.
 - a ``shapec form`` command already run by an earlier document of this session (docs/dam.md
   repeats the README's) is not run again.
 - ``shapec replay FILE`` runs without a display and must say so (non-zero exit) after checking the
@@ -126,7 +126,7 @@ def adapt(cmd: str) -> str | None:
             if "--preset" in words:
                 part += " --organism snake"
         if words[:2] == ["shapec", "render"] and not part.endswith(".png") and "--at" not in words:
-            part += " --length 2 --quiet"  # 20 frames: the same code path as 80
+            part += " --length 2 --quiet"  # 20 frames: the same code path as 100
         out.append(part)
     return " && ".join(out)
 
