@@ -96,15 +96,17 @@ def _animate(run: object, out: Path, fps: int, length: float, force: bool, quiet
     os.close(fd)
     tmp = tmp.with_suffix(out.suffix)  # imageio picks the writer by the name
     try:
-        if quiet:
+        from rich.console import Console
+
+        console = Console(stderr=True)
+        if quiet or not console.is_terminal:  # a pipe or a log: no bar, not even a blank line
             frames = write_animation(run, tmp, fps=fps, length=length)
         else:
-            from rich.console import Console
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
             with Progress(
                 "drawing frames", BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                transient=True, console=Console(stderr=True),
+                transient=True, console=console,
             ) as bar:  # fmt: skip
                 task = bar.add_task("frames", total=None)
 
