@@ -213,7 +213,7 @@ def _readme() -> str:
     return (ROOT / "README.md").read_text(encoding="utf-8")
 
 
-@pytest.mark.quick
+
 def test_the_readme_lists_every_preset() -> None:
     """The ``shapec sweep --list`` comment names what the command prints, no more, no less."""
     from shapec.experiments.presets import preset_names
@@ -227,7 +227,7 @@ def test_the_readme_lists_every_preset() -> None:
     assert named == set(preset_names()), comment
 
 
-@pytest.mark.quick
+
 def test_the_readme_exit_codes_are_the_code_s() -> None:
     """The exit-code table says what ``formers.base`` returns, and docs/dam.md agrees with it."""
     from shapec.formers import base
@@ -243,7 +243,7 @@ def test_the_readme_exit_codes_are_the_code_s() -> None:
     assert "3\nwhen the validator refuses the run" in dam or "3 when the validator" in dam
 
 
-@pytest.mark.quick
+
 def test_the_readme_states_the_suites_time_and_the_quick_subset() -> None:
     """Both test commands are named with a measured time, and the quick marker exists."""
     text = _readme()

@@ -8,8 +8,6 @@ import pytest
 
 from tests.test_compiler_cli import shapec
 
-pytestmark = pytest.mark.quick
-
 
 def test_a_missing_examples_path_suggests_the_shipped_examples_name(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch

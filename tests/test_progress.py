@@ -10,8 +10,6 @@ from shapec.cli.progress import RunCounter, describe, live_progress, read
 from shapec.formers.base import Progress
 from tests.test_compiler_cli import shapec
 
-pytestmark = pytest.mark.quick
-
 
 def test_a_dam_report_reads_as_docked_modules_beside_the_simulated_clock() -> None:
     r = read(Progress(95.1, 400.0, "s sim", {"docked": "41/42"}))
