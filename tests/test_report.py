@@ -143,3 +143,32 @@ def test_unreadable_tables_are_errors_not_tracebacks(
         (tmp_path / name).write_bytes(data)
     with pytest.raises(ShapecError, match=message):
         write_report(tmp_path)
+
+
+def test_report_says_what_ran_and_what_cells_mean_with_an_html_twin(tmp_path: Path) -> None:
+    """Issue 28: the true seed count (not the preset's 40), counts as whole numbers, the cell
+    format explained, and report.html with every figure inline."""
+    spec = parse_spec(TOY.format(name="starts", kind="dam-starts").replace(
+        'name = "starts"', 'name = "starts"\ndescription = "10 robots, 40 seeds (Table 3.3)"'),
+        ROOT / "spec.toml")  # fmt: skip
+    run_sweep(spec, tmp_path / "starts", workers=0)
+    toy_sweep(tmp_path, "robots", "dam-robots")
+    text = write_report(tmp_path).read_text()
+    assert "40 seeds" not in text and "10 robots, 4 seeds (Table 3.3)" in text
+    assert "4 seeds (0–3)" in text and '"m (a–b)" is the mean' in text
+    redundant = [line.split("|")[6].strip() for line in text.splitlines()
+                 if line.startswith("| tshape | 10 |")]  # fmt: skip
+    low, high = redundant[0].split("(")[1].rstrip(")").split("–")
+    assert low.isdigit() and high.isdigit()  # a count's range without decimals
+    html = (tmp_path / "report.html").read_text()
+    figures = list((tmp_path / "figures").glob("*.png"))
+    assert html.startswith("<!DOCTYPE html>") and "<table>" in html
+    assert html.count('src="data:image/png;base64,') == len(figures) == 4
+
+
+def test_labels_with_numbers_sort_as_numbers() -> None:
+    rows = [{"key": str(i), "algo_label": label, "status": "ok", "completed": True}
+            for i, label in enumerate(("15 slipping", "3 locked", "1 locked", "6 locked",
+                                       "5 slipping"))]  # fmt: skip
+    order = [g.key[0] for g in aggregate(rows, ["algo_label"], [])]
+    assert order == ["1 locked", "3 locked", "5 slipping", "6 locked", "15 slipping"]

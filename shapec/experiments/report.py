@@ -69,7 +69,7 @@ def to_html(markdown: str, base: Path) -> str:
         return f"![{match.group(1)}](data:image/png;base64,{data})"
 
     body = MarkdownIt("commonmark").enable("table").render(
-        re.sub(r"!\[([^\]]*)\]\(([^)\s]+\.png)\)", inline, markdown)
+        re.sub(r"!\[((?:[^\[\]]|\[[^\]]*\])*)\]\(([^)\s]+\.png)\)", inline, markdown)
     )
     style = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}"
              "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;"
