@@ -119,7 +119,7 @@ def plan(
               **dataclasses.asdict(options)}  # fmt: skip
     task = AstarProblem(problem, scen.stem, 0, config)
     deadline = time.perf_counter() + options.timeout
-    with live_progress(not json_out) as progress:
+    with live_progress(not json_out, f"plan {options.planner}", k) as progress:
         result = FORMER.form(task, options, deadline, np.random.default_rng(0), progress)
     result.statistics.update({"map": str(map_file), "scen": str(scen), "k": k, "goals": goals})
     if record_to is not None and result.trace is not None and result.info is not None:
