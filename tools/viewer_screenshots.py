@@ -2,10 +2,12 @@
 
 Forms a few runs (DAM with 7, 35 and 500 robots, A* joint and scalable), opens each recording
 in a headless viewer on a free port, moves the time cursor, saves 1600x900 screenshots and
-optimises them (palette PNG). Needs a Vulkan driver; Debian's software one:
+optimises them (palette PNG); then draws the ``shapec render`` frames of the same recordings
+(``render-*.png``, no viewer needed), so one command re-takes every picture of
+docs/viewer.md. Needs a Vulkan driver; Debian's software one:
 ``apt-get install -y mesa-vulkan-drivers``.
 
-    python tools/viewer_screenshots.py                  # -> docs/screenshots/*.png
+    python tools/viewer_screenshots.py                  # -> docs/screenshots/*.png (all of them)
     python tools/viewer_screenshots.py --only dam-7     # one case
     python tools/viewer_screenshots.py --rrd RUN.rrd --at 12.5 --out /tmp/shots
 """
@@ -178,8 +180,29 @@ def main() -> None:
             labels = ["end" if t < 0 else f"{t:g}" for t in case.times]
             pngs = [args.out / f"{case.name}-{lab}.png" for lab in labels]
             shoot_fresh(rrd, case.timeline, times, pngs)
+            if case.name in RENDERED:  # the same run drawn by shapec render, at the same times
+                pngs += render_frames(rrd, case, times, labels, args.out)
             for png in pngs:
                 print(f"{png} ({png.stat().st_size // 1024} KiB)")
+
+
+#: Cases whose recordings are also drawn by ``shapec render`` (docs/viewer.md, "Without the
+#: viewer"): the same run and times, so the two pictures can be compared.
+RENDERED = ("dam-35", "dam-500", "astar-joint")
+
+
+def render_frames(rrd: Path, case: Case, times: list[float], labels: list[str],
+                  out: Path) -> list[Path]:  # fmt: skip
+    """``shapec render RUN -o render-CASE-LABEL.png --at T`` for each time."""
+    pngs = []
+    for t, label in zip(times, labels, strict=True):
+        png = out / f"render-{case.name}-{label}.png"
+        subprocess.run([sys.executable, "-c", "from shapec.cli.main import run; run()", "render",
+                        str(rrd), "-o", str(png), "--at", repr(float(t)), "--force"], check=True,
+                       stdout=subprocess.DEVNULL)  # fmt: skip
+        optimise(png)
+        pngs.append(png)
+    return pngs
 
 
 def shoot_fresh(rrd: Path, timeline: str, times: list[float], pngs: list[Path]) -> None:
