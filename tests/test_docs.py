@@ -248,8 +248,9 @@ def test_the_readme_states_the_suites_time_and_the_quick_subset() -> None:
     """Both test commands are named with a measured time, and the quick marker exists."""
     text = _readme()
     assert re.search(r"python -m pytest -q -m quick\b", text)
-    assert re.search(r"quick subset[^.]*\b\d+ s(econds)? here", text, flags=re.S), text[:2000]
-    assert re.search(r"full suite[^.]*\b\d+ minutes here", text, flags=re.S)
+    para = next(p for p in text.split("\n\n") if "-m quick" in p)
+    assert re.search(r"quick subset.*\b\d+ s here", para, flags=re.S), para
+    assert re.search(r"full suite.*\b\d+ minutes here", para, flags=re.S), para
     assert "a few minutes" not in text.split("## Commands")[0]
     pyproject = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
     assert '"quick:' in pyproject
