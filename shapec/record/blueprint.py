@@ -4,7 +4,7 @@ Layout (checked with headless-viewer screenshots, ``tools/viewer_screenshots.py`
 arena on the left (y up through the world's flip transform); in the middle a close-up of the
 goal cluster, where the organism forms, above the event log and the documents (final
 statistics, configuration, compiled plan); on the right robots per state and, on a plot of
-their own, the modules docked. Ids are labelled where they can be
+their own, the modules docked (A*: robots on a goal cell). Ids are labelled where they can be
 read: on every robot in small swarms, else only on docked modules in the organism view.
 """
 
@@ -37,6 +37,7 @@ class RunShape:
     modules: int = 0
     search: bool = False  # A*: search series logged (timeline ``expansions``; no view of them)
     docked_series: bool = False  # a ``modules_docked`` series was logged
+    other_series: bool = True  # series besides robots per state and modules docked (DAM)
 
 
 def _flipped(bounds: Bounds, margin: float) -> rrb.VisualBounds2D:
@@ -112,14 +113,15 @@ def _plots(run: RunShape) -> rrb.Container | rrb.View:
     # active timeline, and the search's own (``expansions``) is not the replay's (``step``),
     # so such a panel was always empty. The series stay in the recording for a view made by
     # hand on that timeline; the final counts are in the statistics document.
-    below.append(
-        rrb.TimeSeriesView(
-            origin=paths.SERIES,
-            contents=others,
-            name="Other series",
-            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
+    if run.other_series or not below:
+        below.append(
+            rrb.TimeSeriesView(
+                origin=paths.SERIES,
+                contents=others,
+                name="Other series",
+                plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
+            )
         )
-    )
     lower = below[0] if len(below) == 1 else rrb.Tabs(*below)
     return rrb.Vertical(states, lower, row_shares=[1, 1])
 

@@ -70,6 +70,9 @@ def log_grid(rec: rr.RecordingStream, trace: GridTrace) -> None:
     colours = style.state_colours(style.GRID_STATES)
     counts = state_counts(states, len(style.GRID_STATES))
     log_state_counts(rec, STEP, steps, counts, style.GRID_STATES, colours)
+    # Modules in place per step: the viewer's "Modules docked" plot, as for a DAM run (the
+    # search's own series are on the ``expansions`` timeline, which a replay does not follow).
+    log_series(rec, paths.series("modules_docked"), STEP, steps, counts[:, ON_GOAL])
     for name, (x, y) in sorted(trace.search_series.items()):
         if name not in WALL_CLOCK_SERIES:  # reproducible recordings: no wall-clock series
             log_series(rec, paths.search(name), EXPANSIONS, np.asarray(x), np.asarray(y))

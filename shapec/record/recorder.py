@@ -42,6 +42,7 @@ def record_run(
             STEP.name, (-0.5, -0.5, trace.width - 0.5, trace.height - 0.5),
             goal=goal_bounds(trace.goal_cells), robots=int(trace.paths.shape[1]),
             modules=len(trace.goal_cells), search=bool(trace.search_series),
+            docked_series=bool(trace.goal_cells), other_series=False,
         )  # fmt: skip
         with saved_recording(info, out, run_blueprint(shape), force=force) as rec:
             log_documents(rec, info, STEP, float(len(trace.paths) - 1))

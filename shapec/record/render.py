@@ -1,9 +1,10 @@
 """Pictures and short animations of a recorded run (``shapec render``), drawn with matplotlib.
 
-A frame shows the arena (walls, obstacles, goal, trails, every robot coloured by its state,
-its front marked), a close-up of the goal cluster when the arena is much larger than it (robot
-ids on the robots, module ids in the goal cells' corners, as ``shapec show`` numbers them), and
-the robots per state and modules in place up to the frame's time, with its legend beside the
+A frame shows the arena (walls, obstacles, goal, trails: a big swarm's of the last 10 s only,
+every robot coloured by its state, its front marked), a close-up of the goal cluster when the
+arena is much larger than it (robot ids on the robots; module ids, as ``shapec show`` numbers
+them, on the robots in place and in the empty goal cells), and the robots per state and
+modules in place up to the frame's time, with its legend beside the
 plot, not over it. Grid plans (A*) label their axes in map cells, y = row from the top, as the
 text report counts them.
 
@@ -36,13 +37,19 @@ if TYPE_CHECKING:
 LABEL_ALL = 40
 LABEL_DOCKED = 400
 #: A label needs a robot at least this many pixels wide (below it text is only ink).
-LABEL_MIN_PX = 16.0
+LABEL_MIN_PX = 18.0
+#: Robot id over module id needs this many pixels a cell; below it the robot id alone.
+TWO_LINES_PX = 28.0
 #: A close-up of the goal is drawn when the arena is this many times wider than the goal.
 ZOOM_RATIO = 2.5
 #: Trail samples per robot drawn in one frame (older samples are thinned out).
 TRAIL_POINTS = 150
 #: States that count as "in place" for the docked curve of grid plans and the labels.
 IN_PLACE = ("inorganism", "ongoal", "docked", "organism", "seed")
+#: Above LABEL_ALL robots, trails cover only the last seconds (steps): hundreds of full trails
+#: are a fog (the viewer's layout does the same, ``record.blueprint.SHORT_TRAIL_S``).
+SHORT_TRAIL_S = 10.0
+SHORT_TRAIL_STEPS = 5
 #: Trails are the state colour at this opacity over the white arena.
 TRAIL_ALPHA = 0.25
 
@@ -168,6 +175,7 @@ class _ArenaPanel:
         ax.add_collection(self.noses)
         self.texts: list[Any] = []
         self.font = 0.0  # label size in points, set by ``fit_labels`` once the layout is known
+        self.two_lines = False
         x0, y0, x1, y1 = box
         ax.set_xlim(x0 - margin, x1 + margin)
         ax.set_ylim(y0 - margin, y1 + margin)
@@ -197,7 +205,8 @@ class _ArenaPanel:
         if self.labels == "none" or px < LABEL_MIN_PX:
             self.labels = "none"
             return
-        lines = 2 if self.modules else 1  # robot id over module id
+        lines = 2 if self.modules and px >= TWO_LINES_PX else 1  # robot id over module id
+        self.two_lines = lines == 2
         size_px = min(0.75 * px / (lines + 0.6), 0.85 * px / (0.6 * max(2, longest + 1)), 16.0)
         self.font = size_px * 72.0 / dpi
         for i in range(self.run.robots):
@@ -217,8 +226,9 @@ class _ArenaPanel:
         run = self.run
         drawn: list[Any] = []
         if self.trails is not None:
-            stride = max(1, k // TRAIL_POINTS)
-            pts = np.concatenate([run.xy[: k + 1 : stride], xy[None]]).transpose(1, 0, 2)
+            first = self._trail_start(k)
+            stride = max(1, (k - first) // TRAIL_POINTS)
+            pts = np.concatenate([run.xy[first : k + 1 : stride], xy[None]]).transpose(1, 0, 2)
             self.trails.set_segments(list(pts) if k > 0 else [])
             self.trails.set_color([(*c, TRAIL_ALPHA) for c in state_rgb])
             drawn.append(self.trails)
@@ -230,7 +240,7 @@ class _ArenaPanel:
             drawn.append(self.noses)
         shown = {"all": np.ones(run.robots, bool), "near": self._inside(xy)}.get(self.labels)
         if shown is not None:
-            module = self._modules_under(xy) if self.modules else None
+            module = self._modules_under(xy) if self.modules and self.two_lines else None
             for i, text in enumerate(self.texts):
                 if shown[i]:
                     text.set_position((float(xy[i, 0]), float(xy[i, 1])))
@@ -239,6 +249,15 @@ class _ArenaPanel:
                     text.set_text(robot if m < 0 or not placed[i] else f"{robot}\nm{m}")
                     drawn.append(text)
         return drawn
+
+    def _trail_start(self, k: int) -> int:
+        """The first sample of the trails drawn at sample ``k``: all of them in small swarms."""
+        run = self.run
+        if run.robots <= LABEL_ALL:
+            return 0
+        if not run.seconds:
+            return max(0, k - SHORT_TRAIL_STEPS)
+        return int(np.searchsorted(run.times, run.times[k] - SHORT_TRAIL_S, side="left"))
 
     def _inside(self, xy: np.ndarray) -> np.ndarray:
         """(N,) robots whose centre lies in this panel's view (the close-up labels them)."""
