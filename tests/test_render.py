@@ -145,3 +145,13 @@ def test_grid_render_draws_the_text_reports_rows(grid_rrd: Path, tmp_path: Path)
         assert formatter(top, 0) == "0" and formatter(top - 3, 0) == "3"
     finally:
         drawer.close_figure()
+
+
+def test_a_grid_recording_counts_its_modules_in_place(grid_rrd: Path) -> None:
+    """The viewer's Modules docked plot of an A* run: robots on a goal cell per step."""
+    from shapec.record.render import in_place
+
+    run = read_playback(grid_rrd)
+    t, y = run.series["modules_docked"]
+    assert list(t) == list(run.times)
+    assert (y == in_place(run).sum(axis=1)).all()
