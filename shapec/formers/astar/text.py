@@ -55,7 +55,10 @@ def text_report(result: FormResult, options: AstarOptions) -> str:
            "start layout:", draw(p.grid, p.starts, p.goals, box=box)]  # fmt: skip
     if r.paths is not None:
         final = [tuple(c) for c in r.paths[-1].tolist()]
-        out += ["", "end layout:", draw(p.grid, final, p.goals, box=box), "", "steps:"]
+        out += ["", "end layout:", draw(p.grid, final, p.goals, box=box)]
+        if not s.get("scen"):  # an organism's goal cells are its modules; a scenario's are not
+            out += _modules_line(final, p.goals)
+        out += ["", "steps:"]
         out += _steps(p, r.paths, options.show_steps, box)
     out.append("")
     message = f" ({s['message']})" if s.get("message") else ""
@@ -75,6 +78,19 @@ def text_report(result: FormResult, options: AstarOptions) -> str:
     out += [f"  validator: {err}" for err in result.verdict.problems]
     out += [f"{key}: {s[key]}" for key in s if key.startswith("executed_")]
     return "\n".join(out)
+
+
+#: Robot-to-module lines are printed up to this many robots.
+MODULES_LINE_MAX = 40
+
+
+def _modules_line(final: list[tuple[int, int]], goals: tuple) -> list[str]:
+    """Which module (``shapec show``'s id: goal cell k is module k) each robot ended on."""
+    if len(final) > MODULES_LINE_MAX:
+        return []
+    index = {tuple(g): k for k, g in enumerate(goals)}
+    pairs = [f"robot {i} m{index[c]}" for i, c in enumerate(final) if c in index]
+    return ["robots on modules (m = shapec show's module id): " + ", ".join(pairs)] if pairs else []
 
 
 def _crop_line(grid: object, box: tuple[int, int, int, int]) -> str:
