@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -49,5 +50,5 @@ def test_astar_text_names_the_layouts_crop_and_each_robots_module(tmp_path: Path
     assert res.returncode == 0, res.stderr
     assert "layouts: columns 4-11, rows 7-12 of the 16 x 16 map" in res.stdout
     line = next(x for x in res.stdout.splitlines() if x.startswith("robots on modules"))
-    assert line.count(" m") == 6 and "robot 5 m5" in line
+    assert len(re.findall(r"robot \d+ m\d+", line)) == 6 and "robot 5 m5" in line
     assert "note: one robot moves per step here, so makespan = sum of costs = moves" in res.stdout
