@@ -6,8 +6,9 @@ unknown sweeps get a generic table). Statistics are over completed runs (see ``a
 the completion rate beside them; a cell "mean (min–max)" says so in the section's first line, and
 counts print as whole numbers. Figures are matplotlib PNGs (Agg, headless): the mean with a
 labelled min-max band per series along a numeric axis, points with min-max bars along a
-categorical one (shapes, seed places), and the thesis' own values as black crosses where it gave
-them. ``report.html`` beside ``report.md`` holds the same text with the figures inline.
+categorical one (shapes, seed places), and the thesis' own values as crosses (each in the colour
+of the series it belongs to) where it gave them. ``report.html`` beside ``report.md`` holds the
+same text with the figures inline.
 """
 
 from __future__ import annotations
@@ -198,7 +199,8 @@ def band_plot(
     Along a numeric axis: the mean as a line with a shaded min-max band; along a categorical
     one (``xticks``): the mean as a point with a min-max bar, side by side per series, no line
     (shapes are not a scale). ``thesis_points``: series label -> the thesis' (x, value) for that
-    series, black crosses beside its points; ``thesis_span``: a range the thesis gave, hatched.
+    series, a cross in the series' colour beside its points; ``thesis_span``: a range the thesis
+    gave, hatched.
     """
     import matplotlib
 
@@ -211,16 +213,19 @@ def band_plot(
              for label, pts in series.items()]  # fmt: skip
     drawn = [(label, pts) for label, pts in drawn if pts]
     width = 0.6 / max(1, len(drawn))
+    colour: dict[str, Any] = {}
     for n, (label, pts) in enumerate(drawn):
         means = [s.mean for _, s in pts]
         if xticks is not None:
             xs = [x + (n - (len(drawn) - 1) / 2) * width for x, _ in pts]
             low = [m - s.min for m, (_, s) in zip(means, pts, strict=True)]
             high = [s.max - m for m, (_, s) in zip(means, pts, strict=True)]
-            ax.errorbar(xs, means, yerr=[low, high], fmt="o", capsize=3, label=label)
+            bars = ax.errorbar(xs, means, yerr=[low, high], fmt="o", capsize=3, label=label)
+            colour[label] = bars.lines[0].get_color()
         else:
             xs = [x for x, _ in pts]
             (line,) = ax.plot(xs, means, marker="o", label=label)
+            colour[label] = line.get_color()
             ax.fill_between(xs, [s.min for _, s in pts], [s.max for _, s in pts],
                             color=line.get_color(), alpha=0.18, linewidth=0)  # fmt: skip
     handles, labels = ax.get_legend_handles_labels()
@@ -230,12 +235,14 @@ def band_plot(
         labels.append(f"{what}: min–max over completed runs")
     offset = {label: (n - (len(drawn) - 1) / 2) * width if xticks is not None else 0.0
               for n, (label, _) in enumerate(drawn)}  # fmt: skip
-    crosses = [(x + offset.get(label, 0.0), y)
+    crosses = [(x + offset.get(label, 0.0), y, colour.get(label, "black"))
                for label, pts in (thesis_points or {}).items() for x, y in pts]  # fmt: skip
-    if crosses:
-        handles.append(ax.scatter([x for x, _ in crosses], [y for _, y in crosses], marker="x",
-                                  s=60, color="black", linewidths=1.8, zorder=5))  # fmt: skip
-        labels.append(thesis_label)
+    if crosses:  # each in its series' colour, so two thesis values at one x tell apart
+        ax.scatter([x for x, _, _ in crosses], [y for _, y, _ in crosses], marker="X", s=80,
+                   c=[c for _, _, c in crosses], edgecolors="black", linewidths=0.8, zorder=5)
+        handles.append(ax.scatter([], [], marker="X", s=80, c="white", edgecolors="black",
+                                  linewidths=0.8))  # fmt: skip
+        labels.append(f"{thesis_label}, in its series' colour")
     if thesis_span is not None:
         handles.append(ax.axhspan(thesis_span[0], thesis_span[1], facecolor="none",
                                   edgecolor="0.55", hatch="//", linewidth=0.8))  # fmt: skip
