@@ -33,7 +33,6 @@ HELP = "\n\n".join((
     "  shapec form examples/cross.org --algo dam --list-params",
 ))
 
-LABELS = {"dam": "DAM", "astar": "A*"}
 #: Choices longer than this are listed in the help text, not as the metavar.
 MAX_METAVAR = 34
 
@@ -60,9 +59,9 @@ def former_flags() -> dict[str, tuple[OptionSpec, dict[str, str]]]:
 
 def _parameter(field_name: str, spec: OptionSpec, owners: dict[str, str]) -> inspect.Parameter:
     if len(owners) == len(registry.names()):
-        helps = [f"{LABELS.get(n, n)}: {h}" for n, h in owners.items()]
+        helps = [f"{registry.label(n)}: {h}" for n, h in owners.items()]
     else:
-        helps = [f"{'/'.join(LABELS.get(n, n) for n in owners)}: {h}" for h in owners.values()]
+        helps = [f"{'/'.join(registry.label(n) for n in owners)}: {h}" for h in owners.values()]
     kind = {list: list[str], bool: bool}.get(spec.kind, spec.kind)
     choices = "|".join(spec.choices)
     if len(choices) > MAX_METAVAR:  # too wide for the column: named in the help instead
@@ -100,7 +99,7 @@ def _common_parameters() -> list[inspect.Parameter]:
                 "shapec examples lists them).", metavar="FILE", show_default=False)],
         ),
         p("algo", Annotated[str, opt("--algo", metavar=algos, help="The former: "
-          + "; ".join(f"{e.name} = {e.description}" for e in registry.ENTRIES)
+          + "; ".join(f"{e.name} = {e.description}" for e in registry.plugins())
           + ".")], "dam"),
         p("robots", Annotated[int | None, opt("--robots", metavar="N", show_default=False,
           help="Swarm size. DAM: 0 = rule Five, 5 x modules (default: 0). A*: one robot "

@@ -23,7 +23,6 @@ import numpy as np
 
 from shapec.compiler.ir import Module, Organism
 from shapec.errors import OptionError
-from shapec.experiments.algorithms import EXTRA_KEYS
 from shapec.experiments.spec import RunSpec
 from shapec.experiments.worker import RunContext
 from shapec.formers import registry
@@ -40,13 +39,6 @@ GROWTH: dict[str, list[Cell]] = {
     "hshape": [(0, 2), (2, 2), (0, -2)],
     "ishape": [(-2, 0), (-2, -2), (2, 0)],
 }
-#: Start names of one former that mean the other's: the thesis' DAM lines are vertical.
-_START_ALIASES = {
-    "astar": {"lines": "vertical"},
-    "dam": {"vertical": "lines", "horizontal": "lines"},
-}
-
-
 def grow(org: Organism, cells: list[Cell], name: str) -> Organism:
     """``org`` with a module docked on each of ``cells`` in turn (each beside a module)."""
     modules = list(org.modules)
@@ -112,13 +104,13 @@ def _resolve(run: RunSpec, name: Any) -> Path | None:
 def run_options(run: RunSpec) -> tuple[Any, dict[str, Any], Path | None]:
     """The run's options object (checked as ``shapec form`` checks them), its sweep-only
     keys, and the ``from`` organism's path."""
+    plugin = registry.entry(run.algo)
     params = dict(run.params())
-    extras = {k: params.pop(k) for k in list(params) if k in EXTRA_KEYS.get(run.algo, ())}
+    extras = {k: params.pop(k) for k in list(params) if k in plugin.sweep_keys}
     source = _resolve(run, params.pop("from", None))
     if "start" in params:
-        params["start"] = _START_ALIASES.get(run.algo, {}).get(str(params["start"]),
-                                                               params["start"])  # fmt: skip
-    options = build(registry.options_type(run.algo), params)
+        params["start"] = plugin.start_aliases.get(str(params["start"]), params["start"])
+    options = build(plugin.options, params)
     return options, extras, source
 
 
@@ -231,8 +223,8 @@ def _dam_problem(
 
     dam_keys = {k: extras[k] for k in ("recruit", "approach", "params") if k in extras}
     if "start" in dict(run.params()):
-        dam_keys["start"] = _START_ALIASES["dam"].get(str(run.params()["start"]),
-                                                      run.params()["start"])  # fmt: skip
+        start = run.params()["start"]
+        dam_keys["start"] = registry.entry("dam").start_aliases.get(str(start), start)
     dam_options = build(DamOptions, dam_keys)
     cfg = dataclasses.replace(
         build_config(dataclasses.replace(task, robots=None), dam_options), approach="pcontrol"

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 
 from shapec.formers import registry
+from shapec.formers.base import FormerPlugin
 
 #: Status words that count as "the organism was formed".
 SUCCESS: frozenset[str] = frozenset({"formed"})
@@ -37,35 +38,16 @@ class Algorithm:
 
 #: Keys every former reads from a sweep spec beside its own options.
 COMMON_KEYS = frozenset({"from"})
-#: Sweep-only keys of a former (see shapec.experiments.adapters).
-EXTRA_KEYS: dict[str, frozenset[str]] = {
-    "astar": frozenset({"arena", "dam_starts", "from_at", "recruit", "approach", "params"}),
-}
-#: The table's own columns per former (the rest goes to the extra column).
-STATS: dict[str, tuple[str, ...]] = {
-    "dam": (
-        "sim_time_s", "recruit_attempts", "redundant_recruits", "mean_distance",
-        "min_distance", "max_distance", "valid", "wall_s",
-    ),
-    "astar": (
-        "expansions", "cost", "moves", "makespan", "sum_of_costs", "lower_bound_soc",
-        "lower_bound_makespan", "max_robot_travel", "robots_never_moved", "valid",
-        "sim_time_s", "mean_distance", "min_distance", "max_distance", "max_overlap",
-        "wall_plan_time_s",
-    ),
-}  # fmt: skip
-
-
-def _algorithm(entry: registry.Entry) -> Algorithm:
-    names = frozenset(f.name for f in fields(registry.options_type(entry.name)))
+def _algorithm(plugin: FormerPlugin) -> Algorithm:
+    """A former's sweep entry: its options, its sweep-only keys and its own columns."""
+    names = frozenset(f.name for f in fields(plugin.options))
     return Algorithm(
-        name=entry.name, runner=RUNNER,
-        options=names | COMMON_KEYS | EXTRA_KEYS.get(entry.name, frozenset()),
-        stats=STATS.get(entry.name, ()), description=entry.description, checker=CHECKER,
+        name=plugin.name, runner=RUNNER, options=names | COMMON_KEYS | plugin.sweep_keys,
+        stats=plugin.columns, description=plugin.description, checker=CHECKER,
     )  # fmt: skip
 
 
-ALGORITHMS: dict[str, Algorithm] = {e.name: _algorithm(e) for e in registry.ENTRIES}
+ALGORITHMS: dict[str, Algorithm] = {p.name: _algorithm(p) for p in registry.plugins()}
 
 
 def lookup(name: str) -> Algorithm | None:

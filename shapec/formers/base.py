@@ -142,3 +142,30 @@ def deadline_for(options: Any) -> float | None:
     """A wall-clock deadline from the options' ``wall_limit`` seconds (None: no wall limit)."""
     limit = getattr(options, "wall_limit", None)
     return None if limit is None else time.perf_counter() + limit
+
+
+@dataclass(frozen=True)
+class FormerPlugin:
+    """What a former declares to the registry (the object its ``shapec.formers`` entry point
+    names). Light on purpose: the CLI reads every plugin at start-up to build its flags, so
+    the module defining it imports the options class only; the Former object is named by a
+    ``"module:object"`` string and imported when a run needs it.
+    """
+
+    name: str  # what --algo says; must equal the entry point's name
+    description: str  # one line, shown by shapec form --help
+    options: type  # a frozen dataclass of OptionSpec fields (shapec.formers.options)
+    former: str  # "module:object": the Former
+    row: str = ""  # "module:function": FormResult -> the former's columns of a sweep table
+    label: str = ""  # how help texts name it ("DAM", "A*"); default: the name
+    #: The sweep table's own columns of this former, in order (the rest: the extra column).
+    columns: tuple[str, ...] = ()
+    #: Sweep-only spec keys the former's sweep runner reads beside its options.
+    sweep_keys: frozenset[str] = frozenset()
+    #: Another former's start-layout words this one accepts as its own (a sweep's ``start``
+    #: axis names one layout for every former), e.g. ``{"lines": "vertical"}``.
+    start_aliases: Mapping[str, str] = field(default_factory=dict)
+
+    @property
+    def shown(self) -> str:
+        return self.label or self.name

@@ -1,45 +1,33 @@
-"""The registry of formers: the one place that names them; the CLI and the sweeps use it.
+"""The registry of formers: every former is found through the entry-point group
+``shapec.formers``, the built-in DAM and A* formers too (pyproject.toml declares them).
 
-Each entry names a former's options class (light: the CLI builds its flags from it at start-up),
-its Former object (imported only when a run needs it) and the function that turns a finished
-run into the former's columns of a sweep table. Adding a former means adding an
-entry here and its package under ``shapec.formers``; nothing else changes.
+An entry point names a ``FormerPlugin`` (``shapec.formers.base``): light, read at the CLI's
+start-up to build its flags; the Former object it names is imported only when a run needs it.
+A plugin that fails to load, names another former than its entry point, or takes a name
+already taken is skipped with one line on stderr, so a broken third-party package never
+stops the built-in formers. Adding a former means installing a package that declares an
+entry point (examples/plugins/, docs/plugins.md); nothing in shapec changes.
 """
 
 from __future__ import annotations
 
+import functools
 import importlib
-from collections.abc import Callable
-from dataclasses import dataclass
+import sys
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from shapec.errors import OptionError
-from shapec.formers.base import Former, FormResult
+from shapec.formers.base import Former, FormerPlugin, FormResult
 
-
-@dataclass(frozen=True)
-class Entry:
-    """One former: its name, a line saying what it is, where its options and code live."""
-
-    name: str
-    description: str
-    options: str  # "module:Class"
-    former: str  # "module:object"
-    row: str = ""  # "module:function": FormResult -> the former's sweep columns
-
-
-ENTRIES: tuple[Entry, ...] = (
-    Entry(
-        "dam", "Distributed Autonomous Morphogenesis: each robot its own state machine",
-        "shapec.formers.dam.options:DamOptions", "shapec.formers.dam.former:FORMER",
-        "shapec.formers.dam.row:sweep_row",
-    ),
-    Entry(
-        "astar", "central grid planning: the thesis' joint A* or the scalable planner",
-        "shapec.formers.astar.options:AstarOptions", "shapec.formers.astar.former:FORMER",
-        "shapec.formers.astar.row:sweep_row",
-    ),
-)  # fmt: skip
+GROUP = "shapec.formers"
+#: The built-in formers, as pyproject.toml's ``[project.entry-points."shapec.formers"]``
+#: declares them (a test keeps the two equal). Used when the installed metadata of shapec
+#: predates that table (an editable install made before it) or shapec runs from a source tree.
+BUILTIN: dict[str, str] = {
+    "dam": "shapec.formers.dam.plugin:PLUGIN",
+    "astar": "shapec.formers.astar.plugin:PLUGIN",
+}
 
 
 def _load(target: str) -> Any:
@@ -47,25 +35,90 @@ def _load(target: str) -> Any:
     return getattr(importlib.import_module(module), attr)
 
 
+def _declared() -> list[tuple[str, str, str]]:
+    """(name, "module:object", distribution) of every declared plugin: the built-ins first,
+    then the others by name (shapec's own entry points, when installed, are the built-ins)."""
+    from importlib.metadata import entry_points
+
+    builtins = [(name, value, "shapec") for name, value in BUILTIN.items()]
+    others = {
+        (ep.name, ep.value, getattr(ep.dist, "name", None) or "?")
+        for ep in entry_points(group=GROUP)
+        if BUILTIN.get(ep.name) != ep.value
+    }
+    return builtins + sorted(others)
+
+
+def load_plugins(
+    declared: Iterable[tuple[str, str, str]], warn: Callable[[str], None]
+) -> tuple[FormerPlugin, ...]:
+    """The plugins of ``declared`` that load; one ``warn`` line for each that does not."""
+    plugins: dict[str, FormerPlugin] = {}
+    where: dict[str, str] = {}
+    for name, value, dist in declared:
+        source = f"former plugin {name!r} ({value}, from {dist})"
+        if name in plugins:
+            warn(f"warning: {source}: the name is taken by {where[name]}; skipped")
+            continue
+        try:
+            plugin = _load(value)
+        except Exception as err:  # a third-party module may raise anything on import
+            reason = f"{type(err).__name__}: {err}".splitlines()[0]
+            warn(f"warning: {source} cannot be loaded ({reason}); skipped")
+            continue
+        if not isinstance(plugin, FormerPlugin):
+            warn(f"warning: {source} is a {type(plugin).__name__}, not a FormerPlugin; skipped")
+            continue
+        if plugin.name != name:
+            warn(f"warning: {source} calls itself {plugin.name!r}; skipped")
+            continue
+        plugins[name] = plugin
+        where[name] = f"{value} from {dist}"
+    return tuple(plugins.values())
+
+
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr)
+
+
+@functools.cache
+def plugins() -> tuple[FormerPlugin, ...]:
+    """Every former that loads, the built-ins first (read once per process)."""
+    return load_plugins(_declared(), _stderr)
+
+
 def names() -> tuple[str, ...]:
-    return tuple(e.name for e in ENTRIES)
+    return tuple(p.name for p in plugins())
 
 
-def entry(name: str, option: str = "--algo") -> Entry:
-    """The entry called ``name``, or an OptionError naming ``option``."""
-    for e in ENTRIES:
-        if e.name == name:
-            return e
+def entry(name: str, option: str = "--algo") -> FormerPlugin:
+    """The plugin called ``name``, or an OptionError naming ``option``."""
+    for p in plugins():
+        if p.name == name:
+            return p
     raise OptionError(option, f"unknown former {name!r}; choose {', '.join(names())}")
 
 
 def options_type(name: str) -> type:
-    return _load(entry(name).options)
+    return entry(name).options
+
+
+def label(name: str) -> str:
+    """How help texts name former ``name`` ("DAM", "A*"); an unknown name stays as it is."""
+    for p in plugins():
+        if p.name == name:
+            return p.shown
+    return name
 
 
 def get(name: str) -> Former:
     """The Former called ``name`` (imports its package)."""
-    return _load(entry(name).former)
+    former = _load(entry(name).former)
+    if not isinstance(former, Former):
+        raise OptionError("--algo", f"former plugin {name!r}: {entry(name).former} is not a "
+                          "Former (name, description, options_type, prepare, form, text, "
+                          "write_outputs)")  # fmt: skip
+    return former
 
 
 def sweep_row(name: str) -> Callable[[FormResult], dict[str, Any]] | None:
