@@ -522,15 +522,25 @@ def generic(rows: Sequence[Row], ctx: _Ctx) -> str:
             len({str(value(r, a)) for r in rows}) > 1] or ["algo_label"]  # fmt: skip
     placement_keys = sorted({k for r in rows for k in (r.get("placement") or {})})
     axes += [k for k in placement_keys if len({str(value(r, k)) for r in rows}) > 1]
-    numeric = [k for k in ("sim_time_s", "mean_distance", "redundant_recruits", "cost",
-                           "expansions", "wall_plan_time_s")
-               if any(isinstance(r.get(k), int | float) for r in rows)]  # fmt: skip
+    shown = ("sim_time_s", "mean_distance", "redundant_recruits", "cost", "expansions",
+             "wall_plan_time_s", *_former_columns(rows))  # fmt: skip
+    numeric = [k for k in dict.fromkeys(shown) if k != "valid"
+               and any(isinstance(r.get(k), int | float) for r in rows)]  # fmt: skip
     groups = aggregate(rows, axes, numeric)
     body = md_table(
         [*axes, "completed", *numeric],
         [[*map(str, g.key), rate(g), *(band(g.metrics[m], 2) for m in numeric)] for g in groups],
     )
     return body
+
+
+def _former_columns(rows: Sequence[Row]) -> list[str]:
+    """The own columns (``FormerPlugin.columns``) of every registered former in ``rows``."""
+    from shapec.formers import registry
+
+    known = set(registry.names())
+    algos = dict.fromkeys(str(r.get("algo")) for r in rows)
+    return [c for a in algos if a in known for c in registry.entry(a).columns]
 
 
 def _shapes(rows: Sequence[Row]) -> list[str]:
