@@ -58,11 +58,8 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
                      order=getattr(options, "order", "written"))  # fmt: skip
     rng = np.random.default_rng(values["seed"])
     problem = former.prepare(task, options, rng)
-    if algo == "dam":
-        from shapec.formers.dam.formability import formability_warnings
-
-        for line in formability_warnings(task, problem, options.strict):
-            print(line, file=sys.stderr)
+    for line in registry.warnings(algo, task, problem, options):
+        print(line, file=sys.stderr)
     if values["record"] is not None:  # refused before the run, not after it
         check_target(values["record"], values["force"], "recording file")
     deadline = deadline_for(options)
@@ -134,12 +131,9 @@ def _with_progress(
 
 
 def _listings(algo: str, values: dict[str, Any]) -> int:
-    if algo != "dam":
-        flag = "--list-params" if values["list_params"] else "--list-faults"
-        raise OptionError(flag, f"applies to --algo dam, not --algo {algo}")
-    from shapec.formers.dam.listing import fault_rows, param_rows
-
-    rows = param_rows() if values["list_params"] else fault_rows()
+    flag, kind = ("--list-params", "params") if values["list_params"] else ("--list-faults",
+                                                                              "faults")
+    rows = registry.listing(algo, kind, flag)
     width = max(len(r[0]) for r in rows)
     for name, default, text in rows:
         print(f"{name:<{width}}  {default:>10}  {text}")

@@ -157,9 +157,7 @@ def _prepare(run: RunSpec) -> tuple[Any, FormTask, Any, np.random.Generator]:
         problem = former.prepare(task, options, rng)
     if getattr(options, "strict", False):
         # A sweep cannot refuse runs one by one: check_run raises this before any run starts.
-        from shapec.formers.dam.formability import formability_warnings
-
-        formability_warnings(task, problem, strict=True, path=Path(run.organism_path))
+        registry.warnings(run.algo, task, problem, options, path=Path(run.organism_path))
     return options, task, problem, rng
 
 

@@ -165,6 +165,13 @@ class FormerPlugin:
     #: Another former's start-layout words this one accepts as its own (a sweep's ``start``
     #: axis names one layout for every former), e.g. ``{"lines": "vertical"}``.
     start_aliases: Mapping[str, str] = field(default_factory=dict)
+    #: "module:function" ``(task, problem, options, path) -> list[str]``: warnings on the
+    #: task printed before a run (raising ShapecError refuses it; a sweep calls it only when
+    #: the options' ``strict`` is set). Empty: none.
+    warnings: str = ""
+    #: What ``shapec form --list-params`` / ``--list-faults`` print: "params" / "faults" ->
+    #: "module:function" returning (name, default, meaning) rows.
+    listings: Mapping[str, str] = field(default_factory=dict)
 
     @property
     def shown(self) -> str:

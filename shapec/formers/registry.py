@@ -121,6 +121,23 @@ def get(name: str) -> Former:
     return former
 
 
+def warnings(name: str, task: Any, problem: Any, options: Any, path: Any = None) -> list[str]:
+    """Former ``name``'s warnings on a prepared task (``FormerPlugin.warnings``; none when it
+    declares no check); a ShapecError when its options make them refuse the run."""
+    target = entry(name).warnings
+    return list(_load(target)(task, problem, options, path)) if target else []
+
+
+def listing(name: str, kind: str, option: str) -> list[tuple[str, str, str]]:
+    """Former ``name``'s ``kind`` listing ("params", "faults"), or an OptionError naming
+    ``option`` and the formers that have one."""
+    target = entry(name).listings.get(kind)
+    if target is None:
+        owners = " or ".join(f"--algo {p.name}" for p in plugins() if kind in p.listings)
+        raise OptionError(option, f"applies to {owners or 'no former'}, not --algo {name}")
+    return _load(target)()
+
+
 def sweep_row(name: str) -> Callable[[FormResult], dict[str, Any]] | None:
     """The function giving former ``name``'s sweep columns of a finished run, or None when
     it declares none (then a sweep keeps the statistics' scalars)."""

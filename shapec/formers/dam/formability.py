@@ -8,7 +8,7 @@ for the recruitment mode the prepared problem resolves (``auto`` by size).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -37,3 +37,10 @@ def formability_warnings(
     if more:
         lines.append(f"warning: ... and {more:,} more modules that cannot be reached")
     return lines
+
+
+def plugin_warnings(
+    task: FormTask, problem: DamProblem, options: Any, path: Path | None = None
+) -> list[str]:
+    """``formability_warnings`` as the registry calls it (``FormerPlugin.warnings``)."""
+    return formability_warnings(task, problem, options.strict, path)
