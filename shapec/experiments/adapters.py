@@ -14,8 +14,6 @@ provably formable (with every diagnostic). Imported only inside worker processes
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from pathlib import Path
 from typing import Any
 
@@ -143,7 +141,6 @@ def _prepare(run: RunSpec) -> tuple[Any, FormTask, Any, np.random.Generator]:
     """The run's options, task, prepared problem and generator, ready to form."""
     from shapec.compiler.load import compile_file
 
-    former = registry.get(run.algo)
     options, extras, source_path = run_options(run)
     organism = load_organism(run, getattr(options, "order", "written"))
     task = FormTask(
@@ -151,10 +148,7 @@ def _prepare(run: RunSpec) -> tuple[Any, FormTask, Any, np.random.Generator]:
         robots=run.robots, seed=run.seed, source_file=source_path,
     )  # fmt: skip
     rng = np.random.default_rng(run.seed)
-    if run.algo == "astar":
-        problem = _astar_problem(run, task, options, extras, rng)
-    else:
-        problem = former.prepare(task, options, rng)
+    problem = _sweep_problem(run, task, options, extras, rng)
     if getattr(options, "strict", False):
         # A sweep cannot refuse runs one by one: check_run raises this before any run starts.
         registry.warnings(run.algo, task, problem, options, path=Path(run.organism_path))
@@ -182,74 +176,28 @@ def row(result: FormResult, task: FormTask) -> dict[str, Any]:
     return out
 
 
-def _astar_problem(
+def _sweep_problem(
     run: RunSpec, task: FormTask, options: Any, extras: dict[str, Any], rng: np.random.Generator
 ) -> Any:
-    """The A* problem of a sweep run: as ``shapec form`` builds it, or with the sweep's keys."""
-    from shapec.compiler.goal import goal_cluster
-    from shapec.formers.astar.former import AstarProblem, grid_problem, parse_cell, run_config
-    from shapec.maps import GridMap
-
-    config = {**run_config(task, options), **extras}
-    cluster = list(goal_cluster(task.organism))
+    """The problem of a sweep run through the former's ``sweep_prepare`` (with its sweep-only
+    keys; ``dam_starts`` hands it the DAM run's start layout with the same seed)."""
+    prepare = registry.hook(run.algo, "sweep_prepare")
+    if prepare is None:
+        return registry.get(run.algo).prepare(task, options, rng)
+    layout = None
     if extras.get("dam_starts"):
-        problem, frame = _dam_problem(run, task, extras, cluster)
-        return AstarProblem(problem, task.organism.name, run.seed, config, frame)
-    src = list(goal_cluster(task.source)) if task.source is not None else None
-    if src is not None and len(src) > len(cluster):
-        src = src[: len(cluster)]  # a cut target reconfigures from the same number of modules
-    if "arena" in extras:
-        side = int(extras["arena"])
-        task = dataclasses.replace(task, grid=GridMap.empty(side, side))
-    src_at = parse_cell("from_at", str(extras["from_at"])) if "from_at" in extras else None
-    problem = grid_problem(task, options, cluster, rng, src, src_at=src_at)
-    return AstarProblem(problem, task.organism.name, run.seed, config)
+        layout = _layout(run, task, extras)
+    return prepare(task, options, extras, rng, layout)
 
 
-def _dam_problem(
-    run: RunSpec, task: FormTask, extras: dict[str, Any], cluster: list[Cell]
-) -> tuple[Any, dict[str, Any]]:
-    """The A* problem of the DAM run with the same seed: its arena, its seed place, and the
-    start poses of the DAM robots nearest the seed (the seed robot first), snapped to the grid
-    aligned with the DAM's lattice, and the frame to execute the plan in that arena. A* uses
-    one robot per module; the rest stay away."""
-    from shapec.formers.astar.problem import GridProblem, place_goal
-    from shapec.formers.dam.former import build_config
-    from shapec.formers.dam.harness import start_layout
-    from shapec.formers.dam.options import DamOptions
-    from shapec.maps import GridMap
-
-    dam_keys = {k: extras[k] for k in ("recruit", "approach", "params") if k in extras}
+def _layout(run: RunSpec, task: FormTask, extras: dict[str, Any]) -> dict[str, Any]:
+    """The start layout of the DAM run with this run's seed (``recruit``, ``approach``,
+    ``params`` and ``start`` configure it, as that run would be configured)."""
+    layout = registry.hook("dam", "start_layout")
+    if layout is None:
+        raise OptionError("dam_starts", "the dam former declares no start layout")
+    keys = {k: extras[k] for k in ("recruit", "approach", "params") if k in extras}
     if "start" in dict(run.params()):
         start = run.params()["start"]
-        dam_keys["start"] = registry.entry("dam").start_aliases.get(str(start), start)
-    dam_options = build(DamOptions, dam_keys)
-    cfg = dataclasses.replace(
-        build_config(dataclasses.replace(task, robots=None), dam_options), approach="pcontrol"
-    )
-    arena, poses = start_layout(task.organism, cfg, np.random.default_rng(run.seed))
-    sx, sy, _ = arena.seed_pose
-    ox, oy = (sx - 0.5) % 1.0, (sy - 0.5) % 1.0
-    gw, gh = int(arena.width - ox), int(arena.height - oy)
-
-    def cell(x: float, y: float) -> Cell:
-        return math.floor(x - ox), gh - 1 - math.floor(y - oy)
-
-    order = [0, *sorted(range(1, len(poses)),
-                        key=lambda i: math.hypot(poses[i, 0] - sx, poses[i, 1] - sy))]  # fmt: skip
-    starts: list[Cell] = []
-    chosen: list[int] = []
-    for i in order:
-        c = cell(poses[i, 0], poses[i, 1])
-        if c not in starts and len(starts) < len(cluster):
-            starts.append(c)
-            chosen.append(i)
-    if len(starts) < len(cluster):
-        raise OptionError("dam_starts", "the DAM run has too few robots for the A* problem")
-    goals = place_goal(cluster, cell(sx, sy), 0)
-    problem = GridProblem(GridMap.empty(gw, gh), tuple(starts), tuple(goals))
-    frame = {
-        "origin": (ox, oy), "arena": (arena.width, arena.height),
-        "headings": poses[chosen, 2].copy(),
-    }  # fmt: skip
-    return problem, frame
+        keys["start"] = registry.entry("dam").start_aliases.get(str(start), start)
+    return layout(task, keys, run.seed)

@@ -172,6 +172,12 @@ class FormerPlugin:
     #: What ``shapec form --list-params`` / ``--list-faults`` print: "params" / "faults" ->
     #: "module:function" returning (name, default, meaning) rows.
     listings: Mapping[str, str] = field(default_factory=dict)
+    #: "module:function" ``(task, options, extras, rng, layout) -> problem``: a sweep run's
+    #: problem with the former's ``sweep_keys`` (``extras``); empty: ``Former.prepare``.
+    sweep_prepare: str = ""
+    #: "module:function" ``(task, option values, seed) -> {"arena", "seed_pose", "poses"}``:
+    #: the start layout of this former's run, for another former to start from.
+    start_layout: str = ""
 
     @property
     def shown(self) -> str:

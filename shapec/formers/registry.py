@@ -138,6 +138,13 @@ def listing(name: str, kind: str, option: str) -> list[tuple[str, str, str]]:
     return _load(target)()
 
 
+def hook(name: str, field_name: str) -> Callable[..., Any] | None:
+    """The function a plugin names in ``field_name`` (``sweep_prepare``, ``start_layout``),
+    imported now; None when it names none."""
+    target = getattr(entry(name), field_name)
+    return _load(target) if target else None
+
+
 def sweep_row(name: str) -> Callable[[FormResult], dict[str, Any]] | None:
     """The function giving former ``name``'s sweep columns of a finished run, or None when
     it declares none (then a sweep keeps the statistics' scalars)."""

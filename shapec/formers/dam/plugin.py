@@ -20,6 +20,7 @@ PLUGIN = FormerPlugin(
     # the thesis' DAM start lines are vertical: a sweep's A* words mean the DAM's lines
     start_aliases={"vertical": "lines", "horizontal": "lines"},
     warnings="shapec.formers.dam.formability:plugin_warnings",
+    start_layout="shapec.formers.dam.layout:start_layout",
     listings={
         "params": "shapec.formers.dam.listing:param_rows",
         "faults": "shapec.formers.dam.listing:fault_rows",
