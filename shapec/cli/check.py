@@ -64,9 +64,9 @@ def check_file(
     except ShapecError as err:
         return False, [err.render().splitlines()[0]]
     if recruit == "auto":
-        from shapec.formers.dam.config import DamConfig
+        from shapec.formers import registry
 
-        recruit = DamConfig().recruit_for(len(org.modules))
+        recruit = registry.recruitment("dam", len(org.modules))
     result = check(org, recruit)
     found = diagnostics(org, result, path, text)
     lines = [(w.as_error() if strict else w).render() for w in found[:MAX_WARNINGS]]

@@ -71,11 +71,11 @@ def _formable(candidates: list[Candidate], path: Path, text: str) -> tuple[Candi
     from shapec.compiler.ir import build
     from shapec.compiler.order import NoFormableOrder, formable_order, tree_of
     from shapec.compiler.schedule import parallel_schedule
-    from shapec.formers.dam.config import DamConfig
+    from shapec.formers import registry
 
     orgs = [build("imported", c.tree) for c in candidates]
     checkers = [Checker(org) for org in orgs]
-    if DamConfig().recruit_for(len(orgs[0])) == "parallel":
+    if registry.recruitment("dam", len(orgs[0])) == "parallel":
         first = None
         for cand, org, checker in zip(candidates, orgs, checkers, strict=True):
             schedule = parallel_schedule(org, checker)

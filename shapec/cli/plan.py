@@ -9,13 +9,17 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
-from shapec.formers.astar.options import HEURISTICS
+from shapec.formers import registry
+from shapec.formers.options import specs
 
-_HEURISTICS = ", ".join(HEURISTICS)
+#: The A* former's heuristics, from its options class (the registry's light entry).
+_HEURISTICS = ", ".join(
+    next(s.choices for name, s, _ in specs(registry.options_type("astar")) if name == "heuristic")
+)
 
 
 def plan(
@@ -77,9 +81,7 @@ def plan(
     from shapec import ranges
     from shapec.cli.progress import live_progress
     from shapec.errors import InfeasibleError, OptionError, ShapecError
-    from shapec.formers.astar.former import FORMER, AstarProblem
-    from shapec.formers.astar.options import AstarOptions
-    from shapec.formers.astar.problem import GridProblem
+    former: Any = registry.get("astar")  # its scenario_problem is A*'s own, not the protocol's
     from shapec.formers.base import Status
     from shapec.formers.options import build
     from shapec.maps import check_scen_fits, read_map, read_scen
@@ -91,7 +93,7 @@ def plan(
     labelled = goals == "labelled"
     if planner is None:
         planner = "lacam" if labelled else "scalable"
-    options: AstarOptions = build(AstarOptions, {
+    options = build(registry.options_type("astar"), {
         "planner": planner, "heuristic": heuristic, "weight": weight, "timeout": timeout,
         "paths": paths, "show_steps": show_steps,
     })  # fmt: skip
@@ -112,15 +114,13 @@ def plan(
             f"{first.map_height} map, {map_file} is {grid.width}x{grid.height}"
         )
     check_scen_fits(entries, grid, scen)
-    problem = GridProblem(
-        grid, tuple(e.start for e in entries), tuple(e.goal for e in entries), labelled=labelled
-    )
     config = {"map": str(map_file), "scen": str(scen), "k": k, "goals": goals,
               **dataclasses.asdict(options)}  # fmt: skip
-    task = AstarProblem(problem, scen.stem, 0, config)
+    task = former.scenario_problem(grid, [e.start for e in entries], [e.goal for e in entries],
+                                   labelled, scen.stem, config)  # fmt: skip
     deadline = time.perf_counter() + options.timeout
     with live_progress(not json_out, f"plan {options.planner}", k) as progress:
-        result = FORMER.form(task, options, deadline, np.random.default_rng(0), progress)
+        result = former.form(task, options, deadline, np.random.default_rng(0), progress)
     result.statistics.update({"map": str(map_file), "scen": str(scen), "k": k, "goals": goals})
     if record_to is not None and result.trace is not None and result.info is not None:
         from shapec.record import record_run
@@ -131,7 +131,7 @@ def plan(
     if json_out:
         typer.echo(json.dumps(result.statistics))
     else:
-        typer.echo(FORMER.text(result, options).replace(
+        typer.echo(former.text(result, options).replace(
             result.statistics["organism"], f"{scen.name}, k = {k}, {goals} goals", 1))
     if result.status is Status.INFEASIBLE:
         raise InfeasibleError(f"error: infeasible: {result.message}")

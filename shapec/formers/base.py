@@ -178,6 +178,10 @@ class FormerPlugin:
     #: "module:function" ``(task, option values, seed) -> {"arena", "seed_pose", "poses"}``:
     #: the start layout of this former's run, for another former to start from.
     start_layout: str = ""
+    #: "module:function" ``(modules) -> "sequential" | "parallel"``: how the former recruits
+    #: an organism of that size by default (what ``shapec check`` and ``shapec import`` check
+    #: formability for). Empty: the former recruits in no such order.
+    recruitment: str = ""
 
     @property
     def shown(self) -> str:

@@ -145,6 +145,13 @@ def hook(name: str, field_name: str) -> Callable[..., Any] | None:
     return _load(target) if target else None
 
 
+def recruitment(name: str, modules: int) -> str:
+    """How former ``name`` recruits ``modules`` modules by default (``FormerPlugin.recruitment``;
+    "sequential" when it declares nothing)."""
+    fn = hook(name, "recruitment")
+    return "sequential" if fn is None else str(fn(modules))
+
+
 def sweep_row(name: str) -> Callable[[FormResult], dict[str, Any]] | None:
     """The function giving former ``name``'s sweep columns of a finished run, or None when
     it declares none (then a sweep keeps the statistics' scalars)."""

@@ -285,6 +285,17 @@ class AstarFormer:
             info=info, native=outcome,
         )  # fmt: skip
 
+    def scenario_problem(
+        self, grid: GridMap, starts: list[Cell], goals: list[Cell], labelled: bool, name: str,
+        config: dict[str, Any],
+    ) -> AstarProblem:  # fmt: skip
+        """The problem of a MovingAI scenario (``shapec plan``): these starts and goals on
+        ``grid``, labelled (robot i to goal i) or anonymous."""
+        from shapec.formers.astar.problem import GridProblem
+
+        problem = GridProblem(grid, tuple(starts), tuple(goals), labelled=labelled)
+        return AstarProblem(problem, name, 0, config)
+
     def text(self, result: FormResult, options: AstarOptions) -> str:
         from shapec.formers.astar.text import text_report
 

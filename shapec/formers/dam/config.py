@@ -345,3 +345,9 @@ def apply_params(cfg: DamConfig, params: list[str], option: str = "--param") -> 
             raise OptionError(option, f"unknown parameter {name!r}; known: {known}")
         changes[name] = _convert(option, name, text.strip(), hints[name])
     return validate(dataclasses.replace(cfg, **changes), option)
+
+
+def default_recruitment(modules: int) -> str:
+    """The recruitment mode of a default DAM run for ``modules`` modules
+    (``FormerPlugin.recruitment``: what ``shapec check`` and ``shapec import`` check)."""
+    return DamConfig().recruit_for(modules)

@@ -21,6 +21,7 @@ PLUGIN = FormerPlugin(
     start_aliases={"vertical": "lines", "horizontal": "lines"},
     warnings="shapec.formers.dam.formability:plugin_warnings",
     start_layout="shapec.formers.dam.layout:start_layout",
+    recruitment="shapec.formers.dam.config:default_recruitment",
     listings={
         "params": "shapec.formers.dam.listing:param_rows",
         "faults": "shapec.formers.dam.listing:fault_rows",
