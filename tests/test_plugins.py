@@ -77,6 +77,18 @@ def test_broken_plugins_get_one_line_each(declared: list, capsys: pytest.Capture
     assert "Traceback" not in text
 
 
+def test_listings_and_recruitment_come_from_the_plugin(declared: list) -> None:
+    from shapec.errors import OptionError
+
+    declared.append(GREEDY)
+    assert registry.listing("dam", "params", "--list-params")
+    with pytest.raises(OptionError, match="applies to --algo dam, not --algo greedy"):
+        registry.listing("greedy", "faults", "--list-faults")
+    assert registry.recruitment("greedy", 40) == "sequential"  # declares no recruitment
+    assert {registry.recruitment("dam", n) for n in (3, 400)} == {"sequential", "parallel"}
+    assert registry.warnings("greedy", None, None, None) == []
+
+
 def _greedy_run(seed: int, deadline: float | None = None):
     from shapec.compiler.load import compile_file
 

@@ -83,6 +83,11 @@ def _parameter(field_name: str, spec: OptionSpec, owners: dict[str, str]) -> ins
     )
 
 
+def _owners(listing: str) -> str:
+    """The labels of the formers that have ``listing`` (``FormerPlugin.listings``)."""
+    return "/".join(p.shown for p in registry.plugins() if listing in p.listings) or "none"
+
+
 def _common_parameters() -> list[inspect.Parameter]:
     algos = "|".join(registry.names())
 
@@ -125,9 +130,10 @@ def _common_parameters() -> list[inspect.Parameter]:
         p("progress", Annotated[str, opt("--progress", metavar="auto|plain|off",
           help="Progress on stderr: " + PROGRESS_HELP)], "auto"),
         p("list_params", Annotated[bool, opt("--list-params", rich_help_panel="Former options",
-          help="DAM: list every model parameter (name, default, unit) and exit.")], False),
+          help=f"{_owners('params')}: list every model parameter (name, default, unit) and "
+          "exit.")], False),
         p("list_faults", Annotated[bool, opt("--list-faults", rich_help_panel="Former options",
-          help="DAM: list every fault (name, meaning) and exit.")], False),
+          help=f"{_owners('faults')}: list every fault (name, meaning) and exit.")], False),
     ]  # fmt: skip
 
 
