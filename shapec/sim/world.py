@@ -177,11 +177,38 @@ class World:
 
     def add_robot(self, x: float, y: float, phi: float) -> int:
         """Put a free robot (centre x, y, heading phi) into the world; returns its index."""
+        return self.add_robots([(x, y, phi)])[0]
+
+    def add_robots(self, poses: Sequence[tuple[float, float, float]]) -> list[int]:
+        """Put free robots (centre x, y, heading phi each) into the world, in order; returns
+        their indices. The per-robot arrays grow once for all of them (adding robots one at a
+        time copied them each time: quadratic in a swarm of thousands)."""
+        first = len(self._bodies)
+        rows = []
+        for x, y, phi in poses:
+            self._add_bodies(float(x), float(y), float(phi))
+            rows.append((float(phi), float(x), float(y), 0.0, 0.0, 0.0))
+        k = len(rows)
+        if k == 0:
+            return []
+        self._state = np.concatenate([self._state, np.array(rows, dtype=float)])
+        self._pose_cache = None
+        self._v = np.concatenate([self._v, np.zeros(k)])
+        self._w = np.concatenate([self._w, np.zeros(k)])
+        self._docked = np.concatenate([self._docked, np.zeros(k, dtype=bool)])
+        self._free = np.concatenate([self._free, np.ones(k)])
+        self._dist = np.concatenate([self._dist, np.zeros(k)])
+        self._contacts.forget(len(self._bodies))
+        self._dirty = True
+        return list(range(first, first + k))
+
+    def _add_bodies(self, x: float, y: float, phi: float) -> None:
+        """One robot's body, shape, control body and joints, into the space."""
         if not (0.0 <= x <= self.width and 0.0 <= y <= self.height):
             raise ValueError(f"robot centre ({x}, {y}) lies outside the arena")
         body = pymunk.Body()
-        body.position = (float(x), float(y))
-        body.angle = float(phi)
+        body.position = (x, y)
+        body.angle = phi
         # The square with a thin rounded skin: contacts start a little before the squares
         # touch, which keeps the squares' own overlap small at speed (see max_overlap).
         core = self.body - 2.0 * self.skin
@@ -199,17 +226,6 @@ class World:
         self._joints.append(joints)
         self._body_ids.append(body.id)
         self._control_ids.append(control.id)
-
-        self._state = np.vstack([self._state, [float(phi), x, y, 0.0, 0.0, 0.0]])
-        self._pose_cache = None
-        self._v = np.append(self._v, 0.0)
-        self._w = np.append(self._w, 0.0)
-        self._docked = np.append(self._docked, False)
-        self._free = np.append(self._free, 1.0)
-        self._dist = np.append(self._dist, 0.0)
-        self._contacts.forget(len(self._bodies))
-        self._dirty = True
-        return len(self._bodies) - 1
 
     def _make_joints(
         self, control: pymunk.Body, body: pymunk.Body

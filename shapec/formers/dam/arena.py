@@ -116,9 +116,14 @@ def random_starts(
     arena: Arena, cfg: DamConfig, k: int, occupied: np.ndarray, rng: np.random.Generator
 ) -> list[Pose]:
     """Uniform random poses, ``start_clearance`` apart, 2 sizes from the organism and clear of
-    obstacles."""
+    obstacles. Rejection sampling, each try tested only against the points in the grid cells
+    around it (``_PointGrid``): the same decisions as testing every point, in time linear in
+    the robots."""
     margin = 1.0
-    pts: list[tuple[float, float]] = []
+    cells = _PointGrid(2.0)
+    for ox, oy in occupied:
+        cells.add(float(ox), float(oy))
+    starts = _PointGrid(cfg.start_clearance)
     out = []
     tries = 0
     while len(out) < k:
@@ -130,15 +135,48 @@ def random_starts(
             )
         x = rng.uniform(margin, arena.width - margin)
         y = rng.uniform(margin, arena.height - margin)
-        if len(occupied) and np.min(np.hypot(*(occupied - (x, y)).T)) < 2.0:
+        if cells.within(x, y, 2.0):
             continue
         if arena.obstacles and clearance(np.array([[x, y]]), arena.obstacles)[0] < 0.9:
             continue
-        if pts and np.min(np.hypot(*(np.array(pts) - (x, y)).T)) < cfg.start_clearance:
+        if starts.within(x, y, cfg.start_clearance):
             continue
-        pts.append((x, y))
+        starts.add(x, y)
         out.append((x, y, float(rng.uniform(-math.pi, math.pi))))
     return out
+
+
+class _PointGrid:
+    """Points bucketed in square cells of side ``size``: which lie closer than a distance of
+    at most ``size`` to a point is read from the 3 x 3 cells around it."""
+
+    def __init__(self, size: float) -> None:
+        self.size = size
+        self._cells: dict[tuple[int, int], list[tuple[float, float]]] = {}
+
+    def _key(self, x: float, y: float) -> tuple[int, int]:
+        return math.floor(x / self.size), math.floor(y / self.size)
+
+    def add(self, x: float, y: float) -> None:
+        if self.size > 0:
+            self._cells.setdefault(self._key(x, y), []).append((x, y))
+
+    def within(self, x: float, y: float, dist: float) -> bool:
+        """Whether a point lies closer than ``dist`` (<= size) to (x, y), distances taken
+        exactly as ``np.hypot`` over all points would."""
+        if self.size <= 0 or not self._cells:
+            return False
+        cx, cy = self._key(x, y)
+        near = [
+            p
+            for gx in (cx - 1, cx, cx + 1)
+            for gy in (cy - 1, cy, cy + 1)
+            for p in self._cells.get((gx, gy), ())
+        ]
+        if not near:
+            return False
+        pts = np.array(near)
+        return bool(np.min(np.hypot(pts[:, 0] - x, pts[:, 1] - y)) < dist)
 
 
 def line_starts(arena: Arena, cfg: DamConfig, k: int, occupied: np.ndarray) -> list[Pose]:

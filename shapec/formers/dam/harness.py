@@ -125,8 +125,7 @@ class Harness:
 
     def _place_robots(self, poses: list[Pose]) -> None:
         """Robots 0..N-1 at their start poses; the start organism's (the first) docked there."""
-        for pose in poses:
-            self.world.add_robot(*pose)
+        self.world.add_robots(poses)
         fixed = len(self.source) if self.source else 1
         for k in range(fixed):
             self.world.dock(k, *poses[k])
