@@ -139,3 +139,20 @@ def test_range_sensor_tells_docked_modules_from_free_robots(n: int) -> None:
         assert np.array_equal(sensor.scan(i, 6.0), xy[d <= 6.0])
         assert np.array_equal(sensor.modules(i, 6.0), xy[(d <= 6.0) & docked])
     assert len(sensing.RangeSensor(xy).modules(0, 60.0)) == 0  # no docked flags: none
+
+
+@pytest.mark.parametrize("n", [2, 250, 3000])
+def test_nearest_kernel_equals_the_tree_pairs(n: int) -> None:
+    """The compiled cell-list kernel finds the k-d tree's nearest pairs bit for bit, exact
+    ties (lattice points a size apart) and points on cell edges included."""
+    rng = np.random.default_rng(n)
+    side = math.sqrt(n / 0.04) + 5.0
+    xy = rng.uniform(0.0, side, (n, 2))
+    k = min(n // 2, 40)
+    xy[:k] = np.round(xy[:k] / 2.5) * 2.5  # on the kernel's cell edges
+    xy[k : 2 * k] = xy[:k] + np.array([1.0, 0.0])  # exact ties
+    got = sensing._nearest_pairs(xy, 2.5)
+    want = sensing._nearest_pairs_tree(xy, 2.5)
+    for g, w in zip(got, want, strict=True):
+        assert np.array_equal(g, w)
+    assert len(got[0]) > 0

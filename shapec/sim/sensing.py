@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from shapec.lattice import wrap_array
+from shapec.sim import kernels
 
 #: Pairwise distances are cheaper than a k-d tree below this many robots.
 PAIRWISE_MAX = 200
@@ -79,7 +80,15 @@ def nearest(poses: np.ndarray, radius: float, cols: np.ndarray) -> tuple[np.ndar
 
 def _nearest_pairs(xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(a, b, d): each point a with another point within ``radius``, its nearest such point b
-    (ties to the smaller index) and their distance (the k-d tree's own formula)."""
+    (ties to the smaller index) and their distance (a compiled cell-list kernel, ``kernels``)."""
+    return kernels.nearest_within(xy, radius)
+
+
+def _nearest_pairs_tree(
+    xy: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_nearest_pairs`` through a k-d tree's pairs in range (the reference the kernel is
+    tested against)."""
     from scipy.spatial import cKDTree
 
     pairs = cKDTree(xy).query_pairs(radius * (1.0 + 1e-9) + 1e-9, output_type="ndarray")
