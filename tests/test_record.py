@@ -306,3 +306,28 @@ def test_importing_the_package_does_not_import_rerun() -> None:
     code = "import sys, shapec.record; print('rerun' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_a_big_swarm_is_one_entity_of_batched_columns(tmp_path: Path) -> None:
+    """Above ``sim.BATCH_ABOVE`` robots: every robot in one entity (one row a sample, no
+    entity a robot, no trails), docked modules' ids logged only when that set changes, and
+    the reader gives back every robot's pose and state."""
+    from shapec.record.reader import read_playback
+    from shapec.record.sim import BATCH_ABOVE
+
+    robots = BATCH_ABOVE + 5
+    trace = sim_trace(steps=12, robots=robots)
+    trace.states[8:, 1] = IN_ORGANISM
+    out = record_run(trace, run_info(), tmp_path / "big.rrd")
+    assert verify(out).returncode == 0
+    rec = read(out)
+    assert rec.entities[f"/{paths.ROBOTS}"].temporal[paths.SIM_TIME] == 12
+    assert f"/{paths.robot(0)}" not in rec.entities and f"/{paths.TRAILS}" not in rec.entities
+    labels = rec.column(f"/{paths.ROBOT_LABELS}", "Points2D:labels")
+    assert [sorted(r) for r in labels] == [["0"], ["0", "1"]]  # robot 1 docks at sample 8
+    run = read_playback(out)
+    assert run.robots == robots and run.heading is not None
+    np.testing.assert_allclose(run.times, trace.times)
+    np.testing.assert_allclose(run.xy, trace.poses[:, :, :2], atol=1e-4)
+    np.testing.assert_allclose(np.cos(run.heading), np.cos(trace.poses[:, :, 2]), atol=1e-5)
+    assert np.array_equal(run.states, trace.states)

@@ -20,7 +20,11 @@ BOUNDS = f"{WORLD}/bounds"
 OBSTACLES = f"{WORLD}/obstacles"
 GOAL_CELLS = f"{WORLD}/goal/cells"
 GOAL_OUTLINE = f"{WORLD}/goal/outline"
+#: Grid plans, and physics runs of more than ``sim.BATCH_ABOVE`` robots: every robot in one
+#: entity, one row a sample. Smaller physics runs: the parent of one entity a robot (``robot``).
 ROBOTS = f"{WORLD}/robots"
+#: The column of ``ROBOTS`` holding each robot's heading [rad] in a big swarm's run.
+HEADING = "heading"
 #: The ids of the robots that carry a label at each sample, as labelled points: one entity
 #: apart from the robots, so a view can leave every label out.
 ROBOT_LABELS = f"{WORLD}/robot_labels"

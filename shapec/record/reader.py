@@ -1,8 +1,10 @@
 """Reading a shapec recording (``.rrd``) back into a ``Playback``, from the recording alone.
 
-Knows the entity layout of ``shapec.record.paths``: physics runs (one entity per robot, moved
-by transforms, states logged when they change) and grid plans (all robots as one entity of
-squares per step). Raises ``ShapecError`` for a file that is not a shapec recording.
+Knows the entity layouts of ``shapec.record.paths``: physics runs of a few robots (one entity
+per robot, moved by transforms, states logged when they change), physics runs of big swarms
+(every robot in one entity: centres, class ids and headings, one row a sample) and grid plans
+(all robots as one entity of squares per step). Raises ``ShapecError`` for a file that is not
+a shapec recording.
 """
 
 from __future__ import annotations
@@ -39,8 +41,11 @@ def read_playback(path: Path) -> Playback:
             timed[chunk.entity_path].append(batch)
     names, colours = _states(static.get(f"/{paths.ARENA}", {}))
     title = (static.get("/__properties", {}).get("RecordingInfo:name") or [path.stem])[0]
+    swarm = _concat(timed.get(f"/{paths.ROBOTS}", []), paths.SIM_TIME, "Points2D:positions")
     if any(_robot_id(p) is not None for p in timed):
         run = _physics(timed, static, title, names, colours)
+    elif swarm:
+        run = _swarm(swarm, title, names, colours)
     elif f"/{paths.ROBOTS}" in timed:
         run = _grid(timed, static, title, names, colours)
     else:
@@ -130,6 +135,32 @@ def _physics(
         xy=np.stack(xy, axis=1), heading=np.stack(heading, axis=1),
         states=np.stack(states, axis=1), state_names=names, state_colours=colours, labels=labels,
     )  # fmt: skip
+
+
+def _swarm(batches: list[Any], title: str, names: list[str], colours: list[Rgb]) -> Playback:
+    """A big swarm's physics run: every robot in one entity, one row of N robots a sample."""
+    timeline = paths.SIM_TIME
+    t = np.concatenate([_times(b, timeline) for b in batches])
+    xy = np.concatenate([_flat(b, "Points2D:positions", 2)[0] for b in batches])
+    ids = np.concatenate([_values(b, "Points2D:class_ids") for b in batches])
+    heading = np.concatenate([_values(b, paths.HEADING) for b in batches])
+    steps = len(t)
+    robots = len(xy) // steps if steps else 0
+    if steps == 0 or len(xy) != steps * robots or len(ids) != len(xy) or len(heading) != len(xy):
+        raise ShapecError("error: the swarm's rows do not hold the same robots at every sample")
+    order = np.argsort(t, kind="stable")
+    return Playback(
+        title=title, timeline=timeline, times=t[order] / 1e9,
+        xy=xy.reshape(steps, robots, 2)[order], heading=heading.reshape(steps, robots)[order],
+        states=ids.reshape(steps, robots)[order].astype(np.int64), state_names=names,
+        state_colours=colours, labels=[str(i) for i in range(robots)],
+    )  # fmt: skip
+
+
+def _values(batch: Any, column: str) -> np.ndarray:
+    """A list<scalar> column's values, all rows flattened."""
+    col = batch.column(column)
+    return np.asarray(col.flatten().to_numpy(zero_copy_only=False))
 
 
 def _forward_fill(batches: list[Any], timeline: str, column: str, times: np.ndarray) -> np.ndarray:

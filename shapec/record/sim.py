@@ -1,11 +1,18 @@
 """Logging a physics run (``SimTrace``) on the ``sim_time`` timeline, column by column.
 
-Each robot is one entity: a static outline with a nose and an id label, moved by a per-sample
-``Transform3D`` and coloured by a class id that is only logged when its state changes. That is
-about 30 bytes a robot a sample, and one ``send_columns`` call per robot and kind of data.
+Up to ``BATCH_ABOVE`` robots each robot is one entity: a static outline with a nose and an id
+label, moved by a per-sample ``Transform3D`` and coloured by a class id that is only logged
+when its state changes (about 30 bytes a robot a sample, one ``send_columns`` call per robot
+and kind of data), with every robot's centre as a trail. A bigger swarm is one entity,
+``paths.ROBOTS``: every robot's centre as a disc of the robot's size, its state as the class
+id and its heading as a ``heading`` value, all robots of a sample in one row (14 bytes a robot
+a sample, three columns for the whole run); no trails (a fog at that size; the render draws
+its own), and the docked modules' ids are logged only when the set of them changes.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -28,6 +35,14 @@ DOCKED_STATES = frozenset({"inorganism", "organism", "docked", "seed"})
 
 DRAW_GOAL, DRAW_PATH, DRAW_TRAIL, DRAW_ROBOT, DRAW_TARGET = 10.0, 20.0, 25.0, 40.0, 50.0
 DRAW_LABEL = 60.0
+
+#: Above this many robots the run's robots are one entity of batched columns (``log_swarm``).
+BATCH_ABOVE = 200
+
+
+def batched(robots: int) -> bool:
+    """Whether a run of ``robots`` robots is recorded as one entity (``log_swarm``)."""
+    return robots > BATCH_ABOVE
 
 
 def check(trace: SimTrace) -> None:
@@ -58,8 +73,11 @@ def log_sim(rec: rr.RecordingStream, trace: SimTrace) -> None:
     rec.log(paths.WORLD, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
     log_arena(rec, trace)
     log_goal(rec, trace)
-    log_robots(rec, trace)
-    log_trails(rec, trace)
+    if batched(trace.poses.shape[1]):
+        log_swarm(rec, trace)
+    else:
+        log_robots(rec, trace)
+        log_trails(rec, trace)
     log_approach_paths(rec, trace)
     log_recruit_target(rec, trace)
     names = trace.state_names
@@ -166,6 +184,43 @@ def log_robots(rec: rr.RecordingStream, trace: SimTrace) -> None:
             columns=rr.LineStrips2D.columns(class_ids=trace.states[changes, i].astype(np.uint16)),
         )
     log_labels(rec, trace, shown)
+
+
+def log_swarm(rec: rr.RecordingStream, trace: SimTrace) -> None:
+    """All robots as one entity (``paths.ROBOTS``), one row a sample: centres as discs of the
+    robot's size, states as class ids, headings as the ``paths.HEADING`` value; then the labels of
+    the docked modules, logged where that set changes."""
+    steps, robots = trace.states.shape
+    rec.log(
+        paths.ROBOTS,
+        rr.Points2D.from_fields(radii=0.5, show_labels=False, draw_order=DRAW_ROBOT),
+        static=True,
+    )
+    sizes = np.full(steps, robots)
+    columns = [
+        *rr.Points2D.columns(
+            positions=trace.poses[:, :, :2].reshape(-1, 2).astype(np.float32),
+            class_ids=trace.states.reshape(-1).astype(np.uint16),
+        ).partition(sizes),
+        *rr.AnyValues.columns(**{paths.HEADING: _rows(trace.poses[:, :, 2], np.float32)}),
+    ]
+    rec.send_columns(paths.ROBOTS, indexes=[SIM_TIME.column(trace.times)], columns=columns)
+    shown = labelled(trace)
+    rows = np.concatenate([[0], np.flatnonzero(np.any(shown[1:] != shown[:-1], axis=1)) + 1])
+    log_id_labels(
+        rec, SIM_TIME.column(trace.times[rows]), trace.poses[rows, :, :2], shown[rows],
+        DRAW_LABEL,
+    )  # fmt: skip
+
+
+def _rows(values: np.ndarray, dtype: type) -> Any:
+    """(T, N) values as an arrow list array of T rows of N (rerun's AnyValues converts a
+    numpy column value by value in Python: minutes for a big swarm's run)."""
+    import pyarrow as pa
+
+    steps, robots = values.shape
+    offsets = pa.array(np.arange(steps + 1, dtype=np.int32) * robots, type=pa.int32())
+    return pa.ListArray.from_arrays(offsets, pa.array(values.reshape(-1).astype(dtype)))
 
 
 def log_labels(rec: rr.RecordingStream, trace: SimTrace, shown: np.ndarray) -> None:
