@@ -49,13 +49,7 @@ def layout(
 ) -> Arena:
     """The arena for ``robots`` robots forming ``cells`` (target and source organism's cells);
     ``grid`` is an obstacle map, else ``rng`` draws a random field when the config asks."""
-    width, height = cfg.arena_for(robots)
-    # An auto-sized arena also leaves room for the organism and a recruit range around it.
-    room = 2.0 * (cfg.recruit_range + 1.0)
-    if not cfg.arena_width:
-        width = max(width, max(c[0] for c in cells) - min(c[0] for c in cells) + room)
-    if not cfg.arena_height:
-        height = max(height, max(c[1] for c in cells) - min(c[1] for c in cells) + room)
+    width, height = arena_size(cfg, robots, cells)
     sx, sy = seed_place(cfg, cells, width, height)
     arena = Arena(width, height, (sx, sy, math.pi / 2), [])
     if grid is None and cfg.obstacle_density > 0:
@@ -67,6 +61,19 @@ def layout(
     if obstacles and clearance(arena.centres(cells), obstacles).min() < 0.75:
         raise OptionError("--map", "the organism overlaps an obstacle; choose another --seed-at")
     return Arena(width, height, arena.seed_pose, obstacles)
+
+
+def arena_size(cfg: DamConfig, robots: int, cells: list[Cell]) -> tuple[float, float]:
+    """The arena's width and height for ``robots`` robots forming ``cells``: the configured
+    size, else grown with the swarm (``DamConfig.arena_for``) and leaving room for the
+    organism and a recruit range around it."""
+    width, height = cfg.arena_for(robots)
+    room = 2.0 * (cfg.recruit_range + 1.0)
+    if not cfg.arena_width:
+        width = max(width, max(c[0] for c in cells) - min(c[0] for c in cells) + room)
+    if not cfg.arena_height:
+        height = max(height, max(c[1] for c in cells) - min(c[1] for c in cells) + room)
+    return width, height
 
 
 def seed_place(
@@ -128,7 +135,7 @@ def random_starts(
     tries = 0
     while len(out) < k:
         tries += 1
-        if tries > 200_000:
+        if tries > max(200_000, 20 * k):
             raise InfeasibleError(
                 f"error: cannot place {k} robots in a {arena.width:g} x {arena.height:g} arena"
                 " (set a larger arena_width/arena_height)"

@@ -68,10 +68,12 @@ class DamFormer:
 
     def prepare(self, task: FormTask, options: DamOptions, rng: np.random.Generator) -> DamProblem:
         from shapec.formers.dam.faults import parse_faults
+        from shapec.formers.dam.fit import check_fit
         from shapec.formers.dam.holds import recruit_holds
 
         faults = parse_faults(list(options.faults))
         cfg = build_config(task, options)
+        check_fit(task.organism, cfg, source=task.source, grid=task.grid)
         holds = recruit_holds(task.organism, cfg)
         return DamProblem(task.organism, cfg, faults, task.source, task.grid, task.seed, holds)
 
