@@ -1,23 +1,32 @@
-"""DAM former speed: real-time factor (simulated s per wall s, and per CPU s) by swarm size.
+"""DAM former speed by swarm size: our step against a bare pymunk step, real time, setup, memory.
 
-Each snake row runs a seeded DAM run (the defaults: se2 approach, recruitment by size) on a
-snake long enough to keep the swarm recruiting for the whole run, to the time limit or
-formation, and compares the wall time per physics step with a bare ``World.step`` over the
-same bodies (robots driven with constant commands, no controllers, no sensing). ``--gear``
-adds gear (1,148 modules) at the swarm rule's 1,448 robots: from its seed (``--gear 0``) and
-grown from its first DEPTH levels pre-assembled (``--gear DEPTH``: the step late in the run,
-with most robots docked, without simulating the hours before). The CPU columns are this
-process' own time (``time.process_time``): on a machine shared with other work they measure
-the step, where the wall clock also measures the waiting. Targets: 30 robots at least 300x
-real time (a 400 s run in under 1.5 s), 500 robots at least 20x, gear at least 10x.
+Each swarm row (``--robots``: 30, 300, 1,000, 3,000 and 10,000 by default) runs in a process of
+its own (so that its peak memory is its own): a seeded DAM run (the defaults: se2 approach,
+recruitment by size) of a snake long enough to keep the swarm recruiting, for the row's
+simulated time (``--timeout``, else 400 s up to 300 robots, 100 s at 1,000, 40 s at 3,000 and
+20 s above). It prints the setup (organism and ``Harness``: arena, start poses, world,
+controllers), the run's wall and CPU time, the real-time factor on both clocks, the CPU
+microseconds per robot per simulated second, our wall time per physics step against a bare
+``World.step`` of the same bodies as the run ended (robots driven with constant commands, no
+controllers, no sensing: the pymunk step and its batch transfers) and their ratio, and the
+process' peak resident memory. ``--gear`` adds gear (1,148 modules) at the swarm rule's 1,448
+robots: from its seed (``--gear 0``) and grown from its first DEPTH levels pre-assembled
+(``--gear DEPTH``). The CPU columns are the process' own time (``time.process_time``): on a
+machine shared with other work they measure the step, where the wall clock also measures the
+waiting. Targets (issue 22): the step within 1.3x the bare step at 1,000 robots and above, 30
+robots at least 300x real time, 10,000 robots at least 5x with setup within 10 s and at most
+4 GB.
 
-    python benchmarks/dam_speed.py [--robots 30 150 500] [--timeout 400] [--seed 0]
+    python benchmarks/dam_speed.py [--robots 30 300 1000 3000 10000] [--timeout S] [--seed 0]
         [--gear DEPTH ...] [--gear-timeout 100] [--progress S]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import resource
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -70,7 +79,9 @@ def bare_step_cost(h: Harness, steps: int) -> float:
     return (time.perf_counter() - t0) / steps
 
 
-def measure(label: str, h: Harness, robots: int, modules: int, every: float = 0.0) -> None:
+def measure(label: str, h: Harness, robots: int, modules: int, every: float = 0.0,
+            setup: float = 0.0) -> dict[str, object]:  # fmt: skip
+    """Run ``h`` to its end and time it against the bare step; the row's figures."""
     t0, c0 = time.perf_counter(), time.process_time()
     shown = [0.0]
 
@@ -84,18 +95,55 @@ def measure(label: str, h: Harness, robots: int, modules: int, every: float = 0.
     r = h.run(progress)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     steps = h.world.steps
-    ours = wall / steps
-    bare = bare_step_cost(h, min(steps, 2000))
-    print(f"{label:<14} {robots:6d} {modules:7d} {r.status:>8} {r.sim_time:7.1f} "
-          f"{len(r.final_cells):6d} {wall:7.2f} {r.sim_time / wall:7.1f} {cpu:7.2f} "
-          f"{r.sim_time / cpu:7.1f} {ours * 1e3:8.3f} {bare * 1e3:8.3f} {ours / bare:6.2f}",
-          flush=True)  # fmt: skip
+    bare = bare_step_cost(h, min(steps, 200 if robots > 3000 else 2000))
+    return {
+        "row": label, "robots": robots, "modules": modules, "status": r.status,
+        "sim": r.sim_time, "docked": len(r.final_cells), "setup": setup, "wall": wall,
+        "cpu": cpu, "step_ms": wall / steps * 1e3, "bare_ms": bare * 1e3,
+        "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3,
+    }  # fmt: skip
+
+
+COLUMNS = (
+    f"{'row':<14} {'robots':>6} {'status':>8} {'sim s':>6} {'docked':>6} {'setup s':>7} "
+    f"{'wall s':>7} {'RTF':>6} {'cpu s':>7} {'cpu RTF':>7} {'us/r/s':>6} {'step ms':>8} "
+    f"{'bare ms':>8} {'ratio':>5} {'peak MB':>7}"
+)
+
+
+def line(f: dict[str, object]) -> str:
+    """One table row of ``measure``'s figures."""
+    sim, wall, cpu = float(f["sim"]), float(f["wall"]), float(f["cpu"])  # type: ignore[arg-type]
+    robots = int(f["robots"])  # type: ignore[call-overload]
+    per = cpu / robots / sim * 1e6
+    step, bare = float(f["step_ms"]), float(f["bare_ms"])  # type: ignore[arg-type]
+    return (
+        f"{f['row']:<14} {robots:6d} {f['status']:>8} {sim:6.0f} {f['docked']:6d} "
+        f"{f['setup']:7.2f} {wall:7.2f} {sim / wall:6.1f} {cpu:7.2f} {sim / cpu:7.1f} "
+        f"{per:6.0f} {step:8.3f} {bare:8.3f} {step / bare:5.2f} {f['peak_mb']:7.0f}"
+    )
+
+
+def default_timeout(robots: int) -> float:
+    """A row's simulated seconds: long enough to recruit, short enough for big swarms."""
+    if robots <= 300:
+        return 400.0
+    return 100.0 if robots <= 1000 else 40.0 if robots <= 3000 else 20.0
+
+
+def swarm_row(robots: int, timeout: float, seed: int, approach: str) -> dict[str, object]:
+    """One swarm row, set up and run in this process."""
+    t0 = time.perf_counter()
+    modules = 30 if robots <= 30 else 40
+    cfg = DamConfig(robots=robots, timeout=timeout, approach=approach)
+    h = Harness(snake(modules), cfg, seed)
+    return measure("snake", h, robots, modules, setup=time.perf_counter() - t0)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--robots", type=int, nargs="*", default=[30, 150, 500])
-    ap.add_argument("--timeout", type=float, default=400.0)
+    ap.add_argument("--robots", type=int, nargs="*", default=[30, 300, 1000, 3000, 10000])
+    ap.add_argument("--timeout", type=float, default=0.0, help="simulated s (0: by size)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--approach", default="se2")
     ap.add_argument("--gear", type=int, nargs="*", default=[], metavar="DEPTH",
@@ -103,22 +151,28 @@ def main() -> None:
     ap.add_argument("--gear-timeout", type=float, default=100.0)
     ap.add_argument("--progress", type=float, default=0.0, metavar="S",
                     help="gear rows: print sim time, docked, wall and cpu every S sim seconds")
+    ap.add_argument("--one", type=int, default=0, help=argparse.SUPPRESS)  # a child's row
     args = ap.parse_args()
-    print(f"{'row':<14} {'robots':>6} {'modules':>7} {'status':>8} {'sim s':>7} {'docked':>6} "
-          f"{'wall s':>7} {'RTF':>7} {'cpu s':>7} {'cpu RTF':>7} {'step ms':>8} {'bare ms':>8} "
-          f"{'ratio':>6}")  # fmt: skip
+    if args.one:
+        timeout = args.timeout or default_timeout(args.one)
+        print(json.dumps(swarm_row(args.one, timeout, args.seed, args.approach)))
+        return
+    print(COLUMNS, flush=True)
     for n in args.robots:
-        modules = 30 if n <= 30 else 40
-        cfg = DamConfig(robots=n, timeout=args.timeout, approach=args.approach)
-        measure("snake", Harness(snake(modules), cfg, args.seed), n, modules)
+        child = [sys.executable, __file__, "--one", str(n), "--seed", str(args.seed),
+                 "--approach", args.approach, "--timeout", str(args.timeout)]  # fmt: skip
+        out = subprocess.run(child, check=True, capture_output=True, text=True).stdout
+        print(line(json.loads(out.splitlines()[-1])), flush=True)
     if args.gear:
         gear = compile_file(GEAR)
         cfg = DamConfig(timeout=args.gear_timeout, approach=args.approach)
         for depth in args.gear:
+            t0 = time.perf_counter()
             source = gear_levels(depth) if depth else None
             h = Harness(gear, cfg, args.seed, source=source)
             label = f"gear from {len(source)}" if source else "gear"
-            measure(label, h, h.n, len(gear), args.progress)
+            setup = time.perf_counter() - t0
+            print(line(measure(label, h, h.n, len(gear), args.progress, setup)), flush=True)
 
 
 if __name__ == "__main__":
