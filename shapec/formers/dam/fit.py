@@ -6,9 +6,11 @@ inside a 1-size margin: such a sampler jams near 0.7 robots per ``start_clearanc
 area (measured here: 0.69-0.72 on 30 x 30 and 60 x 60 arenas), so the rule accepts at most
 ``RANDOM_FILL`` (0.5) of a ``start_clearance``² each. The thesis' lines hold as many robots as
 lines fit between the walls, a pair at a time. Memory: the world, controllers and streams
-take about ``ROBOT_BYTES`` a robot, and every trace sample about ``SAMPLE_BYTES`` a robot
-(the samples while running, the trace built from them and the recording's columns), checked
-against the memory the system has available. A swarm that does not fit is refused with the
+take about ``ROBOT_BYTES`` a robot (10 KB measured at 2,000 and 10,000 robots, and the
+streams' blocks of uniforms), and every trace sample about ``SAMPLE_BYTES`` a robot (the
+samples, 33 bytes, and the recording's columns as they are written, about 55 bytes measured
+on a 10,000-robot, 3,000-sample recording), checked against the memory the system has
+available. A swarm that does not fit is refused with the
 reason and the largest swarm that fits (``OptionError``: exit 2, no traceback).
 """
 

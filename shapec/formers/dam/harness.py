@@ -120,7 +120,8 @@ class Harness:
         self.channels.post(fx.swarm, fx.bus)
         for kind, text, level in fx.events:
             self.events.append(Event(0.0, kind, text, 0, level))
-        self.metrics = Metrics(n, self.world, self.ctrl)
+        samples = math.ceil(cfg.timeout / cfg.sample_period) + 2
+        self.metrics = Metrics(n, self.world, self.ctrl, samples)
         self._bumped = np.zeros(n, dtype=bool)
 
     def _place_robots(self, poses: list[Pose]) -> None:

@@ -78,10 +78,34 @@ class DamResult:
         return int(self.organism_stats["recruit_attempts"])
 
 
+class Rows:
+    """Rows of one shape appended one at a time into one array set aside for ``capacity``
+    of them (``np.empty``: the system commits the pages only as rows fill them), doubled if
+    ever full. ``array()`` is a view of the rows so far: a run's trace takes its samples'
+    memory once, not a list of rows and then a stacked copy."""
+
+    def __init__(self, capacity: int, shape: tuple[int, ...], dtype: type) -> None:
+        self._buf = np.empty((max(1, capacity), *shape), dtype=dtype)
+        self.count = 0
+
+    def append(self, row: np.ndarray) -> None:
+        if self.count == len(self._buf):
+            grown = np.empty((2 * len(self._buf), *self._buf.shape[1:]), self._buf.dtype)
+            grown[: self.count] = self._buf
+            self._buf = grown
+        self._buf[self.count] = row
+        self.count += 1
+
+    def array(self) -> np.ndarray:
+        return self._buf[: self.count]
+
+
 class Metrics:
     """One run's statistics and trace samples, read from the world and the controllers."""
 
-    def __init__(self, n: int, world: World, ctrl: SwarmController) -> None:
+    def __init__(self, n: int, world: World, ctrl: SwarmController, samples: int = 64) -> None:
+        """``samples``: how many trace samples the run takes at most (their arrays are set
+        aside once, and grow if a run ever takes more)."""
         self.world, self.ctrl = world, ctrl
         self.ticks_flock = np.zeros(n, dtype=np.int64)  # control ticks, exact
         self.ticks_recruit = np.zeros(n, dtype=np.int64)
@@ -89,8 +113,8 @@ class Metrics:
         self.dist_recruit = np.zeros(n)
         self._last_dist = world.distance_travelled()
         self.times: list[float] = []
-        self._poses: list[np.ndarray] = []
-        self._states: list[np.ndarray] = []
+        self._poses = Rows(samples, (n, 3), np.float64)
+        self._states = Rows(samples, (n,), np.int8)
         self._targets: list[tuple[float, float]] = []
         self.series: dict[str, list[float]] = {"modules_docked": [], "recruit_attempts": []}
         for name in STATE_NAMES:
@@ -203,8 +227,8 @@ class Metrics:
         }
         trace = SimTrace(
             times=np.array(self.times),
-            poses=np.stack(self._poses),
-            states=np.stack(self._states).astype(np.int64),
+            poses=self._poses.array(),
+            states=self._states.array().astype(np.int64),
             state_names=list(STATE_NAMES),
             arena=(arena.width, arena.height),
             obstacles=list(world.obstacles),
