@@ -5,17 +5,17 @@ its own (so that its peak memory is its own): a seeded DAM run (the defaults: se
 recruitment by size) of a snake long enough to keep the swarm recruiting, for the row's
 simulated time (``--timeout``, else 400 s up to 300 robots, 100 s at 1,000, 40 s at 3,000 and
 20 s above). It prints the setup (organism and ``Harness``: arena, start poses, world,
-controllers), the run's wall and CPU time, the real-time factor on both clocks, the CPU
-microseconds per robot per simulated second, our wall time per physics step against a bare
-``World.step`` of the same bodies as the run ended (robots driven with constant commands, no
-controllers, no sensing: the pymunk step and its batch transfers) and their ratio, and the
-process' peak resident memory. ``--gear`` adds gear (1,148 modules) at the swarm rule's 1,448
-robots: from its seed (``--gear 0``) and grown from its first DEPTH levels pre-assembled
-(``--gear DEPTH``). The CPU columns are the process' own time (``time.process_time``): on a
-machine shared with other work they measure the step, where the wall clock also measures the
-waiting. Targets (issue 22): the step within 1.3x the bare step at 1,000 robots and above, 30
-robots at least 300x real time, 10,000 robots at least 5x with setup within 10 s and at most
-4 GB.
+controllers; wall and CPU), the run's wall and CPU time, the real-time factor on both clocks,
+the CPU microseconds per robot per simulated second, our CPU time per physics step against a
+bare ``World.step`` of the same bodies as the run ended (robots driven with constant commands,
+no controllers, no sensing: the pymunk step and its batch transfers; CPU time too, so that the
+ratio holds on a busy machine) and their ratio, and the process' peak resident memory.
+``--gear`` adds gear (1,148 modules) at the swarm rule's 1,448 robots: from its seed
+(``--gear 0``) and grown from its first DEPTH levels pre-assembled (``--gear DEPTH``). The CPU
+columns are the process' own time (``time.process_time``): on a machine shared with other
+work they measure the step, where the wall clock also measures the waiting. Targets (issue
+22): the step within 1.3x the bare step at 1,000 robots and above, 30 robots at least 300x real
+time, 10,000 robots at least 5x with setup within 10 s and at most 4 GB.
 
     python benchmarks/dam_speed.py [--robots 30 300 1000 3000 10000] [--timeout S] [--seed 0]
         [--gear DEPTH ...] [--gear-timeout 100] [--progress S]
@@ -66,21 +66,21 @@ def gear_levels(depth: int) -> Organism:
 
 
 def bare_step_cost(h: Harness, steps: int) -> float:
-    """Wall seconds per World.step for the harness' world as it ended, bodies driven blindly."""
+    """CPU seconds per World.step for the harness' world as it ended, bodies driven blindly."""
     world = h.world
     n = world.n
     rng = np.random.default_rng(0)
     v = np.full(n, 1.7)
     w = rng.uniform(-1, 1, n)
     world.set_velocity(v, w)
-    t0 = time.perf_counter()
+    c0 = time.process_time()
     for _ in range(steps):
         world.step()
-    return (time.perf_counter() - t0) / steps
+    return (time.process_time() - c0) / steps
 
 
 def measure(label: str, h: Harness, robots: int, modules: int, every: float = 0.0,
-            setup: float = 0.0) -> dict[str, object]:  # fmt: skip
+            setup: tuple[float, float] = (0.0, 0.0)) -> dict[str, object]:  # fmt: skip
     """Run ``h`` to its end and time it against the bare step; the row's figures."""
     t0, c0 = time.perf_counter(), time.process_time()
     shown = [0.0]
@@ -98,14 +98,16 @@ def measure(label: str, h: Harness, robots: int, modules: int, every: float = 0.
     bare = bare_step_cost(h, min(steps, 200 if robots > 3000 else 2000))
     return {
         "row": label, "robots": robots, "modules": modules, "status": r.status,
-        "sim": r.sim_time, "docked": len(r.final_cells), "setup": setup, "wall": wall,
-        "cpu": cpu, "step_ms": wall / steps * 1e3, "bare_ms": bare * 1e3,
+        "sim": r.sim_time, "docked": len(r.final_cells), "setup": setup[0],
+        "setup_cpu": setup[1], "wall": wall,
+        "cpu": cpu, "step_ms": cpu / steps * 1e3, "bare_ms": bare * 1e3,
         "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3,
     }  # fmt: skip
 
 
 COLUMNS = (
     f"{'row':<14} {'robots':>6} {'status':>8} {'sim s':>6} {'docked':>6} {'setup s':>7} "
+    f"{'(cpu)':>6} "
     f"{'wall s':>7} {'RTF':>6} {'cpu s':>7} {'cpu RTF':>7} {'us/r/s':>6} {'step ms':>8} "
     f"{'bare ms':>8} {'ratio':>5} {'peak MB':>7}"
 )
@@ -119,7 +121,8 @@ def line(f: dict[str, object]) -> str:
     step, bare = float(f["step_ms"]), float(f["bare_ms"])  # type: ignore[arg-type]
     return (
         f"{f['row']:<14} {robots:6d} {f['status']:>8} {sim:6.0f} {f['docked']:6d} "
-        f"{f['setup']:7.2f} {wall:7.2f} {sim / wall:6.1f} {cpu:7.2f} {sim / cpu:7.1f} "
+        f"{f['setup']:7.2f} {f['setup_cpu']:6.2f} {wall:7.2f} {sim / wall:6.1f} {cpu:7.2f} "
+        f"{sim / cpu:7.1f} "
         f"{per:6.0f} {step:8.3f} {bare:8.3f} {step / bare:5.2f} {f['peak_mb']:7.0f}"
     )
 
@@ -133,11 +136,12 @@ def default_timeout(robots: int) -> float:
 
 def swarm_row(robots: int, timeout: float, seed: int, approach: str) -> dict[str, object]:
     """One swarm row, set up and run in this process."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     modules = 30 if robots <= 30 else 40
     cfg = DamConfig(robots=robots, timeout=timeout, approach=approach)
     h = Harness(snake(modules), cfg, seed)
-    return measure("snake", h, robots, modules, setup=time.perf_counter() - t0)
+    setup = (time.perf_counter() - t0, time.process_time() - c0)
+    return measure("snake", h, robots, modules, setup=setup)
 
 
 def main() -> None:
@@ -167,11 +171,11 @@ def main() -> None:
         gear = compile_file(GEAR)
         cfg = DamConfig(timeout=args.gear_timeout, approach=args.approach)
         for depth in args.gear:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             source = gear_levels(depth) if depth else None
             h = Harness(gear, cfg, args.seed, source=source)
             label = f"gear from {len(source)}" if source else "gear"
-            setup = time.perf_counter() - t0
+            setup = (time.perf_counter() - t0, time.process_time() - c0)
             print(line(measure(label, h, h.n, len(gear), args.progress, setup)), flush=True)
 
 
