@@ -37,7 +37,7 @@ DRAW_GOAL, DRAW_PATH, DRAW_TRAIL, DRAW_ROBOT, DRAW_TARGET = 10.0, 20.0, 25.0, 40
 DRAW_LABEL = 60.0
 
 #: Above this many robots the run's robots are one entity of batched columns (``log_swarm``).
-BATCH_ABOVE = 200
+BATCH_ABOVE = 1000
 
 
 def batched(robots: int) -> bool:
