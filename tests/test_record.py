@@ -318,6 +318,7 @@ def test_a_big_swarm_is_one_entity_of_batched_columns(tmp_path: Path) -> None:
     robots = BATCH_ABOVE + 5
     trace = sim_trace(steps=12, robots=robots)
     trace.states[8:, 1] = IN_ORGANISM
+    trace.poses[:, :, 2] = np.angle(np.exp(1j * trace.poses[:, :, 2]))  # as a run has them
     out = record_run(trace, run_info(), tmp_path / "big.rrd")
     assert verify(out).returncode == 0
     rec = read(out)
