@@ -184,10 +184,12 @@ class World:
         their indices. The per-robot arrays grow once for all of them (adding robots one at a
         time copied them each time: quadratic in a swarm of thousands)."""
         first = len(self._bodies)
-        rows = []
-        for x, y, phi in poses:
-            self._add_bodies(float(x), float(y), float(phi))
-            rows.append((float(phi), float(x), float(y), 0.0, 0.0, 0.0))
+        rows = [(float(phi), float(x), float(y), 0.0, 0.0, 0.0) for x, y, phi in poses]
+        for _, x, y, *_ in rows:  # all checked before any is added
+            if not (0.0 <= x <= self.width and 0.0 <= y <= self.height):
+                raise ValueError(f"robot centre ({x}, {y}) lies outside the arena")
+        for phi, x, y, *_ in rows:
+            self._add_bodies(x, y, phi)
         k = len(rows)
         if k == 0:
             return []
@@ -204,8 +206,6 @@ class World:
 
     def _add_bodies(self, x: float, y: float, phi: float) -> None:
         """One robot's body, shape, control body and joints, into the space."""
-        if not (0.0 <= x <= self.width and 0.0 <= y <= self.height):
-            raise ValueError(f"robot centre ({x}, {y}) lies outside the arena")
         body = pymunk.Body()
         body.position = (x, y)
         body.angle = phi
