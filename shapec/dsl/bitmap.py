@@ -355,7 +355,14 @@ def peel_tree(
         waiting = []
     if len(left) > 1:
         return None
-    order = [seed, *reversed(removed)]
+    return tree_from_parents(cells, seed, [seed, *reversed(removed)], parent)
+
+
+def tree_from_parents(
+    cells: dict[Cell, Span], seed: Cell, order: Sequence[Cell], parent: dict[Cell, Cell]
+) -> TreeNode:
+    """The ``TreeNode`` tree of parent links (``order``: parents before children; each
+    module's children left to right, the seed's clockwise from F)."""
     heading = {seed: 0}
     links: dict[Cell, tuple[Cell, str]] = {}
     for c in order[1:]:
@@ -364,7 +371,7 @@ def peel_tree(
         side = (d - heading[p]) % 4
         links[c] = (p, SEED_LETTERS[side] if p == seed else CHILD_LETTERS[side])
         heading[c] = (d + 2) % 4
-    return _tree(cells, seed, order, links)
+    return _tree(cells, seed, list(order), links)
 
 
 def identifier(stem: str) -> str:
