@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 Cell = tuple[int, int]
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parent / "data" / "drawn"
 
 FONT = {  # 5 x 5 capitals, stroke one cell wide, edge-connected, rows top to bottom
     "A": ["#####", "#...#", "#####", "#...#", "#...#"],

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Collection
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -10,9 +11,11 @@ import typer
 
 from shapec.cli.check import ORDER_HELP, Order
 from shapec.cli.output import emit
-from shapec.errors import OptionError, SourceWarning
+from shapec.errors import Note, OptionError, SourceWarning, Span
+from shapec.lattice import Cell
 
 if TYPE_CHECKING:
+    from shapec.compiler.drawing import Decision
     from shapec.dsl.bitmap import Candidate
 
 PARALLEL_NOTE = (
@@ -33,6 +36,14 @@ def import_cmd(
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing -o file.")] = False,
     order: Annotated[Order, typer.Option("--order", help=ORDER_HELP)] = Order.formable,
+    repair: Annotated[
+        bool,
+        typer.Option(
+            "--repair",
+            help="If no tree makes the drawing formable, find a few cell edits that do, "
+            "show them as diff pictures (stderr) and write the repaired organism.",
+        ),
+    ] = False,
 ) -> None:
     """Turn a drawing into organism source: a central seed and a spanning tree in which
     (by default) every module stays reachable in the recruitment the DAM former will use
@@ -54,14 +65,18 @@ def import_cmd(
 
     bitmap = resolve_file(bitmap, (".txt",))
     text = read_source(bitmap)
+    if repair and order is not Order.formable:
+        raise OptionError("--repair", "needs --order formable (the default)")
     if order is Order.formable:
-        source = imported_source(text, bitmap, name)
+        source = imported_source(text, bitmap, name, repair)
     else:
         source = import_bitmap(text, bitmap, name)
     emit(source, out, force=force)
 
 
-def _formable(candidates: list[Candidate], path: Path, text: str) -> tuple[Candidate, str | None]:
+def _formable(
+    candidates: list[Candidate], path: Path, text: str, warn: bool = True
+) -> tuple[Candidate, str | None]:
     """The first candidate tree every module of which stays reachable in the recruitment the
     DAM former uses for its size (``DamConfig.recruit_for``), and the header's sentence on
     it: parallel, the tree has a schedule (``compiler.schedule``); sequential, it has a
@@ -94,7 +109,8 @@ def _formable(candidates: list[Candidate], path: Path, text: str) -> tuple[Candi
             f"{', '.join(str(org.modules[b].cell) for b in p.blockers[:4])})"
         )
         span = org.modules[p.module].span
-        typer.echo(SourceWarning(message, span, path=path, text=text).render(), err=True)
+        if warn:
+            typer.echo(SourceWarning(message, span, path=path, text=text).render(), err=True)
         return candidates[0], None
     for cand, org, checker in zip(candidates, orgs, checkers, strict=True):
         if checker.check(org, explained=0).formable:  # formable as it is: no search
@@ -109,16 +125,112 @@ def _formable(candidates: list[Candidate], path: Path, text: str) -> tuple[Candi
         return cand.with_tree(tree_of(new)), ORDER_NOTE
     err = failures[0]
     warning = SourceWarning(err.message, err.span, path=path, text=text, notes=err.notes)
-    typer.echo(warning.render(), err=True)
+    if warn:
+        typer.echo(warning.render(), err=True)
     return candidates[0], None
 
 
-def imported_source(text: str, path: Path, name: str | None = None) -> str:
-    """What ``shapec import`` writes for a drawing by default (warnings go to stderr)."""
-    from shapec.compiler.formability import DrawingPeel
-    from shapec.dsl.bitmap import import_bitmap
+def imported_source(text: str, path: Path, name: str | None = None, repair: bool = False) -> str:
+    """What ``shapec import`` writes for a drawing by default (warnings, and with
+    ``repair`` the edits made, go to stderr)."""
+    from shapec.dsl.bitmap import check_connected, read_bitmap
 
-    return import_bitmap(text, path, name, lambda c: _formable(c, path, text), DrawingPeel)
+    cells, seed = read_bitmap(text, path)
+    check_connected(cells, seed, path, text)
+    if not repair:
+        return _source(cells, seed, path, text, name)
+    from shapec.cli.repair import repair_drawing
+
+    fixed, used, note = repair_drawing(cells, seed, path, text)
+    return _source(fixed, seed, path, text, name, note, used)
+
+
+def _source(
+    cells: dict[Cell, Span],
+    marked: Cell | None,
+    path: Path,
+    text: str,
+    name: str | None,
+    extra: str | None = None,
+    fallback: Cell | None = None,
+) -> str:
+    """The source for these cells: the seed chosen for depth unless ``marked``, the first
+    formable of the candidate trees (the peeled tree, the exact search's tree, the
+    breadth-first tree, the ray tree), or a warning naming the cells that conflict."""
+    from shapec.compiler.formability import DrawingPeel
+    from shapec.dsl.bitmap import EXACT, Candidate, bitmap_source, candidates, central_cell
+    from shapec.dsl.bitmap import tree_from_parents as tree
+    from shapec.formers.dam.config import DamConfig
+
+    parallel = DamConfig().recruit_for(len(cells)) == "parallel"
+    decision = decide_drawing(cells, marked, parallel, fallback)
+    seed = decision.seed if decision.formable else marked or central_cell(cells)
+    options = candidates(cells, seed, path, text, DrawingPeel)
+    if decision.formable:
+        exact = tree(cells, seed, decision.order, decision.parent, ordered=not parallel)
+        options.insert(1 if len(options) == 3 else 0, Candidate(exact, EXACT))
+    else:
+        typer.echo(conflict_warning(decision, cells, path, text, parallel).render(), err=True)
+    chosen, note = _formable(options, path, text, warn=decision.formable is None)
+    if extra:
+        note = f"{note} {extra}" if note else extra
+    return bitmap_source(cells, seed, chosen, path, name, note)
+
+
+def decide_drawing(
+    cells: Collection[Cell], marked: Cell | None, parallel: bool, fallback: Cell | None = None
+) -> Decision:
+    """The exact decision for the recruitment the DAM former uses for the drawing's size:
+    from ``marked``, else from the seed whose formable tree is shallowest (``fallback``: a
+    seed known to work, tried if none of those does)."""
+    from shapec.compiler.drawing import DrawingSpace, decide, decide_sequential, shallowest
+    from shapec.dsl.bitmap import central_cell
+
+    if parallel:
+        ds = DrawingSpace(cells)
+        if marked is not None:
+            return decide(ds, marked)
+        got = shallowest(ds, central_cell(cells))
+        if not got.formable and fallback is not None and fallback in ds.number:
+            return decide(ds, fallback)
+        return got
+    if marked is not None:
+        return decide_sequential(cells, marked)
+    central = central_cell(cells)
+    found = [decide_sequential(cells, c) for c in sorted(cells, key=lambda c: c != central)]
+    ok = [d for d in found if d.formable]
+    return min(ok, key=lambda d: d.depth) if ok else found[0]
+
+
+def conflict_warning(
+    decision: Decision, cells: dict[Cell, Span], path: Path, text: str, parallel: bool
+) -> SourceWarning:
+    """The warning for a drawing no tree makes formable: the conflicting cells at their
+    places in the bitmap (organism coordinates: the seed at (0, 0))."""
+    from shapec.compiler.drawing import describe
+
+    sx, sy = decision.seed
+    mode = "parallel" if parallel else "sequential"
+
+    def name(c: Cell) -> str:
+        return f"({c[0] - sx}, {c[1] - sy})"
+
+    proven = "no tree and order" if decision.formable is False else "found no tree and order"
+    head = f"{proven} make every module reachable in {mode} recruitment from this seed"
+    conflict = decision.conflict
+    if conflict is None:
+        span = cells[decision.seed]
+        return SourceWarning(head, span, path=path, text=text)
+    why = describe(conflict, name)
+    if decision.formable is None:
+        why += " (the search gave up: not proven)"
+    notes = [
+        Note(cells[c], f"the module at {name(c)}") for c in conflict.cells[1:4] if c in cells
+    ]
+    hint = "; `shapec import --repair` proposes cell edits that make it formable"
+    return SourceWarning(
+        f"{head}: {why}{hint}", cells[conflict.cells[0]], path=path, text=text, notes=notes
+    )
 
 
 def register(app: typer.Typer) -> None:

@@ -666,3 +666,45 @@ class _Proof:
                         back[b] = a
                         queue.append(b)
         return None
+
+
+#: Seed cells ``shallowest`` may try: at most this many, and at most ``SEED_WORK`` cells
+#: in all (a drawing of 1,000 cells gets 24 tries, one of 100,000 gets 1).
+SEED_TRIES = 24
+SEED_WORK = 60_000
+ENDS = 8
+
+
+def shallowest(ds: DrawingSpace, central: Cell, max_runs: int = MAX_RUNS) -> Decision:
+    """The decision from the seed whose formable tree is shallowest, among ``central`` (the
+    import's central cell), the cells of least eccentricity near it and the ends of the
+    drawing (cells with one neighbour; a spiral forms only from its inner end). The central
+    cell stays unless another is strictly shallower or it is not formable."""
+    n = len(ds.cells)
+    tries = max(1, min(SEED_TRIES, SEED_WORK // max(n, 1)))
+    first = decide(ds, central, max_runs)
+    if tries == 1:
+        return first
+    cx = sum(c[0] for c in ds.cells) / n
+    cy = sum(c[1] for c in ds.cells) / n
+
+    def near(c: Cell) -> float:
+        return (c[0] - cx) ** 2 + (c[1] - cy) ** 2
+
+    ends = sorted((c for k, c in enumerate(ds.cells) if len(ds.nbrs[k]) == 1), key=near)
+    middle = sorted(ds.cells, key=near)
+    pool: list[Cell] = []
+    for c in [*ends[:ENDS], *middle]:
+        if c != central and c not in pool:
+            pool.append(c)
+        if len(pool) >= tries - 1:
+            break
+    ecc = {c: max(ds.distances(ds.number[c])) for c in pool}
+    best = first if first.formable else None
+    for c in sorted(pool, key=lambda c: (ecc[c], near(c), c)):
+        if best is not None and ecc[c] >= best.depth:
+            break  # no tree from c is shallower than its eccentricity
+        got = decide(ds, c, max_runs)
+        if got.formable and (best is None or got.depth < best.depth):
+            best = got
+    return best or first

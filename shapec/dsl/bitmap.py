@@ -27,7 +27,7 @@ from shapec.dsl.format import format_ast
 from shapec.dsl.fromtree import file_from_tree
 from shapec.dsl.tree import TreeNode
 from shapec.errors import SourceError, Span
-from shapec.lattice import DIRECTIONS, Cell
+from shapec.lattice import DIRECTIONS, MAX_MODULES, Cell
 
 MODULE, SEED, EMPTY = "#", "@", ". "
 SEED_LETTERS = "FRBL"  # side index 0..3 on the seed
@@ -54,6 +54,12 @@ def read_bitmap(text: str, path: str | Path) -> tuple[dict[Cell, Span], Cell | N
                     span,
                 ).with_source(path, text)
             cell = (col, -row)
+            if len(cells) >= MAX_MODULES:
+                raise SourceError(
+                    f"the bitmap has more than {MAX_MODULES:,} cells (the size cap of an "
+                    "organism): this is the first one over it",
+                    span,
+                ).with_source(path, text)
             if ch == SEED:
                 if seed is not None:
                     raise SourceError("a second '@': mark at most one seed", span).with_source(
@@ -96,12 +102,41 @@ def central_cell(cells: dict[Cell, Span]) -> Cell:
     return best
 
 
-def _components(cells: set[Cell]) -> int:
-    left, count = set(cells), 0
-    while left:
+def _components(cells: set[Cell] | dict[Cell, Span]) -> int:
+    """How many edge-connected pieces the cells make (one pass, linear)."""
+    seen: set[Cell] = set()
+    count = 0
+    for start in cells:
+        if start in seen:
+            continue
         count += 1
-        left -= set(_distances(left, next(iter(left))))
+        seen.add(start)
+        todo = [start]
+        while todo:
+            c = todo.pop()
+            for _, n in _neighbours(c):
+                if n in cells and n not in seen:
+                    seen.add(n)
+                    todo.append(n)
     return count
+
+
+def check_connected(
+    cells: dict[Cell, Span], seed: Cell | None, path: str | Path, text: str
+) -> None:
+    """Raise the one-line error naming a cell the seed (or the first cell) cannot reach."""
+    start = seed if seed is not None else min(cells, key=lambda c: (-c[1], c[0]))
+    reached = _distances(cells, start)
+    if len(reached) == len(cells):
+        return
+    lost = min((c for c in cells if c not in reached), key=lambda c: (-c[1], c[0]))
+    at = cells[start]
+    what = "the seed" if seed is not None else "the first cell"
+    raise SourceError(
+        f"the bitmap is not connected ({_components(cells)} separate pieces): this cell "
+        f"cannot be reached from {what} at line {at.line}, column {at.column}",
+        cells[lost],
+    ).with_source(path, text)
 
 
 def spanning_tree(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: str) -> TreeNode:
@@ -134,26 +169,27 @@ def spanning_tree(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: s
             order.append(c)
         layer = sorted(nxt, key=lambda c: (-c[1], c[0]))
     if len(order) < len(cells):
-        lost = min(set(cells) - set(heading), key=lambda c: (-c[1], c[0]))
-        seed_at = cells[seed]
-        raise SourceError(
-            f"the bitmap is not connected ({_components(set(cells))} separate pieces): this "
-            f"cell cannot be reached from the seed at line {seed_at.line}, column "
-            f"{seed_at.column}",
-            cells[lost],
-        ).with_source(path, text)
+        check_connected(cells, seed, path, text)
     return _tree(cells, seed, order, parent)
 
 
 def _tree(
-    cells: dict[Cell, Span], seed: Cell, order: list[Cell], parent: dict[Cell, tuple[Cell, str]]
+    cells: dict[Cell, Span],
+    seed: Cell,
+    order: list[Cell],
+    parent: dict[Cell, tuple[Cell, str]],
+    ordered: bool = False,
 ) -> TreeNode:
-    """``TreeNode``s from parent links (``order``: parents before children)."""
+    """``TreeNode``s from parent links (``order``: parents before children; ``ordered``:
+    each module's children in that order, else by side)."""
     kids: dict[Cell, list[tuple[str, TreeNode]]] = {c: [] for c in order}
     node: dict[Cell, TreeNode] = {}
     for c in reversed(order):
         rank = ORDER if c == seed else CHILD_ORDER
-        children = tuple(sorted(kids[c], key=lambda sc: rank[sc[0]]))
+        if ordered:
+            children = tuple(reversed(kids[c]))
+        else:
+            children = tuple(sorted(kids[c], key=lambda sc: rank[sc[0]]))
         node[c] = TreeNode(children=children, span=cells[c])
         if c in parent:
             p, letter = parent[c]
@@ -258,8 +294,7 @@ def ray_tree(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: str) -
 
 
 def _check_connected(cells: dict[Cell, Span], seed: Cell, path: str | Path, text: str) -> None:
-    if len(_distances(cells, seed)) < len(cells):
-        spanning_tree(cells, seed, path, text)  # raises the error naming a lost cell
+    check_connected(cells, seed, path, text)
 
 
 class PeelSpace(Protocol):
@@ -359,10 +394,15 @@ def peel_tree(
 
 
 def tree_from_parents(
-    cells: dict[Cell, Span], seed: Cell, order: Sequence[Cell], parent: dict[Cell, Cell]
+    cells: dict[Cell, Span],
+    seed: Cell,
+    order: Sequence[Cell],
+    parent: dict[Cell, Cell],
+    ordered: bool = False,
 ) -> TreeNode:
     """The ``TreeNode`` tree of parent links (``order``: parents before children; each
-    module's children left to right, the seed's clockwise from F)."""
+    module's children in that order if ``ordered``, else left to right, the seed's
+    clockwise from F)."""
     heading = {seed: 0}
     links: dict[Cell, tuple[Cell, str]] = {}
     for c in order[1:]:
@@ -371,7 +411,7 @@ def tree_from_parents(
         side = (d - heading[p]) % 4
         links[c] = (p, SEED_LETTERS[side] if p == seed else CHILD_LETTERS[side])
         heading[c] = (d + 2) % 4
-    return _tree(cells, seed, list(order), links)
+    return _tree(cells, seed, list(order), links, ordered)
 
 
 def identifier(stem: str) -> str:
@@ -396,6 +436,52 @@ class Candidate:
 BFS = "a breadth-first tree from the seed"
 PEELED = "a tree peeled off the drawing from the farthest cells in"
 RAYS = "a tree of straight runs from the seed"
+EXACT = "a tree found by the exact search over trees and orders"
+
+
+def candidates(
+    cells: dict[Cell, Span],
+    seed: Cell,
+    path: str | Path,
+    text: str,
+    peel: Callable[[Sequence[Cell]], PeelSpace] | None = None,
+) -> list[Candidate]:
+    """The candidate trees of a drawing: the peeled tree (if ``peel`` is given and the
+    peeling finishes), the breadth-first tree, ``ray_tree``."""
+    out = []
+    if peel is not None:
+        peeled = peel_tree(cells, seed, path, text, peel(list(cells)))
+        if peeled is not None:
+            out.append(Candidate(peeled, PEELED))
+    out += [Candidate(spanning_tree(cells, seed, path, text), BFS)]
+    out += [Candidate(ray_tree(cells, seed, path, text), RAYS)]
+    return out
+
+
+def bitmap_source(
+    cells: dict[Cell, Span],
+    seed: Cell,
+    chosen: Candidate,
+    path: str | Path,
+    name: str | None = None,
+    note: str | None = None,
+) -> str:
+    """The organism source (canonical form) of a drawing's chosen tree, with a header
+    saying where it came from (and ``note``: why it is formable, or what was repaired)."""
+    where = cells[seed]
+    file = file_from_tree(
+        name or identifier(Path(path).stem),
+        chosen.tree,
+        f"{len(cells)} modules drawn in {Path(path).name}",
+    )
+    about = (
+        f"Imported from {Path(path).name} by `shapec import`: {len(cells)} modules, "
+        f"{chosen.what}; the seed is the cell at line {where.line}, column {where.column}."
+    )
+    if note:
+        about += " " + note
+    head = "".join(f"# {line}\n" for line in textwrap.wrap(about, 92))
+    return head + format_ast(file)
 
 
 def import_bitmap(
@@ -411,29 +497,11 @@ def import_bitmap(
     for the header saying why it is formable, if it is (``shapec import`` checks with the
     compiler); without it the breadth-first tree is written."""
     cells, seed = read_bitmap(text, path)
+    check_connected(cells, seed, path, text)
     if seed is None:
         seed = central_cell(cells)
-    bfs = Candidate(spanning_tree(cells, seed, path, text), BFS)
-    chosen, note = bfs, None
-    if arrange is not None:
-        candidates = []
-        if peel is not None:
-            peeled = peel_tree(cells, seed, path, text, peel(list(cells)))
-            if peeled is not None:
-                candidates.append(Candidate(peeled, PEELED))
-        candidates += [bfs, Candidate(ray_tree(cells, seed, path, text), RAYS)]
-        chosen, note = arrange(candidates)
-    where = cells[seed]
-    file = file_from_tree(
-        name or identifier(Path(path).stem),
-        chosen.tree,
-        f"{len(cells)} modules drawn in {Path(path).name}",
-    )
-    about = (
-        f"Imported from {Path(path).name} by `shapec import`: {len(cells)} modules, "
-        f"{chosen.what}; the seed is the cell at line {where.line}, column {where.column}."
-    )
-    if note:
-        about += " " + note
-    head = "".join(f"# {line}\n" for line in textwrap.wrap(about, 92))
-    return head + format_ast(file)
+    if arrange is None:
+        chosen, note = Candidate(spanning_tree(cells, seed, path, text), BFS), None
+    else:
+        chosen, note = arrange(candidates(cells, seed, path, text, peel))
+    return bitmap_source(cells, seed, chosen, path, name, note)

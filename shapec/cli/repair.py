@@ -1,0 +1,76 @@
+"""``--repair`` (``shapec import``) and ``--suggest`` (``shapec check``): the cell edits
+that make a drawing formable (``compiler.repair``), told as diff pictures of the bitmap."""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from pathlib import Path
+
+import typer
+
+from shapec.compiler.repair import ADD, Repair
+from shapec.errors import Span
+from shapec.lattice import Cell
+
+
+def where(cell: Cell) -> tuple[int, int]:
+    """A bitmap cell's line and column (the importer's cells are (column - 1, 1 - line))."""
+    return 1 - cell[1], cell[0] + 1
+
+
+def find_repair(cells: Collection[Cell], seed: Cell, parallel: bool) -> Repair:
+    """The repair for the recruitment the DAM former uses for the drawing's size."""
+    from shapec.compiler.drawing import decide, decide_sequential
+    from shapec.compiler.repair import repair
+
+    judge = decide if parallel else decide_sequential
+    return repair(cells, seed, judge=lambda cs, s: judge(cs, s))
+
+
+def report(name: str, old: Collection[Cell], found: Repair, seed: Cell) -> list[str]:
+    """The lines that tell a repair: a summary, each edit, and the diff pictures."""
+    from shapec.compiler.repair import diff_pictures
+
+    n = len(found.edits)
+    share = 100 * n / max(len(old), 1)
+    ok = found.decision.formable
+    head = (
+        f"{name}: {n} cell edit{'s' if n != 1 else ''} ({share:.1f}% of {len(old)} cells) "
+        + ("make it formable:" if ok else "do not make it formable (the repair gave up):")
+    )
+    lines = [head]
+    for cell, kind in found.edits:
+        line, col = where(cell)
+        lines.append(f"  {'fill' if kind == ADD else 'remove'} line {line}, column {col}")
+    lines.append("  (+ filled, x removed, # kept, @ the seed)")
+    return lines + diff_pictures(old, found, seed, where)
+
+
+def repair_drawing(
+    cells: dict[Cell, Span], marked: Cell | None, path: Path, text: str
+) -> tuple[dict[Cell, Span], Cell | None, str | None]:
+    """The drawing after ``--repair`` (unchanged if it needs none, or if no repair is
+    found), the seed the repair used, and the header's sentence on the edits."""
+    from shapec.cli.import_ import decide_drawing
+    from shapec.dsl.bitmap import central_cell
+    from shapec.formers.dam.config import DamConfig
+
+    parallel = DamConfig().recruit_for(len(cells)) == "parallel"
+    if decide_drawing(cells, marked, parallel).formable:
+        typer.echo(f"{path}: formable as drawn: --repair changes nothing", err=True)
+        return cells, None, None
+    seed = marked or central_cell(cells)
+    found = find_repair(cells, seed, parallel)
+    for line in report(str(path), cells, found, seed):
+        typer.echo(line, err=True)
+    if not found.decision.formable:
+        typer.echo(f"{path}: writing the drawing as it is", err=True)
+        return cells, None, None
+    fixed = {c: s for c, s in cells.items() if c in found.cells}
+    for c in sorted(found.cells - set(cells)):
+        line, col = where(c)
+        fixed[c] = Span(max(line, 1), max(col, 1), max(line, 1), max(col, 1) + 1)
+    edits = ", ".join(
+        f"{'filled' if k == ADD else 'removed'} {where(c)[0]}:{where(c)[1]}" for c, k in found.edits
+    )
+    return fixed, seed, f"Repaired by `shapec import --repair` (line:column): {edits}."

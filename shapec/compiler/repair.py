@@ -1,0 +1,138 @@
+"""Repairs of a drawing no tree makes formable: a few cell edits (fill a one-cell gap,
+remove a facing end, open a counter) after which the exact decision (``compiler.drawing``)
+finds a formable tree, and the small diff pictures that show them.
+
+The search is greedy over edits near the conflict the decision names: each round tries
+filling every empty cell and removing every drawn cell within one cell (diagonals
+included) of the conflicting cells, keeps an edit that makes the drawing formable if one
+does (fills before removals, then the order of the cells), else the edit after which the
+peeling stalls with the fewest cells left, and stops after ``max_edits`` rounds. Each round
+is the fewest edits for the conflict at hand; the total is not proven the fewest.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Collection
+from dataclasses import dataclass
+
+from shapec.compiler.drawing import Decision, decide
+from shapec.lattice import DIRECTIONS, Cell
+
+#: Share of the drawing's cells a repair may change (at least ``MIN_EDITS``).
+EDIT_SHARE = 0.05
+MIN_EDITS = 3
+ADD, REMOVE = "+", "x"
+
+
+@dataclass(frozen=True)
+class Repair:
+    """The edits (cell, ``ADD`` or ``REMOVE``) in the order found, the repaired cells and
+    the decision on them (``formable`` False or None: the edits did not suffice)."""
+
+    edits: tuple[tuple[Cell, str], ...]
+    cells: frozenset[Cell]
+    decision: Decision
+
+
+def _connected(cells: Collection[Cell]) -> bool:
+    start = next(iter(cells))
+    seen, todo = {start}, [start]
+    while todo:
+        x, y = todo.pop()
+        for dx, dy in DIRECTIONS:
+            c = (x + dx, y + dy)
+            if c in cells and c not in seen:
+                seen.add(c)
+                todo.append(c)
+    return len(seen) == len(cells)
+
+
+def _edits_near(
+    cells: frozenset[Cell], around: Collection[Cell], seed: Cell
+) -> list[tuple[Cell, str]]:
+    fills: list[Cell] = []
+    removals: list[Cell] = []
+    for x, y in around:
+        for dy in (1, 0, -1):
+            for dx in (-1, 0, 1):
+                c = (x + dx, y + dy)
+                if c in cells:
+                    if c != seed and c not in removals:
+                        removals.append(c)
+                elif c not in fills and any((c[0] + a, c[1] + b) in cells for a, b in DIRECTIONS):
+                    fills.append(c)
+    key = lambda c: (-c[1], c[0])  # noqa: E731
+    return [(c, ADD) for c in sorted(fills, key=key)] + [
+        (c, REMOVE) for c in sorted(removals, key=key)
+    ]
+
+
+def repair(
+    cells: Collection[Cell],
+    seed: Cell,
+    max_edits: int | None = None,
+    judge: Callable[[frozenset[Cell], Cell], Decision] | None = None,
+) -> Repair:
+    """Edits that make the drawing formable from ``seed`` (``judge``: the decision, by
+    default ``drawing.decide``); none if it already is."""
+    judge = judge or (lambda cs, s: decide(cs, s))
+    now = frozenset(cells)
+    if max_edits is None:
+        max_edits = max(MIN_EDITS, int(EDIT_SHARE * len(now)))
+    decision = judge(now, seed)
+    edits: list[tuple[Cell, str]] = []
+    while decision.formable is not True and len(edits) < max_edits:
+        around = decision.conflict.cells if decision.conflict else (seed,)
+        best: tuple[int, frozenset[Cell], Decision, tuple[Cell, str]] | None = None
+        for cell, kind in _edits_near(now, around, seed):
+            new = now | {cell} if kind == ADD else now - {cell}
+            if kind == REMOVE and not _connected(new):
+                continue
+            got = judge(new, seed)
+            if got.formable:
+                best = (-1, new, got, (cell, kind))
+                break
+            if best is None or got.left < best[0]:
+                best = (got.left, new, got, (cell, kind))
+        if best is None:
+            break
+        _, now, decision, edit = best
+        edits.append(edit)
+    return Repair(tuple(edits), now, decision)
+
+
+def diff_pictures(
+    old: Collection[Cell], repair: Repair, seed: Cell, where: Callable[[Cell], tuple[int, int]]
+) -> list[str]:
+    """Small pictures of the bitmap around the edits (``+`` a cell filled, ``x`` a cell
+    removed, ``#`` kept, ``@`` the seed, ``.`` empty), one per group of nearby edits, each
+    row headed by its line in the bitmap (``where``: a cell's line and column)."""
+    drawn = set(old)
+    groups: list[list[Cell]] = []
+    for cell, _ in repair.edits:
+        for g in groups:
+            if any(max(abs(cell[0] - c[0]), abs(cell[1] - c[1])) <= 6 for c in g):
+                g.append(cell)
+                break
+        else:
+            groups.append([cell])
+    kind = dict(repair.edits)
+    out: list[str] = []
+    for g in groups:
+        x0, x1 = min(c[0] for c in g) - 3, max(c[0] for c in g) + 3
+        y0, y1 = min(c[1] for c in g) - 2, max(c[1] for c in g) + 2
+        line0, col0 = where((x0, y1))
+        out.append(f"  columns {col0}-{col0 + x1 - x0}:")
+        for y in range(y1, y0 - 1, -1):
+            row = []
+            for x in range(x0, x1 + 1):
+                c = (x, y)
+                if c in kind:
+                    row.append(kind[c])
+                elif c == seed:
+                    row.append("@")
+                else:
+                    row.append("#" if c in drawn else ".")
+            line = line0 + (y1 - y)
+            out.append(f"  {line if line >= 1 else '':>5} | {''.join(row)}")
+    return out
