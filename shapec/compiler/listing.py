@@ -233,6 +233,12 @@ def text_report(org: Organism) -> str:
         out.append(f"  {recruit}: {len(problems):,} modules cannot be reached:")
         out += _per_module((f"    {p.message()}" for p in problems), len(problems), "modules")
     out += _holds(schedule)
+    out += ["", f"depth (dockings from the seed to the deepest module): {schedule.depth}"]
+    critical = schedule.critical_path if schedule.formable else schedule.depth
+    out.append(
+        f"critical path (parallel: the longest chain of dockings, each after its parent and "
+        f"its holds): {critical}"
+    )
     return "\n".join(out) + "\n"
 
 

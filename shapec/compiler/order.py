@@ -262,3 +262,18 @@ def _names(ids: tuple[int, ...]) -> str:
     shown = ", ".join(str(i) for i in ids[:4])
     more = f" and {len(ids) - 4:,} more" if len(ids) > 4 else ""
     return ("module " if len(ids) == 1 else "modules ") + shown + more
+
+
+def depth_and_critical_path(org: Organism, checker: Checker | None = None) -> tuple[int, int]:
+    """The tree's depth (dockings from the seed to the deepest module) and the parallel
+    critical path (the longest chain of dockings, each after its parent and its holds;
+    ``compiler.schedule``): what a DAM run of ``org`` in parallel recruitment takes at
+    least, in dockings one after another. The depth when no schedule exists."""
+    from shapec.compiler.schedule import parallel_schedule
+
+    if len(org.modules) == 1:
+        return 0, 0
+    schedule = parallel_schedule(org, checker)
+    if not schedule.formable:
+        return schedule.depth, schedule.depth
+    return schedule.depth, schedule.critical_path
