@@ -265,7 +265,8 @@ def test_import_chooses_a_formable_tree_by_default(tmp_path: Path) -> None:
     small, out = tmp_path / "small.txt", tmp_path / "small.org"
     small.write_text("####\n#..#\n##.#\n")
     assert shapec("import", small, "-o", out).returncode == 0
-    assert "every module stays reachable" in out.read_text()
+    header = " ".join(line[2:] for line in out.read_text().splitlines() if line.startswith("# "))
+    assert "every module stays reachable" in header
     assert shapec("check", "--strict", out).stdout == f"{out}: ok (9 modules)\n"
     # gear: the peeled tree has a schedule (its breadth-first tree had none).
     res = shapec("import", ROOT / "examples" / "gear.txt")

@@ -17,11 +17,13 @@ from shapec.lattice import Cell
 if TYPE_CHECKING:
     from shapec.compiler.drawing import Decision
     from shapec.dsl.bitmap import Candidate
+    from shapec.dsl.tree import TreeNode
 
 PARALLEL_NOTE = (
     "Every module stays reachable in parallel recruitment, with the holds `shapec compile` lists."
 )
 ORDER_NOTE = "Siblings are in an order in which every module stays reachable."
+WRITTEN_NOTE = "In the written order every module stays reachable in sequential recruitment."
 
 
 def import_cmd(
@@ -88,12 +90,11 @@ def _formable(
     from shapec.compiler.schedule import parallel_schedule
     from shapec.formers.dam.config import DamConfig
 
-    orgs = [build("imported", c.tree) for c in candidates]
-    checkers = [Checker(org) for org in orgs]
-    if DamConfig().recruit_for(len(orgs[0])) == "parallel":
+    if DamConfig().recruit_for(_size(candidates[0].tree)) == "parallel":
         first = None
-        for cand, org, checker in zip(candidates, orgs, checkers, strict=True):
-            schedule = parallel_schedule(org, checker)
+        for cand in candidates:  # one at a time: the first formable is usually the first
+            org = build("imported", cand.tree)
+            schedule = parallel_schedule(org, Checker(org))
             if schedule.formable:
                 return cand, PARALLEL_NOTE
             first = first or (org, schedule)
@@ -112,9 +113,11 @@ def _formable(
         if warn:
             typer.echo(SourceWarning(message, span, path=path, text=text).render(), err=True)
         return candidates[0], None
+    orgs = [build("imported", c.tree) for c in candidates]
+    checkers = [Checker(org) for org in orgs]
     for cand, org, checker in zip(candidates, orgs, checkers, strict=True):
         if checker.check(org, explained=0).formable:  # formable as it is: no search
-            return cand, None
+            return cand, WRITTEN_NOTE
     failures: list[NoFormableOrder] = []
     for cand, org, checker in zip(candidates, orgs, checkers, strict=True):
         try:
@@ -128,6 +131,16 @@ def _formable(
     if warn:
         typer.echo(warning.render(), err=True)
     return candidates[0], None
+
+
+def _size(tree: TreeNode) -> int:
+    """Modules in a tree (without recursion: trees can be 100,000 deep)."""
+    count, todo = 0, [tree]
+    while todo:
+        node = todo.pop()
+        count += 1
+        todo.extend(child for _, child in node.children)
+    return count
 
 
 def imported_source(text: str, path: Path, name: str | None = None, repair: bool = False) -> str:

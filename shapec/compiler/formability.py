@@ -168,6 +168,7 @@ class Space:
         self.nb: list[int] = nb.ravel().tolist()
         #: far component of that neighbour (-1: the neighbour is in the band)
         self.far: list[int] = far.ravel().tolist()
+        self.arrays = (mod, nb, far)  # the same as arrays, for the vectorised set-up
         #: for each cavity, the (band cell, direction) pairs that step into it
         self.cavity_doors: list[list[tuple[int, int]]] = [[] for _ in range(self.components)]
         ii, dd = np.nonzero(far > self.OPEN)
@@ -289,26 +290,39 @@ class Space:
 def static_union(sp: Space) -> tuple[_DSU, bytearray]:
     """The union-find over a space's states (band states, then far components) with every
     listed cell docked, and which band states it joins with open space: those stay open
-    whatever is docked."""
-    dsu = _DSU(2 * sp.n + sp.components)
-    mod, nb, far = sp.module, sp.nb, sp.far
-    for i in range(sp.n):
-        if mod[i] >= 0:
-            continue
-        turn = True
-        for d in range(4):
-            j = nb[4 * i + d]
-            if j >= 0:
-                if mod[j] >= 0:
-                    turn = False
-                elif d < 2:
-                    dsu.union(2 * i + d, 2 * j + d)
-            else:
-                dsu.union(2 * i + axis(d), 2 * sp.n + far[4 * i + d])
-        if turn:
-            dsu.union(2 * i, 2 * i + 1)
-    root = dsu.find(2 * sp.n + Space.OPEN)
-    return dsu, bytearray(dsu.find(s) == root for s in range(2 * sp.n))
+    whatever is docked. (Built at once as connected components of the state graph: each
+    state's parent is its component's smallest state, the root the union-find would keep.)"""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    mod, nb, far = sp.arrays
+    n = sp.n
+    free = mod < 0
+    nbc = np.maximum(nb, 0)
+    module_nb = (nb >= 0) & (mod[nbc] >= 0)
+    rows: list[np.ndarray] = []
+    cols: list[np.ndarray] = []
+    for d in range(4):
+        if d < 2:  # a band neighbour along the axis, each pair once
+            i = np.nonzero(free & (nb[:, d] >= 0) & ~module_nb[:, d])[0]
+            rows.append(2 * i + d)
+            cols.append(2 * nb[i, d] + d)
+        i = np.nonzero(free & (nb[:, d] < 0))[0]  # a far component
+        rows.append(2 * i + (d & 1))
+        cols.append(2 * n + far[i, d])
+    i = np.nonzero(free & ~module_nb.any(axis=1))[0]  # a square can turn here
+    rows.append(2 * i)
+    cols.append(2 * i + 1)
+    size = 2 * n + sp.components
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(size, size))
+    _, labels = connected_components(graph, directed=False)
+    root = np.full(labels.max() + 1, size, dtype=np.int64)
+    np.minimum.at(root, labels, np.arange(size))
+    dsu = _DSU(0)
+    dsu.parent = root[labels].tolist()
+    opened = labels[: 2 * n] == labels[2 * n + Space.OPEN]
+    return dsu, bytearray(opened.astype(np.uint8).tobytes())
 
 
 class Sweep:
@@ -326,16 +340,16 @@ class Sweep:
         self.dsu = static.copy()
         self.find = self.dsu.find
         self.base = 2 * sp.n
-        nb = sp.nb
         #: band cell of each listed cell (module)
         self.at = [sp.index[c] for c in cells]
-        self.docked = docked = bytearray(sp.n)
+        self.docked = bytearray(sp.n)
         for i in self.at:
-            docked[i] = 1
+            self.docked[i] = 1
         # Docked cells among each cell and its four neighbours: 0 means a square can turn.
-        self.blocked = [
-            docked[i] + sum(docked[j] for j in nb[4 * i : 4 * i + 4] if j >= 0) for i in range(sp.n)
-        ]
+        _, nbs, _ = sp.arrays
+        dock = np.frombuffer(bytes(self.docked), dtype=np.uint8).astype(np.int64)
+        around = np.where(nbs >= 0, dock[np.maximum(nbs, 0)], 0).sum(axis=1)
+        self.blocked: list[int] = (dock + around).tolist()
         self.goals: list[tuple[int, int]] = []
 
     @classmethod
@@ -423,8 +437,15 @@ class DrawingPeel:
         dsu, _ = static_union(self.space)
         self.sweep = Sweep(self.space, dsu, cells)
         self.number = {c: k for k, c in enumerate(cells)}
-        xs, ys = [c[0] for c in cells], [c[1] for c in cells]
-        self.box = (min(xs), max(xs), min(ys), max(ys))
+        # Per row and column, the drawn cells in order and the span of those still docked
+        # (indices into the order, moved inwards as cells go: amortised linear in all).
+        lines: dict[tuple[int, int], list[int]] = {}
+        for x, y in cells:
+            lines.setdefault((0, y), []).append(x)
+            lines.setdefault((1, x), []).append(y)
+        self.lines = {key: sorted(v) for key, v in lines.items()}
+        self.lo = dict.fromkeys(self.lines, 0)
+        self.hi = {key: len(v) - 1 for key, v in self.lines.items()}
 
     def _goal(self, cell: Cell, parent: Cell) -> tuple[int, int]:
         dx, dy = cell[0] - parent[0], cell[1] - parent[1]
@@ -439,15 +460,25 @@ class DrawingPeel:
     def straight_out(self, cell: Cell, parent: Cell) -> bool:
         """Is the line from ``cell`` away from ``parent`` free out of the drawing's box?"""
         dx, dy = cell[0] - parent[0], cell[1] - parent[1]
+        key, at, step = ((0, cell[1]), cell[0], dx) if dy == 0 else ((1, cell[0]), cell[1], dy)
+        values = self.lines[key]
         index, docked = self.space.index, self.sweep.docked
-        x0, x1, y0, y1 = self.box
-        x, y = cell[0] + dx, cell[1] + dy
-        while x0 <= x <= x1 and y0 <= y <= y1:
-            i = index.get((x, y))
-            if i is not None and docked[i]:
-                return False
-            x, y = x + dx, y + dy
-        return True
+
+        def is_docked(v: int) -> bool:
+            c = (v, key[1]) if key[0] == 0 else (key[1], v)
+            return bool(docked[index[c]])
+
+        if step > 0:
+            hi = self.hi[key]
+            while hi >= 0 and not is_docked(values[hi]):
+                hi -= 1
+            self.hi[key] = hi
+            return hi < 0 or values[hi] <= at
+        lo = self.lo[key]
+        while lo < len(values) and not is_docked(values[lo]):
+            lo += 1
+        self.lo[key] = lo
+        return lo >= len(values) or values[lo] >= at
 
     def turns_at_approach(self, cell: Cell, parent: Cell) -> bool:
         """Can a square turn in the approach cell of ``cell`` (docking to ``parent``) with

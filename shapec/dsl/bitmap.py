@@ -36,6 +36,7 @@ CHILD_LETTERS = {1: "R", 2: "M", 3: "L"}  # side index on a docked module (0 is 
 ORDER = {"F": 0, "R": 1, "B": 2, "L": 3}
 CHILD_ORDER = {"L": 0, "M": 1, "R": 2}
 CANDIDATES = 16  # cells near the centroid tried as the seed
+CANDIDATE_WORK = 400_000  # cells searched in all (a 100,000-cell drawing tries 4)
 
 
 def read_bitmap(text: str, path: str | Path) -> tuple[dict[Cell, Span], Cell | None]:
@@ -79,23 +80,28 @@ def _neighbours(cell: Cell) -> list[tuple[int, Cell]]:
 def _distances(cells: dict[Cell, Span] | set[Cell], start: Cell) -> dict[Cell, int]:
     dist = {start: 0}
     queue = deque([start])
+    pop, push = queue.popleft, queue.append
     while queue:
-        c = queue.popleft()
-        for _, n in _neighbours(c):
+        c = pop()
+        x, y = c
+        d = dist[c] + 1
+        for n in ((x, y + 1), (x + 1, y), (x, y - 1), (x - 1, y)):
             if n in cells and n not in dist:
-                dist[n] = dist[c] + 1
-                queue.append(n)
+                dist[n] = d
+                push(n)
     return dist
 
 
 def central_cell(cells: dict[Cell, Span]) -> Cell:
-    """A cell of least eccentricity among the few nearest the centroid (ties: top-left)."""
+    """A cell of least eccentricity among the few nearest the centroid (ties: top-left;
+    ``CANDIDATES`` of them, fewer for big drawings)."""
     cx = sum(x for x, _ in cells) / len(cells)
     cy = sum(y for _, y in cells) / len(cells)
     near = sorted(cells, key=lambda c: ((c[0] - cx) ** 2 + (c[1] - cy) ** 2, -c[1], c[0]))
     best = near[0]
     best_ecc = max(_distances(cells, best).values())
-    for cand in near[1:CANDIDATES]:
+    tries = max(1, min(CANDIDATES, CANDIDATE_WORK // len(cells)))
+    for cand in near[1:tries]:
         ecc = max(_distances(cells, cand).values())
         if ecc < best_ecc:
             best, best_ecc = cand, ecc
