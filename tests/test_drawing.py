@@ -184,7 +184,7 @@ def test_sequential_decision_is_exact(n: int) -> None:
 def test_a_formable_decision_has_a_parallel_schedule() -> None:
     from shapec.dsl.bitmap import read_bitmap, tree_from_parents
 
-    text = (ROOT / "benchmarks" / "data" / "mesh.txt").read_text()
+    text = (ROOT / "benchmarks" / "data" / "drawn" / "mesh.txt").read_text()
     cells, _ = read_bitmap(text, "mesh.txt")
     seed = min(cells)
     got = decide(set(cells), seed)

@@ -23,6 +23,9 @@ PARALLEL_NOTE = (
     "Every module stays reachable in parallel recruitment, with the holds `shapec compile` lists."
 )
 ORDER_NOTE = "Siblings are in an order in which every module stays reachable."
+#: Above this many cells a formable drawing is written with the exact search's tree alone
+#: (the other candidates and their checks cost more than the decision itself).
+BIG = 5_000
 WRITTEN_NOTE = "In the written order every module stays reachable in sequential recruitment."
 
 
@@ -178,6 +181,10 @@ def _source(
     parallel = DamConfig().recruit_for(len(cells)) == "parallel"
     decision = decide_drawing(cells, marked, parallel, fallback)
     seed = decision.seed if decision.formable else marked or central_cell(cells)
+    if decision.formable and len(cells) > BIG:  # the exact tree alone: formable by proof
+        exact = tree(cells, seed, decision.order, decision.parent)
+        note = f"{PARALLEL_NOTE} {extra}" if extra else PARALLEL_NOTE
+        return bitmap_source(cells, seed, Candidate(exact, EXACT), path, name, note)
     options = candidates(cells, seed, path, text, DrawingPeel)
     if decision.formable:
         exact = tree(cells, seed, decision.order, decision.parent, ordered=not parallel)

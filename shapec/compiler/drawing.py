@@ -42,6 +42,7 @@ from shapec.lattice import DIRECTIONS, Cell
 MAX_RUNS = 400
 #: Largest drawing ``decide_sequential`` searches exhaustively.
 SEQUENTIAL_MAX = 12
+_RING24 = tuple((dx, dy) for dy in range(-2, 3) for dx in range(-2, 3) if dx or dy)
 _RING8 = ((0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1))
 
 
@@ -249,6 +250,7 @@ class _Run:
         "done", "stall" or "failed" (it met a state known to fail) and the positions in
         ``removed`` of the choices it made (removals of cells of degree two or more)."""
         ds = self.ds
+        number = ds.number
         stuck: set[int] = set()
         waiting: dict[int, set[int]] = {}
         if first is not None:
@@ -273,16 +275,19 @@ class _Run:
                     return "failed", branches
                 branches.append(len(self.removed))
             gone = self._remove(k, parents)
-            wake: set[int] = set()
-            for r in gone:
-                wake |= waiting.pop(r, set())
-            for j in ds.ring[k]:
-                if j >= 0:
-                    wake.add(j)
-                    wake.update(i for i in ds.ring[j] if i >= 0)
             for _, j in ds.nbrs[k]:
                 if self.left[j] and j != self.seed and j not in stuck:
                     heapq.heappush(heap, (self.key(j), j))
+            if not stuck:
+                continue
+            wake: set[int] = set()
+            for r in gone:
+                wake |= waiting.pop(r, set())
+            x, y = ds.cells[k]
+            for dx, dy in _RING24:  # a cell within two steps went
+                j = number.get((x + dx, y + dy), -1)
+                if j in stuck:
+                    wake.add(j)
             for j in wake & stuck:
                 if self.left[j]:
                     stuck.discard(j)

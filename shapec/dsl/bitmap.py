@@ -36,7 +36,7 @@ CHILD_LETTERS = {1: "R", 2: "M", 3: "L"}  # side index on a docked module (0 is 
 ORDER = {"F": 0, "R": 1, "B": 2, "L": 3}
 CHILD_ORDER = {"L": 0, "M": 1, "R": 2}
 CANDIDATES = 16  # cells near the centroid tried as the seed
-CANDIDATE_WORK = 400_000  # cells searched in all (a 100,000-cell drawing tries 4)
+CANDIDATE_WORK = 100_000  # cells searched in all (a drawing of 100,000 cells tries 1)
 
 
 def read_bitmap(text: str, path: str | Path) -> tuple[dict[Cell, Span], Cell | None]:
