@@ -39,6 +39,34 @@ RECRUIT_HELP = (
     "parallel."
 )
 STRICT_HELP = "Formability warnings are errors (exit 1)."
+SUGGEST_HELP = (
+    "For an organism with unreachable modules: say whether another tree of the same cells is "
+    "formable, else propose the fewest cell edits found that make it so, as diff pictures."
+)
+
+
+def suggestions(cells: list[tuple[int, int]], parallel: bool, name: str) -> list[str]:
+    """What ``--suggest`` prints for an organism's cells (the seed at (0, 0)): another tree
+    is formable, or the cell edits that make the shape formable."""
+    from shapec.cli.repair import find_repair, report
+    from shapec.compiler.drawing import SEQUENTIAL_MAX, decide, decide_sequential
+
+    if not parallel and len(cells) > SEQUENTIAL_MAX:
+        parallel = True
+    judge = decide if parallel else decide_sequential
+    # As a bitmap: the organism's picture, north up, its top-left cell at line 1, column 1.
+    x0, y1 = min(c[0] for c in cells), max(c[1] for c in cells)
+    drawn = [(x - x0, y - y1) for x, y in cells]
+    seed = (-x0, -y1)
+    if judge(drawn, seed).formable:
+        return [
+            f"{name}: suggestion: the same cells have a formable tree from this seed; "
+            "draw them (shapec show) and import the drawing (shapec import) to get it"
+        ]
+    found = find_repair(drawn, seed, parallel)
+    lines = report(f"{name}: suggestion", drawn, found, seed)
+    where = f"(line 1 is y = {y1}, column 1 is x = {x0}; the seed is at (0, 0))"
+    return [lines[0], f"  in the organism's picture {where}", *lines[1:]]
 
 
 def check_file(
@@ -48,6 +76,7 @@ def check_file(
     order: str = "written",
     recruit: str = "auto",
     strict: bool = False,
+    suggest: bool = False,
 ) -> tuple[bool, list[str]]:
     """(passed, the lines to print) for one file: diagnostics, then its summary line;
     ``shown`` is the name the user typed; ``recruit`` "auto" is the DAM former's choice for
@@ -70,6 +99,8 @@ def check_file(
     result = check(org, recruit)
     found = diagnostics(org, result, path, text)
     lines = [(w.as_error() if strict else w).render() for w in found[:MAX_WARNINGS]]
+    if suggest and found:
+        lines += suggestions(org.cells(), recruit == "parallel", str(shown or path))
     if len(found) > MAX_WARNINGS:
         lines.append(f"{path}: ... {len(found) - MAX_WARNINGS:,} more modules cannot be reached")
     size = f"{len(org.modules):,} modules"
@@ -87,6 +118,7 @@ def check(
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     order: Annotated[Order, typer.Option("--order", help=ORDER_HELP)] = Order.written,
     recruit: Annotated[Recruit, typer.Option("--recruit", help=RECRUIT_HELP)] = Recruit.auto,
+    suggest: Annotated[bool, typer.Option("--suggest", help=SUGGEST_HELP)] = False,
 ) -> None:
     """Check organism files: one line per file, exit status 1 if any fails.
 
@@ -103,6 +135,7 @@ def check(
             order=order.value,
             recruit=recruit.value,
             strict=strict,
+            suggest=suggest,
         )
         failed += not ok
         for line in lines:

@@ -117,10 +117,13 @@ def diff_pictures(
         else:
             groups.append([cell])
     kind = dict(repair.edits)
+    every = drawn | set(kind)
+    bx0, bx1 = min(c[0] for c in every), max(c[0] for c in every)
+    by0, by1 = min(c[1] for c in every), max(c[1] for c in every)
     out: list[str] = []
-    for g in groups:
-        x0, x1 = min(c[0] for c in g) - 3, max(c[0] for c in g) + 3
-        y0, y1 = min(c[1] for c in g) - 2, max(c[1] for c in g) + 2
+    for g in groups:  # a margin around the group, inside the drawing's box
+        x0, x1 = max(min(c[0] for c in g) - 3, bx0), min(max(c[0] for c in g) + 3, bx1)
+        y0, y1 = max(min(c[1] for c in g) - 2, by0), min(max(c[1] for c in g) + 2, by1)
         line0, col0 = where((x0, y1))
         out.append(f"  columns {col0}-{col0 + x1 - x0}:")
         for y in range(y1, y0 - 1, -1):
