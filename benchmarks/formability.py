@@ -17,7 +17,12 @@ of benchmarks/data, examples/gear.txt and (with --big) the slotted disc. ``--fir
 compares the schedule's removal orders (``parallel_schedule(first=...)``) on the imports of
 benchmarks/data and examples/letter.txt and on examples gear, snowflake and lizard.
 
+``--drawn`` reports on the drawn shapes of benchmarks/data/drawn instead: the exact decision
+over trees and orders, the seed chosen for depth, the repairs and (``--dam``) the DAM runs of
+the repaired imports (``benchmarks/drawn.py``).
+
     python benchmarks/formability.py [--repeat 1] [--big] [--first]
+    python benchmarks/formability.py --drawn [--dam] [--seeds 0 1] [--timeout S]
 """
 
 from __future__ import annotations
@@ -151,7 +156,13 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--big", action="store_true", help="also the 100,000-module organisms")
     ap.add_argument("--first", action="store_true", help="compare the removal orders only")
-    args = ap.parse_args()
+    ap.add_argument("--drawn", action="store_true", help="the drawn shapes (benchmarks/drawn.py)")
+    args, rest = ap.parse_known_args()
+    if args.drawn:
+        from drawn import main as drawn
+
+        drawn(rest)
+        return
     if args.first:
         compare_first()
         return

@@ -21,10 +21,11 @@ def where(cell: Cell) -> tuple[int, int]:
 def find_repair(cells: Collection[Cell], seed: Cell, parallel: bool) -> Repair:
     """The repair for the recruitment the DAM former uses for the drawing's size."""
     from shapec.compiler.drawing import decide, decide_sequential
-    from shapec.compiler.repair import repair
+    from shapec.compiler.repair import REPAIR_RUNS, repair
 
-    judge = decide if parallel else decide_sequential
-    return repair(cells, seed, judge=lambda cs, s: judge(cs, s))
+    if parallel:
+        return repair(cells, seed, judge=lambda cs, s: decide(cs, s, max_runs=REPAIR_RUNS))
+    return repair(cells, seed, judge=decide_sequential)
 
 
 def report(name: str, old: Collection[Cell], found: Repair, seed: Cell) -> list[str]:

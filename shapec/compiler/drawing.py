@@ -40,6 +40,9 @@ from shapec.lattice import DIRECTIONS, Cell
 
 #: Greedy runs (a run starts at the root or at a branch point) before the search gives up.
 MAX_RUNS = 400
+#: Cells farther apart than this (steps) are not tested for closing each other in (the
+#: proof only uses the relations it tests, so it stays sound).
+PAIR_REACH = 6
 #: Largest drawing ``decide_sequential`` searches exhaustively.
 SEQUENTIAL_MAX = 12
 _RING24 = tuple((dx, dy) for dy in range(-2, 3) for dx in range(-2, 3) if dx or dy)
@@ -646,11 +649,16 @@ class _Proof:
             if not self.docks(x):
                 return [x], "enclosed"
         before: dict[int, set[int]] = {x: set() for x in cells}
+        pts = self.ds.cells
         for x in cells:
             for y in cells:
-                if x != y and x in self.dom[y]:
+                if x == y:
+                    continue
+                if x in self.dom[y]:
                     before[x].add(y)  # x is on every path to y
-                elif x != y and not self.docks(x, y):
+                    continue
+                near = abs(pts[x][0] - pts[y][0]) + abs(pts[x][1] - pts[y][1]) <= PAIR_REACH
+                if near and not self.docks(x, y):  # far cells seldom close each other in
                     before[x].add(y)
         for x in cells:
             for y in before[x]:
@@ -678,6 +686,8 @@ class _Proof:
 SEED_TRIES = 24
 SEED_WORK = 60_000
 ENDS = 8
+#: Greedy runs the decision from each seed but the central one may take.
+OTHER_RUNS = 40
 
 
 def shallowest(ds: DrawingSpace, central: Cell, max_runs: int = MAX_RUNS) -> Decision:
@@ -709,7 +719,7 @@ def shallowest(ds: DrawingSpace, central: Cell, max_runs: int = MAX_RUNS) -> Dec
     for c in sorted(pool, key=lambda c: (ecc[c], near(c), c)):
         if best is not None and ecc[c] >= best.depth:
             break  # no tree from c is shallower than its eccentricity
-        got = decide(ds, c, max_runs)
+        got = decide(ds, c, min(max_runs, OTHER_RUNS))
         if got.formable and (best is None or got.depth < best.depth):
             best = got
     return best or first

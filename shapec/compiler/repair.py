@@ -2,12 +2,13 @@
 remove a facing end, open a counter) after which the exact decision (``compiler.drawing``)
 finds a formable tree, and the small diff pictures that show them.
 
-The search is greedy over edits near the conflict the decision names: each round tries
-filling every empty cell and removing every drawn cell within one cell (diagonals
-included) of the conflicting cells, keeps an edit that makes the drawing formable if one
-does (fills before removals, then the order of the cells), else the edit after which the
-peeling stalls with the fewest cells left, and stops after ``max_edits`` rounds. Each round
-is the fewest edits for the conflict at hand; the total is not proven the fewest.
+The search is greedy over edits near the conflict the decision names: each round tries,
+in this order, filling the empty cell between two conflicting cells, removing a
+conflicting cell, then filling any empty cell and removing any drawn cell within one cell
+(diagonals included) of them; it keeps the first edit that makes the drawing formable or
+lets the peeling get further (fewer cells left where it stalls; else the best such edit),
+and stops after ``max_edits`` rounds. Each edit answers the conflict at hand; the total is
+not proven the fewest.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from shapec.lattice import DIRECTIONS, Cell
 EDIT_SHARE = 0.05
 MIN_EDITS = 3
 ADD, REMOVE = "+", "x"
+#: Greedy runs each decision of the repair may take (an undecided drawing is not repaired).
+REPAIR_RUNS = 40
 
 
 @dataclass(frozen=True)
@@ -62,9 +65,19 @@ def _edits_near(
                 elif c not in fills and any((c[0] + a, c[1] + b) in cells for a, b in DIRECTIONS):
                     fills.append(c)
     key = lambda c: (-c[1], c[0])  # noqa: E731
-    return [(c, ADD) for c in sorted(fills, key=key)] + [
-        (c, REMOVE) for c in sorted(removals, key=key)
-    ]
+    # First the cells between conflicting cells (a one-cell gap), then the conflicting
+    # cells themselves (a facing end), then the rest of their neighbourhood.
+    between = {
+        ((a[0] + b[0]) // 2, (a[1] + b[1]) // 2)
+        for a in around
+        for b in around
+        if abs(a[0] - b[0]) + abs(a[1] - b[1]) == 2 and (a[0] == b[0] or a[1] == b[1])
+    }
+    first = [(c, ADD) for c in sorted(between & set(fills), key=key)]
+    first += [(c, REMOVE) for c in sorted(set(around) & set(removals), key=key)]
+    rest = [(c, ADD) for c in sorted(fills, key=key)]
+    rest += [(c, REMOVE) for c in sorted(removals, key=key)]
+    return first + [e for e in rest if e not in first]
 
 
 def repair(
@@ -75,7 +88,7 @@ def repair(
 ) -> Repair:
     """Edits that make the drawing formable from ``seed`` (``judge``: the decision, by
     default ``drawing.decide``); none if it already is."""
-    judge = judge or (lambda cs, s: decide(cs, s))
+    judge = judge or (lambda cs, s: decide(cs, s, max_runs=REPAIR_RUNS))
     now = frozenset(cells)
     if max_edits is None:
         max_edits = max(MIN_EDITS, int(EDIT_SHARE * len(now)))
@@ -94,6 +107,8 @@ def repair(
                 break
             if best is None or got.left < best[0]:
                 best = (got.left, new, got, (cell, kind))
+                if got.left < decision.left - 1:  # it gets further: take it
+                    break
         if best is None:
             break
         _, now, decision, edit = best

@@ -1,0 +1,105 @@
+"""The drawn shapes of benchmarks/data/drawn (``benchmarks/make_shapes.py``): what the exact
+decision says, how long it takes, the repairs it proposes, and (``--dam``) the DAM outcome
+of each repaired import at the defaults. ``benchmarks/formability.py --drawn`` runs it.
+
+Per shape: cells; ``aside`` (kept aside while tuning); the decision from the import's
+central cell (``decide``: formable / not / undecided, its seconds); the import's seed
+search (``shallowest``: the depth of the shallowest formable tree found and the seconds
+of the whole search); the conflict named; the repair (``compiler.repair`` with the
+import's seed: edits, share of the cells, seconds) and the decision after it. Timings are
+single runs on a shared machine.
+
+    python benchmarks/formability.py --drawn [--dam] [--seeds 0 1] [--timeout S]
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from shapec.cli.import_ import imported_source
+from shapec.compiler.drawing import DrawingSpace, decide, describe, shallowest
+from shapec.compiler.repair import repair
+from shapec.dsl.bitmap import central_cell, read_bitmap
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "benchmarks" / "data" / "drawn"
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from make_shapes import ASIDE  # noqa: E402
+
+
+def verdict(formable: bool | None) -> str:
+    return {True: "yes", False: "no", None: "undecided"}[formable]
+
+
+def dam(source: str, seed: int, timeout: float | None) -> str:
+    """``docked/modules status sim-time`` of one DAM run of ``source`` at the defaults."""
+    with tempfile.TemporaryDirectory() as tmp:
+        org = Path(tmp) / "shape.org"
+        org.write_text(source)
+        cmd = [sys.executable, "-m", "shapec", "form", str(org), "--algo", "dam", "--seed",
+               str(seed), "--no-record", "--json"]  # fmt: skip
+        if timeout:
+            cmd += ["--timeout", str(timeout)]
+        env = {**os.environ, "PYTHONPATH": str(ROOT)}
+        res = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
+    try:
+        out = json.loads(res.stdout)
+    except json.JSONDecodeError:
+        return f"error {res.stderr.strip().splitlines()[-1:]}"
+    return f"{len(out['final_cells'])} {out['status']} {out['sim_time_s']:.0f}s"
+
+
+def measure(path: Path, args: list[str]) -> None:
+    text = path.read_text()
+    cells, marked = read_bitmap(text, path)
+    central = marked or central_cell(cells)
+    t = time.perf_counter()
+    one = decide(DrawingSpace(cells), central)
+    t_one = time.perf_counter() - t
+    t = time.perf_counter()
+    best = shallowest(DrawingSpace(cells), central) if marked is None else one
+    t_seed = time.perf_counter() - t
+    sx, sy = one.seed
+    why = ""
+    if one.conflict is not None and not one.formable:
+        why = describe(one.conflict, lambda c: f"({c[0] - sx}, {c[1] - sy})")
+    edits, share, t_rep, after = "-", "", 0.0, ""
+    if not best.formable:
+        t = time.perf_counter()
+        found = repair(cells, central)
+        t_rep = time.perf_counter() - t
+        edits = str(len(found.edits))
+        share = f"{100 * len(found.edits) / len(cells):.1f}%"
+        after = verdict(found.decision.formable)
+    aside = "aside" if path.stem in ASIDE else ""
+    depth = str(best.depth) if best.formable else "-"
+    print(
+        f"{path.stem:<14} {len(cells):>6,} {aside:>5} {verdict(one.formable):>9} {t_one:>6.2f} "
+        f"{verdict(best.formable):>9} {depth:>5} {t_seed:>6.2f} {edits:>5} {share:>5} "
+        f"{t_rep:>6.2f} {after:>5}  {why[:70]}"
+    )
+    if "--dam" in args:
+        seeds = [int(s) for s in args[args.index("--seeds") + 1 :] if s.isdigit()] or [0, 1]
+        timeout = float(args[args.index("--timeout") + 1]) if "--timeout" in args else None
+        source = imported_source(text, path, repair=True)
+        for seed in seeds:
+            print(f"    DAM seed {seed}: {dam(source, seed, timeout)}", flush=True)
+
+
+def main(args: list[str]) -> None:
+    print(
+        f"{'shape':<14} {'cells':>6} {'':>5} {'central':>9} {'s':>6} {'best':>9} {'depth':>5} "
+        f"{'s':>6} {'edits':>5} {'':>5} {'s':>6} {'after':>5}  conflict (from the central cell)"
+    )
+    for path in sorted(DATA.glob("*.txt")):
+        measure(path, args)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
