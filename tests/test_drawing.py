@@ -122,7 +122,9 @@ def test_parallel_decision_is_exact_for_seven_and_eight_cells() -> None:
 def _trees(cells: frozenset[Cell], seed: Cell) -> Iterator[dict[Cell, Cell]]:
     """Every spanning tree as parent links."""
     others = sorted(cells - {seed})
-    options = [[n for dx, dy in DIRECTIONS if (n := (c[0] + dx, c[1] + dy)) in cells] for c in others]
+    options = [
+        [n for dx, dy in DIRECTIONS if (n := (c[0] + dx, c[1] + dy)) in cells] for c in others
+    ]
     for choice in itertools.product(*options):
         parent = dict(zip(others, choice, strict=True))
         ok = True
