@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Collection
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -173,6 +172,7 @@ def _source(
     """The source for these cells: the seed chosen for depth unless ``marked``, the first
     formable of the candidate trees (the peeled tree, the exact search's tree, the
     breadth-first tree, the ray tree), or a warning naming the cells that conflict."""
+    from shapec.cli.repair import decide_drawing
     from shapec.compiler.formability import DrawingPeel
     from shapec.dsl.bitmap import EXACT, Candidate, bitmap_source, candidates, central_cell
     from shapec.dsl.bitmap import tree_from_parents as tree
@@ -195,31 +195,6 @@ def _source(
     if extra:
         note = f"{note} {extra}" if note else extra
     return bitmap_source(cells, seed, chosen, path, name, note)
-
-
-def decide_drawing(
-    cells: Collection[Cell], marked: Cell | None, parallel: bool, fallback: Cell | None = None
-) -> Decision:
-    """The exact decision for the recruitment the DAM former uses for the drawing's size:
-    from ``marked``, else from the seed whose formable tree is shallowest (``fallback``: a
-    seed known to work, tried if none of those does)."""
-    from shapec.compiler.drawing import DrawingSpace, decide, decide_sequential, shallowest
-    from shapec.dsl.bitmap import central_cell
-
-    if parallel:
-        ds = DrawingSpace(cells)
-        if marked is not None:
-            return decide(ds, marked)
-        got = shallowest(ds, central_cell(cells))
-        if not got.formable and fallback is not None and fallback in ds.number:
-            return decide(ds, fallback)
-        return got
-    if marked is not None:
-        return decide_sequential(cells, marked)
-    central = central_cell(cells)
-    found = [decide_sequential(cells, c) for c in sorted(cells, key=lambda c: c != central)]
-    ok = [d for d in found if d.formable]
-    return min(ok, key=lambda d: d.depth) if ok else found[0]
 
 
 def conflict_warning(

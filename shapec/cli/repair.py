@@ -5,10 +5,14 @@ from __future__ import annotations
 
 from collections.abc import Collection
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
 from shapec.compiler.repair import ADD, Repair
+
+if TYPE_CHECKING:
+    from shapec.compiler.drawing import Decision
 from shapec.errors import Span
 from shapec.lattice import Cell
 
@@ -16,6 +20,31 @@ from shapec.lattice import Cell
 def where(cell: Cell) -> tuple[int, int]:
     """A bitmap cell's line and column (the importer's cells are (column - 1, 1 - line))."""
     return 1 - cell[1], cell[0] + 1
+
+
+def decide_drawing(
+    cells: Collection[Cell], marked: Cell | None, parallel: bool, fallback: Cell | None = None
+) -> Decision:
+    """The exact decision for the recruitment the DAM former uses for the drawing's size:
+    from ``marked``, else from the seed whose formable tree is shallowest (``fallback``: a
+    seed known to work, tried if none of those does)."""
+    from shapec.compiler.drawing import DrawingSpace, decide, decide_sequential, shallowest
+    from shapec.dsl.bitmap import central_cell
+
+    if parallel:
+        ds = DrawingSpace(cells)
+        if marked is not None:
+            return decide(ds, marked)
+        got = shallowest(ds, central_cell(cells))
+        if not got.formable and fallback is not None and fallback in ds.number:
+            return decide(ds, fallback)
+        return got
+    if marked is not None:
+        return decide_sequential(cells, marked)
+    central = central_cell(cells)
+    found = [decide_sequential(cells, c) for c in sorted(cells, key=lambda c: c != central)]
+    ok = [d for d in found if d.formable]
+    return min(ok, key=lambda d: d.depth) if ok else found[0]
 
 
 def find_repair(cells: Collection[Cell], seed: Cell, parallel: bool) -> Repair:
@@ -52,7 +81,6 @@ def repair_drawing(
 ) -> tuple[dict[Cell, Span], Cell | None, str | None]:
     """The drawing after ``--repair`` (unchanged if it needs none, or if no repair is
     found), the seed the repair used, and the header's sentence on the edits."""
-    from shapec.cli.import_ import decide_drawing
     from shapec.dsl.bitmap import central_cell
     from shapec.formers.dam.config import DamConfig
 
