@@ -91,7 +91,8 @@ def test_ring_cavity_has_no_formable_order() -> None:
     assert [(p.module, p.cell, p.blockers) for p in result.problems] == [(15, (2, 3), (3, 5, 9))]
     with pytest.raises(NoFormableOrder) as err:
         formable_order(org)
-    assert err.value.message.startswith("found no sibling order that makes every module")
+    # Few enough sibling orders to try them all: the answer is proven.
+    assert err.value.message.startswith("no sibling order makes every module reachable")
     assert "the module at (2, 3) stays closed in" in err.value.message  # the best order found
 
 
@@ -213,7 +214,7 @@ def test_check_warns_strict_errors_and_formable_order(tmp_path: Path) -> None:
     ring.write_text(RING)
     res = shapec("check", "--order", "formable", ring)
     assert res.returncode == 1 and len(res.stdout.splitlines()) == 1
-    assert "sibling order that makes every module reachable" in res.stdout
+    assert "no sibling order makes every module reachable" in res.stdout
 
 
 def test_compile_strict_writes_nothing_and_json_has_formability(tmp_path: Path) -> None:

@@ -11,6 +11,8 @@ recruitment; parallel recruitment calls on every side at once.
 
 from __future__ import annotations
 
+import itertools
+import math
 from dataclasses import dataclass
 
 from shapec.compiler.formability import EXPLAIN_CANDIDATES, Checker, Formability, Problem
@@ -137,10 +139,41 @@ def formable_order(org: Organism, checker: Checker | None = None) -> tuple[Organ
     best, result, old_of = best_order(org, checker)
     if result.formable:
         return best, result
+    exhausted = False
+    if _orders(org) <= EXHAUSTIVE_ORDERS:  # small: try every sibling order
+        found = _every_order(org, checker)
+        if found is not None:
+            return found
+        exhausted = True
     tree = _Tree.of(org)
     problems = [_written(p, old_of) for p in result.problems]
-    proved = any(_proved(checker, org, tree, p) for p in problems[:PROVE])
+    proved = exhausted or any(_proved(checker, org, tree, p) for p in problems[:PROVE])
     raise _no_order(org, problems, proved)
+
+
+#: Sibling orders ``formable_order`` tries one by one when its search fails (the organisms
+#: recruited sequentially, 10 modules or fewer, have at most a few hundred).
+EXHAUSTIVE_ORDERS = 5_000
+
+
+def _orders(org: Organism) -> int:
+    count = 1
+    for kids in org.children:
+        count *= math.factorial(len(kids))
+        if count > EXHAUSTIVE_ORDERS:
+            break
+    return count
+
+
+def _every_order(org: Organism, checker: Checker) -> tuple[Organism, Formability] | None:
+    """The first formable organism among every sibling order of ``org`` (None: none is)."""
+    perms = [list(itertools.permutations(kids)) for kids in org.children]
+    for choice in itertools.product(*perms):
+        cur, _ = relabel(org, [list(c) for c in choice])
+        result = checker.check(cur, explained=0)
+        if result.formable:
+            return cur, result
+    return None
 
 
 def best_order(
