@@ -10,6 +10,7 @@ import's seed: edits, share of the cells, seconds) and the decision after it. Ti
 single runs on a shared machine.
 
     python benchmarks/formability.py --drawn [--dam] [--seeds 0 1] [--timeout S]
+    python benchmarks/formability.py --drawn --speed    # import speed on big drawings
 """
 
 from __future__ import annotations
@@ -92,7 +93,35 @@ def measure(path: Path, args: list[str]) -> None:
             print(f"    DAM seed {seed}: {dam(source, seed, timeout)}", flush=True)
 
 
+def big() -> None:
+    """Seconds of ``shapec import`` (``imported_source``) on big drawings: a 20,000-cell line,
+    a 316 x 316 block (99,856 cells), a 440 x 440 checkerboard (96,800 separate cells: "not
+    connected") and a 600 x 600 one (180,000 cells: over the cap)."""
+    from shapec.errors import SourceError
+
+    line = "#" * 20_000 + "\n"
+    block = ("#" * 316 + "\n") * 316
+
+    def board(n: int) -> str:
+        return "".join("".join("#." [(x + y) % 2] for x in range(n)) + "\n" for y in range(n))
+
+    for name, text in (
+        ("line 20,000", line), ("block 316 x 316", block),
+        ("checkerboard 440", board(440)), ("checkerboard 600", board(600)),
+    ):  # fmt: skip
+        t = time.perf_counter()
+        try:
+            imported_source(text, Path(name.split()[0] + ".txt"))
+            what = "written"
+        except SourceError as err:
+            what = err.message.split(":")[0]
+        print(f"{name:<18} {time.perf_counter() - t:>7.2f} s  {what}", flush=True)
+
+
 def main(args: list[str]) -> None:
+    if "--speed" in args:
+        big()
+        return
     print(
         f"{'shape':<14} {'cells':>6} {'':>5} {'central':>9} {'s':>6} {'best':>9} {'depth':>5} "
         f"{'s':>6} {'edits':>5} {'':>5} {'s':>6} {'after':>5}  conflict (from the central cell)"
