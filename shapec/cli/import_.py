@@ -11,12 +11,12 @@ import typer
 from shapec.cli.check import ORDER_HELP, Order
 from shapec.cli.output import emit
 from shapec.errors import Note, OptionError, SourceWarning, Span
-from shapec.lattice import Cell
 
 if TYPE_CHECKING:
     from shapec.compiler.drawing import Decision
     from shapec.dsl.bitmap import Candidate
     from shapec.dsl.tree import TreeNode
+    from shapec.lattice import Cell
 
 PARALLEL_NOTE = (
     "Every module stays reachable in parallel recruitment, with the holds `shapec compile` lists."

@@ -9,12 +9,12 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from shapec.compiler.repair import ADD, Repair
-
-if TYPE_CHECKING:
-    from shapec.compiler.drawing import Decision
 from shapec.errors import Span
-from shapec.lattice import Cell
+
+if TYPE_CHECKING:  # imported when used: the CLI starts without numpy
+    from shapec.compiler.drawing import Decision
+    from shapec.compiler.repair import Repair
+    from shapec.lattice import Cell
 
 
 def where(cell: Cell) -> tuple[int, int]:
@@ -59,7 +59,7 @@ def find_repair(cells: Collection[Cell], seed: Cell, parallel: bool) -> Repair:
 
 def report(name: str, old: Collection[Cell], found: Repair, seed: Cell) -> list[str]:
     """The lines that tell a repair: a summary, each edit, and the diff pictures."""
-    from shapec.compiler.repair import diff_pictures
+    from shapec.compiler.repair import ADD, diff_pictures
 
     n = len(found.edits)
     share = 100 * n / max(len(old), 1)
@@ -81,6 +81,7 @@ def repair_drawing(
 ) -> tuple[dict[Cell, Span], Cell | None, str | None]:
     """The drawing after ``--repair`` (unchanged if it needs none, or if no repair is
     found), the seed the repair used, and the header's sentence on the edits."""
+    from shapec.compiler.repair import ADD
     from shapec.dsl.bitmap import central_cell
     from shapec.formers.dam.config import DamConfig
 
