@@ -18,9 +18,11 @@ one (one neighbour left) can always go first without loss (no path runs through 
 can be nobody's parent: a solution from the larger set, with it moved to the front, is one
 from the smaller). Only removals of cells of degree two or more are choices. The search
 takes the farthest removable cell first and, when it stalls, backtracks over those choices
-depth first, remembering the states that failed (by a 128-bit Zobrist hash). A drawing
-whose graph is a tree (a spiral, an H-tree, a comb) has no choices at all. The search gives
-up after ``MAX_RUNS`` greedy runs and says the question is undecided.
+depth first, remembering the states that failed (by a 128-bit Zobrist hash); each stall's
+closed-in cells are also tried as a proof that no order exists (``_Proof``). A drawing whose
+graph is a tree (a spiral, an H-tree, a comb) has no choices at all. After a quarter of its
+runs the search peels in shuffled (seeded) orders instead, and after ``MAX_RUNS`` runs, or
+``RUN_WORK`` cells' worth, it says the question is undecided.
 
 Sequential recruitment (the token, 10 modules or fewer): ``decide_sequential`` tries every
 tree and every order a token can carry (a holder recruits its sides one at a time, then
@@ -38,8 +40,11 @@ from dataclasses import dataclass, field
 from shapec.compiler.formability import Space, Sweep, approach_path, static_union
 from shapec.lattice import DIRECTIONS, Cell
 
-#: Greedy runs (a run starts at the root or at a branch point) before the search gives up.
+#: Greedy runs (a run starts at the root or at a branch point) before the search gives up:
+#: at most ``MAX_RUNS``, and at most ``RUN_WORK`` cells peeled in all (a few seconds); the
+#: first quarter backtracks depth first, the rest peel in shuffled orders.
 MAX_RUNS = 400
+RUN_WORK = 20_000
 #: Cells farther apart than this (steps) are not tested for closing each other in (the
 #: proof only uses the relations it tests, so it stays sound).
 PAIR_REACH = 6
@@ -299,12 +304,14 @@ class _Run:
 
 
 def decide(
-    cells: Collection[Cell] | DrawingSpace, seed: Cell, max_runs: int = MAX_RUNS
+    cells: Collection[Cell] | DrawingSpace, seed: Cell, max_runs: int | None = None
 ) -> Decision:
     """Is the drawing formable from ``seed`` in parallel recruitment? Exact for the lattice
-    model within ``max_runs`` greedy runs (else ``formable`` is None). The cells must be
-    connected."""
+    model within ``max_runs`` greedy runs (else ``formable`` is None; by default as many as
+    ``RUN_WORK`` cells allow, between 8 and ``MAX_RUNS``). The cells must be connected."""
     ds = cells if isinstance(cells, DrawingSpace) else DrawingSpace(cells)
+    if max_runs is None:
+        max_runs = max(8, min(MAX_RUNS, RUN_WORK // len(ds.cells)))
     s = ds.number[seed]
     if len(ds.cells) == 1:
         return Decision(seed, True, (seed,), {}, 0, left=1, runs=1)
@@ -314,6 +321,7 @@ def decide(
     run = _Run(ds, s, dist, ())
     outcome, branches = run.peel(failed)
     first_stall: _Run | None = None
+    tried: set[int] = set()  # suspects a proof for the whole drawing was tried on
     runs = 1
     while True:
         stack.extend([b, None, 0] for b in branches)
@@ -322,15 +330,20 @@ def decide(
             return _formable(ds, s, run, runs)
         if first_stall is None:
             first_stall = run
-            proof = _prove(ds, s, run)
+        # Each stall points at cells that may contradict each other for the whole drawing;
+        # the same cells then prune the states the search backs up to.
+        found = _suspects(ds, s, run)
+        if set(found) - tried:
+            tried.update(found)
+            proof = _prove(ds, s, found)
             if proof is not None:
                 return Decision(ds.cells[s], False, conflict=proof, left=run.count, runs=runs)
         failed.add(run.hash)
         while True:  # back to the latest branch point with a choice left
             if not stack:
                 return _infeasible(ds, s, first_stall, runs, exhausted=True)
-            if runs >= max_runs:
-                return _infeasible(ds, s, first_stall, runs, exhausted=False)
+            if runs >= max_runs // 4:  # depth first thrashes: peelings in shuffled orders
+                return _restarts(ds, s, dist, first_stall, runs, max_runs)
             entry = stack[-1]
             pos, choices, i = entry
             base = _Run(ds, s, dist, log[:pos])
@@ -345,6 +358,37 @@ def decide(
             run = base
             outcome, branches = run.peel(failed, first=choices[i])
             break
+
+
+class _Shuffled(_Run):
+    """A peeling whose priority among cells of degree two or more is shuffled (``noise``,
+    a share ``mix`` of it against the distance from the seed)."""
+
+    noise: list[float]
+    mix: float
+
+    def key(self, k: int) -> tuple[int, float, int]:  # type: ignore[override]
+        if self.safe(k):
+            return (0, -self.dist[k], k)
+        return (1, (1 - self.mix) * -self.dist[k] + self.mix * 50 * self.noise[k], k)
+
+
+def _restarts(
+    ds: DrawingSpace, s: int, dist: list[int], stall: _Run | None, runs: int, max_runs: int
+) -> Decision:
+    """Greedy peelings in shuffled orders (seeded: the same drawing, the same answer) until
+    one finishes or the runs are spent (then undecided)."""
+    rng = random.Random(len(ds.cells) * 7919 + s)
+    failed: set[int] = set()
+    while runs < max_runs:
+        run = _Shuffled(ds, s, dist, ())
+        run.noise = [rng.random() for _ in ds.cells]
+        run.mix = (0.25, 0.6, 1.0)[runs % 3]
+        runs += 1
+        outcome, _ = run.peel(failed)
+        if outcome == "done":
+            return _formable(ds, s, run, runs)
+    return _infeasible(ds, s, stall, runs, exhausted=False)
 
 
 def _formable(ds: DrawingSpace, s: int, run: _Run, runs: int) -> Decision:
@@ -383,9 +427,9 @@ def _infeasible(
     )
 
 
-def _prove(ds: DrawingSpace, s: int, stall: _Run, most: int = 40) -> Conflict | None:
-    """A contradiction for the whole drawing among the cells closed in where the peeling
-    stalled and the cells that close them in (``_Proof``), or None."""
+def _suspects(ds: DrawingSpace, s: int, stall: _Run, most: int = 40) -> list[int]:
+    """The cells closed in where a peeling stalled (farthest first) and the cells that close
+    them in: where to look for a contradiction."""
     closed = [
         k for k in range(len(ds.cells)) if stall.left[k] and k != s and not stall.parents_of(k)
     ]
@@ -397,7 +441,16 @@ def _prove(ds: DrawingSpace, s: int, stall: _Run, most: int = 40) -> Conflict | 
                 cells.append(c)
         if len(cells) >= most:
             break
-    found = _Proof(ds, bytearray(b"\x01") * len(ds.cells), s).cycle(cells[:most])
+    return cells[:most]
+
+
+def _prove(
+    ds: DrawingSpace, s: int, suspects: Sequence[int], left: bytearray | None = None
+) -> Conflict | None:
+    """A contradiction among ``suspects`` for the drawing (or for the state of the cells
+    ``left``: a proof that it cannot be peeled down to the seed), or None."""
+    left = left if left is not None else bytearray(b"\x01") * len(ds.cells)
+    found = _Proof(ds, left, s).cycle([c for c in suspects if left[c]])
     if found is None:
         return None
     ks, kind = found
@@ -690,7 +743,7 @@ ENDS = 8
 OTHER_RUNS = 40
 
 
-def shallowest(ds: DrawingSpace, central: Cell, max_runs: int = MAX_RUNS) -> Decision:
+def shallowest(ds: DrawingSpace, central: Cell, max_runs: int | None = None) -> Decision:
     """The decision from the seed whose formable tree is shallowest, among ``central`` (the
     import's central cell), the cells of least eccentricity near it and the ends of the
     drawing (cells with one neighbour; a spiral forms only from its inner end). The central
@@ -719,7 +772,7 @@ def shallowest(ds: DrawingSpace, central: Cell, max_runs: int = MAX_RUNS) -> Dec
     for c in sorted(pool, key=lambda c: (ecc[c], near(c), c)):
         if best is not None and ecc[c] >= best.depth:
             break  # no tree from c is shallower than its eccentricity
-        got = decide(ds, c, min(max_runs, OTHER_RUNS))
+        got = decide(ds, c, min(max_runs or OTHER_RUNS, OTHER_RUNS))
         if got.formable and (best is None or got.depth < best.depth):
             best = got
     return best or first
