@@ -11,6 +11,7 @@ single runs on a shared machine.
 
     python benchmarks/formability.py --drawn [--dam] [--seeds 0 1] [--timeout S]
     python benchmarks/formability.py --drawn --speed    # import speed on big drawings
+    python benchmarks/formability.py --drawn --blobs    # random blobs nobody drew
 """
 
 from __future__ import annotations
@@ -118,7 +119,47 @@ def big() -> None:
         print(f"{name:<18} {time.perf_counter() - t:>7.2f} s  {what}", flush=True)
 
 
+def blobs(count: int = 60) -> None:
+    """The decision on random blobs nobody drew (the largest piece of a random fill of a
+    square, seeded): how many are decided formable, proven not, or left undecided, and the
+    slowest decision. Noise is harder than drawings: holes of every shape everywhere."""
+    import random
+    from collections import deque
+
+    rng = random.Random(7)
+    counts = {True: 0, False: 0, None: 0}
+    worst = 0.0
+    for _ in range(count):
+        w, p = rng.choice([8, 12, 16, 24]), rng.choice([0.55, 0.65, 0.75, 0.85])
+        left = {(x, y) for x in range(w) for y in range(w) if rng.random() < p}
+        piece: set[tuple[int, int]] = set()
+        while left:  # the largest piece
+            start = left.pop()
+            comp, todo = {start}, deque([start])
+            while todo:
+                x, y = todo.popleft()
+                for n in ((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)):
+                    if n in left:
+                        left.discard(n)
+                        comp.add(n)
+                        todo.append(n)
+            piece = max(piece, comp, key=len)
+        if len(piece) < 5:
+            continue
+        t = time.perf_counter()
+        got = decide(piece, sorted(piece)[len(piece) // 2])
+        worst = max(worst, time.perf_counter() - t)
+        counts[got.formable] += 1
+    print(
+        f"random blobs: {counts[True]} formable, {counts[False]} proven not, "
+        f"{counts[None]} undecided; slowest decision {worst:.2f} s"
+    )
+
+
 def main(args: list[str]) -> None:
+    if "--blobs" in args:
+        blobs()
+        return
     if "--speed" in args:
         big()
         return
