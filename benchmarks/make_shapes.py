@@ -11,7 +11,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-Cell = tuple[int, int]
+from shapec.lattice import Cell
+
 DATA = Path(__file__).parent / "data" / "drawn"
 
 FONT = {  # 5 x 5 capitals, stroke one cell wide, edge-connected, rows top to bottom
