@@ -125,3 +125,24 @@ def test_bad_bitmaps_keep_their_one_line_errors(tmp_path: Path) -> None:
     empty.write_text("...\n")
     res = shapec("import", empty)
     assert res.returncode == 2 and res.stderr.startswith(f"{empty}:1:1: error: the bitmap has no")
+
+
+def test_depth_and_critical_path() -> None:
+    from shapec.compiler.load import compile_text
+    from shapec.compiler.order import depth_and_critical_path
+
+    org = compile_text('organism line "a line"\n\nseed {\n  F: chain 3\n  B: chain 5\n}\n')
+    assert depth_and_critical_path(org) == (5, 5)
+    one = compile_text('organism one "one"\n\nseed {\n}\n')
+    assert depth_and_critical_path(one) == (0, 0)
+
+
+def test_check_suggest_on_a_small_organism(tmp_path: Path) -> None:
+    # 11 modules, recruited by the token: module 7 is closed in as written.
+    from tests.test_formability import NOTCH
+
+    org = tmp_path / "notch.org"
+    org.write_text(NOTCH)
+    res = shapec("check", "--suggest", "--recruit", "sequential", org)
+    assert res.returncode == 0 and "module 7" in res.stdout
+    assert "suggestion: the same cells have a formable tree from this seed" in res.stdout
