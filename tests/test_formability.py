@@ -91,7 +91,8 @@ def test_ring_cavity_has_no_formable_order() -> None:
     assert [(p.module, p.cell, p.blockers) for p in result.problems] == [(15, (2, 3), (3, 5, 9))]
     with pytest.raises(NoFormableOrder) as err:
         formable_order(org)
-    assert err.value.message.startswith("found no sibling order that makes every module")
+    # Few enough sibling orders to try them all: the answer is proven.
+    assert err.value.message.startswith("no sibling order makes every module reachable")
     assert "the module at (2, 3) stays closed in" in err.value.message  # the best order found
 
 
@@ -213,7 +214,7 @@ def test_check_warns_strict_errors_and_formable_order(tmp_path: Path) -> None:
     ring.write_text(RING)
     res = shapec("check", "--order", "formable", ring)
     assert res.returncode == 1 and len(res.stdout.splitlines()) == 1
-    assert "sibling order that makes every module reachable" in res.stdout
+    assert "no sibling order makes every module reachable" in res.stdout
 
 
 def test_compile_strict_writes_nothing_and_json_has_formability(tmp_path: Path) -> None:
@@ -265,7 +266,8 @@ def test_import_chooses_a_formable_tree_by_default(tmp_path: Path) -> None:
     small, out = tmp_path / "small.txt", tmp_path / "small.org"
     small.write_text("####\n#..#\n##.#\n")
     assert shapec("import", small, "-o", out).returncode == 0
-    assert "every module stays reachable" in out.read_text()
+    header = " ".join(line[2:] for line in out.read_text().splitlines() if line.startswith("# "))
+    assert "every module stays reachable" in header
     assert shapec("check", "--strict", out).stdout == f"{out}: ok (9 modules)\n"
     # gear: the peeled tree has a schedule (its breadth-first tree had none).
     res = shapec("import", ROOT / "examples" / "gear.txt")

@@ -49,13 +49,7 @@ def layout(
 ) -> Arena:
     """The arena for ``robots`` robots forming ``cells`` (target and source organism's cells);
     ``grid`` is an obstacle map, else ``rng`` draws a random field when the config asks."""
-    width, height = cfg.arena_for(robots)
-    # An auto-sized arena also leaves room for the organism and a recruit range around it.
-    room = 2.0 * (cfg.recruit_range + 1.0)
-    if not cfg.arena_width:
-        width = max(width, max(c[0] for c in cells) - min(c[0] for c in cells) + room)
-    if not cfg.arena_height:
-        height = max(height, max(c[1] for c in cells) - min(c[1] for c in cells) + room)
+    width, height = arena_size(cfg, robots, cells)
     sx, sy = seed_place(cfg, cells, width, height)
     arena = Arena(width, height, (sx, sy, math.pi / 2), [])
     if grid is None and cfg.obstacle_density > 0:
@@ -67,6 +61,19 @@ def layout(
     if obstacles and clearance(arena.centres(cells), obstacles).min() < 0.75:
         raise OptionError("--map", "the organism overlaps an obstacle; choose another --seed-at")
     return Arena(width, height, arena.seed_pose, obstacles)
+
+
+def arena_size(cfg: DamConfig, robots: int, cells: list[Cell]) -> tuple[float, float]:
+    """The arena's width and height for ``robots`` robots forming ``cells``: the configured
+    size, else grown with the swarm (``DamConfig.arena_for``) and leaving room for the
+    organism and a recruit range around it."""
+    width, height = cfg.arena_for(robots)
+    room = 2.0 * (cfg.recruit_range + 1.0)
+    if not cfg.arena_width:
+        width = max(width, max(c[0] for c in cells) - min(c[0] for c in cells) + room)
+    if not cfg.arena_height:
+        height = max(height, max(c[1] for c in cells) - min(c[1] for c in cells) + room)
+    return width, height
 
 
 def seed_place(
@@ -116,29 +123,67 @@ def random_starts(
     arena: Arena, cfg: DamConfig, k: int, occupied: np.ndarray, rng: np.random.Generator
 ) -> list[Pose]:
     """Uniform random poses, ``start_clearance`` apart, 2 sizes from the organism and clear of
-    obstacles."""
+    obstacles. Rejection sampling, each try tested only against the points in the grid cells
+    around it (``_PointGrid``): the same decisions as testing every point, in time linear in
+    the robots."""
     margin = 1.0
-    pts: list[tuple[float, float]] = []
+    cells = _PointGrid(2.0)
+    for ox, oy in occupied:
+        cells.add(float(ox), float(oy))
+    starts = _PointGrid(cfg.start_clearance)
     out = []
     tries = 0
     while len(out) < k:
         tries += 1
-        if tries > 200_000:
+        if tries > max(200_000, 20 * k):
             raise InfeasibleError(
                 f"error: cannot place {k} robots in a {arena.width:g} x {arena.height:g} arena"
                 " (set a larger arena_width/arena_height)"
             )
         x = rng.uniform(margin, arena.width - margin)
         y = rng.uniform(margin, arena.height - margin)
-        if len(occupied) and np.min(np.hypot(*(occupied - (x, y)).T)) < 2.0:
+        if cells.within(x, y, 2.0):
             continue
         if arena.obstacles and clearance(np.array([[x, y]]), arena.obstacles)[0] < 0.9:
             continue
-        if pts and np.min(np.hypot(*(np.array(pts) - (x, y)).T)) < cfg.start_clearance:
+        if starts.within(x, y, cfg.start_clearance):
             continue
-        pts.append((x, y))
+        starts.add(x, y)
         out.append((x, y, float(rng.uniform(-math.pi, math.pi))))
     return out
+
+
+class _PointGrid:
+    """Points bucketed in square cells of side ``size``: which lie closer than a distance of
+    at most ``size`` to a point is read from the 3 x 3 cells around it."""
+
+    def __init__(self, size: float) -> None:
+        self.size = size
+        self._cells: dict[tuple[int, int], list[tuple[float, float]]] = {}
+
+    def _key(self, x: float, y: float) -> tuple[int, int]:
+        return math.floor(x / self.size), math.floor(y / self.size)
+
+    def add(self, x: float, y: float) -> None:
+        if self.size > 0:
+            self._cells.setdefault(self._key(x, y), []).append((x, y))
+
+    def within(self, x: float, y: float, dist: float) -> bool:
+        """Whether a point lies closer than ``dist`` (<= size) to (x, y), distances taken
+        exactly as ``np.hypot`` over all points would."""
+        if self.size <= 0 or not self._cells:
+            return False
+        cx, cy = self._key(x, y)
+        near = [
+            p
+            for gx in (cx - 1, cx, cx + 1)
+            for gy in (cy - 1, cy, cy + 1)
+            for p in self._cells.get((gx, gy), ())
+        ]
+        if not near:
+            return False
+        pts = np.array(near)
+        return bool(np.min(np.hypot(pts[:, 0] - x, pts[:, 1] - y)) < dist)
 
 
 def line_starts(arena: Arena, cfg: DamConfig, k: int, occupied: np.ndarray) -> list[Pose]:

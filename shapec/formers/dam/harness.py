@@ -120,13 +120,13 @@ class Harness:
         self.channels.post(fx.swarm, fx.bus)
         for kind, text, level in fx.events:
             self.events.append(Event(0.0, kind, text, 0, level))
-        self.metrics = Metrics(n, self.world, self.ctrl)
+        samples = math.ceil(cfg.timeout / cfg.sample_period) + 2
+        self.metrics = Metrics(n, self.world, self.ctrl, samples)
         self._bumped = np.zeros(n, dtype=bool)
 
     def _place_robots(self, poses: list[Pose]) -> None:
         """Robots 0..N-1 at their start poses; the start organism's (the first) docked there."""
-        for pose in poses:
-            self.world.add_robot(*pose)
+        self.world.add_robots(poses)
         fixed = len(self.source) if self.source else 1
         for k in range(fixed):
             self.world.dock(k, *poses[k])
