@@ -25,14 +25,86 @@ MAX_SECONDS = 1e7
 MAX_WORKERS = 1024
 #: Most runs of one sweep (its run list is held while the sweep runs).
 MAX_RUNS = 100_000
+#: Longest number text read (digits): longer ones are refused before ``int()`` sees them.
+MAX_DIGITS = 40
+#: Widest DAM arena and widest map, in robot sizes / cells (an arena of 500,000 robots at the
+#: auto density is about 3,540 sizes wide).
+MAX_SIDE = 10_000
 
 
 def _integer(option: str, value: object) -> int:
+    if isinstance(value, str):
+        return parse_whole(option, value)
     if isinstance(value, bool) or not isinstance(value, int):
         if isinstance(value, float) and value.is_integer():
             return int(value)
         raise OptionError(option, f"must be an integer, got {value!r}")
     return value
+
+
+def _shown(text: str) -> str:
+    """``text`` as a message quotes it: a long one by its length, not in full."""
+    return repr(text) if len(text) <= 24 else f"{text[:12]!r}... ({len(text):,} characters)"
+
+
+def parse_whole(option: str, text: object, what: str = "") -> int:
+    """An integer written in ASCII digits (an optional sign), at most ``MAX_DIGITS`` long.
+
+    ``int()`` would take Unicode digits such as '٣' (and refuse '²' with a traceback's
+    ValueError) and, past 4,300 digits, fail with
+    a message about Python's limits; both are refused here in one line naming ``option``.
+    """
+    if isinstance(text, int) and not isinstance(text, bool):
+        return text
+    label = f"{what} " if what else ""
+    raw = str(text).strip()
+    digits = raw.lstrip("+-")
+    if not (digits.isascii() and digits.isdigit()) or len(raw) - len(digits) > 1:
+        raise OptionError(option, f"{label}expects a whole number, got {_shown(raw)}")
+    if len(digits) > MAX_DIGITS:
+        raise OptionError(option, f"{label}is a number of {len(digits):,} digits; too large")
+    return int(raw)
+
+
+def parse_real(option: str, text: object, what: str = "") -> float:
+    """A finite number written in ASCII (``1e3``, ``0.5``; no ``inf``, ``nan`` or ``1_0``)."""
+    if isinstance(text, int | float) and not isinstance(text, bool):
+        value = float(text)
+    else:
+        raw = str(text).strip()
+        if not raw.isascii() or len(raw) > 2 * MAX_DIGITS or "_" in raw:
+            raise OptionError(option, f"{what + ' ' if what else ''}expects a number, "
+                              f"got {_shown(raw)}")  # fmt: skip
+        try:
+            value = float(raw)
+        except ValueError:
+            raise OptionError(option, f"{what + ' ' if what else ''}expects a number, "
+                              f"got {_shown(raw)}") from None  # fmt: skip
+    if not math.isfinite(value):
+        raise OptionError(option, f"{what + ' ' if what else ''}must be finite, got {text!r}")
+    return value
+
+
+def within(
+    option: str, what: str, value: float, low: float, high: float, unit: str = "",
+    *, above: bool = False,
+) -> float:
+    """``value`` if ``low <= value <= high`` (``low < value`` if ``above``), else an
+    OptionError ``WHAT must be LOW to HIGH UNIT, got VALUE`` naming ``option``."""
+    ok = (low < value if above else low <= value) and value <= high
+    if not ok:
+        name = f"{what} " if what else ""
+        noun = f" {unit}" if unit else ""
+        span = f"more than {_num(low)} and at most" if above else f"{_num(low)} to"
+        raise OptionError(option, f"{name}must be {span} {_num(high)}{noun}, got {_num(value)}")
+    return value
+
+
+def _num(value: float) -> str:
+    """A number for a message: ``10,000,000``, ``0.5``, ``1e+308``."""
+    if float(value).is_integer() and abs(value) < 1e15:
+        return f"{int(value):,}"
+    return f"{value:g}"
 
 
 def count(option: str, value: object, low: int = 0, high: int = MAX_ROBOTS, what: str = "") -> int:
@@ -114,6 +186,8 @@ def seed_range(option: str, start: object, number: object) -> Seeds:
     n = _integer(option, number)
     if n < 1:
         raise OptionError(option, f"must name at least one seed, got a count of {n:,}")
+    if n > MAX_SEED:  # len() of the range must fit a machine integer
+        raise OptionError(option, f"names at most {MAX_SEED:,} seeds, got {n:,}")
     if first + n - 1 > MAX_SEED:
         raise OptionError(option, f"seeds go up to {MAX_SEED:,}, got {first + n - 1:,}")
     return Seeds(first, first + n)

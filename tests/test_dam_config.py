@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from shapec.errors import OptionError
-from shapec.formers.dam.config import DamConfig, apply_params, parse_seed_at
+from shapec.formers.dam.config import DamConfig, apply_params, check_flag_conflicts, parse_seed_at
 
 
 def test_defaults_follow_the_thesis_table():
@@ -39,7 +39,14 @@ def test_params_are_typed():
         ("robots=many", "expects a whole number"),
         ("dt=x", "expects a number"),
         ("approach=teleport", "must be one of se2, ompl, pcontrol"),
-        ("dt=-1", "must be positive"),
+        ("dt=-1", "dt must be more than 0 and at most 1 s, got -1"),
+        ("robots=99999999999", "robots must be 0 to 500,000 robots, got 99,999,999,999"),
+        ("robots=" + "9" * 5000, "a number of 5,000 digits"),
+        ("robots=²", "expects a whole number"),
+        ("timeout_per_module=1e308", "at most 10,000,000 s, got 1e+308"),
+        ("arena_width=1e6", "arena_width must be 0 to 10,000 sizes"),
+        ("flock_speed=inf", "must be finite"),
+        ("sample_period=0.01", "sample_period (0.01) must be >= dt"),
         ("robots", "expected NAME=VALUE"),
         ("control_period=0.07", "whole multiple of dt"),
         ("seed_at=middle", "expected one of center"),
@@ -50,6 +57,23 @@ def test_bad_params_name_the_option(param, words):
         apply_params(DamConfig(), [param])
     assert words in str(err.value)
     assert str(err.value).startswith("error: --")
+
+
+def test_a_param_given_twice_is_refused():
+    with pytest.raises(OptionError, match="robots is given twice"):
+        apply_params(DamConfig(), ["robots=3", "robots=4"])
+
+
+def test_a_flag_and_its_param_together_are_refused():
+    check_flag_conflicts(["robots=3"], {"approach"})  # different knobs: fine
+    with pytest.raises(OptionError, match=r"robots=\.\.\. and --robots both set robots"):
+        check_flag_conflicts(["robots=3"], {"robots"})
+
+
+def test_a_huge_obstacle_field_is_refused_before_any_work():
+    cfg = ["arena_width=1e4", "arena_height=1e4", "obstacle_density=0.1"]
+    with pytest.raises(OptionError, match="25,000,000 cells"):
+        apply_params(DamConfig(), cfg)
 
 
 def test_seed_place_parsing():

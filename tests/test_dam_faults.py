@@ -50,7 +50,12 @@ def test_parse_faults_names_and_aliases() -> None:
         (["wobble=1"], "unknown fault"),
         (["loss=1.5"], "probability"),
         (["lock=1.5"], "whole number"),
-        (["range_noise=-1"], ">= 0"),
+        (["range_noise=-1"], "must be 0 to 100 sizes"),
+        (["range_noise=1e308"], "must be 0 to 100 sizes, got 1e+308"),
+        (["range_noise=nan"], "must be finite"),
+        (["lock=" + "9" * 400], "a number of 400 digits"),
+        (["lock=²"], "whole number"),
+        (["dock_tolerance=0.1"], "latch_tolerance"),
         (["loss=0.1", "bus_loss=0.2"], "twice"),
     ],
 )
@@ -312,3 +317,10 @@ options = {{ timeout = 60, faults = "lock=3;lock_by=10" }}
     assert {a.options for a in load_preset("dam-obstacles").algorithms} >= {
         (("lock_avoidance", "priority"), ("params", "obstacle_density=0.2"), ("timeout", 400))
     }
+
+
+def test_faults_given_at_their_default_are_listed() -> None:
+    """A summary names every fault given, even one left at its default value."""
+    spec = parse_faults(["latch_tolerance=0.1", "lock=1"])
+    assert spec.describe() == "lock=1;latch_tolerance=0.1"
+    assert "given" not in spec.as_dict() and spec == FaultSpec(lock=1)

@@ -33,6 +33,11 @@ def run_form(values: dict[str, Any], flags: dict) -> int:
         raise OptionError("--record", "cannot be combined with --no-record")
     if values["robots"] is not None:  # DAM: 0 = rule Five; A* checks its own count
         values["robots"] = ranges.robots("--robots", values["robots"])
+    if algo == "dam" and values.get("params"):  # a flag and its --param: which one wins?
+        from shapec.formers.dam.config import check_flag_conflicts
+
+        given = {name for name in ("robots", *flags) if values.get(name) is not None}
+        check_flag_conflicts(list(values["params"]), given)
     cls = registry.options_type(algo)
     options = build(cls, {name: values.get(name) for name in _fields(flags, algo)})
     return _run(algo, options, values)

@@ -38,16 +38,17 @@ def parse_int_list(option: str, text: str) -> list[int]:
     for part in filter(None, (p.strip() for p in text.split(","))):
         try:
             if ":" in part:
-                bits = [int(b) for b in part.split(":")]
+                bits = [ranges.parse_whole(option, b) for b in part.split(":")]
                 if len(bits) not in (2, 3) or (len(bits) == 3 and bits[2] <= 0):
                     raise ValueError(part)
                 lo, hi, step = bits[0], bits[1], bits[2] if len(bits) == 3 else 1
                 span = range(lo, hi + 1, step)
-                if len(out) + len(span) > ranges.MAX_RUNS:  # counted before it is written out
+                # counted before it is written out, without len() (it overflows past 2**63)
+                if len(out) + max(0, (hi - lo) // step + 1) > ranges.MAX_RUNS:
                     raise OptionError(option, f"lists more than {ranges.MAX_RUNS:,} values")
                 out += span
             else:
-                out.append(int(part))
+                out.append(ranges.parse_whole(option, part))
         except ValueError:
             raise OptionError(option, f"{part!r} is not an integer, list or LO:HI[:STEP]") from None
     if not out:
@@ -120,11 +121,11 @@ def _merge(spec: SweepSpec, data: dict[str, Any], flags: AxisFlags, base: Path) 
 def _seed_flag(text: str) -> ranges.Seeds:
     """``--seeds 40`` is 0..39; ``100:139`` is a range; ``--seeds 1,5,9`` lists them."""
     text = text.strip()
-    if text.isdigit():
-        return ranges.seed_range("--seeds", 0, int(text))
-    m = re.fullmatch(r"(\d+)\s*:\s*(\d+)", text)
+    if text.isascii() and text.isdigit():
+        return ranges.seed_range("--seeds", 0, ranges.parse_whole("--seeds", text))
+    m = re.fullmatch(r"([0-9]+)\s*:\s*([0-9]+)", text)
     if m:
-        lo, hi = int(m[1]), int(m[2])
+        lo, hi = ranges.parse_whole("--seeds", m[1]), ranges.parse_whole("--seeds", m[2])
         return ranges.seed_range("--seeds", lo, hi - lo + 1)
     return ranges.seed_list("--seeds", parse_int_list("--seeds", text))
 

@@ -88,8 +88,12 @@ def non_negative_int(value: int) -> str | None:
 
 def _parse(name: str, spec: OptionSpec, value: Any) -> Any:
     if spec.kind is list:
-        items = value.split(";") if isinstance(value, str) else list(value)
-        return tuple(str(s).strip() for s in items if str(s).strip())
+        if isinstance(value, str):  # a sweep spec's "A=1;B=2": blanks between ';' are layout
+            return tuple(s.strip() for s in value.split(";") if s.strip())
+        items = tuple(str(s).strip() for s in value)
+        if not all(items):  # --param "" would silently do nothing
+            raise OptionError(spec.flag, "expected NAME=VALUE, got an empty value")
+        return items
     if spec.kind is bool:
         if isinstance(value, bool):
             return value

@@ -68,10 +68,11 @@ def robots_for(task: FormTask, modules: int) -> int:
     n = task.robots if task.robots is not None else modules
     if n <= 0:
         raise OptionError("--robots", "must be a positive number of robots for the A* former")
-    if n < modules:
-        raise InfeasibleError(
-            f"error: too few robots: {n} robots for an organism of {modules} modules"
-        )
+    if n < modules:  # an input error (exit 2), as too many is
+        raise OptionError(
+            "--robots", f"too few robots: {n} robots for an organism of {modules} modules; "
+            "the A* formers need one robot per module (leave --robots out)",
+        )  # fmt: skip
     if n > modules:
         raise OptionError(
             "--robots", f"{n} robots for {modules} goal cells: the A* formers need one robot "

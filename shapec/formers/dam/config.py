@@ -14,6 +14,7 @@ import typing
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from shapec import ranges
 from shapec.errors import OptionError
 
 RecruitMode = Literal["auto", "sequential", "parallel"]
@@ -239,6 +240,44 @@ _POSITIVE = {
 }
 
 
+_SIDE, _SECONDS, _ROBOTS = float(ranges.MAX_SIDE), ranges.MAX_SECONDS, ranges.MAX_ROBOTS
+#: Each number's unit and largest value (the least is 0, or above 0 for ``_POSITIVE``): one
+#: range check for every way a value comes in (flag, --param, sweep spec), before any run.
+_UNITS: dict[str, tuple[str, float]] = {
+    **dict.fromkeys(("robots", "swarm_spare", "arena_base_robots"), ("robots", _ROBOTS)),
+    **dict.fromkeys(("arena_width", "arena_height", "arena_base", "seed_wall_margin",
+                     "start_clearance", "wall_follow_distance", "grace_distance",
+                     "vertex_tolerance", "carrot_ahead", "recruit_range", "reaction_distance",
+                     "wall_reaction", "comm_range", "expel_range", "sense_range", "approach_gap",
+                     "nav_switch_distance", "align_tolerance", "dock_tolerance",
+                     "path_clearance", "obstacle_cell", "leave_distance",
+                     "overlap_tolerance"), ("sizes", _SIDE)),
+    **dict.fromkeys(("timeout", "timeout_per_module", "flock_turn_change", "recover_min",
+                     "recover_max", "wall_follow", "recover_backoff", "recover_grace",
+                     "candidate_window", "recruit_wait", "relay_after", "wide_call_after",
+                     "invite_timeout", "approach_timeout", "lock_wait", "stall_time",
+                     "beacon_filter", "replan_interval", "robot_wait"), ("s", _SECONDS)),
+    # steps of the simulation: a finer step or sample than this fills memory, not the model
+    "dt": ("s", 1.0), "control_period": ("s", 10.0), "sample_period": ("s", 100.0),
+    **dict.fromkeys(("flock_speed", "max_speed", "recover_speed", "align_speed", "follow_speed",
+                     "leave_speed", "dock_speed"), ("sizes/s", 1000.0)),
+    **dict.fromkeys(("max_turn", "flock_turn"), ("rad/s", 1000.0)),
+    "drive_heading_tolerance": ("rad", math.pi),
+    **dict.fromkeys(("wall_follow_gain", "wall_follow_gain_d", "gain_v", "gain_w", "dock_gain"),
+                    ("(gain)", 1e6)),
+    **dict.fromkeys(("recruit_half_angle_deg", "dock_angle_tolerance_deg",
+                     "graze_angle_deg"), ("degrees", 360.0)),
+    "arena_density": ("robots per unit area", 1.0),
+    "robot_size_m": ("m", 100.0),
+    "parallel_above": ("modules", 100_000),
+    **dict.fromkeys(("dock_retries", "max_replans"), ("tries", 1000)),
+    "priority_drop": ("(priority)", 1e6),
+    "obstacle_density": ("(fraction of the arena)", 0.5),
+}
+#: Most cells of a random obstacle field (arena / obstacle_cell squared).
+MAX_OBSTACLE_CELLS = 4_000_000
+
+
 def _hints() -> dict[str, Any]:
     return typing.get_type_hints(DamConfig)
 
@@ -262,18 +301,9 @@ def _convert(option: str, name: str, text: str, hint: Any) -> Any:
             return False
         raise OptionError(option, f"{name} expects true or false, got {text!r}")
     if hint is int:
-        try:
-            return int(text)
-        except ValueError:
-            raise OptionError(option, f"{name} expects a whole number, got {text!r}") from None
+        return ranges.parse_whole(option, text, name)
     if hint is float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise OptionError(option, f"{name} expects a number, got {text!r}") from None
-        if not math.isfinite(value):
-            raise OptionError(option, f"{name} must be finite, got {text!r}")
-        return value
+        return ranges.parse_real(option, text, name)
     return text
 
 
@@ -298,6 +328,14 @@ def parse_seed_at(text: str, option: str = "--seed-at") -> str | tuple[float, fl
 
 def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
     """Check ranges that a type alone does not express; returns ``cfg``."""
+    for name, (unit, high) in _UNITS.items():
+        value = getattr(cfg, name)
+        if name == "obstacle_density":
+            ranges.within(option, name, value, 0.0, high, unit)
+            if value == high:
+                raise OptionError(option, f"obstacle_density must be less than {high:g}")
+        else:
+            ranges.within(option, name, value, 0, high, unit, above=name in _POSITIVE)
     for name in _POSITIVE:
         if not getattr(cfg, name) > 0:
             raise OptionError(option, f"{name} must be positive, got {getattr(cfg, name)}")
@@ -328,7 +366,35 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
     if cfg.recover_min > cfg.recover_max:
         raise OptionError(option, "recover_min must not exceed recover_max")
     parse_seed_at(cfg.seed_at, option if option != "--param" else "--seed-at")
+    if cfg.sample_period < cfg.dt - 1e-12:
+        raise OptionError(option, f"sample_period ({cfg.sample_period}) must be >= dt ({cfg.dt})")
+    if cfg.obstacle_density > 0 and cfg.arena_width and cfg.arena_height:
+        cells = math.ceil(cfg.arena_width / cfg.obstacle_cell) * math.ceil(
+            cfg.arena_height / cfg.obstacle_cell
+        )
+        if cells > MAX_OBSTACLE_CELLS:
+            raise OptionError(option, f"the obstacle field would have {cells:,} cells (arena "
+                              f"{cfg.arena_width:g} x {cfg.arena_height:g} / obstacle_cell "
+                              f"{cfg.obstacle_cell:g}); at most {MAX_OBSTACLE_CELLS:,}")
     return cfg
+
+
+#: Parameters that also have a flag of their own (``shapec form``, a sweep's run options).
+FLAGGED = {name: "--" + name.replace("_", "-") for name in
+           ("robots", "timeout", "recruit", "approach", "start", "seed_at", "lock_avoidance")}
+
+
+def param_names(params: list[str]) -> list[str]:
+    """The parameter names of ``NAME=VALUE`` items, as ``apply_params`` reads them."""
+    return [item.partition("=")[0].strip().replace("-", "_") for item in params]
+
+
+def check_flag_conflicts(params: list[str], given: set[str], option: str = "--param") -> None:
+    """Refuse a ``--param`` that sets what a flag in ``given`` (field names) also sets."""
+    for name in param_names(params):
+        if name in FLAGGED and name in given:
+            raise OptionError(option, f"{name}=... and {FLAGGED[name]} both set {name}; "
+                              "give only one")  # fmt: skip
 
 
 def apply_params(cfg: DamConfig, params: list[str], option: str = "--param") -> DamConfig:
@@ -343,5 +409,7 @@ def apply_params(cfg: DamConfig, params: list[str], option: str = "--param") -> 
         if name not in hints:
             known = ", ".join(field_names())
             raise OptionError(option, f"unknown parameter {name!r}; known: {known}")
+        if name in changes:  # the last would silently win
+            raise OptionError(option, f"parameter {name} is given twice")
         changes[name] = _convert(option, name, text.strip(), hints[name])
     return validate(dataclasses.replace(cfg, **changes), option)

@@ -23,7 +23,8 @@ Fault names (``--fault``):
   docked; ``slip=K`` robots' speeds are scaled by a factor drawn from [``slip_min``, 1]
   (default 0.5) for the whole run (the robot does not know);
 * ``dock_error=S`` (sizes): a docking ends with a pose error of standard deviation S per axis;
-  above ``dock_tolerance`` (default 0.1) the docking units do not lock, and the recruit backs off
+  above ``latch_tolerance`` (default 0.1; not ``--param dock_tolerance``, the recruit's own)
+  the docking units do not lock, and the recruit backs off
   and tries again (at most ``dock_retries`` times, a DamConfig parameter).
 """
 
@@ -37,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from shapec import ranges
 from shapec.errors import OptionError
 from shapec.lattice import wrap_array
 
@@ -58,6 +60,8 @@ class FaultSpec:
     slip_min: float = 0.5  # their speed factor is uniform in [slip_min, 1]
     dock_error: float = 0.0  # std dev of the docking pose error per axis [sizes]
     dock_tolerance: float = 0.1  # the docking units lock only within this error [sizes]
+    # (--fault latch_tolerance; not --param dock_tolerance, the recruit's own tolerance)
+    given: tuple[str, ...] = dataclasses.field(default=(), compare=False, repr=False)
 
     @property
     def active(self) -> bool:
@@ -71,39 +75,53 @@ class FaultSpec:
         return self.range_noise > 0 or self.bearing_noise_deg > 0
 
     def as_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        data = dataclasses.asdict(self)
+        del data["given"]
+        return data
 
     def describe(self) -> str:
-        """The non-default fields as ``NAME=VALUE;...`` (empty without faults)."""
+        """The given and the non-default fields as ``NAME=VALUE;...`` (empty without faults)."""
         base = FaultSpec()
         parts = [
-            f"{f.name}={getattr(self, f.name):g}"
+            f"{SHOWN.get(f.name, f.name)}={getattr(self, f.name):g}"
             for f in dataclasses.fields(self)
-            if getattr(self, f.name) != getattr(base, f.name)
+            if f.name != "given"
+            and (f.name in self.given or getattr(self, f.name) != getattr(base, f.name))
         ]
         return ";".join(parts)
 
 
 #: Accepted names; ``loss`` sets both channels.
-_ALIASES = {"bearing_noise": "bearing_noise_deg"}
+_ALIASES = {"bearing_noise": "bearing_noise_deg", "latch_tolerance": "dock_tolerance"}
+#: Fields a summary and --list-faults name by their --fault name.
+SHOWN = {"dock_tolerance": "latch_tolerance"}
 _PROBABILITIES = ("swarm_loss", "bus_loss")
 _COUNTS = ("lock", "slip")
 
 
 def fault_names() -> list[str]:
     return ["loss", "swarm_loss", "bus_loss", "range_noise", "bearing_noise", "lock", "lock_by",
-            "slip", "slip_min", "dock_error", "dock_tolerance"]  # fmt: skip
+            "slip", "slip_min", "dock_error", "latch_tolerance"]  # fmt: skip
+
+
+#: Each fault's unit and largest value (the least is 0): the one range check of shapec.ranges.
+_UNITS: dict[str, tuple[str, float]] = {
+    "loss": ("(probability)", 1.0), "swarm_loss": ("(probability)", 1.0),
+    "bus_loss": ("(probability)", 1.0), "range_noise": ("sizes", 100.0),
+    "bearing_noise": ("degrees", 360.0), "lock": ("robots", ranges.MAX_ROBOTS),
+    "lock_by": ("s", ranges.MAX_SECONDS), "slip": ("robots", ranges.MAX_ROBOTS),
+    "slip_min": ("(speed factor)", 1.0), "dock_error": ("sizes", 100.0),
+    "latch_tolerance": ("sizes", 100.0),
+}  # fmt: skip
 
 
 def _number(option: str, name: str, text: str, whole: bool) -> float:
-    try:
-        value = float(int(text)) if whole else float(text)
-    except ValueError:
-        kind = "a whole number" if whole else "a number"
-        raise OptionError(option, f"fault {name} expects {kind}, got {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise OptionError(option, f"fault {name} must be a finite number >= 0, got {text!r}")
-    return value
+    label = f"fault {name}"
+    value = ranges.parse_whole(option, text, label) if whole else ranges.parse_real(
+        option, text, label
+    )
+    unit, high = _UNITS[name]
+    return float(ranges.within(option, label, value, 0, high, unit))
 
 
 def parse_faults(items: list[str], option: str = "--fault") -> FaultSpec:
@@ -114,19 +132,19 @@ def parse_faults(items: list[str], option: str = "--fault") -> FaultSpec:
         name = name.strip().replace("-", "_")
         if not sep or not name or not text.strip():
             raise OptionError(option, f"expected NAME=VALUE, got {item!r}")
+        if name == "dock_tolerance":  # once a fault's name too, with another default
+            raise OptionError(option, "fault dock_tolerance is now latch_tolerance (the pose "
+                              "error under which the docking units lock with dock_error); "
+                              "--param dock_tolerance is the recruit's own docking tolerance")
         if name not in fault_names():
             raise OptionError(option, f"unknown fault {name!r}; known: {', '.join(fault_names())}")
         targets = list(_PROBABILITIES) if name == "loss" else [_ALIASES.get(name, name)]
         value = _number(option, name, text.strip(), whole=name in _COUNTS)
-        if name in ("loss", *_PROBABILITIES) and value > 1:
-            raise OptionError(option, f"fault {name} is a probability in [0, 1], got {text!r}")
-        if name == "slip_min" and value > 1:
-            raise OptionError(option, f"fault slip_min must be at most 1, got {text!r}")
         for target in targets:
             if target in changes:
                 raise OptionError(option, f"fault {target} is given twice")
             changes[target] = int(value) if name in _COUNTS else value
-    return FaultSpec(**changes)
+    return FaultSpec(**changes, given=tuple(changes))
 
 
 class Faults:

@@ -68,8 +68,9 @@ def param_rows() -> list[tuple[str, str, str]]:
 
 def fault_rows() -> list[tuple[str, str, str]]:
     """Every fault: ``--fault NAME=VALUE`` sets it (``loss`` sets both message channels)."""
-    from shapec.formers.dam.faults import FaultSpec
+    from shapec.formers.dam.faults import SHOWN, FaultSpec, fault_names
 
-    rows = _rows(FaultSpec)
+    names = {**{n: n for n in fault_names()}, "bearing_noise_deg": "bearing_noise", **SHOWN}
+    rows = [(names[name], *rest) for name, *rest in _rows(FaultSpec) if name in names]
     rows.insert(0, ("loss", "0", "sets swarm_loss and bus_loss together"))
     return rows

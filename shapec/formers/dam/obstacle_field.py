@@ -15,7 +15,7 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from shapec.errors import InfeasibleError
+from shapec.errors import InfeasibleError, OptionError
 from shapec.maps import GridMap, random_map
 
 
@@ -35,6 +35,12 @@ def obstacle_field(
     sizes stay free."""
     cols = max(1, round(width / cell))
     rows = max(1, round(height / cell))
+    from shapec.formers.dam.config import MAX_OBSTACLE_CELLS
+
+    if rows * cols > MAX_OBSTACLE_CELLS:  # the auto arena of a big swarm, or a fine cell
+        raise OptionError("--param", f"the obstacle field would have {rows * cols:,} cells "
+                          f"({width:g} x {height:g} sizes / obstacle_cell {cell:g}); at most "
+                          f"{MAX_OBSTACLE_CELLS:,}")  # fmt: skip
     cw, ch = width / cols, height / rows
     xs = (np.arange(cols) + 0.5) * cw
     ys = height - (np.arange(rows) + 0.5) * ch  # row 0 at the top, as map_obstacles reads it
