@@ -114,7 +114,7 @@ def test_form_reconfiguration_and_rotation(app: typer.Typer) -> None:
 @pytest.mark.parametrize(
     ("args", "code", "what"),
     [
-        (["--robots", "3"], 1, "too few robots"),
+        (["--robots", "3"], 2, "too few robots"),
         (["--robots", "9"], 2, "--robots"),
         (["--at", "1,x"], 2, "--at"),
         (["--rotate", "45"], 2, "--rotate"),
@@ -205,7 +205,7 @@ def test_console_errors_have_no_traceback() -> None:
         "--no-record",
     ]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    assert res.returncode == 1
+    assert res.returncode == 2  # an input error (README, "Exit codes")
     assert "too few robots" in res.stderr and "Traceback" not in res.stderr
 
 
