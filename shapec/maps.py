@@ -23,6 +23,7 @@ import numpy as np
 
 from shapec.errors import ShapecError, SourceError, Span
 from shapec.lattice import Cell
+from shapec.ranges import MAX_SIDE  # the widest and tallest map, in cells
 from shapec.textfile import read_text
 
 FREE_CHARS = frozenset(".GS")
@@ -92,9 +93,15 @@ def _header_int(lines: list[str], k: int, key: str, path: Path, text: str) -> in
     if k >= len(lines):
         raise _err(f"missing '{key} N' header line", path, text, len(lines) or 1)
     parts = lines[k].split()
-    if len(parts) != 2 or parts[0] != key or not parts[1].isdigit() or int(parts[1]) == 0:
+    digits = parts[1] if len(parts) == 2 else ""
+    # ASCII digits only ('²'.isdigit() is true), and the size checked before int() and zeros()
+    if parts[:1] != [key] or not (digits.isascii() and digits.isdigit()) or not digits.strip("0"):
         raise _err(f"expected '{key} N' with N a positive integer", path, text, k + 1)
-    return int(parts[1])
+    if len(digits) > 6 or int(digits) > MAX_SIDE:
+        shown = digits if len(digits) <= 24 else f"a number of {len(digits):,} digits"
+        way = {"width": "wide", "height": "high"}[key]
+        raise _err(f"{key} {shown}: a map is at most {MAX_SIDE:,} cells {way}", path, text, k + 1)
+    return int(digits)
 
 
 def parse_map(text: str, path: Path | str = "<string>") -> GridMap:
