@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
 from typing import Annotated
 
@@ -26,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "import_",
     "plan",
     "examples",
+    "runs",
 )
 
 HELP = "\n\n".join((
@@ -37,6 +39,7 @@ HELP = "\n\n".join((
     "  shapec form cross --algo dam --seed 1",
     "  shapec render runs/cross-dam-s1/cross.rrd -o cross.gif",
     "  shapec sweep --list",
+    "  shapec runs clean --dry-run",
 ))
 
 app = typer.Typer(
@@ -69,11 +72,18 @@ for _name in COMMAND_MODULES:
 install(app)  # plain metavars in every help text (shapec.cli.manual)
 
 
+def _terminated(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)
+
+
 def run() -> None:
     """Console entry point: domain errors become a message and an exit code, no traceback.
 
     typer's standalone mode already turns usage errors into a message and exit code 2.
+    SIGTERM ends the command like Ctrl-C does, through every ``finally`` (temporary files
+    removed, nothing half-written left under a final name).
     """
+    signal.signal(signal.SIGTERM, _terminated)
     try:
         app()
     except ShapecError as err:

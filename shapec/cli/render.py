@@ -112,7 +112,7 @@ def _animate(run: object, out: Path, fps: int, length: float, force: bool, quiet
 
                 frames = write_animation(run, tmp, fps=fps, length=length, progress=step)
         check_target(out, force, "picture file")
-        publish(tmp, out)
+        publish(tmp, out, force=force)  # exclusive without force
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

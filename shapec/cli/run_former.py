@@ -87,22 +87,36 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
 
 
 def _write_folder(result: FormResult, algo: str, task: Any, values: dict[str, Any]) -> None:
-    """runs/<shape>-<algo>-s<seed>/: the recording, summary.json, the former's own files."""
-    from shapec.runs import atomic_write_text, new_run_dir, slug
+    """runs/<shape>-<algo>-s<seed>/: the recording, the former's own files, summary.json last
+    (the folder's mark of completeness). A write that fails takes the new folder with it."""
+    import shutil
+
+    from shapec.runs import SUMMARY, atomic_write_text, incomplete_runs, new_run_dir, slug
 
     name = task.organism.name
-    folder = new_run_dir(values["out_dir"], f"{name}-{algo}-s{values['seed']}")
-    recording = None
-    if not values["no_record"] and result.trace is not None and result.info is not None:
-        from shapec.record import record_run
+    parent = values["out_dir"] if values["out_dir"] is not None else Path("runs")
+    folder = new_run_dir(parent, f"{name}-{algo}-s{values['seed']}")
+    try:
+        recording = None
+        if not values["no_record"] and result.trace is not None and result.info is not None:
+            from shapec.record import record_run
 
-        path = values["record"] or folder / f"{slug(name)}.rrd"
-        recording = str(record_run(result.trace, result.info, Path(path), force=values["force"]))
-    result.statistics["recording"] = recording
-    result.statistics["out_dir"] = str(folder)
-    registry.get(algo).write_outputs(result, folder)
-    if not (folder / "summary.json").exists():
-        atomic_write_text(folder / "summary.json", json.dumps(result.statistics, indent=1) + "\n")
+            path = values["record"] or folder / f"{slug(name)}.rrd"
+            recording = str(record_run(result.trace, result.info, Path(path),
+                                       force=values["force"]))  # fmt: skip
+        result.statistics["recording"] = recording
+        result.statistics["out_dir"] = str(folder)
+        registry.get(algo).write_outputs(result, folder)
+        if not (folder / SUMMARY).exists():
+            atomic_write_text(folder / SUMMARY, json.dumps(result.statistics, indent=1) + "\n")
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)  # ours, just made: nothing half-written stays
+        raise
+    stale = [p for p in incomplete_runs(parent) if p != folder]
+    if stale:
+        shown = ", ".join(p.name for p in stale[:3]) + (", ..." if len(stale) > 3 else "")
+        print(f"note: {len(stale)} incomplete run folder(s) in {parent} (no {SUMMARY}: {shown}); "
+              f"shapec runs clean {parent} removes them", file=sys.stderr)  # fmt: skip
 
 
 def _exit(result: FormResult) -> int:

@@ -6,6 +6,7 @@ give the same call behind one interface, so ``--no-record`` and tests can swap i
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Protocol
 
@@ -20,6 +21,9 @@ def record_run(
     The file appears complete or not at all (temporary file, then rename). Without ``force``
     an existing ``out`` is a ShapecError naming it, and stays untouched.
     """
+    # rerun's own log lines (a full disk: a WARN and an ERROR) would come before the one line
+    # saved_recording gives; a RUST_LOG the user set still wins.
+    os.environ.setdefault("RUST_LOG", "off")
     # rerun takes ~0.4 s to import: only runs that record pay for it.
     from shapec.record import grid, sim
     from shapec.record.blueprint import RunShape, goal_bounds, run_blueprint

@@ -8,6 +8,7 @@ bytes differ, since rerun stamps chunk ids).
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import uuid
@@ -21,8 +22,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from shapec.errors import ShapecError
 from shapec.record import paths
-from shapec.runs import check_target, publish, temp_beside
+from shapec.runs import check_target, follow, publish, temp_beside, write_error
 from shapec.trace import Event, RunInfo
 
 APPLICATION_ID = "shapec"
@@ -88,6 +90,7 @@ def saved_recording(
     The stream writes to a temporary file beside ``out``, closed with its footer and renamed
     over ``out`` at the end; on an error the temporary file is removed and ``out`` untouched.
     """
+    out = follow(out)
     check_target(out, force, "recording file")
     fd, tmp = temp_beside(out)
     os.close(fd)
@@ -100,12 +103,34 @@ def saved_recording(
         rec.send_recording_name(f"{info.organism} {info.algo} seed {info.seed}")
         yield rec
         rec.disconnect()  # flushes and writes the footer rerun rrd verify wants
-        check_target(out, force, "recording file")  # someone may have written it meanwhile
-        publish(tmp, out)
+        _check_complete(tmp, out)
+        publish(tmp, out, force=force)  # exclusive without force
     except BaseException:
         rec.disconnect()
-        tmp.unlink(missing_ok=True)
         raise
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+#: The last bytes of an .rrd that rerun closed with its footer (rerun 0.41's RRF2 format).
+_FOOTER = b"RRF2FOOT"
+
+
+def _check_complete(tmp: Path, out: Path) -> None:
+    """Refuse a recording rerun could not finish: its sink reports no write error (a full disk
+    leaves a truncated file without the footer), so the file's end is checked."""
+    try:
+        with tmp.open("rb") as fh:
+            fh.seek(max(0, tmp.stat().st_size - 64))
+            tail = fh.read()
+    except OSError as err:
+        raise write_error(err, out) from err
+    if _FOOTER in tail:
+        return
+    free = os.statvfs(tmp.parent).f_bavail * os.statvfs(tmp.parent).f_frsize
+    if free < 1 << 20:
+        raise write_error(OSError(errno.ENOSPC, "No space left on device"), out)
+    raise ShapecError(f"error: the recording {out} could not be written completely")
 
 
 #: Wall-clock measurements formers report (statistics keys, series names). They differ between
