@@ -58,8 +58,10 @@ def test_a_sweep_refused_by_the_lock_touches_no_file(spec_dir: Path) -> None:
     with folder_lock(out), pytest.raises(ShapecError, match="another sweep"):
         run_sweep(other, out, workers=0)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
-    run_sweep(other, out, workers=0)  # once the lock is free, the new spec is written
-    assert '"count":5' in (out / SPEC_NAME).read_text()
+    # Once the lock is free, the other spec is still refused: a folder holds one experiment.
+    with pytest.raises(ShapecError, match=rf"{out} holds another sweep \(they differ in"):
+        run_sweep(other, out, workers=0)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
 def test_the_lock_is_held_for_the_whole_sweep(spec_dir: Path) -> None:

@@ -187,6 +187,8 @@ def _run(
     task_box: list[int] = []
 
     def on_start(todo: int, skipped: int) -> None:
+        # started here, not before: an error in the checks before the runs stays one line
+        progress.start()
         label = f"{spec.name}" + (f" ({skipped} done before)" if skipped else "")
         task_box.append(progress.add_task(label, total=todo, counts=""))
 
@@ -195,9 +197,12 @@ def _run(
         text = " ".join(f"{s}:{n}" for s, n in sorted(counts.items()))
         progress.update(task_box[0], advance=1, counts=text)
 
-    with progress:
+    try:
         return run_sweep(spec, out_dir, workers=workers, cluster=cluster, record=record,
                          retry_failed=retry_failed, on_start=on_start, on_row=on_row)  # fmt: skip
+    finally:
+        if task_box:
+            progress.stop()
 
 
 def _dry_run(spec: SweepSpec, out_dir: Path) -> None:

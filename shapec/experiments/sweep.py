@@ -80,11 +80,40 @@ def run_sweep(
     """
     runs = expand(spec)
     check_runs(runs)
+    if cluster is not None:  # a bad address is refused before the folder is touched
+        from shapec.experiments.dask_backend import check_cluster
+
+        check_cluster(cluster)
     make_folder(out_dir, f"cannot make the sweep folder {out_dir}")
     with folder_lock(out_dir):
-        atomic_write_text(out_dir / SPEC_NAME, canonical_json(spec.to_json()) + "\n", force=True)
+        text = canonical_json(spec.to_json()) + "\n"
+        _check_same_experiment(out_dir, text)
+        atomic_write_text(out_dir / SPEC_NAME, text, force=True)
         return _run_locked(spec, runs, out_dir, workers, cluster, record, retry_failed,
                            on_start, on_row)  # fmt: skip
+
+
+def _check_same_experiment(out_dir: Path, text: str) -> None:
+    """Refuse a folder that holds another experiment: one table must not mix two specs."""
+    import json
+
+    path = out_dir / SPEC_NAME
+    try:
+        old = path.read_text(encoding="utf-8")
+    except FileNotFoundError:  # a new folder (a results.csv alone is checked as a table)
+        return
+    except (OSError, UnicodeDecodeError) as err:
+        raise ShapecError(f"error: cannot read {path}: {err}") from None
+    if old == text:
+        return
+    try:
+        before, now = json.loads(old), json.loads(text)
+        differ = sorted(k for k in {*before, *now} if before.get(k) != now.get(k))
+    except (json.JSONDecodeError, AttributeError):
+        differ = []
+    what = f" (they differ in {', '.join(differ)})" if differ else ""
+    raise ShapecError(f"error: {out_dir} holds another sweep{what}; a folder holds one "
+                      "experiment: use another --out folder")  # fmt: skip
 
 
 @contextmanager
@@ -118,6 +147,10 @@ def _run_locked(
     with ResultsTable.open(out_dir / RESULTS_NAME, columns) as table:
         done = table.done_keys(retry_failed=retry_failed)
         todo = [r for r in runs if r.key not in done]
+        lost = len(table.lost_keys() & {r.key for r in todo})
+        if lost:
+            print(f"note: {lost} runs the infrastructure lost last time (a scheduler or worker "
+                  "lost, error 'lost: ...') are run again", file=sys.stderr)  # fmt: skip
         summary = SweepSummary(table=table.path, total=len(runs), skipped=len(runs) - len(todo))
         if on_start is not None:
             on_start(len(todo), summary.skipped)

@@ -24,7 +24,11 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from shapec.errors import ShapecError
-from shapec.runs import atomic_write_text
+from shapec.runs import atomic_write_text, write_error
+
+#: The start of a crashed row's error when the infrastructure, not the run, failed (a
+#: scheduler or worker lost): a resumed sweep runs such rows again by default.
+LOST = "lost: "
 
 #: The parameters and outcome of a run, in this order, at the start of every table.
 FIXED_COLUMNS: tuple[str, ...] = (
@@ -83,16 +87,33 @@ class ResultsTable:
         return cls(path, fh, header, rows)
 
     def done_keys(self, *, retry_failed: bool = False) -> set[str]:
-        """Keys of runs already in the table (with ``retry_failed``: only the ``ok`` ones)."""
+        """Keys of runs already in the table (with ``retry_failed``: only the ``ok`` ones).
+
+        A run the infrastructure lost (``lost_keys``) is never done: it runs again."""
         latest = {r["key"]: r for r in self.rows}
-        return {k for k, r in latest.items() if not retry_failed or r.get("status") == "ok"}
+        lost = self.lost_keys()
+        return {k for k, r in latest.items()
+                if k not in lost and (not retry_failed or r.get("status") == "ok")}  # fmt: skip
+
+    def lost_keys(self) -> set[str]:
+        """Keys whose last row is a crash of the infrastructure (a scheduler or worker lost,
+        ``error`` starting with ``lost: ``), not of the run itself."""
+        latest = {r["key"]: r for r in self.rows}
+        return {
+            k for k, r in latest.items()
+            if r.get("status") == "crashed" and str(r.get("error") or "").startswith(LOST)
+        }  # fmt: skip
 
     def append(self, row: dict[str, Any]) -> None:
-        """Write one row and make it durable (flush + fsync) before returning."""
+        """Write one row and make it durable (flush + fsync) before returning; a full disk
+        is one line (a cut last line is repaired when the table is opened again)."""
         record = format_row(row, self.columns)
-        self._writer.writerow(record)
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+        try:
+            self._writer.writerow(record)
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as err:
+            raise write_error(err, self.path) from None
         self.rows.append(parse_row(dict(zip(self.columns, record, strict=True))))
 
     def close(self) -> None:
