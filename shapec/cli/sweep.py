@@ -147,9 +147,11 @@ def sweep(
     )
     crashed = summary.counts.get("crashed", 0)
     if crashed:
+        lost = (f"; {summary.lost} of them lost by the cluster (a scheduler or worker lost): "
+                "the same command runs those again") if summary.lost else ""  # fmt: skip
         typer.echo(
             f"error: {crashed} run{'s' if crashed > 1 else ''} crashed (see the error column "
-            f"of {summary.table}; --retry-failed runs them again)",
+            f"of {summary.table}; --retry-failed runs them again{lost})",
             err=True,
         )
         raise typer.Exit(1)

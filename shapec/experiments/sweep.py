@@ -31,7 +31,7 @@ from shapec.errors import ShapecError
 from shapec.experiments.algorithms import lookup
 from shapec.experiments.checks import check_runs
 from shapec.experiments.spec import RunSpec, SweepSpec, canonical_json, expand
-from shapec.experiments.table import ResultsTable, table_columns
+from shapec.experiments.table import LOST, ResultsTable, table_columns
 from shapec.experiments.worker import Row, crashed_row, execute_run
 from shapec.runs import atomic_write_text, make_folder
 
@@ -53,6 +53,7 @@ class SweepSummary:
     total: int
     skipped: int
     counts: dict[str, int] = field(default_factory=dict)  # status -> rows written now
+    lost: int = 0  # of the crashed rows written now, those the infrastructure lost
 
     @property
     def written(self) -> int:
@@ -164,6 +165,7 @@ def _run_locked(
                     row["recording"] = _relative(row.get("recording"), out_dir)
                     table.append(row)
                     summary.counts[row["status"]] = summary.counts.get(row["status"], 0) + 1
+                    summary.lost += str(row.get("error") or "").startswith(LOST)
                     if on_row is not None:
                         on_row(row)
             except KeyboardInterrupt:
