@@ -10,10 +10,13 @@ at the end of that line. Formatting then parsing gives the same AST, hence the s
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 from shapec.dsl import ast
-from shapec.dsl.parser import lark_parser, parse_text
+from shapec.dsl.parser import parse_text
+from shapec.errors import SourceError, Span
+from shapec.textfile import MAX_TEXT_BYTES
 
 INDENT = "  "
 INLINE_MAX_ENTRIES = 3
@@ -38,27 +41,51 @@ class Comment:
     trailing: bool  # code before it on the same line
 
 
+#: A string or a comment: the only tokens of the grammar that can hold '#' or '"' (the
+#: grammar's STRING and COMMENT terminals), so scanning for both finds every comment of a
+#: source that parses, without lexing every token again (a 10 MB file of comments: seconds).
+_STRING_OR_COMMENT = re.compile(r'"[^"\\\n]*+(?:\\.[^"\\\n]*+)*+"|#[^\n]*')
+
+
 def comments_of(text: str) -> list[Comment]:
-    """The comments of a source text, in order (lexed with the grammar's own terminals)."""
-    lines = text.splitlines()
+    """The comments of a source text that parses, in order."""
     out = []
-    for tok in lark_parser().lex(text, dont_ignore=True):
-        if tok.type == "COMMENT":
-            line = tok.line or 1
-            before = lines[line - 1][: (tok.column or 1) - 1]
-            out.append(Comment(line, str(tok).rstrip(), bool(before.strip())))
+    line, line_start, pos = 1, 0, 0
+    for m in _STRING_OR_COMMENT.finditer(text):
+        if not m.group().startswith("#"):
+            continue
+        breaks = text.count("\n", pos, m.start())
+        if breaks:
+            line += breaks
+            line_start = text.rfind("\n", 0, m.start()) + 1
+        pos = m.start()
+        before = text[line_start : m.start()]
+        out.append(Comment(line, m.group().rstrip(), bool(before.strip())))
     return out
 
 
 def format_expr(expr: ast.Expr, parent: int = 0, right: bool = False) -> str:
-    """An expression with only the parentheses its tree needs (left-associative ops)."""
-    if isinstance(expr, ast.Number):
-        return str(expr.value)
-    if isinstance(expr, ast.Var):
-        return expr.name
-    prec = _PREC[expr.op]
-    text = f"{format_expr(expr.left, prec)} {expr.op} {format_expr(expr.right, prec, True)}"
-    return f"({text})" if prec < parent or (right and prec == parent) else text
+    """An expression with only the parentheses its tree needs (left-associative ops).
+
+    Without recursion: a sum of thousands of terms is a tree thousands deep."""
+    done: list[str] = []  # the texts of finished operands, in order
+    work: list[tuple[ast.Expr, int, bool, bool]] = [(expr, parent, right, False)]
+    while work:
+        node, outer, on_right, operands_done = work.pop()
+        if isinstance(node, ast.Number):
+            done.append(str(node.value))
+        elif isinstance(node, ast.Var):
+            done.append(node.name)
+        elif not operands_done:
+            prec = _PREC[node.op]
+            work += [(node, outer, on_right, True), (node.right, prec, True, False),
+                     (node.left, prec, False, False)]  # fmt: skip
+        else:
+            prec = _PREC[node.op]
+            rhs = done.pop()
+            text = f"{done.pop()} {node.op} {rhs}"
+            done.append(f"({text})" if prec < outer or (on_right and prec == outer) else text)
+    return done[0]
 
 
 def _head(node: ast.Node) -> str:
@@ -149,28 +176,60 @@ def _quote(text: str) -> str:
 
 
 def _place_comments(lines: list[_Line], comments: list[Comment]) -> list[_Line]:
+    """The lines with the comments in place, in O((lines + comments) log lines).
+
+    A trailing comment ends the last line that starts at or before it (the greatest origin,
+    then the latest line); a comment on its own line (or a trailing one with no such line) goes
+    before the first line that starts after it, at that line's depth (inside a closing
+    brace's block), and takes over its blank line before a top-level item."""
+    import bisect
+
     out = list(lines)
+    # First line starting after x: the first index whose running maximum origin exceeds x.
+    running: list[int] = []
+    for ln in out:
+        running.append(max(ln.origin, running[-1]) if running else ln.origin)
+    # Last line starting at or before x: by (origin, index).
+    order = sorted(range(len(out)), key=lambda k: (out[k].origin, k))
+    origins = [out[k].origin for k in order]
+    before: dict[int, list[_Line]] = {}  # original index (len(out): the end) -> comment lines
     for c in comments:
         if c.trailing:
-            at = [
-                i for i, ln in enumerate(out) if ln.origin <= c.line and not ln.text.startswith("#")
-            ]
+            at = bisect.bisect_right(origins, c.line)
             if at:
-                i = max(at, key=lambda k: (out[k].origin, k))
+                i = order[at - 1]
                 out[i] = _Line(out[i].depth, f"{out[i].text}  {c.text}", out[i].origin,
                                out[i].closes, out[i].opens, out[i].top)  # fmt: skip
                 continue
-        nxt = next((i for i, ln in enumerate(out) if ln.origin > c.line), len(out))
-        depth = 0
-        top = False
+        nxt = bisect.bisect_right(running, c.line)
+        depth, top = 0, False
         if nxt < len(out):
             depth = out[nxt].depth + (1 if out[nxt].closes else 0)
             top, out[nxt].top = out[nxt].top, False
-        out.insert(nxt, _Line(depth, c.text, c.line, top=top))
-    return out
+        before.setdefault(nxt, []).append(_Line(depth, c.text, c.line, top=top))
+    placed: list[_Line] = []
+    for i, ln in enumerate(out):
+        placed += before.get(i, ())
+        placed.append(ln)
+    placed += before.get(len(out), ())
+    return placed
+
+
+def _size(lines: list[_Line]) -> int:
+    """An upper bound of the joined text's length: every line, its indent, a blank before it."""
+    return sum(len(INDENT) * ln.depth + len(ln.text) + 2 for ln in lines)
 
 
 def _join(lines: list[_Line], source: list[str]) -> str:
+    size = _size(lines)
+    if size > MAX_TEXT_BYTES:  # deep nesting: two spaces a level on every line
+        depth = max(ln.depth for ln in lines)
+        raise SourceError(
+            f"the canonical form would be up to {size / 1e6:,.0f} MB ({len(lines):,} lines, "
+            f"nested up to {depth:,} deep, {len(INDENT)} spaces a level), over the "
+            f"{MAX_TEXT_BYTES / 1e6:,.0f} MB limit of a source file; nothing was written",
+            Span(1, 1),
+        )
     text: list[str] = []
     prev: _Line | None = None
     for ln in lines:
@@ -202,4 +261,7 @@ def format_ast(
 def format_source(text: str, path: str = "<string>") -> str:
     """The canonical form of organism source text (raises ``SourceError`` if it doesn't parse)."""
     tree = parse_text(text, path)
-    return format_ast(tree, comments_of(text), text)
+    try:
+        return format_ast(tree, comments_of(text), text)
+    except SourceError as err:
+        raise err.with_source(path, text) from None

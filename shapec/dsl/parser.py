@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import importlib.resources
+import re
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -69,18 +70,15 @@ def _block(children: list) -> ast.Block | None:
     return last if isinstance(last, ast.Block) else None
 
 
+#: A backslash and the character it escapes (the STRING terminal has no other escapes).
+_ESCAPE = re.compile(r"\\(.)", re.DOTALL)
+
+
 def _unquote(tok: Token) -> str:
-    body = str(tok)[1:-1]
-    out: list[str] = []
-    i = 0
-    while i < len(body):
-        c = body[i]
-        if c == "\\" and i + 1 < len(body):
-            i += 1
-            c = body[i]
-        out.append(c)
-        i += 1
-    return "".join(out)
+    """The string's text: each backslash escape becomes the character after it (one regex
+    split, not a Python step per character or per escape: 9 MB in a fraction of a second).
+    ``split`` keeps the captured characters between the pieces: joined, they are the text."""
+    return "".join(_ESCAPE.split(str(tok)[1:-1]))
 
 
 def _join(first: Span, last: Span) -> Span:
