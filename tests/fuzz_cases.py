@@ -125,3 +125,33 @@ def check_case(name: str, data: bytes) -> Outcome:
         lines = data.count(b"\n") + 1
         assert 1 <= int(m[1]) <= lines + 1 and int(m[2]) >= 1, line
     return Outcome(kind, line, seconds)
+
+
+#: Hostile number texts for every numeric input (options, --param, --fault, map headers).
+HOSTILE_NUMBERS = (
+    "", " ", "-1", "0", "1", "1.5", "99999999999", "9" * 400, "9" * 5000, "1e308", "-1e308",
+    "inf", "-inf", "nan", "²", "٣", "1_000", "0x10", "1e", "+", "--1", "9223372036854775808",
+    "1000000000", "0.0000001", "12abc", "\x00", "1,5",
+)  # fmt: skip
+
+
+@st.composite
+def option_cases(draw: st.DrawFn) -> tuple[str, list[str]]:
+    """(``--param`` or ``--fault``, NAME=VALUE items): known names, hostile values."""
+    from shapec.formers.dam.config import field_names
+    from shapec.formers.dam.faults import fault_names
+
+    kind = draw(st.sampled_from(("--param", "--fault")))
+    names = field_names() if kind == "--param" else fault_names()
+    value = st.sampled_from(HOSTILE_NUMBERS) | st.text(max_size=12)
+    items = draw(st.lists(st.tuples(st.sampled_from(names), value), min_size=1, max_size=3))
+    return kind, [f"{n}={v}" for n, v in items]
+
+
+@st.composite
+def map_headers(draw: st.DrawFn) -> str:
+    """MovingAI map text with hostile ``height``/``width`` values and a few rows."""
+    height = draw(st.sampled_from(HOSTILE_NUMBERS) | st.integers(0, 12).map(str))
+    width = draw(st.sampled_from(HOSTILE_NUMBERS) | st.integers(0, 12).map(str))
+    rows = draw(st.lists(st.text(alphabet=".@GT", min_size=0, max_size=12), max_size=6))
+    return f"type octile\nheight {height}\nwidth {width}\nmap\n" + "\n".join(rows) + "\n"

@@ -127,8 +127,13 @@ def _check_complete(tmp: Path, out: Path) -> None:
         raise write_error(err, out) from err
     if _FOOTER in tail:
         return
-    free = os.statvfs(tmp.parent).f_bavail * os.statvfs(tmp.parent).f_frsize
-    if free < 1 << 20:
+    import resource
+
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit != resource.RLIM_INFINITY and tmp.stat().st_size >= limit:
+        raise write_error(OSError(errno.EFBIG, "File too large"), out)
+    fs = os.statvfs(tmp.parent)
+    if fs.f_bavail * fs.f_frsize < 1 << 20:
         raise write_error(OSError(errno.ENOSPC, "No space left on device"), out)
     raise ShapecError(f"error: the recording {out} could not be written completely")
 
