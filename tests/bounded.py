@@ -4,6 +4,7 @@ time and peak resident memory (from ``os.wait4``), so tests can bound one case."
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -44,8 +45,14 @@ class Outcome:
         return (self.stderr or self.stdout).splitlines()[0] if (self.stderr or self.stdout) else ""
 
 
-def run_bounded(args: list[str], timeout: float = 30.0, cwd: Path | None = None) -> Outcome:
-    """``shapec ARGS`` in a child; killed (and reported as -9) after ``timeout`` seconds."""
+def run_bounded(
+    args: list[str], timeout: float = 30.0, cwd: Path | None = None, fsize: int | None = None
+) -> Outcome:
+    """``shapec ARGS`` in a child; killed (and reported as -9) after ``timeout`` seconds.
+
+    ``fsize``: the child's largest file (RLIMIT_FSIZE, bytes), a full disk in miniature; its
+    rerun analytics is then off and its home its own (analytics files under the limit can
+    block rerun's save())."""
     with (
         tempfile.TemporaryFile() as out,
         tempfile.TemporaryFile() as err,
@@ -53,10 +60,18 @@ def run_bounded(args: list[str], timeout: float = 30.0, cwd: Path | None = None)
     ):
         hwm = Path(scratch) / "status"
         env = {**os.environ, "SHAPEC_HWM": str(hwm)}
+        if fsize is not None:
+            env.update(RERUN_ANALYTICS="0", XDG_DATA_HOME=scratch, XDG_CONFIG_HOME=scratch)
+
+        def limit() -> None:
+            if fsize is not None:
+                resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
+
         start = time.perf_counter()
         proc = subprocess.Popen(
-            [sys.executable, "-c", CLI, *args], stdout=out, stderr=err, cwd=cwd, env=env
-        )
+            [sys.executable, "-c", CLI, *args], stdout=out, stderr=err, cwd=cwd, env=env,
+            preexec_fn=limit if fsize is not None else None,
+        )  # fmt: skip
         while True:
             pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
             if pid:

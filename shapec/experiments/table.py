@@ -14,6 +14,7 @@ two sweeps from writing the same table at once.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import fcntl
 import io
@@ -61,7 +62,6 @@ class ResultsTable:
         self._fh = fh
         self.columns = columns
         self.rows = rows  # rows already in the file when it was opened
-        self._writer = csv.writer(fh, lineterminator="\n")
 
     @classmethod
     def open(cls, path: Path, columns: Sequence[str]) -> ResultsTable:
@@ -105,14 +105,24 @@ class ResultsTable:
         }  # fmt: skip
 
     def append(self, row: dict[str, Any]) -> None:
-        """Write one row and make it durable (flush + fsync) before returning; a full disk
-        is one line (a cut last line is repaired when the table is opened again)."""
+        """Write one row and make it durable (fsync) before returning.
+
+        Written with one unbuffered write: a write that fails (a full disk) is cut off
+        again at once, so the table ends with its last whole row, and is one line."""
+        buf = io.StringIO()
         record = format_row(row, self.columns)
+        csv.writer(buf, lineterminator="\n").writerow(record)
+        data = buf.getvalue().encode("utf-8")
+        fd = self._fh.fileno()
+        size = os.fstat(fd).st_size
         try:
-            self._writer.writerow(record)
-            self._fh.flush()
-            os.fsync(self._fh.fileno())
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view) :]  # O_APPEND: always at the end
+            os.fsync(fd)
         except OSError as err:
+            with contextlib.suppress(OSError):
+                os.ftruncate(fd, size)
             raise write_error(err, self.path) from None
         self.rows.append(parse_row(dict(zip(self.columns, record, strict=True))))
 
