@@ -1,8 +1,11 @@
-"""The fuzz property of tests/test_fuzz.py over many more cases: mutated example sources
-must compile or fail with one located error line, each within 10 s and 1 GB.
+"""The fuzz properties of tests/test_fuzz.py over many more cases: mutated example sources
+must compile or fail with one located error line, each within 10 s and 1 GB; hostile numbers
+in --param/--fault must give a config or one option error; hostile map headers a map or one
+located error, refused before the grid is made.
 
 Prints how many cases compiled and how many failed with which error (by message head), the
-slowest case and the process's peak memory; a failing case is shrunk by hypothesis and shown.
+slowest case and the process's peak memory, then the same for options and map headers; a
+failing case is shrunk by hypothesis and shown.
 
     python benchmarks/fuzz.py [--cases 5000] [--seed 0]
 """
@@ -18,7 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from fuzz_cases import BYTES, cases, check_case, peak_bytes
+from fuzz_cases import BYTES, cases, check_case, map_headers, option_cases, peak_bytes
 from hypothesis import HealthCheck, given, seed, settings
 
 
@@ -61,7 +64,61 @@ def main() -> int:
           f"peak memory {peak_bytes() / 2**20:.0f} MiB")  # fmt: skip
     for what, n in kinds.most_common(12):
         print(f"  {n:6d}  {what}")
+    failed |= _numbers(args.cases // 5, args.seed, baseline)
     return 1 if failed else 0
+
+
+def _numbers(n: int, at: int, baseline: int) -> bool:
+    """Option and map-header fuzz: ``n`` cases each; whether one failed."""
+    from shapec.errors import OptionError, SourceError
+    from shapec.formers.dam.config import DamConfig, apply_params
+    from shapec.formers.dam.faults import parse_faults
+    from shapec.maps import parse_map
+
+    kinds: collections.Counter[str] = collections.Counter()
+    slowest = 0.0
+
+    @seed(at)
+    @settings(max_examples=n, deadline=None, database=None,
+              suppress_health_check=list(HealthCheck))  # fmt: skip
+    @given(option_cases())
+    def options(case: tuple[str, list[str]]) -> None:
+        kind, items = case
+        try:
+            apply_params(DamConfig(), items) if kind == "--param" else parse_faults(items)
+            kinds[f"{kind} accepted"] += 1
+        except OptionError as err:
+            assert str(err).startswith(f"error: {kind}: ") and "\n" not in str(err), str(err)
+            kinds[f"{kind} refused: " + _head(err.detail)] += 1
+
+    @seed(at)
+    @settings(max_examples=n, deadline=None, database=None,
+              suppress_health_check=list(HealthCheck))  # fmt: skip
+    @given(map_headers())
+    def maps(text: str) -> None:
+        nonlocal slowest
+        start = time.perf_counter()
+        try:
+            parse_map(text, "h.map")
+            kinds["map accepted"] += 1
+        except SourceError as err:
+            assert err.render().startswith("h.map:"), err.render()
+            kinds["map refused: " + _head(err.message)] += 1
+        slowest = max(slowest, time.perf_counter() - start)
+        assert peak_bytes() - baseline < BYTES
+
+    failed = False
+    for prop in (options, maps):
+        try:
+            prop()
+        except AssertionError as err:
+            failed = True
+            print(f"FAILED: {err}")
+    verdict = "a failure (above)" if failed else "no failure"
+    print(f"{n} option cases and {n} map headers: {verdict}; slowest map {slowest * 1000:.0f} ms; peak memory {peak_bytes() / 2**20:.0f} MiB")
+    for what, k in kinds.most_common(14):
+        print(f"  {k:6d}  {what}")
+    return failed
 
 
 def _head(message: str) -> str:
