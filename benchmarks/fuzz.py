@@ -115,7 +115,8 @@ def _numbers(n: int, at: int, baseline: int) -> bool:
             failed = True
             print(f"FAILED: {err}")
     verdict = "a failure (above)" if failed else "no failure"
-    print(f"{n} option cases and {n} map headers: {verdict}; slowest map {slowest * 1000:.0f} ms; peak memory {peak_bytes() / 2**20:.0f} MiB")
+    print(f"{n} option cases and {n} map headers: {verdict}; slowest map "
+          f"{slowest * 1000:.0f} ms; peak memory {peak_bytes() / 2**20:.0f} MiB")
     for what, k in kinds.most_common(14):
         print(f"  {k:6d}  {what}")
     return failed
