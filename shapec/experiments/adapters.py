@@ -119,6 +119,11 @@ def run_options(run: RunSpec) -> tuple[Any, dict[str, Any], Path | None]:
         params["start"] = _START_ALIASES.get(run.algo, {}).get(str(params["start"]),
                                                                params["start"])  # fmt: skip
     options = build(registry.options_type(run.algo), params)
+    if run.algo == "dam" and options.params:  # robots=... beside the robots axis: which wins?
+        from shapec.formers.dam.config import check_flag_conflicts
+
+        given = set(params) | ({"robots"} if run.robots is not None else set())
+        check_flag_conflicts(list(options.params), given, "params")
     return options, extras, source
 
 
