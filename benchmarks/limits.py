@@ -147,11 +147,11 @@ def cases(tmp: Path) -> list[Case]:
             *form, "--algo", "astar", "--robots", "3"]),
         *(Case(f"map width {w if len(w) < 24 else f'<{len(w):,} digits>'} ({cmd})", (2,),
                lambda w=w, cmd=cmd: (
-                   [*form, "--map", str(_map(tmp / "m.map", w))] if cmd == "form --map" else
+                   [*form, "--map", str(_map(tmp / "m.map", w))] if cmd == "form" else
                    ["plan", "--map", str(_map(tmp / "m.map", w)), "--scen",
                     str(_scen(tmp / "m.scen")), "-k", "1"]))
           for w in ("99999999999999999999", "²", dig5000, "1000000000")
-          for cmd in ("plan", "form --map")),
+          for cmd in ("plan", "form")),
         # issue 27: a full disk (a 20 KB file-size limit)
         Case("full disk: compile -o", (2,), lambda: ["compile", "lizard", "-f", "json", "-o",
              str(tmp / "full" / "lizard.json")], fsize=2000),
@@ -225,7 +225,7 @@ def racing_writers(tmp: Path, n: int = 4) -> tuple[int, int, bool]:
 
 def _row(case: Case, tmp: Path, folder: str, misses: list[str]) -> tuple[float, int]:
     out = run_bounded(case.args(), timeout=60, cwd=tmp, fsize=case.fsize)
-    line = out.first_line.replace(folder, "TMP")[:80]
+    line = out.first_line.replace(folder, "TMP").replace(f"{ROOT}/", "")[:80]
     mib = out.peak_bytes / 2**20
     print(f"{case.name:40s} {out.returncode:4d} {'/'.join(map(str, case.expect)):>6s} "
           f"{out.seconds:7.2f} {out.cpu_seconds:6.2f} {mib:5.0f}  {line}")  # fmt: skip

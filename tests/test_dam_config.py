@@ -81,6 +81,11 @@ def test_seed_place_parsing():
     assert parse_seed_at("4.5,6") == (4.5, 6.0)
     with pytest.raises(OptionError):
         parse_seed_at("4,")
+    for bad, words in (("nan,1", "must be finite"), ("1e308,2", "0 to 10,000 sizes")):
+        with pytest.raises(OptionError, match=words):
+            parse_seed_at(bad)
+    with pytest.raises(OptionError, match="^error: --param: expected one of"):
+        apply_params(DamConfig(), ["seed_at="])  # names the option it came from
 
 
 def test_auto_arena_grows_with_the_swarm():

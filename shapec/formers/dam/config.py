@@ -320,10 +320,17 @@ def parse_seed_at(text: str, option: str = "--seed-at") -> str | tuple[float, fl
     parts = text.split(",")
     if len(parts) == 2:
         try:
-            return float(parts[0]), float(parts[1])
+            x, y = float(parts[0]), float(parts[1])
         except ValueError:
             pass
-    raise OptionError(option, f"expected one of {', '.join(SEED_PLACES)} or X,Y; got {text!r}")
+        else:  # a place in the arena: finite, at most the widest arena
+            for axis, v in (("X", x), ("Y", y)):
+                if not math.isfinite(v):
+                    raise OptionError(option, f"seed place {axis} must be finite, got {text!r}")
+                ranges.within(option, f"seed place {axis}", v, 0, ranges.MAX_SIDE, "sizes")
+            return x, y
+    shown = text if len(text) <= 40 else text[:20] + "..."
+    raise OptionError(option, f"expected one of {', '.join(SEED_PLACES)} or X,Y; got {shown!r}")
 
 
 def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
@@ -412,4 +419,6 @@ def apply_params(cfg: DamConfig, params: list[str], option: str = "--param") -> 
         if name in changes:  # the last would silently win
             raise OptionError(option, f"parameter {name} is given twice")
         changes[name] = _convert(option, name, text.strip(), hints[name])
+        if name == "seed_at":  # named here: validate() names --seed-at, the flag
+            parse_seed_at(changes[name], option)
     return validate(dataclasses.replace(cfg, **changes), option)
