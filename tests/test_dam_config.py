@@ -84,7 +84,7 @@ def test_seed_place_parsing():
     for bad, words in (("nan,1", "must be finite"), ("1e308,2", "0 to 10,000 sizes")):
         with pytest.raises(OptionError, match=words):
             parse_seed_at(bad)
-    with pytest.raises(OptionError, match="^error: --param: expected one of"):
+    with pytest.raises(OptionError, match=r"^error: --param: expected one of"):
         apply_params(DamConfig(), ["seed_at="])  # names the option it came from
 
 
