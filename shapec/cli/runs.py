@@ -13,14 +13,16 @@ from typing import Annotated
 import typer
 
 runs_app = typer.Typer(
-    name="runs", help="Run folders: find and remove incomplete ones.", no_args_is_help=True
+    name="runs",
+    help="Run folders: find and remove incomplete ones.\n\nExample: shapec runs clean --dry-run",
+    no_args_is_help=True,
 )
 
 
 @runs_app.command("clean")
 def clean(
     folder: Annotated[
-        Path, typer.Argument(help="The folder holding run folders (default: runs).")
+        Path, typer.Argument(help="The folder holding the run folders.")
     ] = Path("runs"),
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="Only list the incomplete run folders.")
