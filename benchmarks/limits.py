@@ -119,6 +119,10 @@ def cases(tmp: Path) -> list[Case]:
             tmp / "n.org", H + "seed { F: chain " + "+".join(["1"] * 1200) + " }\n"))]),
         Case("fmt of 200,000 comment lines", (0,), lambda: ["fmt", str(_text(
             tmp / "o.org", H + "# c\n" * 200_000 + "seed { F: module }\n"))]),
+        Case("check of 2,450,000 comments (9.8 MB)", (0,), lambda: ["check", str(_text(
+            tmp / "p.org", H + "# c\n" * 2_450_000 + "seed { F: module }\n"))]),
+        Case("fmt of 2,450,000 comments (9.8 MB)", (0,), lambda: ["fmt", str(tmp / "p.org"),
+             "-o", str(tmp / "p-out.org")]),
         # issue 27: every number through one range check
         Case("--param robots=99999999999", (2,), lambda: [
             *form, "--param", "robots=99999999999"]),

@@ -217,7 +217,7 @@ def test_fmt_needs_no_recursion_and_refuses_an_output_over_the_cap() -> None:
     assert " + ".join(["1"] * 1200) in format_source(f"organism big\nseed {{ F: chain {terms} }}\n")
     deep = 3000  # 42 KB of source, 18 MB of canonical indents
     nested = "organism big\nseed { F: " + "module { M: " * deep + "module" + " }" * deep + " }\n"
-    with pytest.raises(SourceError, match="over the 10 MB limit of a source file"):
+    with pytest.raises(SourceError, match="more than 10 MB, the limit of a source file"):
         format_source(nested, "deep.org")
 
 

@@ -10,6 +10,7 @@ at the end of that line. Formatting then parsing gives the same AST, hence the s
 
 from __future__ import annotations
 
+import bisect
 import re
 from dataclasses import dataclass
 
@@ -24,7 +25,7 @@ INLINE_MAX_WIDTH = 88
 _PREC = {"+": 1, "-": 1, "*": 2}
 
 
-@dataclass
+@dataclass(slots=True)  # one per output line: 2.5 million for 10 MB of comments
 class _Line:
     depth: int
     text: str
@@ -34,7 +35,7 @@ class _Line:
     top: bool = False  # first line of a top-level item
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Comment:
     line: int
     text: str
@@ -103,11 +104,18 @@ def _block_of(node: ast.Node) -> ast.Block | None:
     return block if block is not None and block.entries else None
 
 
+def _any_within(lines: list[int], low: int, high: int) -> bool:
+    """Whether the sorted ``lines`` hold one in ``[low, high)``."""
+    i = bisect.bisect_left(lines, low)
+    return i < len(lines) and lines[i] < high
+
+
 class _Writer:
     def __init__(self, comments: list[Comment]) -> None:
         self.lines: list[_Line] = []
-        self.own_line = {c.line for c in comments if not c.trailing}
-        self.trailing = {c.line for c in comments if c.trailing}
+        # sorted lines, searched by bisection: a scan per block was blocks x comments
+        self.own_line = sorted({c.line for c in comments if not c.trailing})
+        self.trailing = sorted({c.line for c in comments if c.trailing})
 
     def inline(self, block: ast.Block, prefix: str) -> str | None:
         """The block on one line, if it is short, has leaves only and no comments inside."""
@@ -116,9 +124,7 @@ class _Writer:
             return None
         start, end = block.span.line, block.span.end_line or block.span.line
         # Comments at the end of the first or last line can follow the one-liner.
-        if any(start <= c <= end for c in self.own_line) or any(
-            start < c < end for c in self.trailing
-        ):
+        if _any_within(self.own_line, start, end + 1) or _any_within(self.trailing, start + 1, end):
             return None
         text = prefix + " { " + ", ".join(f"{e.side}: {_head(e.node)}" for e in entries) + " }"
         return text if len(text) <= INLINE_MAX_WIDTH else None
@@ -182,8 +188,6 @@ def _place_comments(lines: list[_Line], comments: list[Comment]) -> list[_Line]:
     then the latest line); a comment on its own line (or a trailing one with no such line) goes
     before the first line that starts after it, at that line's depth (inside a closing
     brace's block), and takes over its blank line before a top-level item."""
-    import bisect
-
     out = list(lines)
     # First line starting after x: the first index whose running maximum origin exceeds x.
     running: list[int] = []
@@ -215,22 +219,21 @@ def _place_comments(lines: list[_Line], comments: list[Comment]) -> list[_Line]:
     return placed
 
 
-def _size(lines: list[_Line]) -> int:
-    """An upper bound of the joined text's length: every line, its indent, a blank before it."""
-    return sum(len(INDENT) * ln.depth + len(ln.text) + 2 for ln in lines)
+def _too_large(lines: list[_Line], made: int) -> SourceError:
+    depth = max(ln.depth for ln in lines)
+    return SourceError(
+        f"the canonical form would be more than {MAX_TEXT_BYTES / 1e6:,.0f} MB, the limit of "
+        f"a source file, by its line {made:,} of {len(lines):,} (nested up to {depth:,} deep, "
+        f"{len(INDENT)} spaces a level); nothing was written",
+        Span(1, 1),
+    )
 
 
 def _join(lines: list[_Line], source: list[str]) -> str:
-    size = _size(lines)
-    if size > MAX_TEXT_BYTES:  # deep nesting: two spaces a level on every line
-        depth = max(ln.depth for ln in lines)
-        raise SourceError(
-            f"the canonical form would be up to {size / 1e6:,.0f} MB ({len(lines):,} lines, "
-            f"nested up to {depth:,} deep, {len(INDENT)} spaces a level), over the "
-            f"{MAX_TEXT_BYTES / 1e6:,.0f} MB limit of a source file; nothing was written",
-            Span(1, 1),
-        )
+    """The lines as text, counted as they are made: past the 10 MB cap (deep nesting, two
+    spaces a level on every line) a SourceError, with never more than the cap held."""
     text: list[str] = []
+    size = 0
     prev: _Line | None = None
     for ln in lines:
         if prev is not None:
@@ -238,7 +241,11 @@ def _join(lines: list[_Line], source: list[str]) -> str:
             blank = any(not s.strip() for s in gap) and not prev.opens and not ln.closes
             if ln.top or blank:
                 text.append("")
+                size += 1
         text.append(INDENT * ln.depth + ln.text)
+        size += len(text[-1]) + 1
+        if size > MAX_TEXT_BYTES:
+            raise _too_large(lines, len(text))
         prev = ln
     return "\n".join(text) + "\n"
 
