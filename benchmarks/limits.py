@@ -160,7 +160,7 @@ def cases(tmp: Path) -> list[Case]:
         Case("full disk: compile -o", (2,), lambda: ["compile", "lizard", "-f", "json", "-o",
              str(tmp / "full" / "lizard.json")], fsize=2000),
         Case("full disk: form's recording", (2,), lambda: [
-            "form", CROSS, "--quiet", "--out", str(tmp / "full" / "runs")], fsize=20_000),
+            "form", CROSS, "--quiet", "--out", str(tmp / "full" / "runs")], fsize=200_000),
         Case("full disk: fmt -o", (2,), lambda: ["fmt", "lizard", "-o",
              str(tmp / "full" / "lizard.org")], fsize=500),
         Case("full disk: sweep", (2,), lambda: [*sweep, "--seeds", "2", "--workers", "0",

@@ -132,7 +132,9 @@ def test_a_full_disk_is_one_line_and_leaves_no_half_file(tmp_path: Path) -> None
 
 @pytest.mark.slow  # a whole DAM run in a child, about 7 s here
 def test_a_recording_that_does_not_fit_leaves_no_run_folder(tmp_path: Path) -> None:
-    out = _cli(tmp_path, "form", "cross", "--quiet", "--out", "runs", fsize=20_000)
+    # 200 KB: the limit is hit while the run is logged; at 20 KB it can be hit inside rerun's
+    # save() itself, which then sometimes never returns (rerun 0.41; see docs/hardening.md)
+    out = _cli(tmp_path, "form", "cross", "--quiet", "--out", "runs", fsize=200_000)
     assert out.returncode == 2, out.stderr
     assert out.stderr.strip().splitlines()[-1].startswith("error: the file size limit")
     assert "Traceback" not in out.stderr
