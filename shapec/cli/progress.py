@@ -183,11 +183,10 @@ class RunCounter:
                     TextColumn("runs  {task.fields[counts]}"), TimeElapsedColumn(),
                     TextColumn("left"), TimeRemainingColumn(), console=console,
                 )  # fmt: skip
-                self.bar.__enter__()
         return self
 
     def __exit__(self, *exc: object) -> None:
-        if self.bar is not None:
+        if self.task is not None:
             self.bar.__exit__(*exc)
 
     def counts_text(self) -> str:
@@ -197,6 +196,9 @@ class RunCounter:
         self.todo = todo
         label = self.name + (f" ({skipped} done before)" if skipped else "")
         if self.bar is not None:
+            # the bar starts with the runs, not before: an error in the checks before them
+            # stays one line
+            self.bar.__enter__()
             self.task = self.bar.add_task(label, total=todo, counts="")
         elif self.mode == "plain":
             print(f"{label}: {todo} runs to do", file=sys.stderr, flush=True)
