@@ -10,10 +10,14 @@ at the end of that line. Formatting then parsing gives the same AST, hence the s
 
 from __future__ import annotations
 
+import bisect
+import re
 from dataclasses import dataclass
 
 from shapec.dsl import ast
-from shapec.dsl.parser import lark_parser, parse_text
+from shapec.dsl.parser import parse_text
+from shapec.errors import SourceError, Span
+from shapec.textfile import MAX_TEXT_BYTES
 
 INDENT = "  "
 INLINE_MAX_ENTRIES = 3
@@ -21,7 +25,7 @@ INLINE_MAX_WIDTH = 88
 _PREC = {"+": 1, "-": 1, "*": 2}
 
 
-@dataclass
+@dataclass(slots=True)  # one per output line: 2.5 million for 10 MB of comments
 class _Line:
     depth: int
     text: str
@@ -31,34 +35,58 @@ class _Line:
     top: bool = False  # first line of a top-level item
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Comment:
     line: int
     text: str
     trailing: bool  # code before it on the same line
 
 
+#: A string or a comment: the only tokens of the grammar that can hold '#' or '"' (the
+#: grammar's STRING and COMMENT terminals), so scanning for both finds every comment of a
+#: source that parses, without lexing every token again (a 10 MB file of comments: seconds).
+_STRING_OR_COMMENT = re.compile(r'"[^"\\\n]*+(?:\\.[^"\\\n]*+)*+"|#[^\n]*')
+
+
 def comments_of(text: str) -> list[Comment]:
-    """The comments of a source text, in order (lexed with the grammar's own terminals)."""
-    lines = text.splitlines()
+    """The comments of a source text that parses, in order."""
     out = []
-    for tok in lark_parser().lex(text, dont_ignore=True):
-        if tok.type == "COMMENT":
-            line = tok.line or 1
-            before = lines[line - 1][: (tok.column or 1) - 1]
-            out.append(Comment(line, str(tok).rstrip(), bool(before.strip())))
+    line, line_start, pos = 1, 0, 0
+    for m in _STRING_OR_COMMENT.finditer(text):
+        if not m.group().startswith("#"):
+            continue
+        breaks = text.count("\n", pos, m.start())
+        if breaks:
+            line += breaks
+            line_start = text.rfind("\n", 0, m.start()) + 1
+        pos = m.start()
+        before = text[line_start : m.start()]
+        out.append(Comment(line, m.group().rstrip(), bool(before.strip())))
     return out
 
 
 def format_expr(expr: ast.Expr, parent: int = 0, right: bool = False) -> str:
-    """An expression with only the parentheses its tree needs (left-associative ops)."""
-    if isinstance(expr, ast.Number):
-        return str(expr.value)
-    if isinstance(expr, ast.Var):
-        return expr.name
-    prec = _PREC[expr.op]
-    text = f"{format_expr(expr.left, prec)} {expr.op} {format_expr(expr.right, prec, True)}"
-    return f"({text})" if prec < parent or (right and prec == parent) else text
+    """An expression with only the parentheses its tree needs (left-associative ops).
+
+    Without recursion: a sum of thousands of terms is a tree thousands deep."""
+    done: list[str] = []  # the texts of finished operands, in order
+    work: list[tuple[ast.Expr, int, bool, bool]] = [(expr, parent, right, False)]
+    while work:
+        node, outer, on_right, operands_done = work.pop()
+        if isinstance(node, ast.Number):
+            done.append(str(node.value))
+        elif isinstance(node, ast.Var):
+            done.append(node.name)
+        elif not operands_done:
+            prec = _PREC[node.op]
+            work += [(node, outer, on_right, True), (node.right, prec, True, False),
+                     (node.left, prec, False, False)]  # fmt: skip
+        else:
+            prec = _PREC[node.op]
+            rhs = done.pop()
+            text = f"{done.pop()} {node.op} {rhs}"
+            done.append(f"({text})" if prec < outer or (on_right and prec == outer) else text)
+    return done[0]
 
 
 def _head(node: ast.Node) -> str:
@@ -76,11 +104,18 @@ def _block_of(node: ast.Node) -> ast.Block | None:
     return block if block is not None and block.entries else None
 
 
+def _any_within(lines: list[int], low: int, high: int) -> bool:
+    """Whether the sorted ``lines`` hold one in ``[low, high)``."""
+    i = bisect.bisect_left(lines, low)
+    return i < len(lines) and lines[i] < high
+
+
 class _Writer:
     def __init__(self, comments: list[Comment]) -> None:
         self.lines: list[_Line] = []
-        self.own_line = {c.line for c in comments if not c.trailing}
-        self.trailing = {c.line for c in comments if c.trailing}
+        # sorted lines, searched by bisection: a scan per block was blocks x comments
+        self.own_line = sorted({c.line for c in comments if not c.trailing})
+        self.trailing = sorted({c.line for c in comments if c.trailing})
 
     def inline(self, block: ast.Block, prefix: str) -> str | None:
         """The block on one line, if it is short, has leaves only and no comments inside."""
@@ -89,9 +124,7 @@ class _Writer:
             return None
         start, end = block.span.line, block.span.end_line or block.span.line
         # Comments at the end of the first or last line can follow the one-liner.
-        if any(start <= c <= end for c in self.own_line) or any(
-            start < c < end for c in self.trailing
-        ):
+        if _any_within(self.own_line, start, end + 1) or _any_within(self.trailing, start + 1, end):
             return None
         text = prefix + " { " + ", ".join(f"{e.side}: {_head(e.node)}" for e in entries) + " }"
         return text if len(text) <= INLINE_MAX_WIDTH else None
@@ -149,29 +182,58 @@ def _quote(text: str) -> str:
 
 
 def _place_comments(lines: list[_Line], comments: list[Comment]) -> list[_Line]:
+    """The lines with the comments in place, in O((lines + comments) log lines).
+
+    A trailing comment ends the last line that starts at or before it (the greatest origin,
+    then the latest line); a comment on its own line (or a trailing one with no such line) goes
+    before the first line that starts after it, at that line's depth (inside a closing
+    brace's block), and takes over its blank line before a top-level item."""
     out = list(lines)
+    # First line starting after x: the first index whose running maximum origin exceeds x.
+    running: list[int] = []
+    for ln in out:
+        running.append(max(ln.origin, running[-1]) if running else ln.origin)
+    # Last line starting at or before x: by (origin, index).
+    order = sorted(range(len(out)), key=lambda k: (out[k].origin, k))
+    origins = [out[k].origin for k in order]
+    before: dict[int, list[_Line]] = {}  # original index (len(out): the end) -> comment lines
     for c in comments:
         if c.trailing:
-            at = [
-                i for i, ln in enumerate(out) if ln.origin <= c.line and not ln.text.startswith("#")
-            ]
+            at = bisect.bisect_right(origins, c.line)
             if at:
-                i = max(at, key=lambda k: (out[k].origin, k))
+                i = order[at - 1]
                 out[i] = _Line(out[i].depth, f"{out[i].text}  {c.text}", out[i].origin,
                                out[i].closes, out[i].opens, out[i].top)  # fmt: skip
                 continue
-        nxt = next((i for i, ln in enumerate(out) if ln.origin > c.line), len(out))
-        depth = 0
-        top = False
+        nxt = bisect.bisect_right(running, c.line)
+        depth, top = 0, False
         if nxt < len(out):
             depth = out[nxt].depth + (1 if out[nxt].closes else 0)
             top, out[nxt].top = out[nxt].top, False
-        out.insert(nxt, _Line(depth, c.text, c.line, top=top))
-    return out
+        before.setdefault(nxt, []).append(_Line(depth, c.text, c.line, top=top))
+    placed: list[_Line] = []
+    for i, ln in enumerate(out):
+        placed += before.get(i, ())
+        placed.append(ln)
+    placed += before.get(len(out), ())
+    return placed
+
+
+def _too_large(lines: list[_Line], made: int) -> SourceError:
+    depth = max(ln.depth for ln in lines)
+    return SourceError(
+        f"the canonical form would be more than {MAX_TEXT_BYTES / 1e6:,.0f} MB, the limit of "
+        f"a source file, by its line {made:,} of {len(lines):,} (nested up to {depth:,} deep, "
+        f"{len(INDENT)} spaces a level); nothing was written",
+        Span(1, 1),
+    )
 
 
 def _join(lines: list[_Line], source: list[str]) -> str:
+    """The lines as text, counted as they are made: past the 10 MB cap (deep nesting, two
+    spaces a level on every line) a SourceError, with never more than the cap held."""
     text: list[str] = []
+    size = 0
     prev: _Line | None = None
     for ln in lines:
         if prev is not None:
@@ -179,7 +241,11 @@ def _join(lines: list[_Line], source: list[str]) -> str:
             blank = any(not s.strip() for s in gap) and not prev.opens and not ln.closes
             if ln.top or blank:
                 text.append("")
+                size += 1
         text.append(INDENT * ln.depth + ln.text)
+        size += len(text[-1]) + 1
+        if size > MAX_TEXT_BYTES:
+            raise _too_large(lines, len(text))
         prev = ln
     return "\n".join(text) + "\n"
 
@@ -202,4 +268,7 @@ def format_ast(
 def format_source(text: str, path: str = "<string>") -> str:
     """The canonical form of organism source text (raises ``SourceError`` if it doesn't parse)."""
     tree = parse_text(text, path)
-    return format_ast(tree, comments_of(text), text)
+    try:
+        return format_ast(tree, comments_of(text), text)
+    except SourceError as err:
+        raise err.with_source(path, text) from None

@@ -109,6 +109,9 @@ def run_options(run: RunSpec) -> tuple[Any, dict[str, Any], Path | None]:
     if "start" in params:
         params["start"] = plugin.start_aliases.get(str(params["start"]), params["start"])
     options = build(plugin.options, params)
+    if getattr(options, "params", None):  # robots=... beside the robots axis: which wins?
+        given = set(params) | ({"robots"} if run.robots is not None else set())
+        registry.check_conflicts(run.algo, list(options.params), given, "params")
     return options, extras, source
 
 

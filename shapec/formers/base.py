@@ -182,6 +182,9 @@ class FormerPlugin:
     #: an organism of that size by default (what ``shapec check`` and ``shapec import`` check
     #: formability for). Empty: the former recruits in no such order.
     recruitment: str = ""
+    #: "module:function" ``(params, given, option) -> None``: refuse a ``NAME=VALUE`` model
+    #: parameter that a flag in ``given`` (field names) also sets. Empty: no such parameters.
+    conflicts: str = ""
 
     @property
     def shown(self) -> str:

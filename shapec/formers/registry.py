@@ -152,6 +152,14 @@ def recruitment(name: str, modules: int) -> str:
     return "sequential" if fn is None else str(fn(modules))
 
 
+def check_conflicts(name: str, params: list[str], given: set[str], option: str = "--param") -> None:
+    """Refuse, through former ``name``'s ``conflicts`` hook, a model parameter that a given
+    flag also sets (an OptionError naming both); nothing when it declares no hook."""
+    fn = hook(name, "conflicts")
+    if fn is not None:
+        fn(params, given, option)
+
+
 def sweep_row(name: str) -> Callable[[FormResult], dict[str, Any]] | None:
     """The function giving former ``name``'s sweep columns of a finished run, or None when
     it declares none (then a sweep keeps the statistics' scalars)."""
