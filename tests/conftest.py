@@ -24,7 +24,7 @@ QUICK_MODULES = frozenset({
     "test_sim_world", "test_sim_sensing", "test_sim_obstacles", "test_sim_regressions",
     "test_lattice_approach", "test_ompl_approach", "test_maps", "test_record",
     "test_record_geometry", "test_viz", "test_sweep_formers", "test_examples", "test_help",
-    "test_progress", "test_newcomer", "test_docs", "test_layers",
+    "test_progress", "test_newcomer", "test_docs", "test_layers", "test_plugins",
 })  # fmt: skip
 
 
