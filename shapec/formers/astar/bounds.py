@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from shapec.formers.astar.distances import agent_distances
 from shapec.formers.astar.problem import (
     UNREACHABLE,
     GridProblem,
@@ -40,16 +41,19 @@ def bounds(
         return Bounds(0, 0)
     if dist is None:
         try:
-            dist = goal_distances(problem)
+            dist = agent_distances(problem) if problem.labelled else goal_distances(problem)
         except PlanningStopped:
             return Bounds(None, None)  # the distance table would not fit in memory
-    cost = cost_matrix(problem, dist)
     if problem.labelled:
-        own = np.diagonal(cost).astype(np.int64)
-        if (own >= UNREACHABLE).any():
+        # Row i is agent i's own goal (the per-agent table may be uint16: its own far value).
+        starts = np.array([problem.index(s) for s in problem.starts], dtype=np.int64)
+        own = dist[np.arange(problem.n), starts].astype(np.int64)
+        far = np.iinfo(dist.dtype).max if dist.dtype == np.uint16 else UNREACHABLE
+        if (own >= far).any():
             return Bounds(None, None)
         soc, mk = int(own.sum()), int(own.max())
     else:
+        cost = cost_matrix(problem, dist)
         if (cost.min(axis=1) >= UNREACHABLE).any():
             return Bounds(None, None)
         soc, mk = assignment(cost)[0], bottleneck(cost)

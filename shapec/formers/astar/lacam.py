@@ -1,15 +1,21 @@
-"""LaCAM: lazy constraints addition search (Okumura, AAAI 2023) with PIBT as the generator.
+"""LaCAM* (Okumura, IJCAI 2023 / AAMAS 2024): anytime search over configurations, PIBT inside.
 
-A depth-first search over configurations (every robot's cell). A high-level node holds a
-configuration, its PIBT priorities and a queue of low-level constraint nodes; each visit
-takes the next constraint set (robots whose next cell is fixed, added lazily one robot at a
-time in priority order, every neighbour and staying, shuffled with the seeded generator) and
-asks PIBT (``pibt.Generator``) for a successor that meets it. A successor already seen is
-pushed again rather than created, so the search leaves a livelock through the constraints the
-node has not yet tried: the search is complete (it reports INFEASIBLE only after every
-constraint of every node was tried) and, as long as PIBT alone makes progress, it is exactly
-PIBT. The plan is the first goal configuration's chain of parents (LaCAM, not LaCAM*'s
-refinement).
+The high level is a depth-first search over configurations (every robot's cell). Each node
+keeps a lazily grown low-level tree of constraints ("robot i goes to cell v next"), in
+priority order, candidates shuffled by the seeded generator; visiting a node pops one
+constraint set and asks PIBT (``pibt.Generator``, compiled, with the swap operation) for a
+successor that meets it. With no constraints it is exactly PIBT, so the first solution comes
+at PIBT's speed; the constraints make the search complete (on a finite graph it finds a
+solution or proves there is none).
+
+The anytime part (LaCAM*): every node has a cost g (sum over steps of the robots not resting
+on their goal) and h (the sum of the robots' distances to their goals). A successor that is
+already known adds an edge and re-runs Dijkstra from there (cheaper parents propagate,
+``_rewrite``); after the first goal the search goes on, prunes nodes with f = g + h no better
+than the best goal, now and then restarts from the initial configuration (probability 0.1 on a
+revisit) or a random open node (0.01), and keeps the goal's cheapest parent chain. It stops at
+the deadline (checked before every node), at the node limit, or when the open list is empty
+(the best plan is then optimal for that cost). The plan is the goal's chain of parents.
 """
 
 from __future__ import annotations
@@ -20,51 +26,75 @@ from collections.abc import Callable
 
 import numpy as np
 
+from shapec.formers.astar import kernels
+from shapec.formers.astar.measures import path_stats
 from shapec.formers.astar.pibt import (
+    NONE,
     PROGRESS_EVERY_S,
-    Config,
+    Generator,
     initial_priorities,
     next_priorities,
     order_of,
     start,
     to_paths,
 )
-from shapec.formers.astar.problem import (
-    GridProblem,
-    PlanResult,
-    Status,
-)
+from shapec.formers.astar.problem import GridProblem, PlanResult, Status
 from shapec.trace import Event
 
-#: Stop (TIMEOUT, "node limit") beyond this many configurations: each holds the robots'
-#: cells, priorities and order (about 40 bytes a robot), so 1,000 robots cap memory near 4 GB.
-MAX_NODES_CELLS = 100_000_000
+#: Memory for the explored configurations (cells and priorities, 8 bytes a robot a node):
+#: 2 GB, so 1,000 robots stop at 250,000 nodes ("node limit").
+MAX_NODE_BYTES = 2_000_000_000
+#: LaCAM*'s restarts: on a revisit, push the initial node instead (after LaCAM3).
+RESTART_PROB = 0.1
+#: After the first goal, visit a random open node instead of the top one.
+RANDOM_VISIT_PROB = 0.01
+
+#: A low-level node: the robots constrained so far and their next cells.
+_Low = tuple[tuple[int, ...], tuple[int, ...]]
 
 
-class _Low:
-    """A low-level node: robots ``who`` must go to cells ``where`` next."""
+class _Search:
+    """The explored configurations as parallel lists indexed by node id."""
 
-    __slots__ = ("where", "who")
+    def __init__(self, gen: Generator) -> None:
+        self.gen = gen
+        self.q: list[np.ndarray] = []
+        self.prio: list[np.ndarray] = []
+        self.parent: list[int] = []
+        self.g: list[int] = []
+        self.h: list[int] = []
+        self.nbrs: list[set[int]] = []
+        self.tree: list[deque[_Low]] = []
+        self.index: dict[bytes, int] = {}
 
-    def __init__(self, who: tuple[int, ...] = (), where: tuple[int, ...] = ()) -> None:
-        self.who = who
-        self.where = where
+    def add(self, q: np.ndarray, parent: int) -> int:
+        gen = self.gen
+        k = len(self.q)
+        if parent < 0:
+            prio, g = initial_priorities(gen, q), 0
+        else:
+            prio = next_priorities(gen, self.prio[parent], q)
+            g = self.g[parent] + self.cost(parent, q)
+            self.nbrs[parent].add(k)
+        self.q.append(q)
+        self.prio.append(prio.astype(np.float32))
+        self.parent.append(parent)
+        self.g.append(g)
+        self.h.append(gen.cost_to_go(q))
+        self.nbrs.append(set() if parent < 0 else {parent})
+        self.tree.append(deque([((), ())]))
+        self.index[q.tobytes()] = k
+        return k
 
-    def child(self, i: int, v: int) -> _Low:
-        return _Low((*self.who, i), (*self.where, v))
+    def cost(self, a: int, q: np.ndarray) -> int:
+        return int(kernels.edge_cost(self.q[a], q, self.gen.goal))
 
-
-class _High:
-    """A high-level node: a configuration, its PIBT priorities, the constraints to try."""
-
-    __slots__ = ("order", "parent", "prio", "q", "tree")
-
-    def __init__(self, q: Config, prio: list[float], parent: _High | None) -> None:
-        self.q = q
-        self.prio = prio
-        self.order = order_of(prio)
-        self.parent = parent
-        self.tree: deque[_Low] = deque([_Low()])
+    def chain(self, k: int) -> list[np.ndarray]:
+        out = []
+        while k >= 0:
+            out.append(self.q[k])
+            k = self.parent[k]
+        return out[::-1]
 
 
 def plan(
@@ -73,80 +103,122 @@ def plan(
     deadline: float | None = None,
     rng: np.random.Generator | None = None,
     progress: Callable[[dict], None] | None = None,
+    anytime: bool = True,
 ) -> PlanResult:
-    """Search to a configuration with every robot on its own goal (labelled problems)."""
+    """Search to a configuration with every robot on its own goal (labelled problems).
+
+    ``anytime`` (LaCAM*) goes on improving the plan until ``deadline``; without it the first
+    plan found is returned at once.
+    """
     t0 = time.perf_counter()
     rng = rng if rng is not None else np.random.default_rng(0)
     started = start(problem, "lacam", t0, deadline, rng)
     if isinstance(started, PlanResult):
         return started
     gen, dist = started
-    q0: Config = tuple(problem.index(c) for c in problem.starts)
-    goal = tuple(gen.goal)
-    root = _High(q0, initial_priorities(gen, q0), None)
-    explored: dict[Config, _High] = {q0: root}
-    stack = [root]
-    found: _High | None = None
+    s = _Search(gen)
+    root = s.add(np.array([problem.index(c) for c in problem.starts], dtype=np.int32), -1)
+    goal_key = gen.goal.tobytes()
+    open_: list[int] = [root]
+    best = -1  # the goal node, once found
+    first: tuple[float, int] | None = None  # seconds, sum of costs of the first plan
     status, message = Status.INFEASIBLE, "every constraint of every configuration was tried"
-    last = t0
-    max_nodes = max(1000, MAX_NODES_CELLS // max(problem.n, 1))
-    visits = 0
-    while stack:
-        node = stack[-1]
-        if node.q == goal:
-            found = node
-            break
+    max_nodes = max(1000, MAX_NODE_BYTES // (8 * max(problem.n, 1)))
+    last, visits, top_on_goal = t0, 0, gen.at_goal(s.q[root])
+    while open_:
         now = time.perf_counter()
         if deadline is not None and now > deadline:
             status, message = Status.TIMEOUT, "the planning deadline passed"
             break
-        if len(explored) > max_nodes:
+        if len(s.q) >= max_nodes:
             status, message = Status.TIMEOUT, f"the node limit ({max_nodes:,}) was reached"
             break
         if progress is not None and now - last > PROGRESS_EVERY_S:
             last = now
-            at = sum(a == b for a, b in zip(node.q, goal, strict=True))
-            progress({"phase": "lacam", "nodes": len(explored), "visits": visits,
-                      "at_goal": at, "elapsed_s": now - t0})  # fmt: skip
-        if not node.tree:
-            stack.pop()
+            progress({"phase": "lacam*" if best >= 0 else "lacam", "nodes": len(s.q),
+                      "visits": visits, "at_goal": top_on_goal, "elapsed_s": now - t0,
+                      "best_cost": s.g[best] if best >= 0 else None})  # fmt: skip
+        h = open_[-1]
+        if best >= 0 and rng.random() < RANDOM_VISIT_PROB:
+            h = open_[int(rng.integers(len(open_)))]
+        if best >= 0 and s.g[h] + s.h[h] >= s.g[best]:
+            open_.pop()  # no better plan through the top node (LaCAM3 pops the top as well)
+            continue
+        if best < 0 and h == s.index.get(goal_key, -1):
+            best = h
+            paths = to_paths(problem, s.chain(best))
+            soc = int(path_stats(paths, sequential=False)["sum_of_costs"])
+            first = (time.perf_counter() - t0, soc)
+            if not anytime:
+                break
+            continue
+        tree = s.tree[h]
+        if not tree:
+            open_.pop()
             continue
         visits += 1
-        low = node.tree.popleft()
-        depth = len(low.who)
-        if depth < problem.n:
-            i = node.order[depth]
-            cands = list(gen.cands[node.q[i]])
+        who, where = tree.popleft()
+        q_from = s.q[h]
+        if len(who) < problem.n:
+            order = order_of(s.prio[h])
+            i = int(order[len(who)])
+            here = int(q_from[i])
+            cands = [here] + [int(u) for u in gen.nbr[here] if u >= 0]
             for k in rng.permutation(len(cands)).tolist():
-                node.tree.append(low.child(i, cands[k]))
-        q = gen.step(node.q, node.order, tuple(zip(low.who, low.where, strict=True)))
-        if q is None:
+                tree.append(((*who, i), (*where, cands[k])))
+        else:
+            order = order_of(s.prio[h])
+        q_to = np.full(problem.n, NONE, dtype=np.int32)
+        if who:
+            q_to[list(who)] = where
+        if not gen.step(q_from, order, q_to):
             continue
-        known = explored.get(q)
+        known = s.index.get(q_to.tobytes())
         if known is not None:
-            stack.append(known)
-            continue
-        new = _High(q, next_priorities(gen, node.prio, q), node)
-        explored[q] = new
-        stack.append(new)
+            _rewrite(s, h, known, best, open_)
+            open_.append(known if rng.random() >= RESTART_PROB else root)
+        else:
+            k = s.add(q_to, h)
+            open_.append(k)
+            top_on_goal = max(top_on_goal, gen.at_goal(q_to))
+    else:
+        if best >= 0:
+            message = "the search space is exhausted: the plan is optimal for LaCAM*'s cost"
     elapsed = time.perf_counter() - t0
     paths = None
-    if found is not None:
-        status, message = Status.SOLVED, ""
-        chain = []
-        at: _High | None = found
-        while at is not None:
-            chain.append(at.q)
-            at = at.parent
-        paths = to_paths(problem, chain[::-1])
+    if best >= 0:
+        status, message = Status.SOLVED, message if not open_ else ""
+        paths = to_paths(problem, s.chain(best))
+    elif status is Status.TIMEOUT:
+        message += (f"; no plan yet: at best {top_on_goal:,} of {problem.n:,} agents on their "
+                    f"goals, {len(s.q):,} configurations explored")  # fmt: skip
     steps = 0 if paths is None else paths.shape[0] - 1
     events = [
-        Event(0, "search_started", f"LaCAM: {problem.n} labelled robots"),
+        Event(0, "search_started", f"LaCAM*: {problem.n} labelled robots"),
         Event(steps, "finished" if paths is not None else status.value.lower(),
-              f"{status}: {steps} steps, {len(explored)} configurations"
+              f"{status}: {steps} steps, {len(s.q)} configurations"
               + (f" ({message})" if message else ""),
               level="INFO" if paths is not None else "WARN"),
     ]  # fmt: skip
-    return PlanResult(status, "lacam", paths, elapsed, None, expansions=visits,
-                      generated=len(explored), message=message or "lacam",
-                      events=events, distances=dist)  # fmt: skip
+    result = PlanResult(status, "lacam", paths, elapsed, None, expansions=visits,
+                        generated=len(s.q), message=message or "lacam",
+                        events=events, distances=dist)  # fmt: skip
+    if first is not None:
+        result.first_solution_s, result.first_sum_of_costs = first
+    return result
+
+
+def _rewrite(s: _Search, frm: int, to: int, best: int, open_: list[int]) -> None:
+    """Add the edge frm -> to and propagate cheaper costs (Dijkstra over known edges)."""
+    s.nbrs[frm].add(to)
+    queue = deque([frm])
+    while queue:
+        a = queue.popleft()
+        for b in s.nbrs[a]:
+            g = s.g[a] + s.cost(a, s.q[b])
+            if g < s.g[b]:
+                s.g[b] = g
+                s.parent[b] = a
+                queue.append(b)
+                if best >= 0 and g + s.h[b] < s.g[best]:
+                    open_.append(b)

@@ -77,6 +77,9 @@ def plan_stats(problem: GridProblem, result: PlanResult) -> dict[str, Any]:
         "generated": result.generated,
         "plan_time_s": round(result.plan_time_s, 6),
     }
+    if result.first_solution_s is not None:  # anytime planners: the first plan, then the best
+        out["first_solution_s"] = round(result.first_solution_s, 6)
+        out["first_sum_of_costs"] = result.first_sum_of_costs
     if result.paths is not None:
         out.update(path_stats(result.paths, sequential=result.sequential))
     else:

@@ -93,6 +93,9 @@ class PlanResult:
     series: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     #: The planner's ``goal_distances`` table when it built one (the bounds reuse it).
     distances: np.ndarray | None = field(default=None, repr=False)
+    #: Anytime planners (LaCAM*): when the first plan was found and its sum of costs.
+    first_solution_s: float | None = None
+    first_sum_of_costs: int | None = None
 
     def trace(self, problem: GridProblem) -> GridTrace:
         """The run trace for the recorder (start cells only when there is no plan).

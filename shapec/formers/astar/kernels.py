@@ -1,0 +1,331 @@
+"""Compiled (numba) kernels of the labelled planners: per-agent BFS, one PIBT step, costs.
+
+The PIBT step is Okumura's PIBT with the swap operation of PIBT+/LaCAM3 (read in Kei18/lacam3's
+``pibt.cpp``; this code is our own). Each agent in priority order takes the candidate cell
+(its neighbours and its own cell) nearest its goal, ties broken by a seeded random number; an
+agent whose cell is wanted by a higher one inherits its priority and must move away, else the
+higher one tries its next candidate. The swap: when agent i wants the cell of agent j and they
+stand in a corridor (a chain of cells with no room to pass), and j is better off on i's side,
+i reverses its candidate order (steps back) and pulls j after it, so two agents can trade
+places through a corridor, e.g. one that has settled on its goal in a dead end.
+
+Arrays: ``nbr`` (V, 4) free 4-neighbours (-1 none), ``deg`` their count, ``dist`` (N, V) each
+agent's distance to its own goal, configurations as int32 cell indices per agent, ``NO`` = -1.
+The random numbers come from an explicit xorshift64 state (``state[0]``): the same seed gives
+the same configurations bit for bit.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+#: No agent / no cell.
+NO = -1
+
+
+@nb.njit(cache=True)
+def bfs_rows(
+    nbr: np.ndarray, goals: np.ndarray, lo: int, hi: int, out: np.ndarray, far: int
+) -> int:
+    """Fill ``out[r]`` with the grid distance from ``goals[r]`` for r in [lo, hi).
+
+    Returns the largest distance written (a caller with uint16 rows checks it stays below
+    ``far``, the unreachable value).
+    """
+    v_count = nbr.shape[0]
+    queue = np.empty(v_count, np.int32)
+    top = 0
+    for r in range(lo, hi):
+        row = out[r]
+        row[:] = far
+        g = goals[r]
+        row[g] = 0
+        queue[0] = g
+        head, tail = 0, 1
+        while head < tail:
+            v = queue[head]
+            head += 1
+            dv = int(row[v]) + 1
+            for k in range(4):
+                u = nbr[v, k]
+                if u >= 0 and row[u] == far:
+                    row[u] = min(dv, far - 1)
+                    if dv > top:
+                        top = dv
+                    queue[tail] = u
+                    tail += 1
+    return top
+
+
+@nb.njit(cache=True, inline="always")
+def _rand(state: np.ndarray) -> float:
+    """A uniform float in [0, 1) from the xorshift64 state."""
+    x = state[0]
+    x ^= x << np.uint64(13)
+    x ^= x >> np.uint64(7)
+    x ^= x << np.uint64(17)
+    state[0] = x
+    return float(x >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@nb.njit(cache=True)
+def _swap_required(
+    pusher: int, puller: int, v_pusher: int, v_puller: int,
+    dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
+) -> bool:  # fmt: skip
+    """Whether ``pusher`` (on v_pusher) can only pass ``puller`` (on v_puller) by a swap.
+
+    Walks the corridor from v_puller away from the pusher while the pusher gets nearer its
+    goal; a cell with two exits (not counting dead-end goals occupied by their agents) is
+    room to pass, so no swap is needed.
+    """
+    while dist[pusher, v_puller] < dist[pusher, v_pusher]:
+        n = deg[v_puller]
+        tmp = NO
+        for k in range(4):
+            u = nbr[v_puller, k]
+            if u < 0:
+                continue
+            a = occ_now[u]
+            if u == v_pusher or (deg[u] == 1 and a != NO and goals[a] == u):
+                n -= 1
+            else:
+                tmp = u
+        if n >= 2:
+            return False
+        if n <= 0:
+            break
+        v_pusher, v_puller = v_puller, tmp
+    return dist[puller, v_pusher] < dist[puller, v_puller] and (
+        dist[pusher, v_pusher] == 0 or dist[pusher, v_puller] < dist[pusher, v_pusher]
+    )
+
+
+@nb.njit(cache=True)
+def _swap_possible(
+    v_pusher0: int, v_puller0: int, nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray,
+    occ_now: np.ndarray,
+) -> bool:  # fmt: skip
+    """Whether pulling along the corridor from v_puller0 reaches a cell with room to pass."""
+    v_pusher, v_puller = v_pusher0, v_puller0
+    while v_puller != v_pusher0:
+        n = deg[v_puller]
+        tmp = NO
+        for k in range(4):
+            u = nbr[v_puller, k]
+            if u < 0:
+                continue
+            a = occ_now[u]
+            if u == v_pusher or (deg[u] == 1 and a != NO and goals[a] == u):
+                n -= 1
+            else:
+                tmp = u
+        if n >= 2:
+            return True
+        if n <= 0:
+            return False
+        v_pusher, v_puller = v_puller, tmp
+    return False
+
+
+@nb.njit(cache=True)
+def _swap_agent(
+    i: int, q_from: np.ndarray, q_to: np.ndarray, best: int, dist: np.ndarray,
+    nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
+) -> int:  # fmt: skip
+    """The agent i should swap with (pull behind it), or NO."""
+    here = q_from[i]
+    j = occ_now[best]
+    if (j != NO and j != i and q_to[j] == NO
+            and _swap_required(i, j, here, q_from[j], dist, nbr, deg, goals, occ_now)
+            and _swap_possible(q_from[j], here, nbr, deg, goals, occ_now)):  # fmt: skip
+        return j
+    if best != here:  # the clear operation (push and swap): an agent behind i is in the way
+        for k in range(4):
+            u = nbr[here, k]
+            if u < 0:
+                continue
+            a = occ_now[u]
+            if (a != NO and best != q_from[a]
+                    and _swap_required(a, i, here, best, dist, nbr, deg, goals, occ_now)
+                    and _swap_possible(best, here, nbr, deg, goals, occ_now)):  # fmt: skip
+                return a
+    return NO
+
+
+@nb.njit(cache=True)
+def _candidates(
+    i: int, here: int, dist: np.ndarray, nbr: np.ndarray, cand: np.ndarray, key: np.ndarray,
+    state: np.ndarray,
+) -> int:  # fmt: skip
+    """Agent i's candidate cells sorted by distance to its goal, random ties; their count."""
+    m = 0
+    for k in range(4):
+        u = nbr[here, k]
+        if u >= 0:
+            cand[i, m] = u
+            key[i, m] = dist[i, u] + _rand(state)
+            m += 1
+    cand[i, m] = here
+    key[i, m] = dist[i, here] + _rand(state)
+    m += 1
+    for a in range(1, m):  # insertion sort of at most five candidates
+        c, kv = cand[i, a], key[i, a]
+        b = a - 1
+        while b >= 0 and key[i, b] > kv:
+            cand[i, b + 1] = cand[i, b]
+            key[i, b + 1] = key[i, b]
+            b -= 1
+        cand[i, b + 1] = c
+        key[i, b + 1] = kv
+    return m
+
+
+@nb.njit(cache=True)
+def _pibt(
+    i0: int, q_from: np.ndarray, q_to: np.ndarray, dist: np.ndarray, nbr: np.ndarray,
+    deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray, occ_next: np.ndarray,
+    cand: np.ndarray, key: np.ndarray, state: np.ndarray, swap: bool, frames: np.ndarray,
+) -> bool:  # fmt: skip
+    """Agent i0's next cell with priority inheritance; False when it must stay.
+
+    PIBT's recursion unrolled onto ``frames`` (agent, next candidate, candidates, swap
+    partner per level): a chain of pushes can be as long as the swarm.
+    """
+    sp = 0
+    frames[0, 0] = i0
+    frames[0, 1] = 0
+    frames[0, 2] = _candidates(i0, q_from[i0], dist, nbr, cand, key, state)
+    frames[0, 3] = NO
+    pending = -1  # the result of the level above: -1 none, 0 failed, 1 moved
+    while True:
+        i = frames[sp, 0]
+        here = q_from[i]
+        if pending == -1 and frames[sp, 1] == 0 and frames[sp, 3] == NO and swap:
+            partner = _swap_agent(i, q_from, q_to, cand[i, 0], dist, nbr, deg, goals, occ_now)
+            if partner != NO:  # step back: the candidates in reverse order
+                m = frames[sp, 2]
+                for a in range(m // 2):
+                    cand[i, a], cand[i, m - 1 - a] = cand[i, m - 1 - a], cand[i, a]
+                frames[sp, 3] = partner
+        moved = False
+        if pending == 1:
+            moved = True
+        else:
+            if pending == 0:
+                frames[sp, 1] += 1
+            descend = False
+            while frames[sp, 1] < frames[sp, 2]:
+                u = cand[i, frames[sp, 1]]
+                j = occ_now[u]
+                if occ_next[u] != NO or (j != NO and q_to[j] == here):
+                    frames[sp, 1] += 1  # taken, or j moves onto our cell (a swap conflict)
+                    continue
+                occ_next[u] = i
+                q_to[i] = u
+                if j != NO and u != here and q_to[j] == NO:
+                    sp += 1  # j must leave u: it inherits our priority
+                    frames[sp, 0] = j
+                    frames[sp, 1] = 0
+                    frames[sp, 2] = _candidates(j, q_from[j], dist, nbr, cand, key, state)
+                    frames[sp, 3] = NO
+                    descend = True
+                    break
+                moved = True
+                break
+            if descend:
+                pending = -1
+                continue
+        if moved:
+            partner = frames[sp, 3]
+            if (partner != NO and frames[sp, 1] == 0 and q_to[partner] == NO
+                    and occ_next[here] == NO):  # fmt: skip
+                occ_next[here] = partner  # pull the partner onto the cell we leave
+                q_to[partner] = here
+            pending = 1
+        else:
+            occ_next[here] = i  # stay; whoever pushed us tries its next candidate
+            q_to[i] = here
+            pending = 0
+        if sp == 0:
+            return pending == 1
+        sp -= 1
+
+
+@nb.njit(cache=True)
+def pibt_step(
+    q_from: np.ndarray, q_to: np.ndarray, order: np.ndarray, dist: np.ndarray,
+    nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
+    occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray, state: np.ndarray, swap: bool,
+) -> bool:  # fmt: skip
+    """Fill ``q_to`` (NO where free, else a constraint) with the next configuration.
+
+    False when the constraints collide (two agents on a cell, or two trading cells) or an
+    agent cannot even stay; ``occ_now`` and ``occ_next`` (per cell, all NO) are left as found.
+    """
+    n = q_from.size
+    ok = True
+    for i in range(n):
+        occ_now[q_from[i]] = i
+    for i in range(n):
+        v = q_to[i]
+        if v == NO:
+            continue
+        j = occ_now[v]
+        if occ_next[v] != NO or (j != NO and j != i and q_to[j] == q_from[i]):
+            ok = False
+            break
+        occ_next[v] = i
+    if ok:
+        frames = np.empty((n + 1, 4), np.int64)
+        for k in range(n):
+            i = order[k]
+            if q_to[i] == NO and not _pibt(
+                i, q_from, q_to, dist, nbr, deg, goals, occ_now, occ_next, cand, key, state,
+                swap, frames,
+            ):  # fmt: skip
+                ok = False
+                break
+    for i in range(n):
+        occ_now[q_from[i]] = NO
+        if q_to[i] != NO:
+            occ_next[q_to[i]] = NO
+    return ok
+
+
+@nb.njit(cache=True)
+def heuristic(q: np.ndarray, dist: np.ndarray) -> int:
+    """The sum of every agent's distance to its goal."""
+    total = 0
+    for i in range(q.size):
+        total += dist[i, q[i]]
+    return total
+
+
+@nb.njit(cache=True)
+def edge_cost(q1: np.ndarray, q2: np.ndarray, goals: np.ndarray) -> int:
+    """Agents not resting on their goal across the step q1 -> q2 (LaCAM*'s sum-of-costs edge)."""
+    c = 0
+    for i in range(q1.size):
+        if q1[i] != goals[i] or q2[i] != goals[i]:
+            c += 1
+    return c
+
+
+@nb.njit(cache=True)
+def on_goal(q: np.ndarray, goals: np.ndarray) -> int:
+    c = 0
+    for i in range(q.size):
+        if q[i] == goals[i]:
+            c += 1
+    return c
+
+
+@nb.njit(cache=True)
+def next_priorities(prio: np.ndarray, q: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """PIBT's dynamic priorities: plus one off the goal, back to the fraction on it."""
+    out = np.empty_like(prio)
+    for i in range(q.size):
+        out[i] = prio[i] + 1.0 if q[i] != goals[i] else prio[i] - np.floor(prio[i])
+    return out
