@@ -157,19 +157,23 @@ def _swap_agent(
 @nb.njit(cache=True)
 def _candidates(
     i: int, here: int, dist: np.ndarray, nbr: np.ndarray, cand: np.ndarray, key: np.ndarray,
-    state: np.ndarray,
+    state: np.ndarray, owner: np.ndarray, occ_now: np.ndarray, tie: np.ndarray,
 ) -> int:  # fmt: skip
-    """Agent i's candidate cells sorted by distance to its goal, random ties; their count."""
+    """Agent i's candidate cells sorted by distance to its goal, then ties; their count.
+
+    Ties (weights ``tie``, summing below 1): someone else's goal cell, a cell someone else
+    stands on, and a seeded random number.
+    """
     m = 0
-    for k in range(4):
-        u = nbr[here, k]
-        if u >= 0:
-            cand[i, m] = u
-            key[i, m] = dist[i, u] + _rand(state)
-            m += 1
-    cand[i, m] = here
-    key[i, m] = dist[i, here] + _rand(state)
-    m += 1
+    for k in range(5):
+        u = here if k == 4 else nbr[here, k]
+        if u < 0:
+            continue
+        cand[i, m] = u
+        o, a = owner[u], occ_now[u]
+        key[i, m] = (dist[i, u] + tie[2] * _rand(state) + (tie[0] if o != NO and o != i else 0.0)
+                     + (tie[1] if a != NO and a != i else 0.0))  # fmt: skip
+        m += 1
     for a in range(1, m):  # insertion sort of at most five candidates
         c, kv = cand[i, a], key[i, a]
         b = a - 1
@@ -187,6 +191,7 @@ def _pibt(
     i0: int, q_from: np.ndarray, q_to: np.ndarray, dist: np.ndarray, nbr: np.ndarray,
     deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray, occ_next: np.ndarray,
     cand: np.ndarray, key: np.ndarray, state: np.ndarray, swap: bool, frames: np.ndarray,
+    owner: np.ndarray, tie: np.ndarray,
 ) -> bool:  # fmt: skip
     """Agent i0's next cell with priority inheritance; False when it must stay.
 
@@ -196,7 +201,8 @@ def _pibt(
     sp = 0
     frames[0, 0] = i0
     frames[0, 1] = 0
-    frames[0, 2] = _candidates(i0, q_from[i0], dist, nbr, cand, key, state)
+    frames[0, 2] = _candidates(i0, q_from[i0], dist, nbr, cand, key, state, owner,
+                                  occ_now, tie)  # fmt: skip
     frames[0, 3] = NO
     pending = -1  # the result of the level above: -1 none, 0 failed, 1 moved
     while True:
@@ -228,7 +234,8 @@ def _pibt(
                     sp += 1  # j must leave u: it inherits our priority
                     frames[sp, 0] = j
                     frames[sp, 1] = 0
-                    frames[sp, 2] = _candidates(j, q_from[j], dist, nbr, cand, key, state)
+                    frames[sp, 2] = _candidates(j, q_from[j], dist, nbr, cand, key, state,
+                                              owner, occ_now, tie)  # fmt: skip
                     frames[sp, 3] = NO
                     descend = True
                     break
@@ -258,6 +265,7 @@ def pibt_step(
     q_from: np.ndarray, q_to: np.ndarray, order: np.ndarray, dist: np.ndarray,
     nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
     occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray, state: np.ndarray, swap: bool,
+    owner: np.ndarray, tie: np.ndarray,
 ) -> bool:  # fmt: skip
     """Fill ``q_to`` (NO where free, else a constraint) with the next configuration.
 
@@ -283,7 +291,7 @@ def pibt_step(
             i = order[k]
             if q_to[i] == NO and not _pibt(
                 i, q_from, q_to, dist, nbr, deg, goals, occ_now, occ_next, cand, key, state,
-                swap, frames,
+                swap, frames, owner, tie,
             ):  # fmt: skip
                 ok = False
                 break

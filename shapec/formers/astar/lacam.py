@@ -26,8 +26,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from shapec.formers.astar import kernels
-from shapec.formers.astar.measures import path_stats
+from shapec.formers.astar import kernels, lns
 from shapec.formers.astar.pibt import (
     NONE,
     PROGRESS_EVERY_S,
@@ -42,8 +41,13 @@ from shapec.formers.astar.problem import GridProblem, PlanResult, Status
 from shapec.trace import Event
 
 #: Memory for the explored configurations (cells and priorities, 8 bytes a robot a node):
-#: 2 GB, so 1,000 robots stop at 250,000 nodes ("node limit").
-MAX_NODE_BYTES = 2_000_000_000
+#: 1.2 GB, so 1,000 robots stop at 150,000 nodes ("node limit").
+MAX_NODE_BYTES = 1_200_000_000
+#: After the first plan, LaCAM* and the LNS (``lns``) take turns: these slices, in seconds.
+LACAM_SLICE_S = 0.05
+LNS_SLICE_S = 0.2
+#: Seconds kept before the deadline to assemble the plan.
+FINISH_S = 0.05
 #: LaCAM*'s restarts: on a revisit, push the initial node instead (after LaCAM3).
 RESTART_PROB = 0.1
 #: After the first goal, visit a random open node instead of the top one.
@@ -122,12 +126,16 @@ def plan(
     open_: list[int] = [root]
     best = -1  # the goal node, once found
     first: tuple[float, int] | None = None  # seconds, sum of costs of the first plan
+    refiner: lns.Refiner | None = None
+    slice_end, best_g = 0.0, 2**62
     status, message = Status.INFEASIBLE, "every constraint of every configuration was tried"
     max_nodes = max(1000, MAX_NODE_BYTES // (8 * max(problem.n, 1)))
     last, visits, top_on_goal = t0, 0, gen.at_goal(s.q[root])
+    # The plan is assembled (and an LNS plan checked) after the search: keep time for it.
+    stop = None if deadline is None else deadline - FINISH_S
     while open_:
         now = time.perf_counter()
-        if deadline is not None and now > deadline:
+        if stop is not None and now > stop:
             status, message = Status.TIMEOUT, "the planning deadline passed"
             break
         if len(s.q) >= max_nodes:
@@ -146,11 +154,23 @@ def plan(
             continue
         if best < 0 and h == s.index.get(goal_key, -1):
             best = h
-            paths = to_paths(problem, s.chain(best))
-            soc = int(path_stats(paths, sequential=False)["sum_of_costs"])
-            first = (time.perf_counter() - t0, soc)
+            flat = np.array(s.chain(best), dtype=np.int32)
+            first = (time.perf_counter() - t0, _soc(flat))
             if not anytime:
                 break
+            refiner = _refiner(flat, gen, dist, rng)
+            slice_end = time.perf_counter() + LACAM_SLICE_S
+            continue
+        if refiner is not None and now > slice_end:
+            # LaCAM*'s slice is over: the LNS refines the best plan for four times as long.
+            if s.g[best] < best_g:  # LaCAM* found a cheaper chain: refine that if better
+                best_g = s.g[best]
+                flat = np.array(s.chain(best), dtype=np.int32)
+                if _soc(flat) < refiner.sum_of_costs:
+                    refiner = _refiner(flat, gen, dist, rng) or refiner
+            end = now + LNS_SLICE_S if stop is None else min(stop, now + LNS_SLICE_S)
+            refiner.run(end)
+            slice_end = time.perf_counter() + LACAM_SLICE_S
             continue
         tree = s.tree[h]
         if not tree:
@@ -184,14 +204,21 @@ def plan(
     else:
         if best >= 0:
             message = "the search space is exhausted: the plan is optimal for LaCAM*'s cost"
-    elapsed = time.perf_counter() - t0
     paths = None
     if best >= 0:
         status, message = Status.SOLVED, message if not open_ else ""
-        paths = to_paths(problem, s.chain(best))
+        flat = np.array(s.chain(best), dtype=np.int32)
+        paths = to_paths(problem, flat)
+        if refiner is not None and refiner.sum_of_costs < _soc(flat):
+            better = refiner.flat()
+            if lns.conflict_free(better, gen.nbr, gen.goal):  # else a bug: keep LaCAM*'s plan
+                paths = to_paths(problem, better)
+                message = (f"LNS: {refiner.kept:,} of {refiner.iterations:,} neighbourhoods "
+                           "improved the plan")  # fmt: skip
     elif status is Status.TIMEOUT:
         message += (f"; no plan yet: at best {top_on_goal:,} of {problem.n:,} agents on their "
                     f"goals, {len(s.q):,} configurations explored")  # fmt: skip
+    elapsed = time.perf_counter() - t0
     steps = 0 if paths is None else paths.shape[0] - 1
     events = [
         Event(0, "search_started", f"LaCAM*: {problem.n} labelled robots"),
@@ -206,6 +233,22 @@ def plan(
     if first is not None:
         result.first_solution_s, result.first_sum_of_costs = first
     return result
+
+
+def _soc(flat: np.ndarray) -> int:
+    """The sum of arrival times of a plan in flat cells per step."""
+    steps = flat.shape[0] - 1
+    moved = np.diff(flat, axis=0) != 0
+    return int(np.where(moved.any(axis=0), steps - np.argmax(moved[::-1], axis=0), 0).sum())
+
+
+def _refiner(
+    flat: np.ndarray, gen: Generator, dist: np.ndarray, rng: np.random.Generator
+) -> lns.Refiner | None:
+    """An LNS on the plan, or None when its space-time tables would take too much memory."""
+    if (flat.shape[0] + lns.SLACK) * gen.nbr.shape[0] > lns.MAX_TABLE_ENTRIES:
+        return None
+    return lns.Refiner(flat, gen.goal, dist, gen.nbr, rng)
 
 
 def _rewrite(s: _Search, frm: int, to: int, best: int, open_: list[int]) -> None:

@@ -53,6 +53,11 @@ class Generator:
         self.deg = (self.nbr >= 0).sum(axis=1).astype(np.int32)
         self.dist = dist
         self.swap = swap
+        self.owner = np.full(cells, NONE, dtype=np.int32)  # whose goal each cell is
+        self.owner[self.goal] = np.arange(n, dtype=np.int32)
+        # Tie weights (others' goal, occupied, random): random alone solved dense goal blocks
+        # fastest; preferring free cells left 4 of 5 unsolved in 10 s.
+        self.tie = np.array([0.0, 0.0, 1.0])
         self._now = np.full(cells, NONE, dtype=np.int32)
         self._next = np.full(cells, NONE, dtype=np.int32)
         self._cand = np.empty((n, 5), dtype=np.int32)
@@ -64,7 +69,7 @@ class Generator:
         """Fill ``q_to`` (NONE where free, a cell where constrained); False when impossible."""
         return bool(kernels.pibt_step(
             q_from, q_to, order, self.dist, self.nbr, self.deg, self.goal, self._now,
-            self._next, self._cand, self._key, self.state, self.swap,
+            self._next, self._cand, self._key, self.state, self.swap, self.owner, self.tie,
         ))  # fmt: skip
 
     def next(self, q_from: np.ndarray, order: np.ndarray) -> np.ndarray:
