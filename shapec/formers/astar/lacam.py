@@ -238,6 +238,8 @@ def plan(
 def _soc(flat: np.ndarray) -> int:
     """The sum of arrival times of a plan in flat cells per step."""
     steps = flat.shape[0] - 1
+    if steps == 0:
+        return 0
     moved = np.diff(flat, axis=0) != 0
     return int(np.where(moved.any(axis=0), steps - np.argmax(moved[::-1], axis=0), 0).sum())
 

@@ -194,8 +194,9 @@ class Refiner:
         self.n, self.goals, self.dist, self.nbr, self.rng = n, goals, dist, nbr, rng
         self.starts = flat[0].astype(np.int32)
         moved = np.diff(flat, axis=0) != 0
-        self.arr = np.where(moved.any(axis=0), steps - np.argmax(moved[::-1], axis=0), 0)
-        self.arr = self.arr.astype(np.int64)
+        self.arr = np.zeros(n, dtype=np.int64)
+        if steps > 0:  # arrival: one past the last step at which the agent moves
+            self.arr[:] = np.where(moved.any(axis=0), steps - np.argmax(moved[::-1], axis=0), 0)
         self.path = np.empty((n, self.horizon), dtype=np.int32)
         self.path[:, : steps + 1] = flat.T
         self.path[:, steps + 1 :] = flat[-1][:, None]
