@@ -26,7 +26,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from shapec.formers.astar import kernels, lns
+from shapec.formers.astar import kernels, lns, pibt
 from shapec.formers.astar.pibt import (
     NONE,
     PROGRESS_EVERY_S,
@@ -116,6 +116,9 @@ def plan(
     """
     t0 = time.perf_counter()
     rng = rng if rng is not None else np.random.default_rng(0)
+    compiled = warm_up()
+    if deadline is not None and time.perf_counter() > deadline:
+        return pibt.compile_timeout("lacam", t0, compiled)
     started = start(problem, "lacam", t0, deadline, rng)
     if isinstance(started, PlanResult):
         return started
@@ -233,6 +236,31 @@ def plan(
     if first is not None:
         result.first_solution_s, result.first_sum_of_costs = first
     return result
+
+
+_warm = False
+
+
+def warm_up() -> float:
+    """Run every compiled kernel of LaCAM* once (``pibt.warm_up``, then the LNS's); seconds.
+
+    Cached machine code loads in a fraction of a second; the first run after an install
+    compiles for seconds, here rather than inside a timed search phase.
+    """
+    global _warm
+    t0 = time.perf_counter()
+    if _warm:
+        return 0.0
+    gen, dist = pibt.warm_up()
+    flat = np.array([[0, 2], [3, 2], [4, 1], [5, 0], [2, 0]], dtype=np.int32)
+    ref = lns.Refiner(flat, gen.goal, dist, gen.nbr, np.random.default_rng(0))
+    ref.run(time.perf_counter() + lns.ITERATION_S + 0.01)
+    lns.replan(np.array([0, 1], dtype=np.int32), ref.starts, ref.goals, ref.occ, ref.rest,
+               ref.path, ref.arr, ref.dist, ref.nbr, ref.stamp, ref.mark, ref.parent, ref.hk,
+               ref.hn, 100)  # fmt: skip
+    lns.conflict_free(ref.flat(), gen.nbr, gen.goal)
+    _warm = True
+    return time.perf_counter() - t0
 
 
 def _soc(flat: np.ndarray) -> int:
