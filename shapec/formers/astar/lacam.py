@@ -46,8 +46,9 @@ MAX_NODE_BYTES = 1_200_000_000
 #: After the first plan, LaCAM* and the LNS (``lns``) take turns: these slices, in seconds.
 LACAM_SLICE_S = 0.05
 LNS_SLICE_S = 0.2
-#: Seconds kept before the deadline to assemble the plan.
+#: Seconds kept before the deadline to assemble the plan, plus per agent and step of it.
 FINISH_S = 0.05
+FINISH_S_PER_CELL = 1e-7
 #: LaCAM*'s restarts: on a revisit, push the initial node instead (after LaCAM3).
 RESTART_PROB = 0.1
 #: After the first goal, visit a random open node instead of the top one.
@@ -163,6 +164,8 @@ def plan(
                 break
             refiner = _refiner(flat, gen, dist, rng)
             slice_end = time.perf_counter() + LACAM_SLICE_S
+            if deadline is not None:  # assembling a plan this long takes time too
+                stop = deadline - FINISH_S - FINISH_S_PER_CELL * flat.size
             continue
         if refiner is not None and now > slice_end:
             # LaCAM*'s slice is over: the LNS refines the best plan for four times as long.
@@ -198,7 +201,7 @@ def plan(
             continue
         known = s.index.get(q_to.tobytes())
         if known is not None:
-            _rewrite(s, h, known, best, open_)
+            _rewrite(s, h, known, best, open_, stop)
             open_.append(known if rng.random() >= RESTART_PROB else root)
         else:
             k = s.add(q_to, h)
@@ -281,11 +284,16 @@ def _refiner(
     return lns.Refiner(flat, gen.goal, dist, gen.nbr, rng)
 
 
-def _rewrite(s: _Search, frm: int, to: int, best: int, open_: list[int]) -> None:
-    """Add the edge frm -> to and propagate cheaper costs (Dijkstra over known edges)."""
+def _rewrite(
+    s: _Search, frm: int, to: int, best: int, open_: list[int], stop: float | None
+) -> None:
+    """Add the edge frm -> to and propagate cheaper costs (Dijkstra over known edges).
+
+    Cut short at ``stop``: costs left unpropagated only delay an improvement.
+    """
     s.nbrs[frm].add(to)
     queue = deque([frm])
-    while queue:
+    while queue and (stop is None or time.perf_counter() < stop):
         a = queue.popleft()
         for b in s.nbrs[a]:
             g = s.g[a] + s.cost(a, s.q[b])

@@ -22,7 +22,7 @@ import numpy as np
 NO = -1
 #: Agents replanned together (16 gained the most per second among 4-64 at 1,000 agents).
 NEIGHBOURHOOD = 16
-#: An iteration's time at most, about (16 searches): none is started closer to the deadline.
+#: An iteration's expected time at least (16 searches): none starts closer to the deadline.
 ITERATION_S = 0.05
 #: Steps the replanned paths may take beyond the plan's last step.
 SLACK = 64
@@ -213,6 +213,7 @@ class Refiner:
         self.size = NEIGHBOURHOOD
         self.iterations = 0
         self.kept = 0
+        self.longest = 0.0  # the longest iteration so far (s): none starts too near the end
 
     @property
     def sum_of_costs(self) -> int:
@@ -234,7 +235,8 @@ class Refiner:
     def run(self, deadline: float) -> int:
         """Iterate until ``deadline`` (a perf_counter value); the total gain."""
         gain = 0
-        while time.perf_counter() + ITERATION_S < deadline:
+        now = time.perf_counter()
+        while now + max(ITERATION_S, self.longest) < deadline:
             agents = self.neighbourhood()
             self.rng.shuffle(agents)
             if self.mark > 2**30:
@@ -245,6 +247,8 @@ class Refiner:
                        self.hk, self.hn, self.max_expand)  # fmt: skip
             self.mark += agents.size + 1
             self.iterations += 1
+            was, now = now, time.perf_counter()
+            self.longest = max(self.longest, now - was)
             if g > 0:
                 gain += g
                 self.kept += 1
