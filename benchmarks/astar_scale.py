@@ -1,6 +1,7 @@
 """The scalable and labelled planners at scale: the issue-12 target table, and a size sweep.
 
-Run: python benchmarks/astar_scale.py [--seeds 5] [--held-out 2]        (the target table)
+Run: python benchmarks/astar_scale.py [--seeds 5] [--held-out 2] [--only labelled]  (targets)
+     python benchmarks/astar_scale.py --big uniform,10000,256 --timeout 120   (one large case)
      python benchmarks/astar_scale.py --sweep [--sizes 10,100,1000] [--seeds 3]
 
 Instances (seeded generators, as issue 12 asks): a square map of side max(10, ceil(2 sqrt(N)))
@@ -15,8 +16,11 @@ seconds beside them.
 
 Targets (issue 12): anonymous, 1,000 robots, 64 x 64 + 10%: makespan <= optimum + 1, sum of
 costs <= 1.02 x the true-distance bound, <= 10 s on one core; 100 robots in a dense block on
-20 x 20: at the bounds, < 1 s; labelled, 1,000 agents on the same maps: valid in <= 10 s, sum of
-costs below 3.7 x the labelled bound (aim 1.5 x).
+20 x 20: at the bounds, < 1 s. Issue 23 (labelled, ``--lab-timeout`` 10 s): 1,000 agents with
+dense-block goals (the block's cells dealt to random starts) solved 5/5 at <= 3.0 x the bound;
+uniform random goals <= 1.30 x; ``--big``: 3,600 and 10,000 agents on 256 x 256 + 10%,
+labelled random goals and anonymous dense block, valid within 120 s under 4 GB (``--big`` runs
+one instance in its own process so the peak memory printed is that run's).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import argparse
 import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -84,12 +89,30 @@ def instance(n: int, obstacles: float, goal: str, seed: int) -> GridProblem:
     return GridProblem(grid, tuple(random_starts(n, grid, rng)), tuple(goals))
 
 
-def labelled_instance(n: int, seed: int) -> GridProblem:
-    """N agents, random distinct starts and goals, on the 10%-obstacle map of ``instance``."""
+def labelled_instance(n: int, seed: int, goal: str = "uniform") -> GridProblem:
+    """N agents on the 10%-obstacle map of ``instance``, random distinct starts; goals drawn
+    uniformly (``uniform``) or the dense block, in the block's row order (``block``)."""
     base = instance(n, 0.1, "block", seed)
+    if goal == "block":
+        return GridProblem(base.grid, base.starts, base.goals, labelled=True)
     rng = np.random.default_rng(10_000 + seed)
     goals = random_starts(n, base.grid, rng)
     return GridProblem(base.grid, base.starts, tuple(goals), labelled=True)
+
+
+def big_instance(kind: str, n: int, side: int, seed: int) -> GridProblem:
+    """N agents on a side x side map with 10% obstacles (the dense block's cells kept free):
+    ``uniform`` labelled goals, ``block`` labelled dense-block goals, ``anonymous`` block."""
+    rng = np.random.default_rng(seed)
+    goals = dense_block(n, side)
+    blocked = random_map(side, side, 0.1, rng).blocked.copy()
+    for x, y in goals:
+        blocked[y, x] = False
+    grid = GridMap(blocked, f"random-{side}-{side}-10")
+    starts = tuple(random_starts(n, grid, rng))
+    if kind == "uniform":
+        goals = random_starts(n, grid, np.random.default_rng(10_000 + seed))
+    return GridProblem(grid, starts, tuple(goals), labelled=kind != "anonymous")
 
 
 def optimum_makespan(p: GridProblem, lower: int) -> int:
@@ -103,9 +126,16 @@ def optimum_makespan(p: GridProblem, lower: int) -> int:
     return t
 
 
-def targets(seeds: int, held_out: int, timeout: float) -> None:
-    from shapec.formers.astar import lacam
+def targets(seeds: int, held_out: int, timeout: float, lab_timeout: float, only: str) -> None:
     from shapec.formers.astar.bounds import bounds
+
+    if only != "labelled":
+        anonymous_targets(seeds, held_out, timeout, bounds)
+    if only != "anonymous":
+        labelled_targets(seeds, held_out, lab_timeout)
+
+
+def anonymous_targets(seeds: int, held_out: int, timeout: float, bounds: Callable) -> None:
 
     print("== anonymous (scalable), 1,000 robots, 64x64 + 10% obstacles, dense block goal")
     print(f"{'seed':>4} {'':>8} {'wall s':>7} {'cpu s':>6} {'makespan':>8} {'opt':>4} {'LB':>4} "
@@ -149,30 +179,94 @@ def targets(seeds: int, held_out: int, timeout: float) -> None:
     print(f"  worst: {worst[0]:.3f} s (< 1), makespan - bound {worst[1]}, SoC - bound {worst[2]}"
           " (0 = at the bounds)")
 
-    print("\n== labelled (lacam), 1,000 agents, 64x64 + 10% obstacles, random starts and goals")
-    print(f"{'seed':>4} {'':>8} {'wall s':>7} {'cpu s':>6} {'makespan':>8} {'LB':>4} "
-          f"{'SoC':>7} {'LB':>7} {'SoC/LB':>7} valid")  # fmt: skip
-    lab = []
-    for seed in range(seeds + held_out):
-        p = labelled_instance(1000, seed)
+
+
+def labelled_targets(seeds: int, held_out: int, timeout: float) -> None:
+    lab_head()
+    for goal in ("block", "uniform"):
+        print(f"\n== labelled (lacam), 1,000 agents, 64x64 + 10% obstacles, {goal} goals, "
+              f"--timeout {timeout:g}")
+        print(LAB_HEAD)
+        rows = [lab_row(labelled_instance(1000, seed, goal), timeout, seed, seed >= seeds)
+                for seed in range(seeds + held_out)]
+        lab_summary(rows)
+
+
+LAB_HEAD = (f"{'seed':>4} {'':>8} {'wall s':>7} {'cpu s':>6} {'first s':>7} {'1st/LB':>7} "
+            f"{'SoC/LB':>7} {'makespan':>8} {'LB':>4} {'nodes':>7} valid")  # fmt: skip
+
+
+def lab_head() -> None:
+    print("\nlabelled rows: first = LaCAM's first plan (s, sum of costs / bound), SoC/LB = the "
+          "final plan after LaCAM* and the LNS;\nthe bound is the sum of each agent's own "
+          "distance.")
+
+
+def lab_row(p: GridProblem, timeout: float, seed: int, held: bool) -> dict:
+    """Plan one labelled instance with LaCAM* to the deadline; print and return its row."""
+    from shapec.formers.astar import lacam
+    from shapec.formers.astar.bounds import bounds
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    r = lacam.plan(p, deadline=t0 + timeout, rng=np.random.default_rng(seed))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    b = bounds(p, r.distances)
+    ok = r.paths is not None and bool(
+        validate_plan(p.grid, p.starts, p.goals, r.paths, labelled=True)
+    )
+    s = path_stats(r.paths, sequential=False) if r.paths is not None else None
+    ratio = s["sum_of_costs"] / b.soc if s and b.soc else float("nan")
+    first = (r.first_sum_of_costs or 0) / b.soc if r.first_sum_of_costs and b.soc else float("nan")
+    fs = r.first_solution_s if r.first_solution_s is not None else float("nan")
+    tag = "held-out" if held else ""
+    print(f"{seed:>4} {tag:>8} {wall:>7.2f} {cpu:>6.2f} {fs:>7.2f} {first:>7.3f} {ratio:>7.3f} "
+          f"{s['makespan'] if s else '-':>8} {b.makespan!s:>4} {r.generated:>7} "
+          f"{'yes' if ok else 'NO'}" + ("" if ok else f"  {r.status}: {r.message[:90]}"),
+          flush=True)  # fmt: skip
+    return {"wall": wall, "cpu": cpu, "first": first, "ratio": ratio, "ok": ok, "held": held}
+
+
+def lab_summary(rows: list[dict]) -> None:
+    for held in (False, True):
+        part = [r for r in rows if r["held"] == held]
+        if not part:
+            continue
+        solved = [r for r in part if r["ok"]]
+        worst = max((r["ratio"] for r in solved), default=float("nan"))
+        print(f"  {'held-out' if held else 'tuned'}: solved and valid {len(solved)}/{len(part)}, "
+              f"worst wall {max(r['wall'] for r in part):.2f} s, worst final SoC/LB "
+              f"{worst:.3f}, worst first SoC/LB "
+              f"{max((r['first'] for r in solved), default=float('nan')):.3f}")  # fmt: skip
+
+
+def big(kind: str, n: int, side: int, timeout: float, seed: int) -> None:
+    """One large instance (run in its own process: the peak memory is this run's)."""
+    import resource
+
+    p = big_instance(kind, n, side, seed)
+    if p.labelled:
+        lab_head()
+        print(f"== labelled, {n:,} agents, {side}x{side} + 10% obstacles, {kind} goals, "
+              f"--timeout {timeout:g}")
+        print(LAB_HEAD)
+        lab_row(p, timeout, seed, False)
+    else:
+        from shapec.formers.astar.bounds import bounds
+
+        print(f"== anonymous (scalable), {n:,} robots, {side}x{side} + 10% obstacles, dense block "
+              f"goal, --timeout {timeout:g}")
         t0, c0 = time.perf_counter(), time.process_time()
-        r = lacam.plan(p, deadline=t0 + timeout, rng=np.random.default_rng(seed))
+        r = scalable.plan(p, deadline=t0 + timeout)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        b = bounds(p)
-        ok = r.paths is not None and bool(
-            validate_plan(p.grid, p.starts, p.goals, r.paths, labelled=True)
-        )
+        ok = r.paths is not None and bool(validate_plan(p.grid, p.starts, p.goals, r.paths))
         s = path_stats(r.paths, sequential=False) if r.paths is not None else None
-        soc = s["sum_of_costs"] if s else None
-        ratio = soc / b.soc if soc else float("nan")
-        lab.append((wall, cpu, ratio, ok))
-        tag = "held-out" if seed >= seeds else ""
-        print(f"{seed:>4} {tag:>8} {wall:>7.2f} {cpu:>6.2f} {s['makespan'] if s else '-':>8} "
-              f"{b.makespan:>4} {soc!s:>7} {b.soc:>7} {ratio:>7.3f} {'yes' if ok else 'NO'}",
-              flush=True)  # fmt: skip
-    print(f"  worst: wall {max(r[0] for r in lab):.2f} s, cpu {max(r[1] for r in lab):.2f} s "
-          f"(<= 10), SoC/LB {max(r[2] for r in lab):.3f} (< 3.7, aim 1.5), all valid: "
-          f"{all(r[3] for r in lab)}")
+        b = bounds(p, r.distances)
+        ratio = s["sum_of_costs"] / b.soc if s and b.soc else float("nan")
+        print(f"  wall {wall:.2f} s, cpu {cpu:.2f} s, makespan {s['makespan'] if s else '-'} "
+              f"(bound {b.makespan}), SoC/LB {ratio:.3f}, valid {'yes' if ok else 'NO'}, "
+              f"{r.status}: {r.message[:100]}")  # fmt: skip
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
+    print(f"  peak memory {peak:.2f} GB (this process)", flush=True)
 
 
 def main() -> None:
@@ -182,9 +276,19 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=None, help="tuned seeds (targets 5, sweep 3)")
     ap.add_argument("--held-out", type=int, default=2, help="seeds after the tuned ones")
     ap.add_argument("--timeout", type=float, default=60.0)
+    ap.add_argument("--lab-timeout", type=float, default=10.0, help="labelled rows' limit")
+    ap.add_argument("--only", choices=("all", "anonymous", "labelled"), default="all")
+    ap.add_argument("--big", metavar="KIND,N,SIDE", default=None,
+                    help="one large instance: KIND uniform|block (labelled) or anonymous, "
+                         "e.g. uniform,10000,256 (--timeout applies; --seeds is the seed)")
     args = ap.parse_args()
+    if args.big:
+        kind, n, side = args.big.split(",")
+        big(kind, int(n), int(side), args.timeout, 0 if args.seeds is None else args.seeds)
+        return
     if not args.sweep:
-        targets(5 if args.seeds is None else args.seeds, args.held_out, args.timeout)
+        targets(5 if args.seeds is None else args.seeds, args.held_out, args.timeout,
+                args.lab_timeout, args.only)
         return
     args.seeds = 3 if args.seeds is None else args.seeds
     sizes = [int(v) for v in args.sizes.split(",")]

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from shapec.formers.astar import lacam, pibt
 from shapec.formers.astar.bounds import bounds
 from shapec.formers.astar.measures import path_stats
-from shapec.formers.astar.problem import GridProblem, Status, diagnose
+from shapec.formers.astar.problem import GridProblem, PlanResult, Status, diagnose
 from shapec.formers.astar.validate import validate_plan
 from shapec.maps import GridMap, parse_map
 
@@ -96,3 +96,78 @@ def test_lacam_plans_are_valid_or_the_problem_is_infeasible(p: GridProblem) -> N
     if r.paths is not None:
         assert validate_plan(p.grid, p.starts, p.goals, r.paths, labelled=True).valid
         assert path_stats(r.paths, sequential=False)["sum_of_costs"] >= bounds(p).soc
+
+
+def _random_labelled(side: int, n: int, seed: int) -> GridProblem:
+    rng = np.random.default_rng(seed)
+    grid = GridMap.empty(side, side)
+    cells = [(x, y) for y in range(side) for x in range(side)]
+    pick = rng.permutation(len(cells))
+    starts = tuple(cells[k] for k in pick[:n])
+    goals = tuple(cells[k] for k in pick[n : 2 * n])
+    return GridProblem(grid, starts, goals, labelled=True)
+
+
+def test_compact_distances_equal_the_int32_table() -> None:
+    from shapec.formers.astar.distances import FAR16, agent_distances
+    from shapec.formers.astar.problem import UNREACHABLE, goal_distances
+
+    p = GridProblem(POCKET, ((0, 0), (4, 0)), ((4, 0), (2, 1)), labelled=True)
+    compact, full = agent_distances(p), goal_distances(p)
+    assert compact.dtype == np.uint16
+    assert np.array_equal(np.where(compact == FAR16, UNREACHABLE, compact.astype(np.int32)), full)
+
+
+def test_distance_refusal_names_a_smaller_map_and_fewer_agents(monkeypatch) -> None:
+    from shapec.formers.astar import distances
+
+    monkeypatch.setattr(distances, "MAX_TABLE_BYTES", 100)
+    r = lacam.plan(_random_labelled(8, 10, 0), deadline=time.perf_counter() + 5)
+    assert r.status is Status.FAILED and r.paths is None
+    assert "smaller map" in r.message and "fewer agents" in r.message
+
+
+def test_swap_lets_a_settled_agent_out_of_a_dead_end() -> None:
+    # A dead-end corridor: agent 0 rests on its goal at the far end, agent 1 must reach the
+    # cell behind it. Only the swap (step back into the junction, pull the other out) helps.
+    grid = parse_map("type octile\nheight 3\nwidth 5\nmap\n.....\n@@.@@\n@@.@@\n")
+    p = GridProblem(grid, ((2, 1), (2, 0)), ((2, 1), (2, 2)), labelled=True)
+    r = pibt.plan(p, deadline=time.perf_counter() + 5, max_steps=50)
+    check(p, r)
+
+
+def test_lacam_reports_its_first_plan_and_improves_on_it() -> None:
+    p = _random_labelled(10, 40, 1)
+    r = lacam.plan(p, deadline=time.perf_counter() + 1.5, rng=np.random.default_rng(1))
+    s = check(p, r)
+    assert r.first_solution_s is not None and 0 <= r.first_solution_s <= r.plan_time_s
+    assert bounds(p).soc <= s["sum_of_costs"] <= r.first_sum_of_costs
+
+
+def test_lns_keeps_the_plan_valid_and_never_costlier() -> None:
+    from shapec.formers.astar import lns
+    from shapec.formers.astar.problem import neighbour_table
+
+    p = _random_labelled(10, 40, 2)
+    first = pibt.plan(p, deadline=time.perf_counter() + 5, rng=np.random.default_rng(2))
+    check(p, first)
+    w = p.grid.width
+    flat = (first.paths[..., 1] * w + first.paths[..., 0]).astype(np.int32)
+    goals = np.array([p.index(c) for c in p.goals], dtype=np.int32)
+    nbr = neighbour_table(p).astype(np.int32)
+    ref = lns.Refiner(flat, goals, first.distances, nbr, np.random.default_rng(2))
+    before = ref.sum_of_costs
+    ref.run(time.perf_counter() + 0.5)
+    assert ref.iterations > 0 and ref.sum_of_costs <= before
+    out = ref.flat()
+    assert lns.conflict_free(out, nbr, goals)
+    paths = np.stack([out % w, out // w], axis=2)
+    s = check(p, PlanResult(Status.SOLVED, "lns", paths, 0.0))
+    assert s["sum_of_costs"] == ref.sum_of_costs
+
+
+def test_an_unfinished_search_says_how_far_it_got() -> None:
+    p = _random_labelled(10, 40, 3)
+    r = lacam.plan(p, deadline=time.perf_counter() + 5, rng=np.random.default_rng(3), max_nodes=3)
+    assert r.status is Status.TIMEOUT and r.paths is None
+    assert "node limit (3)" in r.message and "of 40 agents on their goals" in r.message

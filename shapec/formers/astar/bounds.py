@@ -3,8 +3,9 @@
 Anonymous robots: the sum of costs is at least the minimum-sum assignment of robots to goal
 cells (scipy ``linear_sum_assignment``) and the makespan at least the bottleneck assignment's
 longest distance; labelled robots: the sum and the maximum of each robot's distance to its own
-goal. In the thesis' sequential model (one robot moves per step) the makespan bound is the
-sum-of-costs bound, since every move takes a step of its own.
+goal. Beyond ``EXACT_MAX_ROBOTS`` anonymous robots: each robot's distance to its nearest goal
+cell (weaker, but linear). In the thesis' sequential model (one robot moves per step) the
+makespan bound is the sum-of-costs bound, since every move takes a step of its own.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shapec.formers.astar.distances import agent_distances
+from shapec.formers.astar.distances import agent_distances, goal_rows
 from shapec.formers.astar.problem import (
     UNREACHABLE,
     GridProblem,
@@ -21,8 +22,10 @@ from shapec.formers.astar.problem import (
     assignment,
     bottleneck,
     cost_matrix,
-    goal_distances,
 )
+
+#: Up to this many anonymous robots the bounds are the assignment's and the bottleneck's.
+EXACT_MAX_ROBOTS = 3000
 
 
 @dataclass(frozen=True)
@@ -41,7 +44,7 @@ def bounds(
         return Bounds(0, 0)
     if dist is None:
         try:
-            dist = agent_distances(problem) if problem.labelled else goal_distances(problem)
+            dist = agent_distances(problem) if problem.labelled else goal_rows(problem)
         except PlanningStopped:
             return Bounds(None, None)  # the distance table would not fit in memory
     if problem.labelled:
@@ -54,7 +57,16 @@ def bounds(
         soc, mk = int(own.sum()), int(own.max())
     else:
         cost = cost_matrix(problem, dist)
-        if (cost.min(axis=1) >= UNREACHABLE).any():
+        if cost.dtype == np.uint16:  # compact rows (many robots): their own unreachable value
+            far = cost == np.iinfo(np.uint16).max
+            cost = np.where(far, UNREACHABLE, cost.astype(np.int32))
+        near = cost.min(axis=1)
+        if (near >= UNREACHABLE).any():
             return Bounds(None, None)
-        soc, mk = assignment(cost)[0], bottleneck(cost)
+        if problem.n > EXACT_MAX_ROBOTS:
+            # Each robot to its nearest goal cell: weaker bounds, but the exact ones (an
+            # assignment and a bottleneck over N^2 pairs) take minutes at 10,000 robots.
+            soc, mk = int(near.astype(np.int64).sum()), int(near.max())
+        else:
+            soc, mk = assignment(cost)[0], bottleneck(cost)
     return Bounds(soc, soc if sequential else mk)

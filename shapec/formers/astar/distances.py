@@ -14,7 +14,14 @@ import time
 import numpy as np
 
 from shapec.formers.astar.kernels import bfs_rows
-from shapec.formers.astar.problem import GridProblem, PlanningStopped, Status, neighbour_table
+from shapec.formers.astar.problem import (
+    MAX_DISTANCE_ENTRIES,
+    GridProblem,
+    PlanningStopped,
+    Status,
+    goal_distances,
+    neighbour_table,
+)
 
 #: Largest per-agent table the labelled planners build (bytes).
 MAX_TABLE_BYTES = 2_500_000_000
@@ -61,3 +68,15 @@ def agent_distances(problem: GridProblem, deadline: float | None = None) -> np.n
             )
         bfs_rows(nbr, goals, lo, min(n, lo + BATCH), out, far)
     return out
+
+
+def goal_rows(problem: GridProblem, deadline: float | None = None) -> np.ndarray:
+    """Row j: the distance from goal cell j to every cell (anonymous or labelled).
+
+    int32 (``problem.goal_distances``, what the anonymous planners were tuned on) while the
+    table fits its limit, else the compact rows of ``agent_distances``.
+    """
+    cells = problem.grid.width * problem.grid.height
+    if problem.n * cells <= MAX_DISTANCE_ENTRIES:
+        return goal_distances(problem, deadline)
+    return agent_distances(problem, deadline)

@@ -109,17 +109,16 @@ def plan(
     rng: np.random.Generator | None = None,
     progress: Callable[[dict], None] | None = None,
     anytime: bool = True,
+    max_nodes: int | None = None,
 ) -> PlanResult:
     """Search to a configuration with every robot on its own goal (labelled problems).
 
     ``anytime`` (LaCAM*) goes on improving the plan until ``deadline``; without it the first
-    plan found is returned at once.
+    plan found is returned at once. ``max_nodes``: the node limit (default from
+    ``MAX_NODE_BYTES``).
     """
     t0 = time.perf_counter()
     rng = rng if rng is not None else np.random.default_rng(0)
-    compiled = warm_up()
-    if deadline is not None and time.perf_counter() > deadline:
-        return pibt.compile_timeout("lacam", t0, compiled)
     started = start(problem, "lacam", t0, deadline, rng)
     if isinstance(started, PlanResult):
         return started
@@ -133,7 +132,8 @@ def plan(
     refiner: lns.Refiner | None = None
     slice_end, best_g = 0.0, 2**62
     status, message = Status.INFEASIBLE, "every constraint of every configuration was tried"
-    max_nodes = max(1000, MAX_NODE_BYTES // (8 * max(problem.n, 1)))
+    if max_nodes is None:
+        max_nodes = max(1000, MAX_NODE_BYTES // (8 * max(problem.n, 1)))
     last, visits, top_on_goal = t0, 0, gen.at_goal(s.q[root])
     # The plan is assembled (and an LNS plan checked) after the search: keep time for it.
     stop = None if deadline is None else deadline - FINISH_S
@@ -241,19 +241,14 @@ def plan(
     return result
 
 
-_warm = False
-
-
 def warm_up() -> float:
     """Run every compiled kernel of LaCAM* once (``pibt.warm_up``, then the LNS's); seconds.
 
-    Cached machine code loads in a fraction of a second; the first run after an install
-    compiles for seconds, here rather than inside a timed search phase.
+    Called when this module is imported (so before any planning clock starts): cached
+    machine code loads in about 0.3 s; the first import after an install compiles for
+    10-20 s on a loaded core.
     """
-    global _warm
     t0 = time.perf_counter()
-    if _warm:
-        return 0.0
     gen, dist = pibt.warm_up()
     flat = np.array([[0, 2], [3, 2], [4, 1], [5, 0], [2, 0]], dtype=np.int32)
     ref = lns.Refiner(flat, gen.goal, dist, gen.nbr, np.random.default_rng(0))
@@ -262,7 +257,6 @@ def warm_up() -> float:
                ref.path, ref.arr, ref.dist, ref.nbr, ref.stamp, ref.mark, ref.parent, ref.hk,
                ref.hn, 100)  # fmt: skip
     lns.conflict_free(ref.flat(), gen.nbr, gen.goal)
-    _warm = True
     return time.perf_counter() - t0
 
 
@@ -303,3 +297,6 @@ def _rewrite(
                 queue.append(b)
                 if best >= 0 and g + s.h[b] < s.g[best]:
                     open_.append(b)
+
+
+WARM_UP_S = warm_up()

@@ -128,16 +128,13 @@ def start(
     return Generator(problem, dist, int(rng.integers(2**63))), dist
 
 
-_warm = False
-
-
 def warm_up() -> tuple[Generator, np.ndarray]:
     """Run PIBT's compiled kernels once on a tiny problem (its generator and distances).
 
     numba compiles a kernel on its first call and caches the machine code beside the module:
-    the first run after an install spends seconds here, later ones a fraction of a second.
+    this runs when the module is imported, before any planning clock starts, so no timed
+    phase compiles (the first import after an install takes seconds, later ones a fraction).
     """
-    global _warm
     from shapec.maps import GridMap
 
     p = GridProblem(GridMap.empty(3, 2), ((0, 0), (2, 0)), ((2, 0), (0, 0)), labelled=True)
@@ -148,15 +145,7 @@ def warm_up() -> tuple[Generator, np.ndarray]:
     q_to = gen.next(q, order_of(prio))
     next_priorities(gen, prio, q_to)
     gen.cost_to_go(q_to), gen.at_goal(q_to), kernels.edge_cost(q, q_to, gen.goal)
-    _warm = True
     return gen, dist
-
-
-def compile_timeout(planner: str, t0: float, seconds: float) -> PlanResult:
-    """The result when compiling the kernels (first run after an install) used up the time."""
-    return PlanResult(Status.TIMEOUT, planner, None, time.perf_counter() - t0, message=(
-        f"the planning deadline passed while the planner's kernels were compiled "
-        f"({seconds:.1f} s, once after an install): run it again"))  # fmt: skip
 
 
 def plan(
@@ -170,10 +159,6 @@ def plan(
     """PIBT alone until every robot stands on its own goal (labelled problems)."""
     t0 = time.perf_counter()
     rng = rng if rng is not None else np.random.default_rng(0)
-    if not _warm:
-        warm_up()
-        if deadline is not None and time.perf_counter() > deadline:
-            return compile_timeout("pibt", t0, time.perf_counter() - t0)
     started = start(problem, "pibt", t0, deadline, rng)
     if isinstance(started, PlanResult):
         return started
@@ -212,3 +197,6 @@ def plan(
     ]  # fmt: skip
     return PlanResult(status, "pibt", paths, elapsed, None, message=message or "pibt",
                       events=events, distances=dist)  # fmt: skip
+
+
+warm_up()

@@ -229,7 +229,8 @@ def goal_distances(problem: GridProblem, deadline: float | None = None) -> np.nd
     if len(goals) * ncells > MAX_DISTANCE_ENTRIES:
         raise PlanningStopped(Status.FAILED, (
             f"the distance table ({len(goals):,} goal cells x {ncells:,} map cells) would "
-            f"exceed {MAX_DISTANCE_ENTRIES * 4 // 10**9} GB: give a smaller map (--map)"
+            f"exceed {MAX_DISTANCE_ENTRIES * 4 // 10**9} GB: give a smaller map (--map) or "
+            f"fewer robots (at most {MAX_DISTANCE_ENTRIES // ncells:,} on this map)"
         ))  # fmt: skip
     adj = adjacency(problem.grid)
     # Left unwritten here and filled batch by batch: writing a table of hundreds of MB at

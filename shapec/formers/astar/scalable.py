@@ -34,16 +34,18 @@ from collections.abc import Callable
 import numpy as np
 
 from shapec.formers.astar import flow
+from shapec.formers.astar.distances import FAR16, goal_rows
 from shapec.formers.astar.measures import path_stats
 from shapec.formers.astar.problem import (
+    UNREACHABLE,
     GridProblem,
     PlanningStopped,
     PlanResult,
     Status,
+    assignment,
     bottleneck_assignment,
     cost_matrix,
     diagnose,
-    goal_distances,
     neighbour_table,
 )
 from shapec.formers.astar.validate import validate_plan
@@ -68,6 +70,8 @@ TSWAP_FIRST = 200
 #: is not started.
 MAX_FLOW_SECONDS_PER_EDGE = 2.5e-6
 ASSIGNMENT_SECONDS_PER_ENTRY = 4e-7
+#: Beyond this many robots the bottleneck assignment is skipped (see ``plan``).
+BOTTLENECK_MAX_ROBOTS = 3000
 
 
 class _Tswap:
@@ -212,9 +216,10 @@ class _Tswap:
                 continue
             v = self.pos[b]
             jv = self.target[b]
-            d_to_v = self.dist[jv][pos]  # distance of every robot to v (v is goal jv)
-            d_v_goal = self.dist[tgt, v]  # from v on to each robot's own target
-            d_goal = self.dist[tgt, pos]
+            # In int64: compact uint16 rows would wrap in the sum.
+            d_to_v = self.dist[jv][pos].astype(np.int64)  # every robot to v (v is goal jv)
+            d_v_goal = self.dist[tgt, v].astype(np.int64)  # from v on to each own target
+            d_goal = self.dist[tgt, pos].astype(np.int64)
             cand = (d_v_goal > 0) & (d_to_v + d_v_goal == d_goal)
             cand[b] = False
             if not cand.any():
@@ -331,16 +336,24 @@ def plan(
             progress({"phase": phase, "elapsed_s": time.perf_counter() - t0, "message": text})
 
     try:
-        dist = goal_distances(problem, deadline)
+        dist = goal_rows(problem, deadline)
     except PlanningStopped as stop:
         elapsed = time.perf_counter() - t0
         return PlanResult(stop.status, "scalable", None, elapsed, message=stop.message)
     cost = cost_matrix(problem, dist)
+    if cost.dtype == np.uint16:  # compact rows: their own unreachable value
+        cost = np.where(cost == FAR16, UNREACHABLE, cost.astype(np.int32))
     if not _fits(deadline, ASSIGNMENT_SECONDS_PER_ENTRY * cost.size):
         return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
                           message="the planning deadline passed (assignment)",
                           distances=dist)  # fmt: skip
-    b, total, goal_of = bottleneck_assignment(cost)
+    if problem.n > BOTTLENECK_MAX_ROBOTS:
+        # The bottleneck's matchings over up to N^2 pairs take minutes at 10,000 robots: the
+        # minimum-sum assignment alone, B its longest distance (>= the true bottleneck).
+        total, goal_of = assignment(cost)
+        b = int(cost[np.arange(problem.n), goal_of].max())
+    else:
+        b, total, goal_of = bottleneck_assignment(cost)
     if deadline is not None and time.perf_counter() > deadline:
         return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
                           message="the planning deadline passed (assignment)",

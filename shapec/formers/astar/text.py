@@ -26,6 +26,8 @@ STAT_LINES = (
     ("makespan (bound)", "makespan"),
     ("sum of costs (bound)", "sum_of_costs"),
     ("planning time [s]", "plan_time_s"),
+    ("first plan found at [s]", "first_solution_s"),
+    ("first plan's sum of costs", "first_sum_of_costs"),
 )
 
 
