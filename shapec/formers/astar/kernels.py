@@ -337,3 +337,24 @@ def next_priorities(prio: np.ndarray, q: np.ndarray, goals: np.ndarray) -> np.nd
     for i in range(q.size):
         out[i] = prio[i] + 1.0 if q[i] != goals[i] else prio[i] - np.floor(prio[i])
     return out
+
+
+@nb.njit(cache=True)
+def permute_rows(a: np.ndarray, perm: np.ndarray) -> None:
+    """``a[i] = a[perm[i]]`` for every row, in place (cycle by cycle, one spare row)."""
+    n = perm.size
+    done = np.zeros(n, np.bool_)
+    spare = np.empty(a.shape[1], a.dtype)
+    for s in range(n):
+        if done[s]:
+            continue
+        spare[:] = a[s]
+        i = s
+        while True:
+            done[i] = True
+            j = perm[i]
+            if j == s:
+                a[i] = spare
+                break
+            a[i] = a[j]
+            i = j

@@ -110,16 +110,17 @@ def plan(
     progress: Callable[[dict], None] | None = None,
     anytime: bool = True,
     max_nodes: int | None = None,
+    dist: np.ndarray | None = None,
 ) -> PlanResult:
     """Search to a configuration with every robot on its own goal (labelled problems).
 
     ``anytime`` (LaCAM*) goes on improving the plan until ``deadline``; without it the first
     plan found is returned at once. ``max_nodes``: the node limit (default from
-    ``MAX_NODE_BYTES``).
+    ``MAX_NODE_BYTES``); ``dist``: the agents' distance rows when the caller has them.
     """
     t0 = time.perf_counter()
     rng = rng if rng is not None else np.random.default_rng(0)
-    started = start(problem, "lacam", t0, deadline, rng)
+    started = start(problem, "lacam", t0, deadline, rng, dist)
     if isinstance(started, PlanResult):
         return started
     gen, dist = started

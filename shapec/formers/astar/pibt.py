@@ -113,15 +113,17 @@ def start(
     t0: float,
     deadline: float | None,
     rng: np.random.Generator,
+    dist: np.ndarray | None = None,
 ) -> tuple[Generator, np.ndarray] | PlanResult:
-    """A configuration generator for ``problem`` and its distance table, or the result that
-    ends the planner at once (an infeasible problem, a table too large, or the deadline passed
-    while the distances were computed)."""
+    """A configuration generator for ``problem`` and its distance table (``dist`` when the
+    caller has it, row i agent i's), or the result that ends the planner at once (an
+    infeasible problem, a table too large, or the deadline passed while it was computed)."""
     bad = diagnose(problem)
     if bad is not None:
         return PlanResult(bad[0], planner, None, 0.0, message=bad[1])
     try:
-        dist = agent_distances(problem, deadline)
+        if dist is None:
+            dist = agent_distances(problem, deadline)
     except PlanningStopped as stop:
         return PlanResult(stop.status, planner, None, time.perf_counter() - t0,
                           message=stop.message)  # fmt: skip

@@ -348,10 +348,11 @@ def plan(
                           message="the planning deadline passed (assignment)",
                           distances=dist)  # fmt: skip
     if problem.n > BOTTLENECK_MAX_ROBOTS:
-        # The bottleneck's matchings over up to N^2 pairs take minutes at 10,000 robots: the
-        # minimum-sum assignment alone, B its longest distance (>= the true bottleneck).
+        # The bottleneck's matchings over up to N^2 pairs take minutes at 10,000 robots, and
+        # TSWAP's Python steps most of a second: the minimum-sum assignment, then LaCAM* on it.
         total, goal_of = assignment(cost)
-        b = int(cost[np.arange(problem.n), goal_of].max())
+        del cost
+        return _assigned(problem, dist, goal_of, total, deadline, progress, t0)
     else:
         b, total, goal_of = bottleneck_assignment(cost)
     if deadline is not None and time.perf_counter() > deadline:
@@ -410,6 +411,29 @@ def plan(
         events=events,
         distances=dist,
     )
+
+
+def _assigned(
+    problem: GridProblem, dist: np.ndarray, goal_of: np.ndarray, total: int,
+    deadline: float | None, progress: Callable[[dict], None] | None, t0: float,
+) -> PlanResult:  # fmt: skip
+    """Many robots: each robot its assigned goal, planned as labelled by LaCAM* (``lacam``),
+    whose compiled PIBT and LNS take milliseconds a step at 10,000 robots."""
+    from shapec.formers.astar import kernels, lacam
+
+    goals = tuple(problem.goals[int(g)] for g in goal_of)
+    labelled = GridProblem(problem.grid, problem.starts, goals, labelled=True)
+    kernels.permute_rows(dist, goal_of)  # row i: robot i's goal (in place: no second table)
+    offset = time.perf_counter() - t0
+    r = lacam.plan(labelled, deadline=deadline, rng=np.random.default_rng(0),
+                   progress=progress, dist=dist)  # fmt: skip
+    text = f"the minimum-sum assignment (sum {total:,}), then LaCAM* on it"
+    r.planner, r.message = "scalable", f"{text}: {r.message}"
+    r.plan_time_s = time.perf_counter() - t0
+    if r.first_solution_s is not None:
+        r.first_solution_s += offset
+    r.events.insert(0, Event(0, "search_started", f"scalable: {problem.n} robots, {text}"))
+    return r
 
 
 def _fits(deadline: float | None, seconds: float) -> bool:
