@@ -358,3 +358,45 @@ def permute_rows(a: np.ndarray, perm: np.ndarray) -> None:
                 break
             a[i] = a[j]
             i = j
+
+
+@nb.njit(cache=True)
+def target_swaps(
+    q: np.ndarray, order: np.ndarray, dist: np.ndarray, nbr: np.ndarray, goals: np.ndarray,
+    owner: np.ndarray, occ: np.ndarray,
+) -> int:  # fmt: skip
+    """TSWAP's target exchange for interchangeable robots, before a PIBT step; how many.
+
+    A robot whose next cell nearest its goal holds a robot resting on its own goal takes that
+    goal, and the other takes the first one's (which it stands nearer): the robot in the way
+    goes on instead of being pushed back and forth. The swap exchanges the two distance rows,
+    goals and goal owners in place, so the PIBT step needs no indirection.
+    """
+    n = q.size
+    for i in range(n):
+        occ[q[i]] = i
+    swaps = 0
+    for k in range(n):
+        i = order[k]
+        here = q[i]
+        if here == goals[i]:
+            continue
+        best, bd = NO, dist[i, here]
+        for a in range(4):
+            u = nbr[here, a]
+            if u >= 0 and dist[i, u] < bd:
+                best, bd = u, dist[i, u]
+        if best == NO:
+            continue
+        j = occ[best]
+        if j == NO or q[j] != goals[j]:
+            continue
+        for v in range(dist.shape[1]):
+            dist[i, v], dist[j, v] = dist[j, v], dist[i, v]
+        goals[i], goals[j] = goals[j], goals[i]
+        owner[goals[i]] = i
+        owner[goals[j]] = j
+        swaps += 1
+    for i in range(n):
+        occ[q[i]] = NO
+    return swaps

@@ -160,7 +160,7 @@ def plan(
         if best < 0 and h == s.index.get(goal_key, -1):
             best = h
             flat = np.array(s.chain(best), dtype=np.int32)
-            first = (time.perf_counter() - t0, _soc(flat))
+            first = (time.perf_counter() - t0, soc_of(flat))
             if not anytime:
                 break
             refiner = _refiner(flat, gen, dist, rng)
@@ -173,7 +173,7 @@ def plan(
             if s.g[best] < best_g:  # LaCAM* found a cheaper chain: refine that if better
                 best_g = s.g[best]
                 flat = np.array(s.chain(best), dtype=np.int32)
-                if _soc(flat) < refiner.sum_of_costs:
+                if soc_of(flat) < refiner.sum_of_costs:
                     refiner = _refiner(flat, gen, dist, rng) or refiner
             end = now + LNS_SLICE_S if stop is None else min(stop, now + LNS_SLICE_S)
             refiner.run(end)
@@ -216,7 +216,7 @@ def plan(
         status, message = Status.SOLVED, message if not open_ else ""
         flat = np.array(s.chain(best), dtype=np.int32)
         paths = to_paths(problem, flat)
-        if refiner is not None and refiner.sum_of_costs < _soc(flat):
+        if refiner is not None and refiner.sum_of_costs < soc_of(flat):
             better = refiner.flat()
             if lns.conflict_free(better, gen.nbr, gen.goal):  # else a bug: keep LaCAM*'s plan
                 paths = to_paths(problem, better)
@@ -261,7 +261,7 @@ def warm_up() -> float:
     return time.perf_counter() - t0
 
 
-def _soc(flat: np.ndarray) -> int:
+def soc_of(flat: np.ndarray) -> int:
     """The sum of arrival times of a plan in flat cells per step."""
     steps = flat.shape[0] - 1
     if steps == 0:

@@ -147,6 +147,10 @@ def warm_up() -> tuple[Generator, np.ndarray]:
     q_to = gen.next(q, order_of(prio))
     next_priorities(gen, prio, q_to)
     gen.cost_to_go(q_to), gen.at_goal(q_to), kernels.edge_cost(q, q_to, gen.goal)
+    occ = np.full(dist.shape[1], NONE, dtype=np.int32)
+    kernels.target_swaps(q_to, order_of(prio), dist.copy(), gen.nbr, gen.goal.copy(),
+                         gen.owner.copy(), occ)  # fmt: skip
+    kernels.permute_rows(dist.copy(), np.array([1, 0], dtype=np.int32))
     return gen, dist
 
 

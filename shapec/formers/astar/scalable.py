@@ -417,21 +417,55 @@ def _assigned(
     problem: GridProblem, dist: np.ndarray, goal_of: np.ndarray, total: int,
     deadline: float | None, progress: Callable[[dict], None] | None, t0: float,
 ) -> PlanResult:  # fmt: skip
-    """Many robots: each robot its assigned goal, planned as labelled by LaCAM* (``lacam``),
-    whose compiled PIBT and LNS take milliseconds a step at 10,000 robots."""
-    from shapec.formers.astar import kernels, lacam
+    """Many robots: the minimum-sum assignment, then compiled PIBT with TSWAP's target swaps
+    (``kernels.target_swaps``) to the goal cells, then the LNS on the final assignment; when
+    PIBT does not get there, LaCAM* (``lacam``) on the assignment, which is complete."""
+    from shapec.formers.astar import kernels, lacam, lns, pibt
 
+    kernels.permute_rows(dist, goal_of)  # row i: robot i's goal (in place: no second table)
     goals = tuple(problem.goals[int(g)] for g in goal_of)
     labelled = GridProblem(problem.grid, problem.starts, goals, labelled=True)
-    kernels.permute_rows(dist, goal_of)  # row i: robot i's goal (in place: no second table)
-    offset = time.perf_counter() - t0
-    r = lacam.plan(labelled, deadline=deadline, rng=np.random.default_rng(0),
-                   progress=progress, dist=dist)  # fmt: skip
-    text = f"the minimum-sum assignment (sum {total:,}), then LaCAM* on it"
-    r.planner, r.message = "scalable", f"{text}: {r.message}"
+    text = f"the minimum-sum assignment (sum {total:,}), then PIBT with target swaps"
+    gen = pibt.Generator(labelled, dist, 0)
+    q = np.array([problem.index(c) for c in problem.starts], dtype=np.int32)
+    occ = np.full(dist.shape[1], -1, dtype=np.int32)
+    prio = pibt.initial_priorities(gen, q)
+    configs, cap = [q], 8 * (problem.grid.width + problem.grid.height)
+    stop = None if deadline is None else deadline - lacam.FINISH_S
+    while not np.array_equal(q, gen.goal) and len(configs) <= cap:
+        if stop is not None and time.perf_counter() > stop:
+            break
+        order = pibt.order_of(prio)
+        kernels.target_swaps(q, order, dist, gen.nbr, gen.goal, gen.owner, occ)
+        q = gen.next(q, order)
+        configs.append(q)
+        prio = pibt.next_priorities(gen, prio, q)
+    if not np.array_equal(q, gen.goal):
+        # Restart from the starts as a labelled problem on the goals reached so far.
+        labelled = GridProblem(problem.grid, problem.starts,
+                               tuple(problem.cell(c) for c in gen.goal), labelled=True)  # fmt: skip
+        r = lacam.plan(labelled, deadline=deadline, rng=np.random.default_rng(0),
+                       progress=progress, dist=dist)  # fmt: skip
+        text = (f"the minimum-sum assignment (sum {total:,}); PIBT with target swaps did not "
+                f"arrive in {len(configs) - 1} steps; then LaCAM* on it")  # fmt: skip
+        r.planner, r.message = "scalable", f"{text}: {r.message}"
+    else:
+        flat = np.array(configs, dtype=np.int32)
+        first = (time.perf_counter() - t0, lacam.soc_of(flat))
+        fits = (flat.shape[0] + lns.SLACK) * dist.shape[1] <= lns.MAX_TABLE_ENTRIES
+        if stop is not None and fits:
+            ref = lns.Refiner(flat, gen.goal.copy(), dist, gen.nbr, np.random.default_rng(0))
+            ref.run(stop - lacam.FINISH_S_PER_CELL * flat.size)
+            better = ref.flat()
+            if ref.sum_of_costs < first[1] and lns.conflict_free(better, gen.nbr, gen.goal):
+                flat = better
+                text += f", then the LNS ({ref.kept:,} of {ref.iterations:,} improved)"
+        w = problem.grid.width
+        r = PlanResult(Status.SOLVED, "scalable", np.stack([flat % w, flat // w], axis=2), 0.0,
+                       message=text, distances=dist)  # fmt: skip
+        r.first_solution_s, r.first_sum_of_costs = first
+        r.events.append(Event(flat.shape[0] - 1, "finished", f"SOLVED: {flat.shape[0] - 1} steps"))
     r.plan_time_s = time.perf_counter() - t0
-    if r.first_solution_s is not None:
-        r.first_solution_s += offset
     r.events.insert(0, Event(0, "search_started", f"scalable: {problem.n} robots, {text}"))
     return r
 
