@@ -239,6 +239,13 @@ def lab_summary(rows: list[dict]) -> None:
               f"{max((r['first'] for r in solved), default=float('nan')):.3f}")  # fmt: skip
 
 
+def lower_bounds_soc(cost: np.ndarray) -> int:
+    from scipy.optimize import linear_sum_assignment
+
+    rows, cols = linear_sum_assignment(cost)
+    return int(cost[rows, cols].sum())
+
+
 def big(kind: str, n: int, side: int, timeout: float, seed: int) -> None:
     """One large instance (run in its own process: the peak memory is this run's)."""
     import resource
@@ -258,13 +265,23 @@ def big(kind: str, n: int, side: int, timeout: float, seed: int) -> None:
         t0, c0 = time.perf_counter(), time.process_time()
         r = scalable.plan(p, deadline=t0 + timeout)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6  # before the bounds
         ok = r.paths is not None and bool(validate_plan(p.grid, p.starts, p.goals, r.paths))
         s = path_stats(r.paths, sequential=False) if r.paths is not None else None
         b = bounds(p, r.distances)
-        ratio = s["sum_of_costs"] / b.soc if s and b.soc else float("nan")
+        # The exact sum-of-costs bound (the minimum-sum assignment), which the planner's
+        # statistics skip beyond 3,000 robots (13 s at 10,000).
+        cost = cost_matrix(p, r.distances).astype(np.int64) if r.distances is not None else None
+        lsa = lower_bounds_soc(cost) if cost is not None else None
+        soc = s["sum_of_costs"] if s else None
+        fs = r.first_solution_s
         print(f"  wall {wall:.2f} s, cpu {cpu:.2f} s, makespan {s['makespan'] if s else '-'} "
-              f"(bound {b.makespan}), SoC/LB {ratio:.3f}, valid {'yes' if ok else 'NO'}, "
-              f"{r.status}: {r.message[:100]}")  # fmt: skip
+              f"(nearest-goal bound {b.makespan}), sum of costs {soc} (assignment bound {lsa}, "
+              f"{soc / lsa if soc and lsa else float('nan'):.3f} x), first plan "
+              f"{fs if fs is None else round(fs, 2)} s at {r.first_sum_of_costs}, "
+              f"valid {'yes' if ok else 'NO'}\n  {r.status}: {r.message}")  # fmt: skip
+        print(f"  peak memory {peak:.2f} GB (this process, planning)", flush=True)
+        return
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
     print(f"  peak memory {peak:.2f} GB (this process)", flush=True)
 

@@ -151,6 +151,7 @@ def warm_up() -> tuple[Generator, np.ndarray]:
     kernels.target_swaps(q_to, order_of(prio), dist.copy(), gen.nbr, gen.goal.copy(),
                          gen.owner.copy(), occ)  # fmt: skip
     kernels.permute_rows(dist.copy(), np.array([1, 0], dtype=np.int32))
+    kernels.greedy_assignment(dist[:, [0, 2]].T.copy())
     return gen, dist
 
 

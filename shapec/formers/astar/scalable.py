@@ -42,7 +42,6 @@ from shapec.formers.astar.problem import (
     PlanningStopped,
     PlanResult,
     Status,
-    assignment,
     bottleneck_assignment,
     cost_matrix,
     diagnose,
@@ -343,14 +342,20 @@ def plan(
     cost = cost_matrix(problem, dist)
     if cost.dtype == np.uint16:  # compact rows: their own unreachable value
         cost = np.where(cost == FAR16, UNREACHABLE, cost.astype(np.int32))
-    if not _fits(deadline, ASSIGNMENT_SECONDS_PER_ENTRY * cost.size):
+    if problem.n <= BOTTLENECK_MAX_ROBOTS and not _fits(
+        deadline, ASSIGNMENT_SECONDS_PER_ENTRY * cost.size
+    ):
         return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
                           message="the planning deadline passed (assignment)",
                           distances=dist)  # fmt: skip
     if problem.n > BOTTLENECK_MAX_ROBOTS:
-        # The bottleneck's matchings over up to N^2 pairs take minutes at 10,000 robots, and
-        # TSWAP's Python steps most of a second: the minimum-sum assignment, then LaCAM* on it.
-        total, goal_of = assignment(cost)
+        # The bottleneck's matchings over up to N^2 pairs take minutes at 10,000 robots, the
+        # minimum-sum assignment 13 s in one call the clock cannot stop (35 s under load),
+        # TSWAP's Python steps most of a second: a greedy assignment, then compiled PIBT.
+        from shapec.formers.astar.kernels import greedy_assignment
+
+        goal_of = greedy_assignment(cost)
+        total = int(cost[np.arange(problem.n), goal_of].astype(np.int64).sum())
         del cost
         return _assigned(problem, dist, goal_of, total, deadline, progress, t0)
     else:
@@ -417,7 +422,7 @@ def _assigned(
     problem: GridProblem, dist: np.ndarray, goal_of: np.ndarray, total: int,
     deadline: float | None, progress: Callable[[dict], None] | None, t0: float,
 ) -> PlanResult:  # fmt: skip
-    """Many robots: the minimum-sum assignment, then compiled PIBT with TSWAP's target swaps
+    """Many robots: a greedy assignment, then compiled PIBT with TSWAP's target swaps
     (``kernels.target_swaps``) to the goal cells, then the LNS on the final assignment; when
     PIBT does not get there, LaCAM* (``lacam``) on the assignment, which is complete."""
     from shapec.formers.astar import kernels, lacam, lns, pibt
@@ -425,7 +430,7 @@ def _assigned(
     kernels.permute_rows(dist, goal_of)  # row i: robot i's goal (in place: no second table)
     goals = tuple(problem.goals[int(g)] for g in goal_of)
     labelled = GridProblem(problem.grid, problem.starts, goals, labelled=True)
-    text = f"the minimum-sum assignment (sum {total:,}), then PIBT with target swaps"
+    text = f"a greedy assignment (sum {total:,}), then PIBT with target swaps"
     gen = pibt.Generator(labelled, dist, 0)
     q = np.array([problem.index(c) for c in problem.starts], dtype=np.int32)
     occ = np.full(dist.shape[1], -1, dtype=np.int32)
@@ -446,7 +451,7 @@ def _assigned(
                                tuple(problem.cell(c) for c in gen.goal), labelled=True)  # fmt: skip
         r = lacam.plan(labelled, deadline=deadline, rng=np.random.default_rng(0),
                        progress=progress, dist=dist)  # fmt: skip
-        text = (f"the minimum-sum assignment (sum {total:,}); PIBT with target swaps did not "
+        text = (f"a greedy assignment (sum {total:,}); PIBT with target swaps did not "
                 f"arrive in {len(configs) - 1} steps; then LaCAM* on it")  # fmt: skip
         r.planner, r.message = "scalable", f"{text}: {r.message}"
     else:
