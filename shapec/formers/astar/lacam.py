@@ -47,8 +47,8 @@ MAX_NODE_BYTES = 1_200_000_000
 LACAM_SLICE_S = 0.05
 LNS_SLICE_S = 0.2
 #: Seconds kept before the deadline to assemble the plan, plus per agent and step of it.
-FINISH_S = 0.05
-FINISH_S_PER_CELL = 1e-7
+FINISH_S = 0.1
+FINISH_S_PER_CELL = 3e-7
 #: LaCAM*'s restarts: on a revisit, push the initial node instead (after LaCAM3).
 RESTART_PROB = 0.1
 #: After the first goal, visit a random open node instead of the top one.
