@@ -2,6 +2,7 @@
 
 Run: python benchmarks/astar_scale.py [--seeds 5] [--held-out 2] [--only labelled]  (targets)
      python benchmarks/astar_scale.py --big uniform,10000,256 --timeout 120   (one large case)
+     python benchmarks/astar_scale.py --step-time 1000          (one compiled PIBT step)
      python benchmarks/astar_scale.py --sweep [--sizes 10,100,1000] [--seeds 3]
 
 Instances (seeded generators, as issue 12 asks): a square map of side max(10, ceil(2 sqrt(N)))
@@ -41,6 +42,7 @@ from shapec.formers.astar import scalable  # noqa: E402
 from shapec.formers.astar.measures import path_stats  # noqa: E402
 from shapec.formers.astar.problem import (  # noqa: E402
     GridProblem,
+    PlanResult,
     cost_matrix,
     goal_distances,
     lower_bounds,
@@ -239,6 +241,26 @@ def lab_summary(rows: list[dict]) -> None:
               f"{max((r['first'] for r in solved), default=float('nan')):.3f}")  # fmt: skip
 
 
+def step_time(n: int, steps: int = 2000) -> None:
+    """CPU time of one PIBT step (the compiled kernel) from the start configuration."""
+    from shapec.formers.astar import pibt
+
+    p = labelled_instance(n, 0)
+    for swap in (False, True):
+        started = pibt.start(p, "pibt", time.perf_counter(), None, np.random.default_rng(0))
+        if isinstance(started, PlanResult):
+            raise SystemExit(started.message)
+        gen, _ = started
+        gen.swap = swap
+        q = np.array([p.index(c) for c in p.starts], dtype=np.int32)
+        order = pibt.order_of(pibt.initial_priorities(gen, q))
+        c0 = time.process_time()
+        for _ in range(steps):
+            gen.next(q, order)
+        us = (time.process_time() - c0) / steps * 1e6
+        print(f"PIBT step, {n:,} agents, swap {'on' if swap else 'off'}: {us:.0f} us CPU")
+
+
 def lower_bounds_soc(cost: np.ndarray) -> int:
     from scipy.optimize import linear_sum_assignment
 
@@ -298,7 +320,12 @@ def main() -> None:
     ap.add_argument("--big", metavar="KIND,N,SIDE", default=None,
                     help="one large instance: KIND uniform|block (labelled) or anonymous, "
                          "e.g. uniform,10000,256 (--timeout applies; --seeds is the seed)")
+    ap.add_argument("--step-time", type=int, metavar="N", default=None,
+                    help="the CPU time of one compiled PIBT step at N agents")
     args = ap.parse_args()
+    if args.step_time:
+        step_time(args.step_time)
+        return
     if args.big:
         kind, n, side = args.big.split(",")
         big(kind, int(n), int(side), args.timeout, 0 if args.seeds is None else args.seeds)
