@@ -425,3 +425,31 @@ def greedy_assignment(cost: np.ndarray) -> np.ndarray:
         taken[best] = True
         goal_of[i] = best
     return goal_of
+
+
+@nb.njit(cache=True)
+def goal_depth(nbr: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """Per cell: steps to the nearest free cell that is nobody's goal (0 off the goals)."""
+    v_count = nbr.shape[0]
+    is_goal = np.zeros(v_count, np.bool_)
+    for g in goals:
+        is_goal[g] = True
+    depth = np.full(v_count, -1, np.int64)
+    queue = np.empty(v_count, np.int64)
+    tail = 0
+    for v in range(v_count):
+        if not is_goal[v] and (nbr[v] >= 0).any():
+            depth[v] = 0
+            queue[tail] = v
+            tail += 1
+    head = 0
+    while head < tail:
+        v = queue[head]
+        head += 1
+        for k in range(4):
+            u = nbr[v, k]
+            if u >= 0 and depth[u] < 0:
+                depth[u] = depth[v] + 1
+                queue[tail] = u
+                tail += 1
+    return depth
