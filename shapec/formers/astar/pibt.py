@@ -93,8 +93,8 @@ def initial_priorities(gen: Generator, q: np.ndarray) -> np.ndarray:
     An agent bound for the inside of a dense goal block then wins the conflicts against
     agents bound for its rim: on the seven 1,000-agent dense-block instances of
     ``benchmarks/astar_scale.py`` the final sum of costs went from 6.6-37.7 x the bound to
-    5.8-22.2 x (better on six of seven); on uniform goals, where goals rarely touch, the
-    first plans stayed at 1.68-1.74 x.
+    5.6-11.9 x (docs/astar.md); on uniform goals, where goals rarely touch, the first plans
+    stayed at 1.68-1.74 x.
     """
     d = gen.dist[np.arange(gen.n), q].astype(np.float64)
     if not d.size:
