@@ -176,7 +176,7 @@ def plan(
                 if soc_of(flat) < refiner.sum_of_costs:
                     refiner = _refiner(flat, gen, dist, rng) or refiner
             end = now + LNS_SLICE_S if stop is None else min(stop, now + LNS_SLICE_S)
-            refiner.run(end)
+            refiner.run(end, stop)
             slice_end = time.perf_counter() + LACAM_SLICE_S
             continue
         tree = s.tree[h]

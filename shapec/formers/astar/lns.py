@@ -232,11 +232,16 @@ class Refiner:
         it gained more per second than agents around a delayed one or near a cell)."""
         return self.rng.choice(self.n, size=min(self.size, self.n), replace=False).astype(np.int32)
 
-    def run(self, deadline: float) -> int:
-        """Iterate until ``deadline`` (a perf_counter value); the total gain."""
+    def run(self, until: float, deadline: float | None = None) -> int:
+        """Iterate until ``until`` (a perf_counter value); the total gain.
+
+        No iteration starts when the longest so far would end past ``deadline`` (default
+        ``until``): a slice may end with an iteration overrunning it, the deadline may not.
+        """
         gain = 0
+        stop = until if deadline is None else deadline
         now = time.perf_counter()
-        while now + max(ITERATION_S, self.longest) < deadline:
+        while now < until and now + max(ITERATION_S, self.longest) < stop:
             agents = self.neighbourhood()
             self.rng.shuffle(agents)
             if self.mark > 2**30:
