@@ -86,7 +86,7 @@ class Generator:
         return int(kernels.on_goal(q, self.goal))
 
 
-def initial_priorities(gen: Generator, q: np.ndarray) -> np.ndarray:
+def initial_priorities(gen: Generator, q: np.ndarray, by_depth: bool = True) -> np.ndarray:
     """PIBT's start priorities in [0, 1): the deeper an agent's goal lies inside a cluster of
     goals (``kernels.goal_depth``), the higher; among equal depths, the farther from it.
 
@@ -94,11 +94,12 @@ def initial_priorities(gen: Generator, q: np.ndarray) -> np.ndarray:
     agents bound for its rim: on the seven 1,000-agent dense-block instances of
     ``benchmarks/astar_scale.py`` the final sum of costs went from 6.6-37.7 x the bound to
     5.6-11.9 x (docs/astar.md); on uniform goals, where goals rarely touch, the first plans
-    stayed at 1.68-1.74 x.
+    stayed at 1.68-1.74 x. ``by_depth=False``: by distance alone (robots whose goals swap,
+    ``scalable``: there the depth order made 10,000 robots' plan 1.6 x costlier).
     """
     d = gen.dist[np.arange(gen.n), q].astype(np.float64)
-    if not d.size:
-        return d
+    if not d.size or not by_depth:
+        return d / (d.max() + 1.0) if d.size else d
     depth = kernels.goal_depth(gen.nbr, gen.goal)[gen.goal].astype(np.float64)
     return (depth + d / (d.max() + 1.0)) / (depth.max() + 1.0)
 

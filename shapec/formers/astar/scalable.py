@@ -434,7 +434,7 @@ def _assigned(
     gen = pibt.Generator(labelled, dist, 0)
     q = np.array([problem.index(c) for c in problem.starts], dtype=np.int32)
     occ = np.full(dist.shape[1], -1, dtype=np.int32)
-    prio = pibt.initial_priorities(gen, q)
+    prio = pibt.initial_priorities(gen, q, by_depth=False)  # goals swap: depth means little
     configs, cap = [q], 8 * (problem.grid.width + problem.grid.height)
     stop = None if deadline is None else deadline - lacam.FINISH_S
     while not np.array_equal(q, gen.goal) and len(configs) <= cap:
