@@ -295,6 +295,8 @@ class AstarFormer:
         from shapec.formers.astar.problem import GridProblem
 
         problem = GridProblem(grid, tuple(starts), tuple(goals), labelled=labelled)
+        if labelled:  # its compiled kernels load (or compile, once) before the caller's clock
+            import shapec.formers.astar.lacam  # noqa: F401
         return AstarProblem(problem, name, 0, config)
 
     def text(self, result: FormResult, options: AstarOptions) -> str:

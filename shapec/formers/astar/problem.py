@@ -93,6 +93,9 @@ class PlanResult:
     series: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     #: The planner's ``goal_distances`` table when it built one (the bounds reuse it).
     distances: np.ndarray | None = field(default=None, repr=False)
+    #: Anytime planners (LaCAM*): when the first plan was found and its sum of costs.
+    first_solution_s: float | None = None
+    first_sum_of_costs: int | None = None
 
     def trace(self, problem: GridProblem) -> GridTrace:
         """The run trace for the recorder (start cells only when there is no plan).
@@ -226,7 +229,8 @@ def goal_distances(problem: GridProblem, deadline: float | None = None) -> np.nd
     if len(goals) * ncells > MAX_DISTANCE_ENTRIES:
         raise PlanningStopped(Status.FAILED, (
             f"the distance table ({len(goals):,} goal cells x {ncells:,} map cells) would "
-            f"exceed {MAX_DISTANCE_ENTRIES * 4 // 10**9} GB: give a smaller map (--map)"
+            f"exceed {MAX_DISTANCE_ENTRIES * 4 // 10**9} GB: give a smaller map (--map) or "
+            f"fewer robots (at most {MAX_DISTANCE_ENTRIES // ncells:,} on this map)"
         ))  # fmt: skip
     adj = adjacency(problem.grid)
     # Left unwritten here and filled batch by batch: writing a table of hundreds of MB at

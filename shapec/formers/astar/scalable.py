@@ -34,8 +34,10 @@ from collections.abc import Callable
 import numpy as np
 
 from shapec.formers.astar import flow
+from shapec.formers.astar.distances import FAR16, goal_rows
 from shapec.formers.astar.measures import path_stats
 from shapec.formers.astar.problem import (
+    UNREACHABLE,
     GridProblem,
     PlanningStopped,
     PlanResult,
@@ -43,7 +45,6 @@ from shapec.formers.astar.problem import (
     bottleneck_assignment,
     cost_matrix,
     diagnose,
-    goal_distances,
     neighbour_table,
 )
 from shapec.formers.astar.validate import validate_plan
@@ -68,6 +69,8 @@ TSWAP_FIRST = 200
 #: is not started.
 MAX_FLOW_SECONDS_PER_EDGE = 2.5e-6
 ASSIGNMENT_SECONDS_PER_ENTRY = 4e-7
+#: Beyond this many robots the bottleneck assignment is skipped (see ``plan``).
+BOTTLENECK_MAX_ROBOTS = 3000
 
 
 class _Tswap:
@@ -212,9 +215,10 @@ class _Tswap:
                 continue
             v = self.pos[b]
             jv = self.target[b]
-            d_to_v = self.dist[jv][pos]  # distance of every robot to v (v is goal jv)
-            d_v_goal = self.dist[tgt, v]  # from v on to each robot's own target
-            d_goal = self.dist[tgt, pos]
+            # In int64: compact uint16 rows would wrap in the sum.
+            d_to_v = self.dist[jv][pos].astype(np.int64)  # every robot to v (v is goal jv)
+            d_v_goal = self.dist[tgt, v].astype(np.int64)  # from v on to each own target
+            d_goal = self.dist[tgt, pos].astype(np.int64)
             cand = (d_v_goal > 0) & (d_to_v + d_v_goal == d_goal)
             cand[b] = False
             if not cand.any():
@@ -331,16 +335,31 @@ def plan(
             progress({"phase": phase, "elapsed_s": time.perf_counter() - t0, "message": text})
 
     try:
-        dist = goal_distances(problem, deadline)
+        dist = goal_rows(problem, deadline)
     except PlanningStopped as stop:
         elapsed = time.perf_counter() - t0
         return PlanResult(stop.status, "scalable", None, elapsed, message=stop.message)
     cost = cost_matrix(problem, dist)
-    if not _fits(deadline, ASSIGNMENT_SECONDS_PER_ENTRY * cost.size):
+    if cost.dtype == np.uint16:  # compact rows: their own unreachable value
+        cost = np.where(cost == FAR16, UNREACHABLE, cost.astype(np.int32))
+    if problem.n <= BOTTLENECK_MAX_ROBOTS and not _fits(
+        deadline, ASSIGNMENT_SECONDS_PER_ENTRY * cost.size
+    ):
         return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
                           message="the planning deadline passed (assignment)",
                           distances=dist)  # fmt: skip
-    b, total, goal_of = bottleneck_assignment(cost)
+    if problem.n > BOTTLENECK_MAX_ROBOTS:
+        # The bottleneck's matchings over up to N^2 pairs take minutes at 10,000 robots, the
+        # minimum-sum assignment 13 s in one call the clock cannot stop (35 s under load),
+        # TSWAP's Python steps most of a second: a greedy assignment, then compiled PIBT.
+        from shapec.formers.astar.kernels import greedy_assignment
+
+        goal_of = greedy_assignment(cost)
+        total = int(cost[np.arange(problem.n), goal_of].astype(np.int64).sum())
+        del cost
+        return _assigned(problem, dist, goal_of, total, deadline, progress, t0)
+    else:
+        b, total, goal_of = bottleneck_assignment(cost)
     if deadline is not None and time.perf_counter() > deadline:
         return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
                           message="the planning deadline passed (assignment)",
@@ -397,6 +416,63 @@ def plan(
         events=events,
         distances=dist,
     )
+
+
+def _assigned(
+    problem: GridProblem, dist: np.ndarray, goal_of: np.ndarray, total: int,
+    deadline: float | None, progress: Callable[[dict], None] | None, t0: float,
+) -> PlanResult:  # fmt: skip
+    """Many robots: a greedy assignment, then compiled PIBT with TSWAP's target swaps
+    (``kernels.target_swaps``) to the goal cells, then the LNS on the final assignment; when
+    PIBT does not get there, LaCAM* (``lacam``) on the assignment, which is complete."""
+    from shapec.formers.astar import kernels, lacam, lns, pibt
+
+    kernels.permute_rows(dist, goal_of)  # row i: robot i's goal (in place: no second table)
+    goals = tuple(problem.goals[int(g)] for g in goal_of)
+    labelled = GridProblem(problem.grid, problem.starts, goals, labelled=True)
+    text = f"a greedy assignment (sum {total:,}), then PIBT with target swaps"
+    gen = pibt.Generator(labelled, dist, 0)
+    q = np.array([problem.index(c) for c in problem.starts], dtype=np.int32)
+    occ = np.full(dist.shape[1], -1, dtype=np.int32)
+    prio = pibt.initial_priorities(gen, q, by_depth=False)  # goals swap: depth means little
+    configs, cap = [q], 8 * (problem.grid.width + problem.grid.height)
+    stop = None if deadline is None else deadline - lacam.FINISH_S
+    while not np.array_equal(q, gen.goal) and len(configs) <= cap:
+        if stop is not None and time.perf_counter() > stop:
+            break
+        order = pibt.order_of(prio)
+        kernels.target_swaps(q, order, dist, gen.nbr, gen.goal, gen.owner, occ)
+        q = gen.next(q, order)
+        configs.append(q)
+        prio = pibt.next_priorities(gen, prio, q)
+    if not np.array_equal(q, gen.goal):
+        # Restart from the starts as a labelled problem on the goals reached so far.
+        labelled = GridProblem(problem.grid, problem.starts,
+                               tuple(problem.cell(c) for c in gen.goal), labelled=True)  # fmt: skip
+        r = lacam.plan(labelled, deadline=deadline, rng=np.random.default_rng(0),
+                       progress=progress, dist=dist)  # fmt: skip
+        text = (f"a greedy assignment (sum {total:,}); PIBT with target swaps did not "
+                f"arrive in {len(configs) - 1} steps; then LaCAM* on it")  # fmt: skip
+        r.planner, r.message = "scalable", f"{text}: {r.message}"
+    else:
+        flat = np.array(configs, dtype=np.int32)
+        first = (time.perf_counter() - t0, lacam.soc_of(flat))
+        fits = (flat.shape[0] + lns.SLACK) * dist.shape[1] <= lns.MAX_TABLE_ENTRIES
+        if stop is not None and fits:
+            ref = lns.Refiner(flat, gen.goal.copy(), dist, gen.nbr, np.random.default_rng(0))
+            ref.run(stop - lacam.FINISH_S_PER_CELL * flat.size)
+            better = ref.flat()
+            if ref.sum_of_costs < first[1] and lns.conflict_free(better, gen.nbr, gen.goal):
+                flat = better
+                text += f", then the LNS ({ref.kept:,} of {ref.iterations:,} improved)"
+        w = problem.grid.width
+        r = PlanResult(Status.SOLVED, "scalable", np.stack([flat % w, flat // w], axis=2), 0.0,
+                       message=text, distances=dist)  # fmt: skip
+        r.first_solution_s, r.first_sum_of_costs = first
+        r.events.append(Event(flat.shape[0] - 1, "finished", f"SOLVED: {flat.shape[0] - 1} steps"))
+    r.plan_time_s = time.perf_counter() - t0
+    r.events.insert(0, Event(0, "search_started", f"scalable: {problem.n} robots, {text}"))
+    return r
 
 
 def _fits(deadline: float | None, seconds: float) -> bool:

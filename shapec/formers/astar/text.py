@@ -26,6 +26,8 @@ STAT_LINES = (
     ("makespan (lower bound)", "makespan"),
     ("sum of costs (lower bound)", "sum_of_costs"),
     ("planning time [s]", "plan_time_s"),
+    ("first plan found at [s]", "first_solution_s"),
+    ("first plan's sum of costs", "first_sum_of_costs"),
 )
 #: What the makespan and sum-of-costs lines mean (measures.py defines them).
 MEANING = (
