@@ -332,3 +332,15 @@ def test_a_big_swarm_is_one_entity_of_batched_columns(tmp_path: Path) -> None:
     np.testing.assert_allclose(run.xy, trace.poses[:, :, :2], atol=1e-4)
     np.testing.assert_allclose(np.cos(run.heading), np.cos(trace.poses[:, :, 2]), atol=1e-5)
     assert np.array_equal(run.states, trace.states)
+
+
+def test_a_docked_robot_is_labelled_with_its_module_id() -> None:
+    from shapec.record.stream import module_labels
+
+    ids = np.array([4, 7, 9])
+    points = np.array([[1.0, 1.0], [2.05, 1.0], [1.0, 1.1]])
+    docked = np.array([True, True, False])
+    goals = [(1.0, 1.0), (2.0, 1.0)]
+    # robot 9 stands on cell 0 but is not docked: a robot passing over, no module id
+    assert module_labels(ids, points, docked, goals) == ["4 m0", "7 m1", "9"]
+    assert module_labels(ids, points, docked, []) == ["4", "7", "9"]

@@ -144,13 +144,18 @@ def state_changes(states: np.ndarray) -> np.ndarray:
     return np.concatenate([[0], changed])
 
 
+def docked_mask(trace: SimTrace) -> np.ndarray:
+    """(T, N) where a robot is part of the organism (``DOCKED_STATES``)."""
+    docked = [k for k, n in enumerate(trace.state_names) if style.normalise(n) in DOCKED_STATES]
+    return np.isin(trace.states, docked)
+
+
 def labelled(trace: SimTrace) -> np.ndarray:
     """(T, N) where a robot's id is shown: everywhere up to ``style.LABEL_LIMIT`` robots, else
     only on docked modules (in the organism view only; ``shapec.record.blueprint``)."""
     if trace.poses.shape[1] <= style.LABEL_LIMIT:
         return np.ones(trace.states.shape, dtype=bool)
-    docked = [k for k, n in enumerate(trace.state_names) if style.normalise(n) in DOCKED_STATES]
-    return np.isin(trace.states, docked)
+    return docked_mask(trace)
 
 
 def log_robots(rec: rr.RecordingStream, trace: SimTrace) -> None:
@@ -209,7 +214,7 @@ def log_swarm(rec: rr.RecordingStream, trace: SimTrace) -> None:
     rows = np.concatenate([[0], np.flatnonzero(np.any(shown[1:] != shown[:-1], axis=1)) + 1])
     log_id_labels(
         rec, SIM_TIME.column(trace.times[rows]), trace.poses[rows, :, :2], shown[rows],
-        DRAW_LABEL,
+        DRAW_LABEL, trace.goal_cells, docked_mask(trace)[rows],
     )  # fmt: skip
 
 
@@ -226,7 +231,8 @@ def _rows(values: np.ndarray, dtype: type) -> Any:
 def log_labels(rec: rr.RecordingStream, trace: SimTrace, shown: np.ndarray) -> None:
     """The ids of the ``shown`` robots as white labels at their positions, per sample: one
     entity, so a view can leave all labels out (the arena of a big swarm)."""
-    log_id_labels(rec, SIM_TIME.column(trace.times), trace.poses[:, :, :2], shown, DRAW_LABEL)
+    log_id_labels(rec, SIM_TIME.column(trace.times), trace.poses[:, :, :2], shown, DRAW_LABEL,
+                  trace.goal_cells, docked_mask(trace))  # fmt: skip
 
 
 def log_trails(rec: rr.RecordingStream, trace: SimTrace) -> None:

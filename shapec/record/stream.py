@@ -273,15 +273,35 @@ def log_state_counts(
     )
 
 
+def module_labels(
+    ids: np.ndarray, points: np.ndarray, docked: np.ndarray,
+    goal_cells: list[tuple[float, float]],
+) -> list[str]:
+    """Robot ids as label texts, a ``docked`` robot's followed by the module id (``m3``, as
+    ``shapec show`` numbers the modules) of the goal cell its centre is on."""
+    if not goal_cells or not docked.any():
+        return [str(i) for i in ids]
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(np.asarray(goal_cells, dtype=float))
+    dist, cell = tree.query(points, distance_upper_bound=0.3)
+    on_cell = docked & np.isfinite(dist)
+    return [f"{i} m{c}" if on else str(i) for i, on, c in zip(ids, on_cell, cell, strict=True)]
+
+
 def log_id_labels(
-    rec: rr.RecordingStream, index: Any, positions: np.ndarray, shown: np.ndarray, order: float
+    rec: rr.RecordingStream, index: Any, positions: np.ndarray, shown: np.ndarray, order: float,
+    goal_cells: list[tuple[float, float]] | None = None, docked: np.ndarray | None = None,
 ) -> None:
     """Robot ids as white labels at ``positions`` (steps, robots, 2) where ``shown``
-    (steps, robots) holds, per step of the ``index`` time column: one entity, so a view can
-    leave all labels out (the arena of a big swarm)."""
+    (steps, robots) holds, per step of the ``index`` time column, a robot ``docked`` (steps,
+    robots) with its module id beside (``module_labels``): one entity, so a view can leave all
+    labels out (the arena of a big swarm)."""
     from shapec.record import style
 
     ids = np.broadcast_to(np.arange(shown.shape[1]), shown.shape)[shown]
+    on = np.zeros(shown.shape, dtype=bool) if docked is None else docked
+    labels = module_labels(ids, positions[shown], on[shown], goal_cells or [])
     rec.log(
         paths.ROBOT_LABELS,
         rr.Points2D.from_fields(radii=0.01, colors=style.LABEL, show_labels=True,
@@ -292,6 +312,6 @@ def log_id_labels(
         paths.ROBOT_LABELS,
         indexes=[index],
         columns=rr.Points2D.columns(
-            positions=positions[shown].astype(np.float32), labels=[str(i) for i in ids]
+            positions=positions[shown].astype(np.float32), labels=labels
         ).partition(shown.sum(axis=1)),
     )
