@@ -241,11 +241,11 @@ class ModuleBrain:
             sess = Session(side, letter, new_org, tuple(sub), since=t, size=size,
                            waits=self.holds.get(new_org, ()))  # fmt: skip
             self.sessions[side] = sess
-            if self._missing(sess):
+            if self.missing(sess):
                 self._hold(sess, t, fx)
         self._check_parallel_done(fx)
 
-    def _missing(self, sess: Session) -> list[int]:
+    def missing(self, sess: Session) -> list[int]:
         """The modules ``sess`` waits for that are not (or no longer) in the organism map."""
         return [m for m, cell in sess.waits if self.members.get(cell, -1) < 0]
 
@@ -254,7 +254,7 @@ class ModuleBrain:
         sess.phase, sess.since, sess.invitee = HELD, t, None
         sess.candidates.clear()
         sess.priority.clear()
-        missing = self._missing(sess)
+        missing = self.missing(sess)
         word = "module" if len(missing) == 1 else "modules"
         text = f"side {sess.letter} held{' again' if again else ''}: waits for {word} " + (
             ", ".join(str(m) for m in missing)
@@ -482,14 +482,14 @@ class ModuleBrain:
         for sess in list(self.sessions.values()):
             if sess.waits:
                 if sess.phase == HELD:
-                    if self._missing(sess):
+                    if self.missing(sess):
                         continue
                     sess.phase, sess.since = CALLING, t
                     done = ", ".join(str(m) for m, _ in sess.waits)
                     fx.events.append(("released", f"side {sess.letter} released: "
                                       f"module{'s' if len(sess.waits) > 1 else ''} {done} docked",
                                       "INFO"))  # fmt: skip
-                elif sess.phase in _UNENGAGED and self._missing(sess):
+                elif sess.phase in _UNENGAGED and self.missing(sess):
                     self._hold(sess, t, fx, again=True)
                     continue
             if sess.phase == WAITING:

@@ -52,8 +52,9 @@ class DamConfig:
     start: StartMode = "random"  # random | lines (the thesis' two vertical lines)
     start_clearance: float = 1.6  # sizes: minimum centre distance between random starts
     timeout: float = 0.0  # simulated seconds; 0 = auto (timeout_for): timeout_per_module s a
-    # module, at least the thesis' 400 s
+    # module or timeout_per_docking s a docking on the critical path, at least the thesis' 400 s
     timeout_per_module: float = 4.0  # the auto limit per module (timeout = 0) [s]
+    timeout_per_docking: float = 12.0  # the auto limit per docking on the critical path [s]
     robot_size_m: float = 0.1  # metres per robot size (reported distances in metres)
 
     # --- time
@@ -168,13 +169,22 @@ class DamConfig:
             return self.robots
         return min(5 * modules, modules + self.swarm_spare)
 
-    def timeout_for(self, modules: int) -> float:
-        """The simulated time limit for ``modules`` modules: ``timeout``, or when it is 0
-        ``timeout_per_module`` seconds a module, at least the thesis' 400 s (so up to 100
-        modules it is 400 s; docs/dam.md, "Big organisms", has what it was chosen on)."""
+    def timeout_for(self, modules: int, critical_path: int = 0) -> float:
+        """The simulated time limit for ``modules`` modules whose longest chain of dependent
+        dockings is ``critical_path`` long: ``timeout``, or when it is 0 the larger of
+        ``timeout_per_module`` seconds a module and ``timeout_per_docking`` seconds a docking
+        on the critical path, at least the thesis' 400 s (so up to 100 modules on paths of up
+        to 33 dockings it is 400 s; docs/dam.md, "Big organisms", has what it was chosen on).
+        The size term covers sequential recruitment, whose every docking waits for the one
+        before; the path term long chains such as a spiral, where parallel recruitment has
+        nothing to do in parallel."""
         if self.timeout:
             return self.timeout
-        return max(THESIS_TIMEOUT, self.timeout_per_module * modules)
+        return max(
+            THESIS_TIMEOUT,
+            self.timeout_per_module * modules,
+            self.timeout_per_docking * critical_path,
+        )
 
     def recruit_for(self, modules: int) -> str:
         """The recruitment mode for ``modules`` modules (``auto`` resolved by size)."""
@@ -199,6 +209,7 @@ _POSITIVE = {
     "arena_base_robots",
     "arena_density",
     "timeout_per_module",
+    "timeout_per_docking",
     "robot_size_m",
     "dt",
     "control_period",

@@ -23,6 +23,7 @@ Transitions:
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -161,6 +162,9 @@ class SwarmController:
         # Each recruit's beacon fixes fused with its odometry (shapec.formers.dam.beacon_fix).
         self.fixes: dict[int, tuple[RecruitBrain, BeaconFix]] = {}
         self.failed_recruits = 0
+        # Recruits that gave up, by the cell they were called to and their reason (what a
+        # time-out reports, shapec.formers.dam.blocked).
+        self.give_ups: dict[Cell, Counter[str]] = {}
 
     # ------------------------------------------------------------------ setup
     def add_module(self, brain: ModuleBrain) -> None:
@@ -448,6 +452,7 @@ class SwarmController:
         brain = self.recruits.pop(i)
         self.early_bus.pop(i, None)
         self.failed_recruits += 1
+        self.give_ups.setdefault(brain.beacon.cell, Counter())[why] += 1
         if brain.phase in DOCK_PHASES:
             # Flush against the organism a square cannot turn: back out of the slot first.
             self.reverse_until[i] = t + 1.0

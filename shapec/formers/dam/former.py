@@ -26,6 +26,8 @@ if TYPE_CHECKING:
     from shapec.formers.dam.holds import Holds
     from shapec.maps import GridMap
 
+#: Undocked modules the text lists after a time-out (the JSON has every one).
+_SHOWN = 10
 _STATUS = {"formed": Status.FORMED, "timeout": Status.TIMEOUT, "infeasible": Status.INFEASIBLE}
 
 
@@ -116,7 +118,7 @@ class DamFormer:
 
     def text(self, result: FormResult, options: DamOptions) -> str:
         s = result.statistics
-        modules = len(s["final_cells"])
+        modules = s["modules_docked"]
         total = len(result.native.organism)
         outcome = _outcome(result, modules, total)
         attempts = s["recruit_attempts"]
@@ -129,6 +131,10 @@ class DamFormer:
             f"{' found nothing wrong' if result.verdict.valid else ' refused the run'})",
         ]
         lines += [f"  validator: {p}" for p in result.verdict.problems]
+        undocked = result.native.undocked
+        lines += [f"  {u.text()}" for u in undocked[:_SHOWN]]
+        if len(undocked) > _SHOWN:
+            lines.append(f"  ... and {len(undocked) - _SHOWN} more (--json lists every one)")
         return "\n".join(lines)
 
     def write_outputs(self, result: FormResult, folder: Path) -> None:
@@ -141,8 +147,10 @@ class DamFormer:
 def _outcome(result: FormResult, docked: int, total: int) -> str:
     if result.status is Status.FORMED:
         return "formed"
-    why = f" ({result.message})" if result.message else ""
-    return f"{result.status.value}: {docked} of {total} docked{why}"
+    from shapec.formers.dam.blocked import summary
+
+    why = "; ".join(w for w in (result.message, summary(list(result.native.undocked))) if w)
+    return f"{result.status.value}: {docked} of {total} docked{f' ({why})' if why else ''}"
 
 
 def _info(problem: DamProblem, statistics: dict[str, Any]) -> Any:

@@ -31,7 +31,7 @@ from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import RECRUITING, SwarmController
 from shapec.formers.dam.docking import FaultyLatch, Latch, Links, docked_cells
 from shapec.formers.dam.faults import Faults, FaultSpec
-from shapec.formers.dam.holds import Holds, recruit_holds
+from shapec.formers.dam.holds import Holds, critical_path, recruit_holds
 from shapec.formers.dam.metrics import DamResult, Metrics
 from shapec.formers.dam.recruit import approach_planner
 from shapec.formers.dam.seeding import found
@@ -69,12 +69,12 @@ class Harness:
         rng, self.seed = run_rng(seed)
         if cfg.recruit == "auto":
             cfg = dataclasses.replace(cfg, recruit=cfg.recruit_for(len(org)))
-        if not cfg.timeout:
-            cfg = dataclasses.replace(cfg, timeout=cfg.timeout_for(len(org)))
-        self.org, self.cfg, self.source = org, cfg, source
         if holds is None:
             holds = recruit_holds(org, cfg)
         self.holds: Holds = dict(holds) if cfg.recruit == "parallel" else {}
+        if not cfg.timeout:
+            cfg = dataclasses.replace(cfg, timeout=time_limit(org, cfg, self.holds))
+        self.org, self.cfg, self.source = org, cfg, source
         self.fault_spec = faults if faults is not None and faults.active else None
         n = cfg.robots_for(len(org))
         need = max(len(org), len(source) if source else 0)
@@ -208,6 +208,14 @@ class Harness:
     def final_cells(self) -> list[Cell]:
         """Lattice cells (relative to the seed) of every docked robot."""
         return docked_cells(self.world, self.arena)
+
+
+def time_limit(org: Organism, cfg: DamConfig, holds: Holds) -> float:
+    """The run's simulated time limit when ``cfg.timeout`` is 0 (``DamConfig.timeout_for``):
+    by the organism's size and its critical path, the dockings that must follow one another.
+    Sequential recruitment docks one module at a time: every docking is on its path."""
+    sequential = cfg.recruit_for(len(org)) == "sequential"
+    return cfg.timeout_for(len(org), len(org) - 1 if sequential else critical_path(org, holds))
 
 
 def start_layout(

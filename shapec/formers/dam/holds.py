@@ -78,6 +78,24 @@ def _check_releasable(org: Organism, holds: Mapping[int, Sequence[int]]) -> None
         raise ValueError(f"holds wait in a cycle through module {err.args[1][0]}") from None
 
 
+def critical_path(org: Organism, holds: Mapping[int, Sequence[HoldEntry]]) -> int:
+    """Dockings on the longest chain a parallel run of ``org`` must go through one after
+    another: each module docks after its parent and after every module it holds on (``holds``
+    in runtime ids). Without holds it is the tree's depth."""
+    rank = runtime_ids(org)
+    module_of = {r: m for m, r in enumerate(rank)}
+    after: dict[int, list[int]] = {m.id: [] for m in org.modules}
+    for m in org.modules[1:]:
+        assert m.parent is not None
+        after[m.id].append(m.parent)
+    for r, hs in holds.items():
+        after[module_of[r]].extend(module_of[h] for h, _ in hs)
+    finish: dict[int, int] = {}
+    for m in TopologicalSorter(after).static_order():
+        finish[m] = 1 + max((finish[k] for k in after[m]), default=-1)
+    return max(finish.values(), default=0)
+
+
 def subtree(holds: Mapping[int, tuple[HoldEntry, ...]], first: int, size: int) -> Holds:
     """The holds of the modules with runtime ids ``first`` .. ``first + size - 1`` (a subtree)."""
     return {m: hs for m, hs in holds.items() if first <= m < first + size}

@@ -19,6 +19,7 @@ import numpy as np
 
 from shapec.compiler.ir import Organism
 from shapec.formers.dam.arena import Arena
+from shapec.formers.dam.blocked import Undocked, undocked
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import (
     DISASSEMBLY,
@@ -72,6 +73,8 @@ class DamResult:
     faults: FaultSpec | None = None
     fault_counts: dict[str, Any] | None = None  # what the injected faults did
     docked_robots: tuple[int, ...] = ()  # robot ids fixed to the organism at the end
+    #: not formed: each module never docked and what blocked it (shapec.formers.dam.blocked)
+    undocked: tuple[Undocked, ...] = ()
 
     @property
     def recruit_attempts(self) -> int:
@@ -215,12 +218,17 @@ class Metrics:
             events=list(events),
             series={k: np.array(v) for k, v in self.series.items()},
         )
+        cells = docked_cells(world, arena)
+        missing: tuple[Undocked, ...] = ()
+        if status != "formed":
+            missing = tuple(undocked(org, cells, list(ctrl.modules.values()), ctrl.give_ups, t))
         return DamResult(
             status=status, organism=org, config=cfg, seed=seed, robots=n,
             sim_time=float(round(t, 9)), wall_s=wall, trace=trace, robot_stats=robots,
-            organism_stats=org_stats, final_cells=docked_cells(world, arena),
+            organism_stats=org_stats, final_cells=cells,
             max_overlap=world.max_overlap(), inside_arena=bool(world.inside_arena().all()),
             seed_pose=arena.seed_pose, source=source, kept=kept, reason=reason,
             faults=faults, fault_counts=fault_counts,
             docked_robots=tuple(int(i) for i in np.flatnonzero(world.docked())),
+            undocked=missing,
         )  # fmt: skip

@@ -31,6 +31,7 @@ def summary(
     dists = [r["distance_m"] for r in result.robot_stats]
     mean_m = sum(dists) / len(dists) if dists else 0.0
     org = result.organism_stats
+    cells = set(result.organism.cells())
     return {
         "status": result.status,
         "algo": "dam",
@@ -46,6 +47,9 @@ def summary(
         "valid": validation.valid,
         "problems": list(validation.problems),
         "final_cells": [list(c) for c in result.final_cells],
+        "modules_docked": sum(1 for c in result.final_cells if c in cells),
+        # not formed: each module never docked and what blocked it (docs/dam.md, "Time-outs")
+        "undocked": [u.to_json() for u in result.undocked],
         "recording": recording,
         "recruit": result.config.recruit,
         "approach": result.config.approach,
