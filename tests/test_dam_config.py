@@ -75,6 +75,37 @@ def test_the_default_time_limit_grows_with_the_organism() -> None:
     assert [c.timeout_for(n) for n in (7, 100, 144, 1148)] == [400.0, 400.0, 576.0, 4592.0]
     assert DamConfig(timeout=250.0).timeout_for(1148) == 250.0
     assert DamConfig(timeout_per_module=2.0).timeout_for(1148) == 2296.0
+    # ... and with its critical path: 12 s a docking on it (a 287-module spiral, 259 long)
+    assert c.timeout_for(287) == 1148.0 and c.timeout_for(287, 259) == 3108.0
+    assert c.timeout_for(1148, 48) == 4592.0 and c.timeout_for(7, 6) == 400.0
+
+
+def test_the_run_limit_reads_the_critical_path_of_the_holds() -> None:
+    """The harness' limit: the tree's depth and the holds' chains for parallel recruitment,
+    every docking for the sequential token."""
+    import dataclasses
+
+    from shapec.compiler.load import compile_text
+    from shapec.compiler.schedule import parallel_schedule
+    from shapec.formers.dam.harness import time_limit
+    from shapec.formers.dam.holds import critical_path, recruit_holds, to_runtime
+
+    chain = compile_text("organism c\nseed { F: chain 40 }\n", "c.org")  # 41 modules
+    par = DamConfig(recruit="parallel")
+    assert critical_path(chain, {}) == 40
+    assert time_limit(chain, par, {}) == 480.0
+    assert time_limit(chain, dataclasses.replace(par, recruit="sequential"), {}) == 480.0
+    from pathlib import Path
+
+    from shapec.cli.import_ import imported_source
+
+    word = Path(__file__).resolve().parents[1] / "benchmarks" / "data" / "word.txt"
+    org = compile_text(imported_source(word.read_text(), word), "word.org")
+    sched = parallel_schedule(org)
+    holds = to_runtime(org, sched.holds)
+    assert holds == recruit_holds(org, par)
+    assert critical_path(org, holds) == sched.critical_path == 27  # holds lengthen it
+    assert critical_path(org, {}) == sched.depth == 25
 
 
 def test_every_parameter_is_listed_with_its_own_note() -> None:
