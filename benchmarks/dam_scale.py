@@ -14,13 +14,23 @@ Targets (issue 11): lizard 10/10, snowflake 5/5, each import 5/5, gear 3/3 with 
 robots at >= 10x real time, Table 3.4 >= 95% formed at every place with means within 1.3x the
 thesis'.
 
-    python benchmarks/dam_scale.py [--rows lizard snowflake imports gear table34]
-        [--seeds N] [--jobs 2] [--param NAME=VALUE]
+The formation table (``--rows formation``, issue 22) runs gear and imported blocks of 1,600
+and 2,500 modules (40 x 40 and 50 x 50, drawn without ``@``: ``import`` puts the seed at the
+centre) one run a process, seed 0 (looked at while changing the model) and seed 1 (kept aside)
+unless ``--seeds`` or ``--formation-seeds`` says otherwise, and prints per run: formed?,
+modules docked, simulated time and its limit, wall time, real-time factor, CPU us per robot per
+simulated second and the process's peak memory. ``--blocks 40 50 70`` sets the block sides
+(70 x 70: 4,900 modules).
+
+    python benchmarks/dam_scale.py [--rows lizard snowflake imports gear table34 formation]
+        [--seeds N] [--jobs 2] [--param NAME=VALUE] [--blocks SIDE ...]
+        [--formation-seeds S ...]
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -46,6 +56,10 @@ def organism(name: str):
         text = path.read_text()
         source = imported_source(text, path)
         return compile_text(source, f"{name}.org")
+    if name.startswith("block") and name[5:].isdigit():  # a side x side block, seed at the centre
+        side = int(name[5:])
+        text = ("#" * side + "\n") * side
+        return compile_text(imported_source(text, Path(f"{name}.txt")), f"{name}.org")
     return compile_file(EXAMPLES / f"{name}.org")
 
 
@@ -75,6 +89,43 @@ def row(pool, label: str, name: str, cfg: DamConfig, seeds: int, thesis: float |
           f"{time.perf_counter() - t0:6.0f}  {' '.join(short)}", flush=True)  # fmt: skip
 
 
+def formed_run(
+    job: tuple[str, DamConfig, int],
+) -> tuple[str, int, int, float, float, float, float, float, float, str]:
+    """One formation-table run in its own process: (status, docked, robots, sim s, limit s,
+    wall s, CPU s, peak MB, valid, why not formed)."""
+    from shapec.formers.dam.blocked import summary
+
+    name, cfg, seed = job
+    org = organism(name)
+    t0, c0 = time.perf_counter(), time.process_time()
+    r = run_dam(org, cfg, seed)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+    cells = set(org.cells())
+    docked = sum(1 for c in r.final_cells if c in cells)
+    valid = validate(r).valid
+    return (r.status, docked, r.robots, r.sim_time, r.config.timeout, wall, cpu, peak, valid,
+            summary(list(r.undocked)))  # fmt: skip
+
+
+def formation(names: list[str], cfg: DamConfig, seeds: list[int], jobs: int) -> None:
+    """The formation table: one line per organism and seed."""
+    print(f"{'organism':<10} {'mods':>5} {'robots':>6} {'seed':>4} {'formed':>6} {'docked':>6} "
+          f"{'sim s':>7} {'limit':>6} {'wall s':>7} {'RTF':>6} {'us/r/s':>6} {'peak MB':>7}"
+          "  why not")  # fmt: skip
+    todo = [(name, cfg, s) for name in names for s in seeds]
+    with ProcessPoolExecutor(jobs, max_tasks_per_child=1) as pool:
+        for (name, _, seed), got in zip(todo, pool.map(formed_run, todo), strict=True):
+            status, docked, robots, sim, limit, wall, cpu, peak, valid, why = got
+            ok = "yes" if status == "formed" and valid else "no"
+            modules = len(organism(name))
+            print(f"{name:<10} {modules:>5} {robots:>6} {seed:>4} {ok:>6} {docked:>6} "
+                  f"{sim:7.1f} {limit:6.0f} {wall:7.0f} {sim / wall:5.1f}x "
+                  f"{cpu / robots / max(sim, 1e-9) * 1e6:6.0f} {peak:7.0f}  {why}",
+                  flush=True)  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", nargs="+", default=["lizard", "snowflake", "imports", "gear",
@@ -82,14 +133,36 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=0, help="seeds per row (0: the target's)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--param", action="append", default=[])
+    ap.add_argument(
+        "--blocks",
+        type=int,
+        nargs="+",
+        default=[40, 50],
+        help="formation table: block sides (default 40 50: 1,600 and 2,500 modules)",
+    )
+    ap.add_argument(
+        "--formation-seeds",
+        type=int,
+        nargs="+",
+        default=None,
+        help="formation table: the seeds (default 0 and 1, 1 kept aside)",
+    )
+    ap.add_argument(
+        "--formation-only",
+        nargs="+",
+        default=None,
+        help="formation table: only these organisms (gear, block40, ...)",
+    )
     args = ap.parse_args()
     base = apply_params(DamConfig(), args.param)
 
     def n(default: int) -> int:
         return args.seeds or default
 
-    print(f"{'row':<22} {'mods':>5} {'robots':>6} {'formed':>7} {'<=400':>5} {'mean s':>7} "
-          f"{'/thes':>5} {'redund':>6} {'RTF':>7} {'wall s':>6}  not formed (docked)")  # fmt: skip
+    if set(args.rows) - {"formation"}:
+        print(f"{'row':<22} {'mods':>5} {'robots':>6} {'formed':>7} {'<=400':>5} {'mean s':>7} "
+              f"{'/thes':>5} {'redund':>6} {'RTF':>7} {'wall s':>6}  "
+              "not formed (docked)")  # fmt: skip
     with ProcessPoolExecutor(args.jobs) as pool:
         if "lizard" in args.rows:
             row(pool, "lizard", "lizard", base, n(10))
@@ -104,6 +177,10 @@ def main() -> None:
             for place, thesis in TABLE34.items():
                 cfg = apply_params(base, ["robots=10", f"seed_at={place}"])
                 row(pool, f"Table 3.4 {place}", "cross", cfg, n(20), thesis)
+    if "formation" in args.rows:
+        names = args.formation_only or ["gear", *(f"block{b}" for b in args.blocks)]
+        seeds = args.formation_seeds or list(range(args.seeds or 2))
+        formation(names, base, seeds, args.jobs)
 
 
 if __name__ == "__main__":
