@@ -1,0 +1,129 @@
+"""What the holds prove, kept at run time on big organisms: runs of the parallel runtime's own
+rule (a side calls once its module's parent is docked and every hold's cell is on the map)
+without physics, in random and adversarial orders, on imported blocks and blobs of hundreds to
+1,600 modules. At every docking the module's straight-in approach must be open in the lattice
+model and its approach cell must not lie between two docked modules (a one-cell channel)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shapec.cli.import_ import imported_source
+from shapec.compiler.formability import Checker
+from shapec.compiler.ir import Organism
+from shapec.compiler.load import compile_text
+from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.holds import recruit_holds, runtime_ids
+from shapec.lattice import DIRECTIONS, Cell
+
+PARALLEL = DamConfig(recruit="parallel")
+
+
+def imported(text: str, name: str) -> Organism:
+    """The organism ``shapec import`` writes for a drawing (no ``@``: the seed at the centre)."""
+    return compile_text(imported_source(text, Path(f"{name}.txt")), f"{name}.org")
+
+
+def block(side: int) -> Organism:
+    return imported(("#" * side + "\n") * side, f"block{side}")
+
+
+def blob(cells: int, seed: int) -> Organism:
+    """A random blob: cells added one at a time beside the ones drawn, its one-cell holes
+    filled (the import refuses none of them then)."""
+    rng = np.random.default_rng(seed)
+    got: set[Cell] = {(0, 0)}
+    edge = [(0, 0)]
+    while len(got) < cells:
+        x, y = edge[int(rng.integers(len(edge)))]
+        dx, dy = DIRECTIONS[int(rng.integers(4))]
+        c = (x + dx, y + dy)
+        if c not in got:
+            got.add(c)
+            edge.append(c)
+    x0, x1 = min(c[0] for c in got), max(c[0] for c in got)
+    y0, y1 = min(c[1] for c in got), max(c[1] for c in got)
+    for x in range(x0, x1 + 1):
+        for y in range(y0, y1 + 1):
+            if all((x + dx, y + dy) in got for dx, dy in DIRECTIONS):
+                got.add((x, y))
+    rows = ["".join("#" if (x, y) in got else "." for x in range(x0, x1 + 1))
+            for y in range(y1, y0 - 1, -1)]  # fmt: skip
+    return imported("\n".join(rows) + "\n", f"blob{seed}")
+
+
+def channel(org: Organism, m: int, docked: set[Cell]) -> bool:
+    """Module ``m``'s approach cell lies between two docked cells across its docking axis."""
+    mod = org.modules[m]
+    out = (mod.heading + 2) % 4
+    ax, ay = mod.cell[0] + DIRECTIONS[out][0], mod.cell[1] + DIRECTIONS[out][1]
+    across = (DIRECTIONS[out ^ 1], DIRECTIONS[out ^ 3])
+    return all((ax + dx, ay + dy) in docked for dx, dy in across)
+
+
+#: How a run picks the next docking among the sides that may call: at random, the newest
+#: side first (depth first: one branch races ahead), the oldest first (breadth first).
+PICKS: dict[str, Callable[[list[int], np.random.Generator], int]] = {
+    "random": lambda ready, rng: ready[int(rng.integers(len(ready)))],
+    "newest": lambda ready, rng: ready[-1],
+    "oldest": lambda ready, rng: ready[0],
+}
+
+
+def run_by_the_runtime_rule(org: Organism, pick: str, seed: int) -> None:
+    """Dock every module by the parallel runtime's rule, in ``pick`` order; assert at each
+    docking what the schedule proves."""
+    holds = recruit_holds(org, PARALLEL)
+    rank = runtime_ids(org)
+    waits = [tuple(cell for _, cell in holds.get(rank[m], ())) for m in range(len(org))]
+    checker = Checker(org)
+    space, is_open = checker.space, checker.static_open.__getitem__
+    rng = np.random.default_rng(seed)
+    docked: set[Cell] = {org.modules[0].cell}
+    band = {space.index[org.modules[0].cell]}  # the docked cells' search indices
+
+    def free(j: int) -> bool:
+        return j not in band
+
+    def reachable(m: int) -> bool:  # Checker.reachable on the band kept up to date
+        mod = org.modules[m]
+        out = (mod.heading + 2) % 4
+        dx, dy = DIRECTIONS[out]
+        a = space.index[(mod.cell[0] + dx, mod.cell[1] + dy)]
+        j, last = a, -1
+        while j >= 0 and free(j):  # straight out to open space: the common case, at once
+            last, j = j, space.nb[4 * j + out]
+        if j < 0 and last >= 0 and space.far[4 * last + out] == space.OPEN:
+            return True
+        return free(a) and space.search((a, out % 2), free, is_open)[0]
+
+    ready = list(org.children[0])  # sides whose parent is docked, in calling order
+    count = 1
+    while ready:
+        callable_ = [m for m in ready if all(c in docked for c in waits[m])]
+        assert callable_, f"every side held: {sorted(ready)[:8]}"
+        m = PICKS[pick](callable_, rng)
+        assert reachable(m), f"module {m} closed in ({pick})"
+        assert not channel(org, m, docked), f"module {m}'s approach cell is a channel ({pick})"
+        ready.remove(m)
+        docked.add(org.modules[m].cell)
+        band.add(space.index[org.modules[m].cell])
+        ready.extend(org.children[m])
+        count += 1
+    assert count == len(org)
+
+
+@pytest.mark.parametrize("pick", sorted(PICKS))
+def test_a_40_by_40_block_keeps_its_holds_in_any_order(pick: str) -> None:
+    run_by_the_runtime_rule(block(40), pick, seed=0)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_blobs_keep_their_holds_in_random_orders(seed: int) -> None:
+    org = blob(500, seed)
+    for pick in PICKS:
+        run_by_the_runtime_rule(org, pick, seed)
