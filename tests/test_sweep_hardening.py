@@ -90,7 +90,7 @@ def test_the_lock_is_held_for_the_whole_sweep(spec_dir: Path) -> None:
         (["--algo", "dam:params=flock_speed=abc"], "flock_speed expects a number"),
         (["--algo", "dam", "--start", "bogus"], "'bogus'"),
         (["--algo", "astar", "--start", "bogus"], "unknown value 'bogus'"),
-        (["--algo", "dam:timeout=inf"], "timeout: 0 (by the organism's size) or a time limit"),
+        (["--algo", "dam:timeout=inf"], "timeout: 0 (by the organism) or a time limit"),
     ],
 )
 def test_bad_run_options_fail_the_dry_run_and_nothing_runs(

@@ -28,11 +28,11 @@ def _seed_place(text: str) -> str | None:
 
 
 def _limit(value: float) -> str | None:
-    """``duration``, or 0 for the limit by organism size (``DamConfig.timeout_for``)."""
+    """``duration``, or 0 for the limit by the organism (``DamConfig.timeout_for``)."""
     if value == 0:
         return None
     why = duration(value)
-    return None if why is None else f"0 (by the organism's size) or a time limit: {why}"
+    return None if why is None else f"0 (by the organism) or a time limit: {why}"
 
 
 @dataclass(frozen=True)
@@ -50,8 +50,9 @@ class DamOptions:
         choices=typing.get_args(ApproachMode),
     )  # fmt: skip
     timeout: float = opt(
-        0.0, "--timeout", "simulated time limit [s]; 0 = auto: 4 s a module, at least the "
-        "thesis' 400 s", check=_limit,
+        0.0, "--timeout", "simulated time limit [s]; 0 = auto: 4 s a module or 12 s a "
+        "docking on the critical path, whichever is more, at least the thesis' 400 s",
+        check=_limit,
     )  # fmt: skip
     start: str = opt(
         "random", "--start", "start layout: random or lines (the thesis' two vertical lines)",
