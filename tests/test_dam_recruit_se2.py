@@ -208,3 +208,25 @@ def test_a_goal_blocked_by_robots_is_waited_out_for_a_while_and_by_the_organism_
     assert CFG.robot_wait <= t <= CFG.robot_wait + quick
     why, t = outcome(RobotsInTheWay(closed=True))  # closed in by the organism: at once
     assert why == "no approach path (goal_blocked)" and t <= quick
+
+
+def test_a_recruit_does_not_push_a_free_robot_into_its_docking_slot():
+    """Docking ignores bumps, so driving in with a free robot ahead would push it into the
+    slot, where a square pushed in sideways is trapped for good (a 40 x 40 block lost 91
+    modules behind one): the recruit stands, then backs out and plans again."""
+    brain, _ = recruit()
+    brain._goto("drive_in", 0.0)
+    on_line = (12.0, 10.0, math.pi)  # on the docking normal, 1 from the dock pose, facing it
+    ahead = np.array([[11.1, 10.05]])  # a free robot between the recruit and the dock pose
+    st = brain.tick(0.0, on_line, False, lambda r: ahead)
+    assert (st.v, st.w, st.outcome) == (0.0, 0.0, None) and brain.phase == "drive_in"
+    t = 0.0
+    while brain.phase == "drive_in" and t < CFG.stall_time + 1.0:
+        t += 0.1
+        brain.tick(t, on_line, False, lambda r: ahead)
+    assert brain.phase == "follow" and brain.replans == 1 and brain.path is None
+    beside = np.array([[12.0, 11.0]])  # beside the recruit, not ahead: it drives in
+    clear, _ = recruit()
+    clear._goto("drive_in", 0.0)
+    st = clear.tick(0.0, on_line, False, lambda r: beside)
+    assert st.v > 0.0 and clear.phase == "drive_in"

@@ -135,6 +135,7 @@ class RecruitBrain:
     )  # the last organism with sensed modules added: (the beacon's tuple, the added offsets,
     # the array, its rows), so the same knowledge is the same array from tick to tick
     touching: bool = False  # se2: the last tick's bump (a contact that lasts counts once)
+    gave_way_at: float = -1.0  # se2/ompl: since when a free robot has stood in the slot ahead
     moved_at: tuple[float, float, float, float] | None = None  # se2: (t, x, y, phi) of the
     # last progress: a recruit that drives or turns without moving is wedged
 
@@ -484,12 +485,46 @@ class RecruitBrain:
         if c.approach == "pcontrol":  # the thesis' controller, as calibrated
             gain, top = 1.5, c.align_speed
         else:
+            if self._robot_in_slot(pose, scan, along):
+                return self._give_way(t)
+            self.gave_way_at = -1.0
             gain, top = c.dock_gain, c.dock_speed
         v = float(np.clip(gain * along, -top, top))
         if abs(v) < 0.15:
             v = math.copysign(0.15, along)
         w = self._turn_to(pose[2], dphi) + c.gain_w * lateral * (1.0 if along > 0 else -1.0)
         return Step(*self._limit(v, w))
+
+    def _robot_in_slot(
+        self, pose: Pose, scan: Callable[[float], np.ndarray], along: float
+    ) -> bool:
+        """se2/ompl: a free robot stands ahead between the recruit and its docking pose (or on
+        it), where driving in would push it: bumps are ignored in Docking, and a square
+        pushed into a notch sideways can neither turn nor drive out (block 40 x 40, seed 0: a
+        recruit drove a robot into the notch it was called to; 60 recruits failed on it)."""
+        others = self._free(scan(along + 1.5), *self._organism(along + 1.5))
+        if not len(others):
+            return False
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        dx, dy = others[:, 0] - pose[0], others[:, 1] - pose[1]
+        fx, fy = dx * c + dy * s, -dx * s + dy * c
+        return bool(np.any((fx > 0.0) & (fx < along + 0.5) & (np.abs(fy) < 0.9)))
+
+    def _give_way(self, t: float) -> Step:
+        """Stand still while a free robot is in the slot ahead; after ``stall_time`` back out
+        and plan again (a replan), leaving it room to go."""
+        c = self.cfg
+        if self.gave_way_at < 0.0:
+            self.gave_way_at = t
+        if t - self.gave_way_at < c.stall_time:
+            return Step(0.0, 0.0)
+        self.gave_way_at = -1.0
+        self.replans += 1
+        if self.replans > c.max_replans:
+            return Step(0.0, 0.0, "fail", "blocked: a robot in the docking slot")
+        self.path = None
+        self._goto("follow", t)
+        return Step(0.0, 0.0)
 
     def _wait_lock(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
         if self.locked_now:
