@@ -241,7 +241,10 @@ def _holds(schedule: Schedule) -> list[str]:
     if not schedule.formable:
         return []
     if not schedule.holds:
-        return [f"  parallel holds: none (critical path {schedule.critical_path} dockings)"]
+        return [
+            f"  parallel holds: none (critical path {schedule.critical_path} dockings, "
+            f"tree depth {schedule.depth})"
+        ]
     head = (
         f"  parallel holds (module<-modules docked before it is recruited; critical path "
         f"{schedule.critical_path} dockings, tree depth {schedule.depth}):"
