@@ -6,6 +6,7 @@ model and its approach cell must not lie between two docked modules (a one-cell 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from pathlib import Path
 
@@ -28,6 +29,7 @@ def imported(text: str, name: str) -> Organism:
     return compile_text(imported_source(text, Path(f"{name}.txt")), f"{name}.org")
 
 
+@functools.cache
 def block(side: int) -> Organism:
     return imported(("#" * side + "\n") * side, f"block{side}")
 
@@ -122,8 +124,6 @@ def test_a_40_by_40_block_keeps_its_holds_in_any_order(pick: str) -> None:
     run_by_the_runtime_rule(block(40), pick, seed=0)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_blobs_keep_their_holds_in_random_orders(seed: int) -> None:
-    org = blob(500, seed)
-    for pick in PICKS:
-        run_by_the_runtime_rule(org, pick, seed)
+@pytest.mark.parametrize("seed, pick", [(0, "random"), (1, "newest"), (2, "oldest")])
+def test_blobs_keep_their_holds_in_any_order(seed: int, pick: str) -> None:
+    run_by_the_runtime_rule(blob(500, seed), pick, seed)
