@@ -33,7 +33,8 @@ class Undocked:
     ``cause`` is one of ``CAUSES``; ``blockers`` the modules it names (the undocked parent,
     the docked modules that close the cell in, or the modules a hold still waits for);
     ``failures`` the recruits for this cell that gave up, by their reason; ``for_s`` how long
-    the parent's side had been in its current phase.
+    the parent's side had been held or its recruit approaching, or, calling, how long no
+    recruit had been on its way.
     """
 
     module: int
@@ -52,7 +53,7 @@ class Undocked:
             "recruit approaching": f"a recruit is approaching ({self.for_s:.0f} s)",
             "no recruit answered": f"calling, no recruit answered for {self.for_s:.0f} s",
             "approach failures": f"calling again after {sum(self.failures.values())} failed "
-            "approaches",
+            f"approaches, none on its way for {self.for_s:.0f} s",
             "parent not started": f"its parent, module {names}, docked but has not started "
             "recruiting yet",
         }[self.cause]
@@ -112,10 +113,10 @@ def undocked(
             out.append(Undocked(m.id, m.cell, "held", waits, fails, since))
         elif sess.phase in (ENGAGED, LOCKING):
             out.append(Undocked(m.id, m.cell, "recruit approaching", (), fails, since))
-        elif fails:
-            out.append(Undocked(m.id, m.cell, "approach failures", (), fails, since))
-        else:
-            out.append(Undocked(m.id, m.cell, "no recruit answered", (), fails, since))
+        else:  # calling (or waiting to call again): since the last recruit gave up
+            quiet = max(0.0, t - sess.quiet_since)
+            cause = "approach failures" if fails else "no recruit answered"
+            out.append(Undocked(m.id, m.cell, cause, (), fails, quiet))
     return out
 
 

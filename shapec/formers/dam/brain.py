@@ -74,6 +74,13 @@ class Session:
     relay: tuple[object, ...] = field(default=(), repr=False, compare=False)
     # Called wide_call_after with no candidate: the beacon it was made from and the wide call.
     wide: tuple[object, ...] = field(default=(), repr=False, compare=False)
+    # Since when no recruit has been on its way to this side (the session's start, then each
+    # recruit's end): what a time-out reports as "no recruit answered for".
+    quiet_since: float = -1.0
+
+    def __post_init__(self) -> None:
+        if self.quiet_since < 0.0:
+            self.quiet_since = self.since
 
 
 @dataclass
@@ -384,6 +391,7 @@ class ModuleBrain:
     def _fail(self, sess: Session, t: float, fx: Effects, why: str) -> None:
         fx.events.append(("restart", f"recruit on side {sess.letter} failed: {why}", "WARN"))
         sess.phase, sess.since, sess.invitee = WAITING, t, None
+        sess.quiet_since = t
         sess.candidates.clear()
         sess.priority.clear()
 

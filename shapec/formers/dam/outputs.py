@@ -48,7 +48,7 @@ def summary(
         "problems": list(validation.problems),
         "final_cells": [list(c) for c in result.final_cells],
         "modules_docked": sum(1 for c in result.final_cells if c in cells),
-        # not formed: each module never docked and what blocked it (docs/dam.md, "A time-out says why")
+        # not formed: each module never docked, what blocked it (docs/dam.md, "A time-out ...")
         "undocked": [u.to_json() for u in result.undocked],
         "recording": recording,
         "recruit": result.config.recruit,
