@@ -49,3 +49,28 @@ def wrap_array(angle: np.ndarray | float) -> np.ndarray:
 def heading_angle(h: int) -> float:
     """World angle of lattice heading (or direction) h."""
     return wrap(math.pi / 2 - (h % 4) * math.pi / 2)
+
+
+def ring_of(cell: Cell) -> list[Cell]:
+    """The 8 cells around ``cell`` in turn, clockwise from the north: edge neighbours at the
+    even places, corners at the odd ones (``edge_runs`` reads them in this order)."""
+    x, y = cell
+    return [(x, y + 1), (x + 1, y + 1), (x + 1, y), (x + 1, y - 1),
+            (x, y - 1), (x - 1, y - 1), (x - 1, y), (x - 1, y + 1)]  # fmt: skip
+
+
+def edge_runs(inside: list[bool]) -> int:
+    """How many runs of drawn cells around a cell (``inside``: its ``ring_of`` 8, not all
+    drawn) hold an edge neighbour: at most one run means the edge neighbours are joined
+    around the cell, so removing it keeps them connected."""
+    k0 = inside.index(False)
+    runs, in_run, edge = 0, False, False
+    for step in range(1, 9):
+        i = (k0 + step) % 8
+        if inside[i]:
+            edge = (edge and in_run) or i % 2 == 0
+            in_run = True
+        else:
+            runs += in_run and edge
+            in_run, edge = False, False
+    return runs

@@ -38,7 +38,7 @@ from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import dataclass, field
 
 from shapec.compiler.formability import Space, Sweep, approach_path, static_union
-from shapec.lattice import DIRECTIONS, Cell
+from shapec.lattice import DIRECTIONS, Cell, edge_runs, ring_of
 
 #: Greedy runs (a run starts at the root or at a branch point) before the search gives up:
 #: at most ``MAX_RUNS``, and at most ``RUN_WORK`` cells peeled in all (a few seconds); the
@@ -51,9 +51,6 @@ PAIR_REACH = 6
 #: Largest drawing ``decide_sequential`` searches exhaustively.
 SEQUENTIAL_MAX = 12
 _RING24 = tuple((dx, dy) for dy in range(-2, 3) for dx in range(-2, 3) if dx or dy)
-_RING8 = ((0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1))
-
-
 @dataclass(frozen=True)
 class Conflict:
     """The smallest set of cells found that no order can satisfy, and why."""
@@ -107,7 +104,7 @@ class DrawingSpace:
         for c in self.cells:
             self.nbrs.append([(e, number[n]) for e in range(4) if (n := _step(c, e)) in number])
             self.goal.append([(index[_step(c, (e + 2) % 4)], e & 1) for e in range(4)])
-            self.ring.append([number.get((c[0] + dx, c[1] + dy), -1) for dx, dy in _RING8])
+            self.ring.append([number.get(r, -1) for r in ring_of(c)])
         rng = random.Random(0x5EED)
         self.zobrist = [rng.getrandbits(128) for _ in self.cells]
 
@@ -172,19 +169,8 @@ class _Run:
         if len(near) <= 1:
             return True
         inside = [j >= 0 and bool(left[j]) for j in self.ds.ring[k]]
-        if not all(inside):
-            k0 = inside.index(False)
-            runs, in_run, edge = 0, False, False
-            for step in range(1, 9):
-                i = (k0 + step) % 8
-                if inside[i]:
-                    edge = (edge and in_run) or i % 2 == 0
-                    in_run = True
-                else:
-                    runs += in_run and edge
-                    in_run, edge = False, False
-            if runs <= 1:
-                return True
+        if not all(inside) and edge_runs(inside) <= 1:
+            return True
         return self._joined(k, near)
 
     def _joined(self, k: int, near: list[int]) -> bool:

@@ -27,7 +27,7 @@ from shapec.dsl.format import format_ast
 from shapec.dsl.fromtree import file_from_tree
 from shapec.dsl.tree import TreeNode
 from shapec.errors import SourceError, Span
-from shapec.lattice import DIRECTIONS, MAX_MODULES, Cell
+from shapec.lattice import DIRECTIONS, MAX_MODULES, Cell, edge_runs, ring_of
 
 MODULE, SEED, EMPTY = "#", "@", ". "
 SEED_LETTERS = "FRBL"  # side index 0..3 on the seed
@@ -323,23 +323,8 @@ def _stays_connected(left: set[Cell], c: Cell) -> bool:
     if len(near) <= 1:
         return True
     # Around c, the 8 cells in turn: edge neighbours in one run of drawn cells are joined.
-    x, y = c
-    ring = [(x, y + 1), (x + 1, y + 1), (x + 1, y), (x + 1, y - 1),
-            (x, y - 1), (x - 1, y - 1), (x - 1, y), (x - 1, y + 1)]  # fmt: skip
-    inside = [r in left for r in ring]
-    if all(inside):
-        return True
-    k0 = inside.index(False)
-    runs, in_run, edge = 0, False, False
-    for k in range(1, 9):
-        i = (k0 + k) % 8
-        if inside[i]:
-            edge = (edge and in_run) or i % 2 == 0
-            in_run = True
-        else:
-            runs += in_run and edge
-            in_run, edge = False, False
-    if runs <= 1:
+    inside = [r in left for r in ring_of(c)]
+    if all(inside) or edge_runs(inside) <= 1:
         return True
     want, seen, todo = set(near[1:]), {c, near[0]}, [near[0]]
     while todo and want:
