@@ -74,3 +74,18 @@ def edge_runs(inside: list[bool]) -> int:
             runs += in_run and edge
             in_run, edge = False, False
     return runs
+
+
+def connected(cells: set[Cell] | frozenset[Cell], start: Cell) -> bool:
+    """Whether ``start`` is one of ``cells`` and every cell is reached from it by edge steps."""
+    if start not in cells:
+        return False
+    seen, stack = {start}, [start]
+    while stack:
+        x, y = stack.pop()
+        for dx, dy in DIRECTIONS:
+            nb = (x + dx, y + dy)
+            if nb in cells and nb not in seen:
+                seen.add(nb)
+                stack.append(nb)
+    return len(seen) == len(cells)

@@ -17,7 +17,7 @@ from collections.abc import Callable, Collection
 from dataclasses import dataclass
 
 from shapec.compiler.drawing import Decision, decide
-from shapec.lattice import DIRECTIONS, Cell
+from shapec.lattice import DIRECTIONS, Cell, connected
 
 #: Share of the drawing's cells a repair may change (at least ``MIN_EDITS``).
 EDIT_SHARE = 0.05
@@ -35,19 +35,6 @@ class Repair:
     edits: tuple[tuple[Cell, str], ...]
     cells: frozenset[Cell]
     decision: Decision
-
-
-def _connected(cells: Collection[Cell]) -> bool:
-    start = next(iter(cells))
-    seen, todo = {start}, [start]
-    while todo:
-        x, y = todo.pop()
-        for dx, dy in DIRECTIONS:
-            c = (x + dx, y + dy)
-            if c in cells and c not in seen:
-                seen.add(c)
-                todo.append(c)
-    return len(seen) == len(cells)
 
 
 def _edits_near(
@@ -99,7 +86,7 @@ def repair(
         best: tuple[int, frozenset[Cell], Decision, tuple[Cell, str]] | None = None
         for cell, kind in _edits_near(now, around, seed):
             new = now | {cell} if kind == ADD else now - {cell}
-            if kind == REMOVE and not _connected(new):
+            if kind == REMOVE and not connected(new, next(iter(new))):
                 continue
             got = judge(new, seed)
             if got.formable:

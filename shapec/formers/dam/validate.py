@@ -12,21 +12,7 @@ from __future__ import annotations
 from shapec.compiler.goal import goal_cluster
 from shapec.formers.base import Verdict
 from shapec.formers.dam.metrics import DamResult
-from shapec.lattice import DIRECTIONS, Cell
-
-
-def _connected(cells: set[Cell]) -> bool:
-    if (0, 0) not in cells:
-        return False
-    seen, stack = {(0, 0)}, [(0, 0)]
-    while stack:
-        x, y = stack.pop()
-        for dx, dy in DIRECTIONS:
-            nb = (x + dx, y + dy)
-            if nb in cells and nb not in seen:
-                seen.add(nb)
-                stack.append(nb)
-    return seen == cells
+from shapec.lattice import connected
 
 
 def validate(result: DamResult) -> Verdict:
@@ -43,7 +29,7 @@ def validate(result: DamResult) -> Verdict:
         problems.append(f"final cells differ from the goal (missing {missing}, extra {extra})")
     elif result.status != "formed" and not cells <= goal:
         problems.append(f"cells outside the goal: {sorted(cells - goal)}")
-    if cells and not _connected(cells):
+    if cells and not connected(cells, (0, 0)):
         problems.append("the organism is not connected through the seed")
     tol = result.config.overlap_tolerance
     if result.max_overlap > tol:
