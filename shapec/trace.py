@@ -24,6 +24,18 @@ class Event:
     text: str
     robot: int | None = None
     level: str = "INFO"  # INFO, WARN, ERROR, DEBUG (rerun's TextLog levels)
+    #: Several organisms: the index (into the trace's ``organisms``) of the one it concerns.
+    organism: int | None = None
+
+
+@dataclass(frozen=True)
+class Part:
+    """One organism of a several-organism run: its name and its goal cells' slice
+    ``goal_cells[first:end]`` of the trace (the organisms' cells follow one another)."""
+
+    name: str
+    first: int
+    end: int
 
 
 @dataclass(frozen=True)
@@ -54,6 +66,8 @@ class GridTrace:
     #: Scalar series over the search (e.g. "search/expansions", "search/open_size"), each a
     #: pair (x values, y values) where x is the expansion count at which it was sampled.
     search_series: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    #: Several organisms planned together: each one's goal cells (empty: one organism).
+    organisms: list[Part] = field(default_factory=list)
 
 
 @dataclass
@@ -79,3 +93,5 @@ class SimTrace:
     events: list[Event] = field(default_factory=list)
     #: Scalar series sampled at ``times`` (e.g. "modules_docked", "recruit_attempts").
     series: dict[str, np.ndarray] = field(default_factory=dict)
+    #: Several organisms from one swarm: each one's goal cells (empty: one organism).
+    organisms: list[Part] = field(default_factory=list)

@@ -2,8 +2,9 @@
 
 Layout (checked with headless-viewer screenshots, ``tools/viewer_screenshots.py``): the whole
 arena on the left (y up through the world's flip transform); in the middle a close-up of the
-goal cluster, where the organism forms, above the event log and the documents (final
-statistics, configuration, compiled plan); on the right robots per state and, on a plot of
+goal cluster, where the organism forms (several organisms: one close-up each, side by side up
+to four, else a tab each), above the event log and the documents (final statistics,
+configuration, compiled plan); on the right robots per state and, on a plot of
 their own, the modules docked (A*: robots on a goal cell). Ids are labelled where they can be
 read: on every robot in small swarms, else only on docked modules in the organism view.
 """
@@ -38,6 +39,9 @@ class RunShape:
     search: bool = False  # A*: search series logged (timeline ``expansions``; no view of them)
     docked_series: bool = False  # a ``modules_docked`` series was logged
     other_series: bool = True  # series besides robots per state and modules docked (DAM)
+    #: Several organisms: each one's label and the bounds of its goal cells' centres (one
+    #: close-up view each, and a docked curve each in the modules-docked plot).
+    organisms: tuple[tuple[str, Bounds], ...] = ()
 
 
 def _flipped(bounds: Bounds, margin: float) -> rrb.VisualBounds2D:
@@ -78,14 +82,36 @@ def _arena_view(run: RunShape) -> rrb.Spatial2DView:
 def _organism_view(run: RunShape) -> rrb.Spatial2DView:
     """The goal cluster close up: docked modules with their ids, robots arriving."""
     assert run.goal is not None
+    return _close_up("Organism (goal close-up)", run.goal)
+
+
+def _close_up(name: str, goal: Bounds) -> rrb.Spatial2DView:
     contents = [f"+ /{paths.ARENA}/**", f"- /{paths.TRAILS}", f"- /{paths.PLAN_PATHS}"]
     return rrb.Spatial2DView(
         origin=paths.ARENA,
         contents=contents,
-        name="Organism (goal close-up)",
+        name=name,
         background=style.ARENA_BACKGROUND,
-        visual_bounds=_flipped(run.goal, GOAL_MARGIN),
+        visual_bounds=_flipped(goal, GOAL_MARGIN),
     )
+
+
+#: Up to this many organisms the close-ups share the middle column's top (a grid of views);
+#: more are one tab each (a view a few dozen pixels wide shows nothing).
+CLOSE_UPS_SIDE_BY_SIDE = 4
+
+
+def _organism_views(run: RunShape) -> rrb.Container | rrb.View:
+    """One close-up an organism (several organisms), or the goal's close-up (one)."""
+    if not run.organisms:
+        return _organism_view(run)
+    # Named by the organism alone: a longer title is cut to a few letters in a narrow view.
+    views = [_close_up(label, goal) for label, goal in run.organisms]
+    if len(views) > CLOSE_UPS_SIDE_BY_SIDE:
+        return rrb.Tabs(*views)
+    if len(views) == 2:
+        return rrb.Vertical(*views)
+    return rrb.Grid(*views, grid_columns=2)
 
 
 def _plots(run: RunShape) -> rrb.Container | rrb.View:
@@ -96,19 +122,22 @@ def _plots(run: RunShape) -> rrb.Container | rrb.View:
         axis_y=rrb.ScalarAxis(range=(0.0, max(1.0, run.robots * 1.05))),
     )
     below: list[rrb.View] = []
+    docked = f"/{paths.series('modules_docked')}"
     if run.docked_series:
+        several = bool(run.organisms)  # then a curve an organism below the total, named
         below.append(
             rrb.TimeSeriesView(
                 origin=paths.SERIES,
-                contents=[f"+ /{paths.series('modules_docked')}"],
+                contents=[f"+ {docked}"] + ([f"+ {docked}/**"] if several else []),
                 name="Modules docked",
-                plot_legend=rrb.PlotLegend(visible=False),
+                plot_legend=(rrb.PlotLegend(corner=rrb.Corner2D.LeftTop) if several
+                             else rrb.PlotLegend(visible=False)),
                 axis_y=rrb.ScalarAxis(range=(0.0, max(1.0, run.modules + 0.5))),
             )
         )
     others = [f"+ /{paths.SERIES}/**", f"- /{paths.ROBOTS_PER_STATE}"]
     if run.docked_series:
-        others.append(f"- /{paths.series('modules_docked')}")
+        others += [f"- {docked}"] + ([f"- {docked}/**"] if run.organisms else [])
     # No view of the A* search series (``/search``): a time-series view plots against the
     # active timeline, and the search's own (``expansions``) is not the replay's (``step``),
     # so such a panel was always empty. The series stay in the recording for a view made by
@@ -136,9 +165,10 @@ def run_blueprint(run: RunShape) -> rrb.Blueprint:
     )
     middle: rrb.Container | rrb.View = documents
     if run.goal is not None:
-        middle = rrb.Vertical(_organism_view(run), documents, row_shares=[3, 2])
+        middle = rrb.Vertical(_organism_views(run), documents, row_shares=[3, 2])
+    shares = [7, 7, 5] if run.organisms else [9, 5, 5]  # several close-ups need the room
     return rrb.Blueprint(
-        rrb.Horizontal(_arena_view(run), middle, _plots(run), column_shares=[9, 5, 5]),
+        rrb.Horizontal(_arena_view(run), middle, _plots(run), column_shares=shares),
         rrb.TimePanel(timeline=run.timeline, state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),

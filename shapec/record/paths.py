@@ -32,6 +32,16 @@ TRAILS = f"{WORLD}/trails"
 APPROACH = f"{WORLD}/approach"
 PLAN_PATHS = f"{WORLD}/plan_paths"
 RECRUIT_TARGET = f"{WORLD}/recruit_target"
+#: Several organisms: a labelled frame around each organism's goal cells (static), one strip
+#: an organism in the run's order (the render reads the names and frames back from it).
+ORGANISMS = f"{WORLD}/goal/organisms"
+#: Their names, shown above the frames (a strip's own label sits in its middle, on the modules).
+ORGANISM_NAMES = f"{WORLD}/goal/organism_names"
+#: Self-repair: a goal cell that was filled and is empty again, marked while it stays open;
+#: a cell filled again after that (outlined from then on); a robot that dropped out (ringed).
+VACANCIES = f"{WORLD}/repair/vacancies"
+REFILLED = f"{WORLD}/repair/refilled"
+DROPPED = f"{WORLD}/repair/dropped"
 
 EVENTS = "events"
 SERIES = "series"
@@ -51,6 +61,12 @@ def robot(i: int) -> str:
 def approach(i: int) -> str:
     """The entity holding robot ``i``'s current planned approach path."""
     return f"{APPROACH}/{i}"
+
+
+def organism_docked(k: int) -> str:
+    """The series of modules docked in organism ``k`` of a several-organism run (below the
+    run's own ``modules_docked``, so one plot holds both)."""
+    return series(f"modules_docked/organism_{k}")
 
 
 def series(name: str) -> str:

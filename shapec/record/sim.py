@@ -214,7 +214,7 @@ def log_swarm(rec: rr.RecordingStream, trace: SimTrace) -> None:
     rows = np.concatenate([[0], np.flatnonzero(np.any(shown[1:] != shown[:-1], axis=1)) + 1])
     log_id_labels(
         rec, SIM_TIME.column(trace.times[rows]), trace.poses[rows, :, :2], shown[rows],
-        DRAW_LABEL, trace.goal_cells, docked_mask(trace)[rows],
+        DRAW_LABEL, trace.goal_cells, docked_mask(trace)[rows], module_ids(trace),
     )  # fmt: skip
 
 
@@ -232,7 +232,15 @@ def log_labels(rec: rr.RecordingStream, trace: SimTrace, shown: np.ndarray) -> N
     """The ids of the ``shown`` robots as white labels at their positions, per sample: one
     entity, so a view can leave all labels out (the arena of a big swarm)."""
     log_id_labels(rec, SIM_TIME.column(trace.times), trace.poses[:, :, :2], shown, DRAW_LABEL,
-                  trace.goal_cells, docked_mask(trace))  # fmt: skip
+                  trace.goal_cells, docked_mask(trace), module_ids(trace))  # fmt: skip
+
+
+def module_ids(trace: SimTrace) -> list[int] | None:
+    """Several organisms: each goal cell's module id within its own organism (as ``shapec
+    show`` numbers that organism's modules and the events name them); one: None (its index)."""
+    if not trace.organisms:
+        return None
+    return [k - p.first for p in trace.organisms for k in range(p.first, p.end)]
 
 
 def log_trails(rec: rr.RecordingStream, trace: SimTrace) -> None:

@@ -192,14 +192,20 @@ def _json_document(value: object, note: str = "") -> rr.TextDocument:
     return rr.TextDocument(f"```json\n{body}\n```{note}", media_type=rr.MediaType.MARKDOWN)
 
 
-def event_line(event: Event) -> str:
-    """The text log line of an event: its kind, the robot it concerns, its text."""
-    who = f" [robot {event.robot}]" if event.robot is not None else ""
-    return f"{event.kind}{who}: {event.text}"
+def event_line(event: Event, organisms: Sequence[str] = ()) -> str:
+    """The text log line of an event: its kind, the organism (of a several-organism run,
+    named in ``organisms``) and the robot it concerns, its text."""
+    who = [f"robot {event.robot}"] if event.robot is not None else []
+    if event.organism is not None and 0 <= event.organism < len(organisms):
+        who.insert(0, organisms[event.organism])
+    tag = f" [{', '.join(who)}]" if who else ""
+    return f"{event.kind}{tag}: {event.text}"
 
 
-def log_events(rec: rr.RecordingStream, events: Sequence[Event], timeline: Timeline) -> None:
-    """Every event as one text log row at its time, in one columnar send."""
+def log_events(rec: rr.RecordingStream, events: Sequence[Event], timeline: Timeline,
+               organisms: Sequence[str] = ()) -> None:  # fmt: skip
+    """Every event as one text log row at its time, in one columnar send (each line naming
+    its organism, of ``organisms``, when the run has several)."""
     if not events:
         return
     ordered = sorted(events, key=lambda e: e.time)  # stable: same-time events keep their order
@@ -207,7 +213,8 @@ def log_events(rec: rr.RecordingStream, events: Sequence[Event], timeline: Timel
         paths.EVENTS,
         indexes=[timeline.column([e.time for e in ordered])],
         columns=rr.TextLog.columns(
-            text=[event_line(e) for e in ordered], level=[e.level.upper() for e in ordered]
+            text=[event_line(e, organisms) for e in ordered],
+            level=[e.level.upper() for e in ordered],
         ),
     )
 
@@ -261,10 +268,11 @@ def log_state_counts(
 
 def module_labels(
     ids: np.ndarray, points: np.ndarray, docked: np.ndarray,
-    goal_cells: list[tuple[float, float]],
+    goal_cells: list[tuple[float, float]], module_ids: Sequence[int] | None = None,
 ) -> list[str]:
     """Robot ids as label texts, a ``docked`` robot's followed by the module id (``m3``, as
-    ``shapec show`` numbers the modules) of the goal cell its centre is on."""
+    ``shapec show`` numbers the modules) of the goal cell its centre is on: goal cell k's
+    is ``module_ids[k]`` (several organisms: the id within its own organism), else k."""
     if not goal_cells or not docked.any():
         return [str(i) for i in ids]
     from scipy.spatial import cKDTree
@@ -272,12 +280,15 @@ def module_labels(
     tree = cKDTree(np.asarray(goal_cells, dtype=float))
     dist, cell = tree.query(points, distance_upper_bound=0.3)
     on_cell = docked & np.isfinite(dist)
-    return [f"{i} m{c}" if on else str(i) for i, on, c in zip(ids, on_cell, cell, strict=True)]
+    name = list(module_ids) if module_ids is not None else list(range(len(goal_cells)))
+    return [f"{i} m{name[c]}" if on else str(i)
+            for i, on, c in zip(ids, on_cell, cell, strict=True)]  # fmt: skip
 
 
 def log_id_labels(
     rec: rr.RecordingStream, index: Any, positions: np.ndarray, shown: np.ndarray, order: float,
     goal_cells: list[tuple[float, float]] | None = None, docked: np.ndarray | None = None,
+    module_ids: Sequence[int] | None = None,
 ) -> None:
     """Robot ids as white labels at ``positions`` (steps, robots, 2) where ``shown``
     (steps, robots) holds, per step of the ``index`` time column, a robot ``docked`` (steps,
@@ -287,7 +298,7 @@ def log_id_labels(
 
     ids = np.broadcast_to(np.arange(shown.shape[1]), shown.shape)[shown]
     on = np.zeros(shown.shape, dtype=bool) if docked is None else docked
-    labels = module_labels(ids, positions[shown], on[shown], goal_cells or [])
+    labels = module_labels(ids, positions[shown], on[shown], goal_cells or [], module_ids)
     rec.log(
         paths.ROBOT_LABELS,
         rr.Points2D.from_fields(radii=0.01, colors=style.LABEL, show_labels=True,

@@ -25,6 +25,7 @@ if TYPE_CHECKING:
     from shapec.formers.astar.problem import GridProblem, PlanResult
     from shapec.lattice import Cell
     from shapec.maps import GridMap
+    from shapec.trace import GridTrace
 
 #: The planners' finer outcomes -> the shared status.
 _STATUS = {
@@ -92,6 +93,28 @@ def organism_entries(problem: AstarProblem, paths: np.ndarray | None) -> list[di
                     "time_formed_steps": since if formed else None, "modules": len(mine),
                     "modules_docked": held[-1] if held else 0})  # fmt: skip
     return out
+
+
+def robot_organisms(goals: Sequence[Cell], parts: Sequence[tuple[str, int, int]],
+                    final: np.ndarray) -> list[int | None]:
+    """The organism (index into ``parts``) of each robot: the one whose goal cell it ends on
+    (None: on no goal cell)."""
+    owner = {tuple(map(int, g)): k for k, (_, lo, hi) in enumerate(parts) for g in goals[lo:hi]}
+    return [owner.get((int(x), int(y))) for x, y in final.tolist()]
+
+
+def name_organisms(trace: GridTrace, parts: Sequence[tuple[str, int, int]]) -> None:
+    """Several organisms: the trace's goal slices, and each robot event's organism."""
+    import dataclasses
+
+    from shapec.trace import Part
+
+    trace.organisms = [Part(name, lo, hi) for name, lo, hi in parts]
+    owner = robot_organisms(trace.goal_cells, parts, trace.paths[-1])
+    trace.events = [
+        dataclasses.replace(e, organism=owner[e.robot]) if e.robot is not None else e
+        for e in trace.events
+    ]
 
 
 @dataclass(frozen=True)
@@ -325,6 +348,8 @@ class AstarFormer:
         trace = None
         if result.status.value not in ("INFEASIBLE", "INVALID_START"):
             trace = result.trace(grid)
+            if problem.parts:
+                name_organisms(trace, problem.parts)
         if options.execute and result.paths is not None and verdict.valid:
             from shapec.formers.astar.execute import execute_plan_on_map
 

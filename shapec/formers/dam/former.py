@@ -160,6 +160,10 @@ class DamFormer:
                                       if result.repairs else None)  # fmt: skip
         if result.organisms:  # several organisms: one entry each
             stats["organisms"] = [dict(o) for o in result.organisms]
+        if problem.group is not None and len(problem.group) > 1:  # the recording's views
+            from shapec.formers.dam.group import parts
+
+            result.trace.organisms = parts(problem.group)
         return FormResult(
             former=self.name, status=_STATUS[result.status], detail=result.status,
             message=result.reason, verdict=verdict, statistics=stats, trace=result.trace,

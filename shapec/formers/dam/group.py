@@ -23,6 +23,7 @@ from shapec.errors import OptionError
 from shapec.formers.dam.config import DamConfig, parse_seed_at
 from shapec.formers.dam.holds import Holds
 from shapec.lattice import Cell
+from shapec.trace import Part
 
 #: What separates the names of a group's organisms (run folders, the JSON's ``organism``).
 JOIN = "+"
@@ -156,3 +157,8 @@ def member_of(group: Group, cell: Cell) -> int | None:
         if cell in set(m.cells()):
             return k
     return None
+
+
+def parts(group: Group) -> list[Part]:
+    """Each organism's name and slice of the combined organism's cells (the trace's goal)."""
+    return [Part(m.organism.name, m.first, m.first + len(m.organism)) for m in group.members]

@@ -133,12 +133,16 @@ class Harness:
         if self.group is not None:
             self.links.organism[: len(seeds)] = np.arange(len(seeds))
             self.channels.bus.wiring = self.links.organism  # one bus per organism
-            fx, self.kept = found_group(self.ctrl, self.group, cfg, arena, self.member_holds), 0
+            owners: list[int] = []
+            fx = found_group(self.ctrl, self.group, cfg, arena, self.member_holds, owners)
+            self.kept = 0
         else:
             fx, self.kept = found(self.ctrl, org, source, cfg, arena, self.holds)
+            owners = [0] * len(fx.events)
         self.channels.post(fx.swarm, fx.bus)
-        for kind, text, level in fx.events:
-            self.events.append(Event(0.0, kind, text, 0, level))
+        for (kind, text, level), k in zip(fx.events, owners, strict=True):
+            self.events.append(Event(0.0, kind, text, k, level,
+                                     k if self.group is not None else None))  # fmt: skip
         self.ctrl.watch = bool(self.faults is not None and self.fault_spec.drop)
         # Self-repair: which target modules may drop (the leaves: no module hangs on them)
         self._leaf_cells = {m.cell for m in org.modules if not org.children[m.id]}
@@ -175,7 +179,12 @@ class Harness:
         self.metrics.sample(0.0)
         for tick in range(max_ticks):
             t = round(tick * cfg.control_period, 9)
-            self._tick(t, tick, substeps)
+            if self.group is None:
+                self._tick(t, tick, substeps)
+            else:  # several organisms: each event names the organism it concerns
+                first, before = len(self.events), self._recruiters()
+                self._tick(t, tick, substeps)
+                self._name_organisms(first, before)
             t_end = round((tick + 1) * cfg.control_period, 9)
             if (tick + 1) % sample_every == 0:
                 self.metrics.sample(t_end)
@@ -248,6 +257,26 @@ class Harness:
                 "recruit_attempts": attempts[k], "seed_cell": list(member.offset),
             })  # fmt: skip
         return tuple(out)
+
+    def _recruiters(self) -> dict[int, int]:
+        """Several organisms: the organism each robot belongs to now, a recruit its
+        recruiter's (a recruit that gives up in a tick is still named by it)."""
+        wiring = self.links.organism
+        out = {r: int(wiring[b.beacon.recruiter]) for r, b in self.ctrl.recruits.items()
+               if wiring[b.beacon.recruiter] >= 0}  # fmt: skip
+        out.update((int(i), int(wiring[i])) for i in np.flatnonzero(wiring >= 0))
+        return out
+
+    def _name_organisms(self, first: int, before: dict[int, int]) -> None:
+        """Events from ``first`` on get the organism of their robot (after the tick, else as
+        it was before it)."""
+        now = self._recruiters()
+        for k in range(first, len(self.events)):
+            e = self.events[k]
+            if e.robot is not None and e.organism is None:
+                org = now.get(e.robot, before.get(e.robot))
+                if org is not None:
+                    self.events[k] = dataclasses.replace(e, organism=org)
 
     def _whole(self) -> bool:
         """Every drop fault done, no repair under way and every vacancy a seed heard of

@@ -63,10 +63,12 @@ def found(
 
 
 def found_group(
-    ctrl: SwarmController, group: Group, cfg: DamConfig, arena: Arena, holds: list[Holds]
+    ctrl: SwarmController, group: Group, cfg: DamConfig, arena: Arena, holds: list[Holds],
+    owners: list[int] | None = None,
 ) -> Effects:
     """Several organisms: seed robot k gets organism k's whole plan (sequential, with its own
-    token) or sequence and holds (parallel, ``holds[k]`` in the run's frame), at its cell."""
+    token) or sequence and holds (parallel, ``holds[k]`` in the run's frame), at its cell.
+    ``owners`` (if given) gets the organism of each event, in order."""
     out = Effects()
     ctrl.organisms = len(group)
     for k, member in enumerate(group.members):
@@ -80,4 +82,6 @@ def found_group(
         out.swarm.extend(fx.swarm)
         out.bus.extend(fx.bus)
         out.events.extend(fx.events)
+        if owners is not None:
+            owners.extend([k] * len(fx.events))
     return out

@@ -1,0 +1,73 @@
+"""Which goal cells hold a module at each sample: per-organism counts and vacancies.
+
+Read from the trace alone, as the recording shows it: a goal cell is held at a sample when a
+robot counted as a module (a DAM robot in a module state, any robot of a grid plan) has its
+centre within ``TOLERANCE`` of the cell's centre. A cell that was held and is empty again is a
+*vacancy* (a module dropped out, or was taken off to be re-formed) until a module holds it
+again: the cell was *refilled* then. No rerun here; ``groups`` and ``repairs`` log what this
+finds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from shapec.record import style
+
+#: How far from a goal cell's centre a module may sit and still hold it, in robot sides.
+TOLERANCE = 0.3
+#: DAM states of a robot that is part of an organism (normalised names, ``style.normalise``).
+MODULE_STATES = frozenset({"recruitment", "inorganism", "disassembly", "organism", "docked",
+                           "seed"})  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Vacancy:
+    """A goal cell left empty after a module had held it: from ``opened`` (the first sample
+    it was empty) to ``filled`` (the first sample a module held it again; None: still open at
+    the run's end)."""
+
+    cell: int  # index into the trace's goal cells
+    opened: float
+    filled: float | None
+
+
+def module_mask(states: np.ndarray, names: Sequence[str]) -> np.ndarray:
+    """(T, N) where a robot is in one of the ``MODULE_STATES``."""
+    ids = [k for k, n in enumerate(names) if style.normalise(n) in MODULE_STATES]
+    return np.isin(states, ids)
+
+
+def occupancy(goal_cells: Sequence[Sequence[float]], xy: np.ndarray,
+              counted: np.ndarray) -> np.ndarray:  # fmt: skip
+    """(T, M) whether goal cell m is held at sample t by a ``counted`` (T, N) robot at ``xy``
+    (T, N, 2). Only the counted robots are looked up: a module count, not a swarm's."""
+    goals = np.asarray(goal_cells, dtype=np.float64).reshape(-1, 2)
+    held = np.zeros((xy.shape[0], len(goals)), dtype=bool)
+    steps, robots = np.nonzero(counted)
+    if not len(goals) or not len(steps):
+        return held
+    from scipy.spatial import cKDTree
+
+    dist, cell = cKDTree(goals).query(xy[steps, robots], distance_upper_bound=TOLERANCE)
+    on = np.isfinite(dist)
+    held[steps[on], cell[on]] = True
+    return held
+
+
+def vacancies(held: np.ndarray, times: np.ndarray) -> list[Vacancy]:
+    """Every vacancy of ``held`` (T, M), in the order they opened."""
+    out: list[Vacancy] = []
+    for m in range(held.shape[1]):
+        col = held[:, m]
+        if not col.any():
+            continue
+        change = np.flatnonzero(col[1:] != col[:-1]) + 1  # samples where the cell changes
+        for k in change[~col[change]]:  # emptied at sample k
+            later = change[(change > k) & col[change]]
+            filled = float(times[later[0]]) if len(later) else None
+            out.append(Vacancy(m, float(times[k]), filled))
+    return sorted(out, key=lambda v: (v.opened, v.cell))
