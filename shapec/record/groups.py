@@ -17,6 +17,7 @@ import numpy as np
 import rerun as rr
 
 from shapec.record import geometry, paths
+from shapec.record.occupancy import ORGANISM_COLOURS
 from shapec.record.stream import Timeline, log_series
 from shapec.trace import Part
 
@@ -29,18 +30,13 @@ FRAME_MARGIN = 0.9
 FRAME_LINE = 0.05
 #: How far above its frame an organism's name stands, in robot sides.
 NAME_GAP = 0.7
-#: One colour an organism (frame and docked curve), none of them a state colour's twin.
-COLOURS: tuple[Rgb, ...] = (
-    (0, 120, 180), (200, 110, 0), (120, 60, 160), (0, 140, 120), (170, 40, 90),
-    (110, 110, 30), (60, 60, 60), (40, 90, 200),
-)  # fmt: skip
 #: The all-organisms total in the modules-docked plot.
 TOTAL: Rgb = (235, 235, 235)
 DRAW_FRAME = 12.0
 
 
 def colour(k: int) -> Rgb:
-    return COLOURS[k % len(COLOURS)]
+    return ORGANISM_COLOURS[k % len(ORGANISM_COLOURS)]
 
 
 def labels(parts: Sequence[Part]) -> list[str]:

@@ -5,7 +5,7 @@ robot counted as a module (a DAM robot in a module state, any robot of a grid pl
 centre within ``TOLERANCE`` of the cell's centre. A cell that was held and is empty again is a
 *vacancy* (a module dropped out, or was taken off to be re-formed) until a module holds it
 again: the cell was *refilled* then. No rerun here; ``groups`` and ``repairs`` log what this
-finds.
+finds, in the colours below, which ``shapec render`` uses too.
 """
 
 from __future__ import annotations
@@ -16,6 +16,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from shapec.record import style
+
+Rgb = tuple[int, int, int]
+
+#: One colour an organism (its frame and docked curve), none of them a state colour's twin.
+ORGANISM_COLOURS: tuple[Rgb, ...] = (
+    (0, 120, 180), (200, 110, 0), (120, 60, 160), (0, 140, 120), (170, 40, 90),
+    (110, 110, 30), (60, 60, 60), (40, 90, 200),
+)  # fmt: skip
+#: A vacant cell's mark and a dropped robot's ring; a refilled cell's disc.
+VACANT: Rgb = (170, 0, 60)
+REFILLED: Rgb = (235, 175, 0)
 
 #: How far from a goal cell's centre a module may sit and still hold it, in robot sides.
 TOLERANCE = 0.3

@@ -17,7 +17,7 @@ import numpy as np
 
 from shapec.errors import ShapecError
 from shapec.record import paths, style
-from shapec.record.playback import Playback, Rgb
+from shapec.record.playback import Marks, Organism, Playback, Rgb
 
 _ROBOT_PREFIX = f"/{paths.ROBOTS}/"
 
@@ -57,7 +57,37 @@ def read_playback(path: Path) -> Playback:
     run.goal_cells = _strips(goal) or _boxes(goal)
     run.goal_outline = _strips(static.get(f"/{paths.GOAL_OUTLINE}", {}))
     run.series = _series(timed, run.timeline)
+    frames = static.get(f"/{paths.ORGANISMS}", {})
+    names = frames.get("LineStrips2D:labels") or []
+    run.organisms = [Organism(str(n), f) for n, f in zip(names, _strips(frames), strict=False)]
+    run.vacancies = _marks(timed.get(f"/{paths.VACANCIES}", []), run.timeline, "LineStrips2D")
+    run.refilled = _marks(timed.get(f"/{paths.REFILLED}", []), run.timeline, "Points2D")
+    run.dropped = _marks(timed.get(f"/{paths.DROPPED}", []), run.timeline, "LineStrips2D")
     return run
+
+
+def _marks(batches: list[Any], timeline: str, archetype: str) -> Marks | None:
+    """Timed shapes of one entity (strips, or points as (1, 2) arrays) with their labels."""
+    column = f"{archetype}:strips" if archetype == "LineStrips2D" else f"{archetype}:positions"
+    rows = _concat(batches, timeline, column)
+    if not rows:
+        return None
+    at: list[int] = []
+    shapes: list[list[np.ndarray]] = []
+    labels: list[list[str]] = []
+    for b in rows:
+        t = _times(b, timeline)
+        values = b.column(column).to_pylist()
+        names = (b.column(f"{archetype}:labels").to_pylist()
+                 if f"{archetype}:labels" in b.schema.names else [None] * len(t))  # fmt: skip
+        for k in range(len(t)):
+            at.append(int(t[k]))
+            shapes.append([np.asarray(v, dtype=np.float64).reshape(-1, 2) for v in values[k] or []])
+            labels.append([str(n) for n in names[k] or []])
+    order = np.argsort(at, kind="stable")
+    scale = 1e9 if timeline == paths.SIM_TIME else 1.0
+    return Marks(np.asarray(at, dtype=np.float64)[order] / scale,
+                 [shapes[k] for k in order], [labels[k] for k in order])  # fmt: skip
 
 
 def _robot_id(entity: str) -> int | None:

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from shapec.lattice import wrap
+from shapec.record.occupancy import ORGANISM_COLOURS, REFILLED, VACANT
 from shapec.record.playback import Playback
 
 if TYPE_CHECKING:
@@ -53,6 +54,12 @@ SHORT_TRAIL_S = 10.0
 SHORT_TRAIL_STEPS = 5
 #: Trails are the state colour at this opacity over the white arena.
 TRAIL_ALPHA = 0.25
+#: A dropped robot's label size (points) in a panel that labels no robots.
+MARK_FONT = 7.0
+#: A refilled cell's mark: a thick gold square along the new module's edges.
+REFILL_SQUARE = 0.46 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]], dtype=float)
+#: Several organisms: close-ups side by side, in rows of at most this many.
+CLOSE_UPS_A_ROW = 3
 
 ANIMATION_SUFFIXES = (".gif", ".mp4")
 #: Frame sizes in pixels: GIF frames are held in memory until the file is written.
@@ -139,6 +146,54 @@ def map_top(run: Playback) -> float | None:
     return run.extent()[3] - 0.5 if run.walls else float(run.xy[..., 1].max())
 
 
+def _hex(rgb: tuple[int, int, int]) -> str:
+    return "#{:02x}{:02x}{:02x}".format(*rgb)
+
+
+class _RepairMarks:
+    """A repair's marks in one panel (``Playback.vacancies`` / ``refilled`` / ``dropped``):
+    gold edges on refilled modules, crimson X-in-squares on vacant cells and rings with a
+    label around dropped robots, as the recording marks them (``shapec.record.repairs``)."""
+
+    def __init__(self, ax: Axes, run: Playback) -> None:
+        from matplotlib.collections import LineCollection
+
+        self.ax, self.run = ax, run
+        self.refill = LineCollection([], colors=_hex(REFILLED), lw=2.2, animated=True)
+        self.vacant = LineCollection([], colors=_hex(VACANT), lw=1.6, animated=True)
+        self.rings = LineCollection([], colors=_hex(VACANT), lw=1.2, animated=True)
+        for artist in (self.refill, self.vacant, self.rings):
+            ax.add_collection(artist)
+        self.texts: list[Any] = []
+
+    def over(self, t: float, font: float) -> list[Any]:
+        """The artists drawn after the robots: a gold square along a refilled module's edges
+        (robots are filled squares here, so a mark under them would be hidden; the edges
+        keep the id label free), vacancies, dropped robots' rings and labels."""
+        drawn: list[Any] = []
+        if self.run.refilled is not None:
+            points, _ = self.run.refilled.at(t)
+            self.refill.set_segments([p.reshape(2) + REFILL_SQUARE for p in points])
+            drawn.append(self.refill)
+        if self.run.vacancies is not None:
+            self.vacant.set_segments(self.run.vacancies.at(t)[0])
+            drawn.append(self.vacant)
+        if self.run.dropped is not None:
+            rings, names = self.run.dropped.at(t)
+            self.rings.set_segments(rings)
+            drawn.append(self.rings)
+            while len(self.texts) < len(rings):
+                self.texts.append(self.ax.text(0, 0, "", ha="center", va="bottom",
+                                               fontsize=font, color=_hex(VACANT), clip_on=True,
+                                               weight="bold", animated=True))  # fmt: skip
+            for text, ring, name in zip(self.texts, rings, names, strict=False):
+                top = ring[:, 1].max()
+                text.set_position((float(ring[:, 0].mean()), float(top) + 0.1))
+                text.set_text(name)
+                drawn.append(text)
+        return drawn
+
+
 class _ArenaPanel:
     """One map axes: static shapes drawn once, robots, trails and labels updated per frame."""
 
@@ -167,6 +222,11 @@ class _ArenaPanel:
         self.modules = modules and bool(run.goal_cells)
         self.centres = np.asarray([np.asarray(c).reshape(-1, 2)[:4].mean(axis=0)
                                    for c in run.goal_cells]).reshape(-1, 2)  # fmt: skip
+        # Several organisms: a module's id within its own organism, as ``shapec show`` has it.
+        self.ids = run.module_ids() or list(range(len(self.centres)))
+        for org, rgb in zip(run.organisms, ORGANISM_COLOURS * len(run.organisms), strict=False):
+            ax.add_collection(LineCollection([org.frame], colors=[_hex(rgb)], lw=1.0))
+        self.marks = _RepairMarks(ax, run)
         self.trails = LineCollection([], lw=0.8, animated=True) if trails else None
         if self.trails is not None:
             ax.add_collection(self.trails)
@@ -218,12 +278,14 @@ class _ArenaPanel:
             ))  # fmt: skip
         if self.modules:  # an empty goal cell shows its module id (static: the background)
             for m, (x, y) in enumerate(self.centres):
-                self.ax.text(x, y, f"m{m}", ha="center", va="center", fontsize=self.font,
-                             color="0.35", clip_on=True)  # fmt: skip
+                self.ax.text(x, y, f"m{self.ids[m]}", ha="center", va="center",
+                             fontsize=self.font, color="0.35", clip_on=True)  # fmt: skip
 
     def update(self, k: int, xy: np.ndarray, heading: np.ndarray | None,
-               state_rgb: np.ndarray, placed: np.ndarray) -> list[Any]:  # fmt: skip
-        """Move the robots to ``xy``; the artists to draw for this frame."""
+               state_rgb: np.ndarray, placed: np.ndarray,
+               t: float | None = None) -> list[Any]:  # fmt: skip
+        """Move the robots to ``xy`` (at time ``t``, default sample ``k``'s); the artists to
+        draw for this frame."""
         run = self.run
         drawn: list[Any] = []
         if self.trails is not None:
@@ -233,6 +295,7 @@ class _ArenaPanel:
             self.trails.set_segments(list(pts) if k > 0 else [])
             self.trails.set_color([(*c, TRAIL_ALPHA) for c in state_rgb])
             drawn.append(self.trails)
+        t = float(run.times[k]) if t is None else t
         self.robots.set_verts(outlines(xy, heading))
         self.robots.set_facecolor(state_rgb)
         drawn.append(self.robots)
@@ -247,8 +310,9 @@ class _ArenaPanel:
                     text.set_position((float(xy[i, 0]), float(xy[i, 1])))
                     robot = run.labels[i] if i < len(run.labels) else str(i)
                     m = -1 if module is None else int(module[i])
-                    text.set_text(robot if m < 0 or not placed[i] else f"{robot}\nm{m}")
+                    text.set_text(robot if m < 0 or not placed[i] else f"{robot}\nm{self.ids[m]}")
                     drawn.append(text)
+        drawn += self.marks.over(t, self.font or MARK_FONT)
         return drawn
 
     def _trail_start(self, k: int) -> int:
@@ -294,6 +358,21 @@ class FrameDrawer:
         colours = [_colour(c) for c in run.state_colours] or [(0.3, 0.3, 0.8)]
         self.rgb = np.asarray(colours)[np.clip(run.states, 0, len(colours) - 1)]  # (T, N, 3)
         self.goal = run.goal_extent()
+        self.close: _ArenaPanel | None = None
+        self.close_ups: list[tuple[_ArenaPanel, Any, np.ndarray, int, str]] = []
+        if run.organisms:
+            self._group_layout()
+        else:
+            self._layout()
+        self.fig.subplots_adjust(left=0.05, right=0.84, top=0.88, bottom=0.09, wspace=0.18)
+        self.title = self.fig.text(0.5, 0.975, "", ha="center", va="top", fontsize=12,
+                                   animated=True)  # fmt: skip
+        self.background: Any = None
+
+    def _layout(self) -> None:
+        """One organism: the arena, a close-up of the goal (if the arena is much larger than
+        it) above the series."""
+        run = self.run
         x0, _, x1, _ = run.extent()
         zoom = self.goal is not None and (x1 - x0) > ZOOM_RATIO * (self.goal[2] - self.goal[0] + 2)
         grid = self.fig.add_gridspec(2, 2, width_ratios=[3, 2], height_ratios=[3, 2],
@@ -303,7 +382,6 @@ class FrameDrawer:
                                  trails=True, labels="all" if few else "none",
                                  modules=not zoom)  # fmt: skip
         self.arena.ax.set_title("arena", fontsize=10, loc="left")
-        self.close: _ArenaPanel | None = None
         if zoom and self.goal is not None:
             labels = "near"
             self.close = _ArenaPanel(self.fig.add_subplot(grid[0, 1]), run, self.goal, 1.2,
@@ -311,10 +389,47 @@ class FrameDrawer:
             self.close.ax.set_title("organism: robot ids, m = module ids (shapec show)",
                                     fontsize=9, loc="left")  # fmt: skip
         self._series_setup(self.fig.add_subplot(grid[1, 1] if zoom else grid[:, 1]))
-        self.fig.subplots_adjust(left=0.05, right=0.84, top=0.88, bottom=0.09, wspace=0.18)
-        self.title = self.fig.text(0.5, 0.975, "", ha="center", va="top", fontsize=12,
-                                   animated=True)  # fmt: skip
-        self.background: Any = None
+
+    def _group_layout(self) -> None:
+        """Several organisms: a smaller arena, and beside it one close-up an organism (rows of
+        ``CLOSE_UPS_A_ROW``, each titled with its modules docked) above the series."""
+        import math
+
+        run = self.run
+        n = len(run.organisms)
+        cols = min(n, CLOSE_UPS_A_ROW)
+        rows = math.ceil(n / cols)
+        outer = self.fig.add_gridspec(1, 2, width_ratios=[2, 3], wspace=0.12)
+        right = outer[0, 1].subgridspec(rows + 1, cols, height_ratios=[2.4 / rows] * rows + [2.0],
+                                        hspace=0.4, wspace=0.15)  # fmt: skip
+        few = run.robots <= LABEL_ALL
+        self.arena = _ArenaPanel(self.fig.add_subplot(outer[0, 0]), run, run.extent(), 0.6,
+                                 trails=True, labels="all" if few else "none",
+                                 modules=False)  # fmt: skip
+        self.arena.ax.set_title("arena; close-ups: robot ids, m = module ids (shapec show)",
+                                fontsize=9, loc="left")  # fmt: skip
+        cells = run.organism_cells()
+        for k, org in enumerate(run.organisms):
+            ax = self.fig.add_subplot(right[k // cols, k % cols])
+            x0, y0, x1, y1 = org.box()
+            panel = _ArenaPanel(ax, run, (x0, y0, x1, y1), 0.3, trails=False, labels="near",
+                                modules=True)  # fmt: skip
+            ax.tick_params(labelsize=7)
+            rgb = ORGANISM_COLOURS[k % len(ORGANISM_COLOURS)]
+            title = ax.set_title("", fontsize=9, loc="left", color=_hex(rgb))
+            title.set_animated(True)
+            self.close_ups.append((panel, title, self._organism_docked(k), len(cells[k]),
+                                   org.name))  # fmt: skip
+        self._series_setup(self.fig.add_subplot(right[rows, :]))
+
+    def _organism_docked(self, k: int) -> np.ndarray:
+        """(T,) modules docked in organism ``k`` per sample (its recorded series)."""
+        series = self.run.series.get(f"modules_docked/organism_{k}")
+        if series is None or not len(series[0]):
+            return np.zeros(len(self.run.times), dtype=np.int64)
+        t, y = series
+        at = np.clip(np.searchsorted(t, self.run.times, side="right") - 1, 0, len(y) - 1)
+        return y[at].astype(np.int64)
 
     def close_figure(self) -> None:
         import matplotlib.pyplot as plt
@@ -322,7 +437,8 @@ class FrameDrawer:
         plt.close(self.fig)
 
     def _panels(self) -> list[_ArenaPanel]:
-        return [self.arena] + ([self.close] if self.close is not None else [])
+        close = [self.close] if self.close is not None else []
+        return [self.arena, *close, *(c[0] for c in self.close_ups)]
 
     def _prepare(self) -> None:
         """Draw the still parts once and keep them (the labels need the final layout)."""
@@ -341,7 +457,10 @@ class FrameDrawer:
         k, xy, heading = pose_at(run, t)
         drawn: list[Any] = []
         for panel in self._panels():
-            drawn += panel.update(k, xy, heading, self.rgb[k], self.placed[k])
+            drawn += panel.update(k, xy, heading, self.rgb[k], self.placed[k], t)
+        for _panel, title, docked_k, modules, name in self.close_ups:
+            title.set_text(f"{name}: {int(docked_k[k])} of {modules} docked")
+            drawn.append(title)
         for line, y in self.lines:
             line.set_data(run.times[: k + 1], y[: k + 1])
             drawn.append(line)
@@ -370,6 +489,11 @@ class FrameDrawer:
         (line,) = ax.plot([], [], color="black", lw=2.0, ls="--", label="in place",
                           animated=True)  # fmt: skip
         self.lines.append((line, self.docked))
+        for k, org in enumerate(run.organisms):  # several: each one's modules in place
+            rgb = _hex(ORGANISM_COLOURS[k % len(ORGANISM_COLOURS)])
+            (line,) = ax.plot([], [], color=rgb, lw=1.4, ls=":", label=f"{org.name} in place",
+                              animated=True)  # fmt: skip
+            self.lines.append((line, self._organism_docked(k)))
         ax.set_xlim(float(run.times[0]), max(float(run.times[-1]), float(run.times[0]) + 1e-9))
         ax.set_ylim(0, run.robots * 1.05 + 0.5)
         ax.set_xlabel("simulated time (s)" if run.seconds else "plan step", fontsize=9)

@@ -17,13 +17,11 @@ import numpy as np
 import rerun as rr
 
 from shapec.record import geometry, paths
-from shapec.record.occupancy import Vacancy
+from shapec.record.occupancy import REFILLED, VACANT, Vacancy
 from shapec.record.stream import Timeline
 
 Rgb = tuple[int, int, int]
 
-VACANT: Rgb = (170, 0, 60)
-REFILLED: Rgb = (235, 175, 0)
 #: Half the side of a vacancy's square; the radius of a refilled cell's disc (robot sides).
 VACANT_HALF = 0.42
 DISC_RADIUS = 0.45
