@@ -124,6 +124,8 @@ class Outcome:
     problem: GridProblem
     result: PlanResult
     name: str
+    #: Several organisms: each one's name and its goals' slice of ``problem.goals``.
+    parts: tuple[tuple[str, int, int], ...] = ()
 
 
 def parse_cell(option: str, text: str) -> tuple[int, int]:
@@ -344,7 +346,7 @@ class AstarFormer:
         grid = problem.grid
         result, summary, verdict = solve(grid, options, deadline, rng, progress)
         status = _STATUS[result.status.value]
-        outcome = Outcome(grid, result, problem.organism)
+        outcome = Outcome(grid, result, problem.organism, problem.parts)
         trace = None
         if result.status.value not in ("INFEASIBLE", "INVALID_START"):
             trace = result.trace(grid)
@@ -396,7 +398,7 @@ class AstarFormer:
         (plan.csv: every robot's cell at every step), as the DAM former writes its robots'."""
         from shapec.formers.astar.outputs import write_outputs
 
-        write_outputs(result.native.problem, result.native.result, folder)
+        write_outputs(result.native.problem, result.native.result, folder, result.native.parts)
 
 
 FORMER = AstarFormer()

@@ -1,11 +1,11 @@
 """The A* former's files in a run folder: per-robot statistics and the plan itself.
 
 ``robots.json`` / ``robots.csv`` hold one row per robot (its start cell, the cell it ends on,
-whether that is a goal cell, the moves it makes), as the DAM former's ``robots.*`` hold its
-robots'; ``plan.csv`` holds every robot's cell at every step of the plan (map cells: x the
-column, y the row from the top), so a plan can be read back without the recording. Without a
-plan (a time-out, an infeasible task) the robots' rows have their start cells only and
-``plan.csv`` is not written.
+whether that is a goal cell, the moves it makes; with several organisms the one it ends in),
+as the DAM former's ``robots.*`` hold its robots'; ``plan.csv`` holds every robot's cell at
+every step of the plan (map cells: x the column, y the row from the top), so a plan can be
+read back without the recording. Without a plan (a time-out, an infeasible task) the robots'
+rows have their start cells only and ``plan.csv`` is not written.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -58,12 +59,28 @@ def plan_csv(paths: np.ndarray) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_outputs(problem: GridProblem, result: PlanResult, folder: Path) -> list[Path]:
-    """Write robots.json, robots.csv and (with a plan) plan.csv into ``folder``."""
+def organism_column(problem: GridProblem, result: PlanResult, rows: list[dict[str, Any]],
+                    parts: Sequence[tuple[str, int, int]]) -> None:  # fmt: skip
+    """Several organisms: each row's ``organism``, the one whose goal cell the robot ends on
+    (empty: none, or no plan)."""
+    owner = {tuple(map(int, g)): name for name, lo, hi in parts for g in problem.goals[lo:hi]}
+    for row in rows:
+        end = (row["end_x"], row["end_y"])
+        row["organism"] = owner.get(end, "") if result.paths is not None else ""
+
+
+def write_outputs(problem: GridProblem, result: PlanResult, folder: Path,
+                  parts: Sequence[tuple[str, int, int]] = ()) -> list[Path]:  # fmt: skip
+    """Write robots.json, robots.csv and (with a plan) plan.csv into ``folder``; several
+    organisms (``parts``: name and goal slice each) add each robot's ``organism``."""
     rows = robot_rows(problem, result)
+    fields = ROBOT_FIELDS
+    if parts:
+        organism_column(problem, result, rows, parts)
+        fields += ("organism",)
     files = {
         "robots.json": json.dumps(rows, indent=2) + "\n",
-        "robots.csv": _csv(rows, ROBOT_FIELDS),
+        "robots.csv": _csv(rows, fields),
     }
     if result.paths is not None:
         files["plan.csv"] = plan_csv(result.paths)

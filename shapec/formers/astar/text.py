@@ -65,6 +65,7 @@ def text_report(result: FormResult, options: AstarOptions) -> str:
     out.append("")
     message = f" ({s['message']})" if s.get("message") else ""
     out.append(f"status: {s['status']} [{s['detail']}]{message}")
+    out += organism_lines(s)
     out += _stat_lines(s)
     if s.get("makespan") is not None:
         sequential = r.paths is not None and getattr(r, "sequential", False)
@@ -93,6 +94,18 @@ def _modules_line(final: list[tuple[int, int]], goals: tuple) -> list[str]:
     index = {tuple(g): k for k, g in enumerate(goals)}
     pairs = [f"robot {i} m{index[c]}" for i, c in enumerate(final) if c in index]
     return ["robots on modules (m = shapec show's module id): " + ", ".join(pairs)] if pairs else []
+
+
+def organism_lines(s: dict) -> list[str]:
+    """Several organisms: one line each (name, goal cells held at the end of the modules, and
+    the step from which it stays formed)."""
+    lines = []
+    for o in s.get("organisms") or ():
+        since = o.get("time_formed_steps")
+        when = f" from step {since}" if o["status"] == "formed" and since is not None else ""
+        lines.append(f"  {o['name']}: {o['status']}{when}, {o['modules_docked']} of "
+                     f"{o['modules']} modules on their goal cells")  # fmt: skip
+    return ["organisms:", *lines] if lines else []
 
 
 def _crop_line(grid: object, box: tuple[int, int, int, int]) -> str:

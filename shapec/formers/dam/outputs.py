@@ -2,8 +2,11 @@
 
 Per robot: position, angle, ID, organism ID, distance in total / in Flocking / recruiting, time
 in Flocking / recruiting. Per organism: name, recruit attempts (successful + failed), redundant
-recruits, summed Flocking and recruiting times, total time. Every file is written atomically
-into the run's own new folder.
+recruits, summed Flocking and recruiting times, total time. Several organisms add each robot's
+organism and module id in it, one row an organism (``organisms.csv``) and the event log
+(``events.csv``, naming each event's organism); drop faults add when a robot dropped out, the
+repairs and their mean time, and the event log (``dropped``, ``vacancy``, ``repaired``). Every
+file is written atomically into the run's own new folder.
 """
 
 from __future__ import annotations
@@ -72,16 +75,74 @@ def _csv(rows: list[dict[str, Any]], fields: tuple[str, ...]) -> str:
     return buf.getvalue()
 
 
+#: Several organisms: which organism a docked robot is in, and its module id there.
+GROUP_FIELDS = ("organism", "organism_module_id")
+#: Drop faults: when a robot lost its docking units (empty: never).
+DROP_FIELDS = ("dropped_at_s",)
+EVENT_FIELDS = ("time_s", "kind", "organism", "robot", "level", "text")
+ORGANISMS_FIELDS = ("name", "status", "time_formed_s", "modules", "modules_docked", "recruits",
+                    "recruit_attempts", "seed_cell")  # fmt: skip
+
+
+def robot_rows(result: DamResult) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
+    """The per-robot rows and their columns: the thesis' own, plus each robot's organism and
+    module id in it (several organisms) and when it dropped out (drop faults)."""
+    rows = [dict(r) for r in result.robot_stats]
+    fields = ROBOT_FIELDS
+    parts = result.trace.organisms
+    if parts:
+        fields += GROUP_FIELDS
+        for r in rows:
+            part = next((p for p in parts if p.first <= r["organism_id"] < p.end), None)
+            r["organism"] = part.name if part is not None else ""
+            r["organism_module_id"] = r["organism_id"] - part.first if part is not None else -1
+    if result.repairs is not None:
+        fields += DROP_FIELDS
+        dropped = {e.robot: e.time for e in result.trace.events if e.kind == "dropped"}
+        for r in rows:
+            r["dropped_at_s"] = dropped.get(r["id"], "")
+    return rows, fields
+
+
+def event_rows(result: DamResult) -> list[dict[str, Any]]:
+    """Every event of the run in time order, with the organism it concerns (by name)."""
+    names = [p.name for p in result.trace.organisms]
+    return [{"time_s": e.time, "kind": e.kind, "robot": "" if e.robot is None else e.robot,
+             "organism": names[e.organism] if e.organism is not None else "",
+             "level": e.level, "text": e.text}
+            for e in sorted(result.trace.events, key=lambda e: e.time)]  # fmt: skip
+
+
+def organism_row(result: DamResult) -> dict[str, Any]:
+    """The thesis' per-organism statistics, plus what self-repair did (drop faults)."""
+    org = dict(result.organism_stats)
+    if result.repairs is not None:
+        counts = result.fault_counts or {}
+        org["dropped_modules"] = counts.get("dropped_modules", 0)
+        org["repairs"] = len(result.repairs)
+        org["repair_time_s"] = (round(sum(result.repairs) / len(result.repairs), 6)
+                                if result.repairs else None)  # fmt: skip
+    return org
+
+
 def write_stats(result: DamResult, out: Path, summary_obj: dict[str, Any]) -> list[Path]:
-    """Write robots.{json,csv}, organism.{json,csv} and summary.json into ``out``."""
-    org = result.organism_stats
+    """Write robots.{json,csv}, organism.{json,csv} and summary.json into ``out``; with
+    several organisms also organisms.csv (one row each), and with several organisms or drop
+    faults events.csv (every event, naming its organism)."""
+    org = organism_row(result)
+    robots, fields = robot_rows(result)
     files = {
-        "robots.json": json.dumps(result.robot_stats, indent=2) + "\n",
-        "robots.csv": _csv(result.robot_stats, ROBOT_FIELDS),
+        "robots.json": json.dumps(robots, indent=2) + "\n",
+        "robots.csv": _csv(robots, fields),
         "organism.json": json.dumps(org, indent=2) + "\n",
         "organism.csv": _csv([org], tuple(org)),
         "summary.json": json.dumps(summary_obj, indent=2) + "\n",
     }
+    if result.organisms:
+        files["organisms.csv"] = _csv([{**o, "seed_cell": " ".join(map(str, o["seed_cell"]))}
+                                       for o in result.organisms], ORGANISMS_FIELDS)  # fmt: skip
+    if result.trace.organisms or result.repairs is not None:
+        files["events.csv"] = _csv(event_rows(result), EVENT_FIELDS)
     paths = []
     for name, text in files.items():
         path = out / name
