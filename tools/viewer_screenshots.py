@@ -1,7 +1,8 @@
 """Screenshots of the default blueprint in rerun's headless viewer, to check its legibility.
 
-Forms a few runs (DAM with 7, 35 and 500 robots, A* joint and scalable), opens each recording
-in a headless viewer on a free port, moves the time cursor, saves 1600x900 screenshots and
+Forms a few runs (DAM with 7, 35 and 500 robots, A* joint and scalable, several organisms with
+DAM and A*, a DAM self-repair), opens each recording in a headless viewer on a free port,
+moves the time cursor, saves 1600x900 screenshots and
 optimises them (palette PNG); then draws the ``shapec render`` frames of the same recordings
 (``render-*.png``, no viewer needed), so one command re-takes every picture of
 docs/viewer.md. Needs a Vulkan driver; Debian's software one:
@@ -46,6 +47,13 @@ CASES = (
                      "--timeout", "60"), "sim_time", (-1,)),
     Case("astar-joint", ("tshape", "--algo", "astar", "--seed", "1"), "step", (4, -1)),
     Case("astar-scalable", ("letter", "--algo", "astar", "--planner", "scalable"), "step", (6,)),
+    # Several organisms from one swarm: a close-up each (docs/viewer.md, "Several organisms").
+    Case("dam-group", ("cross", "tshape", "hshape", "--algo", "dam", "--seed", "0"),
+         "sim_time", (30.0, -1)),
+    Case("astar-group", ("cross", "tshape", "--algo", "astar"), "step", (30, -1)),
+    # Self-repair: three modules drop at 34-36 s; vacancies open until about 50 s.
+    Case("dam-repair", ("lizard", "--algo", "dam", "--fault", "drop=3", "--seed", "0"),
+         "sim_time", (40.0, -1)),
 )  # fmt: skip
 
 
@@ -188,7 +196,7 @@ def main() -> None:
 
 #: Cases whose recordings are also drawn by ``shapec render`` (docs/viewer.md, "Without the
 #: viewer"): the same run and times, so the two pictures can be compared.
-RENDERED = ("dam-35", "dam-500", "astar-joint")
+RENDERED = ("dam-35", "dam-500", "astar-joint", "dam-group", "astar-group", "dam-repair")
 
 
 def render_frames(rrd: Path, case: Case, times: list[float], labels: list[str],

@@ -109,8 +109,8 @@ def _organism_views(run: RunShape) -> rrb.Container | rrb.View:
     views = [_close_up(label, goal) for label, goal in run.organisms]
     if len(views) > CLOSE_UPS_SIDE_BY_SIDE:
         return rrb.Tabs(*views)
-    if len(views) == 2:
-        return rrb.Vertical(*views)
+    if len(views) == 2:  # side by side: a narrow view shows less of the organism beside it
+        return rrb.Horizontal(*views)
     return rrb.Grid(*views, grid_columns=2)
 
 

@@ -409,6 +409,7 @@ class FrameDrawer:
         self.arena.ax.set_title("arena; close-ups: robot ids, m = module ids (shapec show)",
                                 fontsize=9, loc="left")  # fmt: skip
         cells = run.organism_cells()
+        self.placed_word = "docked" if run.seconds else "in place"  # A*: robots on goal cells
         for k, org in enumerate(run.organisms):
             ax = self.fig.add_subplot(right[k // cols, k % cols])
             x0, y0, x1, y1 = org.box()
@@ -459,7 +460,7 @@ class FrameDrawer:
         for panel in self._panels():
             drawn += panel.update(k, xy, heading, self.rgb[k], self.placed[k], t)
         for _panel, title, docked_k, modules, name in self.close_ups:
-            title.set_text(f"{name}: {int(docked_k[k])} of {modules} docked")
+            title.set_text(f"{name}: {int(docked_k[k])} of {modules} {self.placed_word}")
             drawn.append(title)
         for line, y in self.lines:
             line.set_data(run.times[: k + 1], y[: k + 1])
