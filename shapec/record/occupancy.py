@@ -10,7 +10,7 @@ finds, in the colours below, which ``shapec render`` uses too.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,21 +52,62 @@ def module_mask(states: np.ndarray, names: Sequence[str]) -> np.ndarray:
     return np.isin(states, ids)
 
 
+#: Robot samples looked up at a time (bounds the memory of a long run of a big organism).
+CHUNK = 1 << 21
+
+
 def occupancy(goal_cells: Sequence[Sequence[float]], xy: np.ndarray,
               counted: np.ndarray) -> np.ndarray:  # fmt: skip
     """(T, M) whether goal cell m is held at sample t by a ``counted`` (T, N) robot at ``xy``
     (T, N, 2). Only the counted robots are looked up: a module count, not a swarm's."""
     goals = np.asarray(goal_cells, dtype=np.float64).reshape(-1, 2)
     held = np.zeros((xy.shape[0], len(goals)), dtype=bool)
-    steps, robots = np.nonzero(counted)
-    if not len(goals) or not len(steps):
+    if not len(goals):
         return held
-    from scipy.spatial import cKDTree
-
-    dist, cell = cKDTree(goals).query(xy[steps, robots], distance_upper_bound=TOLERANCE)
-    on = np.isfinite(dist)
-    held[steps[on], cell[on]] = True
+    lookup = _lattice_lookup(goals)
+    per_sample = max(1, CHUNK // max(1, xy.shape[1]))
+    for t0 in range(0, xy.shape[0], per_sample):
+        steps, robots = np.nonzero(counted[t0 : t0 + per_sample])
+        if len(steps):
+            cell = lookup(xy[t0 + steps, robots])
+            on = cell >= 0
+            held[t0 + steps[on], cell[on]] = True
     return held
+
+
+def _lattice_lookup(goals: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """points (P, 2) -> the goal cell within ``TOLERANCE`` of each, or -1. Goal cells on one
+    unit lattice (every former's) are found by rounding into an index grid; others by a k-d
+    tree."""
+    origin = goals[0]
+    rel = goals - origin
+    cells = np.rint(rel).astype(np.int64)
+    if not np.allclose(rel, cells, atol=1e-6):
+        from scipy.spatial import cKDTree
+
+        tree = cKDTree(goals)
+
+        def nearest(points: np.ndarray) -> np.ndarray:
+            dist, cell = tree.query(points, distance_upper_bound=TOLERANCE)
+            return np.where(np.isfinite(dist), cell, -1)
+
+        return nearest
+    low = cells.min(axis=0)
+    shape = cells.max(axis=0) - low + 1
+    grid = np.full(shape, -1, dtype=np.int64)
+    grid[cells[:, 0] - low[0], cells[:, 1] - low[1]] = np.arange(len(goals))
+
+    def on_lattice(points: np.ndarray) -> np.ndarray:
+        p = points - origin
+        near = np.rint(p)
+        close = np.hypot(*(p - near).T) < TOLERANCE
+        ij = near.astype(np.int64) - low
+        inside = close & np.all((ij >= 0) & (ij < shape), axis=1)
+        out = np.full(len(points), -1, dtype=np.int64)
+        out[inside] = grid[ij[inside, 0], ij[inside, 1]]
+        return out
+
+    return on_lattice
 
 
 def vacancies(held: np.ndarray, times: np.ndarray) -> list[Vacancy]:
