@@ -29,7 +29,7 @@ Rgb = tuple[int, int, int]
 FRAME_MARGIN = 0.9
 FRAME_LINE = 0.05
 #: How far above its frame an organism's name stands, in robot sides.
-NAME_GAP = 0.7
+NAME_GAP = 1.4
 #: The all-organisms total in the modules-docked plot.
 TOTAL: Rgb = (235, 235, 235)
 DRAW_FRAME = 12.0
