@@ -189,6 +189,7 @@ def test_dam_statistics_files_carry_the_repairs(tmp_path: Path) -> None:
     organism = json.loads((folder / "organism.json").read_text())
     assert organism["repairs"] == summary["repairs"] == 1
     assert organism["repair_time_s"] == summary["repair_time_s"]
+    assert organism["dropped_modules"] == len(summary["fault_counts"]["dropped_modules"]) == 1
     robots = list(csv.DictReader((folder / "robots.csv").open()))
     assert len([r for r in robots if r["dropped_at_s"]]) == 1
     kinds = [e["kind"] for e in csv.DictReader((folder / "events.csv").open())]

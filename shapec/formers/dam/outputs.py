@@ -117,8 +117,8 @@ def organism_row(result: DamResult) -> dict[str, Any]:
     """The thesis' per-organism statistics, plus what self-repair did (drop faults)."""
     org = dict(result.organism_stats)
     if result.repairs is not None:
-        counts = result.fault_counts or {}
-        org["dropped_modules"] = counts.get("dropped_modules", 0)
+        dropped = (result.fault_counts or {}).get("dropped_modules", ())
+        org["dropped_modules"] = len(dropped) if isinstance(dropped, list | tuple) else dropped
         org["repairs"] = len(result.repairs)
         org["repair_time_s"] = (round(sum(result.repairs) / len(result.repairs), 6)
                                 if result.repairs else None)  # fmt: skip
