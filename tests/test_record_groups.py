@@ -96,6 +96,20 @@ def views(rrd: Path) -> dict[str, tuple[str, dict | None]]:
     return {name: (kind, bounds.get(view)) for view, (name, kind) in names.items()}
 
 
+#: rerun's container kind of a ``Tabs`` container, as the blueprint store holds it.
+TABS = 1
+
+
+def containers(rrd: Path) -> list[int]:
+    """The kinds of the blueprint's containers."""
+    reader = RrdReader(rrd)
+    (blueprint,) = reader.blueprints()
+    return [row["ContainerBlueprint:container_kind"][0]
+            for chunk in reader.stream(store=blueprint).to_chunks()
+            for row in chunk.to_record_batch().to_pylist()
+            if "ContainerBlueprint:container_kind" in row]  # fmt: skip
+
+
 def test_a_close_up_view_per_organism_framed_on_its_goal_cells(group_rrd: Path) -> None:
     shown = views(group_rrd)
     assert "Organism (goal close-up)" not in shown
@@ -207,3 +221,21 @@ def test_astar_text_and_robots_csv_list_the_organisms(tmp_path: Path) -> None:
     folder = next(tmp_path.glob("cross-tshape-astar-*"))
     robots = list(csv.DictReader((folder / "robots.csv").open()))
     assert sorted(r["organism"] for r in robots) == ["cross"] * 7 + ["tshape"] * 6
+
+
+def test_five_organisms_get_a_tab_each_and_two_rows_of_close_ups(tmp_path: Path) -> None:
+    trace = sim_trace(steps=10, robots=5)
+    cells = [(3.0 + 3 * k, 10.0) for k in range(5)]
+    trace = dataclasses.replace(trace, goal_cells=cells, goal_headings=[0.0] * 5,
+                                organisms=[Part(f"o{k}", k, k + 1) for k in range(5)])  # fmt: skip
+    rrd = record_run(trace, run_info(), tmp_path / "five.rrd")
+    one = record_run(sim_trace(steps=10, robots=5), run_info(), tmp_path / "one.rrd")
+    assert {f"o{k}" for k in range(5)} <= set(views(rrd))
+    assert containers(rrd).count(TABS) == containers(one).count(TABS) + 1  # the close-ups
+    drawer = FrameDrawer(read_playback(rrd))
+    try:
+        drawer.frame(1.0)
+        rows = {round(c[0].ax.get_position().y0, 2) for c in drawer.close_ups}
+        assert len(drawer.close_ups) == 5 and len(rows) == 2
+    finally:
+        drawer.close_figure()
