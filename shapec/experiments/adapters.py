@@ -164,10 +164,15 @@ def _prepare(run: RunSpec) -> tuple[Any, FormTask, Any, np.random.Generator]:
     from shapec.compiler.load import compile_file
 
     options, extras, source_path = run_options(run)
-    organism = load_organism(run, getattr(options, "order", "written"))
+    order = getattr(options, "order", "written")
+    organism = load_organism(run, order)
+    also = tuple(compile_file(Path(p), order) for p in run.also_paths)
+    if also and not registry.entry(run.algo).several:
+        raise OptionError("organisms", f"{run.organism}: {run.algo} forms one organism a run "
+                          f"(several: {', '.join(registry.several())})")  # fmt: skip
     task = FormTask(
         organism, compile_file(source_path) if source_path else None,
-        robots=run.robots, seed=run.seed, source_file=source_path,
+        robots=run.robots, seed=run.seed, source_file=source_path, extra=also,
     )  # fmt: skip
     rng = np.random.default_rng(run.seed)
     problem = _sweep_problem(run, task, options, extras, rng)
@@ -186,13 +191,15 @@ def row(result: FormResult, task: FormTask) -> dict[str, Any]:
         "detail": result.detail,
         "completed": result.formed,
         "recording": s.get("recording"),
-        "modules": len(task.organism),
+        "modules": sum(len(o) for o in task.organisms),
     }
     own = registry.sweep_row(result.former)
     if own is not None:
         out.update(own(result))
     else:
         out.update({k: v for k, v in s.items() if isinstance(v, str | int | float | bool)})
+    if s.get("organisms"):  # a group: one entry per organism (the table's extra column)
+        out["organisms"] = [dict(o) for o in s["organisms"]]
     out["valid"] = s.get("valid", result.verdict.valid)
     out["problems"] = "; ".join(result.verdict.problems) or result.message or None
     return out

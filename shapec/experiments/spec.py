@@ -23,6 +23,10 @@ from shapec.runs import slug
 Scalar = str | int | float | bool
 Params = tuple[tuple[str, Scalar], ...]
 
+#: What joins the members of a group in its label (``cross+tshape+hshape``), as
+#: ``shapec form A B`` joins their names.
+GROUP_JOIN = "+"
+
 
 @dataclass(frozen=True)
 class OrganismRef:
@@ -31,6 +35,9 @@ class OrganismRef:
     label: str
     path: str
     modules: int | None = None  # keep only the first N modules in recruitment order
+    #: A group (several organisms formed at once from one swarm): the further organisms'
+    #: files; ``label`` then names every member, joined by ``GROUP_JOIN``.
+    also: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:
@@ -70,6 +77,9 @@ class RunSpec:
     options: Params = ()
     placement: Params = ()
     run_timeout: float | None = None
+    #: A group's further organisms (their files); the label names every member, so the key
+    #: (which hashes the label as written) needs no more.
+    also_paths: tuple[str, ...] = ()
 
     @property
     def organism_name(self) -> str:
@@ -118,9 +128,7 @@ class SweepSpec:
         return {
             "name": self.name,
             "description": self.description,
-            "organisms": [
-                {"label": o.label, "path": o.path, "modules": o.modules} for o in self.organisms
-            ],
+            "organisms": [_organism_json(o) for o in self.organisms],
             "algorithms": [
                 {"name": a.name, "runner": a.runner, "options": dict(a.options), "label": a.label}
                 for a in self.algorithms
@@ -131,6 +139,15 @@ class SweepSpec:
             "run_timeout": self.run_timeout,
             "report": dict(self.report),
         }
+
+
+def _organism_json(org: OrganismRef) -> dict[str, Any]:
+    # A group's members only when it is one: a single organism's entry stays as it was, so a
+    # sweep folder made before groups existed still holds the same experiment.
+    out: dict[str, Any] = {"label": org.label, "path": org.path, "modules": org.modules}
+    if org.also:
+        out["group"] = [org.path, *org.also]
+    return out
 
 
 def canonical_json(value: Any) -> str:
@@ -161,6 +178,7 @@ def iter_runs(spec: SweepSpec) -> Iterator[RunSpec]:
                 organism=org.label, organism_path=org.path, modules=org.modules, robots=robots,
                 seed=seed, algo=algo.name, algo_label=algo.display, runner=algo.runner,
                 options=algo.options, placement=placement, run_timeout=spec.run_timeout,
+                also_paths=org.also,
             )  # fmt: skip
             if run.key not in seen:
                 seen.add(run.key)

@@ -32,7 +32,15 @@ from typing import Any
 from shapec import ranges
 from shapec.errors import OptionError, ShapecError, SourceError, Span
 from shapec.experiments.algorithms import ALGORITHMS, lookup
-from shapec.experiments.spec import AlgoSpec, OrganismRef, Params, Scalar, SweepSpec, size
+from shapec.experiments.spec import (
+    GROUP_JOIN,
+    AlgoSpec,
+    OrganismRef,
+    Params,
+    Scalar,
+    SweepSpec,
+    size,
+)
 from shapec.shipped import find_example
 from shapec.textfile import read_text
 
@@ -60,7 +68,7 @@ def parse_spec(text: str, path: Path) -> SweepSpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise _toml_error(err, path, text) from err
-    return spec_from_mapping(data, source=str(path), base=path.parent)
+    return spec_from_mapping(data, source=str(path), base=path.parent, text=text)
 
 
 def _toml_error(err: tomllib.TOMLDecodeError, path: Path, text: str) -> ShapecError:
@@ -76,9 +84,12 @@ def _toml_error(err: tomllib.TOMLDecodeError, path: Path, text: str) -> ShapecEr
     return SpecError(f"{path}: error: {msg}")
 
 
-def spec_from_mapping(data: Mapping[str, Any], *, source: str, base: Path) -> SweepSpec:
-    """Build a SweepSpec from decoded TOML (or an equivalent dict), checking every key."""
-    where = _Where(source)
+def spec_from_mapping(
+    data: Mapping[str, Any], *, source: str, base: Path, text: str | None = None
+) -> SweepSpec:
+    """Build a SweepSpec from decoded TOML (or an equivalent dict), checking every key;
+    ``text``: the TOML it was decoded from (an unknown organism's error then points at it)."""
+    where = _Where(source, text)
     where.unknown(data, _TOP_KEYS, "")
     if "organisms" not in data:
         raise where.error("organisms", "missing: list the organisms to form")
@@ -141,9 +152,19 @@ def check_axes(data: Mapping[str, Any], *, source: str, base: Path) -> dict[str,
 @dataclass
 class _Where:
     source: str
+    text: str | None = None  # the spec file's text, when there is one
 
     def error(self, key: str, message: str) -> SpecError:
         return SpecError(f"{self.source}: error: {key}: {message}")
+
+    def at_text(self, key: str, needle: str, message: str) -> ShapecError:
+        """``FILE:LINE:COL: error: KEY: MESSAGE`` at ``needle``'s first place inside a string
+        of the ``organisms`` list (TOML decoding keeps no places); else ``error``."""
+        span = _string_place(self.text, "organisms", needle) if self.text else None
+        if span is None:
+            return self.error(key, message)
+        assert self.text is not None
+        return SourceError(f"{key}: {message}", span, path=self.source, text=self.text)
 
     def check(self, validator: Callable[..., Any], key: str, *args: Any) -> Any:
         """``validator(key, *args)`` from ``shapec.ranges``, its error named like ours."""
@@ -157,6 +178,23 @@ class _Where:
         for key in table:
             if key not in allowed:
                 raise self.error(prefix + key, f"unknown key (known: {', '.join(sorted(allowed))})")
+
+
+def _string_place(text: str, key: str, needle: str) -> Span | None:
+    """Where ``needle`` first stands as a quoted string, or a ``+`` member of one, after the
+    ``key =`` line."""
+    start = re.search(rf"^\s*{re.escape(key)}\s*=", text, re.MULTILINE)
+    if start is None:
+        return None
+    # the whole string, or one member of a "+" group in it
+    pattern = r"([\"'])((?:[^\"'\n]*\+)?)" + re.escape(needle) + r"(?=[+\"'])"
+    found = re.compile(pattern).search(text, start.end())
+    if found is None:
+        return None
+    offset = found.start() + len(found[1]) + len(found[2])
+    line = text.count("\n", 0, offset) + 1
+    column = offset - (text.rfind("\n", 0, offset) + 1) + 1
+    return Span(line, column, line, column + len(needle))
 
 
 def _is_number(value: object) -> bool:
@@ -193,15 +231,43 @@ def _organisms(value: Any, where: _Where, base: Path) -> tuple[OrganismRef, ...]
                     raise where.error(key + ".modules", "must be positive integers")
         else:
             label = item
-        if not isinstance(label, str) or not label:
-            raise where.error(key, "must be a name or a path (string)")
-        path = resolve_organism(label, base)
-        if path is None:
-            raise where.error(
-                key, f"organism {label!r} not found (a .org path, or a name in examples/)"
-            )
-        refs += [OrganismRef(label=label, path=str(path), modules=c) for c in cuts]
+        members = _members(label, key, where, base)
+        if len(members) > 1 and cuts != [None]:
+            raise where.error(key + ".modules", "cuts one organism, not a group")
+        label = GROUP_JOIN.join(n for n, _ in members) if len(members) > 1 else label
+        paths = tuple(p for _, p in members)
+        refs += [OrganismRef(label=label, path=paths[0], modules=c, also=paths[1:])
+                 for c in cuts]  # fmt: skip
     return tuple(refs)
+
+
+def _members(label: Any, key: str, where: _Where, base: Path) -> list[tuple[str, str]]:
+    """The organisms ``label`` names and their files: one, or a group (several organisms
+    formed at once from one swarm) written as a list or joined by ``+``. A name that names
+    no organism is an error at its place in the spec file (``FILE:LINE:COL``)."""
+    if isinstance(label, list):
+        names = label
+        if len(names) < 2:
+            raise where.error(key, "a group lists at least two organisms")
+    elif isinstance(label, str) and label:
+        # a file whose name holds a "+" is that file, not a group
+        whole = GROUP_JOIN not in label or resolve_organism(label, base) is not None
+        names = [label] if whole else label.split(GROUP_JOIN)
+    else:
+        raise where.error(key, "must be a name or a path (string), or a list of them (a group)")
+    members: list[tuple[str, str]] = []
+    for name in names:
+        if not isinstance(name, str) or not name.strip():
+            raise where.error(key, f"a group's organisms are names or paths, got {name!r}")
+        path = resolve_organism(name.strip(), base)
+        if path is None:
+            group = f" of the group {GROUP_JOIN.join(map(str, names))!r}" if len(names) > 1 else ""
+            raise where.at_text(
+                key, name.strip(), f"organism {name.strip()!r}{group} not found (a .org path, "
+                "or a name in examples/)",
+            )  # fmt: skip
+        members.append((name.strip(), str(path)))  # twice: two copies, two seeds
+    return members
 
 
 def _algorithms(value: Any, where: _Where) -> tuple[AlgoSpec, ...]:

@@ -10,7 +10,13 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from shapec.errors import OptionError
-from shapec.formers.astar.former import AstarProblem, grid_problem, parse_cell, run_config
+from shapec.formers.astar.former import (
+    AstarProblem,
+    clusters_apart,
+    grid_problem,
+    parse_cell,
+    run_config,
+)
 from shapec.lattice import flip_row
 
 if TYPE_CHECKING:
@@ -30,6 +36,8 @@ def sweep_problem(
     from shapec.maps import GridMap
 
     config = {**run_config(task, options), **extras}
+    if task.extra:  # a group: the goal clusters apart, planned together, as shapec form does
+        return _group_problem(task, options, extras, rng, config)
     cluster = list(goal_cluster(task.organism))
     if extras.get("dam_starts"):
         if layout is None:
@@ -45,6 +53,28 @@ def sweep_problem(
     src_at = parse_cell("from_at", str(extras["from_at"])) if "from_at" in extras else None
     problem = grid_problem(task, options, cluster, rng, src, src_at=src_at)
     return AstarProblem(problem, task.organism.name, task.seed, config)
+
+
+def _group_problem(
+    task: FormTask, options: AstarOptions, extras: dict[str, Any], rng: np.random.Generator,
+    config: dict[str, Any],
+) -> AstarProblem:  # fmt: skip
+    """Several organisms in a sweep run: ``clusters_apart`` on the map (``arena``: an empty
+    square one); ``dam_starts`` and ``from`` start one organism and are refused."""
+    from shapec.maps import GridMap
+
+    for key in ("dam_starts", "from_at"):
+        if extras.get(key):
+            raise OptionError(key, "starts one organism; a group's runs leave it out")
+    if task.source is not None:
+        raise OptionError("from", "reconfigures one organism, not a group")
+    if "arena" in extras:
+        side = int(extras["arena"])
+        task = dataclasses.replace(task, grid=GridMap.empty(side, side))
+    cluster, parts = clusters_apart(task.organisms)
+    problem = grid_problem(task, options, cluster, rng)
+    name = "+".join(o.name for o in task.organisms)
+    return AstarProblem(problem, name, task.seed, config, parts=tuple(parts))
 
 
 def layout_problem(layout: dict[str, Any], cluster: list[Cell]) -> tuple[Any, dict[str, Any]]:
