@@ -84,7 +84,8 @@ def sweep(
                      "horizontal, random."),
     ] = None,
     seed_at: Annotated[
-        str | None, typer.Option("--seed-at", help="DAM seed places, comma list.")
+        str | None, typer.Option("--seed-at", help="DAM seed places, comma list; a group's "
+                                 "places X,Y;X,Y, alternatives split by '|'.")
     ] = None,
     at: Annotated[str | None, typer.Option("--at", help="A* goal cells X,Y;X,Y.")] = None,
     rotate: Annotated[

@@ -75,7 +75,7 @@ def natural(text: str) -> tuple[tuple[int, float, str], ...]:
     return tuple((0, float(p), "") if p[0].isdigit() else (1, 0.0, p) for p in parts)
 
 
-def _sort_key(key: tuple[Any, ...]) -> tuple[tuple[int, Any], ...]:
+def sort_key(key: tuple[Any, ...]) -> tuple[tuple[int, Any], ...]:
     # Numbers before text, None last, so 10 < 20 < 30 and mixed columns still sort; numbers
     # inside text sort as numbers (dam-faults' labels: 1, 3, 5, 6, 15 robots).
     out: list[tuple[int, Any]] = []
@@ -101,7 +101,7 @@ def aggregate(
     for row in rows:
         buckets.setdefault(tuple(value(row, b) for b in by), []).append(row)
     groups = []
-    for key in sorted(buckets, key=_sort_key):
+    for key in sorted(buckets, key=sort_key):
         members = buckets[key]
         statuses: dict[str, int] = {}
         for r in members:

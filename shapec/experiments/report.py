@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import base64
 import json
-import math
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -25,6 +24,8 @@ from typing import Any
 from shapec.errors import ShapecError
 from shapec.experiments import thesis
 from shapec.experiments.aggregate import Group, Summary, aggregate, value
+from shapec.experiments.cells import band, fmt, md_table
+from shapec.experiments.group_report import group_tables
 from shapec.experiments.table import iter_tables, read_rows
 from shapec.runs import atomic_write_bytes, atomic_write_text, slug
 from shapec.viz import png_bytes
@@ -96,7 +97,8 @@ def section_for(table: Path, figures: Path, out: Path) -> Section:
         "its row and their smallest (a) and largest (b) value; counts are whole numbers.\n\n"
     )
     ctx = _Ctx(name=name, figures=figures, out=out)
-    return Section(title=name, body=head + writer(rows, ctx))
+    groups = group_tables(rows)
+    return Section(title=name, body=head + writer(rows, ctx) + (f"\n\n{groups}" if groups else ""))
 
 
 @dataclass
@@ -145,30 +147,6 @@ def _status_counts(rows: Sequence[Row]) -> str:
 
 
 # ---------------------------------------------------------------- formatting
-
-
-def fmt(v: float | None, digits: int = 1) -> str:
-    if v is None or (isinstance(v, float) and math.isnan(v)):
-        return "–"
-    if isinstance(v, int) and not isinstance(v, bool):
-        return str(v)
-    return f"{v:.{digits}f}"
-
-
-def band(s: Summary, digits: int = 1) -> str:
-    """``mean (min–max)``; a count's bounds without decimals, its mean with one if needed."""
-    if s.n == 0:
-        return "–"
-    if s.integer and s.min is not None and s.max is not None and s.mean is not None:
-        mean = str(int(s.mean)) if s.mean.is_integer() else f"{s.mean:.1f}"
-        return f"{mean} ({int(s.min)}–{int(s.max)})"
-    return f"{fmt(s.mean, digits)} ({fmt(s.min, digits)}–{fmt(s.max, digits)})"
-
-
-def md_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
 
 
 def rate(g: Group) -> str:

@@ -134,7 +134,8 @@ def _placement_product(axes: Mapping[str, str]) -> list[dict[str, Scalar]]:
     keys = list(axes)
     values: list[Sequence[Scalar]] = []
     for k in keys:
-        # X,Y cells contain a comma, so a list of cells is separated by ';'
-        sep = ";" if (";" in axes[k] or k == "at") else ","
+        # X,Y cells contain a comma, so a list of cells is separated by ';'; a value that
+        # holds ';' itself (a group's seed places, X,Y;X,Y) lists its alternatives with '|'
+        sep = "|" if "|" in axes[k] else ";" if (";" in axes[k] or k == "at") else ","
         values.append([parse_value(v) for v in axes[k].split(sep) if v.strip()])
     return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*values)]
