@@ -1,22 +1,22 @@
-"""Several organisms from one swarm: ``shapec form A B ... --algo dam`` per seed.
+"""Several organisms from one swarm: ``shapec form A B ... --algo dam`` per seed, as sweep runs.
 
-Prints, per seed: the run's status, simulated time, swarm size, validity and each organism's
-status, time formed and modules docked. Usage:
-``python benchmarks/dam_group.py cross tshape hshape --seeds 0-9``.
+Each seed is one run of the sweep spec ``organisms = ["A+B+..."]`` (the sweep's own run
+function: the DAM former through the Former protocol, its validator included), run in this
+process. Prints, per seed: the run's status, simulated time, swarm size, validity and each
+organism's status, time formed and modules docked. Usage:
+``python benchmarks/dam_group.py cross tshape hshape --seeds 0-9`` (``--seed-at 'X,Y;X,Y'``
+places the seeds, as ``shapec form`` does).
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
-from shapec.compiler.load import compile_file
-from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.group import group_of
-from shapec.formers.dam.harness import Harness
-from shapec.formers.dam.validate import validate
-from shapec.shipped import resolve_file
+from shapec.experiments.group_report import entries
+from shapec.experiments.spec import GROUP_JOIN, expand
+from shapec.experiments.spec_file import spec_from_mapping
+from shapec.experiments.worker import execute_run
 
 
 def _seeds(text: str) -> list[int]:
@@ -24,29 +24,35 @@ def _seeds(text: str) -> list[int]:
     return list(range(int(lo), int(hi or lo) + 1))
 
 
+def _line(row: dict) -> str:
+    if row["status"] != "ok":
+        return f"{row['status']}: {row.get('error')}"
+    each = "  ".join(
+        f"{o['name']} {o['status']} "
+        f"{'-' if o['time_formed_s'] is None else format(o['time_formed_s'], '.1f')} s "
+        f"{o['modules_docked']}/{o['modules']}"
+        for o in entries(row)
+    )
+    return (f"{row['result']:<8} {row['sim_time_s']:6.1f} s  {row['robots_used']} robots  valid "
+            f"{row['valid']}  | {each}  ({row['wall_run_s']:.1f} s wall)")  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("organisms", nargs="+")
     parser.add_argument("--seeds", default="0-9")
+    parser.add_argument("--seed-at", default="", help="one X,Y per organism, ';' between")
     args = parser.parse_args()
-    orgs = [compile_file(resolve_file(Path(n), (".org",))) for n in args.organisms]
-    cfg = DamConfig()
-    group = group_of(orgs, cfg)
+    spec = spec_from_mapping({
+        "name": "dam-group", "organisms": [GROUP_JOIN.join(args.organisms)],
+        "seeds": _seeds(args.seeds), "algorithms": [{"name": "dam"}],
+        "placements": [{"seed_at": args.seed_at}] if args.seed_at else [{}],
+    }, source="command line", base=Path.cwd())  # fmt: skip
     formed = 0
-    for seed in _seeds(args.seeds):
-        wall0 = time.perf_counter()
-        result = Harness(group.combined, cfg, seed, group=group).run()
-        ok = result.status == "formed" and validate(result).valid
-        formed += ok
-        each = "  ".join(
-            f"{o['name']} {o['status']} "
-            f"{'-' if o['time_formed_s'] is None else format(o['time_formed_s'], '.1f')} s "
-            f"{o['modules_docked']}/{o['modules']}"
-            for o in result.organisms
-        )
-        print(f"seed {seed}: {result.status:<8} {result.sim_time:6.1f} s  {result.robots} robots"
-              f"  valid {validate(result).valid}  | {each}  ({time.perf_counter() - wall0:.1f} s"
-              " wall)", flush=True)  # fmt: skip
+    for run in expand(spec):
+        row = execute_run(run)
+        formed += bool(row.get("completed"))
+        print(f"seed {run.seed}: {_line(row)}", flush=True)
     print(f"formed and valid: {formed} of {len(_seeds(args.seeds))}")
 
 
