@@ -72,9 +72,11 @@ class Harness:
         rng, self.seed = run_rng(seed)
         self.group = group if group is not None and len(group) > 1 else None
         self.member_holds: list[Holds] = []
+        self.member_cfgs: list[DamConfig] = []
+        self.limits: list[float] = []  # each organism's own time limit (simulated s)
         if self.group is not None:
             org = self.group.combined
-            cfg, self.member_holds = _group_config(self.group, cfg)
+            cfg, self.member_cfgs, self.member_holds, self.limits = _group_config(self.group, cfg)
             holds = {}
         if cfg.recruit == "auto":
             cfg = dataclasses.replace(cfg, recruit=cfg.recruit_for(len(org)))
@@ -130,10 +132,15 @@ class Harness:
         self.channels = channels_for(cfg, self.faults)
         self.reason = ""
         self.formed_at: dict[int, float] = {}  # seed robot -> when its organism was complete
+        # organism -> (its own limit's time, its modules docked then): not formed by it
+        self.expired: dict[int, tuple[float, int]] = {}
         if self.group is not None:
             self.links.organism[: len(seeds)] = np.arange(len(seeds))
             self.channels.bus.wiring = self.links.organism  # one bus per organism
-            fx, self.kept = found_group(self.ctrl, self.group, cfg, arena, self.member_holds), 0
+            members = [dataclasses.replace(c, approach_timeout=cfg.approach_timeout)
+                       for c in self.member_cfgs]  # fmt: skip
+            fx, self.kept = found_group(self.ctrl, self.group, members, arena,
+                                        self.member_holds), 0  # fmt: skip
         else:
             fx, self.kept = found(self.ctrl, org, source, cfg, arena, self.holds)
         self.channels.post(fx.swarm, fx.bus)
@@ -184,6 +191,12 @@ class Harness:
             if self.group is not None:
                 for s in self.ctrl.finished - self.formed_at.keys():
                     self.formed_at[s] = t_end
+                self._expire(t_end)
+                if self._settled():  # each organism formed or past its own limit
+                    status = "timeout"
+                    self.reason = self._expired_reason()
+                    t = t_end
+                    break
             if self.ctrl.formed and self._whole():
                 status = "formed"
                 t = t_end
@@ -220,6 +233,30 @@ class Harness:
             return result
         return dataclasses.replace(result, organisms=self._organisms(result))
 
+    def _expire(self, t: float) -> None:
+        """Note each organism not formed by its own limit, with its modules docked then: as
+        alone, it timed out there (the run goes on for the organisms with longer limits)."""
+        assert self.group is not None
+        for k, limit in enumerate(self.limits):
+            if k in self.formed_at or k in self.expired or t < limit - 1e-9:
+                continue
+            cells = self.final_cells()
+            self.expired[k] = (t, sum(1 for c in cells if member_of(self.group, c) == k))
+            name = self.group.members[k].organism.name
+            self.events.append(Event(t, "timeout", f"{name} not formed within its own limit "
+                                     f"({limit:.0f} s)", k, "WARN"))  # fmt: skip
+
+    def _settled(self) -> bool:
+        """Some organism timed out and every other one is formed or timed out too."""
+        return bool(self.expired) and len(self.expired.keys() | self.formed_at.keys()) == len(
+            self.limits
+        )
+
+    def _expired_reason(self) -> str:
+        assert self.group is not None
+        names = ", ".join(self.group.members[k].organism.name for k in sorted(self.expired))
+        return f"not formed within its own time limit: {names}"
+
     def _organisms(self, result: DamResult) -> tuple[dict[str, Any], ...]:
         """One entry per organism of the group: name, status, when formed, modules docked
         (the world's docked cells in its goal), recruits (its dockings) and their attempts."""
@@ -240,12 +277,16 @@ class Harness:
                 attempts[int(wiring[brain.robot])] += brain.attempts
         out = []
         for k, member in enumerate(self.group.members):
-            done = k in self.formed_at
+            done = k in self.formed_at and k not in self.expired
+            late = self.expired.get(k)  # timed out at its own limit: its figures then
+            status = "formed" if done else "timeout" if late else result.status
             out.append({
-                "name": member.organism.name, "status": "formed" if done else result.status,
-                "time_formed_s": self.formed_at.get(k), "modules": len(member.organism),
-                "modules_docked": docked[k], "recruits": recruits[k],
+                "name": member.organism.name, "status": status,
+                "time_formed_s": self.formed_at[k] if done else None,
+                "modules": len(member.organism),
+                "modules_docked": late[1] if late else docked[k], "recruits": recruits[k],
                 "recruit_attempts": attempts[k], "seed_cell": list(member.offset),
+                "recruit": self.member_cfgs[k].recruit, "time_limit_s": self.limits[k],
             })  # fmt: skip
         return tuple(out)
 
@@ -315,20 +356,22 @@ class Harness:
         return docked_cells(self.world, self.arena)
 
 
-def _group_config(group: Group, cfg: DamConfig) -> tuple[DamConfig, list[Holds]]:
-    """A group's config and each organism's holds (in the run's frame): recruitment resolved
-    by the largest organism (every brain recruits one way), the time limit the longest
-    organism's, since the organisms grow side by side."""
-    largest = max(len(m.organism) for m in group.members)
-    if cfg.recruit == "auto":
-        cfg = dataclasses.replace(cfg, recruit=cfg.recruit_for(largest))
-    holds = [m.shift_holds(recruit_holds(m.organism, cfg)) if cfg.recruit == "parallel" else {}
-             for m in group.members]  # fmt: skip
-    if not cfg.timeout:
-        limit = max(time_limit(m.organism, cfg, recruit_holds(m.organism, cfg))
-                    for m in group.members)  # fmt: skip
-        cfg = dataclasses.replace(cfg, timeout=limit)
-    return cfg, holds
+def _group_config(
+    group: Group, cfg: DamConfig
+) -> tuple[DamConfig, list[DamConfig], list[Holds], list[float]]:
+    """A group's run config, and each organism's own as it would be alone: its config (its
+    recruitment, ``auto`` resolved by its own size: its brains recruit that way), its holds
+    (in the run's frame) and its time limit. The run's config recruits as the largest
+    organism (what the run reports) and runs to the longest limit."""
+    members = [dataclasses.replace(cfg, recruit=cfg.recruit_for(len(m.organism)))
+               for m in group.members]  # fmt: skip
+    holds = [m.shift_holds(recruit_holds(m.organism, c)) if c.recruit == "parallel" else {}
+             for m, c in zip(group.members, members, strict=True)]  # fmt: skip
+    limits = [c.timeout or time_limit(m.organism, c, recruit_holds(m.organism, c))
+              for m, c in zip(group.members, members, strict=True)]  # fmt: skip
+    largest = max(range(len(members)), key=lambda k: len(group.members[k].organism))
+    run = dataclasses.replace(cfg, recruit=members[largest].recruit, timeout=max(limits))
+    return run, members, holds, limits
 
 
 def group_size(cfg: DamConfig, group: Group) -> int:

@@ -69,14 +69,17 @@ class Members:
         if recruit is not None:
             self._recruit_ended(recruit)
         x, y, phi = sensors.pose[i]
+        # the parent's config: in a group each organism recruits its own way
+        parent = self.modules.get(m.sender)
+        cfg = parent.cfg if parent is not None else self.cfg
         brain = ModuleBrain(
-            robot=i, org_id=m.org_id, cell=m.cell, heading=m.heading, cfg=self.cfg,
+            robot=i, org_id=m.org_id, cell=m.cell, heading=m.heading, cfg=cfg,
             pose=(float(x), float(y), float(phi)), parent=m.parent,
             members=dict(m.cells),
         )  # fmt: skip
         brain.members[m.cell] = m.org_id
         self.add_module(brain)
-        if self.cfg.recruit == "parallel":
+        if cfg.recruit == "parallel":
             fx = Effects()
             brain.start_branch(m.branch, t, fx, dict(m.holds))
             self._apply(i, fx, act)

@@ -63,14 +63,16 @@ def found(
 
 
 def found_group(
-    ctrl: SwarmController, group: Group, cfg: DamConfig, arena: Arena, holds: list[Holds]
-) -> Effects:
-    """Several organisms: seed robot k gets organism k's whole plan (sequential, with its own
-    token) or sequence and holds (parallel, ``holds[k]`` in the run's frame), at its cell."""
+    ctrl: SwarmController, group: Group, cfgs: list[DamConfig], arena: Arena,
+    holds: list[Holds],
+) -> Effects:  # fmt: skip
+    """Several organisms: seed robot k gets organism k's config ``cfgs[k]`` (its own
+    recruitment; the modules it welcomes inherit it) and its whole plan (sequential, with its
+    own token) or sequence and holds (parallel, ``holds[k]`` in the run's frame), at its cell."""
     out = Effects()
     ctrl.organisms = len(group)
     for k, member in enumerate(group.members):
-        org = member.organism
+        org, cfg = member.organism, cfgs[k]
         seed = ModuleBrain(k, 0, member.offset, 0, cfg, arena.lattice_pose(member.offset, 0))
         seed.members = {member.offset: 0}
         if cfg.recruit == "sequential":
