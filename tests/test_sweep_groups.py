@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from support import shapec
 
 from shapec.errors import ShapecError, SourceError
 from shapec.experiments.group_report import entries, group_tables
@@ -115,3 +116,17 @@ def test_the_report_aggregates_groups_and_their_organisms(tmp_path: Path) -> Non
     table = group_tables([rows[0], crashed])
     assert "| cross+tshape | astar | 1 of 2 |" in table
     assert "| cross+tshape | astar | 1. cross | 1 of 2 |" in table
+
+
+def test_the_cli_refuses_bad_groups_with_exit_2(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text('organisms = [\n  "cross+tshap",\n]\n[[algorithms]]\nname = "dam"\n')
+    result = shapec("sweep", bad, "--dry-run")
+    assert result.returncode == 2
+    assert f"{bad}:2:10: error: organisms[0]: organism 'tshap'" in result.stderr
+    assert "Traceback" not in result.stderr
+    # a group starts from no organism: --from is refused before anything runs
+    result = shapec("sweep", "--organism", "cross+tshape", "--algo", "dam", "--from", "lizard",
+                    "--dry-run")  # fmt: skip
+    assert result.returncode == 2
+    assert "--from: reconfigures one organism" in result.stderr
