@@ -63,16 +63,17 @@ def found(
 
 
 def found_group(
-    ctrl: SwarmController, group: Group, cfg: DamConfig, arena: Arena, holds: list[Holds],
-    owners: list[int] | None = None,
-) -> Effects:
-    """Several organisms: seed robot k gets organism k's whole plan (sequential, with its own
-    token) or sequence and holds (parallel, ``holds[k]`` in the run's frame), at its cell.
+    ctrl: SwarmController, group: Group, cfgs: list[DamConfig], arena: Arena,
+    holds: list[Holds], owners: list[int] | None = None,
+) -> Effects:  # fmt: skip
+    """Several organisms: seed robot k gets organism k's config ``cfgs[k]`` (its own
+    recruitment; the modules it welcomes inherit it) and its whole plan (sequential, with its
+    own token) or sequence and holds (parallel, ``holds[k]`` in the run's frame), at its cell.
     ``owners`` (if given) gets the organism of each event, in order."""
     out = Effects()
     ctrl.organisms = len(group)
     for k, member in enumerate(group.members):
-        org = member.organism
+        org, cfg = member.organism, cfgs[k]
         seed = ModuleBrain(k, 0, member.offset, 0, cfg, arena.lattice_pose(member.offset, 0))
         seed.members = {member.offset: 0}
         if cfg.recruit == "sequential":
