@@ -108,6 +108,9 @@ class Organism:
             self._busy.add(brain.robot)
         else:
             self._busy.discard(brain.robot)
+            # An idle member sends no beacon: its organism points (as many as the organism
+            # has modules) would otherwise stay with every member that ever called.
+            brain._points = ()
 
     def recruiting_modules(self) -> list[ModuleBrain]:
         """The members with recruitment sessions, by robot id (they are all busy: only the

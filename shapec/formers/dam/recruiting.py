@@ -125,7 +125,10 @@ class Recruiting:
         return mine
 
     def _recruit_ended(self, brain: RecruitBrain) -> None:
-        """Sum what a recruitment did (docked or given up)."""
+        """Sum what a recruitment did (docked or given up), and forget its beacon fix: the
+        (brain, fix) pair would keep the brain alive, and with it its beacon's organism and
+        the sensor frame of its last tick, for every robot ever recruited."""
+        self.fixes.pop(brain.robot, None)
         totals = self.recruit_totals
         totals["replans"] += brain.replans
         totals["map_replans"] += brain.map_replans
