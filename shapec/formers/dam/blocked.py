@@ -139,10 +139,50 @@ def _closed_in(org: Organism, docked: set[int]) -> dict[int, tuple[int, ...]]:
     return out
 
 
+#: Causes that only pass the block on: the module waits for another undocked module.
+PASSED_ON = ("parent not docked", "held")
+#: Stalled sides the summary names.
+ROOTS_SHOWN = 3
+
+
+def roots(rows: Collection[Undocked]) -> dict[int, int]:
+    """For each undocked module, the stalled side that keeps it out: following its undocked
+    parent (*parent not docked*) or the first undocked module its hold waits for (*held*)
+    until a module blocked for a reason of its own (closed in, calling, a recruit on its
+    way...). A whole subtree cut off, and every side held on it, share one root."""
+    by_id = {r.module: r for r in rows}
+    out: dict[int, int] = {}
+    for row in rows:
+        path: list[int] = []
+        at = row
+        while at.module not in out and at.module not in path and at.cause in PASSED_ON:
+            path.append(at.module)
+            nxt = next((by_id[b] for b in at.blockers if b in by_id), None)
+            if nxt is None:
+                break
+            at = nxt
+        root = out.get(at.module, at.module)
+        for m in path:
+            out[m] = root
+        out.setdefault(at.module, root)
+    return out
+
+
 def summary(rows: list[Undocked]) -> str:
-    """``"55 never docked: 40 held, 15 no recruit answered"`` (empty for none)."""
+    """``"55 never docked: 40 held, 15 no recruit answered"`` (empty for none), and when
+    modules only pass a block on, the stalled sides they come down to: ``"; 2 stalled sides:
+    module 409 (approach failures) keeps 50 out, ..."``."""
     if not rows:
         return ""
     counts = Counter(r.cause for r in rows)
     parts = [f"{counts[c]} {c}" for c in CAUSES if counts[c]]
-    return f"{len(rows)} never docked: {', '.join(parts)}"
+    text = f"{len(rows)} never docked: {', '.join(parts)}"
+    if not any(r.cause in PASSED_ON for r in rows):
+        return text
+    cause = {r.module: r.cause for r in rows}
+    kept = Counter(roots(rows).values())
+    top = sorted(kept, key=lambda m: (-kept[m], m))
+    named = ", ".join(f"module {m} ({cause[m]}) keeps {kept[m]} out" for m in top[:ROOTS_SHOWN])
+    more = f", {len(top) - ROOTS_SHOWN} more" if len(top) > ROOTS_SHOWN else ""
+    side = "stalled side" if len(top) == 1 else "stalled sides"
+    return f"{text}; {len(top)} {side}: {named}{more}"
