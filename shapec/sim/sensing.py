@@ -278,9 +278,19 @@ class RangeSensor:
         self.xy = xy
         self.near = near if near is not None else Neighbourhood(xy)
         self.docked = docked
+        # A recruit scans for robots and for modules at the same radius in one tick: the
+        # robots in range are found once (read only: callers get fresh arrays).
+        self._hits: dict[tuple[int, float], np.ndarray] = {}
 
     def _within(self, i: int, radius: float) -> np.ndarray:
         """Ids of the other robots within ``radius`` of robot i, ascending."""
+        key = (i, radius)
+        hit = self._hits.get(key)
+        if hit is None:
+            hit = self._hits[key] = self._find(i, radius)
+        return hit
+
+    def _find(self, i: int, radius: float) -> np.ndarray:
         xy = self.xy
         if len(xy) <= PAIRWISE_MAX:
             d = np.hypot(xy[:, 0] - xy[i, 0], xy[:, 1] - xy[i, 1])

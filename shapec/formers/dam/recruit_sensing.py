@@ -52,7 +52,8 @@ class RecruitSensing:
         if not len(seen):
             return org, rows
         sensed = {(a, b) for a, b in np.round(seen - org[0]).astype(int).tolist()}
-        new = tuple(sorted(sensed - rows.keys()))
+        # Each sensed offset looked up (``sensed - rows.keys()`` walks every known cell).
+        new = tuple(sorted(o for o in sensed if o not in rows))
         if not new:
             return org, rows
         if self._seen[0] is not cells or self._seen[1] != new:
