@@ -110,30 +110,34 @@ def pairwise(
     poses: np.ndarray, radius: float, docked: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``proximity`` from one N x N distance matrix (small swarms). Written for few numpy
-    calls (at 30 robots each call costs more than its arithmetic): the modules' columns are
-    measured apart from the free robots' instead of masking two full matrices."""
+    calls (at 30 robots each call costs more than its arithmetic): the free robots' and the
+    modules' nearest come from the same matrix with the other kind's columns at infinity
+    (adding 0 leaves a distance as it is; the columns' penalties are kept while the modules
+    stay the same), and the picked entries are gathered by flat index."""
     n = len(poses)
-    rows, rr = _rows(n)
+    flat, flat2 = _rows(n)
     x, y = poses[:, 0], poses[:, 1]
     dx = x - x[:, None]  # [i, j]: from robot i to robot j
     dy = y - y[:, None]
-    d2 = dx * dx + dy * dy
+    d2 = dx * dx
+    d2 += dy * dy
     d2.flat[:: n + 1] = np.inf
-    mods = np.flatnonzero(docked)
-    if len(mods):
-        free = d2.copy()
-        free[:, mods] = np.inf
-        sub = d2[:, mods]
-        kk = sub.argmin(axis=1)
-        k = mods[kk]
-        od = np.sqrt(sub[rows, kk]) - 0.5
+    if np.count_nonzero(docked):
+        free_cols, module_cols = _penalties(docked)
+        free = d2 + free_cols
+        org = d2 + module_cols
+        k = org.argmin(axis=1)
+        od = np.sqrt(org.take(flat + k)) - 0.5
     else:
         free, k, od = d2, np.zeros(n, dtype=np.intp), np.full(n, np.inf)
     j = free.argmin(axis=1)
-    sel = np.concatenate([j, k])
-    bear = wrap_array(np.arctan2(dy[rr, sel], dx[rr, sel]) - poses[rr, 2])
-    d = np.sqrt(free[rows, j])
-    far = ~(d <= radius) | docked  # a module takes no free-robot reading
+    pick = flat2 + np.concatenate([j, k])
+    phi = poses[:, 2]
+    bear = wrap_array(np.arctan2(dy.take(pick), dx.take(pick)) - np.concatenate([phi, phi]))
+    d = np.sqrt(free.take(flat + j))
+    far = d <= radius
+    np.logical_not(far, out=far)
+    far |= docked  # a module takes no free-robot reading
     return (
         np.where(far, np.inf, d),
         np.where(far, 0.0, bear[:n]),
@@ -146,11 +150,26 @@ _ROWS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
 def _rows(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """0..n-1 and that twice (the row indices of ``pairwise``), made once per swarm size."""
+    """The flat index of each row's first entry in an n x n matrix, and that twice (for
+    ``pairwise``), made once per swarm size."""
     got = _ROWS.get(n)
     if got is None:
-        rows = np.arange(n)
-        got = _ROWS[n] = (rows, np.concatenate([rows, rows]))
+        flat = np.arange(n) * n
+        got = _ROWS[n] = (flat, np.concatenate([flat, flat]))
+    return got
+
+
+_PENALTIES: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _penalties(docked: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) column penalties of ``pairwise``: infinity on the modules' columns (for the free
+    robots' nearest) and on the free robots' columns (for the modules'); the last modules'."""
+    key = docked.tobytes()
+    got = _PENALTIES.get(key)
+    if got is None:
+        _PENALTIES.clear()
+        got = _PENALTIES[key] = (np.where(docked, np.inf, 0.0), np.where(docked, 0.0, np.inf))
     return got
 
 
