@@ -51,8 +51,11 @@ class RecruitSensing:
         seen = np.asarray(self.sensed_modules(radius), dtype=float).reshape(-1, 2)
         if not len(seen):
             return org, rows
-        sensed = {(a, b) for a, b in np.round(seen - org[0]).astype(int).tolist()}
-        # Each sensed offset looked up (``sensed - rows.keys()`` walks every known cell).
+        # A handful of robots in range: rounded one by one (Python's round is numpy's, half
+        # to even) and each sensed offset looked up (``sensed - rows.keys()`` walks every
+        # known cell).
+        x0, y0 = org[0].tolist()
+        sensed = {(round(x - x0), round(y - y0)) for x, y in seen.tolist()}
         new = tuple(sorted(o for o in sensed if o not in rows))
         if not new:
             return org, rows
@@ -71,12 +74,13 @@ class RecruitSensing:
             return others
         # Cells lie on a unit lattice: a robot within 0.3 of a cell rounds to that cell's
         # offset, so only that cell is measured (the same test as against every cell).
-        keep = np.ones(len(others), dtype=bool)
-        for k, (a, b) in enumerate(np.round(others - org[0]).astype(int).tolist()):
-            r = rows.get((a, b))
-            if r is not None:
-                keep[k] = math.hypot(*(others[k] - org[r])) > 0.3
-        return others[keep]
+        # A handful of robots: plain float arithmetic, the same operations one by one.
+        x0, y0 = org[0].tolist()
+        keep = []
+        for x, y in others.tolist():
+            r = rows.get((round(x - x0), round(y - y0)))
+            keep.append(r is None or math.hypot(x - float(org[r, 0]), y - float(org[r, 1])) > 0.3)
+        return others[np.array(keep, dtype=bool)]
 
     def _blocked_ahead(self, pose: Pose, scan: Callable[[float], np.ndarray]) -> bool:
         """A sensed free robot lies on the next part of the path (within path_clearance of
