@@ -173,5 +173,5 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
             self._module_heard(i, msgs, t, act)
         elif i in self.recruits:
             self._recruit_heard(i, msgs, t, sensors, act)
-        elif self.state[i] == State.FLOCKING and i not in self.no_units:
+        elif self.state[i] == FLOCKING and i not in self.no_units:
             self._free_heard(i, msgs, t, sensors, act)

@@ -13,7 +13,14 @@ import numpy as np
 
 from shapec.formers.dam.brain import Effects, ModuleBrain
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.fsm import Actions, Leaver, SensorFrame, State
+from shapec.formers.dam.fsm import (
+    DISASSEMBLY,
+    IN_ORGANISM,
+    RECRUITMENT,
+    Actions,
+    Leaver,
+    SensorFrame,
+)
 from shapec.formers.dam.holds import Holds
 from shapec.formers.dam.messages import BusKind, BusMessage
 from shapec.formers.dam.recruit import RecruitBrain
@@ -66,7 +73,7 @@ class Organism:
 
     def add_module(self, brain: ModuleBrain) -> None:
         self.modules[brain.robot] = brain
-        self.state[brain.robot] = State.IN_ORGANISM
+        self.state[brain.robot] = IN_ORGANISM
         self._mark_busy(brain)
 
     def seed_sequential(self, brain: ModuleBrain, plan: tuple[tuple[int, str], ...]) -> Effects:
@@ -118,6 +125,6 @@ class Organism:
     def _module_state(self, brain: ModuleBrain) -> None:
         self._mark_busy(brain)
         if brain.robot in self.leavers:
-            self.state[brain.robot] = State.DISASSEMBLY
+            self.state[brain.robot] = DISASSEMBLY
         else:
-            self.state[brain.robot] = State.RECRUITMENT if brain.recruiting else State.IN_ORGANISM
+            self.state[brain.robot] = RECRUITMENT if brain.recruiting else IN_ORGANISM

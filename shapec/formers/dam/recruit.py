@@ -44,6 +44,8 @@ ALIGN_PHASES = ("align_x", "align_y")
 DOCK_PHASES = ("face", "drive_in", "wait_lock", "back_off")
 #: se2: phases in which a recruit that does not move when told to is wedged (see _watch_progress)
 WATCHED_PHASES = (*LOCATE_PHASES, "face", "drive_in")
+#: Phases in which a bump is a collision (LocateBeacon and Alignment).
+_BUMP_PHASES = frozenset(LOCATE_PHASES + ALIGN_PHASES)
 
 
 @dataclass
@@ -117,7 +119,7 @@ class RecruitBrain(ThesisApproach, PlannedApproach, DockingApproach):
         self.sensed_modules = modules
         if t - self.t_start > c.approach_timeout:
             return Step(0.0, 0.0, "fail", "approach timed out")
-        if self.phase in LOCATE_PHASES + ALIGN_PHASES and bumped:
+        if bumped and self.phase in _BUMP_PHASES:
             if c.approach == "pcontrol":
                 return Step(0.0, 0.0, "fail", f"collision in {self.fsm_state}")
             graze = c.approach == "se2" and abs(math.cos(bump_bearing)) < math.cos(c.graze_angle)

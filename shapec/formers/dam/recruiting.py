@@ -13,7 +13,7 @@ import numpy as np
 
 from shapec.formers.dam.beacon_fix import BeaconFix
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.fsm import Actions, SensorFrame, State, own_xy
+from shapec.formers.dam.fsm import ALIGNMENT, RECOVER, Actions, SensorFrame, State, own_xy
 from shapec.formers.dam.messages import BusMessage, Kind, SwarmMessage
 from shapec.formers.dam.planners import PlannerBank, RobotPlanner
 from shapec.formers.dam.recruit import DOCK_PHASES, RecruitBrain
@@ -102,14 +102,14 @@ class Recruiting:
             self._recruit_failed(i, t, step.reason, act, tell=True)
             return
         act.v[i], act.w[i] = step.v, step.w
-        self.state[i] = State[brain.fsm_state]
+        self.state[i] = _STATE_OF[brain.fsm_state]
         b = brain.beacon
         if step.outcome == "ready":
             act.swarm.append(
                 SwarmMessage(Kind.DOCKING_READY, i, pose[:2], self.cfg.comm_range,
                              to=b.recruiter, recruiter=b.recruiter, side=b.side)
             )  # fmt: skip
-        elif self.state[i] == State.ALIGNMENT:
+        elif self.state[i] == ALIGNMENT:
             act.swarm.append(SwarmMessage(Kind.EXPELLING, i, pose[:2], self.cfg.expel_range))
 
     def _robot_planner(self, i: int) -> RobotPlanner | None:
@@ -148,6 +148,10 @@ class Recruiting:
                              recruiter=b.recruiter, side=b.side)
             )  # fmt: skip
         act.events.append((i, "collision", f"robot {i} restarts: {why}", "WARN"))
-        self.state[i] = State.RECOVER
+        self.state[i] = RECOVER
         self.recover_dir[i] = 1.0 if self.streams.rng(i).random() < 0.5 else -1.0
         self.recover_t0[i] = t
+
+
+#: A recruit's FSM state by name (an Enum lookup by name costs a microsecond a tick).
+_STATE_OF = {s.name: int(s) for s in State}
