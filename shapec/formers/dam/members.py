@@ -99,6 +99,8 @@ class Members:
         i = brain.robot
         if i in self.leavers:
             return
+        if not brain.leaving and brain.held_quiet():
+            return  # every side held on modules not yet docked: nothing to do
         fx = Effects()
         for side, sess in list(brain.sessions.items()):
             # The lock asked for in an earlier tick shows in this tick's docking sensors.
