@@ -46,7 +46,9 @@ class Calling:
         if not held or held[0] is not self.members or held[1] != self.members.version:
             return False
         sessions = self.sessions.values()
-        return held[2] == tuple(map(id, sessions)) and all(s.phase == HELD for s in sessions)
+        return held[2] == tuple(map(id, sessions)) and all(
+            s.phase == HELD and not s.repair for s in sessions
+        )
 
     def missing(self, sess: Session) -> list[int]:
         """The modules ``sess`` waits for that are not (or no longer) in the organism map."""
@@ -159,7 +161,8 @@ class Calling:
         for a module gone), remember the map's version and the sessions (kept alive, so
         their ids stay theirs) for ``held_quiet``."""
         sessions = tuple(self.sessions.values())
-        if sessions and all(s.phase == HELD for s in sessions):
+        # Self-repair sessions are never skipped: what holds them is more than the map.
+        if sessions and all(s.phase == HELD and not s.repair for s in sessions):
             self._held_on = (self.members, self.members.version, tuple(map(id, sessions)),
                              sessions)  # fmt: skip
         else:

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.fsm import LOCATE_BEACON, RECOVER, Actions, SensorFrame, own_xy
+from shapec.formers.dam.fsm import Actions, SensorFrame, State, own_xy
 from shapec.formers.dam.messages import Kind, SwarmMessage
 from shapec.formers.dam.recruit import RecruitBrain
 from shapec.lattice import wrap
@@ -36,7 +36,7 @@ class FreeRobots:
             m = min(invites, key=lambda m: (m.sender, m.side or 0))
             assert m.beacon is not None
             self.recruits[i] = RecruitBrain(i, m.beacon, self.cfg, t, self._robot_planner(i))
-            self.state[i] = LOCATE_BEACON
+            self.state[i] = State.LOCATE_BEACON
             self.recruit_attempts += 1
             act.swarm.append(
                 SwarmMessage(Kind.IN_RANGE, i, own_xy(sensors, i), self.cfg.comm_range,
@@ -49,7 +49,7 @@ class FreeRobots:
             x, y, phi = sensors.pose[i]
             ox, oy = expel[0].origin
             bearing = wrap(math.atan2(oy - y, ox - x) - phi)
-            self.state[i] = RECOVER
+            self.state[i] = State.RECOVER
             self.recover_dir[i] = -1.0 if bearing >= 0 else 1.0
             self.recover_t0[i] = t
             return

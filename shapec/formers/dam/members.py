@@ -15,7 +15,7 @@ import numpy as np
 
 from shapec.formers.dam.brain import Effects, ModuleBrain
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.fsm import DISASSEMBLY, FLOCKING, Actions, Leaver, SensorFrame
+from shapec.formers.dam.fsm import Actions, Leaver, SensorFrame, State
 from shapec.formers.dam.messages import BusKind, BusMessage, Kind, SwarmMessage
 from shapec.formers.dam.recruit import RecruitBrain
 
@@ -141,8 +141,8 @@ class Members:
                 )
             )
             act.events.append((i, "undocked", f"module {brain.org_id} left", "INFO"))
-            self.state[i] = FLOCKING
+            self.state[i] = State.FLOCKING
             return
-        self.state[i] = DISASSEMBLY
+        self.state[i] = State.DISASSEMBLY
         act.v[i] = -c.leave_speed  # the front faces the parent: back away from it
         act.w[i] = 0.0

@@ -20,6 +20,7 @@ from shapec.formers.dam.fsm import (
     Actions,
     Leaver,
     SensorFrame,
+    State,
 )
 from shapec.formers.dam.holds import Holds
 from shapec.formers.dam.messages import BusKind, BusMessage
@@ -73,7 +74,7 @@ class Organism:
 
     def add_module(self, brain: ModuleBrain) -> None:
         self.modules[brain.robot] = brain
-        self.state[brain.robot] = IN_ORGANISM
+        self.state[brain.robot] = State.IN_ORGANISM
         self._mark_busy(brain)
 
     def seed_sequential(self, brain: ModuleBrain, plan: tuple[tuple[int, str], ...]) -> Effects:
@@ -123,6 +124,8 @@ class Organism:
         return [modules[i] for i in sorted(self._busy) if i in modules and modules[i].sessions]
 
     def _module_state(self, brain: ModuleBrain) -> None:
+        # After every call into a member's brain: the states as plain ints (an Enum member
+        # lookup costs a microsecond).
         self._mark_busy(brain)
         if brain.robot in self.leavers:
             self.state[brain.robot] = DISASSEMBLY
