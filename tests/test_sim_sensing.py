@@ -58,6 +58,20 @@ def test_proximity_matches_brute_force(n: int) -> None:
     assert np.concatenate(tree) == pytest.approx(got)
 
 
+@pytest.mark.parametrize("modules", [0, 1, 7, 39, 40])
+def test_proximity_ties_on_the_lattice_go_to_the_smallest_id(modules: int) -> None:
+    """Robots on lattice cells are often equally far from several others: the matrix picks
+    the smallest robot id, as the one-by-one comparison does (also with no module, one module
+    that senses no other, and every robot docked)."""
+    rng = np.random.default_rng(modules)
+    cells = rng.permutation(64)[:40]
+    poses = np.column_stack([cells % 8, cells // 8, rng.uniform(-3, 3, 40)]).astype(float)
+    docked = np.zeros(40, dtype=bool)
+    docked[rng.permutation(40)[:modules]] = True
+    got = np.array(sensing.pairwise(poses, 2.5, docked))
+    assert got == pytest.approx(_brute(poses, 2.5, docked))
+
+
 def test_beacon_half_disc() -> None:
     beacon = np.array([0.0, 0.5])
     normal = math.pi / 2  # the docking side faces +y
