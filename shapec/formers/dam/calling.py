@@ -160,13 +160,15 @@ class Calling:
         """After a tick: if every session is held (each found still waiting, or held again
         for a module gone), remember the map's version and the sessions (kept alive, so
         their ids stay theirs) for ``held_quiet``."""
+        self._held_on = ()
+        for s in self.sessions.values():
+            # Self-repair sessions are never skipped: what holds them is more than the map.
+            if s.phase != HELD or s.repair:
+                return
         sessions = tuple(self.sessions.values())
-        # Self-repair sessions are never skipped: what holds them is more than the map.
-        if sessions and all(s.phase == HELD and not s.repair for s in sessions):
+        if sessions:
             self._held_on = (self.members, self.members.version, tuple(map(id, sessions)),
                              sessions)  # fmt: skip
-        else:
-            self._held_on = ()
 
     def _chosen(self, sess: Session, t: float) -> bool:
         """Time to invite: at once by ID. By priority at once too when a candidate has the top
