@@ -17,9 +17,12 @@ columns are the process' own time (``time.process_time``): on a machine shared w
 work they measure the step, where the wall clock also measures the waiting. Targets (issue
 22): the step within 1.3x the bare step at 1,000 robots and above, 30 robots at least 300x real
 time, 10,000 robots at least 5x with setup within 10 s and at most 4 GB.
+``--parts N`` runs the row of N robots once more with each part of the control tick timed on
+the thread's CPU clock (the world's steps, the sensor frame, the channels, the controllers'
+states, the metrics): microseconds per tick and share of the tick.
 
     python benchmarks/dam_speed.py [--robots 30 300 1000 3000 10000] [--timeout S] [--seed 0]
-        [--gear DEPTH ...] [--gear-timeout 100] [--progress S]
+        [--gear DEPTH ...] [--gear-timeout 100] [--progress S] [--parts N]
 """
 
 from __future__ import annotations
@@ -30,7 +33,9 @@ import resource
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -40,8 +45,13 @@ from shapec.dsl.check import check
 from shapec.dsl.expand import expand
 from shapec.dsl.parser import parse_text
 from shapec.dsl.tree import TreeNode
+from shapec.formers.dam.channels import Channels
 from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.controller import SwarmController
 from shapec.formers.dam.harness import Harness
+from shapec.formers.dam.metrics import Metrics
+from shapec.formers.dam.sensors import Sensors
+from shapec.sim.world import World
 
 GEAR = Path(__file__).resolve().parent.parent / "examples" / "gear.org"
 
@@ -147,6 +157,56 @@ def swarm_row(robots: int, timeout: float, seed: int, approach: str) -> dict[str
     return measure("snake", h, robots, modules, setup=setup)
 
 
+#: The parts of a control tick ``--parts`` times: (label, class, method); the controllers'
+#: states are inside their step, the world's steps inside the tick.
+PARTS = (
+    ("tick (all)", Harness, "_tick"),
+    ("world steps", World, "step"),
+    ("sensor frame", Sensors, "frame"),
+    ("channels deliver", Channels, "deliver"),
+    ("controllers (all)", SwarmController, "step"),
+    ("  Flocking, Recover", SwarmController, "_flock_and_recover"),
+    ("  recruits", SwarmController, "_tick_recruit"),
+    ("  members' ticks", SwarmController, "_tick_module"),
+    ("  members' bus", SwarmController, "_on_bus"),
+    ("metrics sample", Metrics, "sample"),
+    ("metrics counts", Metrics, "count_states"),
+    ("metrics distance", Metrics, "count_distance"),
+)
+
+
+def parts_row(robots: int, timeout: float, seed: int, approach: str) -> None:
+    """The swarm row's run with each part of ``PARTS`` timed (thread CPU clock), per tick."""
+    spent = dict.fromkeys((label for label, _, _ in PARTS), 0.0)
+
+    def timed(label: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        def run(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.thread_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[label] += time.thread_time() - t0
+
+        return run
+
+    saved = [(cls, name, getattr(cls, name)) for _, cls, name in PARTS]
+    for label, cls, name in PARTS:
+        setattr(cls, name, timed(label, getattr(cls, name)))
+    try:
+        modules = 30 if robots <= 30 else 40
+        cfg = DamConfig(robots=robots, timeout=timeout, approach=approach)
+        h = Harness(snake(modules), cfg, seed)
+        h.run()
+    finally:
+        for cls, name, fn in saved:
+            setattr(cls, name, fn)
+    ticks = h.world.steps // round(cfg.control_period / cfg.dt)
+    whole = spent["tick (all)"]
+    print(f"{robots} robots, {ticks} ticks: CPU us per tick (thread clock) and share of the tick")
+    for label, _, _ in PARTS:
+        print(f"  {label:<20} {spent[label] / ticks * 1e6:8.1f} {spent[label] / whole:6.1%}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", type=int, nargs="*", default=[30, 300, 1000, 3000, 10000])
@@ -158,8 +218,14 @@ def main() -> None:
     ap.add_argument("--gear-timeout", type=float, default=100.0)
     ap.add_argument("--progress", type=float, default=0.0, metavar="S",
                     help="gear rows: print sim time, docked, wall and cpu every S sim seconds")
+    ap.add_argument("--parts", type=int, default=0, metavar="N",
+                    help="time the parts of the control tick at N robots (thread CPU clock)")
     ap.add_argument("--one", type=int, default=0, help=argparse.SUPPRESS)  # a child's row
     args = ap.parse_args()
+    if args.parts:
+        parts_row(args.parts, args.timeout or default_timeout(args.parts), args.seed,
+                  args.approach)  # fmt: skip
+        return
     if args.one:
         timeout = args.timeout or default_timeout(args.one)
         print(json.dumps(swarm_row(args.one, timeout, args.seed, args.approach)))
