@@ -92,18 +92,15 @@ def test_a_held_side_does_not_call_until_the_joined_of_its_holds_arrives():
     assert ("released", "side L released: modules 3, 5 docked", "INFO") in fx.events
 
 
-def test_a_module_held_on_every_side_is_quiet_until_its_map_changes():
-    """``held_quiet``: the controller skips the tick of a member whose sides are all held,
-    until its organism map changes; then the tick runs and releases what is due."""
+def test_a_module_held_on_every_side_is_quiet_until_what_it_waits_for_docks():
+    """``held_quiet``: the controller skips the tick of a member whose sides are all held on
+    modules still missing from its map; once none is missing the tick runs and releases."""
     seed, _ = held_seed()
+    assert not seed.held_quiet()  # F, R and B call
     for side in (0, 1, 2):  # only the held west side is left
         del seed.sessions[side]
-    assert not seed.held_quiet()  # not yet ticked: nothing is known
-    seed.tick(0.0, Effects())
     assert seed.held_quiet()
     seed.on_bus(BusMessage(BusKind.JOINED, 4, None, org_id=3, cell=(2, 0)), 1.0, Effects())
-    assert not seed.held_quiet()  # the map changed: tick again
-    seed.tick(1.0, Effects())
     assert seed.held_quiet()  # one of the two it waits for: still held
     seed.on_bus(BusMessage(BusKind.JOINED, 5, None, org_id=5, cell=(0, -2)), 2.0, Effects())
     assert not seed.held_quiet()
@@ -111,6 +108,9 @@ def test_a_module_held_on_every_side_is_quiet_until_its_map_changes():
     seed.tick(2.0, fx)
     assert seed.sessions[3].phase == CALLING and 3 in beacon_sides(fx)
     assert not seed.held_quiet()
+    seed.sessions[3].phase, seed.sessions[3].repair = HELD, True
+    seed.on_bus(BusMessage(BusKind.LEFT, 4, None, org_id=3, cell=(2, 0)), 3.0, Effects())
+    assert not seed.held_quiet()  # a self-repair session is never skipped
 
 
 def test_a_hold_on_a_module_that_left_is_awaited_again():

@@ -81,8 +81,6 @@ class ModuleBrain(Membership, Growth, Calling, Beacons, Repair):
     repairs: list[float] = field(default_factory=list)
     # organism_points() as last computed, and the map, its version and the pose it came from
     _points: tuple[object, ...] = field(default=(), init=False, repr=False, compare=False)
-    # All sessions held on an unchanged map since the last tick (Calling.held_quiet)
-    _held_on: tuple[object, ...] = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.members.setdefault(self.cell, self.org_id)

@@ -9,7 +9,6 @@ MSG-InRange, MSG-Restart, MSG-DockingReady) and puts the beacon on
 from __future__ import annotations
 
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.membership import MemberMap
 from shapec.formers.dam.messages import Kind, SwarmMessage
 from shapec.formers.dam.session import (
     CALLING,
@@ -33,22 +32,19 @@ class Calling:
     cell: Cell
     heading: int
     pose: tuple[float, float, float]
-    members: MemberMap
+    members: dict[Cell, int]
     sessions: dict[int, Session]
     attempts: int
-    _held_on: tuple[object, ...]
 
     def held_quiet(self) -> bool:
-        """Every session is held, the same sessions the last tick found each still waiting
-        for a module, and the organism map has not changed since: a tick would do nothing
-        (a held side waits on the map alone)."""
-        held = self._held_on
-        if not held or held[0] is not self.members or held[1] != self.members.version:
+        """Every session is held on modules still missing from the organism map (and none is a
+        self-repair session, which more than the map holds): a tick would do nothing."""
+        if not self.sessions:
             return False
-        sessions = self.sessions.values()
-        return held[2] == tuple(map(id, sessions)) and all(
-            s.phase == HELD and not s.repair for s in sessions
-        )
+        for sess in self.sessions.values():
+            if sess.phase != HELD or sess.repair or not sess.waits or not self.missing(sess):
+                return False
+        return True
 
     def missing(self, sess: Session) -> list[int]:
         """The modules ``sess`` waits for that are not (or no longer) in the organism map."""
@@ -154,21 +150,6 @@ class Calling:
             if sess.phase == CALLING:
                 self._relay(sess, t, fx)
                 self._call_wide(sess, t, fx)
-        self._note_held()
-
-    def _note_held(self) -> None:
-        """After a tick: if every session is held (each found still waiting, or held again
-        for a module gone), remember the map's version and the sessions (kept alive, so
-        their ids stay theirs) for ``held_quiet``."""
-        self._held_on = ()
-        for s in self.sessions.values():
-            # Self-repair sessions are never skipped: what holds them is more than the map.
-            if s.phase != HELD or s.repair:
-                return
-        sessions = tuple(self.sessions.values())
-        if sessions:
-            self._held_on = (self.members, self.members.version, tuple(map(id, sessions)),
-                             sessions)  # fmt: skip
 
     def _chosen(self, sess: Session, t: float) -> bool:
         """Time to invite: at once by ID. By priority at once too when a candidate has the top

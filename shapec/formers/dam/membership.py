@@ -19,48 +19,32 @@ class MemberMap(dict[Cell, int]):
     """The organism map a module learned (lattice cell -> org id). It counts the changes that
     may drop or reorder cells (``rewrites``); new cells only ever go to the end, so what is
     derived from the cells in order (the beacon's organism points) can be extended instead of
-    computed again. ``version`` counts every change (a held side's wait is over only when
-    the map changed)."""
+    computed again."""
 
     rewrites = 0
-    version = 0
-
-    def __setitem__(self, key: Cell, value: int) -> None:
-        self.version += 1
-        super().__setitem__(key, value)
-
-    def setdefault(self, key: Cell, default: int) -> int:  # type: ignore[override]
-        self.version += 1
-        return super().setdefault(key, default)
 
     def __delitem__(self, key: Cell) -> None:
         self.rewrites += 1
-        self.version += 1
         super().__delitem__(key)
 
     def pop(self, key: Cell, *default: int) -> int:  # type: ignore[override]
         self.rewrites += 1
-        self.version += 1
         return super().pop(key, *default)
 
     def popitem(self) -> tuple[Cell, int]:
         self.rewrites += 1
-        self.version += 1
         return super().popitem()
 
     def clear(self) -> None:
         self.rewrites += 1
-        self.version += 1
         super().clear()
 
     def update(self, *args: object, **kwargs: int) -> None:  # type: ignore[override]
         self.rewrites += 1
-        self.version += 1
         super().update(*args, **kwargs)  # type: ignore[arg-type]
 
     def __ior__(self, other: object) -> MemberMap:  # type: ignore[override]
         self.rewrites += 1
-        self.version += 1
         return super().__ior__(other)  # type: ignore[return-value]
 
 
