@@ -36,6 +36,16 @@ class Calling:
     sessions: dict[int, Session]
     attempts: int
 
+    def held_quiet(self) -> bool:
+        """Every session is held on modules still missing from the organism map (and none is a
+        self-repair session, which more than the map holds): a tick would do nothing."""
+        if not self.sessions:
+            return False
+        for sess in self.sessions.values():
+            if sess.phase != HELD or sess.repair or not sess.waits or not self.missing(sess):
+                return False
+        return True
+
     def missing(self, sess: Session) -> list[int]:
         """The modules ``sess`` waits for that are not (or no longer) in the organism map."""
         return [m for m, cell in sess.waits if self.members.get(cell, -1) < 0]

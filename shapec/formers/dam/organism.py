@@ -13,7 +13,15 @@ import numpy as np
 
 from shapec.formers.dam.brain import Effects, ModuleBrain
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.fsm import Actions, Leaver, SensorFrame, State
+from shapec.formers.dam.fsm import (
+    DISASSEMBLY,
+    IN_ORGANISM,
+    RECRUITMENT,
+    Actions,
+    Leaver,
+    SensorFrame,
+    State,
+)
 from shapec.formers.dam.holds import Holds
 from shapec.formers.dam.messages import BusKind, BusMessage
 from shapec.formers.dam.recruit import RecruitBrain
@@ -119,8 +127,10 @@ class Organism:
         return [modules[i] for i in sorted(self._busy) if i in modules and modules[i].sessions]
 
     def _module_state(self, brain: ModuleBrain) -> None:
+        # After every call into a member's brain: the states as plain ints (an Enum member
+        # lookup costs a microsecond).
         self._mark_busy(brain)
         if brain.robot in self.leavers:
-            self.state[brain.robot] = State.DISASSEMBLY
+            self.state[brain.robot] = DISASSEMBLY
         else:
-            self.state[brain.robot] = State.RECRUITMENT if brain.recruiting else State.IN_ORGANISM
+            self.state[brain.robot] = RECRUITMENT if brain.recruiting else IN_ORGANISM
