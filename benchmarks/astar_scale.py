@@ -264,15 +264,16 @@ def step_time(n: int, steps: int = 2000) -> None:
 
 
 def node_rate(n: int, timeout: float) -> None:
-    """LaCAM's search alone (forward, no reversed seed, no LNS) to its first plan: visits and
-    configurations per CPU second, beside the CPU time of one PIBT step on the same instance."""
+    """LaCAM* alone (forward, no reversed seed, no LNS) for ``timeout`` seconds: node visits
+    (low-level constraint sets tried, one PIBT call each) and configurations generated (new
+    high-level nodes) per CPU second, beside the CPU time of one PIBT step on the instance."""
     from shapec.formers.astar import lacam, pibt
 
     for goal in ("uniform", "block"):
         p = labelled_instance(n, 0, goal)
         t0, c0 = time.perf_counter(), time.process_time()
-        r = lacam.plan(p, deadline=t0 + timeout, rng=np.random.default_rng(0), anytime=False,
-                       reverse=False)  # fmt: skip
+        r = lacam.plan(p, deadline=t0 + timeout, rng=np.random.default_rng(0), reverse=False,
+                       refine=False)  # fmt: skip
         cpu, wall = time.process_time() - c0, time.perf_counter() - t0
         gen, _ = pibt.start(p, "pibt", time.perf_counter(), None, np.random.default_rng(0))
         q = np.array([p.index(c) for c in p.starts], dtype=np.int32)
@@ -281,10 +282,12 @@ def node_rate(n: int, timeout: float) -> None:
         for _ in range(200):
             gen.next(q, order)
         step = (time.process_time() - c1) / 200
-        print(f"{goal} goals, {n:,} agents: {r.expansions:,} visits, {r.generated:,} "
-              f"configurations in {cpu:.2f} CPU s ({wall:.2f} wall, {r.status}): "
-              f"{1e3 * cpu / max(r.expansions, 1):.2f} ms CPU a visit, one PIBT step from the "
-              f"starts {1e3 * step:.2f} ms", flush=True)  # fmt: skip
+        print(f"{goal} goals, {n:,} agents, {timeout:g} s: {r.expansions:,} visits, "
+              f"{r.generated:,} configurations in {cpu:.2f} CPU s ({wall:.2f} wall, {r.status}, "
+              f"first plan {r.first_solution_s or 0:.2f} s): {r.generated / cpu:,.0f} "
+              f"configurations and {r.expansions / cpu:,.0f} visits a CPU s, "
+              f"{1e6 * cpu / max(r.expansions, 1):.0f} us CPU a visit; one PIBT step from the "
+              f"starts {1e6 * step:.0f} us", flush=True)  # fmt: skip
 
 
 def lower_bounds_soc(cost: np.ndarray) -> int:

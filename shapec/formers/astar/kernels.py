@@ -59,17 +59,23 @@ def bfs_rows(
 
 
 @nb.njit(cache=True, inline="always")
-def _rand(state: np.ndarray) -> float:
-    """A uniform float in [0, 1) from the xorshift64 state."""
+def _rand64(state: np.ndarray) -> np.uint64:
+    """The next 64 random bits of the xorshift64 state."""
     x = state[0]
     x ^= x << np.uint64(13)
     x ^= x >> np.uint64(7)
     x ^= x << np.uint64(17)
     state[0] = x
-    return float(x >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    return x
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
+def _rand(state: np.ndarray) -> float:
+    """A uniform float in [0, 1) from the xorshift64 state."""
+    return float(_rand64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@nb.njit(cache=True, inline="always")
 def _swap_required(
     pusher: int, puller: int, v_pusher: int, v_puller: int,
     dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
@@ -102,7 +108,7 @@ def _swap_required(
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _swap_possible(
     v_pusher0: int, v_puller0: int, nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray,
     occ_now: np.ndarray,
@@ -129,7 +135,7 @@ def _swap_possible(
     return False
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _swap_agent(
     i: int, q_from: np.ndarray, q_to: np.ndarray, best: int, dist: np.ndarray,
     nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
@@ -154,44 +160,40 @@ def _swap_agent(
     return NO
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _candidates(
     i: int, here: int, dist: np.ndarray, nbr: np.ndarray, cand: np.ndarray, key: np.ndarray,
-    state: np.ndarray, owner: np.ndarray, occ_now: np.ndarray, tie: np.ndarray,
+    state: np.ndarray,
 ) -> int:  # fmt: skip
-    """Agent i's candidate cells sorted by distance to its goal, then ties; their count.
+    """Agent i's candidate cells sorted by distance to its goal, ties at random; their count.
 
-    Ties (weights ``tie``, summing below 1): someone else's goal cell, a cell someone else
-    stands on, and a seeded random number.
+    One 64-bit random number per call gives each candidate a 12-bit tie key (integer keys,
+    inserted in order as they come: this was 70 of a step's 160 us with float keys). Ties
+    that prefer free cells or cells that are nobody's goal solved fewer dense goal blocks.
     """
+    r = _rand64(state)
     m = 0
     for k in range(5):
         u = here if k == 4 else nbr[here, k]
         if u < 0:
             continue
-        cand[i, m] = u
-        o, a = owner[u], occ_now[u]
-        key[i, m] = (dist[i, u] + tie[2] * _rand(state) + (tie[0] if o != NO and o != i else 0.0)
-                     + (tie[1] if a != NO and a != i else 0.0))  # fmt: skip
-        m += 1
-    for a in range(1, m):  # insertion sort of at most five candidates
-        c, kv = cand[i, a], key[i, a]
-        b = a - 1
-        while b >= 0 and key[i, b] > kv:
+        kv = (np.int64(dist[i, u]) << 12) | np.int64((r >> np.uint64(12 * k)) & np.uint64(4095))
+        b = m - 1
+        while b >= 0 and key[i, b] > kv:  # insertion of at most five candidates
             cand[i, b + 1] = cand[i, b]
             key[i, b + 1] = key[i, b]
             b -= 1
-        cand[i, b + 1] = c
+        cand[i, b + 1] = u
         key[i, b + 1] = kv
+        m += 1
     return m
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _pibt(
     i0: int, q_from: np.ndarray, q_to: np.ndarray, dist: np.ndarray, nbr: np.ndarray,
     deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray, occ_next: np.ndarray,
     cand: np.ndarray, key: np.ndarray, state: np.ndarray, swap: bool, frames: np.ndarray,
-    owner: np.ndarray, tie: np.ndarray,
 ) -> bool:  # fmt: skip
     """Agent i0's next cell with priority inheritance; False when it must stay.
 
@@ -201,8 +203,7 @@ def _pibt(
     sp = 0
     frames[0, 0] = i0
     frames[0, 1] = 0
-    frames[0, 2] = _candidates(i0, q_from[i0], dist, nbr, cand, key, state, owner,
-                                  occ_now, tie)  # fmt: skip
+    frames[0, 2] = _candidates(i0, q_from[i0], dist, nbr, cand, key, state)
     frames[0, 3] = NO
     pending = -1  # the result of the level above: -1 none, 0 failed, 1 moved
     while True:
@@ -234,8 +235,7 @@ def _pibt(
                     sp += 1  # j must leave u: it inherits our priority
                     frames[sp, 0] = j
                     frames[sp, 1] = 0
-                    frames[sp, 2] = _candidates(j, q_from[j], dist, nbr, cand, key, state,
-                                              owner, occ_now, tie)  # fmt: skip
+                    frames[sp, 2] = _candidates(j, q_from[j], dist, nbr, cand, key, state)
                     frames[sp, 3] = NO
                     descend = True
                     break
@@ -265,7 +265,7 @@ def pibt_step(
     q_from: np.ndarray, q_to: np.ndarray, order: np.ndarray, dist: np.ndarray,
     nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
     occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray, state: np.ndarray, swap: bool,
-    owner: np.ndarray, tie: np.ndarray,
+    frames: np.ndarray,
 ) -> bool:  # fmt: skip
     """Fill ``q_to`` (NO where free, else a constraint) with the next configuration.
 
@@ -286,12 +286,11 @@ def pibt_step(
             break
         occ_next[v] = i
     if ok:
-        frames = np.empty((n + 1, 4), np.int64)
         for k in range(n):
             i = order[k]
             if q_to[i] == NO and not _pibt(
                 i, q_from, q_to, dist, nbr, deg, goals, occ_now, occ_next, cand, key, state,
-                swap, frames, owner, tie,
+                swap, frames,
             ):  # fmt: skip
                 ok = False
                 break

@@ -33,19 +33,16 @@ cost) share the rest as usual.
 from __future__ import annotations
 
 import time
-from collections import deque
 from collections.abc import Callable
 
 import numpy as np
 
-from shapec.formers.astar import kernels, lns, pibt
+from shapec.formers.astar import kernels, lns, pibt, space
 from shapec.formers.astar.distances import agent_distances
 from shapec.formers.astar.pibt import (
-    NONE,
     PROGRESS_EVERY_S,
     Generator,
     initial_priorities,
-    next_priorities,
     order_of,
     start,
 )
@@ -58,9 +55,13 @@ from shapec.formers.astar.problem import (
 )
 from shapec.trace import Event
 
-#: Memory for the explored configurations (cells, priorities and their order, 12 bytes a
-#: robot a node): 1.2 GB, so 1,000 robots stop at 100,000 nodes ("node limit").
+#: Memory for the explored configurations (``space.Space``: cells and priority order, 4 bytes
+#: a robot a node below 65,535 cells and robots, ``NODE_BYTES`` counts 8): 1.2 GB, so 1,000
+#: robots stop at 150,000 nodes ("node limit").
 MAX_NODE_BYTES = 1_200_000_000
+NODE_BYTES = 8
+#: Seconds of node visits per compiled call (``space.Space.visit``) between looks at the clock.
+VISIT_CALL_S = 0.01
 #: After the first plan, LaCAM* and the LNS (``lns``) take turns: these slices, in seconds.
 LACAM_SLICE_S = 0.05
 LNS_SLICE_S = 0.2
@@ -70,10 +71,6 @@ LNS_SLICE_S = 0.2
 #: --big uniform,10000,256``, 58 CPU s in 119 s wall); 2.7 x that is kept.
 FINISH_S = 0.1
 FINISH_S_PER_CELL = 2e-7
-#: LaCAM*'s restarts: on a revisit, push the initial node instead (after LaCAM3).
-RESTART_PROB = 0.1
-#: After the first goal, visit a random open node instead of the top one.
-RANDOM_VISIT_PROB = 0.01
 
 #: Goals count as clustered when at least this share lies two steps or more inside the goal
 #: cells (``kernels.goal_depth``): 0.87 on a 1,000-cell dense block, about 0.005 for 1,000
@@ -89,55 +86,6 @@ PP_SHARE = 0.95
 #: caller holds the forward table already, the two stand side by side: then up to this size.
 REVERSE_MAX_BYTES = 600_000_000
 
-#: A low-level node: the robots constrained so far and their next cells.
-_Low = tuple[tuple[int, ...], tuple[int, ...]]
-
-
-class _Search:
-    """The explored configurations as parallel lists indexed by node id."""
-
-    def __init__(self, gen: Generator) -> None:
-        self.gen = gen
-        self.q: list[np.ndarray] = []
-        self.prio: list[np.ndarray] = []
-        self.order: list[np.ndarray] = []  # the agents by priority (sorted once per node)
-        self.parent: list[int] = []
-        self.g: list[int] = []
-        self.h: list[int] = []
-        self.nbrs: list[set[int]] = []
-        self.tree: list[deque[_Low]] = []
-        self.index: dict[bytes, int] = {}
-
-    def add(self, q: np.ndarray, parent: int) -> int:
-        gen = self.gen
-        k = len(self.q)
-        if parent < 0:
-            prio, g = initial_priorities(gen, q), 0
-        else:
-            prio = next_priorities(gen, self.prio[parent], q)
-            g = self.g[parent] + self.cost(parent, q)
-            self.nbrs[parent].add(k)
-        self.q.append(q)
-        self.prio.append(prio.astype(np.float32))
-        self.order.append(order_of(self.prio[-1]))
-        self.parent.append(parent)
-        self.g.append(g)
-        self.h.append(gen.cost_to_go(q))
-        self.nbrs.append(set() if parent < 0 else {parent})
-        self.tree.append(deque([((), ())]))
-        self.index[q.tobytes()] = k
-        return k
-
-    def cost(self, a: int, q: np.ndarray) -> int:
-        return int(kernels.edge_cost(self.q[a], q, self.gen.goal))
-
-    def chain(self, k: int) -> list[np.ndarray]:
-        out = []
-        while k >= 0:
-            out.append(self.q[k])
-            k = self.parent[k]
-        return out[::-1]
-
 
 def plan(
     problem: GridProblem,
@@ -149,13 +97,16 @@ def plan(
     max_nodes: int | None = None,
     dist: np.ndarray | None = None,
     reverse: bool = True,
+    refine: bool = True,
 ) -> PlanResult:
     """Search to a configuration with every robot on its own goal (labelled problems).
 
     ``anytime`` (LaCAM*) goes on improving the plan until ``deadline``; without it the first
     plan found is returned at once. ``max_nodes``: the node limit (default from
     ``MAX_NODE_BYTES``); ``dist``: the agents' distance rows when the caller has them;
-    ``reverse``: on clustered goals, seed the search with the reversed problem's plan.
+    ``reverse``: on clustered goals, seed the search with the reversed problem's plan;
+    ``refine=False``: LaCAM* alone after the first plan, no LNS (``benchmarks/astar_scale.py
+    --node-rate``).
     """
     t0 = time.perf_counter()
     rng = rng if rng is not None else np.random.default_rng(0)
@@ -166,11 +117,13 @@ def plan(
     if isinstance(started, PlanResult):
         return started
     gen, dist = started
-    s = _Search(gen)
-    root = s.add(np.array([problem.index(c) for c in problem.starts], dtype=np.int32), -1)
-    goal_key = gen.goal.tobytes()
-    open_: list[int] = [root]
-    best = -1  # the goal node, once found
+    if max_nodes is None:
+        max_nodes = max(1000, MAX_NODE_BYTES // (NODE_BYTES * max(problem.n, 1)))
+    s = space.Space(problem.n, dist.shape[1], max_nodes, int(rng.integers(2**63)))
+    q0 = np.array([problem.index(c) for c in problem.starts], dtype=np.int32)
+    root_order = order_of(initial_priorities(gen, q0))
+    s.add_root(q0, root_order, gen.goal, dist)
+    pibt_arrays = (gen._now, gen._next, gen._cand, gen._key, gen.state, gen.swap, gen._frames)
     first: tuple[float, int] | None = None  # seconds, sum of costs of the first plan
     refiner: lns.Refiner | None = None
     slice_end, best_g = 0.0, 2**62
@@ -185,96 +138,68 @@ def plan(
             return _seed_result(problem, seed, first, dist, t0)
         _inside_out(refiner, gen, deadline, _tagged(progress, t0))
         slice_end = time.perf_counter() + LACAM_SLICE_S
+        s.st[space.FIRST] = 1
     status, message = Status.INFEASIBLE, "every constraint of every configuration was tried"
-    if max_nodes is None:
-        max_nodes = max(1000, MAX_NODE_BYTES // (12 * max(problem.n, 1)))
-    last, visits, top_on_goal = t0, 0, gen.at_goal(s.q[root])
+    last, budget = t0, 16
     # The plan is assembled (and an LNS plan checked) after the search: keep time for it.
     stop = None if deadline is None else deadline - FINISH_S
     if stop is not None and seed is not None:  # assembling a plan this long takes time too
         stop -= FINISH_S_PER_CELL * seed.size
-    while open_:
+    while True:
         now = time.perf_counter()
         if stop is not None and now > stop:
             status, message = Status.TIMEOUT, "the planning deadline passed"
             break
-        if len(s.q) >= max_nodes:
-            status, message = Status.TIMEOUT, f"the node limit ({max_nodes:,}) was reached"
-            break
+        best = int(s.st[space.BEST])
         if progress is not None and now - last > PROGRESS_EVERY_S:
             last = now
-            progress({"phase": "lacam*" if best >= 0 else "lacam", "nodes": len(s.q),
-                      "visits": visits, "at_goal": top_on_goal, "elapsed_s": now - t0,
-                      "best_cost": s.g[best] if best >= 0 else None})  # fmt: skip
-        h = open_[-1]
-        if first is not None and rng.random() < RANDOM_VISIT_PROB:
-            h = open_[int(rng.integers(len(open_)))]
-        bound = s.g[best] if best >= 0 else 2**62
+            progress({"phase": "lacam*" if best >= 0 else "lacam", "nodes": s.nodes,
+                      "visits": int(s.st[space.VISITS]), "at_goal": int(s.st[space.TOP]),
+                      "elapsed_s": now - t0,
+                      "best_cost": int(s.g[best]) if best >= 0 else None})  # fmt: skip
         if refiner is not None:  # LaCAM*'s g never exceeds a plan's sum of arrival times
-            bound = min(bound, refiner.sum_of_costs)
-        if s.g[h] + s.h[h] >= bound:
-            open_.pop()  # no better plan through the top node (LaCAM3 pops the top as well)
-            continue
-        if best < 0 and h == s.index.get(goal_key, -1):
-            best = h
-            flat = np.array(s.chain(best), dtype=np.int32)
-            if first is None:
-                first = (time.perf_counter() - t0, soc_of(flat))
-            if not anytime:
-                break
-            if refiner is None or soc_of(flat) < refiner.sum_of_costs:
-                refiner = _refiner(flat, gen, dist, rng, deadline) or refiner
-            slice_end = time.perf_counter() + LACAM_SLICE_S
-            if deadline is not None:  # assembling a plan this long takes time too
-                stop = deadline - FINISH_S - FINISH_S_PER_CELL * flat.size
-            continue
+            s.st[space.BOUND] = refiner.sum_of_costs
         if refiner is not None and now > slice_end:
             # LaCAM*'s slice is over: the LNS refines the best plan for four times as long.
             if best >= 0 and s.g[best] < best_g:  # a cheaper chain: refine that if better
-                best_g = s.g[best]
-                flat = np.array(s.chain(best), dtype=np.int32)
+                best_g = int(s.g[best])
+                flat = s.chain(best)
                 if soc_of(flat) < refiner.sum_of_costs:
                     refiner = _refiner(flat, gen, dist, rng, deadline) or refiner
             end = now + LNS_SLICE_S if stop is None else min(stop, now + LNS_SLICE_S)
             refiner.run(end, stop)
             slice_end = time.perf_counter() + LACAM_SLICE_S
             continue
-        tree = s.tree[h]
-        if not tree:
-            open_.pop()
-            continue
-        visits += 1
-        who, where = tree.popleft()
-        q_from = s.q[h]
-        order = s.order[h]
-        if len(who) < problem.n:
-            i = int(order[len(who)])
-            here = int(q_from[i])
-            cands = [here] + [int(u) for u in gen.nbr[here] if u >= 0]
-            for k in rng.permutation(len(cands)).tolist():
-                tree.append(((*who, i), (*where, cands[k])))
-        q_to = np.full(problem.n, NONE, dtype=np.int32)
-        if who:
-            q_to[list(who)] = where
-        if not gen.step(q_from, order, q_to):
-            continue
-        known = s.index.get(q_to.tobytes())
-        if known is not None:
-            _rewrite(s, h, known, best, open_, stop)
-            open_.append(known if rng.random() >= RESTART_PROB else root)
-        else:
-            k = s.add(q_to, h)
-            open_.append(k)
-            top_on_goal = max(top_on_goal, gen.at_goal(q_to))
-    else:
-        if first is not None:
-            message = "the search space is exhausted: the plan is optimal for LaCAM*'s cost"
+        why = s.visit(budget, root_order, gen.goal, dist, gen.nbr, gen.deg, pibt_arrays)
+        budget = _next_budget(budget, time.perf_counter() - now)
+        if why == space.GROW:
+            s.grow()
+        elif why == space.EMPTY:
+            if first is not None:
+                message = "the search space is exhausted: the plan is optimal for LaCAM*'s cost"
+            break
+        elif why == space.LIMIT:
+            status, message = Status.TIMEOUT, f"the node limit ({max_nodes:,}) was reached"
+            break
+        elif why == space.FOUND:
+            flat = s.chain(int(s.st[space.BEST]))
+            if first is None:
+                first = (time.perf_counter() - t0, soc_of(flat))
+            if not anytime:
+                break
+            if refine and (refiner is None or soc_of(flat) < refiner.sum_of_costs):
+                refiner = _refiner(flat, gen, dist, rng, deadline) or refiner
+            slice_end = time.perf_counter() + LACAM_SLICE_S
+            if deadline is not None:  # assembling a plan this long takes time too
+                stop = deadline - FINISH_S - FINISH_S_PER_CELL * flat.size
+    best = int(s.st[space.BEST])
+    visits, top_on_goal, open_left = int(s.st[space.VISITS]), int(s.st[space.TOP]), s.st[space.OPEN]
     paths = None
     if best >= 0 or seed is not None:
         # The finishing step (``FINISH_S_PER_CELL``): the best plan is chosen first, and only
         # that one is converted to (x, y) paths.
-        status, message = Status.SOLVED, message if not open_ else ""
-        flat = np.array(s.chain(best), dtype=np.int32) if best >= 0 else seed
+        status, message = Status.SOLVED, message if not open_left else ""
+        flat = s.chain(best) if best >= 0 else seed
         cost = soc_of(flat)
         if best < 0 or (seed is not None and soc_of(seed) < cost):
             flat, message, cost = seed, message or "the reversed problem's plan", soc_of(seed)
@@ -287,18 +212,18 @@ def plan(
         paths = kernels.xy_paths(flat, problem.grid.width)
     elif status is Status.TIMEOUT:
         message += (f"; no plan yet: at best {top_on_goal:,} of {problem.n:,} agents on their "
-                    f"goals, {len(s.q):,} configurations explored")  # fmt: skip
+                    f"goals, {s.nodes:,} configurations explored")  # fmt: skip
     elapsed = time.perf_counter() - t0
     steps = 0 if paths is None else paths.shape[0] - 1
     events = [
         Event(0, "search_started", f"LaCAM*: {problem.n} labelled robots"),
         Event(steps, "finished" if paths is not None else status.value.lower(),
-              f"{status}: {steps} steps, {len(s.q)} configurations"
+              f"{status}: {steps} steps, {s.nodes} configurations"
               + (f" ({message})" if message else ""),
               level="INFO" if paths is not None else "WARN"),
     ]  # fmt: skip
     result = PlanResult(status, "lacam", paths, elapsed, None, expansions=visits,
-                        generated=len(s.q), message=message or "lacam",
+                        generated=s.nodes, message=message or "lacam",
                         events=events, distances=dist)  # fmt: skip
     if first is not None:
         result.first_solution_s, result.first_sum_of_costs = first
@@ -314,6 +239,8 @@ def warm_up() -> float:
     """
     t0 = time.perf_counter()
     gen, dist = pibt.warm_up()
+    for cells, rows in ((np.uint16, np.uint16), (np.int32, np.uint16), (np.int32, np.int32)):
+        _warm_search(gen, dist.astype(rows), cells)
     flat = np.array([[0, 2], [3, 2], [4, 1], [5, 0], [2, 0]], dtype=np.int32)
     ref = lns.Refiner(flat, gen.goal, dist, gen.nbr, np.random.default_rng(0))
     ref.run(time.perf_counter() + lns.ITERATION_S + 0.01)
@@ -324,6 +251,22 @@ def warm_up() -> float:
     lns.conflict_free(ref.flat(), gen.nbr, gen.goal)
     kernels.xy_paths(flat, 3)
     return time.perf_counter() - t0
+
+
+def _warm_search(gen: Generator, dist: np.ndarray, dtype: type) -> None:
+    """LaCAM's compiled search once to the goal, configurations stored as ``dtype`` (numba
+    compiles one version per dtype of the configurations and of the distance rows)."""
+    s = space.Space(gen.n, dist.shape[1], 100, 1, dtype)
+    q0 = np.array([0, 2], dtype=np.int32)
+    order = order_of(initial_priorities(gen, q0))
+    s.add_root(q0, order, gen.goal, dist)
+    arrays = (gen._now, gen._next, gen._cand, gen._key, gen.state, gen.swap, gen._frames)
+    why = space.GROW
+    while why in (space.GROW, space.BUDGET):
+        if why == space.GROW:
+            s.grow()
+        why = s.visit(8, order, gen.goal, dist, gen.nbr, gen.deg, arrays)
+    s.chain(int(s.st[space.BEST]))
 
 
 def clustered(problem: GridProblem) -> bool:
@@ -459,25 +402,14 @@ def _refiner(
     return lns.Refiner(flat, gen.goal, dist, gen.nbr, rng)
 
 
-def _rewrite(
-    s: _Search, frm: int, to: int, best: int, open_: list[int], stop: float | None
-) -> None:
-    """Add the edge frm -> to and propagate cheaper costs (Dijkstra over known edges).
-
-    Cut short at ``stop``: costs left unpropagated only delay an improvement.
-    """
-    s.nbrs[frm].add(to)
-    queue = deque([frm])
-    while queue and (stop is None or time.perf_counter() < stop):
-        a = queue.popleft()
-        for b in s.nbrs[a]:
-            g = s.g[a] + s.cost(a, s.q[b])
-            if g < s.g[b]:
-                s.g[b] = g
-                s.parent[b] = a
-                queue.append(b)
-                if best >= 0 and g + s.h[b] < s.g[best]:
-                    open_.append(b)
+def _next_budget(budget: int, took: float) -> int:
+    """Node visits for the next compiled call: about ``VISIT_CALL_S`` of work each (the clock,
+    progress and the LNS are looked at between calls)."""
+    if took < VISIT_CALL_S / 2:
+        return min(budget * 2, 1 << 16)
+    if took > 2 * VISIT_CALL_S:
+        return max(budget // 2, 1)
+    return budget
 
 
 WARM_UP_S = warm_up()

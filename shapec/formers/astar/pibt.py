@@ -55,13 +55,11 @@ class Generator:
         self.swap = swap
         self.owner = np.full(cells, NONE, dtype=np.int32)  # whose goal each cell is
         self.owner[self.goal] = np.arange(n, dtype=np.int32)
-        # Tie weights (others' goal, occupied, random): random alone solved dense goal blocks
-        # fastest; preferring free cells left 4 of 5 unsolved in 10 s.
-        self.tie = np.array([0.0, 0.0, 1.0])
         self._now = np.full(cells, NONE, dtype=np.int32)
         self._next = np.full(cells, NONE, dtype=np.int32)
         self._cand = np.empty((n, 5), dtype=np.int32)
-        self._key = np.empty((n, 5), dtype=np.float64)
+        self._key = np.empty((n, 5), dtype=np.int64)
+        self._frames = np.empty((n + 1, 4), dtype=np.int64)  # PIBT's unrolled recursion
         # xorshift64 must not start at 0; splitmix-style spreading keeps small seeds apart.
         self.state = np.array([(seed * 0x9E3779B97F4A7C15 + 1) % 2**64 or 1], dtype=np.uint64)
 
@@ -69,7 +67,7 @@ class Generator:
         """Fill ``q_to`` (NONE where free, a cell where constrained); False when impossible."""
         return bool(kernels.pibt_step(
             q_from, q_to, order, self.dist, self.nbr, self.deg, self.goal, self._now,
-            self._next, self._cand, self._key, self.state, self.swap, self.owner, self.tie,
+            self._next, self._cand, self._key, self.state, self.swap, self._frames,
         ))  # fmt: skip
 
     def next(self, q_from: np.ndarray, order: np.ndarray) -> np.ndarray:
@@ -101,7 +99,8 @@ def initial_priorities(gen: Generator, q: np.ndarray, by_depth: bool = True) -> 
     if not d.size or not by_depth:
         return d / (d.max() + 1.0) if d.size else d
     depth = kernels.goal_depth(gen.nbr, gen.goal)[gen.goal].astype(np.float64)
-    return (depth + d / (d.max() + 1.0)) / (depth.max() + 1.0)
+    # depth is -1 everywhere when no free cell lies off the goals (every cell a goal)
+    return (np.maximum(depth, 0.0) + d / (d.max() + 1.0)) / (max(depth.max(), 0.0) + 1.0)
 
 
 def next_priorities(gen: Generator, prio: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -1,0 +1,397 @@
+"""LaCAM*'s explored configurations in flat arrays, and its node visits compiled (numba).
+
+``Space`` holds every high-level node (a configuration: each agent's cell) in preallocated
+arrays grown by doubling: the cells ``q`` and the agents in priority order ``order`` (uint16
+while the map and the swarm stay below 65,535, else int32: 4 or 8 bytes an agent a node), the
+parent, the cost g and the heuristic h, a 64-bit hash, the known edges (linked lists for
+LaCAM*'s Dijkstra), and each node's queue of low-level constraint nodes (a pool of small
+records: parent, agent, cell, depth; a constraint set is the chain to the root). A hash table
+(open addressing over the node ids, collisions checked on the whole configuration) finds a
+configuration already seen. ``visit`` runs up to ``budget`` node visits of ``lacam.plan``'s
+search in one compiled call, PIBT with swap (``kernels.pibt_step``) generating each successor,
+and returns why it stopped; the caller looks at the clock, reports progress and runs the LNS
+between calls. Nothing is allocated per visit.
+
+A node's priority order is derived from its parent's in one pass instead of sorting priorities:
+PIBT's priority of an agent grows by one off its goal and drops to its start fraction on it
+(below one), so the child's order is the parent's order of the agents off their goals followed
+by the agents on their goals in start order (the same order as sorting the priorities).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from shapec.formers.astar.kernels import NO, edge_cost, pibt_step
+
+#: Why ``visit`` returned.
+BUDGET, FOUND, EMPTY, GROW, LIMIT = 0, 1, 2, 3, 4
+#: The counters of ``Space.st``.
+NODES, VISITS, OPEN, LOWS, EDGES, BEST, GOAL, TOP, BOUND, FIRST = range(10)
+#: LaCAM*'s restarts (after LaCAM3): on a revisit, push the initial node instead.
+RESTART_PROB = 0.1
+#: After the first goal, visit a random open node instead of the top one.
+RANDOM_VISIT_PROB = 0.01
+#: Relaxations per Dijkstra (``_rewrite``; each costs one pass over the agents): beyond it the
+#: costs are left unpropagated, which only delays an improvement.
+MAX_RELAX = 4096
+INF = 2**62
+
+
+class Space:
+    """The explored configurations (high-level nodes) of one search; see the module doc."""
+
+    def __init__(
+        self, n: int, cells: int, max_nodes: int, seed: int, dtype: type | None = None
+    ) -> None:
+        self.n, self.max_nodes = n, max_nodes
+        if dtype is None:
+            dtype = np.uint16 if max(n, cells) < 65535 else np.int32
+        self.dtype = dtype
+        cap = min(max_nodes, 1024)
+        self.q = np.empty((cap, n), self.dtype)
+        self.order = np.empty((cap, n), self.dtype)
+        self.parent = np.empty(cap, np.int32)
+        self.g = np.empty(cap, np.int64)
+        self.h = np.empty(cap, np.int64)
+        self.hv = np.empty(cap, np.uint64)
+        self.lo_head = np.empty(cap, np.int32)
+        self.lo_tail = np.empty(cap, np.int32)
+        self.e_head = np.empty(cap, np.int32)
+        self.lows = np.empty((8 * cap, 5), np.int32)  # parent, agent, cell, depth, next
+        self.e_to = np.empty(4 * cap, np.int32)
+        self.e_next = np.empty(4 * cap, np.int32)
+        self.open = np.empty(4 * cap, np.int32)
+        self.table = np.full(4 * cap, NO, np.int32)
+        self.queue = np.empty(MAX_RELAX, np.int32)
+        self.q_to = np.empty(n, np.int32)
+        self.cands = np.empty(5, np.int32)
+        self.st = np.zeros(10, np.int64)
+        self.st[BEST] = self.st[GOAL] = NO
+        self.st[BOUND] = INF
+        self.rand = np.array([(seed * 0x9E3779B97F4A7C15 + 7) % 2**64 or 1], dtype=np.uint64)
+
+    @property
+    def nodes(self) -> int:
+        return int(self.st[NODES])
+
+    def grow(self) -> None:
+        """Double every array that is (nearly) full: ``visit`` returned GROW."""
+        nodes = self.nodes
+        if nodes + 1 > self.q.shape[0]:
+            cap = min(self.max_nodes, 2 * self.q.shape[0])
+            for name in ("q", "order", "parent", "g", "h", "hv", "lo_head", "lo_tail", "e_head"):
+                old = getattr(self, name)
+                new = np.empty((cap, *old.shape[1:]), old.dtype)
+                new[:nodes] = old[:nodes]
+                setattr(self, name, new)
+        for name, used in (("lows", LOWS), ("e_to", EDGES), ("e_next", EDGES), ("open", OPEN)):
+            old = getattr(self, name)
+            if self.st[used] + 8 > old.shape[0]:
+                new = np.empty((2 * old.shape[0], *old.shape[1:]), old.dtype)
+                new[: old.shape[0]] = old
+                setattr(self, name, new)
+        if 2 * (nodes + 1) > self.table.size:
+            self.table = np.full(4 * self.table.size, NO, np.int32)
+            _rehash(self.table, self.hv, nodes)
+
+    def add_root(self, q: np.ndarray, order: np.ndarray, goals: np.ndarray,
+                 dist: np.ndarray) -> None:  # fmt: skip
+        """The initial configuration, with its priority order (the start fractions')."""
+        self.q_to[:] = q
+        _add(self.q_to, NO, order, self.q, self.order, self.parent, self.g, self.h, self.hv,
+             self.lo_head, self.lo_tail, self.e_head, self.lows, self.e_to, self.e_next,
+             self.open, self.table, self.st, goals, dist, order,
+             np.uint64(config_hash(self.q_to)))  # fmt: skip
+
+    def visit(self, budget: int, root_order: np.ndarray, goals: np.ndarray, dist: np.ndarray,
+              nbr: np.ndarray, deg: np.ndarray, gen_arrays: tuple) -> int:  # fmt: skip
+        """Up to ``budget`` node visits (``_visit``); why it stopped (BUDGET, FOUND, ...)."""
+        return int(_visit(
+            budget, self.max_nodes, self.q, self.order, self.parent, self.g, self.h, self.hv,
+            self.lo_head, self.lo_tail, self.e_head, self.lows, self.e_to, self.e_next,
+            self.open, self.table, self.queue, self.q_to, self.cands, self.st, self.rand,
+            root_order, goals, dist, nbr, deg, *gen_arrays,
+        ))  # fmt: skip
+
+    def chain(self, k: int) -> np.ndarray:
+        """The configurations from the root to node k, shape (steps + 1, agents), int32."""
+        ids = []
+        while k >= 0:
+            ids.append(k)
+            k = int(self.parent[k])
+        return self.q[ids[::-1]].astype(np.int32)
+
+
+@nb.njit(cache=True, inline="always")
+def _rand64(state: np.ndarray) -> np.uint64:
+    x = state[0]
+    x ^= x << np.uint64(13)
+    x ^= x >> np.uint64(7)
+    x ^= x << np.uint64(17)
+    state[0] = x
+    return x
+
+
+@nb.njit(cache=True, inline="always")
+def _uniform(state: np.ndarray) -> float:
+    return float(_rand64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@nb.njit(cache=True, inline="always")
+def _below(state: np.ndarray, m: int) -> int:
+    return np.int64((_rand64(state) >> np.uint64(1)) % np.uint64(m))
+
+
+@nb.njit(cache=True, inline="always")
+def _slot(x: np.uint64, size: int) -> int:
+    """The hash table slot of hash x (``size`` a power of two), as a signed integer (numba
+    turns uint64 mixed with int64 into float64)."""
+    return np.int64(x >> np.uint64(1)) & np.int64(size - 1)
+
+
+@nb.njit(cache=True)
+def config_hash(q: np.ndarray) -> np.uint64:
+    """A 64-bit hash of a configuration (FNV-1a over the cells, a splitmix64 finish)."""
+    x = np.uint64(0xCBF29CE484222325)
+    for i in range(q.size):
+        x = (x ^ np.uint64(q[i])) * np.uint64(0x100000001B3)
+    x ^= x >> np.uint64(30)
+    x *= np.uint64(0xBF58476D1CE4E5B9)
+    x ^= x >> np.uint64(27)
+    x *= np.uint64(0x94D049BB133111EB)
+    x ^= x >> np.uint64(31)
+    return x
+
+
+@nb.njit(cache=True)
+def _rehash(table: np.ndarray, hv: np.ndarray, nodes: int) -> None:
+    for k in range(nodes):
+        s = _slot(hv[k], table.size)
+        while table[s] != NO:
+            s = (s + 1) & (table.size - 1)
+        table[s] = k
+
+
+@nb.njit(cache=True, inline="always")
+def _find(q_to: np.ndarray, x: np.uint64, table: np.ndarray, hv: np.ndarray,
+          q: np.ndarray) -> int:  # fmt: skip
+    """The node holding configuration ``q_to`` (hash ``x``), or NO."""
+    s = _slot(x, table.size)
+    while table[s] != NO:
+        k = table[s]
+        if hv[k] == x:
+            same = True
+            for i in range(q_to.size):
+                if q[k, i] != q_to[i]:
+                    same = False
+                    break
+            if same:
+                return k
+        s = (s + 1) & (table.size - 1)
+    return NO
+
+
+@nb.njit(cache=True, inline="always")
+def _link(a: int, b: int, e_head: np.ndarray, e_to: np.ndarray, e_next: np.ndarray,
+          st: np.ndarray) -> None:  # fmt: skip
+    """Add the edge a -> b unless known."""
+    e = e_head[a]
+    while e != NO:
+        if e_to[e] == b:
+            return
+        e = e_next[e]
+    e = st[EDGES]
+    st[EDGES] += 1
+    e_to[e] = b
+    e_next[e] = e_head[a]
+    e_head[a] = e
+
+
+@nb.njit(cache=True, inline="always")
+def _push_low(k: int, par: int, who: int, where: int, depth: int, lows: np.ndarray,
+              lo_head: np.ndarray, lo_tail: np.ndarray, st: np.ndarray) -> None:  # fmt: skip
+    """Append a low-level node (constraint: agent ``who`` to ``where``) to node k's queue."""
+    t = st[LOWS]
+    st[LOWS] += 1
+    lows[t, 0], lows[t, 1], lows[t, 2], lows[t, 3], lows[t, 4] = par, who, where, depth, NO
+    if lo_tail[k] == NO:
+        lo_head[k] = t
+    else:
+        lows[lo_tail[k], 4] = t
+    lo_tail[k] = t
+
+
+@nb.njit(cache=True)
+def _add(
+    q_to: np.ndarray, h: int, root_order: np.ndarray, q: np.ndarray, order: np.ndarray,
+    parent: np.ndarray, g: np.ndarray, hh: np.ndarray, hv: np.ndarray, lo_head: np.ndarray,
+    lo_tail: np.ndarray, e_head: np.ndarray, lows: np.ndarray, e_to: np.ndarray,
+    e_next: np.ndarray, open_: np.ndarray, table: np.ndarray, st: np.ndarray,
+    goals: np.ndarray, dist: np.ndarray, first_order: np.ndarray, x: np.uint64,
+) -> int:  # fmt: skip
+    """Store ``q_to`` (hash ``x``) as a new node, child of h (NO: the root, whose order is
+    ``first_order``)."""
+    n = q_to.size
+    k = st[NODES]
+    st[NODES] += 1
+    at = 0
+    cost = 0
+    for i in range(n):
+        q[k, i] = q_to[i]
+        cost += dist[i, q_to[i]]
+        if q_to[i] == goals[i]:
+            at += 1
+    hv[k] = x
+    s = _slot(x, table.size)
+    while table[s] != NO:
+        s = (s + 1) & (table.size - 1)
+    table[s] = k
+    hh[k] = cost
+    parent[k] = h
+    e_head[k] = NO
+    lo_head[k] = NO
+    lo_tail[k] = NO
+    if h == NO:
+        g[k] = 0
+        for t in range(n):
+            order[k, t] = first_order[t]
+    else:
+        g[k] = g[h] + edge_cost(q[h], q_to, goals)
+        m = 0
+        for t in range(n):  # off the goal: the parent's order (priorities all up by one)
+            a = order[h, t]
+            if q_to[a] != goals[a]:
+                order[k, m] = a
+                m += 1
+        for t in range(n):  # on the goal: back to the start fractions, in their order
+            a = root_order[t]
+            if q_to[a] == goals[a]:
+                order[k, m] = a
+                m += 1
+        _link(h, k, e_head, e_to, e_next, st)
+        _link(k, h, e_head, e_to, e_next, st)
+    _push_low(k, NO, NO, NO, 0, lows, lo_head, lo_tail, st)
+    if at == n:
+        st[GOAL] = k
+    if at > st[TOP]:
+        st[TOP] = at
+    open_[st[OPEN]] = k
+    st[OPEN] += 1
+    return k
+
+
+@nb.njit(cache=True)
+def _rewrite(
+    frm: int, to: int, q: np.ndarray, parent: np.ndarray, g: np.ndarray, hh: np.ndarray,
+    e_head: np.ndarray, e_to: np.ndarray, e_next: np.ndarray, open_: np.ndarray,
+    queue: np.ndarray, st: np.ndarray, goals: np.ndarray,
+) -> None:  # fmt: skip
+    """Add the edge frm -> to and propagate cheaper costs (Dijkstra over the known edges),
+    at most ``MAX_RELAX`` relaxations (a ring of that size)."""
+    _link(frm, to, e_head, e_to, e_next, st)
+    best = st[BEST]
+    cap = queue.size
+    head, count, relax = 0, 1, 0
+    queue[0] = frm
+    while count > 0 and relax < MAX_RELAX:
+        a = queue[head]
+        head = (head + 1) % cap
+        count -= 1
+        e = e_head[a]
+        while e != NO:
+            b = e_to[e]
+            e = e_next[e]
+            relax += 1
+            gb = g[a] + edge_cost(q[a], q[b], goals)
+            if gb < g[b]:
+                g[b] = gb
+                parent[b] = a
+                if count < cap:
+                    queue[(head + count) % cap] = b
+                    count += 1
+                if best != NO and gb + hh[b] < g[best] and st[OPEN] + 1 < open_.size:
+                    open_[st[OPEN]] = b
+                    st[OPEN] += 1
+
+
+@nb.njit(cache=True)
+def _visit(
+    budget: int, max_nodes: int, q: np.ndarray, order: np.ndarray, parent: np.ndarray,
+    g: np.ndarray, hh: np.ndarray, hv: np.ndarray, lo_head: np.ndarray, lo_tail: np.ndarray,
+    e_head: np.ndarray, lows: np.ndarray, e_to: np.ndarray, e_next: np.ndarray,
+    open_: np.ndarray, table: np.ndarray, queue: np.ndarray, q_to: np.ndarray,
+    cands: np.ndarray, st: np.ndarray, rand: np.ndarray, root_order: np.ndarray,
+    goals: np.ndarray, dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray,
+    occ_now: np.ndarray, occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray,
+    pstate: np.ndarray, swap: bool, frames: np.ndarray,
+) -> int:  # fmt: skip
+    """LaCAM*'s node visits (``lacam.plan``'s loop), until ``budget`` is spent or a reason to
+    return: FOUND (the goal node on top for the first time: ``st[BEST]`` is set), EMPTY,
+    LIMIT (``max_nodes``), GROW (an array is full: ``Space.grow``, then call again)."""
+    n = q_to.size
+    for _ in range(budget):
+        nodes, top = st[NODES], st[OPEN]
+        if top == 0:
+            return EMPTY
+        if nodes >= max_nodes:
+            return LIMIT
+        if (nodes + 1 > q.shape[0] or st[LOWS] + 8 > lows.shape[0] or st[EDGES] + 4 > e_to.size
+                or top + 4 > open_.size or 2 * (nodes + 1) > table.size):  # fmt: skip
+            return GROW
+        h = open_[top - 1]
+        if st[FIRST] != 0 and _uniform(rand) < RANDOM_VISIT_PROB:
+            h = open_[_below(rand, top)]
+        bound, best = st[BOUND], st[BEST]
+        if best != NO and g[best] < bound:
+            bound = g[best]
+        if g[h] + hh[h] >= bound:
+            st[OPEN] = top - 1  # no better plan through the top node (LaCAM3 pops it too)
+            continue
+        if best == NO and h == st[GOAL]:
+            st[BEST] = h
+            st[FIRST] = 1
+            return FOUND
+        lo = lo_head[h]
+        if lo == NO:
+            st[OPEN] = top - 1
+            continue
+        st[VISITS] += 1
+        lo_head[h] = lows[lo, 4]
+        if lo_head[h] == NO:
+            lo_tail[h] = NO
+        depth = lows[lo, 3]
+        if depth < n:  # the next agent's constraints: stay or each neighbour, shuffled
+            i = order[h, depth]
+            here = q[h, i]
+            m = 1
+            cands[0] = here
+            for k in range(4):
+                u = nbr[here, k]
+                if u >= 0:
+                    cands[m] = u
+                    m += 1
+            for a in range(m - 1, 0, -1):
+                b = _below(rand, a + 1)
+                cands[a], cands[b] = cands[b], cands[a]
+            for a in range(m):
+                _push_low(h, lo, i, cands[a], depth + 1, lows, lo_head, lo_tail, st)
+        q_to[:] = NO
+        t = lo
+        while lows[t, 3] > 0:
+            q_to[lows[t, 1]] = lows[t, 2]
+            t = lows[t, 0]
+        if not pibt_step(q[h], q_to, order[h], dist, nbr, deg, goals, occ_now, occ_next, cand,
+                         key, pstate, swap, frames):  # fmt: skip
+            continue
+        x = config_hash(q_to)
+        known = _find(q_to, x, table, hv, q)
+        if known != NO:
+            _rewrite(h, known, q, parent, g, hh, e_head, e_to, e_next, open_, queue, st, goals)
+            open_[st[OPEN]] = known if _uniform(rand) >= RESTART_PROB else 0
+            st[OPEN] += 1
+        else:
+            _add(q_to, h, root_order, q, order, parent, g, hh, hv, lo_head, lo_tail, e_head,
+                 lows, e_to, e_next, open_, table, st, goals, dist, root_order, x)  # fmt: skip
+    return BUDGET
