@@ -75,18 +75,22 @@ def _rand(state: np.ndarray) -> float:
     return float(_rand64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _swap_required(
     pusher: int, puller: int, v_pusher: int, v_puller: int,
-    dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
+    dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray,
+    occ_now: np.ndarray,
 ) -> bool:  # fmt: skip
     """Whether ``pusher`` (on v_pusher) can only pass ``puller`` (on v_puller) by a swap.
 
     Walks the corridor from v_puller away from the pusher while the pusher gets nearer its
     goal; a cell with two exits (not counting dead-end goals occupied by their agents) is
-    room to pass, so no swap is needed.
+    room to pass, so no swap is needed. ``room`` (``pibt.room_of``) answers that at once for
+    most cells of an open map.
     """
     while dist[pusher, v_puller] < dist[pusher, v_pusher]:
+        if room[v_puller] >= 2:
+            return False
         n = deg[v_puller]
         tmp = NO
         for k in range(4):
@@ -108,14 +112,16 @@ def _swap_required(
     )
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _swap_possible(
-    v_pusher0: int, v_puller0: int, nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray,
-    occ_now: np.ndarray,
+    v_pusher0: int, v_puller0: int, nbr: np.ndarray, deg: np.ndarray, room: np.ndarray,
+    goals: np.ndarray, occ_now: np.ndarray,
 ) -> bool:  # fmt: skip
     """Whether pulling along the corridor from v_puller0 reaches a cell with room to pass."""
     v_pusher, v_puller = v_pusher0, v_puller0
     while v_puller != v_pusher0:
+        if room[v_puller] >= 2:
+            return True
         n = deg[v_puller]
         tmp = NO
         for k in range(4):
@@ -135,17 +141,25 @@ def _swap_possible(
     return False
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _swap_agent(
     i: int, q_from: np.ndarray, q_to: np.ndarray, best: int, dist: np.ndarray,
-    nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
+    nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
 ) -> int:  # fmt: skip
-    """The agent i should swap with (pull behind it), or NO."""
+    """The agent i should swap with (pull behind it), or NO.
+
+    None when i's best cell ``best`` has room to pass (``room``): both checks below would
+    stop at their first corridor cell, ``best`` (it is i's nearest candidate, so the clear
+    check's walk ends at once when the agent behind gets no nearer there), and skipping them
+    spares reading the distance rows of i's neighbours.
+    """
+    if room[best] >= 2:
+        return NO
     here = q_from[i]
     j = occ_now[best]
     if (j != NO and j != i and q_to[j] == NO
-            and _swap_required(i, j, here, q_from[j], dist, nbr, deg, goals, occ_now)
-            and _swap_possible(q_from[j], here, nbr, deg, goals, occ_now)):  # fmt: skip
+            and _swap_required(i, j, here, q_from[j], dist, nbr, deg, room, goals, occ_now)
+            and _swap_possible(q_from[j], here, nbr, deg, room, goals, occ_now)):  # fmt: skip
         return j
     if best != here:  # the clear operation (push and swap): an agent behind i is in the way
         for k in range(4):
@@ -154,10 +168,16 @@ def _swap_agent(
                 continue
             a = occ_now[u]
             if (a != NO and best != q_from[a]
-                    and _swap_required(a, i, here, best, dist, nbr, deg, goals, occ_now)
-                    and _swap_possible(best, here, nbr, deg, goals, occ_now)):  # fmt: skip
+                    and _swap_required(a, i, here, best, dist, nbr, deg, room, goals, occ_now)
+                    and _swap_possible(best, here, nbr, deg, room, goals, occ_now)):  # fmt: skip
                 return a
     return NO
+
+
+@nb.njit(cache=True, inline="always")
+def _cx(a: np.int64, b: np.int64) -> tuple[np.int64, np.int64]:
+    """A compare-exchange of a sorting network (min, max: no branch to mispredict)."""
+    return min(a, b), max(a, b)
 
 
 @nb.njit(cache=True, inline="always")
@@ -167,32 +187,54 @@ def _candidates(
 ) -> int:  # fmt: skip
     """Agent i's candidate cells sorted by distance to its goal, ties at random; their count.
 
-    One 64-bit random number per call gives each candidate a 12-bit tie key (integer keys,
-    inserted in order as they come: this was 70 of a step's 160 us with float keys). Ties
-    that prefer free cells or cells that are nobody's goal solved fewer dense goal blocks.
+    Each candidate's key packs its distance, a 12-bit random tie key (one 64-bit random
+    number per call) and the cell (below 2**24) into one integer, sorted by a five-element
+    sorting network: the float keys and insertion sort this replaced were 70 of a step's
+    160 us. (Ties that prefer free cells or cells that are nobody's goal solved fewer dense
+    goal blocks.) ``key`` is unused, kept for the callers' signature.
     """
     r = _rand64(state)
+    big = np.int64(2**62)
     m = 0
+    k0 = k1 = k2 = k3 = k4 = big
     for k in range(5):
         u = here if k == 4 else nbr[here, k]
         if u < 0:
             continue
-        kv = (np.int64(dist[i, u]) << 12) | np.int64((r >> np.uint64(12 * k)) & np.uint64(4095))
-        b = m - 1
-        while b >= 0 and key[i, b] > kv:  # insertion of at most five candidates
-            cand[i, b + 1] = cand[i, b]
-            key[i, b + 1] = key[i, b]
-            b -= 1
-        cand[i, b + 1] = u
-        key[i, b + 1] = kv
+        tie = np.int64((r >> np.uint64(12 * k)) & np.uint64(4095))
+        kv = (np.int64(dist[i, u]) << 36) | (tie << 24) | np.int64(u)
+        if k == 0:
+            k0 = kv
+        elif k == 1:
+            k1 = kv
+        elif k == 2:
+            k2 = kv
+        elif k == 3:
+            k3 = kv
+        else:
+            k4 = kv
         m += 1
+    # the optimal 9-comparator network for five keys
+    k0, k1 = _cx(k0, k1)
+    k3, k4 = _cx(k3, k4)
+    k2, k4 = _cx(k2, k4)
+    k2, k3 = _cx(k2, k3)
+    k0, k3 = _cx(k0, k3)
+    k0, k2 = _cx(k0, k2)
+    k1, k4 = _cx(k1, k4)
+    k1, k3 = _cx(k1, k3)
+    k1, k2 = _cx(k1, k2)
+    low = np.int64((1 << 24) - 1)
+    cand[i, 0], cand[i, 1], cand[i, 2] = k0 & low, k1 & low, k2 & low
+    cand[i, 3], cand[i, 4] = k3 & low, k4 & low
     return m
 
 
 @nb.njit(cache=True, inline="always")
 def _pibt(
     i0: int, q_from: np.ndarray, q_to: np.ndarray, dist: np.ndarray, nbr: np.ndarray,
-    deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray, occ_next: np.ndarray,
+    deg: np.ndarray, room: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
+    occ_next: np.ndarray,
     cand: np.ndarray, key: np.ndarray, state: np.ndarray, swap: bool, frames: np.ndarray,
 ) -> bool:  # fmt: skip
     """Agent i0's next cell with priority inheritance; False when it must stay.
@@ -209,8 +251,10 @@ def _pibt(
     while True:
         i = frames[sp, 0]
         here = q_from[i]
-        if pending == -1 and frames[sp, 1] == 0 and frames[sp, 3] == NO and swap:
-            partner = _swap_agent(i, q_from, q_to, cand[i, 0], dist, nbr, deg, goals, occ_now)
+        if (pending == -1 and frames[sp, 1] == 0 and frames[sp, 3] == NO and swap
+                and room[cand[i, 0]] < 2):  # fmt: skip
+            partner = _swap_agent(i, q_from, q_to, cand[i, 0], dist, nbr, deg, room, goals,
+                                  occ_now)  # fmt: skip
             if partner != NO:  # step back: the candidates in reverse order
                 m = frames[sp, 2]
                 for a in range(m // 2):
@@ -263,9 +307,9 @@ def _pibt(
 @nb.njit(cache=True)
 def pibt_step(
     q_from: np.ndarray, q_to: np.ndarray, order: np.ndarray, dist: np.ndarray,
-    nbr: np.ndarray, deg: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
-    occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray, state: np.ndarray, swap: bool,
-    frames: np.ndarray,
+    nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray,
+    occ_now: np.ndarray, occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray,
+    state: np.ndarray, swap: bool, frames: np.ndarray,
 ) -> bool:  # fmt: skip
     """Fill ``q_to`` (NO where free, else a constraint) with the next configuration.
 
@@ -289,8 +333,8 @@ def pibt_step(
         for k in range(n):
             i = order[k]
             if q_to[i] == NO and not _pibt(
-                i, q_from, q_to, dist, nbr, deg, goals, occ_now, occ_next, cand, key, state,
-                swap, frames,
+                i, q_from, q_to, dist, nbr, deg, room, goals, occ_now, occ_next, cand, key,
+                state, swap, frames,
             ):  # fmt: skip
                 ok = False
                 break

@@ -123,7 +123,7 @@ def plan(
     q0 = np.array([problem.index(c) for c in problem.starts], dtype=np.int32)
     root_order = order_of(initial_priorities(gen, q0))
     s.add_root(q0, root_order, gen.goal, dist)
-    pibt_arrays = (gen._now, gen._next, gen._cand, gen._key, gen.state, gen.swap, gen._frames)
+    pibt_arrays = gen.arrays()
     first: tuple[float, int] | None = None  # seconds, sum of costs of the first plan
     refiner: lns.Refiner | None = None
     slice_end, best_g = 0.0, 2**62
@@ -170,7 +170,7 @@ def plan(
             refiner.run(end, stop)
             slice_end = time.perf_counter() + LACAM_SLICE_S
             continue
-        why = s.visit(budget, root_order, gen.goal, dist, gen.nbr, gen.deg, pibt_arrays)
+        why = s.visit(budget, root_order, gen.goal, dist, pibt_arrays)
         budget = _next_budget(budget, time.perf_counter() - now)
         if why == space.GROW:
             s.grow()
@@ -260,12 +260,12 @@ def _warm_search(gen: Generator, dist: np.ndarray, dtype: type) -> None:
     q0 = np.array([0, 2], dtype=np.int32)
     order = order_of(initial_priorities(gen, q0))
     s.add_root(q0, order, gen.goal, dist)
-    arrays = (gen._now, gen._next, gen._cand, gen._key, gen.state, gen.swap, gen._frames)
+    arrays = gen.arrays()
     why = space.GROW
     while why in (space.GROW, space.BUDGET):
         if why == space.GROW:
             s.grow()
-        why = s.visit(8, order, gen.goal, dist, gen.nbr, gen.deg, arrays)
+        why = s.visit(8, order, gen.goal, dist, arrays)
     s.chain(int(s.st[space.BEST]))
 
 

@@ -51,6 +51,7 @@ class Generator:
         self.goal = np.array([problem.index(c) for c in problem.goals], dtype=np.int32)
         self.nbr = neighbour_table(problem).astype(np.int32)
         self.deg = (self.nbr >= 0).sum(axis=1).astype(np.int32)
+        self.room = room_of(self.nbr, self.deg)
         self.dist = dist
         self.swap = swap
         self.owner = np.full(cells, NONE, dtype=np.int32)  # whose goal each cell is
@@ -66,9 +67,15 @@ class Generator:
     def step(self, q_from: np.ndarray, order: np.ndarray, q_to: np.ndarray) -> bool:
         """Fill ``q_to`` (NONE where free, a cell where constrained); False when impossible."""
         return bool(kernels.pibt_step(
-            q_from, q_to, order, self.dist, self.nbr, self.deg, self.goal, self._now,
+            q_from, q_to, order, self.dist, self.nbr, self.deg, self.room, self.goal, self._now,
             self._next, self._cand, self._key, self.state, self.swap, self._frames,
         ))  # fmt: skip
+
+    def arrays(self) -> tuple:
+        """The map and work arrays of ``kernels.pibt_step`` (for compiled callers:
+        ``space.Space.visit``)."""
+        return (self.nbr, self.deg, self.room, self._now, self._next, self._cand,
+                self._key, self.state, self.swap, self._frames)  # fmt: skip
 
     def next(self, q_from: np.ndarray, order: np.ndarray) -> np.ndarray:
         """The unconstrained next configuration (PIBT always finds one)."""
@@ -82,6 +89,14 @@ class Generator:
 
     def at_goal(self, q: np.ndarray) -> int:
         return int(kernels.on_goal(q, self.goal))
+
+
+def room_of(nbr: np.ndarray, deg: np.ndarray) -> np.ndarray:
+    """Per cell, a lower bound on its exits besides the cell an agent comes from, not counting
+    dead ends: two or more is room to pass, which the swap checks of ``kernels`` read at once
+    instead of looking at the neighbours (the swap checks were 90 of a step's 210 us)."""
+    dead = np.where(nbr >= 0, deg[np.maximum(nbr, 0)] == 1, False).sum(axis=1)
+    return (deg - 1 - dead).astype(np.int32)
 
 
 def initial_priorities(gen: Generator, q: np.ndarray, by_depth: bool = True) -> np.ndarray:

@@ -62,6 +62,7 @@ class Space:
         self.lows = np.empty((8 * cap, 5), np.int32)  # parent, agent, cell, depth, next
         self.e_to = np.empty(4 * cap, np.int32)
         self.e_next = np.empty(4 * cap, np.int32)
+        self.e_cost = np.empty(4 * cap, np.int32)
         self.open = np.empty(4 * cap, np.int32)
         self.table = np.full(4 * cap, NO, np.int32)
         self.queue = np.empty(MAX_RELAX, np.int32)
@@ -86,7 +87,8 @@ class Space:
                 new = np.empty((cap, *old.shape[1:]), old.dtype)
                 new[:nodes] = old[:nodes]
                 setattr(self, name, new)
-        for name, used in (("lows", LOWS), ("e_to", EDGES), ("e_next", EDGES), ("open", OPEN)):
+        for name, used in (("lows", LOWS), ("e_to", EDGES), ("e_next", EDGES), ("e_cost", EDGES),
+                           ("open", OPEN)):
             old = getattr(self, name)
             if self.st[used] + 8 > old.shape[0]:
                 new = np.empty((2 * old.shape[0], *old.shape[1:]), old.dtype)
@@ -102,17 +104,17 @@ class Space:
         self.q_to[:] = q
         _add(self.q_to, NO, order, self.q, self.order, self.parent, self.g, self.h, self.hv,
              self.lo_head, self.lo_tail, self.e_head, self.lows, self.e_to, self.e_next,
-             self.open, self.table, self.st, goals, dist, order,
+             self.e_cost, self.open, self.table, self.st, goals, dist, order,
              np.uint64(config_hash(self.q_to)))  # fmt: skip
 
     def visit(self, budget: int, root_order: np.ndarray, goals: np.ndarray, dist: np.ndarray,
-              nbr: np.ndarray, deg: np.ndarray, gen_arrays: tuple) -> int:  # fmt: skip
+              gen_arrays: tuple) -> int:  # fmt: skip
         """Up to ``budget`` node visits (``_visit``); why it stopped (BUDGET, FOUND, ...)."""
         return int(_visit(
             budget, self.max_nodes, self.q, self.order, self.parent, self.g, self.h, self.hv,
             self.lo_head, self.lo_tail, self.e_head, self.lows, self.e_to, self.e_next,
-            self.open, self.table, self.queue, self.q_to, self.cands, self.st, self.rand,
-            root_order, goals, dist, nbr, deg, *gen_arrays,
+            self.e_cost, self.open, self.table, self.queue, self.q_to, self.cands, self.st,
+            self.rand, root_order, goals, dist, *gen_arrays,
         ))  # fmt: skip
 
     def chain(self, k: int) -> np.ndarray:
@@ -194,19 +196,21 @@ def _find(q_to: np.ndarray, x: np.uint64, table: np.ndarray, hv: np.ndarray,
 
 
 @nb.njit(cache=True, inline="always")
-def _link(a: int, b: int, e_head: np.ndarray, e_to: np.ndarray, e_next: np.ndarray,
-          st: np.ndarray) -> None:  # fmt: skip
-    """Add the edge a -> b unless known."""
+def _link(a: int, b: int, cost: int, e_head: np.ndarray, e_to: np.ndarray,
+          e_next: np.ndarray, e_cost: np.ndarray, st: np.ndarray) -> bool:  # fmt: skip
+    """Add the edge a -> b of cost ``cost`` (NO: not computed yet) unless known; whether new."""
     e = e_head[a]
     while e != NO:
         if e_to[e] == b:
-            return
+            return False
         e = e_next[e]
     e = st[EDGES]
     st[EDGES] += 1
     e_to[e] = b
     e_next[e] = e_head[a]
+    e_cost[e] = cost
     e_head[a] = e
+    return True
 
 
 @nb.njit(cache=True, inline="always")
@@ -228,8 +232,8 @@ def _add(
     q_to: np.ndarray, h: int, root_order: np.ndarray, q: np.ndarray, order: np.ndarray,
     parent: np.ndarray, g: np.ndarray, hh: np.ndarray, hv: np.ndarray, lo_head: np.ndarray,
     lo_tail: np.ndarray, e_head: np.ndarray, lows: np.ndarray, e_to: np.ndarray,
-    e_next: np.ndarray, open_: np.ndarray, table: np.ndarray, st: np.ndarray,
-    goals: np.ndarray, dist: np.ndarray, first_order: np.ndarray, x: np.uint64,
+    e_next: np.ndarray, e_cost: np.ndarray, open_: np.ndarray, table: np.ndarray,
+    st: np.ndarray, goals: np.ndarray, dist: np.ndarray, first_order: np.ndarray, x: np.uint64,
 ) -> int:  # fmt: skip
     """Store ``q_to`` (hash ``x``) as a new node, child of h (NO: the root, whose order is
     ``first_order``)."""
@@ -270,8 +274,9 @@ def _add(
             if q_to[a] == goals[a]:
                 order[k, m] = a
                 m += 1
-        _link(h, k, e_head, e_to, e_next, st)
-        _link(k, h, e_head, e_to, e_next, st)
+        c = g[k] - g[h]
+        _link(h, k, c, e_head, e_to, e_next, e_cost, st)
+        _link(k, h, c, e_head, e_to, e_next, e_cost, st)
     _push_low(k, NO, NO, NO, 0, lows, lo_head, lo_tail, st)
     if at == n:
         st[GOAL] = k
@@ -285,12 +290,13 @@ def _add(
 @nb.njit(cache=True)
 def _rewrite(
     frm: int, to: int, q: np.ndarray, parent: np.ndarray, g: np.ndarray, hh: np.ndarray,
-    e_head: np.ndarray, e_to: np.ndarray, e_next: np.ndarray, open_: np.ndarray,
-    queue: np.ndarray, st: np.ndarray, goals: np.ndarray,
+    e_head: np.ndarray, e_to: np.ndarray, e_next: np.ndarray, e_cost: np.ndarray,
+    open_: np.ndarray, queue: np.ndarray, st: np.ndarray, goals: np.ndarray,
 ) -> None:  # fmt: skip
     """Add the edge frm -> to and propagate cheaper costs (Dijkstra over the known edges),
-    at most ``MAX_RELAX`` relaxations (a ring of that size)."""
-    _link(frm, to, e_head, e_to, e_next, st)
+    at most ``MAX_RELAX`` relaxations (a ring of that size). Each edge keeps its cost
+    (computed once, a pass over the agents), so a relaxation reads no configuration."""
+    _link(frm, to, edge_cost(q[frm], q[to], goals), e_head, e_to, e_next, e_cost, st)
     best = st[BEST]
     cap = queue.size
     head, count, relax = 0, 1, 0
@@ -302,9 +308,9 @@ def _rewrite(
         e = e_head[a]
         while e != NO:
             b = e_to[e]
+            gb = g[a] + e_cost[e]
             e = e_next[e]
             relax += 1
-            gb = g[a] + edge_cost(q[a], q[b], goals)
             if gb < g[b]:
                 g[b] = gb
                 parent[b] = a
@@ -321,9 +327,9 @@ def _visit(
     budget: int, max_nodes: int, q: np.ndarray, order: np.ndarray, parent: np.ndarray,
     g: np.ndarray, hh: np.ndarray, hv: np.ndarray, lo_head: np.ndarray, lo_tail: np.ndarray,
     e_head: np.ndarray, lows: np.ndarray, e_to: np.ndarray, e_next: np.ndarray,
-    open_: np.ndarray, table: np.ndarray, queue: np.ndarray, q_to: np.ndarray,
-    cands: np.ndarray, st: np.ndarray, rand: np.ndarray, root_order: np.ndarray,
-    goals: np.ndarray, dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray,
+    e_cost: np.ndarray, open_: np.ndarray, table: np.ndarray, queue: np.ndarray,
+    q_to: np.ndarray, cands: np.ndarray, st: np.ndarray, rand: np.ndarray, root_order: np.ndarray,
+    goals: np.ndarray, dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray, room: np.ndarray,
     occ_now: np.ndarray, occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray,
     pstate: np.ndarray, swap: bool, frames: np.ndarray,
 ) -> int:  # fmt: skip
@@ -382,16 +388,18 @@ def _visit(
         while lows[t, 3] > 0:
             q_to[lows[t, 1]] = lows[t, 2]
             t = lows[t, 0]
-        if not pibt_step(q[h], q_to, order[h], dist, nbr, deg, goals, occ_now, occ_next, cand,
-                         key, pstate, swap, frames):  # fmt: skip
+        if not pibt_step(q[h], q_to, order[h], dist, nbr, deg, room, goals, occ_now, occ_next,
+                         cand, key, pstate, swap, frames):  # fmt: skip
             continue
         x = config_hash(q_to)
         known = _find(q_to, x, table, hv, q)
         if known != NO:
-            _rewrite(h, known, q, parent, g, hh, e_head, e_to, e_next, open_, queue, st, goals)
+            _rewrite(h, known, q, parent, g, hh, e_head, e_to, e_next, e_cost, open_, queue, st,
+                     goals)  # fmt: skip
             open_[st[OPEN]] = known if _uniform(rand) >= RESTART_PROB else 0
             st[OPEN] += 1
         else:
             _add(q_to, h, root_order, q, order, parent, g, hh, hv, lo_head, lo_tail, e_head,
-                 lows, e_to, e_next, open_, table, st, goals, dist, root_order, x)  # fmt: skip
+                 lows, e_to, e_next, e_cost, open_, table, st, goals, dist, root_order,
+                 x)  # fmt: skip
     return BUDGET
