@@ -26,6 +26,9 @@ from shapec.formers.astar.problem import (
 
 #: Up to this many anonymous robots the bounds are the assignment's and the bottleneck's.
 EXACT_MAX_ROBOTS = 3000
+#: The assignment's seconds per cost-matrix entry: 0.07 s CPU for 1,000 x 1,000 under load
+#: (``former.check_time`` keeps twice that after the planner).
+ASSIGNMENT_S_PER_ENTRY = 1.5e-7
 
 
 @dataclass(frozen=True)
@@ -37,9 +40,11 @@ class Bounds:
 
 
 def bounds(
-    problem: GridProblem, dist: np.ndarray | None = None, *, sequential: bool = False
+    problem: GridProblem, dist: np.ndarray | None = None, *, sequential: bool = False,
+    makespan: int | None = None,
 ) -> Bounds:
-    """The bounds of ``problem``; ``dist`` is ``goal_distances(problem)`` when already known."""
+    """The bounds of ``problem``; ``dist`` is ``goal_distances(problem)`` when already known,
+    ``makespan`` the anonymous makespan bound (the bottleneck) when a planner computed it."""
     if problem.n == 0:
         return Bounds(0, 0)
     if dist is None:
@@ -68,5 +73,6 @@ def bounds(
             # assignment and a bottleneck over N^2 pairs) take minutes at 10,000 robots.
             soc, mk = int(near.astype(np.int64).sum()), int(near.max())
         else:
-            soc, mk = assignment(cost)[0], bottleneck(cost)
+            soc = assignment(cost)[0]
+            mk = makespan if makespan is not None else bottleneck(cost)
     return Bounds(soc, soc if sequential else mk)

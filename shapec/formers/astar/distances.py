@@ -10,6 +10,7 @@ the int32 table ``problem.goal_distances`` builds for the anonymous planners. Be
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -27,6 +28,8 @@ from shapec.formers.astar.problem import (
 MAX_TABLE_BYTES = 2_500_000_000
 #: Agents per batch of BFS between two looks at the clock.
 BATCH = 64
+#: Seconds between two progress reports (10,000 agents on 256 x 256 take 5-15 s).
+PROGRESS_EVERY_S = 0.25
 #: The unreachable value of a uint16 row.
 FAR16 = np.iinfo(np.uint16).max
 #: The unreachable value of an int32 row (the one ``problem.UNREACHABLE`` uses).
@@ -38,11 +41,15 @@ def far_of(dist: np.ndarray) -> int:
     return int(FAR16) if dist.dtype == np.uint16 else int(FAR32)
 
 
-def agent_distances(problem: GridProblem, deadline: float | None = None) -> np.ndarray:
+def agent_distances(
+    problem: GridProblem, deadline: float | None = None,
+    progress: Callable[[dict], None] | None = None,
+) -> np.ndarray:  # fmt: skip
     """Row i: the distance from agent i's goal to every cell, shape (agents, cells).
 
     PlanningStopped (FAILED) when the table would exceed ``MAX_TABLE_BYTES``, (TIMEOUT) when
-    ``deadline`` (a ``time.perf_counter()`` value) passes between two batches.
+    ``deadline`` (a ``time.perf_counter()`` value) passes between two batches. ``progress``:
+    phase "distances" with the rows done, every ``PROGRESS_EVERY_S``.
     """
     n = problem.n
     cells = problem.grid.width * problem.grid.height
@@ -60,8 +67,13 @@ def agent_distances(problem: GridProblem, deadline: float | None = None) -> np.n
     goals = np.array([problem.index(g) for g in problem.goals], dtype=np.int32)
     out = np.empty((n, cells), dtype=dtype)
     far = far_of(out)
+    last = time.perf_counter()
     for lo in range(0, n, BATCH):
-        if deadline is not None and time.perf_counter() > deadline:
+        now = time.perf_counter()
+        if progress is not None and now - last > PROGRESS_EVERY_S:
+            last = now
+            progress({"phase": "distances", "message": f"{lo:,} of {n:,} agents' rows"})
+        if deadline is not None and now > deadline:
             raise PlanningStopped(
                 Status.TIMEOUT,
                 f"the planning deadline passed (distances: {lo:,} of {n:,} agents done)",
@@ -70,13 +82,17 @@ def agent_distances(problem: GridProblem, deadline: float | None = None) -> np.n
     return out
 
 
-def goal_rows(problem: GridProblem, deadline: float | None = None) -> np.ndarray:
+def goal_rows(
+    problem: GridProblem, deadline: float | None = None,
+    progress: Callable[[dict], None] | None = None,
+) -> np.ndarray:  # fmt: skip
     """Row j: the distance from goal cell j to every cell (anonymous or labelled).
 
     int32 (``problem.goal_distances``, what the anonymous planners were tuned on) while the
-    table fits its limit, else the compact rows of ``agent_distances``.
+    table fits its limit, else the compact rows of ``agent_distances`` (which report
+    ``progress``: the int32 table is at most a second or two).
     """
     cells = problem.grid.width * problem.grid.height
     if problem.n * cells <= MAX_DISTANCE_ENTRIES:
         return goal_distances(problem, deadline)
-    return agent_distances(problem, deadline)
+    return agent_distances(problem, deadline, progress)

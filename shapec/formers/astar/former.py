@@ -50,6 +50,12 @@ class AstarProblem:
 
 #: Empty lattice columns between two organisms' goal clusters planned together.
 CLUSTER_MARGIN = 2
+#: Time ``solve`` keeps after the planner for the independent validator and the statistics:
+#: seconds, plus per agent-step of the plan, its length guessed as the map's width + height
+#: (the validator took 0.25-0.37 us CPU an agent-step, 1,000 x 110 and 10,000 x 550, unloaded;
+#: twice that is kept, 2.8 s of a 120 s limit for 10,000 agents on 256 x 256).
+CHECK_S = 0.05
+CHECK_S_PER_CELL = 5e-7
 
 
 def clusters_apart(organisms: Sequence[Organism]) -> tuple[list[Cell], list[tuple[str, int, int]]]:
@@ -215,16 +221,17 @@ def solve(
     if deadline is None:
         deadline = time.perf_counter() + DEFAULT_TIMEOUT_S
     report = _search_progress(progress, deadline) if progress is not None else None
+    plan_by = deadline - check_time(problem)  # the validator runs within the limit too
     if options.planner == "joint":
         result = joint.plan(
-            problem, heuristic=options.heuristic, deadline=deadline, rng=rng,
+            problem, heuristic=options.heuristic, deadline=plan_by, rng=rng,
             weight=options.weight, progress=report,
         )  # fmt: skip
     elif options.planner in LABELLED_PLANNERS:
         planner = lacam.plan if options.planner == "lacam" else pibt.plan
-        result = planner(problem, deadline=deadline, rng=rng, progress=report)
+        result = planner(problem, deadline=plan_by, rng=rng, progress=report)
     else:
-        result = scalable.plan(problem, deadline=deadline, rng=rng, progress=report)
+        result = scalable.plan(problem, deadline=plan_by, rng=rng, progress=report)
     summary = plan_stats(problem, result)
     problems: tuple[str, ...] = ()
     if result.paths is not None:
@@ -243,6 +250,18 @@ def solve(
     if options.planner == "joint" and result.status.value == "TIMEOUT" and problem.n > 12:
         summary["message"] += "; the joint state space grows exponentially: try --planner scalable"
     return result, summary, Verdict(problems)
+
+
+def check_time(problem: GridProblem) -> float:
+    """Seconds kept for validating and measuring a plan of ``problem`` (``CHECK_S_PER_CELL``;
+    anonymous robots: the minimum-sum assignment of the sum-of-costs bound too)."""
+    from shapec.formers.astar.bounds import ASSIGNMENT_S_PER_ENTRY, EXACT_MAX_ROBOTS
+
+    steps = problem.grid.width + problem.grid.height
+    keep = CHECK_S + CHECK_S_PER_CELL * problem.n * steps
+    if not problem.labelled and problem.n <= EXACT_MAX_ROBOTS:
+        keep += ASSIGNMENT_S_PER_ENTRY * problem.n**2
+    return keep
 
 
 def _search_progress(progress: ProgressFn, deadline: float) -> Any:

@@ -66,11 +66,9 @@ VISIT_CALL_S = 0.01
 LACAM_SLICE_S = 0.05
 LNS_SLICE_S = 0.2
 #: Seconds kept before the deadline to finish the plan (choose the best, check an LNS plan,
-#: convert it to paths), plus per agent and step of it: that step took 0.36 s wall for
-#: 10,000 agents x 478 steps (7.5e-8 a cell) on the loaded machine (``benchmarks/astar_scale.py
-#: --big uniform,10000,256``, 58 CPU s in 119 s wall); 2.7 x that is kept.
+#: convert it to paths), plus per agent and step of it (``pibt.FINISH_S_PER_CELL``).
 FINISH_S = 0.1
-FINISH_S_PER_CELL = 2e-7
+FINISH_S_PER_CELL = pibt.FINISH_S_PER_CELL
 
 #: Goals count as clustered when at least this share lies two steps or more inside the goal
 #: cells (``kernels.goal_depth``): 0.87 on a 1,000-cell dense block, about 0.005 for 1,000
@@ -113,7 +111,7 @@ def plan(
     seed = None
     if reverse and clustered(problem):
         seed = _reversed_plan(problem, deadline, rng, dist is None, _tagged(progress, t0))
-    started = start(problem, "lacam", t0, deadline, rng, dist)
+    started = start(problem, "lacam", t0, deadline, rng, dist, progress)
     if isinstance(started, PlanResult):
         return started
     gen, dist = started
@@ -318,7 +316,7 @@ def _reversed_plan(
     if progress is not None:
         progress({"phase": "reversed", "message": "distances to the start cells"})
     try:
-        dist = agent_distances(back, until)
+        dist = agent_distances(back, until, progress)
     except PlanningStopped:
         return None
     best, best_cost, longest = None, 2**62, 0.0

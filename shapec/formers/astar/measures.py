@@ -59,10 +59,12 @@ def path_stats(paths: np.ndarray, *, sequential: bool) -> dict[str, int | float]
 
 
 def bounds_stats(
-    problem: GridProblem, *, sequential: bool, dist: np.ndarray | None = None
+    problem: GridProblem, *, sequential: bool, dist: np.ndarray | None = None,
+    makespan: int | None = None,
 ) -> dict[str, int | None]:
-    """The two lower bounds on true grid distances (see the module docstring)."""
-    b = bounds(problem, dist, sequential=sequential)
+    """The two lower bounds on true grid distances (see the module docstring); ``makespan``:
+    the planner's own makespan bound, when it computed one."""
+    b = bounds(problem, dist, sequential=sequential, makespan=makespan)
     return {"lower_bound_soc": b.soc, "lower_bound_makespan": b.makespan}
 
 
@@ -94,7 +96,8 @@ def plan_stats(problem: GridProblem, result: PlanResult) -> dict[str, Any]:
             out.update({"lower_bound_soc": None, "lower_bound_makespan": None})
         else:
             out.update(bounds_stats(problem, sequential=result.sequential,
-                                    dist=result.distances))  # fmt: skip
+                                    dist=result.distances,
+                                    makespan=result.makespan_bound))  # fmt: skip
     else:
         out.update({"lower_bound_soc": None, "lower_bound_makespan": None})
     return out

@@ -17,7 +17,7 @@ fixed: LaCAM's low-level search); ``plan`` runs PIBT alone to the goals or a ste
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 
@@ -37,6 +37,10 @@ from shapec.trace import Event
 NONE = kernels.NO
 #: Seconds between two progress reports.
 PROGRESS_EVERY_S = 0.25
+#: Seconds a planner keeps before its deadline per agent-step of its plan, to turn it into
+#: (x, y) paths: 0.36 s wall for 10,000 agents x 478 steps (7.5e-8 a cell) on the loaded
+#: machine (``benchmarks/astar_scale.py --big uniform,10000,256``); 2.7 x that is kept.
+FINISH_S_PER_CELL = 2e-7
 
 
 class Generator:
@@ -127,12 +131,6 @@ def order_of(prio: np.ndarray) -> np.ndarray:
     return np.argsort(-prio, kind="stable").astype(np.int32)
 
 
-def to_paths(problem: GridProblem, configs: Sequence[np.ndarray]) -> np.ndarray:
-    flat = np.array(configs, dtype=np.int64)
-    w = problem.grid.width
-    return np.stack([flat % w, flat // w], axis=2)
-
-
 def start(
     problem: GridProblem,
     planner: str,
@@ -140,16 +138,18 @@ def start(
     deadline: float | None,
     rng: np.random.Generator,
     dist: np.ndarray | None = None,
+    progress: Callable[[dict], None] | None = None,
 ) -> tuple[Generator, np.ndarray] | PlanResult:
     """A configuration generator for ``problem`` and its distance table (``dist`` when the
     caller has it, row i agent i's), or the result that ends the planner at once (an
-    infeasible problem, a table too large, or the deadline passed while it was computed)."""
+    infeasible problem, a table too large, or the deadline passed while it was computed).
+    ``progress``: the distance table's (``distances.agent_distances``)."""
     bad = diagnose(problem)
     if bad is not None:
         return PlanResult(bad[0], planner, None, 0.0, message=bad[1])
     try:
         if dist is None:
-            dist = agent_distances(problem, deadline)
+            dist = agent_distances(problem, deadline, progress)
     except PlanningStopped as stop:
         return PlanResult(stop.status, planner, None, time.perf_counter() - t0,
                           message=stop.message)  # fmt: skip
@@ -192,7 +192,7 @@ def plan(
     """PIBT alone until every robot stands on its own goal (labelled problems)."""
     t0 = time.perf_counter()
     rng = rng if rng is not None else np.random.default_rng(0)
-    started = start(problem, "pibt", t0, deadline, rng)
+    started = start(problem, "pibt", t0, deadline, rng, progress=progress)
     if isinstance(started, PlanResult):
         return started
     gen, dist = started
@@ -204,7 +204,8 @@ def plan(
     status, message = Status.SOLVED, ""
     while not np.array_equal(q, gen.goal):
         now = time.perf_counter()
-        if deadline is not None and now > deadline:
+        # the plan is converted to paths after the loop: keep time for that (a step's worth)
+        if deadline is not None and now > deadline - FINISH_S_PER_CELL * q.size * len(configs):
             status, message = Status.TIMEOUT, "the planning deadline passed"
             break
         if len(configs) > cap:
@@ -218,7 +219,9 @@ def plan(
         configs.append(q)
         prio = next_priorities(gen, prio, q)
     elapsed = time.perf_counter() - t0
-    paths = to_paths(problem, configs) if status is Status.SOLVED else None
+    paths = None
+    if status is Status.SOLVED:
+        paths = kernels.xy_paths(np.array(configs, dtype=np.int32), problem.grid.width)
     steps = len(configs) - 1
     if paths is None:
         message += f" ({gen.at_goal(q):,} of {problem.n:,} agents on their goals, step {steps})"

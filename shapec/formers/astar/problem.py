@@ -97,6 +97,8 @@ class PlanResult:
     series: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     #: The planner's ``goal_distances`` table when it built one (the bounds reuse it).
     distances: np.ndarray | None = field(default=None, repr=False)
+    #: The bottleneck assignment's makespan bound when the planner computed it (the same).
+    makespan_bound: int | None = None
     #: Anytime planners (LaCAM*): when the first plan was found and its sum of costs.
     first_solution_s: float | None = None
     first_sum_of_costs: int | None = None

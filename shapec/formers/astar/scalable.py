@@ -335,7 +335,7 @@ def plan(
             progress({"phase": phase, "elapsed_s": time.perf_counter() - t0, "message": text})
 
     try:
-        dist = goal_rows(problem, deadline)
+        dist = goal_rows(problem, deadline, progress)
     except PlanningStopped as stop:
         elapsed = time.perf_counter() - t0
         return PlanResult(stop.status, "scalable", None, elapsed, message=stop.message)
@@ -363,7 +363,7 @@ def plan(
     if deadline is not None and time.perf_counter() > deadline:
         return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
                           message="the planning deadline passed (assignment)",
-                          distances=dist)  # fmt: skip
+                          distances=dist, makespan_bound=b)  # fmt: skip
     n = problem.n
     note(f"scalable: {n} robots, bottleneck {b}, sum {total}", "search_started")
     flat, status, message, method = None, Status.SOLVED, "", "flow"
@@ -415,6 +415,7 @@ def plan(
         message=message or method,
         events=events,
         distances=dist,
+        makespan_bound=b,
     )
 
 
