@@ -56,10 +56,9 @@ from shapec.formers.astar.problem import (
 from shapec.trace import Event
 
 #: Memory for the explored configurations (``space.Space``: cells and priority order, 4 bytes
-#: a robot a node below 65,535 cells and robots, ``NODE_BYTES`` counts 8): 1.2 GB, so 1,000
-#: robots stop at 150,000 nodes ("node limit").
-MAX_NODE_BYTES = 1_200_000_000
-NODE_BYTES = 8
+#: a robot a node up to 65,536 cells and robots, else 8): 1,000 robots stop at 150,000 nodes
+#: ("node limit"), 10,000 at 15,000.
+MAX_NODE_BYTES = 600_000_000
 #: Seconds of node visits per compiled call (``space.Space.visit``) between looks at the clock.
 VISIT_CALL_S = 0.01
 #: After the first plan, LaCAM* and the LNS (``lns``) take turns: these slices, in seconds.
@@ -116,7 +115,8 @@ def plan(
         return started
     gen, dist = started
     if max_nodes is None:
-        max_nodes = max(1000, MAX_NODE_BYTES // (NODE_BYTES * max(problem.n, 1)))
+        size = 2 * np.dtype(space.dtype_for(problem.n, dist.shape[1])).itemsize
+        max_nodes = max(1000, MAX_NODE_BYTES // (size * max(problem.n, 1)))
     s = space.Space(problem.n, dist.shape[1], max_nodes, int(rng.integers(2**63)))
     q0 = np.array([problem.index(c) for c in problem.starts], dtype=np.int32)
     root_order = order_of(initial_priorities(gen, q0))
@@ -237,7 +237,8 @@ def warm_up() -> float:
     """
     t0 = time.perf_counter()
     gen, dist = pibt.warm_up()
-    for cells, rows in ((np.uint16, np.uint16), (np.int32, np.uint16), (np.int32, np.int32)):
+    for cells, rows in ((np.uint16, np.uint16), (np.uint16, np.int32), (np.int32, np.uint16),
+                        (np.int32, np.int32)):  # fmt: skip
         _warm_search(gen, dist.astype(rows), cells)
     flat = np.array([[0, 2], [3, 2], [4, 1], [5, 0], [2, 0]], dtype=np.int32)
     ref = lns.Refiner(flat, gen.goal, dist, gen.nbr, np.random.default_rng(0))

@@ -2,7 +2,7 @@
 
 ``Space`` holds every high-level node (a configuration: each agent's cell) in preallocated
 arrays grown by doubling: the cells ``q`` and the agents in priority order ``order`` (uint16
-while the map and the swarm stay below 65,535, else int32: 4 or 8 bytes an agent a node), the
+up to 65,536 cells and agents, else int32: 4 or 8 bytes an agent a node), the
 parent, the cost g and the heuristic h, a 64-bit hash, the known edges (linked lists for
 LaCAM*'s Dijkstra), and each node's queue of low-level constraint nodes (a pool of small
 records: parent, agent, cell, depth; a constraint set is the chain to the root). A hash table
@@ -39,6 +39,11 @@ MAX_RELAX = 4096
 INF = 2**62
 
 
+def dtype_for(n: int, cells: int) -> type:
+    """uint16 while every cell index and agent index fits (256 x 256 maps), else int32."""
+    return np.uint16 if max(n, cells) <= 65536 else np.int32
+
+
 class Space:
     """The explored configurations (high-level nodes) of one search; see the module doc."""
 
@@ -47,7 +52,7 @@ class Space:
     ) -> None:
         self.n, self.max_nodes = n, max_nodes
         if dtype is None:
-            dtype = np.uint16 if max(n, cells) < 65535 else np.int32
+            dtype = dtype_for(n, cells)
         self.dtype = dtype
         cap = min(max_nodes, 1024)
         self.q = np.empty((cap, n), self.dtype)
