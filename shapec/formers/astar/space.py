@@ -15,7 +15,8 @@ between calls. Nothing is allocated per visit.
 A node's priority order is derived from its parent's in one pass instead of sorting priorities:
 PIBT's priority of an agent grows by one off its goal and drops to its start fraction on it
 (below one), so the child's order is the parent's order of the agents off their goals followed
-by the agents on their goals in start order (the same order as sorting the priorities).
+by the agents on their goals in start order: the order of sorting the priorities, without
+the float rounding of ``frac + k - k`` that flipped agents of equal start fractions.
 """
 
 from __future__ import annotations
