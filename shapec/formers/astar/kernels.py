@@ -69,12 +69,6 @@ def _rand64(state: np.ndarray) -> np.uint64:
     return x
 
 
-@nb.njit(cache=True, inline="always")
-def _rand(state: np.ndarray) -> float:
-    """A uniform float in [0, 1) from the xorshift64 state."""
-    return float(_rand64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
-
-
 @nb.njit(cache=True)
 def _swap_required(
     pusher: int, puller: int, v_pusher: int, v_puller: int,
@@ -187,13 +181,13 @@ def _candidates(
 ) -> int:  # fmt: skip
     """Agent i's candidate cells sorted by distance to its goal, ties at random; their count.
 
-    Each candidate's key packs its distance, a 12-bit random tie key (one 64-bit random
-    number per call) and the cell (below 2**24) into one integer, sorted by a five-element
-    sorting network: the float keys and insertion sort this replaced were 70 of a step's
-    160 us. (Ties that prefer free cells or cells that are nobody's goal solved fewer dense
-    goal blocks.) ``key`` is unused, kept for the callers' signature.
+    Each candidate's key packs its distance (below 2**24), the top 36 bits of a random number
+    and its slot into one integer, sorted by a five-key sorting network (the float keys and
+    insertion sort this replaced were 70 of a step's 160 us); the random numbers are drawn as
+    before, one per candidate, so the order is the one of distance + a uniform float unless
+    two draws share their top 36 bits. (Ties that prefer free cells or cells that are nobody's
+    goal solved fewer dense goal blocks.) ``key`` is unused, kept for the callers' signature.
     """
-    r = _rand64(state)
     big = np.int64(2**62)
     m = 0
     k0 = k1 = k2 = k3 = k4 = big
@@ -201,8 +195,8 @@ def _candidates(
         u = here if k == 4 else nbr[here, k]
         if u < 0:
             continue
-        tie = np.int64((r >> np.uint64(12 * k)) & np.uint64(4095))
-        kv = (np.int64(dist[i, u]) << 36) | (tie << 24) | np.int64(u)
+        tie = np.int64(_rand64(state) >> np.uint64(28))
+        kv = (np.int64(dist[i, u]) << 39) | (tie << 3) | k
         if k == 0:
             k0 = kv
         elif k == 1:
@@ -224,9 +218,10 @@ def _candidates(
     k1, k4 = _cx(k1, k4)
     k1, k3 = _cx(k1, k3)
     k1, k2 = _cx(k1, k2)
-    low = np.int64((1 << 24) - 1)
-    cand[i, 0], cand[i, 1], cand[i, 2] = k0 & low, k1 & low, k2 & low
-    cand[i, 3], cand[i, 4] = k3 & low, k4 & low
+    for a in range(m):
+        kv = k0 if a == 0 else k1 if a == 1 else k2 if a == 2 else k3 if a == 3 else k4
+        slot = kv & 7
+        cand[i, a] = here if slot == 4 else nbr[here, slot]
     return m
 
 
