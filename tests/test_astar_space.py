@@ -91,3 +91,19 @@ def test_lacam_star_without_the_lns_stops_by_its_deadline() -> None:
     assert time.perf_counter() - t0 < 0.5 + 0.2
     assert r.status is Status.SOLVED
     assert validate_plan(p.grid, p.starts, p.goals, r.paths, labelled=True).valid
+
+
+def test_the_nearest_goal_bound_is_the_cost_matrix_minimum() -> None:
+    # bounds.nearest_goal (one BFS from every goal cell) against the N x N cost matrix.
+    from shapec.formers.astar.bounds import nearest_goal
+    from shapec.formers.astar.problem import cost_matrix, goal_distances
+    from shapec.maps import random_map
+
+    grid = random_map(24, 24, 0.2, np.random.default_rng(4))
+    free = [(x, y) for y in range(24) for x in range(24) if not grid.blocked[y, x]]
+    pick = np.random.default_rng(5).permutation(len(free))
+    starts = tuple(free[k] for k in pick[:60])
+    goals = tuple(free[k] for k in pick[60:120])
+    p = GridProblem(grid, starts, goals)
+    want = cost_matrix(p, goal_distances(p)).min(axis=1)
+    assert np.array_equal(nearest_goal(p), want)

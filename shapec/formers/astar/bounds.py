@@ -22,6 +22,7 @@ from shapec.formers.astar.problem import (
     assignment,
     bottleneck,
     cost_matrix,
+    neighbour_table,
 )
 
 #: Up to this many anonymous robots the bounds are the assignment's and the bottleneck's.
@@ -39,6 +40,25 @@ class Bounds:
     makespan: int | None
 
 
+def nearest_goal(problem: GridProblem) -> np.ndarray:
+    """Each robot's distance to its nearest goal cell (``UNREACHABLE`` if none): one BFS from
+    all goal cells at once, frontier by frontier (the N x N cost matrix it replaces took 8.5 s
+    at 10,000 robots on 256 x 256 under load; this is linear in the map)."""
+    nbr = neighbour_table(problem)
+    d = np.full(nbr.shape[0], UNREACHABLE, dtype=np.int64)
+    front = np.unique(np.array([problem.index(g) for g in problem.goals], dtype=np.int64))
+    d[front] = 0
+    step = 0
+    while front.size:
+        step += 1
+        nxt = nbr[front].ravel()
+        nxt = np.unique(nxt[nxt >= 0])
+        nxt = nxt[d[nxt] == UNREACHABLE]
+        d[nxt] = step
+        front = nxt
+    return d[np.array([problem.index(s) for s in problem.starts], dtype=np.int64)]
+
+
 def bounds(
     problem: GridProblem, dist: np.ndarray | None = None, *, sequential: bool = False,
     makespan: int | None = None,
@@ -47,6 +67,12 @@ def bounds(
     ``makespan`` the anonymous makespan bound (the bottleneck) when a planner computed it."""
     if problem.n == 0:
         return Bounds(0, 0)
+    if not problem.labelled and problem.n > EXACT_MAX_ROBOTS:
+        near = nearest_goal(problem)  # one BFS from every goal cell at once, no table
+        if (near >= UNREACHABLE).any():
+            return Bounds(None, None)
+        soc, mk = int(near.sum()), int(near.max())
+        return Bounds(soc, soc if sequential else mk)
     if dist is None:
         try:
             dist = agent_distances(problem) if problem.labelled else goal_rows(problem)
@@ -68,11 +94,6 @@ def bounds(
         near = cost.min(axis=1)
         if (near >= UNREACHABLE).any():
             return Bounds(None, None)
-        if problem.n > EXACT_MAX_ROBOTS:
-            # Each robot to its nearest goal cell: weaker bounds, but the exact ones (an
-            # assignment and a bottleneck over N^2 pairs) take minutes at 10,000 robots.
-            soc, mk = int(near.astype(np.int64).sum()), int(near.max())
-        else:
-            soc = assignment(cost)[0]
-            mk = makespan if makespan is not None else bottleneck(cost)
+        soc = assignment(cost)[0]
+        mk = makespan if makespan is not None else bottleneck(cost)
     return Bounds(soc, soc if sequential else mk)

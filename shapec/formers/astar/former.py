@@ -53,9 +53,10 @@ CLUSTER_MARGIN = 2
 #: Time ``solve`` keeps after the planner for the independent validator and the statistics:
 #: seconds, plus per agent-step of the plan, its length guessed as the map's width + height
 #: (the validator took 0.25-0.37 us CPU an agent-step, 1,000 x 110 and 10,000 x 550, unloaded;
-#: twice that is kept, 2.8 s of a 120 s limit for 10,000 agents on 256 x 256).
+#: four times that is kept for a quarter of a core under load: 5.2 s of a 120 s limit for
+#: 10,000 agents on 256 x 256, 0.18 s for 1,000 on 64 x 64).
 CHECK_S = 0.05
-CHECK_S_PER_CELL = 5e-7
+CHECK_S_PER_CELL = 1e-6
 
 
 def clusters_apart(organisms: Sequence[Organism]) -> tuple[list[Cell], list[tuple[str, int, int]]]:

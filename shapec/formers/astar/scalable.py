@@ -69,6 +69,10 @@ TSWAP_FIRST = 200
 #: is not started.
 MAX_FLOW_SECONDS_PER_EDGE = 2.5e-6
 ASSIGNMENT_SECONDS_PER_ENTRY = 4e-7
+#: The robots x goals cost matrix, per entry: 10,000 x 10,000 from compact rows took 5.8 s
+#: at a load of 13 (a column gather and a transpose); a matrix that would end past the
+#: deadline is not started.
+COST_SECONDS_PER_ENTRY = 6e-8
 #: Beyond this many robots the bottleneck assignment is skipped (see ``plan``).
 BOTTLENECK_MAX_ROBOTS = 3000
 
@@ -339,8 +343,14 @@ def plan(
     except PlanningStopped as stop:
         elapsed = time.perf_counter() - t0
         return PlanResult(stop.status, "scalable", None, elapsed, message=stop.message)
+    if not _fits(deadline, COST_SECONDS_PER_ENTRY * problem.n**2):
+        return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
+                          message="the planning deadline passed (cost matrix)",
+                          distances=dist)  # fmt: skip
     cost = cost_matrix(problem, dist)
-    if cost.dtype == np.uint16:  # compact rows: their own unreachable value
+    if cost.dtype == np.uint16 and problem.n <= BOTTLENECK_MAX_ROBOTS:
+        # compact rows: their own unreachable value (the greedy assignment of many robots
+        # takes them as they are: 65,535 is dearer than any distance all the same)
         cost = np.where(cost == FAR16, UNREACHABLE, cost.astype(np.int32))
     if problem.n <= BOTTLENECK_MAX_ROBOTS and not _fits(
         deadline, ASSIGNMENT_SECONDS_PER_ENTRY * cost.size
