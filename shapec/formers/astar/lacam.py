@@ -3,19 +3,21 @@
 The high level is a depth-first search over configurations (every robot's cell). Each node
 keeps a lazily grown low-level tree of constraints ("robot i goes to cell v next"), in
 priority order, candidates shuffled by the seeded generator; visiting a node pops one
-constraint set and asks PIBT (``pibt.Generator``, compiled, with the swap operation) for a
-successor that meets it. With no constraints it is exactly PIBT, so the first solution comes
-at PIBT's speed; the constraints make the search complete (on a finite graph it finds a
-solution or proves there is none).
+constraint set and asks PIBT (``kernels.pibt_step``, with the swap operation) for a
+successor that meets it. The search itself is compiled over flat arrays (``space.Space``: a
+batch of node visits per call, the clock and the LNS looked at between calls). With no
+constraints it is exactly PIBT, so the first solution comes at PIBT's speed; the constraints
+make the search complete (on a finite graph it finds a solution or proves there is none).
 
 The anytime part (LaCAM*): every node has a cost g (sum over steps of the robots not resting
 on their goal) and h (the sum of the robots' distances to their goals). A successor that is
 already known adds an edge and re-runs Dijkstra from there (cheaper parents propagate,
-``_rewrite``); after the first goal the search goes on, prunes nodes with f = g + h no better
-than the best goal, now and then restarts from the initial configuration (probability 0.1 on a
-revisit) or a random open node (0.01), and keeps the goal's cheapest parent chain. It stops at
-the deadline (checked before every node), at the node limit, or when the open list is empty
-(the best plan is then optimal for that cost). The plan is the goal's chain of parents.
+``space._rewrite``); after the first goal the search goes on, prunes nodes with f = g + h no
+better than the best goal, now and then restarts from the initial configuration (probability
+0.1 on a revisit) or a random open node (0.01), and keeps the goal's cheapest parent chain. It
+stops at the deadline (checked between batches of about ``VISIT_CALL_S``), at the node limit,
+or when the open list is empty (the best plan is then optimal for that cost). The plan is the
+goal's chain of parents.
 
 Goals packed into a cluster (``clustered``: a dense block, an organism's body) are where PIBT
 forward fills the rim first and walls the inside off (first plans 22 x the bound on the
