@@ -17,7 +17,7 @@ fixed: LaCAM's low-level search); ``plan`` runs PIBT alone to the goals or a ste
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 
@@ -37,6 +37,10 @@ from shapec.trace import Event
 NONE = kernels.NO
 #: Seconds between two progress reports.
 PROGRESS_EVERY_S = 0.25
+#: Seconds a planner keeps before its deadline per agent-step of its plan, to turn it into
+#: (x, y) paths: 0.36 s wall for 10,000 agents x 478 steps (7.5e-8 a cell) on the loaded
+#: machine (``benchmarks/astar_scale.py --big uniform,10000,256``); 2.7 x that is kept.
+FINISH_S_PER_CELL = 2e-7
 
 
 class Generator:
@@ -51,26 +55,31 @@ class Generator:
         self.goal = np.array([problem.index(c) for c in problem.goals], dtype=np.int32)
         self.nbr = neighbour_table(problem).astype(np.int32)
         self.deg = (self.nbr >= 0).sum(axis=1).astype(np.int32)
+        self.room = room_of(self.nbr, self.deg)
         self.dist = dist
         self.swap = swap
         self.owner = np.full(cells, NONE, dtype=np.int32)  # whose goal each cell is
         self.owner[self.goal] = np.arange(n, dtype=np.int32)
-        # Tie weights (others' goal, occupied, random): random alone solved dense goal blocks
-        # fastest; preferring free cells left 4 of 5 unsolved in 10 s.
-        self.tie = np.array([0.0, 0.0, 1.0])
         self._now = np.full(cells, NONE, dtype=np.int32)
         self._next = np.full(cells, NONE, dtype=np.int32)
         self._cand = np.empty((n, 5), dtype=np.int32)
-        self._key = np.empty((n, 5), dtype=np.float64)
+        self._key = np.empty((n, 5), dtype=np.int64)
+        self._frames = np.empty((n + 1, 4), dtype=np.int64)  # PIBT's unrolled recursion
         # xorshift64 must not start at 0; splitmix-style spreading keeps small seeds apart.
         self.state = np.array([(seed * 0x9E3779B97F4A7C15 + 1) % 2**64 or 1], dtype=np.uint64)
 
     def step(self, q_from: np.ndarray, order: np.ndarray, q_to: np.ndarray) -> bool:
         """Fill ``q_to`` (NONE where free, a cell where constrained); False when impossible."""
         return bool(kernels.pibt_step(
-            q_from, q_to, order, self.dist, self.nbr, self.deg, self.goal, self._now,
-            self._next, self._cand, self._key, self.state, self.swap, self.owner, self.tie,
+            q_from, q_to, order, self.dist, self.nbr, self.deg, self.room, self.goal, self._now,
+            self._next, self._cand, self._key, self.state, self.swap, self._frames,
         ))  # fmt: skip
+
+    def arrays(self) -> tuple:
+        """The map and work arrays of ``kernels.pibt_step`` (for compiled callers:
+        ``space.Space.visit``)."""
+        return (self.nbr, self.deg, self.room, self._now, self._next, self._cand,
+                self._key, self.state, self.swap, self._frames)  # fmt: skip
 
     def next(self, q_from: np.ndarray, order: np.ndarray) -> np.ndarray:
         """The unconstrained next configuration (PIBT always finds one)."""
@@ -84,6 +93,14 @@ class Generator:
 
     def at_goal(self, q: np.ndarray) -> int:
         return int(kernels.on_goal(q, self.goal))
+
+
+def room_of(nbr: np.ndarray, deg: np.ndarray) -> np.ndarray:
+    """Per cell, a lower bound on its exits besides the cell an agent comes from, not counting
+    dead ends: two or more is room to pass, which the swap checks of ``kernels`` read at once
+    instead of looking at the neighbours (the swap checks were 90 of a step's 210 us)."""
+    dead = np.where(nbr >= 0, deg[np.maximum(nbr, 0)] == 1, False).sum(axis=1)
+    return (deg - 1 - dead).astype(np.int32)
 
 
 def initial_priorities(gen: Generator, q: np.ndarray, by_depth: bool = True) -> np.ndarray:
@@ -101,7 +118,8 @@ def initial_priorities(gen: Generator, q: np.ndarray, by_depth: bool = True) -> 
     if not d.size or not by_depth:
         return d / (d.max() + 1.0) if d.size else d
     depth = kernels.goal_depth(gen.nbr, gen.goal)[gen.goal].astype(np.float64)
-    return (depth + d / (d.max() + 1.0)) / (depth.max() + 1.0)
+    # depth is -1 everywhere when no free cell lies off the goals (every cell a goal)
+    return (np.maximum(depth, 0.0) + d / (d.max() + 1.0)) / (max(depth.max(), 0.0) + 1.0)
 
 
 def next_priorities(gen: Generator, prio: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -113,12 +131,6 @@ def order_of(prio: np.ndarray) -> np.ndarray:
     return np.argsort(-prio, kind="stable").astype(np.int32)
 
 
-def to_paths(problem: GridProblem, configs: Sequence[np.ndarray]) -> np.ndarray:
-    flat = np.array(configs, dtype=np.int64)
-    w = problem.grid.width
-    return np.stack([flat % w, flat // w], axis=2)
-
-
 def start(
     problem: GridProblem,
     planner: str,
@@ -126,16 +138,18 @@ def start(
     deadline: float | None,
     rng: np.random.Generator,
     dist: np.ndarray | None = None,
+    progress: Callable[[dict], None] | None = None,
 ) -> tuple[Generator, np.ndarray] | PlanResult:
     """A configuration generator for ``problem`` and its distance table (``dist`` when the
     caller has it, row i agent i's), or the result that ends the planner at once (an
-    infeasible problem, a table too large, or the deadline passed while it was computed)."""
+    infeasible problem, a table too large, or the deadline passed while it was computed).
+    ``progress``: the distance table's (``distances.agent_distances``)."""
     bad = diagnose(problem)
     if bad is not None:
         return PlanResult(bad[0], planner, None, 0.0, message=bad[1])
     try:
         if dist is None:
-            dist = agent_distances(problem, deadline)
+            dist = agent_distances(problem, deadline, progress)
     except PlanningStopped as stop:
         return PlanResult(stop.status, planner, None, time.perf_counter() - t0,
                           message=stop.message)  # fmt: skip
@@ -178,7 +192,7 @@ def plan(
     """PIBT alone until every robot stands on its own goal (labelled problems)."""
     t0 = time.perf_counter()
     rng = rng if rng is not None else np.random.default_rng(0)
-    started = start(problem, "pibt", t0, deadline, rng)
+    started = start(problem, "pibt", t0, deadline, rng, progress=progress)
     if isinstance(started, PlanResult):
         return started
     gen, dist = started
@@ -190,7 +204,8 @@ def plan(
     status, message = Status.SOLVED, ""
     while not np.array_equal(q, gen.goal):
         now = time.perf_counter()
-        if deadline is not None and now > deadline:
+        # the plan is converted to paths after the loop: keep time for that (a step's worth)
+        if deadline is not None and now > deadline - FINISH_S_PER_CELL * q.size * len(configs):
             status, message = Status.TIMEOUT, "the planning deadline passed"
             break
         if len(configs) > cap:
@@ -204,7 +219,9 @@ def plan(
         configs.append(q)
         prio = next_priorities(gen, prio, q)
     elapsed = time.perf_counter() - t0
-    paths = to_paths(problem, configs) if status is Status.SOLVED else None
+    paths = None
+    if status is Status.SOLVED:
+        paths = kernels.xy_paths(np.array(configs, dtype=np.int32), problem.grid.width)
     steps = len(configs) - 1
     if paths is None:
         message += f" ({gen.at_goal(q):,} of {problem.n:,} agents on their goals, step {steps})"
