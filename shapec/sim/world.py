@@ -1,12 +1,15 @@
 """The physical world of a DAM run: a pymunk space seen from above, with vectorised access.
 
 Robots are unit squares driven by the thesis' differential-drive model (r = l = 1): wheel speeds
-v1, v2 give a forward speed v1 + v2 along the heading and a turn rate v1 - v2. Each robot body is
-tied to an invisible kinematic *control body* by a PivotJoint and a GearJoint with no position
-bias and bounded force (the pattern of pymunk's tank example): the control body carries the
-commanded velocity, and the joints act like wheel traction, so robots accelerate, push, block
-and get stuck physically while overlapping only by a few hundredths of a unit (setting
-``body.velocity`` directly would let robots drive into each other).
+v1, v2 give a forward speed v1 + v2 along the heading and a turn rate v1 - v2. The wheels act
+as traction of bounded force: every step each robot's velocity moves toward the commanded one
+by at most the impulse the wheels can give in a step (``traction`` * dt for the linear part,
+the matching torque for the turn), and pymunk's contact solver then resolves the collisions, so
+robots accelerate, push, block and get stuck physically while overlapping only by a few
+hundredths of a unit (setting ``body.velocity`` to the command outright would be a drive of
+infinite force: robots would drive into each other). The drive is a few numpy expressions
+over all robots, written as forces; the space holds only the robots' bodies, so its step costs
+the bodies and their contacts and not two wheel joints a robot (see ``_drive``).
 
 Everything per step is done on numpy arrays over all robots: velocities go in and poses and
 velocities come out through ``pymunk.batch`` (``shapec.sim.batch``), one call each, instead of
@@ -49,7 +52,7 @@ _READ_FIELDS = (
     | pb.BodyFields.VELOCITY
     | pb.BodyFields.ANGULAR_VELOCITY
 )
-_WRITE_FIELDS = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
+_WRITE_FIELDS = pb.BodyFields.FORCE | pb.BodyFields.TORQUE
 
 
 def _nothing_pending(space: pymunk.Space) -> bool:
@@ -110,9 +113,10 @@ class World:
         skin: float = 0.02,
         body: float | None = None,
     ) -> None:
-        """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert (the
-        joints' max_force): at 60 a robot reaches 3 sizes/s within one 0.05 s step, and two
-        robots driven head on into each other stall rather than push through."""
+        """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert: at 60
+        a robot reaches 3 sizes/s within one 0.05 s step, and two robots driven head on into
+        each other stall rather than push through. ``iterations`` and ``substeps`` are the
+        contact solver's: each step is ``substeps`` space steps of dt / substeps."""
         if width <= 0 or height <= 0:
             raise ValueError(f"arena must have a positive size, got {width} x {height}")
         if dt <= 0:
@@ -146,10 +150,13 @@ class World:
         self._add_obstacles()
 
         self._bodies: list[pymunk.Body] = []
-        self._controls: list[pymunk.Body] = []
-        self._joints: list[tuple[pymunk.Constraint, pymunk.Constraint]] = []
-        self._body_ids: list[int] = []  # native ids of the bodies and control bodies (fixed)
-        self._control_ids: list[int] = []
+        self._body_ids: list[int] = []  # native ids of the bodies (fixed)
+        # The most the wheels change a robot's velocity in one step: the linear impulse
+        # traction * dt on a body of mass 1, and a torque of traction / 3 on its moment.
+        self._dv_max = self.traction * self.dt
+        core = self.body - 2.0 * self.skin
+        self._moment = pymunk.moment_for_box(1.0, (core, core))
+        self._dw_max = self.traction / 3.0 * self.dt / self._moment
         # Per robot (angle, x, y, vx, vy, w) as read after the last step; angle unwrapped.
         self._state = np.zeros((0, 6))
         self._pose_cache: np.ndarray | None = None
@@ -159,6 +166,7 @@ class World:
         self._w = np.zeros(0)
         self._docked = np.zeros(0, dtype=bool)
         self._dist = np.zeros(0)
+        self._aimed = np.zeros(0)  # per robot, the turn rate the drive aimed for last step
 
         self._read = Batch(space, _READ_FIELDS, "pmSpaceBodyGetIteratorFuncBatched")
         self._contacts = Contacts(space, self.skin)
@@ -216,6 +224,7 @@ class World:
         self._docked = np.concatenate([self._docked, np.zeros(k, dtype=bool)])
         self._free = np.concatenate([self._free, np.ones(k)])
         self._dist = np.concatenate([self._dist, np.zeros(k)])
+        self._aimed = np.concatenate([self._aimed, np.zeros(k)])
         self._contacts.forget(len(self._bodies))
         self._dirty = True
         return list(range(first, first + k))
@@ -229,32 +238,13 @@ class World:
         # touch, which keeps the squares' own overlap small at speed (see max_overlap).
         core = self.body - 2.0 * self.skin
         shape = pymunk.Poly.create_box(body, (core, core), radius=self.skin)
-        shape.mass = 1.0
         shape.friction = self.friction
         shape.collision_type = _ROBOT_TYPE
-        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        control.position = body.position
-        self._space.add(body, shape, control)
-        joints = self._make_joints(control, body)
-        self._space.add(*joints)
+        body.mass = 1.0  # mass and moment on the body: the moment is the drive's (dock/undock)
+        body.moment = self._moment
+        self._space.add(body, shape)
         self._bodies.append(body)
-        self._controls.append(control)
-        self._joints.append(joints)
         self._body_ids.append(body.id)
-        self._control_ids.append(control.id)
-
-    def _make_joints(
-        self, control: pymunk.Body, body: pymunk.Body
-    ) -> tuple[pymunk.Constraint, pymunk.Constraint]:
-        """Wheel traction: velocity-only joints (max_bias 0) with bounded force."""
-        pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
-        pivot.max_bias = 0.0
-        pivot.max_force = self.traction
-        gear = pymunk.GearJoint(control, body, 0.0, 1.0)
-        gear.max_bias = 0.0
-        # Torque for the same angular response: I = 1/6 for a unit square of mass 1.
-        gear.max_force = self.traction / 6.0 * 2.0
-        return pivot, gear
 
     # ------------------------------------------------------------------ reading
     @property
@@ -364,17 +354,7 @@ class World:
         write, the pymunk steps, one batch read of bodies and one of contacts."""
         if self._dirty:
             self._relayout()
-        phi = self._state[:, 0]
-        out = self._out
-        out[:] = self._rows[:, 3:6]  # every body keeps its velocity ...
-        ctrl = self._ctrl_rows  # ... but the free robots' control bodies get the commands
-        v, w = self._v, self._w
-        if self._any_docked:
-            free = self._ctrl_robots
-            v, w, phi = v[free], w[free], phi[free]
-        out[ctrl, 0] = v * np.cos(phi)
-        out[ctrl, 1] = v * np.sin(phi)
-        out[ctrl, 2] = w
+        self._drive(self._out)  # docked robots' rows stay 0
         self._write.put()
         space, h = self._space, self._h
         for _ in range(self.substeps):
@@ -388,6 +368,53 @@ class World:
             self._read_bodies()
             self._contacts.read(self._docked, self.time)
 
+    def _drive(self, out: np.ndarray) -> None:
+        """The wheels' force and torque on the free robots' rows of ``out`` (fx, fy, torque
+        per body row), for the step's first substep.
+
+        Each free robot's velocity is to move toward the commanded one (speed v along its
+        heading, turn rate w) by at most ``_dv_max`` (a vector clamp: the wheels push with
+        bounded force in any direction) and ``_dw_max``: a lone robot reaches its command
+        within a step, a blocked one keeps pushing with bounded force. The change goes in as a
+        force because chipmunk applies forces after moving the bodies and before solving the
+        contacts: the solver sees the push, where a velocity written before the step would
+        move the body into what blocks it first. A robot still in contact also turns against
+        the spin the contacts gave it in the last step (within the same torque bound): a push
+        off the centre line would otherwise turn two robots driven head on round each other,
+        step by step, where wheels hold the heading. This is what two wheel joints a robot
+        to a kinematic control body did inside the solver; they cost the space step more
+        than the robots' contacts (``benchmarks/sim_speed.py --breakdown``)."""
+        rows = self._drive_rows
+        st = self._state
+        v, w, phi = self._v, self._w, st[:, 0]
+        vel = st[:, 3:6]
+        # The turn the contacts gave a robot in the last step: it ended as read, not as the
+        # drive aimed it.
+        spin = np.where(self._contacts.bumped(), vel[:, 2] - self._aimed, 0.0)
+        if self._any_docked:
+            free = self._drive_robots
+            v, w, phi, vel, spin = v[free], w[free], phi[free], vel[free], spin[free]
+        vx, vy, wc = vel[:, 0], vel[:, 1], vel[:, 2]
+        dx = v * np.cos(phi) - vx
+        dy = v * np.sin(phi) - vy
+        lim = self._dv_max
+        big = dx * dx + dy * dy > lim * lim
+        if big.any():
+            scale = lim / np.sqrt(dx[big] * dx[big] + dy[big] * dy[big])
+            dx[big] *= scale
+            dy[big] *= scale
+        dw = w - wc - spin
+        np.minimum(np.maximum(dw, -self._dw_max, out=dw), self._dw_max, out=dw)
+        if self._any_docked:
+            self._aimed[free] = wc + dw
+        else:
+            self._aimed[:] = wc + dw
+        # A force f acts for one substep h on mass 1: dv = f h (chipmunk resets it after).
+        k = 1.0 / self._h
+        out[rows, 0] = dx * k
+        out[rows, 1] = dy * k
+        out[rows, 2] = dw * (k * self._moment)
+
     def _relayout(self) -> None:
         """Map batch rows to robots after bodies were added or changed type (the native body
         order changes then)."""
@@ -396,11 +423,10 @@ class World:
         ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
         order = np.argsort(ids, kind="stable")
         robot_ids = np.array(self._body_ids, dtype=np.uintp)
-        # Docked robots' control bodies are out of the space (see dock).
-        self._ctrl_robots = np.flatnonzero(~self._docked)
-        control_ids = np.array(self._control_ids, dtype=np.uintp)[self._ctrl_robots]
         self._body_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
-        self._ctrl_rows = order[np.searchsorted(ids, control_ids, sorter=order)].astype(np.intp)
+        # Docked robots are static: the wheels drive only the free ones' rows.
+        self._drive_robots = np.flatnonzero(~self._docked)
+        self._drive_rows = self._body_rows[self._drive_robots]
         self._contacts.relayout(robot_ids)
         self._out = np.zeros((len(ids), 3))
         self._write = Batch(self._space, _WRITE_FIELDS, "pmSpaceBodySetIteratorFuncBatched")
@@ -437,17 +463,12 @@ class World:
         """Fix robot i at this exact pose as part of the organism (static, exact lattice pose)."""
         body = self._bodies[i]
         if not self._docked[i]:
-            self._space.remove(*self._joints[i])
-            # Its control body drives nothing now: out of the space, out of every step.
-            self._space.remove(self._controls[i])
             body.velocity = (0.0, 0.0)
             body.angular_velocity = 0.0
             body.body_type = pymunk.Body.STATIC
         body.position = (float(x), float(y))
         body.angle = float(phi)
         self._space.reindex_shapes_for_body(body)
-        self._controls[i].velocity = (0.0, 0.0)
-        self._controls[i].angular_velocity = 0.0
         self._docked[i] = True
         self._any_docked = True
         self._free[i] = 0.0
@@ -464,11 +485,11 @@ class World:
         body = self._bodies[i]
         body.body_type = pymunk.Body.DYNAMIC
         body.mass = 1.0
-        body.moment = pymunk.moment_for_box(1.0, (1.0, 1.0))
+        body.moment = self._moment
         body.velocity = (0.0, 0.0)
         body.angular_velocity = 0.0
-        self._space.add(self._controls[i], *self._joints[i])
         self._docked[i] = False
         self._free[i] = 1.0
+        self._aimed[i] = 0.0
         self._any_docked = bool(self._docked.any())
         self._dirty = True
