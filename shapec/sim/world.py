@@ -33,6 +33,7 @@ from pymunk._chipmunk import lib as _cp
 from shapec.lattice import wrap_array
 from shapec.sim.batch import Batch
 from shapec.sim.contacts import Contacts
+from shapec.sim.lone import Lone
 
 #: Average drive speed of the thesis' robots (Table 3.4: about 0.17 m/s = 1.7 sizes/s).
 CRUISE_SPEED = 1.7
@@ -40,6 +41,11 @@ CRUISE_SPEED = 1.7
 MAX_SPEED = 3.0
 #: Hard cap on turn rate [rad/s].
 MAX_TURN = math.pi
+
+#: Weight of the last step in the turn the wheels hold against contacts (see World._drive).
+HOLD_GAIN = 0.5
+#: The most turn rate [rad/s] held against contacts.
+HOLD_MAX = 1.0
 
 _ROBOT_TYPE = 1
 _WALL_TYPE = 2
@@ -112,11 +118,14 @@ class World:
         substeps: int = 2,
         skin: float = 0.02,
         body: float | None = None,
+        lone: bool = True,
     ) -> None:
         """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert: at 60
         a robot reaches 3 sizes/s within one 0.05 s step, and two robots driven head on into
         each other stall rather than push through. ``iterations`` and ``substeps`` are the
-        contact solver's: each step is ``substeps`` space steps of dt / substeps."""
+        contact solver's: each step is ``substeps`` space steps of dt / substeps. With ``lone``
+        a robot that can touch nothing before the next step has no shape in the space (see
+        ``shapec.sim.lone``): the same motion, a cheaper step."""
         if width <= 0 or height <= 0:
             raise ValueError(f"arena must have a positive size, got {width} x {height}")
         if dt <= 0:
@@ -167,9 +176,16 @@ class World:
         self._docked = np.zeros(0, dtype=bool)
         self._dist = np.zeros(0)
         self._aimed = np.zeros(0)  # per robot, the turn rate the drive aimed for last step
+        self._hold = np.zeros(0)  # per robot, the turn held against contacts' spin
 
         self._read = Batch(space, _READ_FIELDS, "pmSpaceBodyGetIteratorFuncBatched")
         self._contacts = Contacts(space, self.skin)
+        self._shapes: list[pymunk.Shape] = []
+        self._cp_shapes: list[object] = []  # their native shapes
+        self._shaped = np.zeros(0, dtype=bool)  # the robot's shape is in the space
+        # The circumradius of a robot's square, its rounded skin included.
+        radius = (self.body - 2.0 * self.skin) / math.sqrt(2.0) + self.skin
+        self._lone = Lone(radius, self.width, self.height, self.obstacles) if lone else None
         self._dirty = True  # body set or types changed: rebuild the row layout
 
     # ------------------------------------------------------------------ construction
@@ -225,6 +241,8 @@ class World:
         self._free = np.concatenate([self._free, np.ones(k)])
         self._dist = np.concatenate([self._dist, np.zeros(k)])
         self._aimed = np.concatenate([self._aimed, np.zeros(k)])
+        self._hold = np.concatenate([self._hold, np.zeros(k)])
+        self._shaped = np.concatenate([self._shaped, np.ones(k, dtype=bool)])
         self._contacts.forget(len(self._bodies))
         self._dirty = True
         return list(range(first, first + k))
@@ -244,6 +262,8 @@ class World:
         body.moment = self._moment
         self._space.add(body, shape)
         self._bodies.append(body)
+        self._shapes.append(shape)
+        self._cp_shapes.append(shape._shape)
         self._body_ids.append(body.id)
 
     # ------------------------------------------------------------------ reading
@@ -354,6 +374,8 @@ class World:
         write, the pymunk steps, one batch read of bodies and one of contacts."""
         if self._dirty:
             self._relayout()
+        if self._lone is not None:
+            self._update_shapes()
         self._drive(self._out)  # docked robots' rows stay 0
         self._write.put()
         space, h = self._space, self._h
@@ -390,7 +412,14 @@ class World:
         vel = st[:, 3:6]
         # The turn the contacts gave a robot in the last step: it ended as read, not as the
         # drive aimed it.
-        spin = np.where(self._contacts.bumped(), vel[:, 2] - self._aimed, 0.0)
+        # Held as a running mean (weight HOLD_GAIN): a steady push is met, a flickering one
+        # is not amplified.
+        hold = self._hold
+        hold *= 1.0 - HOLD_GAIN
+        hold -= HOLD_GAIN * (vel[:, 2] - self._aimed)
+        hold[~self._contacts.bumped()] = 0.0
+        np.minimum(np.maximum(hold, -HOLD_MAX, out=hold), HOLD_MAX, out=hold)
+        spin = -hold
         if self._any_docked:
             free = self._drive_robots
             v, w, phi, vel, spin = v[free], w[free], phi[free], vel[free], spin[free]
@@ -414,6 +443,31 @@ class World:
         out[rows, 0] = dx * k
         out[rows, 1] = dy * k
         out[rows, 2] = dw * (k * self._moment)
+
+    def _update_shapes(self) -> None:
+        """Shapes out of the space for the robots that can touch nothing in this step, back
+        for those that could. Bodies stay (pymunk moves a body without a shape as it moves
+        one whose shape touches nothing), so the batch rows keep their order."""
+        st = self._state
+        vx, vy = st[:, 3], st[:, 4]
+        # No body moves faster in this step than the fastest now or the speed limit (the
+        # drive aims at most at the limit; equal masses in contact share their speeds).
+        fastest = float(np.sqrt((vx * vx + vy * vy).max())) if len(st) else 0.0
+        near, far = self._lone.split(st[:, 1:3], max(fastest, self.max_speed) * self.dt)
+        shaped = self._shaped
+        far &= shaped & ~self._docked & ~self._contacts.bumped()
+        back = near & ~shaped
+        # Straight through chipmunk: pymunk's add and remove cost ten times the native
+        # calls in Python bookkeeping, and a robot's shape is only ever moved here (and in
+        # dock), never through the Space's own methods. The world keeps the shapes alive.
+        if back.any():
+            for i in np.flatnonzero(back).tolist():
+                _cp.cpSpaceAddShape(self._cp_space, self._cp_shapes[i])
+            shaped |= back
+        if far.any():
+            for i in np.flatnonzero(far).tolist():
+                _cp.cpSpaceRemoveShape(self._cp_space, self._cp_shapes[i])
+            shaped &= ~far
 
     def _relayout(self) -> None:
         """Map batch rows to robots after bodies were added or changed type (the native body
@@ -462,6 +516,9 @@ class World:
     def dock(self, i: int, x: float, y: float, phi: float) -> None:
         """Fix robot i at this exact pose as part of the organism (static, exact lattice pose)."""
         body = self._bodies[i]
+        if not self._shaped[i]:  # a module is always there to be touched
+            _cp.cpSpaceAddShape(self._cp_space, self._cp_shapes[i])
+            self._shaped[i] = True
         if not self._docked[i]:
             body.velocity = (0.0, 0.0)
             body.angular_velocity = 0.0
@@ -491,5 +548,6 @@ class World:
         self._docked[i] = False
         self._free[i] = 1.0
         self._aimed[i] = 0.0
+        self._hold[i] = 0.0
         self._any_docked = bool(self._docked.any())
         self._dirty = True
