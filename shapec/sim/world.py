@@ -179,10 +179,12 @@ class World:
         self._hold = np.zeros(0)  # per robot, the turn held against contacts' spin
 
         self._read = Batch(space, _READ_FIELDS, "pmSpaceBodyGetIteratorFuncBatched")
+        self._ids = Batch(space, pb.BodyFields.BODY_ID, "pmSpaceBodyGetIteratorFuncBatched")
         self._contacts = Contacts(space, self.skin)
-        self._shapes: list[pymunk.Shape] = []
-        self._cp_shapes: list[object] = []  # their native shapes
-        self._shaped = np.zeros(0, dtype=bool)  # the robot's shape is in the space
+        self._cp_bodies: list[object] = []  # the robots' native bodies and shapes
+        self._cp_shapes: list[object] = []
+        self._inside = np.zeros(0, dtype=bool)  # the robot's body and shape are in the space
+        self._force = np.zeros((0, 3))  # per robot, the drive's force and torque this step
         # The circumradius of a robot's square, its rounded skin included.
         radius = (self.body - 2.0 * self.skin) / math.sqrt(2.0) + self.skin
         self._lone = Lone(radius, self.width, self.height, self.obstacles) if lone else None
@@ -242,7 +244,8 @@ class World:
         self._dist = np.concatenate([self._dist, np.zeros(k)])
         self._aimed = np.concatenate([self._aimed, np.zeros(k)])
         self._hold = np.concatenate([self._hold, np.zeros(k)])
-        self._shaped = np.concatenate([self._shaped, np.ones(k, dtype=bool)])
+        self._inside = np.concatenate([self._inside, np.ones(k, dtype=bool)])
+        self._force = np.concatenate([self._force, np.zeros((k, 3))])
         self._contacts.forget(len(self._bodies))
         self._dirty = True
         return list(range(first, first + k))
@@ -262,7 +265,7 @@ class World:
         body.moment = self._moment
         self._space.add(body, shape)
         self._bodies.append(body)
-        self._shapes.append(shape)
+        self._cp_bodies.append(body._body)
         self._cp_shapes.append(shape._shape)
         self._body_ids.append(body.id)
 
@@ -375,8 +378,8 @@ class World:
         if self._dirty:
             self._relayout()
         if self._lone is not None:
-            self._update_shapes()
-        self._drive(self._out)  # docked robots' rows stay 0
+            self._update_lone()
+        self._drive()
         self._write.put()
         space, h = self._space, self._h
         for _ in range(self.substeps):
@@ -387,12 +390,12 @@ class World:
         self.time += self.dt
         self.steps += 1
         if self._bodies:
-            self._read_bodies()
+            self._read_bodies(moved=True)
             self._contacts.read(self._docked, self.time)
 
-    def _drive(self, out: np.ndarray) -> None:
-        """The wheels' force and torque on the free robots' rows of ``out`` (fx, fy, torque
-        per body row), for the step's first substep.
+    def _drive(self) -> None:
+        """The wheels' force and torque on every free robot for the step's first substep:
+        into the batch rows of the robots in the space, and kept for those outside.
 
         Each free robot's velocity is to move toward the commanded one (speed v along its
         heading, turn rate w) by at most ``_dv_max`` (a vector clamp: the wheels push with
@@ -406,23 +409,17 @@ class World:
         step by step, where wheels hold the heading. This is what two wheel joints a robot
         to a kinematic control body did inside the solver; they cost the space step more
         than the robots' contacts (``benchmarks/sim_speed.py --breakdown``)."""
-        rows = self._drive_rows
         st = self._state
         v, w, phi = self._v, self._w, st[:, 0]
         vel = st[:, 3:6]
         # The turn the contacts gave a robot in the last step: it ended as read, not as the
-        # drive aimed it.
-        # Held as a running mean (weight HOLD_GAIN): a steady push is met, a flickering one
-        # is not amplified.
+        # drive aimed it. Held as a running mean (weight HOLD_GAIN): a steady push is met, a
+        # flickering one is not amplified.
         hold = self._hold
         hold *= 1.0 - HOLD_GAIN
         hold -= HOLD_GAIN * (vel[:, 2] - self._aimed)
         hold[~self._contacts.bumped()] = 0.0
         np.minimum(np.maximum(hold, -HOLD_MAX, out=hold), HOLD_MAX, out=hold)
-        spin = -hold
-        if self._any_docked:
-            free = self._drive_robots
-            v, w, phi, vel, spin = v[free], w[free], phi[free], vel[free], spin[free]
         vx, vy, wc = vel[:, 0], vel[:, 1], vel[:, 2]
         dx = v * np.cos(phi) - vx
         dy = v * np.sin(phi) - vy
@@ -432,78 +429,124 @@ class World:
             scale = lim / np.sqrt(dx[big] * dx[big] + dy[big] * dy[big])
             dx[big] *= scale
             dy[big] *= scale
-        dw = w - wc - spin
+        dw = w - wc + hold
         np.minimum(np.maximum(dw, -self._dw_max, out=dw), self._dw_max, out=dw)
-        if self._any_docked:
-            self._aimed[free] = wc + dw
-        else:
-            self._aimed[:] = wc + dw
+        self._aimed[:] = wc + dw  # docked robots' figures are never used (undock resets)
         # A force f acts for one substep h on mass 1: dv = f h (chipmunk resets it after).
         k = 1.0 / self._h
-        out[rows, 0] = dx * k
-        out[rows, 1] = dy * k
-        out[rows, 2] = dw * (k * self._moment)
+        force = self._force
+        force[:, 0] = dx * k
+        force[:, 1] = dy * k
+        force[:, 2] = dw * (k * self._moment)
+        self._out[self._drive_rows] = force[self._drive_in]
 
-    def _update_shapes(self) -> None:
-        """Shapes out of the space for the robots that can touch nothing in this step, back
-        for those that could. Bodies stay (pymunk moves a body without a shape as it moves
-        one whose shape touches nothing), so the batch rows keep their order."""
+    def _update_lone(self) -> None:
+        """Out of the space for the robots that can touch nothing in this step (body and
+        shape), back in for those that could."""
         st = self._state
         vx, vy = st[:, 3], st[:, 4]
         # No body moves faster in this step than the fastest now or the speed limit (the
         # drive aims at most at the limit; equal masses in contact share their speeds).
         fastest = float(np.sqrt((vx * vx + vy * vy).max())) if len(st) else 0.0
         near, far = self._lone.split(st[:, 1:3], max(fastest, self.max_speed) * self.dt)
-        shaped = self._shaped
-        far &= shaped & ~self._docked & ~self._contacts.bumped()
-        back = near & ~shaped
-        # Straight through chipmunk: pymunk's add and remove cost ten times the native
-        # calls in Python bookkeeping, and a robot's shape is only ever moved here (and in
-        # dock), never through the Space's own methods. The world keeps the shapes alive.
-        if back.any():
-            for i in np.flatnonzero(back).tolist():
-                _cp.cpSpaceAddShape(self._cp_space, self._cp_shapes[i])
-            shaped |= back
-        if far.any():
-            for i in np.flatnonzero(far).tolist():
-                _cp.cpSpaceRemoveShape(self._cp_space, self._cp_shapes[i])
-            shaped &= ~far
+        inside = self._inside
+        far &= inside & ~self._docked & ~self._contacts.bumped()
+        back = near & ~inside
+        if not (back.any() or far.any()):
+            return
+        for i in np.flatnonzero(back).tolist():
+            self._enter(i)
+        for i in np.flatnonzero(far).tolist():
+            self._leave(i)
+        inside |= back
+        inside &= ~far
+        self._map_rows()
+
+    # Straight through chipmunk: pymunk's add and remove cost ten times the native calls in
+    # Python bookkeeping, and a robot's body and shape only ever go in or out here, never
+    # through the Space's own methods. The world keeps both alive.
+    def _enter(self, i: int) -> None:
+        """Robot i's body, at its state as integrated outside, and its shape into the space."""
+        a, x, y, vx, vy, w = self._state[i].tolist()
+        body = self._cp_bodies[i]
+        _cp.cpBodySetAngle(body, a)
+        _cp.cpBodySetPosition(body, (x, y))
+        _cp.cpBodySetVelocity(body, (vx, vy))
+        _cp.cpBodySetAngularVelocity(body, w)
+        _cp.cpSpaceAddBody(self._cp_space, body)
+        _cp.cpSpaceAddShape(self._cp_space, self._cp_shapes[i])
+
+    def _leave(self, i: int) -> None:
+        _cp.cpSpaceRemoveShape(self._cp_space, self._cp_shapes[i])
+        _cp.cpSpaceRemoveBody(self._cp_space, self._cp_bodies[i])
+
+    def _coast(self, idx: np.ndarray) -> np.ndarray:
+        """The (angle, x, y, vx, vy, w) rows after this step of the robots ``idx`` outside
+        the space: chipmunk's own integration of a body that touches nothing
+        (``cpBodyUpdatePosition`` then ``cpBodyUpdateVelocity`` per substep, the force and
+        torque only in the first, no damping or gravity), float operation for float
+        operation, so a robot moves to the bit as it would in the space."""
+        st = self._state[idx]
+        a, x, y, vx, vy, w = (st[:, c].copy() for c in range(6))
+        fx, fy, t = (self._force[idx, c] for c in range(3))
+        zero = np.zeros(len(idx))
+        h, i_inv = self._h, 1.0 / self._moment
+        for sub in range(self.substeps):
+            x = x + (vx + 0.0) * h
+            y = y + (vy + 0.0) * h
+            a = a + (w + 0.0) * h
+            if sub:
+                fx = fy = t = zero
+            vx = vx * 1.0 + (0.0 + fx * 1.0) * h
+            vy = vy * 1.0 + (0.0 + fy * 1.0) * h
+            w = w * 1.0 + t * i_inv * h
+        return np.stack([a, x, y, vx, vy, w], axis=1)
 
     def _relayout(self) -> None:
-        """Map batch rows to robots after bodies were added or changed type (the native body
-        order changes then)."""
-        buf = pb.Buffer()
-        pb.get_space_bodies(self._space, pb.BodyFields.BODY_ID, buf)
-        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
-        order = np.argsort(ids, kind="stable")
-        robot_ids = np.array(self._body_ids, dtype=np.uintp)
-        self._body_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
-        # Docked robots are static: the wheels drive only the free ones' rows.
-        self._drive_robots = np.flatnonzero(~self._docked)
-        self._drive_rows = self._body_rows[self._drive_robots]
-        self._contacts.relayout(robot_ids)
-        self._out = np.zeros((len(ids), 3))
+        """After bodies were added or changed type: the batch transfers and the rows."""
         self._write = Batch(self._space, _WRITE_FIELDS, "pmSpaceBodySetIteratorFuncBatched")
-        self._write.buffer.set_float_buf(self._out.reshape(-1))
-        self._nrows = len(ids)
+        self._contacts.relayout(np.array(self._body_ids, dtype=np.uintp))
         self._h = self.dt / self.substeps
         self._any_docked = bool(self._docked.any())
         self._free = (~self._docked).astype(float)
-        self._read_bodies()
+        self._map_rows()
+        self._read_bodies(moved=False)
         self._dirty = False
 
-    def _read_bodies(self) -> None:
-        """Robot rows (angle, x, y, vx, vy, w) from one batch read; path length accumulates."""
+    def _map_rows(self) -> None:
+        """Which batch row holds which robot in the space (the native order changes when
+        bodies come, go or change type)."""
+        self._ids.get()
+        ids = self._ids.ints()
+        order = np.argsort(ids, kind="stable")
+        self._in_robots = np.flatnonzero(self._inside)
+        robot_ids = np.array(self._body_ids, dtype=np.uintp)[self._in_robots]
+        self._in_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
+        self._out_robots = np.flatnonzero(~self._inside)
+        # Docked robots are static: the wheels drive only the free ones' rows.
+        driven = ~self._docked[self._in_robots]
+        self._drive_in = self._in_robots[driven]
+        self._drive_rows = self._in_rows[driven]
+        self._out = np.zeros((len(ids), 3))
+        self._write.buffer.set_float_buf(self._out.reshape(-1))
+        self._nrows = len(ids)
+
+    def _read_bodies(self, moved: bool) -> None:
+        """Robot rows (angle, x, y, vx, vy, w) from one batch read, and for the robots
+        outside the space their own step if the world ``moved``; path length accumulates."""
         self._read.get()
         rows = self._read.floats().reshape(self._nrows, 6)
-        self._rows = rows
-        new = rows[self._body_rows]
+        new = np.empty_like(self._state)
+        new[self._in_robots] = rows[self._in_rows]
+        if len(self._out_robots):
+            out = self._out_robots
+            new[out] = self._coast(out) if moved else self._state[out]
         d = new[:, 1:3] - self._state[:, 1:3]
         d *= d  # the same products and sum as einsum("ij,ij->i"), without its parsing
-        moved = np.sqrt(d[:, 0] + d[:, 1])
+        dist = np.sqrt(d[:, 0] + d[:, 1])
         if self._any_docked:
-            moved *= self._free
-        self._dist += moved
+            dist *= self._free
+        self._dist += dist
         self._state = new
         self._pose_cache = None
 
@@ -516,9 +559,9 @@ class World:
     def dock(self, i: int, x: float, y: float, phi: float) -> None:
         """Fix robot i at this exact pose as part of the organism (static, exact lattice pose)."""
         body = self._bodies[i]
-        if not self._shaped[i]:  # a module is always there to be touched
-            _cp.cpSpaceAddShape(self._cp_space, self._cp_shapes[i])
-            self._shaped[i] = True
+        if not self._inside[i]:  # a module is always there to be touched
+            self._enter(i)
+            self._inside[i] = True
         if not self._docked[i]:
             body.velocity = (0.0, 0.0)
             body.angular_velocity = 0.0
