@@ -380,9 +380,9 @@ class World:
         if self._lone is not None:
             self._update_lone()
         self._drive()
-        self._write.put()
         space, h = self._space, self._h
         for _ in range(self.substeps):
+            self._write.put()  # chipmunk clears a body's force after each substep
             if _nothing_pending(space):
                 _cp.cpSpaceStep(self._cp_space, h)
             else:
@@ -394,8 +394,8 @@ class World:
             self._contacts.read(self._docked, self.time)
 
     def _drive(self) -> None:
-        """The wheels' force and torque on every free robot for the step's first substep:
-        into the batch rows of the robots in the space, and kept for those outside.
+        """The wheels' force and torque on every free robot, the same in each substep: into
+        the batch rows of the robots in the space, and kept for those outside.
 
         Each free robot's velocity is to move toward the commanded one (speed v along its
         heading, turn rate w) by at most ``_dv_max`` (a vector clamp: the wheels push with
@@ -432,8 +432,11 @@ class World:
         dw = w - wc + hold
         np.minimum(np.maximum(dw, -self._dw_max, out=dw), self._dw_max, out=dw)
         self._aimed[:] = wc + dw  # docked robots' figures are never used (undock resets)
-        # A force f acts for one substep h on mass 1: dv = f h (chipmunk resets it after).
-        k = 1.0 / self._h
+        # A force f acts for the step's substeps, dt in all, on mass 1: dv = f dt. Spread
+        # over the substeps, the push each contact solve meets is that of one substep (half
+        # the deepest overlap in a crowd of robots driven into each other, against all of
+        # it in the first substep).
+        k = 1.0 / self.dt
         force = self._force
         force[:, 0] = dx * k
         force[:, 1] = dy * k
@@ -483,20 +486,17 @@ class World:
     def _coast(self, idx: np.ndarray) -> np.ndarray:
         """The (angle, x, y, vx, vy, w) rows after this step of the robots ``idx`` outside
         the space: chipmunk's own integration of a body that touches nothing
-        (``cpBodyUpdatePosition`` then ``cpBodyUpdateVelocity`` per substep, the force and
-        torque only in the first, no damping or gravity), float operation for float
+        (``cpBodyUpdatePosition`` then ``cpBodyUpdateVelocity`` per substep, the drive's
+        force and torque in each, no damping or gravity), float operation for float
         operation, so a robot moves to the bit as it would in the space."""
         st = self._state[idx]
         a, x, y, vx, vy, w = (st[:, c].copy() for c in range(6))
         fx, fy, t = (self._force[idx, c] for c in range(3))
-        zero = np.zeros(len(idx))
         h, i_inv = self._h, 1.0 / self._moment
-        for sub in range(self.substeps):
+        for _ in range(self.substeps):
             x = x + (vx + 0.0) * h
             y = y + (vy + 0.0) * h
             a = a + (w + 0.0) * h
-            if sub:
-                fx = fy = t = zero
             vx = vx * 1.0 + (0.0 + fx * 1.0) * h
             vy = vy * 1.0 + (0.0 + fy * 1.0) * h
             w = w * 1.0 + t * i_inv * h
