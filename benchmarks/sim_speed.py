@@ -1,12 +1,14 @@
-"""Steps per second of ``World.step`` against a bare pymunk step of the same bodies.
+"""Steps per second of ``World.step``, with and without lone robots outside the space.
 
 Robots are driven by random wheel commands (new ones every 20 steps, as a controller would set
-them) at the thesis' density of about 30 robots on 20 x 20. For each size it prints our steps
-per second (best of three runs), the real-time factor (simulated seconds per wall second at
-dt = 0.05), the bare ``space.step`` rate of the very same space (the substeps included), our
-overhead over it, and the deepest overlap of two squares seen.
+them) at the thesis' density of about 30 robots on 20 x 20 (``--density`` robots per unit area
+for another). For each size it prints our steps per second (best of three runs) and the
+real-time factor (simulated seconds per wall second at dt = 0.05), the same world with every
+robot in the space (``World(lone=False)``), the bare ``space.step`` rate of our space as it
+ended (the substeps included; the lone robots are not in it, and nobody is driven), how many
+robots were in the space at the end, and the deepest overlap of two squares seen.
 
-    python benchmarks/sim_speed.py [--steps N] [--sizes 30,150,500]
+    python benchmarks/sim_speed.py [--steps N] [--sizes 30,150,500] [--density D]
 """
 
 from __future__ import annotations
@@ -20,17 +22,17 @@ import numpy as np
 from shapec.sim.world import World
 
 
-def build(n: int, seed: int) -> World:
-    """n robots on a jittered grid, random headings, in an arena of the thesis' density."""
-    side = math.sqrt(n / 30.0) * 20.0
+def build(n: int, seed: int, density: float, lone: bool) -> World:
+    """n robots on a jittered grid, random headings, in a square arena of this density."""
+    side = math.sqrt(n / density)
     rng = np.random.default_rng(seed)
-    world = World(side, side)
+    world = World(side, side, lone=lone)
     g = math.ceil(math.sqrt(n))
     gap = (side - 2.0) / g
-    for k in range(n):
-        x = 1.5 + (k % g) * gap + rng.uniform(-0.2, 0.2)
-        y = 1.5 + (k // g) * gap + rng.uniform(-0.2, 0.2)
-        world.add_robot(x, y, rng.uniform(-math.pi, math.pi))
+    poses = [(1.5 + (k % g) * gap + rng.uniform(-0.2, 0.2),
+              1.5 + (k // g) * gap + rng.uniform(-0.2, 0.2),
+              rng.uniform(-math.pi, math.pi)) for k in range(n)]  # fmt: skip
+    world.add_robots(poses)
     return world
 
 
@@ -60,21 +62,24 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=0, help="steps per size (default: by size)")
     ap.add_argument("--sizes", default="30,150,500")
+    ap.add_argument("--density", type=float, default=30.0 / 400.0)
     args = ap.parse_args()
-    head = ("robots", "steps/s", "x real", "bare/s", "overhead", "overlap")
-    print("{:>6} {:>9} {:>7} {:>9} {:>8} {:>8}".format(*head))
+    head = ("robots", "steps/s", "x real", "all in/s", "bare/s", "inside", "overlap")
+    print("{:>6} {:>9} {:>7} {:>9} {:>9} {:>7} {:>8}".format(*head))
     for n in (int(s) for s in args.sizes.split(",")):
         steps = args.steps or max(200, 120_000 // n)
-        world = build(n, seed=1)
-        drive(world, 20, seed=2)  # warm up: first contacts, caches
-        # Best of three: the machine is shared, and the minimum is the least disturbed figure.
-        ours = min(drive(world, steps, seed=3 + r) for r in range(3))
-        plain = min(bare(world, steps) for _ in range(3))
-        rate = steps / ours
-        print(
-            f"{n:>6} {rate:>9.0f} {rate * world.dt:>7.0f} {steps / plain:>9.0f} "
-            f"{ours / plain:>7.2f}x {world.max_overlap():>8.3f}"
-        )
+        rates = []
+        for lone in (True, False):
+            world = build(n, 1, args.density, lone)
+            drive(world, 20, seed=2)  # warm up: first contacts, caches
+            # Best of three: the machine is shared, and the minimum is the least disturbed.
+            rates.append(steps / min(drive(world, steps, seed=3 + r) for r in range(3)))
+            if lone:
+                lone_world = world
+        plain = steps / min(bare(lone_world, steps) for _ in range(3))
+        inside = int(lone_world._inside.sum())
+        print(f"{n:>6} {rates[0]:>9.0f} {rates[0] * lone_world.dt:>7.0f} {rates[1]:>9.0f} "
+              f"{plain:>9.0f} {inside:>7} {lone_world.max_overlap():>8.3f}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from shapec.sim import lone
-from shapec.sim.world import World
+from shapec.sim.world import LONE_MIN, World
 
 
 def _radius(w: World) -> float:
@@ -18,7 +18,7 @@ def _radius(w: World) -> float:
 def test_a_lone_robot_moves_to_the_bit_as_in_the_space() -> None:
     # Far from everything, the robot is outside the space in one world and in it in the
     # other: the numpy coast must be chipmunk's integration, float op for float op.
-    worlds = [World(40, 40), World(40, 40, lone=False)]
+    worlds = [World(40, 40, lone=True), World(40, 40, lone=False)]
     rng = np.random.default_rng(4)
     for w in worlds:
         w.add_robot(20.0, 20.0, 0.3)
@@ -38,7 +38,7 @@ def test_no_robot_outside_the_space_is_within_reach_of_anything() -> None:
     # A crowd driven blindly, walls included: after every step each robot near another one
     # or a wall (closer than the squares' circumradii allow without touching) is inside.
     side = 24.0
-    w = World(side, side)
+    w = World(side, side, lone=True)
     rng = np.random.default_rng(9)
     g = 7
     w.add_robots([(2.0 + 3.2 * (k % g), 2.0 + 3.2 * (k // g), float(rng.uniform(-3, 3)))
@@ -61,6 +61,17 @@ def test_no_robot_outside_the_space_is_within_reach_of_anything() -> None:
     assert outside_seen > 0  # the mechanism was exercised
     assert w._inside[24]  # a docked module stays in the space
     assert w.max_overlap() < 0.1
+
+
+def test_lone_robots_leave_the_space_by_default_only_in_a_big_swarm() -> None:
+    small, big = World(100, 100), World(400, 400)
+    small.add_robots([(5.0 + 3.0 * (k % 30), 5.0 + 3.0 * (k // 30), 0.0) for k in range(30)])
+    big.add_robots([(2.0 + 3.0 * (k % 130), 2.0 + 3.0 * (k // 130), 0.0)
+                    for k in range(LONE_MIN + 1)])  # fmt: skip
+    for w in (small, big):
+        w.step()
+    assert small._inside.all()
+    assert not big._inside.all()
 
 
 def test_the_cell_kernel_finds_the_same_nearest_distances() -> None:

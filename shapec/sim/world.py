@@ -42,6 +42,11 @@ MAX_SPEED = 3.0
 #: Hard cap on turn rate [rad/s].
 MAX_TURN = math.pi
 
+#: Above this many robots the world takes lone robots out of the space by default: on DAM
+#: runs (CPU clock, one process) a 300-robot run costs 1.15x with it, a 1,000-robot run
+#: about the same, a 10,000-robot run 0.6x.
+LONE_MIN = 1000
+
 #: Weight of the last step in the turn the wheels hold against contacts (see World._drive).
 HOLD_GAIN = 0.5
 #: The most turn rate [rad/s] held against contacts.
@@ -118,14 +123,16 @@ class World:
         substeps: int = 2,
         skin: float = 0.02,
         body: float | None = None,
-        lone: bool = True,
+        lone: bool | None = None,
     ) -> None:
         """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert: at 60
         a robot reaches 3 sizes/s within one 0.05 s step, and two robots driven head on into
         each other stall rather than push through. ``iterations`` and ``substeps`` are the
         contact solver's: each step is ``substeps`` space steps of dt / substeps. With ``lone``
-        a robot that can touch nothing before the next step has no shape in the space (see
-        ``shapec.sim.lone``): the same motion, a cheaper step."""
+        a robot that can touch nothing before the next step is outside the space (see
+        ``shapec.sim.lone``): the same motion, a cheaper step in a big sparse swarm, a dearer
+        one in a small swarm (numpy calls on a few rows); by default it is on above
+        ``LONE_MIN`` robots."""
         if width <= 0 or height <= 0:
             raise ValueError(f"arena must have a positive size, got {width} x {height}")
         if dt <= 0:
@@ -187,7 +194,9 @@ class World:
         self._force = np.zeros((0, 3))  # per robot, the drive's force and torque this step
         # The circumradius of a robot's square, its rounded skin included.
         radius = (self.body - 2.0 * self.skin) / math.sqrt(2.0) + self.skin
-        self._lone = Lone(radius, self.width, self.height, self.obstacles) if lone else None
+        self._lone = Lone(radius, self.width, self.height, self.obstacles)
+        self._lone_wanted = lone
+        self._lone_on = False
         self._dirty = True  # body set or types changed: rebuild the row layout
 
     # ------------------------------------------------------------------ construction
@@ -377,7 +386,7 @@ class World:
         write, the pymunk steps, one batch read of bodies and one of contacts."""
         if self._dirty:
             self._relayout()
-        if self._lone is not None:
+        if self._lone_on:
             self._update_lone()
         self._drive()
         space, h = self._space, self._h
@@ -404,11 +413,12 @@ class World:
         force because chipmunk applies forces after moving the bodies and before solving the
         contacts: the solver sees the push, where a velocity written before the step would
         move the body into what blocks it first. A robot still in contact also turns against
-        the spin the contacts gave it in the last step (within the same torque bound): a push
-        off the centre line would otherwise turn two robots driven head on round each other,
-        step by step, where wheels hold the heading. This is what two wheel joints a robot
-        to a kinematic control body did inside the solver; they cost the space step more
-        than the robots' contacts (``benchmarks/sim_speed.py --breakdown``)."""
+        the spin the contacts gave it (a running mean, at most ``HOLD_MAX``; more, and a
+        wedged robot's held turn winds up into its neighbours): a push off the centre line
+        would otherwise turn two robots driven head on round each other, step by step, where
+        wheels hold the heading. Two wheel joints a robot to a
+        kinematic control body did this inside the solver, at 2.7 times the cost of a space
+        step of 10,000 robots without them (docs/dam.md, "How a run is computed")."""
         st = self._state
         v, w, phi = self._v, self._w, st[:, 0]
         vel = st[:, 3:6]
@@ -509,6 +519,12 @@ class World:
         self._h = self.dt / self.substeps
         self._any_docked = bool(self._docked.any())
         self._free = (~self._docked).astype(float)
+        wanted = self._lone_wanted
+        self._lone_on = self.n > LONE_MIN if wanted is None else wanted
+        if not self._lone_on:
+            for i in np.flatnonzero(~self._inside).tolist():
+                self._enter(i)
+            self._inside[:] = True
         self._map_rows()
         self._read_bodies(moved=False)
         self._dirty = False
