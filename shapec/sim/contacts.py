@@ -102,6 +102,10 @@ class Contacts:
             self._cache = {}
         return self._cache
 
+    def touching(self) -> bool:
+        """Whether any two bodies touched in the last step."""
+        return self._rows is not None
+
     def bumped(self) -> np.ndarray:
         """(n,) bool: touched a robot, wall or obstacle during the last step (do not modify)."""
         cache = self._summary()

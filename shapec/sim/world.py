@@ -184,6 +184,7 @@ class World:
         self._dist = np.zeros(0)
         self._aimed = np.zeros(0)  # per robot, the turn rate the drive aimed for last step
         self._hold = np.zeros(0)  # per robot, the turn held against contacts' spin
+        self._holding = False  # some robot holds a turn
 
         self._read = Batch(space, _READ_FIELDS, "pmSpaceBodyGetIteratorFuncBatched")
         self._ids = Batch(space, pb.BodyFields.BODY_ID, "pmSpaceBodyGetIteratorFuncBatched")
@@ -426,32 +427,37 @@ class World:
         # drive aimed it. Held as a running mean (weight HOLD_GAIN): a steady push is met, a
         # flickering one is not amplified.
         hold = self._hold
-        hold *= 1.0 - HOLD_GAIN
-        hold -= HOLD_GAIN * (vel[:, 2] - self._aimed)
-        hold[~self._contacts.bumped()] = 0.0
-        np.minimum(np.maximum(hold, -HOLD_MAX, out=hold), HOLD_MAX, out=hold)
-        vx, vy, wc = vel[:, 0], vel[:, 1], vel[:, 2]
-        dx = v * np.cos(phi) - vx
-        dy = v * np.sin(phi) - vy
+        if self._contacts.touching() or self._holding:  # else it stays all zeros
+            hold *= 1.0 - HOLD_GAIN
+            hold -= HOLD_GAIN * (vel[:, 2] - self._aimed)
+            hold[~self._contacts.bumped()] = 0.0
+            np.minimum(np.maximum(hold, -HOLD_MAX, out=hold), HOLD_MAX, out=hold)
+            self._holding = bool(hold.any())
+        # d: the change toward the command, (dvx, dvy, dw) a row, in few numpy calls.
+        d = np.empty((len(st), 3))
+        np.cos(phi, out=d[:, 0])
+        np.sin(phi, out=d[:, 1])
+        d[:, :2] *= v[:, None]
+        d[:, 2] = w
+        d -= vel
+        d[:, 2] += hold
         lim = self._dv_max
-        big = dx * dx + dy * dy > lim * lim
+        sq = d[:, 0] * d[:, 0]
+        sq += d[:, 1] * d[:, 1]
+        big = sq > lim * lim
         if big.any():
-            scale = lim / np.sqrt(dx[big] * dx[big] + dy[big] * dy[big])
-            dx[big] *= scale
-            dy[big] *= scale
-        dw = w - wc + hold
+            d[big, :2] *= (lim / np.sqrt(sq[big]))[:, None]
+        dw = d[:, 2]
         np.minimum(np.maximum(dw, -self._dw_max, out=dw), self._dw_max, out=dw)
-        self._aimed[:] = wc + dw  # docked robots' figures are never used (undock resets)
+        self._aimed[:] = vel[:, 2] + dw  # docked robots' figures are never used (undock resets)
         # A force f acts for the step's substeps, dt in all, on mass 1: dv = f dt. Spread
         # over the substeps, the push each contact solve meets is that of one substep (half
         # the deepest overlap in a crowd of robots driven into each other, against all of
         # it in the first substep).
         k = 1.0 / self.dt
         force = self._force
-        force[:, 0] = dx * k
-        force[:, 1] = dy * k
-        force[:, 2] = dw * (k * self._moment)
-        self._out[self._drive_rows] = force[self._drive_in]
+        np.multiply(d, (k, k, k * self._moment), out=force)
+        self._out[self._drive_rows] = force if self._drive_all else force[self._drive_in]
 
     def _update_lone(self) -> None:
         """Out of the space for the robots that can touch nothing in this step (body and
@@ -543,6 +549,7 @@ class World:
         driven = ~self._docked[self._in_robots]
         self._drive_in = self._in_robots[driven]
         self._drive_rows = self._in_rows[driven]
+        self._drive_all = len(self._drive_in) == self.n  # every robot, in robot order
         self._out = np.zeros((len(ids), 3))
         self._write.buffer.set_float_buf(self._out.reshape(-1))
         self._nrows = len(ids)
@@ -552,11 +559,13 @@ class World:
         outside the space their own step if the world ``moved``; path length accumulates."""
         self._read.get()
         rows = self._read.floats().reshape(self._nrows, 6)
-        new = np.empty_like(self._state)
-        new[self._in_robots] = rows[self._in_rows]
         if len(self._out_robots):
+            new = np.empty_like(self._state)
+            new[self._in_robots] = rows[self._in_rows]
             out = self._out_robots
             new[out] = self._coast(out) if moved else self._state[out]
+        else:  # every robot inside, in robot order
+            new = rows[self._in_rows]
         d = new[:, 1:3] - self._state[:, 1:3]
         d *= d  # the same products and sum as einsum("ij,ij->i"), without its parsing
         dist = np.sqrt(d[:, 0] + d[:, 1])
