@@ -1,12 +1,15 @@
 """The physical world of a DAM run: a pymunk space seen from above, with vectorised access.
 
 Robots are unit squares driven by the thesis' differential-drive model (r = l = 1): wheel speeds
-v1, v2 give a forward speed v1 + v2 along the heading and a turn rate v1 - v2. Each robot body is
-tied to an invisible kinematic *control body* by a PivotJoint and a GearJoint with no position
-bias and bounded force (the pattern of pymunk's tank example): the control body carries the
-commanded velocity, and the joints act like wheel traction, so robots accelerate, push, block
-and get stuck physically while overlapping only by a few hundredths of a unit (setting
-``body.velocity`` directly would let robots drive into each other).
+v1, v2 give a forward speed v1 + v2 along the heading and a turn rate v1 - v2. The wheels act
+as traction of bounded force: every step each robot's velocity moves toward the commanded one
+by at most the impulse the wheels can give in a step (``traction`` * dt for the linear part,
+the matching torque for the turn), and pymunk's contact solver then resolves the collisions, so
+robots accelerate, push, block and get stuck physically while overlapping only by a few
+hundredths of a unit (setting ``body.velocity`` to the command outright would be a drive of
+infinite force: robots would drive into each other). The drive is a few numpy expressions
+over all robots, written as forces; the space holds only the robots' bodies, so its step costs
+the bodies and their contacts and not two wheel joints a robot (see ``_drive``).
 
 Everything per step is done on numpy arrays over all robots: velocities go in and poses and
 velocities come out through ``pymunk.batch`` (``shapec.sim.batch``), one call each, instead of
@@ -30,6 +33,7 @@ from pymunk._chipmunk import lib as _cp
 from shapec.lattice import wrap_array
 from shapec.sim.batch import Batch
 from shapec.sim.contacts import Contacts
+from shapec.sim.lone import Lone
 
 #: Average drive speed of the thesis' robots (Table 3.4: about 0.17 m/s = 1.7 sizes/s).
 CRUISE_SPEED = 1.7
@@ -37,6 +41,16 @@ CRUISE_SPEED = 1.7
 MAX_SPEED = 3.0
 #: Hard cap on turn rate [rad/s].
 MAX_TURN = math.pi
+
+#: Above this many robots the world takes lone robots out of the space by default: on DAM
+#: runs (CPU clock, one process) a 300-robot run costs 1.15x with it, a 1,000-robot run
+#: about the same, a 10,000-robot run 0.6x.
+LONE_MIN = 1000
+
+#: Weight of the last step in the turn the wheels hold against contacts (see World._drive).
+HOLD_GAIN = 0.5
+#: The most turn rate [rad/s] held against contacts.
+HOLD_MAX = 1.0
 
 _ROBOT_TYPE = 1
 _WALL_TYPE = 2
@@ -49,7 +63,7 @@ _READ_FIELDS = (
     | pb.BodyFields.VELOCITY
     | pb.BodyFields.ANGULAR_VELOCITY
 )
-_WRITE_FIELDS = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
+_WRITE_FIELDS = pb.BodyFields.FORCE | pb.BodyFields.TORQUE
 
 
 def _nothing_pending(space: pymunk.Space) -> bool:
@@ -109,10 +123,16 @@ class World:
         substeps: int = 2,
         skin: float = 0.02,
         body: float | None = None,
+        lone: bool | None = None,
     ) -> None:
-        """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert (the
-        joints' max_force): at 60 a robot reaches 3 sizes/s within one 0.05 s step, and two
-        robots driven head on into each other stall rather than push through."""
+        """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert: at 60
+        a robot reaches 3 sizes/s within one 0.05 s step, and two robots driven head on into
+        each other stall rather than push through. ``iterations`` and ``substeps`` are the
+        contact solver's: each step is ``substeps`` space steps of dt / substeps. With ``lone``
+        a robot that can touch nothing before the next step is outside the space (see
+        ``shapec.sim.lone``): the same motion, a cheaper step in a big sparse swarm, a dearer
+        one in a small swarm (numpy calls on a few rows); by default it is on above
+        ``LONE_MIN`` robots."""
         if width <= 0 or height <= 0:
             raise ValueError(f"arena must have a positive size, got {width} x {height}")
         if dt <= 0:
@@ -146,10 +166,13 @@ class World:
         self._add_obstacles()
 
         self._bodies: list[pymunk.Body] = []
-        self._controls: list[pymunk.Body] = []
-        self._joints: list[tuple[pymunk.Constraint, pymunk.Constraint]] = []
-        self._body_ids: list[int] = []  # native ids of the bodies and control bodies (fixed)
-        self._control_ids: list[int] = []
+        self._body_ids: list[int] = []  # native ids of the bodies (fixed)
+        # The most the wheels change a robot's velocity in one step: the linear impulse
+        # traction * dt on a body of mass 1, and a torque of traction / 3 on its moment.
+        self._dv_max = self.traction * self.dt
+        core = self.body - 2.0 * self.skin
+        self._moment = pymunk.moment_for_box(1.0, (core, core))
+        self._dw_max = self.traction / 3.0 * self.dt / self._moment
         # Per robot (angle, x, y, vx, vy, w) as read after the last step; angle unwrapped.
         self._state = np.zeros((0, 6))
         self._pose_cache: np.ndarray | None = None
@@ -159,9 +182,22 @@ class World:
         self._w = np.zeros(0)
         self._docked = np.zeros(0, dtype=bool)
         self._dist = np.zeros(0)
+        self._aimed = np.zeros(0)  # per robot, the turn rate the drive aimed for last step
+        self._hold = np.zeros(0)  # per robot, the turn held against contacts' spin
+        self._holding = False  # some robot holds a turn
 
         self._read = Batch(space, _READ_FIELDS, "pmSpaceBodyGetIteratorFuncBatched")
+        self._ids = Batch(space, pb.BodyFields.BODY_ID, "pmSpaceBodyGetIteratorFuncBatched")
         self._contacts = Contacts(space, self.skin)
+        self._cp_bodies: list[object] = []  # the robots' native bodies and shapes
+        self._cp_shapes: list[object] = []
+        self._inside = np.zeros(0, dtype=bool)  # the robot's body and shape are in the space
+        self._force = np.zeros((0, 3))  # per robot, the drive's force and torque this step
+        # The circumradius of a robot's square, its rounded skin included.
+        radius = (self.body - 2.0 * self.skin) / math.sqrt(2.0) + self.skin
+        self._lone = Lone(radius, self.width, self.height, self.obstacles)
+        self._lone_wanted = lone
+        self._lone_on = False
         self._dirty = True  # body set or types changed: rebuild the row layout
 
     # ------------------------------------------------------------------ construction
@@ -216,6 +252,10 @@ class World:
         self._docked = np.concatenate([self._docked, np.zeros(k, dtype=bool)])
         self._free = np.concatenate([self._free, np.ones(k)])
         self._dist = np.concatenate([self._dist, np.zeros(k)])
+        self._aimed = np.concatenate([self._aimed, np.zeros(k)])
+        self._hold = np.concatenate([self._hold, np.zeros(k)])
+        self._inside = np.concatenate([self._inside, np.ones(k, dtype=bool)])
+        self._force = np.concatenate([self._force, np.zeros((k, 3))])
         self._contacts.forget(len(self._bodies))
         self._dirty = True
         return list(range(first, first + k))
@@ -229,32 +269,15 @@ class World:
         # touch, which keeps the squares' own overlap small at speed (see max_overlap).
         core = self.body - 2.0 * self.skin
         shape = pymunk.Poly.create_box(body, (core, core), radius=self.skin)
-        shape.mass = 1.0
         shape.friction = self.friction
         shape.collision_type = _ROBOT_TYPE
-        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        control.position = body.position
-        self._space.add(body, shape, control)
-        joints = self._make_joints(control, body)
-        self._space.add(*joints)
+        body.mass = 1.0  # mass and moment on the body: the moment is the drive's (dock/undock)
+        body.moment = self._moment
+        self._space.add(body, shape)
         self._bodies.append(body)
-        self._controls.append(control)
-        self._joints.append(joints)
+        self._cp_bodies.append(body._body)
+        self._cp_shapes.append(shape._shape)
         self._body_ids.append(body.id)
-        self._control_ids.append(control.id)
-
-    def _make_joints(
-        self, control: pymunk.Body, body: pymunk.Body
-    ) -> tuple[pymunk.Constraint, pymunk.Constraint]:
-        """Wheel traction: velocity-only joints (max_bias 0) with bounded force."""
-        pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
-        pivot.max_bias = 0.0
-        pivot.max_force = self.traction
-        gear = pymunk.GearJoint(control, body, 0.0, 1.0)
-        gear.max_bias = 0.0
-        # Torque for the same angular response: I = 1/6 for a unit square of mass 1.
-        gear.max_force = self.traction / 6.0 * 2.0
-        return pivot, gear
 
     # ------------------------------------------------------------------ reading
     @property
@@ -364,20 +387,12 @@ class World:
         write, the pymunk steps, one batch read of bodies and one of contacts."""
         if self._dirty:
             self._relayout()
-        phi = self._state[:, 0]
-        out = self._out
-        out[:] = self._rows[:, 3:6]  # every body keeps its velocity ...
-        ctrl = self._ctrl_rows  # ... but the free robots' control bodies get the commands
-        v, w = self._v, self._w
-        if self._any_docked:
-            free = self._ctrl_robots
-            v, w, phi = v[free], w[free], phi[free]
-        out[ctrl, 0] = v * np.cos(phi)
-        out[ctrl, 1] = v * np.sin(phi)
-        out[ctrl, 2] = w
-        self._write.put()
+        if self._lone_on:
+            self._update_lone()
+        self._drive()
         space, h = self._space, self._h
         for _ in range(self.substeps):
+            self._write.put()  # chipmunk clears a body's force after each substep
             if _nothing_pending(space):
                 _cp.cpSpaceStep(self._cp_space, h)
             else:
@@ -385,45 +400,178 @@ class World:
         self.time += self.dt
         self.steps += 1
         if self._bodies:
-            self._read_bodies()
+            self._read_bodies(moved=True)
             self._contacts.read(self._docked, self.time)
 
+    def _drive(self) -> None:
+        """The wheels' force and torque on every free robot, the same in each substep: into
+        the batch rows of the robots in the space, and kept for those outside.
+
+        Each free robot's velocity is to move toward the commanded one (speed v along its
+        heading, turn rate w) by at most ``_dv_max`` (a vector clamp: the wheels push with
+        bounded force in any direction) and ``_dw_max``: a lone robot reaches its command
+        within a step, a blocked one keeps pushing with bounded force. The change goes in as a
+        force because chipmunk applies forces after moving the bodies and before solving the
+        contacts: the solver sees the push, where a velocity written before the step would
+        move the body into what blocks it first. A robot still in contact also turns against
+        the spin the contacts gave it (a running mean, at most ``HOLD_MAX``; more, and a
+        wedged robot's held turn winds up into its neighbours): a push off the centre line
+        would otherwise turn two robots driven head on round each other, step by step, where
+        wheels hold the heading. Two wheel joints a robot to a
+        kinematic control body did this inside the solver, at 2.7 times the cost of a space
+        step of 10,000 robots without them (docs/dam.md, "How a run is computed")."""
+        st = self._state
+        v, w, phi = self._v, self._w, st[:, 0]
+        vel = st[:, 3:6]
+        # The turn the contacts gave a robot in the last step: it ended as read, not as the
+        # drive aimed it. Held as a running mean (weight HOLD_GAIN): a steady push is met, a
+        # flickering one is not amplified.
+        hold = self._hold
+        if self._contacts.touching() or self._holding:  # else it stays all zeros
+            hold *= 1.0 - HOLD_GAIN
+            hold -= HOLD_GAIN * (vel[:, 2] - self._aimed)
+            hold[~self._contacts.bumped()] = 0.0
+            np.minimum(np.maximum(hold, -HOLD_MAX, out=hold), HOLD_MAX, out=hold)
+            self._holding = bool(hold.any())
+        # d: the change toward the command, (dvx, dvy, dw) a row, in few numpy calls.
+        d = np.empty((len(st), 3))
+        np.cos(phi, out=d[:, 0])
+        np.sin(phi, out=d[:, 1])
+        d[:, :2] *= v[:, None]
+        d[:, 2] = w
+        d -= vel
+        d[:, 2] += hold
+        lim = self._dv_max
+        sq = d[:, 0] * d[:, 0]
+        sq += d[:, 1] * d[:, 1]
+        big = sq > lim * lim
+        if big.any():
+            d[big, :2] *= (lim / np.sqrt(sq[big]))[:, None]
+        dw = d[:, 2]
+        np.minimum(np.maximum(dw, -self._dw_max, out=dw), self._dw_max, out=dw)
+        self._aimed[:] = vel[:, 2] + dw  # docked robots' figures are never used (undock resets)
+        # A force f acts for the step's substeps, dt in all, on mass 1: dv = f dt. Spread
+        # over the substeps, the push each contact solve meets is that of one substep (half
+        # the deepest overlap in a crowd of robots driven into each other, against all of
+        # it in the first substep).
+        k = 1.0 / self.dt
+        force = self._force
+        np.multiply(d, (k, k, k * self._moment), out=force)
+        self._out[self._drive_rows] = force if self._drive_all else force[self._drive_in]
+
+    def _update_lone(self) -> None:
+        """Out of the space for the robots that can touch nothing in this step (body and
+        shape), back in for those that could."""
+        st = self._state
+        vx, vy = st[:, 3], st[:, 4]
+        # No body moves faster in this step than the fastest now or the speed limit (the
+        # drive aims at most at the limit; equal masses in contact share their speeds).
+        fastest = float(np.sqrt((vx * vx + vy * vy).max())) if len(st) else 0.0
+        near, far = self._lone.split(st[:, 1:3], max(fastest, self.max_speed) * self.dt)
+        inside = self._inside
+        far &= inside & ~self._docked & ~self._contacts.bumped()
+        back = near & ~inside
+        if not (back.any() or far.any()):
+            return
+        for i in np.flatnonzero(back).tolist():
+            self._enter(i)
+        for i in np.flatnonzero(far).tolist():
+            self._leave(i)
+        inside |= back
+        inside &= ~far
+        self._map_rows()
+
+    # Straight through chipmunk: pymunk's add and remove cost ten times the native calls in
+    # Python bookkeeping, and a robot's body and shape only ever go in or out here, never
+    # through the Space's own methods. The world keeps both alive.
+    def _enter(self, i: int) -> None:
+        """Robot i's body, at its state as integrated outside, and its shape into the space."""
+        a, x, y, vx, vy, w = self._state[i].tolist()
+        body = self._cp_bodies[i]
+        _cp.cpBodySetAngle(body, a)
+        _cp.cpBodySetPosition(body, (x, y))
+        _cp.cpBodySetVelocity(body, (vx, vy))
+        _cp.cpBodySetAngularVelocity(body, w)
+        _cp.cpSpaceAddBody(self._cp_space, body)
+        _cp.cpSpaceAddShape(self._cp_space, self._cp_shapes[i])
+
+    def _leave(self, i: int) -> None:
+        _cp.cpSpaceRemoveShape(self._cp_space, self._cp_shapes[i])
+        _cp.cpSpaceRemoveBody(self._cp_space, self._cp_bodies[i])
+
+    def _coast(self, idx: np.ndarray) -> np.ndarray:
+        """The (angle, x, y, vx, vy, w) rows after this step of the robots ``idx`` outside
+        the space: chipmunk's own integration of a body that touches nothing
+        (``cpBodyUpdatePosition`` then ``cpBodyUpdateVelocity`` per substep, the drive's
+        force and torque in each, no damping or gravity), float operation for float
+        operation, so a robot moves to the bit as it would in the space."""
+        st = self._state[idx]
+        a, x, y, vx, vy, w = (st[:, c].copy() for c in range(6))
+        fx, fy, t = (self._force[idx, c] for c in range(3))
+        h, i_inv = self._h, 1.0 / self._moment
+        for _ in range(self.substeps):
+            x = x + (vx + 0.0) * h
+            y = y + (vy + 0.0) * h
+            a = a + (w + 0.0) * h
+            vx = vx * 1.0 + (0.0 + fx * 1.0) * h
+            vy = vy * 1.0 + (0.0 + fy * 1.0) * h
+            w = w * 1.0 + t * i_inv * h
+        return np.stack([a, x, y, vx, vy, w], axis=1)
+
     def _relayout(self) -> None:
-        """Map batch rows to robots after bodies were added or changed type (the native body
-        order changes then)."""
-        buf = pb.Buffer()
-        pb.get_space_bodies(self._space, pb.BodyFields.BODY_ID, buf)
-        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
-        order = np.argsort(ids, kind="stable")
-        robot_ids = np.array(self._body_ids, dtype=np.uintp)
-        # Docked robots' control bodies are out of the space (see dock).
-        self._ctrl_robots = np.flatnonzero(~self._docked)
-        control_ids = np.array(self._control_ids, dtype=np.uintp)[self._ctrl_robots]
-        self._body_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
-        self._ctrl_rows = order[np.searchsorted(ids, control_ids, sorter=order)].astype(np.intp)
-        self._contacts.relayout(robot_ids)
-        self._out = np.zeros((len(ids), 3))
+        """After bodies were added or changed type: the batch transfers and the rows."""
         self._write = Batch(self._space, _WRITE_FIELDS, "pmSpaceBodySetIteratorFuncBatched")
-        self._write.buffer.set_float_buf(self._out.reshape(-1))
-        self._nrows = len(ids)
+        self._contacts.relayout(np.array(self._body_ids, dtype=np.uintp))
         self._h = self.dt / self.substeps
         self._any_docked = bool(self._docked.any())
         self._free = (~self._docked).astype(float)
-        self._read_bodies()
+        wanted = self._lone_wanted
+        self._lone_on = self.n > LONE_MIN if wanted is None else wanted
+        if not self._lone_on:
+            for i in np.flatnonzero(~self._inside).tolist():
+                self._enter(i)
+            self._inside[:] = True
+        self._map_rows()
+        self._read_bodies(moved=False)
         self._dirty = False
 
-    def _read_bodies(self) -> None:
-        """Robot rows (angle, x, y, vx, vy, w) from one batch read; path length accumulates."""
+    def _map_rows(self) -> None:
+        """Which batch row holds which robot in the space (the native order changes when
+        bodies come, go or change type)."""
+        self._ids.get()
+        ids = self._ids.ints()
+        order = np.argsort(ids, kind="stable")
+        self._in_robots = np.flatnonzero(self._inside)
+        robot_ids = np.array(self._body_ids, dtype=np.uintp)[self._in_robots]
+        self._in_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
+        self._out_robots = np.flatnonzero(~self._inside)
+        # Docked robots are static: the wheels drive only the free ones' rows.
+        driven = ~self._docked[self._in_robots]
+        self._drive_in = self._in_robots[driven]
+        self._drive_rows = self._in_rows[driven]
+        self._drive_all = len(self._drive_in) == self.n  # every robot, in robot order
+        self._out = np.zeros((len(ids), 3))
+        self._write.buffer.set_float_buf(self._out.reshape(-1))
+        self._nrows = len(ids)
+
+    def _read_bodies(self, moved: bool) -> None:
+        """Robot rows (angle, x, y, vx, vy, w) from one batch read, and for the robots
+        outside the space their own step if the world ``moved``; path length accumulates."""
         self._read.get()
         rows = self._read.floats().reshape(self._nrows, 6)
-        self._rows = rows
-        new = rows[self._body_rows]
+        if len(self._out_robots):
+            new = np.empty_like(self._state)
+            new[self._in_robots] = rows[self._in_rows]
+            out = self._out_robots
+            new[out] = self._coast(out) if moved else self._state[out]
+        else:  # every robot inside, in robot order
+            new = rows[self._in_rows]
         d = new[:, 1:3] - self._state[:, 1:3]
         d *= d  # the same products and sum as einsum("ij,ij->i"), without its parsing
-        moved = np.sqrt(d[:, 0] + d[:, 1])
+        dist = np.sqrt(d[:, 0] + d[:, 1])
         if self._any_docked:
-            moved *= self._free
-        self._dist += moved
+            dist *= self._free
+        self._dist += dist
         self._state = new
         self._pose_cache = None
 
@@ -436,18 +584,16 @@ class World:
     def dock(self, i: int, x: float, y: float, phi: float) -> None:
         """Fix robot i at this exact pose as part of the organism (static, exact lattice pose)."""
         body = self._bodies[i]
+        if not self._inside[i]:  # a module is always there to be touched
+            self._enter(i)
+            self._inside[i] = True
         if not self._docked[i]:
-            self._space.remove(*self._joints[i])
-            # Its control body drives nothing now: out of the space, out of every step.
-            self._space.remove(self._controls[i])
             body.velocity = (0.0, 0.0)
             body.angular_velocity = 0.0
             body.body_type = pymunk.Body.STATIC
         body.position = (float(x), float(y))
         body.angle = float(phi)
         self._space.reindex_shapes_for_body(body)
-        self._controls[i].velocity = (0.0, 0.0)
-        self._controls[i].angular_velocity = 0.0
         self._docked[i] = True
         self._any_docked = True
         self._free[i] = 0.0
@@ -464,11 +610,12 @@ class World:
         body = self._bodies[i]
         body.body_type = pymunk.Body.DYNAMIC
         body.mass = 1.0
-        body.moment = pymunk.moment_for_box(1.0, (1.0, 1.0))
+        body.moment = self._moment
         body.velocity = (0.0, 0.0)
         body.angular_velocity = 0.0
-        self._space.add(self._controls[i], *self._joints[i])
         self._docked[i] = False
         self._free[i] = 1.0
+        self._aimed[i] = 0.0
+        self._hold[i] = 0.0
         self._any_docked = bool(self._docked.any())
         self._dirty = True
