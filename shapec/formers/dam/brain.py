@@ -76,9 +76,14 @@ class ModuleBrain(Membership, Growth, Calling, Beacons, Repair):
     complete: bool = False
     attempts: int = 0
     successes: int = 0
-    # self-repair (the seed's): open vacancies (cell -> when heard) and each repair's duration
+    # self-repair (the seed's): open vacancies (cell -> when heard) and each repair's duration,
+    # and the cells to grow again (lost with a vacancy or taken off as a blocking part)
     vacancies: dict[Cell, float] = field(default_factory=dict)
     repairs: list[float] = field(default_factory=list)
+    regrow: set[Cell] = field(default_factory=set)
+    # self-repair: own sides whose child leaves as a blocking part, to grow again (-> waits)
+    regrow_sides: dict[int, tuple[tuple[int, Cell], ...]] = field(default_factory=dict)
+    leave_reason: str = ""  # self-repair: why this module leaves (cut_off, blocking)
     # organism_points() as last computed, and the map, its version and the pose it came from
     _points: tuple[object, ...] = field(default=(), init=False, repr=False, compare=False)
 
@@ -104,10 +109,15 @@ class ModuleBrain(Membership, Growth, Calling, Beacons, Repair):
             self.on_done(msg.sender, t, fx)
         elif msg.kind in (BusKind.JOINED, BusKind.LEFT, BusKind.LEAVE):
             self.on_membership(msg, t, fx)
-            if msg.kind == BusKind.JOINED and msg.cell is not None and self.vacancies:
+            repairing = self.vacancies or self.regrow
+            if msg.kind == BusKind.JOINED and msg.cell is not None and repairing:
                 self.filled(msg.cell, t, fx)
         elif msg.kind == BusKind.VACANT:
-            self.on_vacant(msg, t)
+            self.on_vacant(msg, t, fx)
+        elif msg.kind == BusKind.DISMANTLE:
+            self.on_dismantle(msg, t, fx)
+        elif msg.kind == BusKind.CUT:
+            self.leave_for_repair("cut_off", fx)
         elif msg.kind == BusKind.WELCOME and msg.branch:
             self.org_id = msg.org_id if msg.org_id is not None else self.org_id
             self.start_branch(msg.branch, t, fx)
@@ -149,6 +159,9 @@ class ModuleBrain(Membership, Growth, Calling, Beacons, Repair):
         fx.bus.append(BusMessage(BusKind.JOINED, self.robot, None, org_id=sess.new_org, cell=cell))
         fx.events.append(("docked", f"robot {robot} docked as module {sess.new_org}", "INFO"))
         if sess.repair:  # a vacancy filled: growth goes on where the repair held it
+            if sess.plan:  # sequential: the new module grows its subtree with a token
+                fx.bus.append(BusMessage(BusKind.TOKEN, self.robot, robot,
+                                         plan_start=sess.plan_start, plan=sess.plan))  # fmt: skip
             self.filled(cell, t, fx)
             if self.cfg.recruit == "parallel":
                 self.open_children.add(robot)  # its DONE re-checks this subtree

@@ -8,6 +8,8 @@ MSG-InRange, MSG-Restart, MSG-DockingReady) and puts the beacon on
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.messages import Kind, SwarmMessage
 from shapec.formers.dam.session import (
@@ -35,6 +37,8 @@ class Calling:
     members: dict[Cell, int]
     sessions: dict[int, Session]
     attempts: int
+    # self-repair (shapec.formers.dam.repair): a repair session waits for its way to clear
+    repair_held: Callable[[Session, float, Effects], bool]
 
     def missing(self, sess: Session) -> list[int]:
         """The modules ``sess`` waits for that are not (or no longer) in the organism map."""
@@ -107,6 +111,8 @@ class Calling:
         """Run the recruitment sessions: beacons, invitations, time-outs."""
         c = self.cfg
         for sess in list(self.sessions.values()):
+            if sess.repair and self.repair_held(sess, t, fx):
+                continue
             if sess.waits:
                 if sess.phase == HELD:
                     if self.missing(sess):

@@ -108,6 +108,8 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
         self.finished: set[int] = set()
         self.watch = False  # self-repair: members watch their docking units (drop faults)
         self.no_units: set[int] = set()  # robots whose docking units failed: never recruited
+        # Modules that left for a repair, by why: cut off from the seed, or in the way
+        self.repair_left: Counter[str] = Counter()
         # --lock-avoidance priority: lowered after each collision in LocateBeacon.
         self.priority = np.zeros(n)
         self.recruit_attempts = 0  # counted by the recruits (each LocateBeacon entry)

@@ -158,6 +158,8 @@ class DamFormer:
             stats["repairs"] = len(result.repairs)
             stats["repair_time_s"] = (round(sum(result.repairs) / len(result.repairs), 6)
                                       if result.repairs else None)  # fmt: skip
+        if result.repair_left is not None:  # self-repair: modules that left for a repair
+            stats["repair_cut_off_modules"], stats["repair_blocking_modules"] = result.repair_left
         if result.organisms:  # several organisms: one entry each
             stats["organisms"] = [dict(o) for o in result.organisms]
         return FormResult(

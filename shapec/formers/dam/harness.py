@@ -140,7 +140,9 @@ class Harness:
         for kind, text, level in fx.events:
             self.events.append(Event(0.0, kind, text, 0, level))
         self.ctrl.watch = bool(self.faults is not None and self.fault_spec.drop)
-        # Self-repair: which target modules may drop (the leaves: no module hangs on them)
+        if self.ctrl.watch:  # self-repair: the bus runs through the docking units
+            self.channels.bus.wiring = self.links.organism
+        # Self-repair: the target's leaves (a module without children may drop only there)
         self._leaf_cells = {m.cell for m in org.modules if not org.children[m.id]}
         samples = math.ceil(cfg.timeout / cfg.sample_period) + 2
         self.metrics = Metrics(n, self.world, self.ctrl, samples)
@@ -215,7 +217,11 @@ class Harness:
         )  # fmt: skip
         if self.ctrl.watch:
             repairs = tuple(r for b in self.ctrl.modules.values() if b.is_seed for r in b.repairs)
-            result = dataclasses.replace(result, repairs=repairs)
+            left = self.ctrl.repair_left
+            result = dataclasses.replace(
+                result, repairs=repairs,
+                repair_left=(left["cut_off"], left["blocking"]),
+            )  # fmt: skip
         if self.group is None:
             return result
         return dataclasses.replace(result, organisms=self._organisms(result))
@@ -251,38 +257,85 @@ class Harness:
 
     def _whole(self) -> bool:
         """Every drop fault done, no repair under way and every vacancy a seed heard of
-        filled (self-repair)."""
+        filled, every cell lost or taken off grown again (self-repair)."""
         if not self.ctrl.watch or self.faults is None:
             return True
         # A repair session opens in the tick of the drop, the seed hears of it a tick later.
         brains = self.ctrl.modules.values()
         return not self.faults.drop_at and not any(
-            b.vacancies or any(s.repair for s in b.sessions.values()) for b in brains
+            b.vacancies or b.regrow or b.regrow_sides or any(s.repair for s in b.sessions.values())
+            for b in brains
         )
 
     def _drop_due(self, t: float) -> None:
-        """Fault: the next due drop takes a docked target leaf (not recruiting, one unit
-        locked) off the organism; with none docked yet it waits for one."""
+        """Fault: the next due drop takes a docked module (not the seed) whose subtree is
+        built and quiet off the organism; with none yet it waits for one. The modules below
+        it lose their bus link to the seed (the bus runs through the docking units)."""
         faults = self.faults
         if faults is None or not faults.drop_at or t < faults.drop_at[0]:
             return
         poses = self.world.poses()
-        sx, sy, _ = self.arena.seed_pose
-        ready = [
-            i for i, b in sorted(self.ctrl.modules.items())
-            if not b.is_seed and not b.sessions and not b.children and i not in self.ctrl.leavers
-            and int(self.links.locked[i].sum()) == 1
-            and (round(poses[i, 0] - sx), round(poses[i, 1] - sy)) in self._leaf_cells
-        ]  # fmt: skip
+        ready = [i for i in sorted(self.ctrl.modules) if self._droppable(i, poses)]
         if not ready:
             return
-        robot = ready[int(faults.drop_rng.integers(len(ready)))]
+        robot = self._victim(ready)
         faults.drop_at.pop(0)
         faults.dropped.append((t, robot))
+        self._cut_bus(robot)
         self.latch.release(robot)
         act = Actions(v=np.zeros(0), w=np.zeros(0))
         self.ctrl.drop(robot, t, float(poses[robot, 0]), float(poses[robot, 1]), act)
         self.events += [Event(t, kind, text, r, level) for r, kind, text, level in act.events]
+
+    def _victim(self, ready: list[int]) -> int:
+        """Which of the ``ready`` modules drops (the fault's own stream)."""
+        assert self.faults is not None
+        return ready[int(self.faults.drop_rng.integers(len(ready)))]
+
+    def _droppable(self, i: int, poses: np.ndarray) -> bool:
+        """Module ``i`` may drop: not a seed, on its parent's unit, and its subtree (itself
+        included) built and quiet: no recruitment, token, repair or leaving in it. A module
+        without children must be a target leaf (else its children are still to come)."""
+        ctrl = self.ctrl
+        b = ctrl.modules[i]
+        if b.is_seed or not self.links.locked[i, 0]:
+            return False
+        if not b.children:
+            sx, sy, _ = self.arena.seed_pose
+            cell = (round(poses[i, 0] - sx), round(poses[i, 1] - sy))
+            if cell not in self._leaf_cells:
+                return False
+        elif not b.complete:
+            return False
+        stack = [i]
+        while stack:
+            r = stack.pop()
+            m = ctrl.modules.get(r)
+            if m is None or r in ctrl.leavers or m.leaving or m.sessions or m.has_token:
+                return False
+            if m.waiting_child is not None or m.open_children or m.regrow_sides:
+                return False
+            stack.extend(m.children.values())
+        return True
+
+    def _cut_bus(self, robot: int) -> None:
+        """The modules wired to ``robot``'s sides other than its front form buses of their
+        own once it is gone: each such subtree gets its own wiring label."""
+        links, n = self.links, self.n
+        for side in (1, 2, 3):
+            other = links.links.get((robot, side))
+            if other is None:
+                continue
+            label = n + other[0]
+            stack, seen = [other[0]], {robot, other[0]}
+            while stack:
+                r = stack.pop()
+                links.organism[r] = label
+                for s in range(4):
+                    nb = links.links.get((r, s))
+                    if nb is not None and nb[0] not in seen:
+                        seen.add(nb[0])
+                        stack.append(nb[0])
 
     def _tick(self, t: float, tick: int, substeps: int) -> None:
         self.events.extend(self.wheels.update(t))

@@ -10,6 +10,7 @@ the docking units' locks are confirmed, and a leaving module backs away from its
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import numpy as np
 
@@ -31,6 +32,8 @@ class Members:
     early_bus: dict[int, list[BusMessage]]
     _busy: set[int]
     formed: bool
+    no_units: set[int]
+    repair_left: Counter[str]
 
     def _module_heard(self, i: int, msgs: list[SwarmMessage], t: float, act: Actions) -> None:
         """Member i's swarm messages (recruits' answers, a former child's MSG-UnDocked)."""
@@ -122,8 +125,17 @@ class Members:
         c = self.cfg
         lv = self.leavers[i]
         x, y, _ = sensors.pose[i]
-        gone = math.hypot(x - lv.x0, y - lv.y0) >= c.leave_distance
-        late = t - lv.t0 > c.leave_distance / c.leave_speed + 2.0
+        dropped = i in self.no_units
+        if dropped and _way_out_closed(i, sensors):
+            # A dropped module whose way out (the cell behind it) still holds a module waits
+            # there, a free robot standing still, until that module has left.
+            self.leavers[i] = Leaver(lv.parent, t, float(x), float(y))
+            self.state[i] = State.DISASSEMBLY
+            return
+        moved = math.hypot(x - lv.x0, y - lv.y0) >= c.leave_distance
+        # A dropped module backs on until it can turn (no module next to it): out of a lane.
+        gone = moved and (not dropped or float(sensors.module_dist[i]) > _TURN_CLEAR)
+        late = t - lv.t0 > c.leave_distance / c.leave_speed + (_DROP_LATE if dropped else 2.0)
         if gone or late:
             del self.leavers[i]
             brain = self.modules.pop(i)
@@ -139,8 +151,29 @@ class Members:
                 )
             )
             act.events.append((i, "undocked", f"module {brain.org_id} left", "INFO"))
+            if brain.leave_reason:
+                self.repair_left[brain.leave_reason] += 1
             self.state[i] = State.FLOCKING
             return
         self.state[i] = State.DISASSEMBLY
         act.v[i] = -c.leave_speed  # the front faces the parent: back away from it
         act.w[i] = 0.0
+
+
+#: A module surface this far from a robot's centre lets it turn in place (the turning disc
+#: reaches 0.707 from the centre).
+_TURN_CLEAR = 0.75
+#: How much longer than a plain leaver a dropped module may back along a lane [s].
+_DROP_LATE = 8.0
+
+
+def _way_out_closed(i: int, sensors: SensorFrame) -> bool:
+    """Robot i's range sensor reports a docked module in the cell right behind it."""
+    if sensors.modules is None:
+        return False
+    points = sensors.modules(i, 1.6)
+    if not len(points):
+        return False
+    x, y, phi = sensors.pose[i]
+    bx, by = x - math.cos(phi), y - math.sin(phi)
+    return bool(np.any(np.hypot(points[:, 0] - bx, points[:, 1] - by) < 0.5))

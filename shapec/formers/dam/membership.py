@@ -8,6 +8,7 @@ organism's modules that its beacon carries. ``Membership`` is that part of ``Mod
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 from shapec.formers.dam.geometry import direction_of
 from shapec.formers.dam.messages import BusKind, BusMessage
@@ -61,6 +62,7 @@ class Membership:
     child_org: dict[int, int]
     leaving: bool
     _points: tuple[object, ...]
+    child_gone: Callable[[int, float], None]  # self-repair (shapec.formers.dam.repair)
 
     def __setattr__(self, name: str, value: object) -> None:
         if name == "members" and type(value) is not MemberMap:
@@ -92,6 +94,7 @@ class Membership:
             if child != robot:
                 continue
             del self.children[side]
+            self.child_gone(side, t)
             d = direction_of(self.heading, side)
             cell = (self.cell[0] + DIRECTIONS[d][0], self.cell[1] + DIRECTIONS[d][1])
             self.members.pop(cell, None)

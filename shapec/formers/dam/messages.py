@@ -80,6 +80,10 @@ class BusKind(StrEnum):
     LEAVE = "leave"  # from the seed to all: these organism ids leave (reconfiguration)
     LEFT = "left"  # to all: a module left the organism
     VACANT = "vacant"  # to all: a module lost its docking units; its cell is recruited again
+    CUT = "cut"  # to a child: cut off from the seed's bus, leave with your subtree
+    # from the seed to all: these modules leave with their subtrees for a vacancy (and grow
+    # again); to a child: your parent leaves so, leave with your subtree
+    DISMANTLE = "dismantle"
 
 
 @dataclass(frozen=True)

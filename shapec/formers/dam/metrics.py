@@ -79,6 +79,9 @@ class DamResult:
     organisms: tuple[dict[str, Any], ...] = ()
     #: self-repair (drop faults): how long each filled vacancy stood open [s]
     repairs: tuple[float, ...] | None = None
+    #: self-repair: modules that left by Disassembly for a repair (cut off below a dropped
+    #: module, taken off as a blocking part)
+    repair_left: tuple[int, int] | None = None
 
     @property
     def recruit_attempts(self) -> int:

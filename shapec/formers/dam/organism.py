@@ -40,20 +40,27 @@ class Organism:
         self.formed = len(self.finished) >= self.organisms
 
     def watch_units(self, sensors: SensorFrame, t: float, act: Actions) -> None:
-        """Self-repair: each member whose docking unit unlocked under a child that was not
-        ordered to leave (its own sensors and map) reports and refills the vacancy."""
+        """Self-repair, each member from its own sensors and map: a docking unit unlocked
+        under a child that was not ordered to leave (the child is lost: report and refill),
+        its own front unit unlocked (its parent is gone: leave with the subtree), and whether
+        each repair session's cell and approach are clear (its range sensor)."""
         for i, brain in list(self.modules.items()):
-            if i in self.leavers:
-                continue
-            lost = [side for side in brain.children if not sensors.locked[i, side]
-                    and brain.members.get(brain.child_cell(side), -1) != -1]  # fmt: skip
-            if not lost:
+            if i in self.leavers or brain.leaving:
                 continue
             fx = Effects()
-            for side in lost:
-                brain.unit_lost(side, t, fx)
-            self._apply(i, fx, act)
-            self._module_state(brain)
+            if brain.parent is not None and not sensors.locked[i, 0]:
+                brain.leave_for_repair("cut_off", fx)
+            else:
+                lost = [side for side in brain.children if not sensors.locked[i, side]
+                        and brain.members.get(brain.child_cell(side), -1) != -1]  # fmt: skip
+                for side in lost:
+                    brain.unit_lost(side, t, fx)
+                for sess in brain.sessions.values():
+                    if sess.repair:
+                        sess.blocked = _not_clear(brain, sess.side, sensors)
+            if fx.bus or fx.events:
+                self._apply(i, fx, act)
+                self._module_state(brain)
 
     def drop(self, i: int, t: float, x: float, y: float, act: Actions) -> None:
         """Fault: member ``i`` lost its docking units; it drives off as a free robot."""
@@ -121,3 +128,21 @@ class Organism:
             self.state[brain.robot] = State.DISASSEMBLY
         else:
             self.state[brain.robot] = State.RECRUITMENT if brain.recruiting else State.IN_ORGANISM
+
+
+#: A robot centre this close to a cell's centre occupies it (sizes).
+_IN_CELL = 0.6
+
+
+def _not_clear(brain: ModuleBrain, side: int, sensors: SensorFrame) -> bool:
+    """Does the member's range sensor report a robot or module in the cell on its ``side``
+    or in that cell's approach cell?"""
+    x, y, _ = brain.pose
+    points = sensors.scan(brain.robot, 2.0 + _IN_CELL)
+    if not len(points):
+        return False
+    for cx, cy in (brain.child_cell(side), brain.approach_cell(side)):
+        px, py = x + cx - brain.cell[0], y + cy - brain.cell[1]
+        if bool(np.any(np.hypot(points[:, 0] - px, points[:, 1] - py) < _IN_CELL)):
+            return True
+    return False

@@ -53,6 +53,11 @@ class Session:
     # recruit's end): what a time-out reports as "no recruit answered for".
     quiet_since: float = -1.0
     repair: bool = False  # recruits for a vacancy (self-repair): no token, no DONE awaited
+    # Self-repair: the plan part a sequential repair hands its new module with a token
+    plan_start: int = 0
+    plan: tuple[PlanEntry, ...] = ()
+    gone: tuple[Cell, ...] = ()  # cells of a blocking part that must be off the map first
+    blocked: bool = False  # the range sensor reports the cell or its approach not clear
 
     def __post_init__(self) -> None:
         if self.quiet_since < 0.0:
