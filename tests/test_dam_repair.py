@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
+import numpy as np
 import pytest
 
+from shapec.compiler.ir import Organism
 from shapec.errors import OptionError
 from shapec.formers.base import FormResult
 from shapec.formers.dam.faults import parse_faults
@@ -53,3 +56,118 @@ def test_drops_after_formation_keep_the_run_going(form_dam: Callable[..., FormRe
         first = min(e.time for e in events if e.kind == "finished")
         after += any(e.kind == "dropped" and e.time > first for e in events)
     assert after  # at least one of these drops came after the first formation
+
+
+# ---------------------------------------------------------------- beyond leaves
+NOTCH = """organism notch "A cell whose approach a later branch closes"
+
+seed {
+  F: module  # (0, 1): its approach cell (0, 2) is docked last
+  R: module { R: module { M: module { R: module } } }  # (1, 0) (1, 1) (1, 2) (0, 2)
+}
+"""
+
+
+def _forced(cell: tuple[int, int]) -> type:
+    """A harness whose one drop takes the module at ``cell``, once the organism stood."""
+    from shapec.formers.dam.harness import Harness
+
+    class Forced(Harness):
+        def _droppable(self, i: int, poses: np.ndarray) -> bool:
+            sx, sy, _ = self.arena.seed_pose
+            at = (round(poses[i, 0] - sx), round(poses[i, 1] - sy))
+            return self.ctrl.formed and at == cell and super()._droppable(i, poses)
+
+    return Forced
+
+
+def _run_forced(
+    org: Organism, cell: tuple[int, int], seed: int = 0, recruit: str = "auto"
+) -> tuple[Any, Any]:
+    from shapec.formers.dam.config import DamConfig
+    from shapec.formers.dam.faults import parse_faults
+
+    cfg = DamConfig(recruit=recruit)
+    harness = _forced(cell)(org, cfg, seed, faults=parse_faults(["drop=1", "drop_by=1"]))
+    return harness, harness.run()
+
+
+@pytest.mark.parametrize("recruit", ["sequential", "parallel"])
+def test_a_closed_vacancy_takes_the_blocking_part_off_and_grows_it_again(recruit: str):
+    """The module at (0, 1) drops after formation: its approach cell (0, 2) holds the last
+    module, so the seed has that module leave, the vacancy is filled, then (0, 2) again."""
+    from shapec.compiler.load import compile_text
+    from shapec.formers.dam.validate import validate
+
+    harness, result = _run_forced(compile_text(NOTCH), (0, 1), recruit=recruit)
+    assert result.status == "formed" and validate(result).valid
+    assert len(result.repairs) == 1 and result.repair_left == (0, 1)
+    events = harness.events
+    kinds = [e.kind for e in events]
+    assert kinds.count("dismantle") == 1 and kinds.count("blocking") == 1
+    dropped = next(e.robot for e in events if e.kind == "dropped")
+    blocker = next(e.robot for e in events if e.kind == "blocking")
+    left = {e.robot: e.time for e in events if e.kind == "undocked"}
+    # the dropped module was shut in: it drove off only after the blocking module had left
+    assert left[blocker] < left[dropped]
+    joined = [e for e in events if e.kind == "docked" and e.time > left[dropped]]
+    assert [e.text.split()[-1] for e in joined] == ["1", "5"]  # the vacancy, then (0, 2)
+
+
+def test_a_module_with_a_subtree_drops_and_the_subtree_is_grown_again(
+    example: Callable[[str], Organism],
+):
+    """Cross: the east arm's first module (1, 0) drops; the one below it is cut off from the
+    bus, leaves, and the arm is grown again from the seed's plan."""
+    from shapec.formers.dam.validate import validate
+
+    harness, result = _run_forced(example("cross"), (1, 0))
+    assert result.status == "formed" and validate(result).valid
+    assert len(result.repairs) == 1 and result.repair_left == (1, 0)
+    kinds = [e.kind for e in harness.events]
+    assert kinds.count("cut_off") == 1 and "dismantle" not in kinds
+
+
+def test_the_seed_finds_the_blocking_part_on_its_map():
+    from shapec.compiler.dam import plan_list
+    from shapec.compiler.load import compile_text
+    from shapec.formers.dam.closure import Decision, decide
+    from shapec.formers.dam.subtrees import plan_nodes
+
+    org = compile_text(NOTCH)
+    tree = plan_nodes(0, (0, 0), 0, 0, tuple(plan_list(org)))
+    cells = {m.cell: m.id for m in org.modules if m.id != 1}
+    d = decide(tree, cells, [1], 0)
+    assert d.feasible and d.roots == (5,) and d.removed == (5,)
+    # module 5 lost instead: nothing closes it in
+    cells = {m.cell: m.id for m in org.modules if m.id != 5}
+    assert decide(tree, cells, [5], 4) == Decision((), (), True)
+
+
+def test_a_module_knows_the_subtree_on_each_side(example: Callable[[str], Organism]):
+    """From its plan part (sequential) or branch (parallel) alone, as growth handed them."""
+    from shapec.compiler.dam import plan_list, sequence
+    from shapec.formers.dam.holds import runtime_ids
+    from shapec.formers.dam.subtrees import Subtrees, below, branch_nodes, plan_nodes
+
+    org = example("lizard")
+    by_plan = plan_nodes(0, (0, 0), 0, 0, tuple(plan_list(org)))
+    assert {k: n.cell for k, n in by_plan.items()} == {m.id: m.cell for m in org.modules}
+    rank = runtime_ids(org)
+    by_branch = branch_nodes(0, (0, 0), 0, list(sequence(org)), seed=True)
+    assert {k: n.cell for k, n in by_branch.items()} == {rank[m.id]: m.cell for m in org.modules}
+
+    seed = Subtrees()
+    seed.org_id, seed.cell, seed.heading, seed.parent = 0, (0, 0), 0, None
+    seed.plan_start, seed.plan, seed.branch, seed.holds = 0, tuple(plan_list(org)), (), {}
+    back = org.children[0][1]  # the seed's B side: the back, the hind legs and the tail
+    part = seed.part(2)
+    assert part is not None and part.root == back
+    assert sorted(part.nodes) == sorted(org.subtree(back))
+    assert [c for c, _ in part.cells()] == [org.modules[m].cell for m in sorted(org.subtree(back))]
+    assert below(by_plan, back) == sorted(org.subtree(back))
+    seed.plan, seed.branch = (), tuple(sequence(org))  # grown in parallel instead
+    part = seed.part(2)
+    assert part is not None and part.root == rank[back] and part.branch[0] == "B"
+    assert sorted(c for c, _ in part.cells()) == sorted(org.modules[m].cell
+                                                        for m in org.subtree(back))  # fmt: skip
