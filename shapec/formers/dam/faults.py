@@ -29,8 +29,9 @@ Fault names (``--fault``):
 * ``drop=K`` docked modules lose their docking units at random times in [0, ``drop_by``] s
   (default 60; a time before any droppable module is docked waits for one): the module drives
   off as a free robot, its parent senses its unit unlock and reports the vacancy over the bus,
-  and recruits a robot for the empty cell (self-repair; the modules that can drop are the
-  target's leaves, which no other module's approach depends on).
+  and recruits a robot for the empty cell (self-repair, ``shapec.formers.dam.repair``; any
+  module but the seed can drop once its subtree is built and quiet: the subtree, cut off from
+  the bus, comes apart and is grown again).
 """
 
 from __future__ import annotations

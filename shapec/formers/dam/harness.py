@@ -275,7 +275,8 @@ class Harness:
         if faults is None or not faults.drop_at or t < faults.drop_at[0]:
             return
         poses = self.world.poses()
-        ready = [i for i in sorted(self.ctrl.modules) if self._droppable(i, poses)]
+        quiet = self._quiet()
+        ready = [i for i in sorted(self.ctrl.modules) if quiet.get(i) and self._droppable(i, poses)]
         if not ready:
             return
         robot = self._victim(ready)
@@ -292,31 +293,40 @@ class Harness:
         assert self.faults is not None
         return ready[int(self.faults.drop_rng.integers(len(ready)))]
 
-    def _droppable(self, i: int, poses: np.ndarray) -> bool:
-        """Module ``i`` may drop: not a seed, on its parent's unit, and its subtree (itself
-        included) built and quiet: no recruitment, token, repair or leaving in it. A module
-        without children must be a target leaf (else its children are still to come)."""
+    def _quiet(self) -> dict[int, bool]:
+        """For each member: is its subtree (itself included) quiet, with no recruitment,
+        token, repair or leaving in it? One pass up from the leaves."""
         ctrl = self.ctrl
-        b = ctrl.modules[i]
+        quiet: dict[int, bool] = {}
+        for root in [i for i, b in ctrl.modules.items() if b.is_seed]:
+            stack: list[tuple[int, bool]] = [(root, False)]
+            while stack:
+                r, done = stack.pop()
+                m = ctrl.modules.get(r)
+                if m is None:
+                    quiet[r] = False
+                    continue
+                if not done:
+                    stack.append((r, True))
+                    stack.extend((c, False) for c in m.children.values())
+                    continue
+                busy = (r in ctrl.leavers or m.leaving or bool(m.sessions) or m.has_token
+                        or m.waiting_child is not None or bool(m.open_children)
+                        or bool(m.regrow_sides))  # fmt: skip
+                quiet[r] = not busy and all(quiet.get(c, False) for c in m.children.values())
+        return quiet
+
+    def _droppable(self, i: int, poses: np.ndarray) -> bool:
+        """Module ``i`` (its subtree quiet) may drop: not a seed, on its parent's unit, and
+        its subtree built: a module without children must be a target leaf (else its
+        children are still to come)."""
+        b = self.ctrl.modules[i]
         if b.is_seed or not self.links.locked[i, 0]:
             return False
-        if not b.children:
-            sx, sy, _ = self.arena.seed_pose
-            cell = (round(poses[i, 0] - sx), round(poses[i, 1] - sy))
-            if cell not in self._leaf_cells:
-                return False
-        elif not b.complete:
-            return False
-        stack = [i]
-        while stack:
-            r = stack.pop()
-            m = ctrl.modules.get(r)
-            if m is None or r in ctrl.leavers or m.leaving or m.sessions or m.has_token:
-                return False
-            if m.waiting_child is not None or m.open_children or m.regrow_sides:
-                return False
-            stack.extend(m.children.values())
-        return True
+        if b.children:
+            return b.complete
+        sx, sy, _ = self.arena.seed_pose
+        return (round(poses[i, 0] - sx), round(poses[i, 1] - sy)) in self._leaf_cells
 
     def _cut_bus(self, robot: int) -> None:
         """The modules wired to ``robot``'s sides other than its front form buses of their
