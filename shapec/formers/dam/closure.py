@@ -5,36 +5,46 @@ sequence, ``shapec.formers.dam.subtrees``) and the cells on its organism map (th
 LEFT and VACANT notices). The lattice model of docking is the compiler's
 (``shapec.compiler.formability``): a unit square drives straight through free cells, turns only
 where its four edge-neighbours are free, and docks by a last straight move from the approach
-cell beyond its cell. A lost part is re-grown in its plan order (ids ascending), each module
-with everything else on the map docked; when a module of it cannot be reached, the seed looks
-for a **blocking part**: a present module whose subtree, taken off leaves first (each leaver
-backs out the way it came in), opens the way, after which the lost part and then the blocking
-part are grown again in their plan orders. It tries the modules met by the failed search (the
-walls of the reachable region) and their ancestors, smallest subtree first, then all the walls
-together. Modules that hold the lost part's parent (the parent and its ancestors) never leave.
+cell beyond its cell. A lost part is grown again in its plan order (sequential: ids ascending;
+parallel: each module after its parent and the modules it holds on, the compiler's schedule),
+each module with everything else on the map docked. When a module of it cannot be reached,
+the seed looks for a **blocking part**: present modules whose subtrees, taken off leaves first
+(each leaver backs out the way it came in), open the way, after which the lost part and the
+blocking parts are grown again: sequential, the lost part first; parallel, together in the
+schedule's order (or, if that fails and no lost module holds on a removed one, the lost part
+first). It tries the modules next to the cells the failed search reached and their ancestors,
+smallest subtree first; when none opens the whole way it keeps the one that lets the regrowth
+get farthest and looks again from where it now fails (greedy, ``MAX_ROUNDS`` roots at most).
+The lost part's parent and its ancestors never leave.
 """
 
 from __future__ import annotations
 
+import heapq
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
+from shapec.formers.dam.holds import HoldEntry
 from shapec.formers.dam.subtrees import Node, below
 from shapec.lattice import DIRECTIONS, Cell
 
-#: Candidate blocking parts tried at most (each try re-checks the regrowth).
+#: Candidate blocking roots tried at most per round (each try re-checks the regrowth), and
+#: the rounds of the greedy search (each adds one root).
 MAX_CANDIDATES = 24
+MAX_ROUNDS = 4
 
 
 @dataclass(frozen=True)
 class Decision:
     """The seed's plan for one vacancy: the roots of the blocking parts (empty: none needed),
-    every module they take off, and whether the lost part can be grown again at all."""
+    every module they take off, whether the lost part can be grown again at all, and whether
+    the lost part must be back before the blocking parts grow again."""
 
     roots: tuple[int, ...]
     removed: tuple[int, ...]
     feasible: bool
+    lost_first: bool = True
 
 
 def search(occupied: set[Cell], cell: Cell, direction: int) -> tuple[bool, set[Cell]]:
@@ -85,6 +95,35 @@ def _first_unreachable(
     return None, set()
 
 
+def growth_order(
+    tree: dict[int, Node], ids: Iterable[int], holds: Mapping[int, tuple[HoldEntry, ...]]
+) -> list[int]:
+    """``ids`` in an order growth may dock them: each after its parent and after the modules
+    it holds on (those among ``ids``), the smallest id first among those ready."""
+    todo = set(ids)
+    after: dict[int, set[int]] = {m: set() for m in todo}
+    for m in todo:
+        parent = tree[m].parent
+        if parent in todo:
+            after[m].add(parent)
+        after[m].update(h for h, _ in holds.get(m, ()) if h in todo and h != m)
+    waiting: dict[int, list[int]] = {}
+    for m, before in after.items():
+        for b in before:
+            waiting.setdefault(b, []).append(m)
+    ready = [m for m, before in after.items() if not before]
+    heapq.heapify(ready)
+    out = []
+    while ready:
+        m = heapq.heappop(ready)
+        out.append(m)
+        for k in waiting.get(m, ()):
+            after[k].discard(m)
+            if not after[k]:
+                heapq.heappush(ready, k)
+    return out + sorted(todo - set(out))  # a cycle (none in a compiled schedule) last
+
+
 def _leaves_out(tree: dict[int, Node], occupied: set[Cell], removed: list[int]) -> bool:
     """Can ``removed`` leave leaves first (the highest id first), each backing out the way it
     would dock? ``occupied`` loses their cells (in place)."""
@@ -97,48 +136,122 @@ def _leaves_out(tree: dict[int, Node], occupied: set[Cell], removed: list[int]) 
 
 
 def decide(
-    tree: dict[int, Node], cells: dict[Cell, int], lost: Iterable[int], parent: int | None
+    tree: dict[int, Node],
+    cells: dict[Cell, int],
+    lost: Iterable[int],
+    parent: int | None,
+    holds: Mapping[int, tuple[HoldEntry, ...]] | None = None,
 ) -> Decision:
     """The blocking part to take off before re-growing ``lost`` (organism ids of ``tree``)
-    from its ``parent`` (organism id), with ``cells`` (the map: cell -> organism id) docked."""
-    lost = sorted(lost)
+    from its ``parent`` (organism id), with ``cells`` (the map: cell -> organism id) docked.
+    Sequential recruitment (``holds`` None) grows the lost part first, then the blocking
+    parts; parallel recruitment grows them together, ordered by ``holds`` (runtime ids), as
+    the first growth was."""
+    parallel = holds is not None
+    holds = holds or {}
+    lost = growth_order(tree, lost, holds)
     protected = set()
     while parent is not None:
         protected.add(parent)
         parent = tree[parent].parent
     at = {c: o for c, o in cells.items() if o >= 0 and o in tree}
-
-    def attempt(roots: tuple[int, ...]) -> tuple[bool, tuple[int, ...], set[Cell]]:
-        removed = sorted({m for r in roots for m in below(tree, r) if tree[m].cell in at})
-        occupied = set(cells)
-        if not _leaves_out(tree, occupied, removed):
-            return False, tuple(removed), set()
-        bad, seen = _first_unreachable(tree, occupied, [*lost, *removed])
-        return bad is None, tuple(removed), seen
-
-    ok, _, seen = attempt(())
-    if ok:
+    search = _Search(tree, cells, at, lost, protected, holds)
+    if search.attempt((), lost_first=not parallel)[0] is None:
         return Decision((), (), True)
-    tried: set[tuple[int, ...]] = set()
-    walls = _walls(seen, cells, at)
-    candidates = []
-    for w in sorted(walls):
+    if parallel:  # as the schedule grows them; else the lost part first, if no hold forbids
+        found = search.greedy(lost_first=False) or search.greedy(lost_first=True)
+    else:
+        found = search.greedy(lost_first=True)
+    if found is None:
+        return Decision((), (), False)
+    roots, removed, lost_first = found
+    return Decision(roots, removed, True, lost_first)
+
+
+Score = tuple[int, int]  # modules of the lost part placed, of the removed parts placed
+
+
+class _Search:
+    """Trying blocking parts for one vacancy (``decide``)."""
+
+    def __init__(
+        self,
+        tree: dict[int, Node],
+        cells: dict[Cell, int],
+        at: dict[Cell, int],
+        lost: list[int],
+        protected: set[int],
+        holds: Mapping[int, tuple[HoldEntry, ...]],
+    ) -> None:
+        self.tree, self.cells, self.at, self.lost = tree, cells, at, lost
+        self.protected, self.holds = protected, holds
+
+    def attempt(
+        self, roots: tuple[int, ...], lost_first: bool
+    ) -> tuple[Score | None, tuple[int, ...], set[Cell]]:
+        """Take ``roots`` off and grow everything again: the progress (None: all docked),
+        the modules removed and the cells the failed search met. A removed part's module
+        cannot leave, or (lost part first) a lost module holds on a removed one: no progress."""
+        tree, lost = self.tree, self.lost
+        removed = sorted({m for r in roots for m in below(tree, r) if tree[m].cell in self.at})
+        occupied = set(self.cells)
+        gone = set(removed)
+        if lost_first and any(h in gone for m in lost for h, _ in self.holds.get(m, ())):
+            return (-1, 0), tuple(removed), set()
+        if not _leaves_out(tree, occupied, removed):
+            return (-1, 0), tuple(removed), set()
+        if lost_first:
+            order = [*lost, *growth_order(tree, removed, self.holds)]
+        else:
+            order = growth_order(tree, [*lost, *removed], self.holds)
+        bad, seen = _first_unreachable(tree, occupied, order)
+        if bad is None:
+            return None, tuple(removed), set()
+        k = order.index(bad)
+        placed = sum(1 for m in order[:k] if m not in gone)
+        return (placed, k - placed), tuple(removed), seen
+
+    def greedy(self, lost_first: bool) -> tuple[tuple[int, ...], tuple[int, ...], bool] | None:
+        """Add the root that gets the regrowth farthest, a round at a time, until it is
+        all docked (the roots, the removed modules) or no root helps."""
+        progress, _, seen = self.attempt((), lost_first)
+        assert progress is not None
+        roots: tuple[int, ...] = ()
+        for _ in range(MAX_ROUNDS):
+            taken = {m for r in roots for m in below(self.tree, r)}
+            best: tuple[Score, int, set[Cell]] | None = None
+            for root in _candidates(self.tree, seen, self.cells, self.at, self.protected,
+                                    taken)[:MAX_CANDIDATES]:  # fmt: skip
+                score, removed, failed = self.attempt((*roots, root), lost_first)
+                if score is None:
+                    return (*roots, root), removed, lost_first
+                if best is None or score > best[0]:
+                    best = (score, root, failed)
+            if best is None or best[0] <= progress:
+                return None
+            progress, roots, seen = best[0], (*roots, best[1]), best[2]
+        return None
+
+
+def _candidates(
+    tree: dict[int, Node],
+    seen: set[Cell],
+    cells: dict[Cell, int],
+    at: dict[Cell, int],
+    protected: set[int],
+    taken: set[int],
+) -> list[int]:
+    """Roots worth trying: the present modules next to the cells a failed search reached and
+    their ancestors (not the protected ones, not already taken), smallest subtree first."""
+    out = set()
+    for w in _walls(seen, cells, at):
         m: int | None = w
         while m is not None and m not in protected:
-            candidates.append(m)
+            if m not in taken:
+                out.add(m)
             m = tree[m].parent
-    candidates = sorted(set(candidates), key=lambda m: (len(below(tree, m)), m))
-    for root in candidates[:MAX_CANDIDATES]:
-        tried.add((root,))
-        ok, removed, _ = attempt((root,))
-        if ok:
-            return Decision((root,), removed, True)
-    together = tuple(sorted(w for w in walls if w not in protected))
-    if together and together not in tried:
-        ok, removed, _ = attempt(together)
-        if ok:
-            return Decision(together, removed, True)
-    return Decision((), (), False)
+    size = {m: len(below(tree, m)) for m in out}
+    return sorted(out, key=lambda m: (size[m], m))
 
 
 def _walls(seen: set[Cell], cells: dict[Cell, int], at: dict[Cell, int]) -> set[int]:

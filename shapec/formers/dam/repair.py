@@ -123,18 +123,21 @@ class Repair(Subtrees):
         root = lost[0][1]
         if any(o not in tree or tree[o].cell != c for c, o in lost):
             return  # not a module of the seed's plan (reconfiguration): recruit and hope
-        decision = decide(tree, dict(self.members), (o for _, o in lost), tree[root].parent)
+        parallel = bool(self.branch)  # parallel: grown as the schedule's holds order it
+        decision = decide(tree, dict(self.members), (o for _, o in lost), tree[root].parent,
+                          self.holds if parallel else None)  # fmt: skip
         if not decision.feasible:
             fx.events.append(("vacancy_closed", f"cell {cell} cannot be reached again and no "
                               "blocking part opens it", "WARN"))  # fmt: skip
             return
         if not decision.roots:
             return
-        waits = tuple((o, c) for c, o in lost)
+        after_lost = tuple((o, c) for c, o in lost)  # the lost part first, or as scheduled
         roots = tuple((tree[r].cell, r) for r in decision.roots)
+        waits = tuple((r, after_lost if decision.lost_first else self.holds.get(r, ()))
+                      for r in decision.roots)  # fmt: skip
         msg = BusMessage(BusKind.DISMANTLE, self.robot, None, cell=cell,
-                         leaving=frozenset(decision.roots), cells=roots,
-                         holds=tuple((r, waits) for r in decision.roots))  # fmt: skip
+                         leaving=frozenset(decision.roots), cells=roots, holds=waits)  # fmt: skip
         self.regrow.update(tree[m].cell for m in decision.removed)
         fx.bus.append(msg)
         fx.events.append(("dismantle", f"cell {cell} is closed in: modules "
