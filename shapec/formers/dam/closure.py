@@ -125,13 +125,27 @@ def growth_order(
 
 
 def _leaves_out(tree: dict[int, Node], occupied: set[Cell], removed: list[int]) -> bool:
-    """Can ``removed`` leave leaves first (the highest id first), each backing out the way it
-    would dock? ``occupied`` loses their cells (in place)."""
-    for m in sorted(removed, reverse=True):
-        node = tree[m]
-        occupied.discard(node.cell)
-        if not search(occupied, node.cell, node.heading)[0]:
+    """Can ``removed`` leave, leaves first, each backing out the way it would dock? The parts
+    come apart at once: in each round every module whose children are gone and whose way out
+    is open leaves (one whose way is closed waits for a later round). ``occupied`` loses
+    their cells (in place)."""
+    left = set(removed)
+    kids: dict[int, int] = {}
+    for m in left:
+        parent = tree[m].parent
+        if parent in left:
+            kids[parent] = kids.get(parent, 0) + 1
+    while left:
+        ready = [m for m in sorted(left) if not kids.get(m)
+                 and search(occupied - {tree[m].cell}, tree[m].cell, tree[m].heading)[0]]
+        if not ready:
             return False
+        for m in ready:
+            left.discard(m)
+            occupied.discard(tree[m].cell)
+            parent = tree[m].parent
+            if parent in kids:
+                kids[parent] -= 1
     return True
 
 
@@ -168,7 +182,9 @@ def decide(
     return Decision(roots, removed, True, lost_first)
 
 
-Score = tuple[int, int]  # modules of the lost part placed, of the removed parts placed
+#: How far a regrowth got: modules of the lost part placed, less the removed modules not
+#: placed again (fewer removed is better).
+Score = tuple[int, int]
 
 
 class _Search:
@@ -197,9 +213,9 @@ class _Search:
         occupied = set(self.cells)
         gone = set(removed)
         if lost_first and any(h in gone for m in lost for h, _ in self.holds.get(m, ())):
-            return (-1, 0), tuple(removed), set()
+            return (-1, -(10**9)), tuple(removed), set()
         if not _leaves_out(tree, occupied, removed):
-            return (-1, 0), tuple(removed), set()
+            return (-1, -(10**9)), tuple(removed), set()
         if lost_first:
             order = [*lost, *growth_order(tree, removed, self.holds)]
         else:
@@ -209,7 +225,7 @@ class _Search:
             return None, tuple(removed), set()
         k = order.index(bad)
         placed = sum(1 for m in order[:k] if m not in gone)
-        return (placed, k - placed), tuple(removed), seen
+        return (placed, (k - placed) - len(removed)), tuple(removed), seen
 
     def greedy(self, lost_first: bool) -> tuple[tuple[int, ...], tuple[int, ...], bool] | None:
         """Add the root that gets the regrowth farthest, a round at a time, until it is

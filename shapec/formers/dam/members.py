@@ -126,9 +126,10 @@ class Members:
         lv = self.leavers[i]
         x, y, _ = sensors.pose[i]
         dropped = i in self.no_units
-        if dropped and _way_out_closed(i, sensors):
-            # A dropped module whose way out (the cell behind it) still holds a module waits
-            # there, a free robot standing still, until that module has left.
+        waits = dropped or bool(self.modules[i].leave_reason)
+        if waits and _way_out_closed(i, sensors):
+            # A dropped module, or one leaving for a repair, whose way out (the cell behind
+            # it) still holds a module waits there until that module has left.
             self.leavers[i] = Leaver(lv.parent, t, float(x), float(y))
             self.state[i] = State.DISASSEMBLY
             return
