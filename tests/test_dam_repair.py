@@ -141,7 +141,10 @@ def test_the_seed_finds_the_blocking_part_on_its_map():
     assert d.feasible and d.roots == (5,) and d.removed == (5,)
     # module 5 lost instead: nothing closes it in
     cells = {m.cell: m.id for m in org.modules if m.id != 5}
-    assert decide(tree, cells, [5], 4) == Decision((), (), True)
+    open_way = decide(tree, cells, [5], 4)
+    assert open_way.feasible and not open_way.roots
+    assert (-1, 2) in open_way.watch  # a module docking on the way in makes the seed look again
+    assert isinstance(open_way, Decision)
 
 
 def test_a_module_knows_the_subtree_on_each_side(example: Callable[[str], Organism]):

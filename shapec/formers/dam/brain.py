@@ -81,6 +81,11 @@ class ModuleBrain(Membership, Growth, Calling, Beacons, Repair):
     vacancies: dict[Cell, float] = field(default_factory=dict)
     repairs: list[float] = field(default_factory=list)
     regrow: set[Cell] = field(default_factory=set)
+    # the seed: each vacancy's lost part (cell -> its cells and ids), the cells whose joining
+    # makes it look at an open vacancy again, and the cells a vacancy's blocking part took off
+    lost_parts: dict[Cell, tuple[tuple[Cell, int], ...]] = field(default_factory=dict)
+    watch: dict[Cell, frozenset[Cell]] = field(default_factory=dict)
+    dismantled: dict[Cell, frozenset[Cell]] = field(default_factory=dict)
     # self-repair: own sides whose child leaves as a blocking part, to grow again (-> waits)
     regrow_sides: dict[int, tuple[tuple[int, Cell], ...]] = field(default_factory=dict)
     leave_reason: str = ""  # self-repair: why this module leaves (cut_off, blocking)
@@ -158,6 +163,8 @@ class ModuleBrain(Membership, Growth, Calling, Beacons, Repair):
         )  # fmt: skip
         fx.bus.append(BusMessage(BusKind.JOINED, self.robot, None, org_id=sess.new_org, cell=cell))
         fx.events.append(("docked", f"robot {robot} docked as module {sess.new_org}", "INFO"))
+        if not sess.repair and (self.vacancies or self.regrow):
+            self.filled(cell, t, fx)  # the seed's own docking: on a way in it watches?
         if sess.repair:  # a vacancy filled: growth goes on where the repair held it
             if sess.plan:  # sequential: the new module grows its subtree with a token
                 fx.bus.append(BusMessage(BusKind.TOKEN, self.robot, robot,

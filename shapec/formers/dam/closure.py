@@ -10,10 +10,10 @@ parallel: each module after its parent and the modules it holds on, the compiler
 each module with everything else on the map docked. When a module of it cannot be reached,
 the seed looks for a **blocking part**: present modules whose subtrees, taken off leaves first
 (each leaver backs out the way it came in), open the way, after which the lost part and the
-blocking parts are grown again: sequential, the lost part first; parallel, together in the
-schedule's order (or, if that fails and no lost module holds on a removed one, the lost part
-first). It tries the modules next to the cells the failed search reached and their ancestors,
-smallest subtree first; when none opens the whole way it keeps the one that lets the regrowth
+blocking parts are grown again: the lost part first (growth does not keep to ids in
+parallel: only holds order it); in parallel recruitment, when that fails or a lost module
+holds on a removed one, both together in the schedule's order. It tries the modules next to
+the cells the failed search reached and their ancestors, smallest subtree first; when none opens the whole way it keeps the one that lets the regrowth
 get farthest and looks again from where it now fails (greedy, ``MAX_ROUNDS`` roots at most).
 The lost part's parent and its ancestors never leave.
 """
@@ -38,13 +38,17 @@ MAX_ROUNDS = 4
 @dataclass(frozen=True)
 class Decision:
     """The seed's plan for one vacancy: the roots of the blocking parts (empty: none needed),
-    every module they take off, whether the lost part can be grown again at all, and whether
-    the lost part must be back before the blocking parts grow again."""
+    every module they take off, whether the lost part can be grown again at all, whether the
+    lost part must be back before the blocking parts grow again, and (none needed) where a
+    module docking would close the way."""
 
     roots: tuple[int, ...]
     removed: tuple[int, ...]
     feasible: bool
     lost_first: bool = True
+    #: open without a blocking part: the cells a module docking in would make the seed look
+    #: again (the cells the ways in pass and their neighbours)
+    watch: frozenset[Cell] = frozenset()
 
 
 def search(occupied: set[Cell], cell: Cell, direction: int) -> tuple[bool, set[Cell]]:
@@ -85,14 +89,17 @@ def _first_unreachable(
     tree: dict[int, Node], occupied: set[Cell], order: Iterable[int]
 ) -> tuple[int | None, set[Cell]]:
     """Grow ``order`` one module at a time onto ``occupied`` (changed in place): the first
-    module that cannot be reached and the cells its search met (None: all docked)."""
+    module that cannot be reached and the cells its search met (None: all docked, and the
+    cells every search met)."""
+    met: set[Cell] = set()
     for m in order:
         node = tree[m]
         ok, seen = search(occupied, node.cell, node.heading)
         if not ok:
             return m, seen
+        met |= seen
         occupied.add(node.cell)
-    return None, set()
+    return None, met
 
 
 def growth_order(
@@ -170,10 +177,12 @@ def decide(
         parent = tree[parent].parent
     at = {c: o for c, o in cells.items() if o >= 0 and o in tree}
     search = _Search(tree, cells, at, lost, protected, holds)
-    if search.attempt((), lost_first=not parallel)[0] is None:
-        return Decision((), (), True)
-    if parallel:  # as the schedule grows them; else the lost part first, if no hold forbids
-        found = search.greedy(lost_first=False) or search.greedy(lost_first=True)
+    progress, _, met = search.attempt((), lost_first=not parallel)
+    if progress is None:  # open: a module docking next to the ways found may close them
+        near = {(x + dx, y + dy) for x, y in met for dx, dy in DIRECTIONS}
+        return Decision((), (), True, watch=frozenset(met | near))
+    if parallel:  # the lost part first unless a lost module holds on a removed one, else both
+        found = search.greedy(lost_first=True) or search.greedy(lost_first=False)
     else:
         found = search.greedy(lost_first=True)
     if found is None:
@@ -222,7 +231,7 @@ class _Search:
             order = growth_order(tree, [*lost, *removed], self.holds)
         bad, seen = _first_unreachable(tree, occupied, order)
         if bad is None:
-            return None, tuple(removed), set()
+            return None, tuple(removed), seen
         k = order.index(bad)
         placed = sum(1 for m in order[:k] if m not in gone)
         return (placed, (k - placed) - len(removed)), tuple(removed), seen

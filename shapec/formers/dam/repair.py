@@ -15,7 +15,8 @@ Only what a module senses and hears:
   off from the seed's bus: it leaves, and tells its children over its own bus (CUT) to leave
   too; each leaves when its children have (Disassembly, leaves first, MSG-UnDocked).
 * **A closed vacancy.** The seed, hearing the vacancy, checks on its map and its tree whether
-  the lost part can be grown again (``shapec.formers.dam.closure``); if the modules around it
+  the lost part can be grown again (``shapec.formers.dam.closure``), and again whenever a
+  module joins on the way in it found (growth goes on meanwhile); if the modules around it
   closed its approach it orders the blocking part off (DISMANTLE on the bus: the part's root
   leaves with its subtree, leaves first, each told by its parent over the bus). The blocking
   root's parent grows it again from its own plan once the root is gone, holding until the
@@ -115,22 +116,30 @@ class Repair(Subtrees):
     def _heard_vacancy(
         self, cell: Cell, lost: tuple[tuple[Cell, int], ...], t: float, fx: Effects
     ) -> None:
-        """The seed: note the vacancy and the cells to grow again; if the modules around it
-        closed the way, order the blocking part off."""
+        """The seed: note the vacancy and the cells to grow again, and look at its way in."""
         self.vacancies[cell] = t
         self.regrow.update(c for c, _ in lost)
+        self.lost_parts[cell] = lost
+        self._look(cell, t, fx)
+
+    def _look(self, cell: Cell, t: float, fx: Effects) -> None:
+        """The seed: can the part lost at ``cell`` (what of it is not back) be grown again?
+        If the modules around it closed the way, order the blocking part off; if it is open,
+        watch the way (a module docking on it makes the seed look again)."""
+        self.watch.pop(cell, None)
+        lost = tuple((c, o) for c, o in self.lost_parts[cell] if c in self.regrow)
         tree = self.tree()
-        root = lost[0][1]
-        if any(o not in tree or tree[o].cell != c for c, o in lost):
-            return  # not a module of the seed's plan (reconfiguration): recruit and hope
+        if not lost or any(o not in tree or tree[o].cell != c for c, o in lost):
+            return  # back, or not a module of the seed's plan (reconfiguration)
         parallel = bool(self.branch)  # parallel: grown as the schedule's holds order it
-        decision = decide(tree, dict(self.members), (o for _, o in lost), tree[root].parent,
+        decision = decide(tree, dict(self.members), (o for _, o in lost), tree[lost[0][1]].parent,
                           self.holds if parallel else None)  # fmt: skip
         if not decision.feasible:
             fx.events.append(("vacancy_closed", f"cell {cell} cannot be reached again and no "
                               "blocking part opens it", "WARN"))  # fmt: skip
             return
         if not decision.roots:
+            self.watch[cell] = decision.watch
             return
         after_lost = tuple((o, c) for c, o in lost)  # the lost part first, or as scheduled
         roots = tuple((tree[r].cell, r) for r in decision.roots)
@@ -138,7 +147,9 @@ class Repair(Subtrees):
                       for r in decision.roots)  # fmt: skip
         msg = BusMessage(BusKind.DISMANTLE, self.robot, None, cell=cell,
                          leaving=frozenset(decision.roots), cells=roots, holds=waits)  # fmt: skip
-        self.regrow.update(tree[m].cell for m in decision.removed)
+        removed = frozenset(tree[m].cell for m in decision.removed)
+        self.regrow.update(removed)
+        self.dismantled[cell] = removed
         fx.bus.append(msg)
         fx.events.append(("dismantle", f"cell {cell} is closed in: modules "
                           f"{', '.join(str(r) for r in decision.roots)} leave with their "
@@ -196,6 +207,8 @@ class Repair(Subtrees):
     def repair_held(self, sess: Session, t: float, fx: Effects) -> bool:
         """A repair session waits (no beacon) while its cell or approach is not clear (its
         range sensor, ``sess.blocked``) or the blocking part it waits for is on the map."""
+        if sess.gone:  # a blocking root that left may grow again: it has gone once
+            sess.gone = tuple(c for c in sess.gone if c in self.members)
         why = ""
         if sess.blocked:
             why = "its cell or approach is not clear yet"
@@ -226,8 +239,16 @@ class Repair(Subtrees):
         if self.parent is not None:
             return
         self.regrow.discard(cell)
-        if cell not in self.vacancies:
-            return
-        self.repairs.append(t - self.vacancies.pop(cell))
-        fx.events.append(("repaired", f"cell {cell} filled after {self.repairs[-1]:.1f} s",
-                          "INFO"))  # fmt: skip
+        if cell in self.vacancies:
+            self.repairs.append(t - self.vacancies.pop(cell))
+            fx.events.append(("repaired", f"cell {cell} filled after {self.repairs[-1]:.1f} s",
+                              "INFO"))  # fmt: skip
+        for v, removed in list(self.dismantled.items()):
+            if not removed & self.regrow:  # the blocking part is back: watch it again
+                del self.dismantled[v]
+        for v in list(self.lost_parts):
+            if not any(c in self.regrow for c, _ in self.lost_parts[v]):
+                del self.lost_parts[v]  # all back
+                self.watch.pop(v, None)
+            elif v not in self.dismantled and cell in self.watch.get(v, ()):
+                self._look(v, t, fx)  # it docked on the way in: is the way still open?
