@@ -13,9 +13,10 @@ the seed looks for a **blocking part**: present modules whose subtrees, taken of
 blocking parts are grown again: the lost part first (growth does not keep to ids in
 parallel: only holds order it); in parallel recruitment, when that fails or a lost module
 holds on a removed one, both together in the schedule's order. It tries the modules next to
-the cells the failed search reached and their ancestors, smallest subtree first; when none opens the whole way it keeps the one that lets the regrowth
-get farthest and looks again from where it now fails (greedy, ``MAX_ROUNDS`` roots at most).
-The lost part's parent and its ancestors never leave.
+the cells the failed search reached and their ancestors, smallest subtree first; when none
+opens the whole way it keeps the one that lets the regrowth get farthest and looks again from
+where it now fails (greedy, ``MAX_ROUNDS`` roots at most). The lost part's parent and its
+ancestors never leave.
 """
 
 from __future__ import annotations
