@@ -73,8 +73,7 @@ def _forced(cell: tuple[int, int]) -> type[Harness]:
     return Forced
 
 
-def closed_runs(org: Organism, count: int, seed: int) -> None:
-    cfg = DamConfig()
+def closed_runs(org: Organism, count: int, seed: int, cfg: DamConfig) -> None:
     closed, stuck = _closed(org, cfg)
     print(f"{org.name}: {len(org) - 1} modules could drop; {len(closed)} need a blocking part, "
           f"for {stuck} the seed finds none", flush=True)  # fmt: skip
@@ -102,17 +101,19 @@ def main() -> None:
     parser.add_argument("--fault", action="append", default=[])
     parser.add_argument("--seeds", default="0-9")
     parser.add_argument("--closed", type=int, default=0, help="closed vacancies: runs")
+    parser.add_argument("--timeout", type=float, default=0.0, help="simulated limit (0: auto)")
     args = parser.parse_args()
     org = compile_file(resolve_file(Path(args.organism), (".org",)))
+    cfg = DamConfig(timeout=args.timeout)
     if args.closed:
-        closed_runs(org, args.closed, _seeds(args.seeds)[0])
+        closed_runs(org, args.closed, _seeds(args.seeds)[0], cfg)
         return
     faults = parse_faults(args.fault)
     formed = 0
     totals: Counter[str] = Counter()
     for seed in _seeds(args.seeds):
         wall0 = time.perf_counter()
-        harness = Harness(org, DamConfig(), seed, faults=faults)
+        harness = Harness(org, cfg, seed, faults=faults)
         result = harness.run()
         kinds = Counter(e.kind for e in harness.events)
         repairs = result.repairs or ()
