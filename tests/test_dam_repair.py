@@ -26,6 +26,8 @@ def test_cross_refills_two_vacancies(form_dam: Callable[..., FormResult]):
     s = result.statistics
     assert result.formed, result.message
     assert s["repairs"] == 2 and s["repair_time_s"] > 0
+    left = s["repair_cut_off_modules"] + s["repair_blocking_modules"]
+    assert left == sum(1 for e in result.native.trace.events if e.kind in ("cut_off", "blocking"))
     assert len(s["fault_counts"]["dropped_modules"]) == 2
     kinds = [e.kind for e in result.native.trace.events]
     assert kinds.count("dropped") == kinds.count("vacancy") == kinds.count("repaired") == 2

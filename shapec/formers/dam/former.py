@@ -185,8 +185,13 @@ class DamFormer:
         lines += [f"  validator: {p}" for p in result.verdict.problems]
         if "repairs" in s:
             mean = s["repair_time_s"]
+            left = ""
+            if s.get("repair_cut_off_modules") or s.get("repair_blocking_modules"):
+                left = (f"; modules that left: {s['repair_cut_off_modules']} cut off, "
+                        f"{s['repair_blocking_modules']} in the way")  # fmt: skip
             lines.append(f"  self-repair: {s['repairs']} vacancies filled"
-                         + (f" (mean {mean:.1f} s open)" if mean is not None else ""))  # fmt: skip
+                         + (f" (mean {mean:.1f} s open)" if mean is not None else "")
+                         + left)  # fmt: skip
         for o in s.get("organisms", ()):
             when = f" at {o['time_formed_s']:.1f} s" if o["time_formed_s"] is not None else ""
             lines.append(f"  {o['name']}: {o['status']}{when}, {o['modules_docked']} of "
