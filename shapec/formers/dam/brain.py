@@ -169,6 +169,8 @@ class ModuleBrain(Membership, Growth, Calling, Beacons, Repair):
             if sess.plan:  # sequential: the new module grows its subtree with a token
                 fx.bus.append(BusMessage(BusKind.TOKEN, self.robot, robot,
                                          plan_start=sess.plan_start, plan=sess.plan))  # fmt: skip
+                if self.waiting_child == -1:  # the token waited for the child lost
+                    self.waiting_child = robot
             self.filled(cell, t, fx)
             if self.cfg.recruit == "parallel":
                 self.open_children.add(robot)  # its DONE re-checks this subtree

@@ -62,7 +62,7 @@ class Membership:
     child_org: dict[int, int]
     leaving: bool
     _points: tuple[object, ...]
-    child_gone: Callable[[int, float], None]  # self-repair (shapec.formers.dam.repair)
+    child_gone: Callable[[int, int, float], None]  # self-repair (shapec.formers.dam.repair)
 
     def __setattr__(self, name: str, value: object) -> None:
         if name == "members" and type(value) is not MemberMap:
@@ -94,7 +94,7 @@ class Membership:
             if child != robot:
                 continue
             del self.children[side]
-            self.child_gone(side, t)
+            self.child_gone(side, robot, t)
             d = direction_of(self.heading, side)
             cell = (self.cell[0] + DIRECTIONS[d][0], self.cell[1] + DIRECTIONS[d][1])
             self.members.pop(cell, None)

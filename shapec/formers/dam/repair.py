@@ -61,6 +61,8 @@ class Repair(Subtrees):
     regrow_sides: dict[int, tuple[HoldEntry, ...]]
     leaving: bool
     leave_reason: str
+    open_children: set[int]
+    waiting_child: int | None
     parent: int | None  # None: the seed
 
     def child_cell(self, side: int) -> Cell:
@@ -77,6 +79,7 @@ class Repair(Subtrees):
     def unit_lost(self, side: int, t: float, fx: Effects) -> None:
         """The unit on ``side`` unlocked with its child not leaving: report, recruit again."""
         robot = self.children.pop(side)
+        self._forget_growth(robot)
         cell = self.child_cell(side)
         org = self.members.get(cell, -1)
         self.child_org.pop(org, None)
@@ -193,15 +196,24 @@ class Repair(Subtrees):
         text = "cut off from the seed" if reason == "cut_off" else "in the way of a vacancy"
         fx.events.append((reason, f"module {self.org_id} leaves: {text}", "INFO"))
 
-    def child_gone(self, side: int, t: float) -> None:
+    def child_gone(self, side: int, robot: int, t: float) -> None:
         """A child that left for a repair: grow it again from the own plan, once the
         vacancy it was in the way of is filled."""
         if side not in self.regrow_sides:
             return
+        self._forget_growth(robot)
         waits = self.regrow_sides.pop(side)
         part = self.part(side)
         org = part.root if part is not None else -1
         self._regrow_session(side, org, part, t, waits)
+
+    def _forget_growth(self, robot: int) -> None:
+        """A child gone before its subtree was reported built: its DONE will never come; the
+        module that grows the subtree again reports instead (parallel: its DONE is awaited
+        once it docks; sequential: the token waits for it)."""
+        self.open_children.discard(robot)
+        if self.waiting_child == robot:
+            self.waiting_child = -1  # the repaired child, once docked
 
     # ------------------------------------------------------------------ calling again
     def repair_held(self, sess: Session, t: float, fx: Effects) -> bool:
