@@ -158,6 +158,8 @@ class DamFormer:
             stats["repairs"] = len(result.repairs)
             stats["repair_time_s"] = (round(sum(result.repairs) / len(result.repairs), 6)
                                       if result.repairs else None)  # fmt: skip
+        if result.repair_left is not None:  # self-repair: modules that left for a repair
+            stats["repair_cut_off_modules"], stats["repair_blocking_modules"] = result.repair_left
         if result.organisms:  # several organisms: one entry each
             stats["organisms"] = [dict(o) for o in result.organisms]
         if problem.group is not None and len(problem.group) > 1:  # the recording's views
@@ -187,8 +189,13 @@ class DamFormer:
         lines += [f"  validator: {p}" for p in result.verdict.problems]
         if "repairs" in s:
             mean = s["repair_time_s"]
+            left = ""
+            if s.get("repair_cut_off_modules") or s.get("repair_blocking_modules"):
+                left = (f"; modules that left: {s['repair_cut_off_modules']} cut off, "
+                        f"{s['repair_blocking_modules']} in the way")  # fmt: skip
             lines.append(f"  self-repair: {s['repairs']} vacancies filled"
-                         + (f" (mean {mean:.1f} s open)" if mean is not None else ""))  # fmt: skip
+                         + (f" (mean {mean:.1f} s open)" if mean is not None else "")
+                         + left)  # fmt: skip
         for o in s.get("organisms", ()):
             when = f" at {o['time_formed_s']:.1f} s" if o["time_formed_s"] is not None else ""
             lines.append(f"  {o['name']}: {o['status']}{when}, {o['modules_docked']} of "
