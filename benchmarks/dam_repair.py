@@ -21,15 +21,13 @@ import time
 from collections import Counter
 from pathlib import Path
 
-import numpy as np
-
 from shapec.compiler.dam import plan_list, sequence
 from shapec.compiler.ir import Organism
 from shapec.compiler.load import compile_file
 from shapec.formers.dam.closure import decide
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.faults import parse_faults
-from shapec.formers.dam.harness import Harness
+from shapec.formers.dam.harness import Harness, drop_at
 from shapec.formers.dam.holds import recruit_holds
 from shapec.formers.dam.subtrees import Node, below, branch_nodes, plan_nodes
 from shapec.formers.dam.validate import validate
@@ -63,16 +61,6 @@ def _closed(org: Organism, cfg: DamConfig) -> tuple[list[tuple[int, tuple, tuple
     return closed, stuck
 
 
-def _forced(cell: tuple[int, int]) -> type[Harness]:
-    class Forced(Harness):
-        def _droppable(self, i: int, poses: np.ndarray) -> bool:
-            sx, sy, _ = self.arena.seed_pose
-            at = (round(poses[i, 0] - sx), round(poses[i, 1] - sy))
-            return self.ctrl.formed and at == cell and super()._droppable(i, poses)
-
-    return Forced
-
-
 def closed_runs(org: Organism, count: int, seed: int, cfg: DamConfig) -> None:
     closed, stuck = _closed(org, cfg)
     print(f"{org.name}: {len(org) - 1} modules could drop; {len(closed)} need a blocking part, "
@@ -81,7 +69,7 @@ def closed_runs(org: Organism, count: int, seed: int, cfg: DamConfig) -> None:
     formed = 0
     for m, cell, roots in dict.fromkeys(picks) if closed else ():
         wall0 = time.perf_counter()
-        harness = _forced(cell)(org, cfg, seed, faults=parse_faults(["drop=1", "drop_by=1"]))
+        harness = drop_at(cell)(org, cfg, seed, faults=parse_faults(["drop=1", "drop_by=1"]))
         result = harness.run()
         ok = result.status == "formed" and validate(result).valid and len(result.repairs) == 1
         formed += ok

@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
 import pytest
 
 from shapec.compiler.ir import Organism
@@ -70,27 +69,15 @@ seed {
 """
 
 
-def _forced(cell: tuple[int, int]) -> type:
-    """A harness whose one drop takes the module at ``cell``, once the organism stood."""
-    from shapec.formers.dam.harness import Harness
-
-    class Forced(Harness):
-        def _droppable(self, i: int, poses: np.ndarray) -> bool:
-            sx, sy, _ = self.arena.seed_pose
-            at = (round(poses[i, 0] - sx), round(poses[i, 1] - sy))
-            return self.ctrl.formed and at == cell and super()._droppable(i, poses)
-
-    return Forced
-
-
 def _run_forced(
     org: Organism, cell: tuple[int, int], seed: int = 0, recruit: str = "auto"
 ) -> tuple[Any, Any]:
     from shapec.formers.dam.config import DamConfig
     from shapec.formers.dam.faults import parse_faults
+    from shapec.formers.dam.harness import drop_at
 
     cfg = DamConfig(recruit=recruit)
-    harness = _forced(cell)(org, cfg, seed, faults=parse_faults(["drop=1", "drop_by=1"]))
+    harness = drop_at(cell)(org, cfg, seed, faults=parse_faults(["drop=1", "drop_by=1"]))
     return harness, harness.run()
 
 

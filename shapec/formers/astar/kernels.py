@@ -59,7 +59,7 @@ def bfs_rows(
 
 
 @nb.njit(cache=True, inline="always")
-def _rand64(state: np.ndarray) -> np.uint64:
+def rand64(state: np.ndarray) -> np.uint64:
     """The next 64 random bits of the xorshift64 state."""
     x = state[0]
     x ^= x << np.uint64(13)
@@ -195,7 +195,7 @@ def _candidates(
         u = here if k == 4 else nbr[here, k]
         if u < 0:
             continue
-        tie = np.int64(_rand64(state) >> np.uint64(28))
+        tie = np.int64(rand64(state) >> np.uint64(28))
         kv = (np.int64(dist[i, u]) << 39) | (tie << 3) | k
         if k == 0:
             k0 = kv

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from shapec.formers.astar.kernels import NO, edge_cost, pibt_step
+from shapec.formers.astar.kernels import NO, edge_cost, pibt_step, rand64
 
 #: Why ``visit`` returned.
 BUDGET, FOUND, EMPTY, GROW, LIMIT = 0, 1, 2, 3, 4
@@ -133,23 +133,13 @@ class Space:
 
 
 @nb.njit(cache=True, inline="always")
-def _rand64(state: np.ndarray) -> np.uint64:
-    x = state[0]
-    x ^= x << np.uint64(13)
-    x ^= x >> np.uint64(7)
-    x ^= x << np.uint64(17)
-    state[0] = x
-    return x
-
-
-@nb.njit(cache=True, inline="always")
 def _uniform(state: np.ndarray) -> float:
-    return float(_rand64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    return float(rand64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
 @nb.njit(cache=True, inline="always")
 def _below(state: np.ndarray, m: int) -> int:
-    return np.int64((_rand64(state) >> np.uint64(1)) % np.uint64(m))
+    return np.int64((rand64(state) >> np.uint64(1)) % np.uint64(m))
 
 
 @nb.njit(cache=True, inline="always")

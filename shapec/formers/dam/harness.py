@@ -548,4 +548,18 @@ def run_dam(
     return harness.run(progress)
 
 
-__all__ = ["RECRUITING", "DamResult", "Harness", "run_dam", "start_layout"]
+def drop_at(cell: tuple[int, int]) -> type[Harness]:
+    """A harness class whose drops take only the module at ``cell`` (relative to the seed), once
+    the organism stood: a chosen knock-out for experiments (benchmarks/dam_repair.py --closed)
+    and tests, where a random drop would rarely hit the module of interest."""
+
+    class DropAt(Harness):
+        def _droppable(self, i: int, poses: np.ndarray) -> bool:
+            sx, sy, _ = self.arena.seed_pose
+            at = (round(poses[i, 0] - sx), round(poses[i, 1] - sy))
+            return self.ctrl.formed and at == cell and super()._droppable(i, poses)
+
+    return DropAt
+
+
+__all__ = ["RECRUITING", "DamResult", "Harness", "drop_at", "run_dam", "start_layout"]
