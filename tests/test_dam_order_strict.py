@@ -60,6 +60,6 @@ def test_each_former_gives_its_sweep_columns_through_the_registry(monkeypatch) -
         assert callable(registry.sweep_row(name))
     result = FormResult("dam", Status.FORMED, "formed", "", Verdict(), {"valid": True}, None)
     monkeypatch.setattr(registry, "sweep_row", lambda name: lambda r: {"own": name})
-    task = type("Task", (), {"organism": [1, 2, 3]})()
+    task = type("Task", (), {"organisms": ([1, 2, 3], [4, 5])})()
     row = adapters.row(result, task)  # type: ignore[arg-type]
-    assert row["own"] == "dam" and row["modules"] == 3 and row["completed"] is True
+    assert row["own"] == "dam" and row["modules"] == 5 and row["completed"] is True
