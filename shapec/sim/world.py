@@ -421,7 +421,6 @@ class World:
         kinematic control body did this inside the solver, at 2.7 times the cost of a space
         step of 10,000 robots without them (docs/dam.md, "How a run is computed")."""
         st = self._state
-        v, w, phi = self._v, self._w, st[:, 0]
         vel = st[:, 3:6]
         # The turn the contacts gave a robot in the last step: it ended as read, not as the
         # drive aimed it. Held as a running mean (weight HOLD_GAIN): a steady push is met, a
@@ -433,31 +432,35 @@ class World:
             hold[~self._contacts.bumped()] = 0.0
             np.minimum(np.maximum(hold, -HOLD_MAX, out=hold), HOLD_MAX, out=hold)
             self._holding = bool(hold.any())
-        # d: the change toward the command, (dvx, dvy, dw) a row, in few numpy calls.
-        d = np.empty((len(st), 3))
-        np.cos(phi, out=d[:, 0])
-        np.sin(phi, out=d[:, 1])
-        d[:, :2] *= v[:, None]
-        d[:, 2] = w
-        d -= vel
-        d[:, 2] += hold
-        lim = self._dv_max
-        sq = d[:, 0] * d[:, 0]
-        sq += d[:, 1] * d[:, 1]
-        big = sq > lim * lim
-        if big.any():
-            d[big, :2] *= (lim / np.sqrt(sq[big]))[:, None]
-        dw = d[:, 2]
+        # d: the change toward the command, (dvx, dvy, dw) a row, into buffers kept from the
+        # relayout (at 30 robots the step's cost is the number of numpy calls, not their size).
+        d, dxy, dw, sq = self._d, self._dxy, self._dw, self._sq
+        np.cos(st[:, 0], out=self._d0)
+        np.sin(st[:, 0], out=self._d1)
+        dxy *= self._v_col
+        np.subtract(self._w, vel[:, 2], out=dw)
+        dxy -= vel[:, 0:2]
+        dw += hold
+        lim2 = self._dv_max * self._dv_max
+        np.square(dxy, out=self._sq2)
+        np.add(self._sq2[:, 0], self._sq2[:, 1], out=sq)
+        if not sq.max() <= lim2:  # some robot's change is clamped (or a NaN: the full test)
+            big = sq > lim2
+            if big.any():
+                d[big, :2] *= (self._dv_max / np.sqrt(sq[big]))[:, None]
         np.minimum(np.maximum(dw, -self._dw_max, out=dw), self._dw_max, out=dw)
-        self._aimed[:] = vel[:, 2] + dw  # docked robots' figures are never used (undock resets)
+        np.add(vel[:, 2], dw, out=self._aimed)  # docked robots' figures are never used
         # A force f acts for the step's substeps, dt in all, on mass 1: dv = f dt. Spread
         # over the substeps, the push each contact solve meets is that of one substep (half
         # the deepest overlap in a crowd of robots driven into each other, against all of
-        # it in the first substep).
-        k = 1.0 / self.dt
+        # it in the first substep). The scale is 0 on docked robots' rows: a static body's
+        # force is never read, and with every robot in the space one scatter writes them all.
         force = self._force
-        np.multiply(d, (k, k, k * self._moment), out=force)
-        self._out[self._drive_rows] = force if self._drive_all else force[self._drive_in]
+        np.multiply(d, self._scale, out=force)
+        if self._all_inside:
+            self._out[self._in_rows] = force
+        else:
+            self._out[self._drive_rows] = force[self._drive_in]
 
     def _update_lone(self) -> None:
         """Out of the space for the robots that can touch nothing in this step (body and
@@ -525,6 +528,7 @@ class World:
         self._h = self.dt / self.substeps
         self._any_docked = bool(self._docked.any())
         self._free = (~self._docked).astype(float)
+        self._drive_buffers()
         wanted = self._lone_wanted
         self._lone_on = self.n > LONE_MIN if wanted is None else wanted
         if not self._lone_on:
@@ -534,6 +538,19 @@ class World:
         self._map_rows()
         self._read_bodies(moved=False)
         self._dirty = False
+
+    def _drive_buffers(self) -> None:
+        """The drive's arrays and views, kept from one relayout to the next (the robot set,
+        ``_v`` and ``_free`` change only with one)."""
+        n = self.n
+        self._d = np.zeros((n, 3))
+        self._dxy, self._dw = self._d[:, 0:2], self._d[:, 2]
+        self._d0, self._d1 = self._d[:, 0], self._d[:, 1]
+        self._sq2 = np.zeros((n, 2))
+        self._sq = np.zeros(n)
+        self._v_col = self._v[:, None]
+        k = 1.0 / self.dt
+        self._scale = self._free[:, None] * np.array([k, k, k * self._moment])
 
     def _map_rows(self) -> None:
         """Which batch row holds which robot in the space (the native order changes when
@@ -549,7 +566,7 @@ class World:
         driven = ~self._docked[self._in_robots]
         self._drive_in = self._in_robots[driven]
         self._drive_rows = self._in_rows[driven]
-        self._drive_all = len(self._drive_in) == self.n  # every robot, in robot order
+        self._all_inside = len(self._in_robots) == self.n
         self._out = np.zeros((len(ids), 3))
         self._write.buffer.set_float_buf(self._out.reshape(-1))
         self._nrows = len(ids)
