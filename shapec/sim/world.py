@@ -420,26 +420,25 @@ class World:
         wheels hold the heading. Two wheel joints a robot to a
         kinematic control body did this inside the solver, at 2.7 times the cost of a space
         step of 10,000 robots without them (docs/dam.md, "How a run is computed")."""
-        st = self._state
-        vel = st[:, 3:6]
+        phi, vxy, vw = self._state_views
         # The turn the contacts gave a robot in the last step: it ended as read, not as the
         # drive aimed it. Held as a running mean (weight HOLD_GAIN): a steady push is met, a
         # flickering one is not amplified.
         hold = self._hold
         if self._contacts.touching() or self._holding:  # else it stays all zeros
             hold *= 1.0 - HOLD_GAIN
-            hold -= HOLD_GAIN * (vel[:, 2] - self._aimed)
+            hold -= HOLD_GAIN * (vw - self._aimed)
             hold[~self._contacts.bumped()] = 0.0
             np.minimum(np.maximum(hold, -HOLD_MAX, out=hold), HOLD_MAX, out=hold)
             self._holding = bool(hold.any())
         # d: the change toward the command, (dvx, dvy, dw) a row, into buffers kept from the
         # relayout (at 30 robots the step's cost is the number of numpy calls, not their size).
         d, dxy, dw, sq = self._d, self._dxy, self._dw, self._sq
-        np.cos(st[:, 0], out=self._d0)
-        np.sin(st[:, 0], out=self._d1)
+        np.cos(phi, out=self._d0)
+        np.sin(phi, out=self._d1)
         dxy *= self._v_col
-        np.subtract(self._w, vel[:, 2], out=dw)
-        dxy -= vel[:, 0:2]
+        np.subtract(self._w, vw, out=dw)
+        dxy -= vxy
         dw += hold
         lim2 = self._dv_max * self._dv_max
         np.square(dxy, out=self._sq2)
@@ -449,7 +448,7 @@ class World:
             if big.any():
                 d[big, :2] *= (self._dv_max / np.sqrt(sq[big]))[:, None]
         np.minimum(np.maximum(dw, -self._dw_max, out=dw), self._dw_max, out=dw)
-        np.add(vel[:, 2], dw, out=self._aimed)  # docked robots' figures are never used
+        np.add(vw, dw, out=self._aimed)  # docked robots' figures are never used
         # A force f acts for the step's substeps, dt in all, on mass 1: dv = f dt. Spread
         # over the substeps, the push each contact solve meets is that of one substep (half
         # the deepest overlap in a crowd of robots driven into each other, against all of
@@ -551,6 +550,13 @@ class World:
         self._v_col = self._v[:, None]
         k = 1.0 / self.dt
         self._scale = self._free[:, None] * np.array([k, k, k * self._moment])
+        # The state as read alternates between two arrays (the last step's is needed for the
+        # path length), each with the views the drive reads: heading, (vx, vy) and w.
+        self._states = (np.zeros((n, 6)), np.zeros((n, 6)))
+        self._views = tuple((b[:, 0], b[:, 3:5], b[:, 5]) for b in self._states)
+        self._which = 0
+        self._moved = np.zeros((n, 2))
+        self._step_dist = np.zeros(n)
 
     def _map_rows(self) -> None:
         """Which batch row holds which robot in the space (the native order changes when
@@ -576,20 +582,25 @@ class World:
         outside the space their own step if the world ``moved``; path length accumulates."""
         self._read.get()
         rows = self._read.floats().reshape(self._nrows, 6)
+        which = 1 - self._which
+        new = self._states[which]  # never the last step's state
         if len(self._out_robots):
-            new = np.empty_like(self._state)
             new[self._in_robots] = rows[self._in_rows]
             out = self._out_robots
             new[out] = self._coast(out) if moved else self._state[out]
         else:  # every robot inside, in robot order
-            new = rows[self._in_rows]
-        d = new[:, 1:3] - self._state[:, 1:3]
+            np.take(rows, self._in_rows, axis=0, out=new)
+        d = self._moved
+        np.subtract(new[:, 1:3], self._state[:, 1:3], out=d)
         d *= d  # the same products and sum as einsum("ij,ij->i"), without its parsing
-        dist = np.sqrt(d[:, 0] + d[:, 1])
+        dist = np.add(d[:, 0], d[:, 1], out=self._step_dist)
+        np.sqrt(dist, out=dist)
         if self._any_docked:
             dist *= self._free
         self._dist += dist
         self._state = new
+        self._which = which
+        self._state_views = self._views[which]
         self._pose_cache = None
 
     def contacts(self) -> np.ndarray:
