@@ -64,6 +64,7 @@ _READ_FIELDS = (
     | pb.BodyFields.ANGULAR_VELOCITY
 )
 _WRITE_FIELDS = pb.BodyFields.FORCE | pb.BodyFields.TORQUE
+_max = np.maximum.reduce  # ndarray.max without its Python wrapper
 
 
 def _nothing_pending(space: pymunk.Space) -> bool:
@@ -439,11 +440,13 @@ class World:
         dxy *= self._v_col
         np.subtract(self._w, vw, out=dw)
         dxy -= vxy
-        dw += hold
+        if self._holding:  # else every hold is a zero: adding it could only turn a -0.0 dw
+            dw += hold  # into +0.0, and dw is -0.0 only with w +0.0 (w - w is +0.0), where
+            # w + torque * h and w + dw come out +0.0 either way: not one bit of state moves.
         lim2 = self._dv_max * self._dv_max
         np.square(dxy, out=self._sq2)
         np.add(self._sq2[:, 0], self._sq2[:, 1], out=sq)
-        if not sq.max() <= lim2:  # some robot's change is clamped (or a NaN: the full test)
+        if not _max(sq) <= lim2:  # some robot's change is clamped (or a NaN: the full test)
             big = sq > lim2
             if big.any():
                 d[big, :2] *= (self._dv_max / np.sqrt(sq[big]))[:, None]
@@ -589,7 +592,7 @@ class World:
             out = self._out_robots
             new[out] = self._coast(out) if moved else self._state[out]
         else:  # every robot inside, in robot order
-            np.take(rows, self._in_rows, axis=0, out=new)
+            rows.take(self._in_rows, axis=0, out=new)
         d = self._moved
         np.subtract(new[:, 1:3], self._state[:, 1:3], out=d)
         d *= d  # the same products and sum as einsum("ij,ij->i"), without its parsing
