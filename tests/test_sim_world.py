@@ -263,3 +263,22 @@ def test_the_direct_native_step_is_the_space_step() -> None:
     assert np.array_equal(worlds[0].poses(), slow.poses())
     assert np.array_equal(worlds[0].distance_travelled(), slow.distance_travelled())
     assert worlds[0].max_overlap() == slow.max_overlap()
+
+
+def test_kept_drive_buffers_survive_an_empty_world_and_a_growing_swarm() -> None:
+    # The drive and the state read keep their arrays from one relayout to the next: a world
+    # without robots must step, robots added later must drive, and what the world handed out
+    # before a step must not change under the next one.
+    w = World(10, 10)
+    w.step()
+    w.add_robot(2.0, 5.0, 0.0)
+    w.set_velocity(np.array([1.0]), np.array([0.0]))
+    run(w, 0.5)
+    before, poses = w.positions(), w.pose_view()
+    w.add_robot(8.0, 5.0, math.pi)
+    w.set_velocity(np.array([1.0, 1.0]), np.array([0.0, 0.0]))
+    run(w, 0.5)
+    assert before[0, 0] == pytest.approx(2.5, abs=0.05)
+    assert poses[0, 0] == before[0, 0]
+    assert w.positions()[0, 0] == pytest.approx(3.0, abs=0.05)
+    assert w.positions()[1, 0] == pytest.approx(7.5, abs=0.05)

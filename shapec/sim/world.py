@@ -446,7 +446,8 @@ class World:
         lim2 = self._dv_max * self._dv_max
         np.square(dxy, out=self._sq2)
         np.add(self._sq2[:, 0], self._sq2[:, 1], out=sq)
-        if not _max(sq) <= lim2:  # some robot's change is clamped (or a NaN: the full test)
+        # Some robot's change is clamped (or a NaN: the full test); 0.0 for a world without robots.
+        if not _max(sq, initial=0.0) <= lim2:
             big = sq > lim2
             if big.any():
                 d[big, :2] *= (self._dv_max / np.sqrt(sq[big]))[:, None]
