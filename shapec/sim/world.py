@@ -64,6 +64,7 @@ _READ_FIELDS = (
     | pb.BodyFields.ANGULAR_VELOCITY
 )
 _WRITE_FIELDS = pb.BodyFields.FORCE | pb.BodyFields.TORQUE
+_max = np.maximum.reduce  # ndarray.max without its Python wrapper
 
 
 def _nothing_pending(space: pymunk.Space) -> bool:
@@ -420,44 +421,49 @@ class World:
         wheels hold the heading. Two wheel joints a robot to a
         kinematic control body did this inside the solver, at 2.7 times the cost of a space
         step of 10,000 robots without them (docs/dam.md, "How a run is computed")."""
-        st = self._state
-        v, w, phi = self._v, self._w, st[:, 0]
-        vel = st[:, 3:6]
+        phi, vxy, vw = self._state_views
         # The turn the contacts gave a robot in the last step: it ended as read, not as the
         # drive aimed it. Held as a running mean (weight HOLD_GAIN): a steady push is met, a
         # flickering one is not amplified.
         hold = self._hold
         if self._contacts.touching() or self._holding:  # else it stays all zeros
             hold *= 1.0 - HOLD_GAIN
-            hold -= HOLD_GAIN * (vel[:, 2] - self._aimed)
+            hold -= HOLD_GAIN * (vw - self._aimed)
             hold[~self._contacts.bumped()] = 0.0
             np.minimum(np.maximum(hold, -HOLD_MAX, out=hold), HOLD_MAX, out=hold)
             self._holding = bool(hold.any())
-        # d: the change toward the command, (dvx, dvy, dw) a row, in few numpy calls.
-        d = np.empty((len(st), 3))
-        np.cos(phi, out=d[:, 0])
-        np.sin(phi, out=d[:, 1])
-        d[:, :2] *= v[:, None]
-        d[:, 2] = w
-        d -= vel
-        d[:, 2] += hold
-        lim = self._dv_max
-        sq = d[:, 0] * d[:, 0]
-        sq += d[:, 1] * d[:, 1]
-        big = sq > lim * lim
-        if big.any():
-            d[big, :2] *= (lim / np.sqrt(sq[big]))[:, None]
-        dw = d[:, 2]
+        # d: the change toward the command, (dvx, dvy, dw) a row, into buffers kept from the
+        # relayout (at 30 robots the step's cost is the number of numpy calls, not their size).
+        d, dxy, dw, sq = self._d, self._dxy, self._dw, self._sq
+        np.cos(phi, out=self._d0)
+        np.sin(phi, out=self._d1)
+        dxy *= self._v_col
+        np.subtract(self._w, vw, out=dw)
+        dxy -= vxy
+        if self._holding:  # else every hold is a zero: adding it could only turn a -0.0 dw
+            dw += hold  # into +0.0, and dw is -0.0 only with w +0.0 (w - w is +0.0), where
+            # w + torque * h and w + dw come out +0.0 either way: not one bit of state moves.
+        lim2 = self._dv_max * self._dv_max
+        np.square(dxy, out=self._sq2)
+        np.add(self._sq2[:, 0], self._sq2[:, 1], out=sq)
+        # Some robot's change is clamped (or a NaN: the full test); 0.0 for a world without robots.
+        if not _max(sq, initial=0.0) <= lim2:
+            big = sq > lim2
+            if big.any():
+                d[big, :2] *= (self._dv_max / np.sqrt(sq[big]))[:, None]
         np.minimum(np.maximum(dw, -self._dw_max, out=dw), self._dw_max, out=dw)
-        self._aimed[:] = vel[:, 2] + dw  # docked robots' figures are never used (undock resets)
+        np.add(vw, dw, out=self._aimed)  # docked robots' figures are never used
         # A force f acts for the step's substeps, dt in all, on mass 1: dv = f dt. Spread
         # over the substeps, the push each contact solve meets is that of one substep (half
         # the deepest overlap in a crowd of robots driven into each other, against all of
-        # it in the first substep).
-        k = 1.0 / self.dt
+        # it in the first substep). The scale is 0 on docked robots' rows: a static body's
+        # force is never read, and with every robot in the space one scatter writes them all.
         force = self._force
-        np.multiply(d, (k, k, k * self._moment), out=force)
-        self._out[self._drive_rows] = force if self._drive_all else force[self._drive_in]
+        np.multiply(d, self._scale, out=force)
+        if self._all_inside:
+            self._out[self._in_rows] = force
+        else:
+            self._out[self._drive_rows] = force[self._drive_in]
 
     def _update_lone(self) -> None:
         """Out of the space for the robots that can touch nothing in this step (body and
@@ -525,6 +531,7 @@ class World:
         self._h = self.dt / self.substeps
         self._any_docked = bool(self._docked.any())
         self._free = (~self._docked).astype(float)
+        self._drive_buffers()
         wanted = self._lone_wanted
         self._lone_on = self.n > LONE_MIN if wanted is None else wanted
         if not self._lone_on:
@@ -534,6 +541,26 @@ class World:
         self._map_rows()
         self._read_bodies(moved=False)
         self._dirty = False
+
+    def _drive_buffers(self) -> None:
+        """The drive's arrays and views, kept from one relayout to the next (the robot set,
+        ``_v`` and ``_free`` change only with one)."""
+        n = self.n
+        self._d = np.zeros((n, 3))
+        self._dxy, self._dw = self._d[:, 0:2], self._d[:, 2]
+        self._d0, self._d1 = self._d[:, 0], self._d[:, 1]
+        self._sq2 = np.zeros((n, 2))
+        self._sq = np.zeros(n)
+        self._v_col = self._v[:, None]
+        k = 1.0 / self.dt
+        self._scale = self._free[:, None] * np.array([k, k, k * self._moment])
+        # The state as read alternates between two arrays (the last step's is needed for the
+        # path length), each with the views the drive reads: heading, (vx, vy) and w.
+        self._states = (np.zeros((n, 6)), np.zeros((n, 6)))
+        self._views = tuple((b[:, 0], b[:, 3:5], b[:, 5]) for b in self._states)
+        self._which = 0
+        self._moved = np.zeros((n, 2))
+        self._step_dist = np.zeros(n)
 
     def _map_rows(self) -> None:
         """Which batch row holds which robot in the space (the native order changes when
@@ -549,7 +576,7 @@ class World:
         driven = ~self._docked[self._in_robots]
         self._drive_in = self._in_robots[driven]
         self._drive_rows = self._in_rows[driven]
-        self._drive_all = len(self._drive_in) == self.n  # every robot, in robot order
+        self._all_inside = len(self._in_robots) == self.n
         self._out = np.zeros((len(ids), 3))
         self._write.buffer.set_float_buf(self._out.reshape(-1))
         self._nrows = len(ids)
@@ -559,20 +586,25 @@ class World:
         outside the space their own step if the world ``moved``; path length accumulates."""
         self._read.get()
         rows = self._read.floats().reshape(self._nrows, 6)
+        which = 1 - self._which
+        new = self._states[which]  # never the last step's state
         if len(self._out_robots):
-            new = np.empty_like(self._state)
             new[self._in_robots] = rows[self._in_rows]
             out = self._out_robots
             new[out] = self._coast(out) if moved else self._state[out]
         else:  # every robot inside, in robot order
-            new = rows[self._in_rows]
-        d = new[:, 1:3] - self._state[:, 1:3]
+            rows.take(self._in_rows, axis=0, out=new)
+        d = self._moved
+        np.subtract(new[:, 1:3], self._state[:, 1:3], out=d)
         d *= d  # the same products and sum as einsum("ij,ij->i"), without its parsing
-        dist = np.sqrt(d[:, 0] + d[:, 1])
+        dist = np.add(d[:, 0], d[:, 1], out=self._step_dist)
+        np.sqrt(dist, out=dist)
         if self._any_docked:
             dist *= self._free
         self._dist += dist
         self._state = new
+        self._which = which
+        self._state_views = self._views[which]
         self._pose_cache = None
 
     def contacts(self) -> np.ndarray:
