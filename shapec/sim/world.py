@@ -262,7 +262,7 @@ class World:
         return list(range(first, first + k))
 
     def _add_bodies(self, x: float, y: float, phi: float) -> None:
-        """One robot's body, shape, control body and joints, into the space."""
+        """One robot's body and shape (a rounded square of mass 1), into the space."""
         body = pymunk.Body()
         body.position = (x, y)
         body.angle = phi
