@@ -47,10 +47,14 @@ def find_example(name: str, suffixes: tuple[str, ...] = SUFFIXES) -> Path | None
 
 
 def resolve_file(path: Path | str, suffixes: tuple[str, ...] = SUFFIXES) -> Path:
-    """``path`` itself when it exists (or names a folder), else the shipped example it names,
-    else ``path`` unchanged (so the caller's 'cannot read' error names what was typed)."""
+    """``path`` itself when it is a file, else the shipped example it names, else ``path``
+    unchanged (so the caller's 'cannot read' error names what was typed).
+
+    Every caller wants a file, so a folder of an example's name (a ``gear/`` run folder in the
+    working directory) does not hide the example; a folder with no example of its name is
+    returned as is, and the caller's error says it is a folder."""
     path = Path(path)
-    if path.exists():
+    if path.is_file():
         return path
     found = find_example(str(path), suffixes)
     return found if found is not None else path

@@ -41,6 +41,15 @@ def test_names_resolve_with_or_without_suffix_and_never_with_a_folder(elsewhere:
     assert resolve_file(Path("cross.org")) == Path("cross.org")  # a file here wins
 
 
+def test_a_folder_of_an_examples_name_does_not_hide_it(elsewhere: Path) -> None:
+    (elsewhere / "gear").mkdir()  # e.g. a run folder named after the organism
+    assert resolve_file(Path("gear"), (".org",)) == find_example("gear", (".org",))
+    (elsewhere / "mine").mkdir()
+    assert resolve_file(Path("mine"), (".org",)) == Path("mine")  # no example: the folder
+    res = shapec("compile", "gear")
+    assert res.returncode == 0, res.stderr
+
+
 def test_list_names_kinds_modules_and_descriptions(elsewhere: Path) -> None:
     res = shapec("examples")
     assert res.returncode == 0, res.stderr
