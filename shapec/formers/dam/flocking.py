@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from shapec.formers.dam import kernels
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.fsm import FLOCKING, RECOVER, Actions, SensorFrame
 from shapec.formers.dam.streams import Streams
 from shapec.lattice import wrap_array
+from shapec.sim import sensing
 
 
 class Flocking:
@@ -33,20 +35,62 @@ class Flocking:
     grace_until: np.ndarray
     reverse_until: np.ndarray
 
+    n: int
+    _flock_params: np.ndarray | None = None
+    _pre_base: int | None = None  # the stream block the values below were derived from
+    _pre_change: np.ndarray
+    _pre_turn: np.ndarray
+
+    def _flock_and_recover(self, t: float, tick: int, sensors: SensorFrame, act: Actions) -> None:
+        col = self.streams.column(tick)  # every tick: the blocks are drawn as they always were
+        if self.n <= KERNEL_ABOVE:
+            self._flock_numpy(t, tick, col, sensors, act)
+            return
+        params = self._flock_params
+        if params is None:
+            params = self._flock_params = kernels.flock_params(self.cfg)
+        kernels.flock_and_recover(
+            t, col, self.state,
+            (self.turn, self.recover_dir, self.recover_t0, self.by_wall, self.follow_until,
+             self.follow_side, self.grace_until, self.reverse_until),
+            (sensors.near_dist, sensors.near_bearing, sensors.wall_dist, sensors.wall_bearing,
+             sensors.module_dist, sensors.module_bearing, sensors.bumped, sensors.bump_bearing),
+            act.v, act.w, params,
+        )  # fmt: skip
+
+    def _block_values(self) -> None:
+        """The random turn changes of the stream block held, for all its ticks at once
+        (``(block, N)``: a tick's row is contiguous): whether robot i changes its turn at
+        that tick, and to what (the same expressions, element for element)."""
+        c = self.cfg
+        held = self.streams.held()
+        self._pre_change = np.ascontiguousarray(
+            (held[:, :, 0] < c.control_period / c.flock_turn_change).T
+        )
+        self._pre_turn = np.ascontiguousarray(((2.0 * held[:, :, 1] - 1.0) * c.flock_turn).T)
+        self._pre_base = self.streams.base
+
     # Masked writes go in place (``arr[mask] = x``, ``np.copyto(..., where=mask)``), a branch
     # runs only when its mask holds a robot (``count_nonzero``: a quarter of ``any``'s cost),
     # and the commands are written once per state: at 30 robots each numpy call costs more than
     # its arithmetic, and most ticks change few robots' state. Every value is the same
-    # expression as the plain masked form (the same operations, in the same order).
-    def _flock_and_recover(self, t: float, tick: int, sensors: SensorFrame, act: Actions) -> None:
+    # expression as the plain masked form (the same operations, in the same order), and the
+    # same as the kernel's.
+    def _flock_numpy(
+        self, t: float, tick: int, col: np.ndarray, sensors: SensorFrame, act: Actions
+    ) -> None:
         c = self.cfg
         st = self.state
-        col = self.streams.column(tick)
         flock = st == FLOCKING
-        change = col[:, 0] < c.control_period / c.flock_turn_change
-        change &= flock
+        rec = st == RECOVER
+        if not _any(flock) and not _any(rec):
+            return
+        if self._pre_base != self.streams.base:
+            self._block_values()
+        k = tick - self.streams.base
+        change = self._pre_change[k] & flock
         if _any(change):
-            np.copyto(self.turn, (2.0 * col[:, 1] - 1.0) * c.flock_turn, where=change)
+            np.copyto(self.turn, self._pre_turn[k], where=change)
         # Just out of Recover, only robots very close count: a boxed-in robot drives out.
         reach = np.where(t < self.grace_until, c.grace_distance, c.reaction_distance)
         robot_ahead = sensors.near_dist < reach
@@ -61,7 +105,6 @@ class Flocking:
         threat = robot_ahead | surface_ahead
         enter = threat | sensors.bumped
         enter &= flock
-        rec = st == RECOVER
         if _any(enter):
             b = np.where(
                 robot_ahead,
@@ -144,6 +187,10 @@ class Flocking:
         np.copyto(act.w, np.minimum(np.maximum(w, -c.max_turn), c.max_turn), where=follow)
 
 
+#: Above this many robots Flocking and Recover run as one compiled kernel (numba is loaded by
+#: the sensing of those swarms anyway; below, its import and first load, about 0.9 s of CPU,
+#: cost more than a run saves).
+KERNEL_ABOVE = sensing.PAIRWISE_MAX
 #: The bearing limit of "ahead" (+-90 degrees).
 HALF_PI = np.pi / 2
 #: Whether a mask holds a robot (``count_nonzero``: a quarter of ``ndarray.any``'s cost here).

@@ -59,5 +59,14 @@ class Streams:
             self._refill(tick)
         return self._buf[:, tick - self._base, :]
 
+    @property
+    def base(self) -> int:
+        """The first tick of the block held (``column`` loads the block of its tick)."""
+        return self._base
+
+    def held(self) -> np.ndarray:
+        """(N, block, width): the uniforms of the block held, all its ticks (do not modify)."""
+        return self._buf
+
     def rng(self, i: int) -> np.random.Generator:
         return self._own[i]
