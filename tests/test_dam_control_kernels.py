@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shapec.formers.dam import flocking
+from shapec.formers.dam import flocking, kernels
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import Actions, SensorFrame, SwarmController
+from shapec.formers.dam.metrics import Metrics
 from shapec.formers.dam.streams import Streams
 
 ARRAYS = ("state", "turn", "recover_dir", "recover_t0", "by_wall", "follow_until",
@@ -64,3 +65,37 @@ def test_kernel_and_numpy_flocking_agree_bit_for_bit(
         entered += int(np.count_nonzero((before == 0) & (kernel.state == 7)))
         left += int(np.count_nonzero((before == 7) & (kernel.state == 0)))
     assert entered > 0 and left > 0
+
+
+class _World:
+    """What ``Metrics`` reads of a world per tick: the robots' cumulative path length."""
+
+    def __init__(self, n: int) -> None:
+        self.dist = np.zeros(n)
+
+    def distance_travelled(self) -> np.ndarray:
+        return self.dist.copy()
+
+
+@pytest.mark.parametrize("n", [30, 201])
+def test_compiled_and_numpy_metrics_count_the_same(n: int) -> None:
+    ctrl = SwarmController(n, DamConfig(), Streams(np.random.default_rng(1), n))
+    runs = []
+    for compiled in (False, True):
+        world = _World(n)
+        m = Metrics(n, world, ctrl)  # type: ignore[arg-type]
+        m._compiled = compiled
+        steps = np.random.default_rng(2)
+        for tick in range(200):
+            ctrl.state[:] = np.random.default_rng(tick).integers(0, 9, n)
+            m.count_states()
+            world.dist += steps.uniform(0.0, 0.2, n) * (steps.random(n) < 0.8)
+            m.count_distance()
+        counts = kernels.state_counts(ctrl.state, 9) if compiled else None
+        runs.append((m.ticks_flock.copy(), m.ticks_recruit.copy(), m.dist_flock.copy(),
+                     m.dist_recruit.copy(), counts))  # fmt: skip
+    for a, b in zip(runs[0][:4], runs[1][:4], strict=True):
+        assert a.tobytes() == b.tobytes()
+    assert runs[1][4] is not None
+    assert runs[1][4].tolist() == np.bincount(ctrl.state, minlength=9).tolist()
+    assert runs[0][0].sum() > 0 and runs[0][3].sum() > 0

@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from shapec.formers.dam.fsm import FLOCKING, RECOVER
+from shapec.formers.dam.fsm import DOCKING, FLOCKING, LOCATE_BEACON, RECOVER
 
 _compiled: dict[str, Any] = {}
+A = np.ndarray  # the kernels' array arguments
 # Module constants: numba freezes them into the compiled code (as flocking's HALF_PI and
 # lattice.wrap_array's pi and 2 pi).
 _PI = np.pi
@@ -69,10 +70,11 @@ def _compile_flock() -> Any:
 
     @numba.njit(cache=True, nogil=True)
     def flock(
-        t, col, state, turn, recover_dir, recover_t0, by_wall, follow_until, follow_side,
-        grace_until, reverse_until, near_dist, near_bearing, wall_dist, wall_bearing,
-        module_dist, module_bearing, bumped, bump_bearing, v, w, p,
-    ):  # fmt: skip
+        t: float, col: A, state: A, turn: A, recover_dir: A, recover_t0: A, by_wall: A,
+        follow_until: A, follow_side: A, grace_until: A, reverse_until: A, near_dist: A,
+        near_bearing: A, wall_dist: A, wall_bearing: A, module_dist: A, module_bearing: A,
+        bumped: A, bump_bearing: A, v: A, w: A, p: A,
+    ) -> None:  # fmt: skip
         change_below, flock_turn, grace_distance, reaction_distance = p[0], p[1], p[2], p[3]
         wall_reaction, recover_min, recover_max, recover_grace = p[4], p[5], p[6], p[7]
         wall_follow, flock_speed, recover_speed, max_turn = p[8], p[9], p[10], p[11]
@@ -137,3 +139,65 @@ def _compile_flock() -> Any:
                     w[i] = 0.0
 
     return flock
+
+
+def count_states(state: np.ndarray, in_state: np.ndarray, ticks: np.ndarray) -> None:
+    """``Metrics.count_states`` for a large swarm: ``in_state`` (2, N) whether each robot is
+    Flocking (row 0) or recruiting (row 1: LocateBeacon, Alignment, Docking), added to the
+    ``ticks`` (2, N) of each."""
+    _kernel("count_states")(state, in_state, ticks)
+
+
+def count_distance(
+    dist: np.ndarray, last: np.ndarray, in_state: np.ndarray, out: np.ndarray
+) -> None:
+    """``Metrics.count_distance`` for a large swarm: each robot's path length since ``last``
+    (updated to ``dist``) added to ``out`` (2, N) as ``inc * in_state``, the numpy products."""
+    _kernel("count_distance")(dist, last, in_state, out)
+
+
+def state_counts(state: np.ndarray, states: int) -> np.ndarray:
+    """``np.bincount(state, minlength=states)`` for states in [0, states)."""
+    return _kernel("state_counts")(state, states)
+
+
+def _kernel(name: str) -> Any:
+    kernel = _compiled.get(name)
+    if kernel is None:
+        kernel = _compiled[name] = _compile_counts()[name]
+    return kernel
+
+
+def _compile_counts() -> dict[str, Any]:
+    import numba
+
+    @numba.njit(cache=True, nogil=True)
+    def count_states(state: np.ndarray, in_state: np.ndarray, ticks: np.ndarray) -> None:
+        for i in range(state.shape[0]):
+            s = state[i]
+            flock = s == FLOCKING
+            recruiting = s >= LOCATE_BEACON and s <= DOCKING
+            in_state[0, i] = flock
+            in_state[1, i] = recruiting
+            ticks[0, i] += flock
+            ticks[1, i] += recruiting
+
+    @numba.njit(cache=True, nogil=True)
+    def count_distance(
+        dist: np.ndarray, last: np.ndarray, in_state: np.ndarray, out: np.ndarray
+    ) -> None:
+        for i in range(dist.shape[0]):
+            inc = dist[i] - last[i]
+            last[i] = dist[i]
+            out[0, i] += inc * (1.0 if in_state[0, i] else 0.0)
+            out[1, i] += inc * (1.0 if in_state[1, i] else 0.0)
+
+    @numba.njit(cache=True, nogil=True)
+    def state_counts(state: np.ndarray, states: int) -> np.ndarray:
+        counts = np.zeros(states, dtype=np.int64)
+        for i in range(state.shape[0]):
+            counts[state[i]] += 1
+        return counts
+
+    return {"count_states": count_states, "count_distance": count_distance,
+            "state_counts": state_counts}  # fmt: skip

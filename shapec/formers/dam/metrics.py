@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from shapec.compiler.ir import Organism
+from shapec.formers.dam import kernels
 from shapec.formers.dam.arena import Arena
 from shapec.formers.dam.blocked import Undocked, undocked
 from shapec.formers.dam.config import DamConfig
@@ -34,8 +35,17 @@ from shapec.formers.dam.controller import (
 from shapec.formers.dam.docking import docked_cells
 from shapec.formers.dam.faults import FaultSpec
 from shapec.lattice import Cell, heading_angle
+from shapec.sim import sensing
 from shapec.sim.world import World
 from shapec.trace import Event, SimTrace
+
+#: Which states count as row 0 (Flocking) and row 1 (recruiting: LocateBeacon, Alignment,
+#: Docking) of the per-state ticks and distances, by state number.
+_COUNTED = np.zeros((2, len(STATE_NAMES)), dtype=bool)
+_COUNTED[0, FLOCKING] = True
+_COUNTED[1, LOCATE_BEACON : DOCKING + 1] = True
+#: Above this many robots the counts run as compiled loops (numba is loaded by then).
+KERNEL_ABOVE = sensing.PAIRWISE_MAX
 
 #: Controller states of a robot that is part of the organism.
 MODULE_STATES = frozenset({RECRUITMENT, IN_ORGANISM, DISASSEMBLY})
@@ -117,10 +127,14 @@ class Metrics:
         """``samples``: how many trace samples the run takes at most (their arrays are set
         aside once, and grow if a run ever takes more)."""
         self.world, self.ctrl = world, ctrl
-        self.ticks_flock = np.zeros(n, dtype=np.int64)  # control ticks, exact
-        self.ticks_recruit = np.zeros(n, dtype=np.int64)
-        self.dist_flock = np.zeros(n)
-        self.dist_recruit = np.zeros(n)
+        # Row 0 Flocking, row 1 recruiting: control ticks (exact) and path length, each
+        # state's counts one numpy operation (or one compiled loop for a large swarm).
+        self._ticks = np.zeros((2, n), dtype=np.int64)
+        self._dist = np.zeros((2, n))
+        self.ticks_flock, self.ticks_recruit = self._ticks
+        self.dist_flock, self.dist_recruit = self._dist
+        self._in = np.zeros((2, n), dtype=bool)  # this tick's states (count_states)
+        self._compiled = n > KERNEL_ABOVE
         self._last_dist = world.distance_travelled()
         self.times: list[float] = []
         # float32: the recording keeps float32 anyway, and a long run of thousands of robots
@@ -137,18 +151,23 @@ class Metrics:
     def count_states(self) -> None:
         """Before the physics steps: one control tick in each robot's current state."""
         st = self.ctrl.state
-        self._flock = st == FLOCKING
-        self._recruiting = (st >= LOCATE_BEACON) & (st <= DOCKING)
-        self.ticks_flock += self._flock
-        self.ticks_recruit += self._recruiting
+        if self._compiled:
+            kernels.count_states(st, self._in, self._ticks)
+            return
+        self._in = _COUNTED[:, st]
+        self._ticks += self._in
 
     def count_distance(self) -> None:
-        """After the physics steps: the tick's path length goes to the state it was driven in."""
+        """After the physics steps: the tick's path length goes to the state it was driven in
+        (``inc * in_state``: the same products and sums for every robot, whatever its
+        state)."""
         dist = self.world.distance_travelled()
+        if self._compiled:
+            kernels.count_distance(dist, self._last_dist, self._in, self._dist)
+            return
         inc = dist - self._last_dist
         self._last_dist = dist
-        self.dist_flock += inc * self._flock
-        self.dist_recruit += inc * self._recruiting
+        self._dist += inc * self._in
 
     def sample(self, t: float) -> None:
         """One trace sample at sim time ``t``."""
@@ -163,7 +182,10 @@ class Metrics:
                 target = goal
                 break
         self._targets.append(target)
-        counts = np.bincount(states, minlength=len(STATE_NAMES)).tolist()
+        if self._compiled:
+            counts = kernels.state_counts(states, len(STATE_NAMES)).tolist()
+        else:
+            counts = np.bincount(states, minlength=len(STATE_NAMES)).tolist()
         for series, count in zip(self._state_series, counts, strict=False):
             series.append(float(count))
         self.series["modules_docked"].append(float(self.world.docked_count()))
