@@ -41,20 +41,33 @@ class SwarmChannel:
 
     def __init__(self, cfg: DamConfig) -> None:
         self.cfg = cfg
+        self._cos_half = math.cos(cfg.recruit_half_angle)
 
     def receivers(self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray) -> np.ndarray:
         """Robot ids that receive the broadcast ``m`` (``m.to`` None), ascending."""
+        return self._receivers(m, xy, docked, None)
+
+    def _receivers(
+        self, m: SwarmMessage, xy: np.ndarray, docked: np.ndarray, free: np.ndarray | None
+    ) -> np.ndarray:
+        """``receivers``; ``free``: ``~docked`` if the tick has it already."""
         if m.wide:
             return np.flatnonzero(near_modules(xy, docked, m.range))
         if m.kind == Kind.RECRUITMENT and m.beacon is not None and not m.relayed:
-            hit = sensing.in_beacon_sector(
-                xy, m.beacon.point, m.beacon.normal, m.range, self.cfg.recruit_half_angle
-            )
-            hit &= ~docked  # the IR beacon shines outward; members sit behind it
+            # sensing.in_beacon_sector's expressions on the columns, without its conversions
+            bx, by = m.beacon.point
+            dx = xy[:, 0] - bx
+            dy = xy[:, 1] - by
+            dist = np.hypot(dx, dy)
+            along = dx * math.cos(m.beacon.normal) + dy * math.sin(m.beacon.normal)
+            hit = along >= dist * self._cos_half - 1e-12
+            hit &= dist <= m.range
+            # the IR beacon shines outward; members sit behind it
+            hit &= ~docked if free is None else free
         else:
             hit = np.hypot(xy[:, 0] - m.origin[0], xy[:, 1] - m.origin[1]) <= m.range
             if m.relayed:
-                hit &= ~docked
+                hit &= ~docked if free is None else free
         hit[m.sender] = False
         return np.flatnonzero(hit)
 
@@ -69,7 +82,10 @@ class SwarmChannel:
         (``near``'s, when the tick shares one) proposes who is in range of each message and the
         same exact tests decide."""
         if len(xy) <= INDEX_ABOVE or len(msgs) < 2:
-            return [self.receivers(m, xy, docked) for m in msgs]
+            if len(msgs) < 2:
+                return [self._receivers(m, xy, docked, None) for m in msgs]
+            free = ~docked
+            return [self._receivers(m, xy, docked, free) for m in msgs]
         if any(m.wide for m in msgs):  # the organism's calls apart, the rest through the tree
             narrow = iter(self.receivers_all([m for m in msgs if not m.wide], xy, docked, near))
             wide: dict[float, np.ndarray] = {}
@@ -85,7 +101,7 @@ class SwarmChannel:
         beacon = np.zeros(k, dtype=bool)
         relayed = np.zeros(k, dtype=bool)
         sender = np.empty(k, dtype=np.intp)
-        cos_half = math.cos(self.cfg.recruit_half_angle)
+        cos_half = self._cos_half
         for q, m in enumerate(msgs):
             if m.kind == Kind.RECRUITMENT and m.beacon is not None and not m.relayed:
                 cx[q], cy[q] = m.beacon.point
@@ -209,6 +225,10 @@ class Bus:
 
     wiring: np.ndarray | None = None
 
+    def owes(self) -> bool:
+        """Frames still to deliver with no new message (a reliable bus owes none)."""
+        return False
+
     def members(self, docked: np.ndarray, sender: int) -> np.ndarray:
         """The robots a broadcast from ``sender`` reaches (the sender included)."""
         if self.wiring is None:
@@ -240,6 +260,9 @@ class LossyBus(Bus):
         self.faults = faults
         self.backlog: list[BusMessage] = []
 
+    def owes(self) -> bool:
+        return bool(self.backlog)
+
     def deliver(self, msgs: list[BusMessage], docked: np.ndarray) -> BusInbox:
         inbox: BusInbox = {}
         frames = list(self.backlog)
@@ -270,19 +293,28 @@ class Channels:
 
     def __init__(self, swarm: SwarmChannel, bus: Bus) -> None:
         self.swarm, self.bus = swarm, bus
-        self.outbox: tuple[list[SwarmMessage], list[BusMessage]] = ([], [])
+        self.outbox: tuple[list[SwarmMessage], list[BusMessage]] = _NOTHING
 
     def post(self, swarm: list[SwarmMessage], bus: list[BusMessage]) -> None:
-        self.outbox = (list(swarm), list(bus))
+        """Send this tick's messages; the caller hands the lists over (a tick's ``Actions``
+        are not touched again), so nothing is copied."""
+        self.outbox = (swarm, bus)
 
     def deliver(
         self, poses: np.ndarray, docked: np.ndarray, near: sensing.Neighbourhood | None = None
     ) -> tuple[SwarmInbox, BusInbox]:
         """The inboxes of the messages posted last, for robots at ``poses`` (``near``: the
-        tick's tree over them, if one is shared)."""
+        tick's tree over them, if one is shared). A channel with nothing to deliver is not
+        asked (most ticks of a small swarm send nothing; a lossy bus may still owe frames)."""
         swarm, bus = self.outbox
-        self.outbox = ([], [])
-        return self.swarm.deliver(swarm, poses[:, :2], docked, near), self.bus.deliver(bus, docked)
+        self.outbox = _NOTHING
+        s_in = self.swarm.deliver(swarm, poses[:, :2], docked, near) if swarm else {}
+        b_in = self.bus.deliver(bus, docked) if bus or self.bus.owes() else {}
+        return s_in, b_in
+
+
+#: An empty outbox (never appended to: ``post`` replaces it).
+_NOTHING: tuple[list[SwarmMessage], list[BusMessage]] = ([], [])
 
 
 def channels_for(cfg: DamConfig, faults: Faults | None) -> Channels:
