@@ -121,12 +121,12 @@ class Flocking:
             st[enter] = RECOVER
             flock ^= enter  # enter lies within flock
             rec |= enter
-        if _any(rec):
+        n_rec = _any(rec)
+        if n_rec:
             # Turning time: a back-off (below) does not count, or a robot that bumped into a
             # notch's mouth backs off, sees nothing ahead and drives in again, for minutes.
             turned = t - np.maximum(self.recover_t0, self.reverse_until)
-            done = turned >= c.recover_min
-            done &= ~threat
+            done = np.greater(turned >= c.recover_min, threat)  # and not threatened
             done |= t - self.recover_t0 >= c.recover_max
             done &= rec
             if _any(done):
@@ -140,13 +140,14 @@ class Flocking:
                         side = np.where(sensors.wall_bearing >= 0, 1.0, -1.0)
                         np.copyto(self.follow_side, side, where=follow)
                 rec ^= done  # done lies within rec
+                n_rec = _any(rec)
         v, w = act.v, act.w
         if _any(flock):
             v[flock] = c.flock_speed
             np.copyto(w, self.turn, where=flock)
             if c.wall_follow > 0:
                 self._follow_walls(t, flock, sensors, act)
-        if _any(rec):
+        if n_rec:
             v[rec] = c.recover_speed
             np.copyto(w, self.recover_dir * c.max_turn * 0.8, where=rec)
             # A square pressed against something ahead cannot turn (its corners would have
