@@ -32,10 +32,11 @@ from collections import Counter
 
 import numpy as np
 
+from shapec.formers.dam import kernels
 from shapec.formers.dam.beacon_fix import BeaconFix
 from shapec.formers.dam.brain import ModuleBrain
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.flocking import Flocking
+from shapec.formers.dam.flocking import KERNEL_ABOVE, Flocking
 from shapec.formers.dam.free_robots import FreeRobots
 from shapec.formers.dam.fsm import (
     ALIGNMENT,
@@ -77,6 +78,8 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
         self, n: int, cfg: DamConfig, streams: Streams, bank: PlannerBank | None = None
     ) -> None:
         self.n, self.cfg, self.streams, self.bank = n, cfg, streams, bank
+        if n > KERNEL_ABOVE:
+            kernels.load()  # Flocking and Recover's kernel: numba's start-up in the setup
         # Each robot's own planning state (shapec.formers.dam.planners), made when it is first
         # recruited, and with a sensed map the static obstacles each robot has sensed so far.
         self.robot_planners: dict[int, RobotPlanner] = {}

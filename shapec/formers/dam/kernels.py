@@ -33,6 +33,22 @@ PARAMS = (
 )  # fmt: skip
 
 
+def load() -> None:
+    """Compile (or load from the disk cache) every kernel here now: a run of a large swarm
+    pays numba's start-up in its setup, not in its first tick."""
+    f, b = np.zeros(2), np.zeros(2, dtype=bool)
+    state = np.full(2, -1, dtype=np.int8)  # robots in no state: the kernels write nothing
+    col = np.zeros((2, 2, 3))[:, 0, :]  # a strided column of the streams' block, as a tick's
+    # numba loads a kernel's code at its first call for the argument types: call each once
+    # with the types a run passes.
+    _kernel("flock")(0.0, col, state, f, f, f, b, f, f, f, f, f, f, f, f, f, f, b, f, f, f,
+                     np.zeros(len(PARAMS)))  # fmt: skip
+    two_b, two_f = np.zeros((2, 2), dtype=bool), np.zeros((2, 2))
+    _kernel("count_states")(state, two_b, np.zeros((2, 2), dtype=np.int64))
+    _kernel("count_distance")(f, f.copy(), two_b, two_f)
+    _kernel("state_counts")(np.zeros(2, dtype=np.int8), 9)
+
+
 def flock_params(cfg: Any) -> np.ndarray:
     """The model parameters ``flock_and_recover`` reads, as one float64 array (``PARAMS``);
     derived ones computed as the numpy code computes them."""
@@ -59,10 +75,7 @@ def flock_and_recover(
     follow_side, grace_until, reverse_until); ``sensors``: the frame's (near_dist,
     near_bearing, wall_dist, wall_bearing, module_dist, module_bearing, bumped,
     bump_bearing); ``col``: the tick's (N, 3) uniforms; ``params``: ``flock_params``."""
-    kernel = _compiled.get("flock")
-    if kernel is None:
-        kernel = _compiled["flock"] = _compile_flock()
-    kernel(t, col, state, *ctrl, *sensors, v, w, params)
+    _kernel("flock")(t, col, state, *ctrl, *sensors, v, w, params)
 
 
 def _compile_flock() -> Any:
@@ -164,7 +177,8 @@ def state_counts(state: np.ndarray, states: int) -> np.ndarray:
 def _kernel(name: str) -> Any:
     kernel = _compiled.get(name)
     if kernel is None:
-        kernel = _compiled[name] = _compile_counts()[name]
+        _compiled.update(_compile_counts() if name != "flock" else {"flock": _compile_flock()})
+        kernel = _compiled[name]
     return kernel
 
 

@@ -135,6 +135,8 @@ class Metrics:
         self.dist_flock, self.dist_recruit = self._dist
         self._in = np.zeros((2, n), dtype=bool)  # this tick's states (count_states)
         self._compiled = n > KERNEL_ABOVE
+        if self._compiled:
+            kernels.load()  # in the setup, not in the first tick
         self._last_dist = world.distance_travelled()
         self.times: list[float] = []
         # float32: the recording keeps float32 anyway, and a long run of thousands of robots

@@ -50,8 +50,9 @@ class Streams:
 
     def _refill(self, tick: int) -> None:
         self._base = tick - tick % self.block
+        buf = self._buf
         for i, g in enumerate(self._block_rngs):
-            self._buf[i] = g.random((self.block, self.width))
+            g.random(out=buf[i])  # the same numbers as random((block, width)), no copy
 
     def column(self, tick: int) -> np.ndarray:
         """(N, width) uniforms for this control tick (ticks must not go backwards by a block)."""
