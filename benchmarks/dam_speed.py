@@ -19,7 +19,8 @@ work they measure the step, where the wall clock also measures the waiting. Targ
 time, 10,000 robots at least 5x with setup within 10 s and at most 4 GB.
 ``--parts N`` runs the row of N robots once more with each part of the control tick timed on
 the thread's CPU clock (the world's steps, the sensor frame, the channels, the controllers'
-states, the metrics): microseconds per tick and share of the tick.
+states (and within Flocking the refills of the robots' random blocks), the metrics):
+microseconds per tick and share of the tick.
 
     python benchmarks/dam_speed.py [--robots 30 300 1000 3000 10000] [--timeout S] [--seed 0]
         [--gear DEPTH ...] [--gear-timeout 100] [--progress S] [--parts N]
@@ -51,6 +52,7 @@ from shapec.formers.dam.controller import SwarmController
 from shapec.formers.dam.harness import Harness
 from shapec.formers.dam.metrics import Metrics
 from shapec.formers.dam.sensors import Sensors
+from shapec.formers.dam.streams import Streams
 from shapec.sim.world import World
 
 GEAR = Path(__file__).resolve().parent.parent / "examples" / "gear.org"
@@ -166,6 +168,7 @@ PARTS = (
     ("channels deliver", Channels, "deliver"),
     ("controllers (all)", SwarmController, "step"),
     ("  Flocking, Recover", SwarmController, "_flock_and_recover"),
+    ("    random blocks", Streams, "_refill"),
     ("  recruits", SwarmController, "_tick_recruit"),
     ("  members' ticks", SwarmController, "_tick_module"),
     ("  members' bus", SwarmController, "_on_bus"),
