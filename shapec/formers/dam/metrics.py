@@ -156,7 +156,7 @@ class Metrics:
         if self._compiled:
             kernels.count_states(st, self._in, self._ticks)
             return
-        self._in = _COUNTED[:, st]
+        self._in = _COUNTED.take(st, axis=1)
         self._ticks += self._in
 
     def count_distance(self) -> None:
