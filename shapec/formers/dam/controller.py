@@ -4,7 +4,8 @@ States: Flocking, LocateBeacon, Alignment, Docking, Recruitment, InOrganism, Dis
 Recover. Row i of every array here is robot i's controller; a controller reads only its own
 sensor row (``SensorFrame``), the messages delivered to it, and its own random stream, never the
 world. The common states (Flocking, Recover, InOrganism) are evaluated over all their robots at
-once with numpy (each row from that robot's inputs only); the rare ones run per robot:
+once with numpy, or a compiled loop for a large swarm (each row from that robot's inputs
+only); the rare ones run per robot:
 ``RecruitBrain`` (LocateBeacon, Alignment, Docking), ``ModuleBrain`` (Recruitment, InOrganism
 bookkeeping) and the Disassembly drive.
 

@@ -1,5 +1,6 @@
 """Flocking and Recover, vectorised: every robot in them at once, each row from that robot's
-own inputs only.
+own inputs only (numpy up to ``KERNEL_ABOVE`` robots, above one compiled loop,
+``shapec.formers.dam.kernels``, the same bits).
 
 Flocking drives ahead with a random turn that changes now and then; a robot or surface ahead
 within the reaction distance, a bump or MSG-Expelling sends it to Recover, which turns away
