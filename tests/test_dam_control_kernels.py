@@ -7,10 +7,13 @@ import numpy as np
 import pytest
 
 from shapec.formers.dam import flocking, kernels
+from shapec.formers.dam.channels import SwarmChannel
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import Actions, SensorFrame, SwarmController
+from shapec.formers.dam.messages import Beacon, Kind, SwarmMessage
 from shapec.formers.dam.metrics import Metrics
 from shapec.formers.dam.streams import Streams
+from shapec.sim import sensing
 
 ARRAYS = ("state", "turn", "recover_dir", "recover_t0", "by_wall", "follow_until",
           "follow_side", "grace_until", "reverse_until")  # fmt: skip
@@ -99,3 +102,27 @@ def test_compiled_and_numpy_metrics_count_the_same(n: int) -> None:
     assert runs[1][4] is not None
     assert runs[1][4].tolist() == np.bincount(ctrl.state, minlength=9).tolist()
     assert runs[0][0].sum() > 0 and runs[0][3].sum() > 0
+
+
+def test_beacon_receivers_are_the_sector_test() -> None:
+    """The swarm channel's own beacon test gives ``sensing.in_beacon_sector``'s receivers,
+    robots on the range and on the half disc's edge included."""
+    rng = np.random.default_rng(4)
+    xy = rng.uniform(0.0, 20.0, (150, 2))
+    xy[0], xy[1] = (10.0, 17.0), (17.0, 10.0)  # on the range / on the edge of the half disc
+    docked = rng.random(len(xy)) < 0.3
+    docked[:2] = False
+    channel = SwarmChannel(DamConfig())
+    for normal in (0.0, np.pi / 2, np.pi, -np.pi / 2, 0.3):
+        beacon = Beacon(5, 0, (10.0, 10.0), normal, (10.0, 10.0, normal), (10.0, 10.0, normal),
+                        (0, 0), 0)  # fmt: skip
+        m = SwarmMessage(Kind.RECRUITMENT, 5, (10.0, 10.0), 7.0, beacon=beacon)
+        half = channel.cfg.recruit_half_angle
+        hit = sensing.in_beacon_sector(xy, (10.0, 10.0), normal, 7.0, half)
+        hit &= ~docked
+        hit[5] = False
+        want = np.flatnonzero(hit)
+        assert channel.receivers(m, xy, docked).tolist() == want.tolist()
+        both = channel.receivers_all([m, m], xy, docked)
+        assert [r.tolist() for r in both] == [want.tolist()] * 2
+        assert len(want) > 0
