@@ -4,7 +4,8 @@ States: Flocking, LocateBeacon, Alignment, Docking, Recruitment, InOrganism, Dis
 Recover. Row i of every array here is robot i's controller; a controller reads only its own
 sensor row (``SensorFrame``), the messages delivered to it, and its own random stream, never the
 world. The common states (Flocking, Recover, InOrganism) are evaluated over all their robots at
-once with numpy (each row from that robot's inputs only); the rare ones run per robot:
+once with numpy, or a compiled loop for a large swarm (each row from that robot's inputs
+only); the rare ones run per robot:
 ``RecruitBrain`` (LocateBeacon, Alignment, Docking), ``ModuleBrain`` (Recruitment, InOrganism
 bookkeeping) and the Disassembly drive.
 
@@ -32,10 +33,11 @@ from collections import Counter
 
 import numpy as np
 
+from shapec.formers.dam import kernels
 from shapec.formers.dam.beacon_fix import BeaconFix
 from shapec.formers.dam.brain import ModuleBrain
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.flocking import Flocking
+from shapec.formers.dam.flocking import KERNEL_ABOVE, Flocking
 from shapec.formers.dam.free_robots import FreeRobots
 from shapec.formers.dam.fsm import (
     ALIGNMENT,
@@ -77,6 +79,8 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
         self, n: int, cfg: DamConfig, streams: Streams, bank: PlannerBank | None = None
     ) -> None:
         self.n, self.cfg, self.streams, self.bank = n, cfg, streams, bank
+        if n > KERNEL_ABOVE:
+            kernels.load()  # Flocking and Recover's kernel: numba's start-up in the setup
         # Each robot's own planning state (shapec.formers.dam.planners), made when it is first
         # recruited, and with a sensed map the static obstacles each robot has sensed so far.
         self.robot_planners: dict[int, RobotPlanner] = {}

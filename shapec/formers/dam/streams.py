@@ -50,14 +50,24 @@ class Streams:
 
     def _refill(self, tick: int) -> None:
         self._base = tick - tick % self.block
+        buf = self._buf
         for i, g in enumerate(self._block_rngs):
-            self._buf[i] = g.random((self.block, self.width))
+            g.random(out=buf[i])  # the same numbers as random((block, width)), no copy
 
     def column(self, tick: int) -> np.ndarray:
         """(N, width) uniforms for this control tick (ticks must not go backwards by a block)."""
         if not self._base <= tick < self._base + self.block:
             self._refill(tick)
         return self._buf[:, tick - self._base, :]
+
+    @property
+    def base(self) -> int:
+        """The first tick of the block held (``column`` loads the block of its tick)."""
+        return self._base
+
+    def held(self) -> np.ndarray:
+        """(N, block, width): the uniforms of the block held, all its ticks (do not modify)."""
+        return self._buf
 
     def rng(self, i: int) -> np.random.Generator:
         return self._own[i]
