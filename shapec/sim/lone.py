@@ -42,15 +42,25 @@ class Lone:
         (the most any body moves before the next check, so two robots close by at most
         twice that) and must have their shape; ``far`` robots are farther than that by the
         band and may give it up. Robots in between keep what they have."""
-        to_robot_in = 2.0 * (self.radius + reach) + SLACK
-        to_robot_out = to_robot_in + BAND
+        to_robot_in, to_robot_out, to_static_in, to_static_out = self.reaches(reach)
         nearest = _nearest(xy, to_robot_out)
-        to_static_in = self.radius + reach + SLACK
-        to_static_out = to_static_in + BAND
         static = self._static_distance(xy)
         near = (nearest < to_robot_in) | (static < to_static_in)
         far = (nearest >= to_robot_out) & (static >= to_static_out)
         return near, far
+
+    def reaches(self, reach: float) -> tuple[float, float, float, float]:
+        """The distances ``split`` compares with: to the nearest robot (in, out) and to the
+        nearest wall or obstacle (in, out), for a step in which no body moves more than
+        ``reach``."""
+        to_robot_in = 2.0 * (self.radius + reach) + SLACK
+        to_static_in = self.radius + reach + SLACK
+        return to_robot_in, to_robot_in + BAND, to_static_in, to_static_in + BAND
+
+    @property
+    def boxes(self) -> np.ndarray:
+        """(k, 4) the obstacles' bounding boxes, x0, y0, x1, y1 a row (do not modify)."""
+        return self._boxes
 
     def _static_distance(self, xy: np.ndarray) -> np.ndarray:
         """A lower bound of each robot centre's distance to the walls and obstacles (an

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pymunk
@@ -34,6 +35,7 @@ from shapec.lattice import wrap_array
 from shapec.sim.batch import Batch
 from shapec.sim.contacts import Contacts
 from shapec.sim.lone import Lone
+from shapec.sim.overlap import Overlap, worker
 
 #: Average drive speed of the thesis' robots (Table 3.4: about 0.17 m/s = 1.7 sizes/s).
 CRUISE_SPEED = 1.7
@@ -46,6 +48,12 @@ MAX_TURN = math.pi
 #: runs (CPU clock, one process) a 300-robot run costs 1.15x with it, a 1,000-robot run
 #: about the same, a 10,000-robot run 0.6x.
 LONE_MIN = 1000
+
+#: Above this many robots the world's step runs as compiled kernels (``shapec.sim.step_kernels``):
+#: the same float operations, bit for bit, without dozens of numpy calls over all robots. The
+#: sensors import numba above the same size (``sensing.PAIRWISE_MAX``), so a smaller run never
+#: pays its import (about 1.5 s here).
+KERNEL_MIN = 200
 
 #: Weight of the last step in the turn the wheels hold against contacts (see World._drive).
 HOLD_GAIN = 0.5
@@ -125,6 +133,8 @@ class World:
         skin: float = 0.02,
         body: float | None = None,
         lone: bool | None = None,
+        compiled: bool | None = None,
+        overlap: bool = True,
     ) -> None:
         """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert: at 60
         a robot reaches 3 sizes/s within one 0.05 s step, and two robots driven head on into
@@ -133,7 +143,10 @@ class World:
         a robot that can touch nothing before the next step is outside the space (see
         ``shapec.sim.lone``): the same motion, a cheaper step in a big sparse swarm, a dearer
         one in a small swarm (numpy calls on a few rows); by default it is on above
-        ``LONE_MIN`` robots."""
+        ``LONE_MIN`` robots. With ``compiled`` the step's numpy work runs as compiled kernels
+        (by default above ``KERNEL_MIN`` robots), and with ``overlap`` as well the lone robots'
+        integration runs in a worker thread during chipmunk's native step: the same run, bit
+        for bit, either way."""
         if width <= 0 or height <= 0:
             raise ValueError(f"arena must have a positive size, got {width} x {height}")
         if dt <= 0:
@@ -199,6 +212,10 @@ class World:
         self._lone = Lone(radius, self.width, self.height, self.obstacles)
         self._lone_wanted = lone
         self._lone_on = False
+        self._compiled_wanted = compiled
+        self._kernels: dict[str, Any] | None = None  # the compiled step, if on
+        self._overlap_on = bool(overlap)
+        self._body_id_arr = np.zeros(0, dtype=np.uintp)
         self._dirty = True  # body set or types changed: rebuild the row layout
 
     # ------------------------------------------------------------------ construction
@@ -258,6 +275,7 @@ class World:
         self._inside = np.concatenate([self._inside, np.ones(k, dtype=bool)])
         self._force = np.concatenate([self._force, np.zeros((k, 3))])
         self._contacts.forget(len(self._bodies))
+        self._body_id_arr = np.array(self._body_ids, dtype=np.uintp)
         self._dirty = True
         return list(range(first, first + k))
 
@@ -384,13 +402,18 @@ class World:
     def step(self) -> None:
         """Advance the physics by dt; collisions are physical.
 
-        The hot loop of every run: a handful of numpy operations over all robots, one batch
-        write, the pymunk steps, one batch read of bodies and one of contacts."""
+        The hot loop of every run: a handful of numpy operations over all robots (or one
+        compiled kernel each in a big swarm), one batch write, the pymunk steps, one batch read
+        of bodies and one of contacts."""
         if self._dirty:
             self._relayout()
         if self._lone_on:
             self._update_lone()
-        self._drive()
+        if self._kernels is None:
+            self._drive()
+        else:
+            self._drive_compiled()
+        coasting = self._start_coast()
         space, h = self._space, self._h
         for _ in range(self.substeps):
             self._write.put()  # chipmunk clears a body's force after each substep
@@ -398,11 +421,27 @@ class World:
                 _cp.cpSpaceStep(self._cp_space, h)
             else:
                 space.step(h)
+        if coasting is not None:
+            coasting.join()
         self.time += self.dt
         self.steps += 1
         if self._bodies:
-            self._read_bodies(moved=True)
+            self._read_bodies(moved=True, coasted=self._kernels is not None)
             self._contacts.read(self._docked, self.time)
+
+    def _start_coast(self) -> Overlap | None:
+        """With the compiled step, the lone robots' own step (``_coast``) into the next
+        state's rows: in the worker thread, while chipmunk steps, if ``overlap`` is on (the
+        worker to join before the rows are read), else here."""
+        if self._kernels is None or not self.n:
+            return None
+        args = self._coast_args(self._states[1 - self._which])
+        if self._overlap_on and len(self._out_robots):
+            job = worker()
+            job.start(self._kernels["coast"], *args)
+            return job
+        self._kernels["coast"](*args)
+        return None
 
     def _drive(self) -> None:
         """The wheels' force and torque on every free robot, the same in each substep: into
@@ -465,20 +504,36 @@ class World:
         else:
             self._out[self._drive_rows] = force[self._drive_in]
 
+    def _drive_compiled(self) -> None:
+        """``_drive`` as one compiled kernel (``step_kernels``), the same float operations."""
+        contacts = self._contacts
+        update = contacts.touching() or self._holding
+        bumped = contacts.bumped() if update else self._docked
+        self._holding = self._kernels["drive"](  # type: ignore[index]
+            self._state, self._v, self._w, self._aimed, self._hold, bumped, update, HOLD_GAIN,
+            HOLD_MAX, self._dv_max, self._dw_max, self._scale, self._force, self._out,
+            self._drive_in, self._drive_rows,
+        )  # fmt: skip
+
     def _update_lone(self) -> None:
         """Out of the space for the robots that can touch nothing in this step (body and
         shape), back in for those that could."""
         st = self._state
-        vx, vy = st[:, 3], st[:, 4]
-        # No body moves faster in this step than the fastest now or the speed limit (the
-        # drive aims at most at the limit; equal masses in contact share their speeds).
-        fastest = float(np.sqrt((vx * vx + vy * vy).max())) if len(st) else 0.0
-        near, far = self._lone.split(st[:, 1:3], max(fastest, self.max_speed) * self.dt)
+        if self._kernels is not None:
+            back, far = self._lone_compiled()
+            if back is None:
+                return
+        else:
+            vx, vy = st[:, 3], st[:, 4]
+            # No body moves faster in this step than the fastest now or the speed limit (the
+            # drive aims at most at the limit; equal masses in contact share their speeds).
+            fastest = float(np.sqrt((vx * vx + vy * vy).max())) if len(st) else 0.0
+            near, far = self._lone.split(st[:, 1:3], max(fastest, self.max_speed) * self.dt)
+            far &= self._inside & ~self._docked & ~self._contacts.bumped()
+            back = near & ~self._inside
+            if not (back.any() or far.any()):
+                return
         inside = self._inside
-        far &= inside & ~self._docked & ~self._contacts.bumped()
-        back = near & ~inside
-        if not (back.any() or far.any()):
-            return
         for i in np.flatnonzero(back).tolist():
             self._enter(i)
         for i in np.flatnonzero(far).tolist():
@@ -486,6 +541,23 @@ class World:
         inside |= back
         inside &= ~far
         self._map_rows()
+
+    def _lone_compiled(self) -> tuple[np.ndarray | None, np.ndarray]:
+        """``_update_lone``'s (back, far) masks from one compiled kernel; (None, _) when no
+        robot moves in or out."""
+        k = self._kernels
+        assert k is not None
+        fastest = math.sqrt(k["fastest2"](self._state))
+        robot_in, robot_out, static_in, static_out = self._lone.reaches(
+            max(fastest, self.max_speed) * self.dt
+        )
+        back, far = self._back, self._far
+        moves = k["lone_split"](
+            self._state, self._inside, self._docked, self._contacts.bumped(), robot_in,
+            robot_out, static_in, static_out, self.width, self.height, self._lone.boxes,
+            back, far,
+        )  # fmt: skip
+        return (back, far) if moves else (None, far)
 
     # Straight through chipmunk: pymunk's add and remove cost ten times the native calls in
     # Python bookkeeping, and a robot's body and shape only ever go in or out here, never
@@ -527,13 +599,20 @@ class World:
     def _relayout(self) -> None:
         """After bodies were added or changed type: the batch transfers and the rows."""
         self._write = Batch(self._space, _WRITE_FIELDS, "pmSpaceBodySetIteratorFuncBatched")
-        self._contacts.relayout(np.array(self._body_ids, dtype=np.uintp))
+        self._contacts.relayout(self._body_id_arr)
         self._h = self.dt / self.substeps
         self._any_docked = bool(self._docked.any())
         self._free = (~self._docked).astype(float)
         self._drive_buffers()
         wanted = self._lone_wanted
         self._lone_on = self.n > LONE_MIN if wanted is None else wanted
+        compiled = self._compiled_wanted
+        if self.n > KERNEL_MIN if compiled is None else compiled:
+            from shapec.sim.step_kernels import KERNELS  # numba: only big swarms import it
+
+            self._kernels = KERNELS
+        else:
+            self._kernels = None
         if not self._lone_on:
             for i in np.flatnonzero(~self._inside).tolist():
                 self._enter(i)
@@ -561,33 +640,69 @@ class World:
         self._which = 0
         self._moved = np.zeros((n, 2))
         self._step_dist = np.zeros(n)
+        self._back = np.zeros(n, dtype=bool)  # the compiled lone check's masks
+        self._far = np.zeros(n, dtype=bool)
 
     def _map_rows(self) -> None:
         """Which batch row holds which robot in the space (the native order changes when
         bodies come, go or change type)."""
         self._ids.get()
         ids = self._ids.ints()
-        order = np.argsort(ids, kind="stable")
-        self._in_robots = np.flatnonzero(self._inside)
-        robot_ids = np.array(self._body_ids, dtype=np.uintp)[self._in_robots]
-        self._in_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
-        self._out_robots = np.flatnonzero(~self._inside)
-        # Docked robots are static: the wheels drive only the free ones' rows.
-        driven = ~self._docked[self._in_robots]
-        self._drive_in = self._in_robots[driven]
-        self._drive_rows = self._in_rows[driven]
+        if self._kernels is not None:
+            (self._in_robots, self._in_rows, self._out_robots, self._drive_in,
+             self._drive_rows) = self._kernels["map_rows"](
+                ids, self._inside, self._docked, self._body_id_arr)  # fmt: skip
+        else:
+            order = np.argsort(ids, kind="stable")
+            self._in_robots = np.flatnonzero(self._inside)
+            robot_ids = self._body_id_arr[self._in_robots]
+            self._in_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
+            self._out_robots = np.flatnonzero(~self._inside)
+            # Docked robots are static: the wheels drive only the free ones' rows.
+            driven = ~self._docked[self._in_robots]
+            self._drive_in = self._in_robots[driven]
+            self._drive_rows = self._in_rows[driven]
         self._all_inside = len(self._in_robots) == self.n
         self._out = np.zeros((len(ids), 3))
         self._write.buffer.set_float_buf(self._out.reshape(-1))
         self._nrows = len(ids)
 
-    def _read_bodies(self, moved: bool) -> None:
+    def _read_bodies(self, moved: bool, coasted: bool = False) -> None:
         """Robot rows (angle, x, y, vx, vy, w) from one batch read, and for the robots
-        outside the space their own step if the world ``moved``; path length accumulates."""
+        outside the space their own step if the world ``moved`` (already in the next rows,
+        path length included, if ``coasted``); path length accumulates."""
         self._read.get()
         rows = self._read.floats().reshape(self._nrows, 6)
         which = 1 - self._which
         new = self._states[which]  # never the last step's state
+        k = self._kernels
+        if k is not None:
+            if not moved:  # a relayout: robots outside stay where they are
+                k["hold_still"](self._state, self._out_robots, new)
+            elif not coasted:
+                self._start_coast_inline(new)
+            k["gather"](rows, self._in_rows, self._in_robots, self._state, new, self._free,
+                        self._dist)  # fmt: skip
+        else:
+            self._read_numpy(rows, new, moved)
+        self._state = new
+        self._which = which
+        self._state_views = self._views[which]
+        self._pose_cache = None
+
+    def _start_coast_inline(self, new: np.ndarray) -> None:
+        """The compiled coast of the robots outside, here (a step's read without the one
+        ``step`` started)."""
+        assert self._kernels is not None
+        self._kernels["coast"](*self._coast_args(new))
+
+    def _coast_args(self, new: np.ndarray) -> tuple[Any, ...]:
+        """The compiled coast's arguments: from this state into ``new``."""
+        return (self._state, new, self._force, self._out_robots, self._h, 1.0 / self._moment,
+                self.substeps, self._free, self._dist)  # fmt: skip
+
+    def _read_numpy(self, rows: np.ndarray, new: np.ndarray, moved: bool) -> None:
+        """``_read_bodies`` in numpy (a small swarm: a few calls on few rows)."""
         if len(self._out_robots):
             new[self._in_robots] = rows[self._in_rows]
             out = self._out_robots
@@ -602,10 +717,6 @@ class World:
         if self._any_docked:
             dist *= self._free
         self._dist += dist
-        self._state = new
-        self._which = which
-        self._state_views = self._views[which]
-        self._pose_cache = None
 
     def contacts(self) -> np.ndarray:
         """(k, 2) pairs (i, j) of bodies in contact during the last step, sorted: robot pairs

@@ -1,0 +1,63 @@
+"""The compiled world step (``shapec.sim.step_kernels``) and its overlap with chipmunk's step
+(``shapec.sim.overlap``) move every robot to the bit as the numpy step does."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from shapec.sim.overlap import Overlap
+from shapec.sim.world import World
+
+
+def _swarm(compiled: bool, overlap: bool, lone: bool) -> World:
+    """A crowd on a jittered grid with an obstacle, some robots packed into contact."""
+    side = 40.0
+    square = np.array([(18.0, 18.0), (22.0, 18.0), (22.0, 22.0), (18.0, 22.0)])
+    w = World(side, side, obstacles=[square], lone=lone, compiled=compiled, overlap=overlap)
+    rng = np.random.default_rng(3)
+    g = 16
+    poses = [(1.5 + 2.3 * (k % g) + rng.uniform(-0.2, 0.2), 1.5 + 2.3 * (k // g),
+              float(rng.uniform(-math.pi, math.pi))) for k in range(g * g)]  # fmt: skip
+    poses = [p for p in poses if not (16.5 < p[0] < 23.5 and 16.5 < p[1] < 23.5)]
+    w.add_robots(poses)
+    return w
+
+
+def _run(w: World, steps: int) -> list[np.ndarray]:
+    rng = np.random.default_rng(5)
+    for s in range(steps):
+        if s % 10 == 0:
+            w.set_wheels(rng.uniform(-0.3, 1.4, w.n), rng.uniform(-0.3, 1.4, w.n))
+        if s == 40:
+            w.dock(7, *w.poses()[7])
+        if s == 90:
+            w.undock(7)
+        w.step()
+    return [w.poses(), w.velocities(), w.distance_travelled(), np.array([w.max_overlap()]),
+            w.contacts(), w._inside.copy()]  # fmt: skip
+
+
+@pytest.mark.parametrize("lone", [True, False])
+def test_the_compiled_step_and_its_overlap_are_the_numpy_step_bit_for_bit(lone: bool) -> None:
+    numpy_run = _run(_swarm(compiled=False, overlap=False, lone=lone), 160)
+    for overlap in (False, True):
+        compiled_run = _run(_swarm(compiled=True, overlap=overlap, lone=lone), 160)
+        for a, b in zip(numpy_run, compiled_run, strict=True):
+            assert np.array_equal(a, b)
+    # Some robots were outside the space (the coast ran) and some inside, touching.
+    assert not numpy_run[-1].all() if lone else numpy_run[-1].all()
+    assert len(numpy_run[4]) > 0
+
+
+def test_the_worker_raises_its_jobs_error_at_the_join() -> None:
+    job = Overlap()
+    job.start(lambda: 1 / 0)
+    with pytest.raises(ZeroDivisionError):
+        job.join()
+    job.start(lambda: None)
+    with pytest.raises(RuntimeError, match="never joined"):
+        job.start(lambda: None)
+    job.close()
