@@ -32,6 +32,7 @@ def clamp(x: float, lo: float, hi: float) -> float:
         x = hi
     return x
 
+
 @_jit
 def drive(
     state: np.ndarray,
@@ -94,6 +95,7 @@ def drive(
         out[r, 2] = force[i, 2]
     return holding
 
+
 @_jit
 def travel(old: np.ndarray, new: np.ndarray, i: int, free: np.ndarray, dist: np.ndarray) -> None:
     # World._read_bodies: the step's path length, times 0.0 on a docked row (times 1.0,
@@ -101,6 +103,7 @@ def travel(old: np.ndarray, new: np.ndarray, i: int, free: np.ndarray, dist: np.
     dx = new[i, 1] - old[i, 1]
     dy = new[i, 2] - old[i, 2]
     dist[i] += math.sqrt(dx * dx + dy * dy) * free[i]
+
 
 @_jit
 def coast(
@@ -132,6 +135,7 @@ def coast(
         new[i, 3], new[i, 4], new[i, 5] = vx, vy, w
         travel(old, new, i, free, dist)
 
+
 @_jit
 def gather(
     rows: np.ndarray,
@@ -150,6 +154,7 @@ def gather(
             new[i, c] = rows[r, c]
         travel(old, new, i, free, dist)
 
+
 @_jit
 def hold_still(state: np.ndarray, robots: np.ndarray, new: np.ndarray) -> None:
     """Rows of ``robots`` copied unchanged (a read without a step)."""
@@ -157,6 +162,7 @@ def hold_still(state: np.ndarray, robots: np.ndarray, new: np.ndarray) -> None:
         i = robots[k]
         for c in range(6):
             new[i, c] = state[i, c]
+
 
 @_jit
 def fastest2(state: np.ndarray) -> float:
@@ -167,6 +173,7 @@ def fastest2(state: np.ndarray) -> float:
         if s > best or s != s:
             best = s
     return best
+
 
 @_jit
 def nearest2(state: np.ndarray, radius: float) -> np.ndarray:
@@ -257,7 +264,6 @@ def lone_split(
                   and not docked[i] and not bumped[i])  # fmt: skip
         moves += back[i] + far[i]
     return moves
-
 
 
 @_jit
