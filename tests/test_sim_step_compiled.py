@@ -52,12 +52,14 @@ def test_the_compiled_step_and_its_overlap_are_the_numpy_step_bit_for_bit(lone: 
     assert len(numpy_run[4]) > 0
 
 
-def test_the_worker_raises_its_jobs_error_at_the_join() -> None:
-    job = Overlap()
-    job.start(lambda: 1 / 0)
+def test_the_worker_runs_jobs_in_order_and_raises_a_jobs_error_at_its_join() -> None:
+    worker = Overlap()
+    seen: list[int] = []
+    failing = worker.start(lambda: 1 / 0)
+    jobs = [worker.start(seen.append, k) for k in range(5)]
     with pytest.raises(ZeroDivisionError):
-        job.join()
-    job.start(lambda: None)
-    with pytest.raises(RuntimeError, match="never joined"):
-        job.start(lambda: None)
-    job.close()
+        failing.join()
+    for job in jobs:
+        assert job.join() is None
+    assert seen == list(range(5))
+    worker.close()

@@ -16,40 +16,54 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-_Job = tuple[Callable[..., Any], tuple[Any, ...]]
+
+class Job:
+    """One job handed to the worker: ``join`` waits for it and gives its result."""
+
+    __slots__ = ("_args", "_done", "_error", "_fn", "_result")
+
+    def __init__(self, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
+        self._fn, self._args = fn, args
+        self._done = threading.Event()
+        self._result: Any = None
+        self._error: BaseException | None = None
+
+    def run(self) -> None:
+        try:
+            self._result = self._fn(*self._args)
+        except BaseException as error:  # handed to the joining thread
+            self._error = error
+        finally:
+            self._done.set()
+
+    def join(self) -> Any:
+        """Wait for the job; its result, or its exception raised here."""
+        self._done.wait()
+        if self._error is not None:
+            raise self._error
+        return self._result
 
 
 class Overlap:
-    """One daemon worker thread that runs one job at a time (started at the first job)."""
+    """One daemon worker thread that runs the jobs handed to it one after another, in the
+    order they came (started at the first job)."""
 
     def __init__(self) -> None:
-        self._jobs: queue.SimpleQueue[_Job | None] = queue.SimpleQueue()
-        self._done: queue.SimpleQueue[BaseException | None] = queue.SimpleQueue()
+        self._jobs: queue.SimpleQueue[Job | None] = queue.SimpleQueue()
         self._thread: threading.Thread | None = None
-        self._pending = False
 
-    def start(self, fn: Callable[..., Any], *args: Any) -> None:
-        """Run ``fn(*args)`` in the worker; ``join`` before reading what it writes."""
-        if self._pending:
-            raise RuntimeError("the worker's last job was never joined")
+    def start(self, fn: Callable[..., Any], *args: Any) -> Job:
+        """Run ``fn(*args)`` in the worker; ``join`` the job before reading what it writes."""
         if self._thread is None:
             self._thread = threading.Thread(target=self._serve, name="shapec-overlap", daemon=True)
             self._thread.start()
-        self._pending = True
-        self._jobs.put((fn, args))
-
-    def join(self) -> None:
-        """Wait for the job started last; its exception, if it raised one, is raised here."""
-        if not self._pending:
-            return
-        self._pending = False
-        error = self._done.get()
-        if error is not None:
-            raise error
+        job = Job(fn, args)
+        self._jobs.put(job)
+        return job
 
     def close(self) -> None:
-        """Stop the worker thread (a later ``start`` starts a new one)."""
-        self.join()
+        """Finish the jobs handed in and stop the worker thread (a later ``start`` starts a
+        new one)."""
         if self._thread is not None:
             self._jobs.put(None)
             self._thread.join()
@@ -57,13 +71,7 @@ class Overlap:
 
     def _serve(self) -> None:
         while (job := self._jobs.get()) is not None:
-            fn, args = job
-            try:
-                fn(*args)
-            except BaseException as error:  # handed to the joining thread
-                self._done.put(error)
-            else:
-                self._done.put(None)
+            job.run()
 
 
 _local = threading.local()

@@ -313,3 +313,26 @@ KERNELS = {
     "lone_split": lone_split,
     "map_rows": map_rows,
 }
+
+
+def warm() -> None:
+    """Call every kernel once on three robots, with the argument types the world passes:
+    numba loads a kernel's machine code from its cache at the first call (about 1 s for
+    the first here, most of it numba's own start), which then falls in the swarm's setup
+    rather than in its first step."""
+    n = 3
+    state = np.zeros((n, 6))
+    state[:, 1] = state[:, 2] = np.arange(n, dtype=float)
+    f, b, idx = np.zeros(n), np.zeros(n, dtype=bool), np.arange(n, dtype=np.intp)
+    rows = np.zeros((n, 3))
+    drive(state, f, f, f.copy(), f.copy(), b, True, 0.5, 1.0, 3.0, 6.0, rows, rows.copy(),
+          rows.copy(), idx, idx)  # fmt: skip
+    new = state.copy()
+    coast(state, new, rows, idx, 0.025, 1.0, 2, f, f.copy())
+    gather(state, idx, idx, state, new, f, f.copy())
+    hold_still(state, idx, new)
+    lone_split(state, b, b, b, 1.0, 2.0, 1.0, 2.0, 10.0, 10.0, np.zeros((0, 4)), b.copy(),
+               b.copy())  # fmt: skip
+    fastest2(state)
+    ids = np.arange(n, dtype=np.uintp)
+    map_rows(ids, b, b, ids)

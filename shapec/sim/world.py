@@ -35,7 +35,7 @@ from shapec.lattice import wrap_array
 from shapec.sim.batch import Batch
 from shapec.sim.contacts import Contacts
 from shapec.sim.lone import Lone
-from shapec.sim.overlap import Overlap, worker
+from shapec.sim.overlap import Job, worker
 
 #: Average drive speed of the thesis' robots (Table 3.4: about 0.17 m/s = 1.7 sizes/s).
 CRUISE_SPEED = 1.7
@@ -215,6 +215,7 @@ class World:
         self._compiled_wanted = compiled
         self._kernels: dict[str, Any] | None = None  # the compiled step, if on
         self._overlap_on = bool(overlap)
+        self._lone_ahead: Job | None = None  # the next step's lone check, running ahead
         self._body_id_arr = np.zeros(0, dtype=np.uintp)
         self._dirty = True  # body set or types changed: rebuild the row layout
 
@@ -276,6 +277,10 @@ class World:
         self._force = np.concatenate([self._force, np.zeros((k, 3))])
         self._contacts.forget(len(self._bodies))
         self._body_id_arr = np.array(self._body_ids, dtype=np.uintp)
+        if self._compiled_wanted is not False and self.n > KERNEL_MIN:
+            from shapec.sim.step_kernels import warm  # numba: only big swarms import it
+
+            warm()  # in the swarm's setup, not in its first step
         self._dirty = True
         return list(range(first, first + k))
 
@@ -405,10 +410,15 @@ class World:
         The hot loop of every run: a handful of numpy operations over all robots (or one
         compiled kernel each in a big swarm), one batch write, the pymunk steps, one batch read
         of bodies and one of contacts."""
+        ahead = self._lone_ahead
+        if ahead is not None:  # the lone check started after the last step
+            self._lone_ahead = None
+            moves = ahead.join()
+            ahead = None if self._dirty else moves  # a dock or undock since: check again
         if self._dirty:
             self._relayout()
         if self._lone_on:
-            self._update_lone()
+            self._update_lone(ahead)
         if self._kernels is None:
             self._drive()
         else:
@@ -428,8 +438,13 @@ class World:
         if self._bodies:
             self._read_bodies(moved=True, coasted=self._kernels is not None)
             self._contacts.read(self._docked, self.time)
+            if self._lone_on and self._kernels is not None and self._overlap_on:
+                # The next step's lone check reads only what the step left and a dock or
+                # undock would change (it is then done again): it runs on the second core
+                # while the caller senses and decides.
+                self._lone_ahead = worker().start(self._lone_check, self._contacts.bumped())
 
-    def _start_coast(self) -> Overlap | None:
+    def _start_coast(self) -> Job | None:
         """With the compiled step, the lone robots' own step (``_coast``) into the next
         state's rows: in the worker thread, while chipmunk steps, if ``overlap`` is on (the
         worker to join before the rows are read), else here."""
@@ -437,9 +452,7 @@ class World:
             return None
         args = self._coast_args(self._states[1 - self._which])
         if self._overlap_on and len(self._out_robots):
-            job = worker()
-            job.start(self._kernels["coast"], *args)
-            return job
+            return worker().start(self._kernels["coast"], *args)
         self._kernels["coast"](*args)
         return None
 
@@ -515,14 +528,17 @@ class World:
             self._drive_in, self._drive_rows,
         )  # fmt: skip
 
-    def _update_lone(self) -> None:
+    def _update_lone(self, moves: int | None = None) -> None:
         """Out of the space for the robots that can touch nothing in this step (body and
-        shape), back in for those that could."""
+        shape), back in for those that could; ``moves``: the compiled check's count, if it
+        ran ahead (its masks in ``_back`` and ``_far``)."""
         st = self._state
         if self._kernels is not None:
-            back, far = self._lone_compiled()
-            if back is None:
+            if moves is None:
+                moves = self._lone_check(self._contacts.bumped())
+            if not moves:
                 return
+            back, far = self._back, self._far
         else:
             vx, vy = st[:, 3], st[:, 4]
             # No body moves faster in this step than the fastest now or the speed limit (the
@@ -542,22 +558,20 @@ class World:
         inside &= ~far
         self._map_rows()
 
-    def _lone_compiled(self) -> tuple[np.ndarray | None, np.ndarray]:
-        """``_update_lone``'s (back, far) masks from one compiled kernel; (None, _) when no
-        robot moves in or out."""
+    def _lone_check(self, bumped: np.ndarray) -> int:
+        """``_update_lone``'s masks into ``_back`` and ``_far`` from the compiled kernels;
+        returns how many robots move in or out (reads only numpy arrays: it may run in the
+        worker thread)."""
         k = self._kernels
         assert k is not None
         fastest = math.sqrt(k["fastest2"](self._state))
         robot_in, robot_out, static_in, static_out = self._lone.reaches(
             max(fastest, self.max_speed) * self.dt
         )
-        back, far = self._back, self._far
-        moves = k["lone_split"](
-            self._state, self._inside, self._docked, self._contacts.bumped(), robot_in,
-            robot_out, static_in, static_out, self.width, self.height, self._lone.boxes,
-            back, far,
-        )  # fmt: skip
-        return (back, far) if moves else (None, far)
+        return int(k["lone_split"](
+            self._state, self._inside, self._docked, bumped, robot_in, robot_out, static_in,
+            static_out, self.width, self.height, self._lone.boxes, self._back, self._far,
+        ))  # fmt: skip
 
     # Straight through chipmunk: pymunk's add and remove cost ten times the native calls in
     # Python bookkeeping, and a robot's body and shape only ever go in or out here, never
