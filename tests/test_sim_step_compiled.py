@@ -30,7 +30,9 @@ def _run(w: World, steps: int) -> list[np.ndarray]:
     rng = np.random.default_rng(5)
     for s in range(steps):
         if s % 10 == 0:
-            w.set_wheels(rng.uniform(-0.3, 1.4, w.n), rng.uniform(-0.3, 1.4, w.n))
+            v1, v2 = rng.uniform(-0.3, 1.4, w.n), rng.uniform(-0.3, 1.4, w.n)
+        if s % 2 == 0:  # a controller's period of two steps: the lone check runs ahead
+            w.set_wheels(v1, v2)
         if s == 40:
             w.dock(7, *w.poses()[7])
         if s == 90:

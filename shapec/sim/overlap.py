@@ -24,7 +24,10 @@ class Job:
 
     def __init__(self, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
         self._fn, self._args = fn, args
-        self._done = threading.Event()
+        # Held until the job is done: a bare lock is the cheapest wait there is (an Event
+        # is a Condition written in Python).
+        self._done = threading.Lock()
+        self._done.acquire()
         self._result: Any = None
         self._error: BaseException | None = None
 
@@ -34,11 +37,12 @@ class Job:
         except BaseException as error:  # handed to the joining thread
             self._error = error
         finally:
-            self._done.set()
+            self._done.release()
 
     def join(self) -> Any:
         """Wait for the job; its result, or its exception raised here."""
-        self._done.wait()
+        with self._done:  # free once the job is done
+            pass
         if self._error is not None:
             raise self._error
         return self._result

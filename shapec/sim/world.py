@@ -216,6 +216,8 @@ class World:
         self._kernels: dict[str, Any] | None = None  # the compiled step, if on
         self._overlap_on = bool(overlap)
         self._lone_ahead: Job | None = None  # the next step's lone check, running ahead
+        self._since_command = 0  # steps since the last set_velocity
+        self._command_period = 0  # steps between the two set_velocity calls before
         self._body_id_arr = np.zeros(0, dtype=np.uintp)
         self._dirty = True  # body set or types changed: rebuild the row layout
 
@@ -403,6 +405,7 @@ class World:
         if self._any_docked:
             self._v[self._docked] = 0.0
             self._w[self._docked] = 0.0
+        self._command_period, self._since_command = self._since_command, 0
 
     def step(self) -> None:
         """Advance the physics by dt; collisions are physical.
@@ -410,15 +413,16 @@ class World:
         The hot loop of every run: a handful of numpy operations over all robots (or one
         compiled kernel each in a big swarm), one batch write, the pymunk steps, one batch read
         of bodies and one of contacts."""
-        ahead = self._lone_ahead
-        if ahead is not None:  # the lone check started after the last step
+        moves = None
+        if self._lone_ahead is not None:  # the lone check started after the last step
+            moves = self._lone_ahead.join()
             self._lone_ahead = None
-            moves = ahead.join()
-            ahead = None if self._dirty else moves  # a dock or undock since: check again
+            if self._dirty:  # a dock or undock since: check again
+                moves = None
         if self._dirty:
             self._relayout()
         if self._lone_on:
-            self._update_lone(ahead)
+            self._update_lone(moves)
         if self._kernels is None:
             self._drive()
         else:
@@ -438,11 +442,19 @@ class World:
         if self._bodies:
             self._read_bodies(moved=True, coasted=self._kernels is not None)
             self._contacts.read(self._docked, self.time)
-            if self._lone_on and self._kernels is not None and self._overlap_on:
-                # The next step's lone check reads only what the step left and a dock or
-                # undock would change (it is then done again): it runs on the second core
-                # while the caller senses and decides.
-                self._lone_ahead = worker().start(self._lone_check, self._contacts.bumped())
+        self._since_command += 1
+        if self._lone_on and self._kernels is not None and self._overlap_on and self.n:
+            self._check_ahead()
+
+    def _check_ahead(self) -> None:
+        """Start the next step's lone check in the worker thread if the caller is likely to
+        sense and decide before it: if as many steps went by since the last command as
+        between the two commands before (a controller's period; right after the first step
+        of two, the next step would only wait for the check). The check reads only what this
+        step left and what a dock or undock changes (then it is done again): the result is
+        the same either way, only where the time goes differs."""
+        if self._since_command == self._command_period:
+            self._lone_ahead = worker().start(self._lone_check, self._contacts.bumped())
 
     def _start_coast(self) -> Job | None:
         """With the compiled step, the lone robots' own step (``_coast``) into the next
