@@ -51,6 +51,7 @@ from shapec.formers.dam.controller import SwarmController
 from shapec.formers.dam.harness import Harness
 from shapec.formers.dam.metrics import Metrics
 from shapec.formers.dam.sensors import Sensors
+from shapec.sim import world as sim_world
 from shapec.sim.world import World
 
 GEAR = Path(__file__).resolve().parent.parent / "examples" / "gear.org"
@@ -220,8 +221,11 @@ def main() -> None:
                     help="gear rows: print sim time, docked, wall and cpu every S sim seconds")
     ap.add_argument("--parts", type=int, default=0, metavar="N",
                     help="time the parts of the control tick at N robots (thread CPU clock)")
+    ap.add_argument("--no-overlap", action="store_true",
+                    help="no second thread in the world's step (the same run, bit for bit)")
     ap.add_argument("--one", type=int, default=0, help=argparse.SUPPRESS)  # a child's row
     args = ap.parse_args()
+    sim_world.OVERLAP = not args.no_overlap
     if args.parts:
         parts_row(args.parts, args.timeout or default_timeout(args.parts), args.seed,
                   args.approach)  # fmt: skip
@@ -233,7 +237,8 @@ def main() -> None:
     print(COLUMNS, flush=True)
     for n in args.robots:
         child = [sys.executable, __file__, "--one", str(n), "--seed", str(args.seed),
-                 "--approach", args.approach, "--timeout", str(args.timeout)]  # fmt: skip
+                 "--approach", args.approach, "--timeout", str(args.timeout),
+                 *(["--no-overlap"] if args.no_overlap else [])]  # fmt: skip
         out = subprocess.run(child, check=True, capture_output=True, text=True).stdout
         print(line(json.loads(out.splitlines()[-1])), flush=True)
     if args.gear:

@@ -74,6 +74,26 @@ class Lone:
         return d
 
 
+def coast(st: np.ndarray, force: np.ndarray, h: float, moment: float, substeps: int) -> np.ndarray:
+    """The (angle, x, y, vx, vy, w) rows ``st`` after a step of ``substeps`` substeps of ``h``
+    outside the space, under ``force`` (fx, fy, torque) rows on bodies of mass 1 and this
+    ``moment``: chipmunk's own integration of a body that touches nothing
+    (``cpBodyUpdatePosition`` then ``cpBodyUpdateVelocity`` per substep, the force in each,
+    no damping or gravity), float operation for float operation, so a robot moves to the bit
+    as it would in the space."""
+    a, x, y, vx, vy, w = (st[:, c].copy() for c in range(6))
+    fx, fy, t = (force[:, c] for c in range(3))
+    i_inv = 1.0 / moment
+    for _ in range(substeps):
+        x = x + (vx + 0.0) * h
+        y = y + (vy + 0.0) * h
+        a = a + (w + 0.0) * h
+        vx = vx * 1.0 + (0.0 + fx * 1.0) * h
+        vy = vy * 1.0 + (0.0 + fy * 1.0) * h
+        w = w * 1.0 + t * i_inv * h
+    return np.stack([a, x, y, vx, vy, w], axis=1)
+
+
 def _nearest(xy: np.ndarray, radius: float) -> np.ndarray:
     """Each point's distance to its nearest other point if that is within ``radius``, else
     infinity."""

@@ -27,15 +27,15 @@ from typing import Any
 
 import numpy as np
 import pymunk
-import pymunk.autogeometry
 import pymunk.batch as pb
 from pymunk._chipmunk import lib as _cp
 
 from shapec.lattice import wrap_array
 from shapec.sim.batch import Batch
 from shapec.sim.contacts import Contacts
-from shapec.sim.lone import Lone
+from shapec.sim.lone import Lone, coast
 from shapec.sim.overlap import Job, worker
+from shapec.sim.static import add_obstacles, add_walls
 
 #: Average drive speed of the thesis' robots (Table 3.4: about 0.17 m/s = 1.7 sizes/s).
 CRUISE_SPEED = 1.7
@@ -55,15 +55,16 @@ LONE_MIN = 1000
 #: pays its import (about 1.5 s here).
 KERNEL_MIN = 200
 
+#: Whether a compiled world hands work to a second thread by default (``shapec.sim.overlap``;
+#: benchmarks switch it off to compare).
+OVERLAP = True
+
 #: Weight of the last step in the turn the wheels hold against contacts (see World._drive).
 HOLD_GAIN = 0.5
 #: The most turn rate [rad/s] held against contacts.
 HOLD_MAX = 1.0
 
 _ROBOT_TYPE = 1
-_WALL_TYPE = 2
-_OBSTACLE_TYPE = 3
-_WALL_THICKNESS = 2.0
 
 _READ_FIELDS = (
     pb.BodyFields.ANGLE
@@ -87,26 +88,6 @@ def _nothing_pending(space: pymunk.Space) -> bool:
         or space._post_step_callbacks
         or space._removed_shapes
     )
-
-
-def _is_convex(points: np.ndarray) -> bool:
-    """Whether a simple polygon's vertices turn one way only."""
-    d = np.roll(points, -1, axis=0) - points
-    cross = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
-    return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
-
-
-def _convex_parts(points: np.ndarray) -> list[list[tuple[float, float]]]:
-    """A polygon as convex pieces pymunk can collide (Poly takes the convex hull otherwise)."""
-    pts = [(float(x), float(y)) for x, y in points]
-    if _is_convex(points):
-        return [pts]
-    closed = [*pts, pts[0]]
-    if pymunk.area_for_poly(closed) < 0:
-        closed = closed[::-1]  # convex_decomposition wants the other winding
-    return [
-        list(map(tuple, part)) for part in pymunk.autogeometry.convex_decomposition(closed, 0.0)
-    ]
 
 
 class World:
@@ -134,7 +115,7 @@ class World:
         body: float | None = None,
         lone: bool | None = None,
         compiled: bool | None = None,
-        overlap: bool = True,
+        overlap: bool | None = None,
     ) -> None:
         """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert: at 60
         a robot reaches 3 sizes/s within one 0.05 s step, and two robots driven head on into
@@ -145,8 +126,9 @@ class World:
         one in a small swarm (numpy calls on a few rows); by default it is on above
         ``LONE_MIN`` robots. With ``compiled`` the step's numpy work runs as compiled kernels
         (by default above ``KERNEL_MIN`` robots), and with ``overlap`` as well the lone robots'
-        integration runs in a worker thread during chipmunk's native step: the same run, bit
-        for bit, either way."""
+        integration runs in a worker thread during chipmunk's native step and the next step's
+        lone check while the caller senses (by default ``OVERLAP``): the same run, bit for bit,
+        either way."""
         if width <= 0 or height <= 0:
             raise ValueError(f"arena must have a positive size, got {width} x {height}")
         if dt <= 0:
@@ -176,8 +158,8 @@ class World:
         space.collision_bias = pow(1.0 - 0.3, 60.0)
         self._space = space
         self._cp_space = space._space  # the native space, for the direct step
-        self._add_walls()
-        self._add_obstacles()
+        add_walls(space, self.width, self.height, self.friction)
+        add_obstacles(space, self.obstacles, self.friction)
 
         self._bodies: list[pymunk.Body] = []
         self._body_ids: list[int] = []  # native ids of the bodies (fixed)
@@ -214,7 +196,7 @@ class World:
         self._lone_on = False
         self._compiled_wanted = compiled
         self._kernels: dict[str, Any] | None = None  # the compiled step, if on
-        self._overlap_on = bool(overlap)
+        self._overlap_on = OVERLAP if overlap is None else bool(overlap)
         self._lone_ahead: Job | None = None  # the next step's lone check, running ahead
         self._since_command = 0  # steps since the last set_velocity
         self._command_period = 0  # steps between the two set_velocity calls before
@@ -222,32 +204,6 @@ class World:
         self._dirty = True  # body set or types changed: rebuild the row layout
 
     # ------------------------------------------------------------------ construction
-    def _add_walls(self) -> None:
-        w, h, t = self.width, self.height, _WALL_THICKNESS
-        body = self._space.static_body
-        boxes = (
-            ((-t, -t), (0.0, h + t)),
-            ((w, -t), (w + t, h + t)),
-            ((-t, -t), (w + t, 0.0)),
-            ((-t, h), (w + t, h + t)),
-        )
-        for (x0, y0), (x1, y1) in boxes:
-            shape = pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-            shape.friction = self.friction
-            shape.collision_type = _WALL_TYPE
-            self._space.add(shape)
-
-    def _add_obstacles(self) -> None:
-        body = self._space.static_body
-        for poly in self.obstacles:
-            if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
-                raise ValueError(f"an obstacle must be a (k >= 3, 2) polygon, got {poly.shape}")
-            for part in _convex_parts(poly):
-                shape = pymunk.Poly(body, part)
-                shape.friction = self.friction
-                shape.collision_type = _OBSTACLE_TYPE
-                self._space.add(shape)
-
     def add_robot(self, x: float, y: float, phi: float) -> int:
         """Put a free robot (centre x, y, heading phi) into the world; returns its index."""
         return self.add_robots([(x, y, phi)])[0]
@@ -605,22 +561,8 @@ class World:
 
     def _coast(self, idx: np.ndarray) -> np.ndarray:
         """The (angle, x, y, vx, vy, w) rows after this step of the robots ``idx`` outside
-        the space: chipmunk's own integration of a body that touches nothing
-        (``cpBodyUpdatePosition`` then ``cpBodyUpdateVelocity`` per substep, the drive's
-        force and torque in each, no damping or gravity), float operation for float
-        operation, so a robot moves to the bit as it would in the space."""
-        st = self._state[idx]
-        a, x, y, vx, vy, w = (st[:, c].copy() for c in range(6))
-        fx, fy, t = (self._force[idx, c] for c in range(3))
-        h, i_inv = self._h, 1.0 / self._moment
-        for _ in range(self.substeps):
-            x = x + (vx + 0.0) * h
-            y = y + (vy + 0.0) * h
-            a = a + (w + 0.0) * h
-            vx = vx * 1.0 + (0.0 + fx * 1.0) * h
-            vy = vy * 1.0 + (0.0 + fy * 1.0) * h
-            w = w * 1.0 + t * i_inv * h
-        return np.stack([a, x, y, vx, vy, w], axis=1)
+        the space (``lone.coast``)."""
+        return coast(self._state[idx], self._force[idx], self._h, self._moment, self.substeps)
 
     def _relayout(self) -> None:
         """After bodies were added or changed type: the batch transfers and the rows."""
