@@ -14,9 +14,13 @@ the bodies and their contacts and not two wheel joints a robot (see ``_drive``).
 Everything per step is done on numpy arrays over all robots: velocities go in and poses and
 velocities come out through ``pymunk.batch`` (``shapec.sim.batch``), one call each, instead of
 a Python loop over bodies; bumps, contact normals and the overlap record come from the contact
-bookkeeping (``shapec.sim.contacts``). ``benchmarks/sim_speed.py`` prints the step rate. The
-arena spans [0, width] x [0, height]; walls are thick boxes outside it. pymunk stays inside
-``shapec.sim``: nothing outside this package imports it.
+bookkeeping (``shapec.sim.contacts``). Above ``KERNEL_MIN`` robots the numpy work of a step
+runs as compiled kernels (``shapec.sim.step_kernels``, the same float operations), and the work
+that touches nothing in the space (the lone robots' integration, the next step's lone check)
+runs in a worker thread (``shapec.sim.overlap``) while chipmunk steps or the caller senses:
+the same run, bit for bit. ``benchmarks/sim_speed.py`` prints the step rate. The arena spans
+[0, width] x [0, height]; walls are thick boxes outside it (``shapec.sim.static``). pymunk
+stays inside ``shapec.sim``: nothing outside this package imports it.
 """
 
 from __future__ import annotations
