@@ -1,13 +1,19 @@
-"""The compiled world step (``shapec.sim.step_kernels``) and its overlap with chipmunk's step
-(``shapec.sim.overlap``) move every robot to the bit as the numpy step does."""
+"""The compiled world step (``shapec.sim.step_kernels``) and its worker thread
+(``shapec.sim.overlap``) move every robot to the bit as the numpy step does: single worlds,
+golden DAM runs forced compiled, and a DAM run with lone robots both ways."""
 
 from __future__ import annotations
 
+import json
 import math
+from typing import Any
 
 import numpy as np
 import pytest
+from test_dam_golden import GOLDEN
+from test_dam_golden import _run as golden_run
 
+from shapec.sim import world
 from shapec.sim.overlap import Overlap
 from shapec.sim.world import World
 
@@ -65,3 +71,31 @@ def test_the_worker_runs_jobs_in_order_and_raises_a_jobs_error_at_its_join() -> 
         assert job.join() is None
     assert seen == list(range(5))
     worker.close()
+
+
+def _summary(name: str, form_dam: Any) -> dict[str, Any]:
+    return json.loads(json.dumps(golden_run(name, form_dam)))
+
+
+@pytest.mark.parametrize(
+    "name", ["cross-s0", pytest.param("cross-obstacles", marks=pytest.mark.slow)]
+)
+def test_golden_runs_are_the_same_with_the_compiled_step(
+    name: str, form_dam: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The golden swarms are below KERNEL_MIN: forced compiled, they must not move a bit.
+    monkeypatch.setattr(world, "KERNEL_MIN", 0)
+    assert _summary(name, form_dam) == json.loads(GOLDEN.read_text())[name]
+
+
+def test_a_run_with_lone_robots_is_the_same_compiled_with_the_overlap_or_in_numpy(
+    form_dam: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Lone robots out of the space from the first robot on: the coast and the lone check
+    # run in the worker thread in one run, in numpy on the main thread in the other.
+    monkeypatch.setattr(world, "LONE_MIN", 0)
+    monkeypatch.setattr(world, "KERNEL_MIN", 0)
+    compiled = _summary("hshape-s1", form_dam)
+    monkeypatch.setattr(world, "KERNEL_MIN", 10**9)
+    monkeypatch.setattr(world, "OVERLAP", False)
+    assert _summary("hshape-s1", form_dam) == compiled
