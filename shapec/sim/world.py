@@ -14,26 +14,32 @@ the bodies and their contacts and not two wheel joints a robot (see ``_drive``).
 Everything per step is done on numpy arrays over all robots: velocities go in and poses and
 velocities come out through ``pymunk.batch`` (``shapec.sim.batch``), one call each, instead of
 a Python loop over bodies; bumps, contact normals and the overlap record come from the contact
-bookkeeping (``shapec.sim.contacts``). ``benchmarks/sim_speed.py`` prints the step rate. The
-arena spans [0, width] x [0, height]; walls are thick boxes outside it. pymunk stays inside
-``shapec.sim``: nothing outside this package imports it.
+bookkeeping (``shapec.sim.contacts``). Above ``KERNEL_MIN`` robots the numpy work of a step
+runs as compiled kernels (``shapec.sim.step_kernels``, the same float operations), and the work
+that touches nothing in the space (the lone robots' integration, the next step's lone check)
+runs in a worker thread (``shapec.sim.overlap``) while chipmunk steps or the caller senses:
+the same run, bit for bit. ``benchmarks/sim_speed.py`` prints the step rate. The arena spans
+[0, width] x [0, height]; walls are thick boxes outside it (``shapec.sim.static``). pymunk
+stays inside ``shapec.sim``: nothing outside this package imports it.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pymunk
-import pymunk.autogeometry
 import pymunk.batch as pb
 from pymunk._chipmunk import lib as _cp
 
 from shapec.lattice import wrap_array
 from shapec.sim.batch import Batch
 from shapec.sim.contacts import Contacts
-from shapec.sim.lone import Lone
+from shapec.sim.lone import Lone, coast
+from shapec.sim.overlap import Job, worker
+from shapec.sim.static import add_obstacles, add_walls
 
 #: Average drive speed of the thesis' robots (Table 3.4: about 0.17 m/s = 1.7 sizes/s).
 CRUISE_SPEED = 1.7
@@ -47,15 +53,22 @@ MAX_TURN = math.pi
 #: about the same, a 10,000-robot run 0.6x.
 LONE_MIN = 1000
 
+#: Above this many robots the world's step runs as compiled kernels (``shapec.sim.step_kernels``):
+#: the same float operations, bit for bit, without dozens of numpy calls over all robots. The
+#: sensors import numba above the same size (``sensing.PAIRWISE_MAX``), so a smaller run never
+#: pays its import (about 1.5 s here).
+KERNEL_MIN = 200
+
+#: Whether a compiled world hands work to a second thread by default (``shapec.sim.overlap``;
+#: benchmarks switch it off to compare).
+OVERLAP = True
+
 #: Weight of the last step in the turn the wheels hold against contacts (see World._drive).
 HOLD_GAIN = 0.5
 #: The most turn rate [rad/s] held against contacts.
 HOLD_MAX = 1.0
 
 _ROBOT_TYPE = 1
-_WALL_TYPE = 2
-_OBSTACLE_TYPE = 3
-_WALL_THICKNESS = 2.0
 
 _READ_FIELDS = (
     pb.BodyFields.ANGLE
@@ -79,26 +92,6 @@ def _nothing_pending(space: pymunk.Space) -> bool:
         or space._post_step_callbacks
         or space._removed_shapes
     )
-
-
-def _is_convex(points: np.ndarray) -> bool:
-    """Whether a simple polygon's vertices turn one way only."""
-    d = np.roll(points, -1, axis=0) - points
-    cross = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
-    return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
-
-
-def _convex_parts(points: np.ndarray) -> list[list[tuple[float, float]]]:
-    """A polygon as convex pieces pymunk can collide (Poly takes the convex hull otherwise)."""
-    pts = [(float(x), float(y)) for x, y in points]
-    if _is_convex(points):
-        return [pts]
-    closed = [*pts, pts[0]]
-    if pymunk.area_for_poly(closed) < 0:
-        closed = closed[::-1]  # convex_decomposition wants the other winding
-    return [
-        list(map(tuple, part)) for part in pymunk.autogeometry.convex_decomposition(closed, 0.0)
-    ]
 
 
 class World:
@@ -125,6 +118,8 @@ class World:
         skin: float = 0.02,
         body: float | None = None,
         lone: bool | None = None,
+        compiled: bool | None = None,
+        overlap: bool | None = None,
     ) -> None:
         """``traction`` is the largest force [mass units * sizes/s^2] the wheels exert: at 60
         a robot reaches 3 sizes/s within one 0.05 s step, and two robots driven head on into
@@ -133,7 +128,11 @@ class World:
         a robot that can touch nothing before the next step is outside the space (see
         ``shapec.sim.lone``): the same motion, a cheaper step in a big sparse swarm, a dearer
         one in a small swarm (numpy calls on a few rows); by default it is on above
-        ``LONE_MIN`` robots."""
+        ``LONE_MIN`` robots. With ``compiled`` the step's numpy work runs as compiled kernels
+        (by default above ``KERNEL_MIN`` robots), and with ``overlap`` as well the lone robots'
+        integration runs in a worker thread during chipmunk's native step and the next step's
+        lone check while the caller senses (by default ``OVERLAP``): the same run, bit for bit,
+        either way."""
         if width <= 0 or height <= 0:
             raise ValueError(f"arena must have a positive size, got {width} x {height}")
         if dt <= 0:
@@ -163,8 +162,8 @@ class World:
         space.collision_bias = pow(1.0 - 0.3, 60.0)
         self._space = space
         self._cp_space = space._space  # the native space, for the direct step
-        self._add_walls()
-        self._add_obstacles()
+        add_walls(space, self.width, self.height, self.friction)
+        add_obstacles(space, self.obstacles, self.friction)
 
         self._bodies: list[pymunk.Body] = []
         self._body_ids: list[int] = []  # native ids of the bodies (fixed)
@@ -199,35 +198,16 @@ class World:
         self._lone = Lone(radius, self.width, self.height, self.obstacles)
         self._lone_wanted = lone
         self._lone_on = False
+        self._compiled_wanted = compiled
+        self._kernels: dict[str, Any] | None = None  # the compiled step, if on
+        self._overlap_on = OVERLAP if overlap is None else bool(overlap)
+        self._lone_ahead: Job | None = None  # the next step's lone check, running ahead
+        self._since_command = 0  # steps since the last set_velocity
+        self._command_period = 0  # steps between the two set_velocity calls before
+        self._body_id_arr = np.zeros(0, dtype=np.uintp)
         self._dirty = True  # body set or types changed: rebuild the row layout
 
     # ------------------------------------------------------------------ construction
-    def _add_walls(self) -> None:
-        w, h, t = self.width, self.height, _WALL_THICKNESS
-        body = self._space.static_body
-        boxes = (
-            ((-t, -t), (0.0, h + t)),
-            ((w, -t), (w + t, h + t)),
-            ((-t, -t), (w + t, 0.0)),
-            ((-t, h), (w + t, h + t)),
-        )
-        for (x0, y0), (x1, y1) in boxes:
-            shape = pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-            shape.friction = self.friction
-            shape.collision_type = _WALL_TYPE
-            self._space.add(shape)
-
-    def _add_obstacles(self) -> None:
-        body = self._space.static_body
-        for poly in self.obstacles:
-            if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
-                raise ValueError(f"an obstacle must be a (k >= 3, 2) polygon, got {poly.shape}")
-            for part in _convex_parts(poly):
-                shape = pymunk.Poly(body, part)
-                shape.friction = self.friction
-                shape.collision_type = _OBSTACLE_TYPE
-                self._space.add(shape)
-
     def add_robot(self, x: float, y: float, phi: float) -> int:
         """Put a free robot (centre x, y, heading phi) into the world; returns its index."""
         return self.add_robots([(x, y, phi)])[0]
@@ -258,6 +238,11 @@ class World:
         self._inside = np.concatenate([self._inside, np.ones(k, dtype=bool)])
         self._force = np.concatenate([self._force, np.zeros((k, 3))])
         self._contacts.forget(len(self._bodies))
+        self._body_id_arr = np.array(self._body_ids, dtype=np.uintp)
+        if self._compiled_wanted is not False and self.n > KERNEL_MIN:
+            from shapec.sim.step_kernels import warm  # numba: only big swarms import it
+
+            warm()  # in the swarm's setup, not in its first step
         self._dirty = True
         return list(range(first, first + k))
 
@@ -380,17 +365,29 @@ class World:
         if self._any_docked:
             self._v[self._docked] = 0.0
             self._w[self._docked] = 0.0
+        self._command_period, self._since_command = self._since_command, 0
 
     def step(self) -> None:
         """Advance the physics by dt; collisions are physical.
 
-        The hot loop of every run: a handful of numpy operations over all robots, one batch
-        write, the pymunk steps, one batch read of bodies and one of contacts."""
+        The hot loop of every run: a handful of numpy operations over all robots (or one
+        compiled kernel each in a big swarm), one batch write, the pymunk steps, one batch read
+        of bodies and one of contacts."""
+        moves = None
+        if self._lone_ahead is not None:  # the lone check started after the last step
+            moves = self._lone_ahead.join()
+            self._lone_ahead = None
+            if self._dirty:  # a dock or undock since: check again
+                moves = None
         if self._dirty:
             self._relayout()
         if self._lone_on:
-            self._update_lone()
-        self._drive()
+            self._update_lone(moves)
+        if self._kernels is None:
+            self._drive()
+        else:
+            self._drive_compiled()
+        coasting = self._start_coast()
         space, h = self._space, self._h
         for _ in range(self.substeps):
             self._write.put()  # chipmunk clears a body's force after each substep
@@ -398,11 +395,38 @@ class World:
                 _cp.cpSpaceStep(self._cp_space, h)
             else:
                 space.step(h)
+        if coasting is not None:
+            coasting.join()
         self.time += self.dt
         self.steps += 1
         if self._bodies:
-            self._read_bodies(moved=True)
+            self._read_bodies(moved=True, coasted=self._kernels is not None)
             self._contacts.read(self._docked, self.time)
+        self._since_command += 1
+        if self._lone_on and self._kernels is not None and self._overlap_on and self.n:
+            self._check_ahead()
+
+    def _check_ahead(self) -> None:
+        """Start the next step's lone check in the worker thread if the caller is likely to
+        sense and decide before it: if as many steps went by since the last command as
+        between the two commands before (a controller's period; right after the first step
+        of two, the next step would only wait for the check). The check reads only what this
+        step left and what a dock or undock changes (then it is done again): the result is
+        the same either way, only where the time goes differs."""
+        if self._since_command == self._command_period:
+            self._lone_ahead = worker().start(self._lone_check, self._contacts.bumped())
+
+    def _start_coast(self) -> Job | None:
+        """With the compiled step, the lone robots' own step (``_coast``) into the next
+        state's rows: in the worker thread, while chipmunk steps, if ``overlap`` is on (the
+        worker to join before the rows are read), else here."""
+        if self._kernels is None or not self.n:
+            return None
+        args = self._coast_args(self._states[1 - self._which])
+        if self._overlap_on and len(self._out_robots):
+            return worker().start(self._kernels["coast"], *args)
+        self._kernels["coast"](*args)
+        return None
 
     def _drive(self) -> None:
         """The wheels' force and torque on every free robot, the same in each substep: into
@@ -465,20 +489,39 @@ class World:
         else:
             self._out[self._drive_rows] = force[self._drive_in]
 
-    def _update_lone(self) -> None:
+    def _drive_compiled(self) -> None:
+        """``_drive`` as one compiled kernel (``step_kernels``), the same float operations."""
+        contacts = self._contacts
+        update = contacts.touching() or self._holding
+        bumped = contacts.bumped() if update else self._docked
+        self._holding = self._kernels["drive"](  # type: ignore[index]
+            self._state, self._v, self._w, self._aimed, self._hold, bumped, update, HOLD_GAIN,
+            HOLD_MAX, self._dv_max, self._dw_max, self._scale, self._force, self._out,
+            self._drive_in, self._drive_rows,
+        )  # fmt: skip
+
+    def _update_lone(self, moves: int | None = None) -> None:
         """Out of the space for the robots that can touch nothing in this step (body and
-        shape), back in for those that could."""
+        shape), back in for those that could; ``moves``: the compiled check's count, if it
+        ran ahead (its masks in ``_back`` and ``_far``)."""
         st = self._state
-        vx, vy = st[:, 3], st[:, 4]
-        # No body moves faster in this step than the fastest now or the speed limit (the
-        # drive aims at most at the limit; equal masses in contact share their speeds).
-        fastest = float(np.sqrt((vx * vx + vy * vy).max())) if len(st) else 0.0
-        near, far = self._lone.split(st[:, 1:3], max(fastest, self.max_speed) * self.dt)
+        if self._kernels is not None:
+            if moves is None:
+                moves = self._lone_check(self._contacts.bumped())
+            if not moves:
+                return
+            back, far = self._back, self._far
+        else:
+            vx, vy = st[:, 3], st[:, 4]
+            # No body moves faster in this step than the fastest now or the speed limit (the
+            # drive aims at most at the limit; equal masses in contact share their speeds).
+            fastest = float(np.sqrt((vx * vx + vy * vy).max())) if len(st) else 0.0
+            near, far = self._lone.split(st[:, 1:3], max(fastest, self.max_speed) * self.dt)
+            far &= self._inside & ~self._docked & ~self._contacts.bumped()
+            back = near & ~self._inside
+            if not (back.any() or far.any()):
+                return
         inside = self._inside
-        far &= inside & ~self._docked & ~self._contacts.bumped()
-        back = near & ~inside
-        if not (back.any() or far.any()):
-            return
         for i in np.flatnonzero(back).tolist():
             self._enter(i)
         for i in np.flatnonzero(far).tolist():
@@ -486,6 +529,21 @@ class World:
         inside |= back
         inside &= ~far
         self._map_rows()
+
+    def _lone_check(self, bumped: np.ndarray) -> int:
+        """``_update_lone``'s masks into ``_back`` and ``_far`` from the compiled kernels;
+        returns how many robots move in or out (reads only numpy arrays: it may run in the
+        worker thread)."""
+        k = self._kernels
+        assert k is not None
+        fastest = math.sqrt(k["fastest2"](self._state))
+        robot_in, robot_out, static_in, static_out = self._lone.reaches(
+            max(fastest, self.max_speed) * self.dt
+        )
+        return int(k["lone_split"](
+            self._state, self._inside, self._docked, bumped, robot_in, robot_out, static_in,
+            static_out, self.width, self.height, self._lone.boxes, self._back, self._far,
+        ))  # fmt: skip
 
     # Straight through chipmunk: pymunk's add and remove cost ten times the native calls in
     # Python bookkeeping, and a robot's body and shape only ever go in or out here, never
@@ -507,33 +565,26 @@ class World:
 
     def _coast(self, idx: np.ndarray) -> np.ndarray:
         """The (angle, x, y, vx, vy, w) rows after this step of the robots ``idx`` outside
-        the space: chipmunk's own integration of a body that touches nothing
-        (``cpBodyUpdatePosition`` then ``cpBodyUpdateVelocity`` per substep, the drive's
-        force and torque in each, no damping or gravity), float operation for float
-        operation, so a robot moves to the bit as it would in the space."""
-        st = self._state[idx]
-        a, x, y, vx, vy, w = (st[:, c].copy() for c in range(6))
-        fx, fy, t = (self._force[idx, c] for c in range(3))
-        h, i_inv = self._h, 1.0 / self._moment
-        for _ in range(self.substeps):
-            x = x + (vx + 0.0) * h
-            y = y + (vy + 0.0) * h
-            a = a + (w + 0.0) * h
-            vx = vx * 1.0 + (0.0 + fx * 1.0) * h
-            vy = vy * 1.0 + (0.0 + fy * 1.0) * h
-            w = w * 1.0 + t * i_inv * h
-        return np.stack([a, x, y, vx, vy, w], axis=1)
+        the space (``lone.coast``)."""
+        return coast(self._state[idx], self._force[idx], self._h, self._moment, self.substeps)
 
     def _relayout(self) -> None:
         """After bodies were added or changed type: the batch transfers and the rows."""
         self._write = Batch(self._space, _WRITE_FIELDS, "pmSpaceBodySetIteratorFuncBatched")
-        self._contacts.relayout(np.array(self._body_ids, dtype=np.uintp))
+        self._contacts.relayout(self._body_id_arr)
         self._h = self.dt / self.substeps
         self._any_docked = bool(self._docked.any())
         self._free = (~self._docked).astype(float)
         self._drive_buffers()
         wanted = self._lone_wanted
         self._lone_on = self.n > LONE_MIN if wanted is None else wanted
+        compiled = self._compiled_wanted
+        if self.n > KERNEL_MIN if compiled is None else compiled:
+            from shapec.sim.step_kernels import KERNELS  # numba: only big swarms import it
+
+            self._kernels = KERNELS
+        else:
+            self._kernels = None
         if not self._lone_on:
             for i in np.flatnonzero(~self._inside).tolist():
                 self._enter(i)
@@ -561,33 +612,69 @@ class World:
         self._which = 0
         self._moved = np.zeros((n, 2))
         self._step_dist = np.zeros(n)
+        self._back = np.zeros(n, dtype=bool)  # the compiled lone check's masks
+        self._far = np.zeros(n, dtype=bool)
 
     def _map_rows(self) -> None:
         """Which batch row holds which robot in the space (the native order changes when
         bodies come, go or change type)."""
         self._ids.get()
         ids = self._ids.ints()
-        order = np.argsort(ids, kind="stable")
-        self._in_robots = np.flatnonzero(self._inside)
-        robot_ids = np.array(self._body_ids, dtype=np.uintp)[self._in_robots]
-        self._in_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
-        self._out_robots = np.flatnonzero(~self._inside)
-        # Docked robots are static: the wheels drive only the free ones' rows.
-        driven = ~self._docked[self._in_robots]
-        self._drive_in = self._in_robots[driven]
-        self._drive_rows = self._in_rows[driven]
+        if self._kernels is not None:
+            (self._in_robots, self._in_rows, self._out_robots, self._drive_in,
+             self._drive_rows) = self._kernels["map_rows"](
+                ids, self._inside, self._docked, self._body_id_arr)  # fmt: skip
+        else:
+            order = np.argsort(ids, kind="stable")
+            self._in_robots = np.flatnonzero(self._inside)
+            robot_ids = self._body_id_arr[self._in_robots]
+            self._in_rows = order[np.searchsorted(ids, robot_ids, sorter=order)].astype(np.intp)
+            self._out_robots = np.flatnonzero(~self._inside)
+            # Docked robots are static: the wheels drive only the free ones' rows.
+            driven = ~self._docked[self._in_robots]
+            self._drive_in = self._in_robots[driven]
+            self._drive_rows = self._in_rows[driven]
         self._all_inside = len(self._in_robots) == self.n
         self._out = np.zeros((len(ids), 3))
         self._write.buffer.set_float_buf(self._out.reshape(-1))
         self._nrows = len(ids)
 
-    def _read_bodies(self, moved: bool) -> None:
+    def _read_bodies(self, moved: bool, coasted: bool = False) -> None:
         """Robot rows (angle, x, y, vx, vy, w) from one batch read, and for the robots
-        outside the space their own step if the world ``moved``; path length accumulates."""
+        outside the space their own step if the world ``moved`` (already in the next rows,
+        path length included, if ``coasted``); path length accumulates."""
         self._read.get()
         rows = self._read.floats().reshape(self._nrows, 6)
         which = 1 - self._which
         new = self._states[which]  # never the last step's state
+        k = self._kernels
+        if k is not None:
+            if not moved:  # a relayout: robots outside stay where they are
+                k["hold_still"](self._state, self._out_robots, new)
+            elif not coasted:
+                self._start_coast_inline(new)
+            k["gather"](rows, self._in_rows, self._in_robots, self._state, new, self._free,
+                        self._dist)  # fmt: skip
+        else:
+            self._read_numpy(rows, new, moved)
+        self._state = new
+        self._which = which
+        self._state_views = self._views[which]
+        self._pose_cache = None
+
+    def _start_coast_inline(self, new: np.ndarray) -> None:
+        """The compiled coast of the robots outside, here (a step's read without the one
+        ``step`` started)."""
+        assert self._kernels is not None
+        self._kernels["coast"](*self._coast_args(new))
+
+    def _coast_args(self, new: np.ndarray) -> tuple[Any, ...]:
+        """The compiled coast's arguments: from this state into ``new``."""
+        return (self._state, new, self._force, self._out_robots, self._h, 1.0 / self._moment,
+                self.substeps, self._free, self._dist)  # fmt: skip
+
+    def _read_numpy(self, rows: np.ndarray, new: np.ndarray, moved: bool) -> None:
+        """``_read_bodies`` in numpy (a small swarm: a few calls on few rows)."""
         if len(self._out_robots):
             new[self._in_robots] = rows[self._in_rows]
             out = self._out_robots
@@ -602,10 +689,6 @@ class World:
         if self._any_docked:
             dist *= self._free
         self._dist += dist
-        self._state = new
-        self._which = which
-        self._state_views = self._views[which]
-        self._pose_cache = None
 
     def contacts(self) -> np.ndarray:
         """(k, 2) pairs (i, j) of bodies in contact during the last step, sorted: robot pairs
