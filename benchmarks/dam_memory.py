@@ -31,6 +31,7 @@ from dam_scale import organism
 
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.harness import Harness
+from shapec.formers.dam.member_map import Facts, MemberMap
 
 
 def deep_size(obj: Any, seen: set[int]) -> int:
@@ -48,7 +49,13 @@ def deep_size(obj: Any, seen: set[int]) -> int:
         size += sum(deep_size(v, seen) for v in obj)
     elif hasattr(obj, "__dataclass_fields__"):
         size += sum(deep_size(getattr(obj, f), seen) for f in obj.__dataclass_fields__)
+    elif isinstance(obj, (MemberMap, Facts)):  # slotted: the facts shared, counted once
+        size += sum(deep_size(getattr(obj, f), seen) for f in _slots(type(obj)))
     return size
+
+
+def _slots(cls: type) -> list[str]:
+    return [f for c in cls.__mro__ for f in getattr(c, "__slots__", ())]
 
 
 def resident_mb() -> float:
@@ -101,7 +108,9 @@ def main() -> None:
     def show(t: float) -> None:
         got = containers(h)
         taken.append((t, resident_mb(), got))
-        print(f"t {t:7.0f} s  docked {len(h.ctrl.modules):5}  resident {taken[-1][1]:7.0f} MB")
+        runs = [b.members.runs() for b in h.ctrl.modules.values()]
+        print(f"t {t:7.0f} s  docked {len(h.ctrl.modules):5}  resident {taken[-1][1]:7.0f} MB"
+              f"  map runs a member: mean {np.mean(runs):.1f}, max {max(runs)}")  # fmt: skip
         for name, size in got.items():
             print(f"    {name:<28} {size / 1e6:9.2f} MB")
 

@@ -154,7 +154,7 @@ class ModuleBrain(Membership, Growth, Calling, Beacons, Repair):
         self.child_org[sess.new_org] = robot
         self.members[cell] = sess.new_org
         del self.sessions[side]
-        known = tuple((c, o) for c, o in self.members.items())
+        known = self.members.snapshot()  # shares the organism's facts, not a copy of them
         sub = wire(subtree(self.holds, sess.new_org, sess.size)) if self.holds else ()
         fx.bus.append(
             BusMessage(BusKind.WELCOME, self.robot, robot, org_id=sess.new_org, cell=cell,

@@ -78,7 +78,7 @@ class Members:
         brain = ModuleBrain(
             robot=i, org_id=m.org_id, cell=m.cell, heading=m.heading, cfg=cfg,
             pose=(float(x), float(y), float(phi)), parent=m.parent,
-            members=dict(m.cells),
+            members=m.cells,  # a map that shares the organism's facts (member_map)
         )  # fmt: skip
         brain.members[m.cell] = m.org_id
         self.add_module(brain)

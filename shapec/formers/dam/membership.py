@@ -7,46 +7,13 @@ organism's modules that its beacon carries. ``Membership`` is that part of ``Mod
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable
 
 from shapec.formers.dam.geometry import direction_of
+from shapec.formers.dam.member_map import MemberMap
 from shapec.formers.dam.messages import BusKind, BusMessage
 from shapec.formers.dam.session import Effects
 from shapec.lattice import DIRECTIONS, Cell
-
-
-class MemberMap(dict[Cell, int]):
-    """The organism map a module learned (lattice cell -> org id). It counts the changes that
-    may drop or reorder cells (``rewrites``); new cells only ever go to the end, so what is
-    derived from the cells in order (the beacon's organism points) can be extended instead of
-    computed again."""
-
-    rewrites = 0
-
-    def __delitem__(self, key: Cell) -> None:
-        self.rewrites += 1
-        super().__delitem__(key)
-
-    def pop(self, key: Cell, *default: int) -> int:  # type: ignore[override]
-        self.rewrites += 1
-        return super().pop(key, *default)
-
-    def popitem(self) -> tuple[Cell, int]:
-        self.rewrites += 1
-        return super().popitem()
-
-    def clear(self) -> None:
-        self.rewrites += 1
-        super().clear()
-
-    def update(self, *args: object, **kwargs: int) -> None:  # type: ignore[override]
-        self.rewrites += 1
-        super().update(*args, **kwargs)  # type: ignore[arg-type]
-
-    def __ior__(self, other: object) -> MemberMap:  # type: ignore[override]
-        self.rewrites += 1
-        return super().__ior__(other)  # type: ignore[return-value]
 
 
 class Membership:
@@ -57,7 +24,7 @@ class Membership:
     cell: Cell
     heading: int
     pose: tuple[float, float, float]
-    members: dict[Cell, int]
+    members: MemberMap
     children: dict[int, int]
     child_org: dict[int, int]
     leaving: bool
@@ -66,7 +33,11 @@ class Membership:
 
     def __setattr__(self, name: str, value: object) -> None:
         if name == "members" and type(value) is not MemberMap:
-            value = MemberMap(value)  # type: ignore[arg-type]
+            # A new map shares the facts of the organism's maps: the one it replaces, or
+            # the one it copies (a ``Known``: the WELCOME's organism so far).
+            old = self.__dict__.get("members")
+            facts = old.facts if isinstance(old, MemberMap) else None
+            value = MemberMap(value, facts)  # type: ignore[arg-type]
         object.__setattr__(self, name, value)
 
     def organism_points(self) -> tuple[tuple[float, float], ...]:
@@ -81,7 +52,7 @@ class Membership:
             points: tuple[tuple[float, float], ...] = cached[4]  # type: ignore[assignment]
             if len(points) == len(members):
                 return points
-            new = itertools.islice(members, len(points), None)
+            new = members.cells_from(len(points))
             points += tuple((x + mx - cx, y + my - cy) for (mx, my) in new)
         else:
             points = tuple((x + mx - cx, y + my - cy) for (mx, my) in members)

@@ -17,6 +17,7 @@ from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import SwarmController
 from shapec.formers.dam.group import Group
 from shapec.formers.dam.holds import Holds
+from shapec.formers.dam.member_map import MemberMap
 from shapec.formers.dam.reconfig import common_subtree
 from shapec.lattice import SIDE_INDEX, Cell
 
@@ -45,11 +46,12 @@ def found(
             return ctrl.seed_sequential(seed, target_plan), 0
         return ctrl.seed_parallel(seed, target_seq, holds), 0
     kept = common_subtree(source, org)
-    members = {m.cell: m.id for m in source.modules}
+    # One map for all: each module's copy shares its facts (shapec.formers.dam.member_map).
+    members = MemberMap({m.cell: m.id for m in source.modules}).snapshot()
     brains = []
     for m in source.modules:
         b = brain(m.id, m.cell, m.heading, m.parent)
-        b.members = dict(members)
+        b.members = members
         for c in source.children[m.id]:
             b.children[SIDE_INDEX[source.modules[c].side or "F"]] = c
         ctrl.add_module(b)

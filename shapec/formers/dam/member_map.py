@@ -1,0 +1,268 @@
+"""The organism map a member knows (lattice cell -> org id), stored in memory linear in the
+organism's modules.
+
+Every member knows (nearly) the whole organism, and each learned it in its own order (a
+member writes the child it docked before it hears what others docked in the same tick, and a
+new member starts from its parent's order): a private dict per member held modules² entries
+(about 1 GB for a block of 4,477 docked modules). Here the organism's members share one
+append-only table of facts (``Facts``: each (cell, org id) pair once, numbered in the order it
+was first learned), and a member's map is the list of its facts, in its own order, as runs of
+consecutive fact numbers: members that learned in the same order share the runs' numbers, and
+each order difference costs a run (a few per member). Lookups go through the table's facts of
+a cell and a bisection over the member's runs sorted by their start. The map behaves exactly
+as the ordered dict it replaces (same items in the same order, the same ``rewrites`` count);
+``tests/test_dam_member_map.py`` checks it against a plain dict at every change along runs.
+"""
+
+from __future__ import annotations
+
+from array import array
+from bisect import bisect_right
+from collections.abc import ItemsView as _ItemsView
+from collections.abc import Iterable, Iterator, Mapping, MutableMapping
+
+from shapec.lattice import Cell
+
+_NONE: tuple[int, ...] = ()
+
+
+class Facts:
+    """One organism's module facts, shared by its members' maps: each (cell, org id) pair
+    once, numbered in the order the organism first learned it (the table only grows: as
+    many entries as distinct facts, linear in the modules and their changes)."""
+
+    __slots__ = ("by_cell", "cells", "index", "orgs")
+
+    def __init__(self) -> None:
+        self.cells: list[Cell] = []
+        self.orgs: list[int] = []
+        self.index: dict[tuple[Cell, int], int] = {}
+        self.by_cell: dict[Cell, tuple[int, ...]] = {}  # a cell's fact numbers (usually one)
+
+    def number(self, cell: Cell, org: int) -> int:
+        """The fact's number (a new one at the end for a fact not seen before)."""
+        key = (cell, org)
+        k = self.index.get(key)
+        if k is None:
+            k = len(self.cells)
+            self.index[key] = k
+            self.cells.append(cell)
+            self.orgs.append(org)
+            self.by_cell[cell] = (*self.by_cell.get(cell, _NONE), k)
+        return k
+
+
+class Known:
+    """An immutable copy of a member's map (the WELCOME's "organism so far"): iterates the
+    (cell, org id) pairs in the member's order; a map made from it shares its facts."""
+
+    __slots__ = ("facts", "n", "runs")
+
+    def __init__(self, facts: Facts, runs: array, n: int) -> None:
+        self.facts, self.runs, self.n = facts, array("l", runs), n
+
+    def __iter__(self) -> Iterator[tuple[Cell, int]]:
+        cells, orgs, runs = self.facts.cells, self.facts.orgs, self.runs
+        for i in range(0, len(runs), 2):
+            s, e = runs[i], runs[i + 1]
+            yield from zip(cells[s:e], orgs[s:e], strict=True)
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Known):
+            return tuple(self) == tuple(other)
+        if isinstance(other, tuple):
+            return tuple(self) == other
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(tuple(self))
+
+    def __repr__(self) -> str:
+        return f"Known({tuple(self)!r})"
+
+
+class _Items(_ItemsView[Cell, int]):
+    """``items()`` of a map, iterated from the runs (not a lookup per key)."""
+
+    _mapping: MemberMap
+
+    def __iter__(self) -> Iterator[tuple[Cell, int]]:
+        m = self._mapping
+        return iter(Known(m.facts, m._runs, m._n))
+
+
+class MemberMap(MutableMapping[Cell, int]):
+    """The organism map a module learned (lattice cell -> org id), in the order it learned
+    it. It counts the changes that may drop or reorder cells (``rewrites``); new cells only
+    ever go to the end, so what is derived from the cells in order (the beacon's organism
+    points) can be extended instead of computed again (``cells_from``)."""
+
+    __slots__ = ("_hi", "_lo", "_n", "_runs", "facts", "rewrites")
+
+    def __init__(
+        self,
+        source: Mapping[Cell, int] | Iterable[tuple[Cell, int]] = (),
+        facts: Facts | None = None,
+    ) -> None:
+        self.rewrites = 0
+        if isinstance(source, (MemberMap, Known)):
+            runs = source._runs if isinstance(source, MemberMap) else source.runs
+            self.facts, self._runs, self._n = source.facts, array("l", runs), len(source)
+            self._sort_runs()
+            return
+        self.facts = facts if facts is not None else Facts()
+        self._runs, self._lo, self._hi, self._n = array("l"), array("l"), array("l"), 0
+        pairs = source.items() if isinstance(source, Mapping) else source
+        for cell, org in pairs:
+            self._put(cell, org)  # a dict built from pairs: a later pair of a cell overwrites
+
+    # -- the runs ------------------------------------------------------------------------
+    def _sort_runs(self) -> None:
+        """The runs sorted by their start (for the bisection of a lookup)."""
+        runs = self._runs
+        pairs = sorted((runs[i], runs[i + 1]) for i in range(0, len(runs), 2))
+        self._lo = array("l", (s for s, _ in pairs))
+        self._hi = array("l", (e for _, e in pairs))
+
+    def _has(self, k: int) -> bool:
+        j = bisect_right(self._lo, k) - 1
+        return j >= 0 and k < self._hi[j]
+
+    def _find(self, cell: Cell) -> int:
+        """The number of the cell's fact in this map, -1 if the map lacks the cell."""
+        for k in self.facts.by_cell.get(cell, _NONE):
+            if self._has(k):
+                return k
+        return -1
+
+    def _append(self, k: int) -> None:
+        runs = self._runs
+        if runs and runs[-1] == k:  # the next fact of the last run: the run grows
+            runs[-1] = k + 1
+            self._hi[bisect_right(self._lo, runs[-2]) - 1] = k + 1
+            return
+        runs.append(k)
+        runs.append(k + 1)
+        j = bisect_right(self._lo, k)
+        self._lo.insert(j, k)
+        self._hi.insert(j, k + 1)
+
+    def _swap(self, old: int, new: int | None) -> None:
+        """Fact ``old`` taken out of its place in the order, ``new`` (if any) put there."""
+        runs = self._runs
+        for i in range(0, len(runs), 2):
+            s, e = runs[i], runs[i + 1]
+            if s <= old < e:
+                mid = (new, new + 1) if new is not None else ()
+                parts = [p for p in ((s, old), mid, (old + 1, e)) if p and p[0] < p[1]]
+                runs[i : i + 2] = array("l", (x for p in parts for x in p))
+                self._sort_runs()
+                return
+        raise KeyError(old)  # pragma: no cover - callers found the fact first
+
+    # -- the mapping ---------------------------------------------------------------------
+    def __getitem__(self, cell: Cell) -> int:
+        k = self._find(cell)
+        if k < 0:
+            raise KeyError(cell)
+        return self.facts.orgs[k]
+
+    def get(self, cell: Cell, default: int | None = None) -> int | None:  # type: ignore[override]
+        k = self._find(cell)
+        return self.facts.orgs[k] if k >= 0 else default
+
+    def __contains__(self, cell: object) -> bool:
+        return self._find(cell) >= 0  # type: ignore[arg-type]
+
+    def __setitem__(self, cell: Cell, org: int) -> None:
+        self._put(cell, org)
+
+    def _put(self, cell: Cell, org: int) -> None:
+        old = self._find(cell)
+        k = self.facts.number(cell, org)
+        if old < 0:
+            self._append(k)
+            self._n += 1
+        elif old != k:  # a dict keeps a cell's place when its value changes
+            self._swap(old, k)
+
+    def __delitem__(self, cell: Cell) -> None:
+        self.rewrites += 1
+        old = self._find(cell)
+        if old < 0:
+            raise KeyError(cell)
+        self._swap(old, None)
+        self._n -= 1
+
+    def pop(self, cell: Cell, *default: int | None) -> int | None:  # type: ignore[override]
+        self.rewrites += 1
+        old = self._find(cell)
+        if old < 0:
+            if default:
+                return default[0]
+            raise KeyError(cell)
+        self._swap(old, None)
+        self._n -= 1
+        return self.facts.orgs[old]
+
+    def popitem(self) -> tuple[Cell, int]:
+        self.rewrites += 1
+        if not self._n:
+            raise KeyError("popitem(): map is empty")
+        k = self._runs[-1] - 1  # a dict pops its last item
+        self._swap(k, None)
+        self._n -= 1
+        return self.facts.cells[k], self.facts.orgs[k]
+
+    def clear(self) -> None:
+        self.rewrites += 1
+        self._runs, self._lo, self._hi, self._n = array("l"), array("l"), array("l"), 0
+
+    def update(self, *args: object, **kwargs: int) -> None:  # type: ignore[override]
+        self.rewrites += 1
+        for cell, org in dict(*args, **kwargs).items():  # type: ignore[call-overload]
+            self._put(cell, org)
+
+    def __ior__(self, other: object) -> MemberMap:  # type: ignore[override]
+        self.rewrites += 1
+        for cell, org in dict(other).items():  # type: ignore[call-overload]
+            self._put(cell, org)
+        return self
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __iter__(self) -> Iterator[Cell]:
+        cells, runs = self.facts.cells, self._runs
+        for i in range(0, len(runs), 2):
+            yield from cells[runs[i] : runs[i + 1]]
+
+    def items(self) -> _Items:  # type: ignore[override]
+        return _Items(self)
+
+    def __repr__(self) -> str:
+        return f"MemberMap({dict(self.items())!r})"
+
+    # -- beyond a dict -------------------------------------------------------------------
+    def cells_from(self, p: int) -> list[Cell]:
+        """The cells after the first ``p``, in order (what joined since ``p`` were known)."""
+        cells, runs, out = self.facts.cells, self._runs, []
+        for i in range(0, len(runs), 2):
+            s, e = runs[i], runs[i + 1]
+            if p >= e - s:
+                p -= e - s
+                continue
+            out.extend(cells[s + p : e])
+            p = 0
+        return out
+
+    def snapshot(self) -> Known:
+        """An immutable copy (for a WELCOME: a map made from it shares this map's facts)."""
+        return Known(self.facts, self._runs, self._n)
+
+    def runs(self) -> int:
+        """How many runs of consecutive facts the order takes (a measure of its cost)."""
+        return len(self._runs) // 2
