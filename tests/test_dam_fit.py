@@ -12,9 +12,9 @@ from typer.testing import CliRunner
 from shapec.cli.main import app
 from shapec.compiler.load import compile_file
 from shapec.errors import InfeasibleError, OptionError, ShapecError
-from shapec.formers.dam.arena import Arena, line_starts, random_starts
+from shapec.formers.dam.arena import Arena, line_starts, random_starts, swarm_size
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.fit import check_fit, run_bytes, start_capacity
+from shapec.formers.dam.fit import MAP_BYTES, check_fit, run_bytes, start_capacity
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -66,3 +66,31 @@ def test_the_cli_refuses_up_front(tmp_path: Path) -> None:
     assert isinstance(err, ShapecError) and err.exit_code == 2  # the CLI's exit code 2
     assert "do not fit" in err.render() and "at most 10 robots fit" in err.render()
     assert not list(tmp_path.iterdir())  # refused before anything ran
+
+
+def test_a_run_too_long_for_memory_names_the_longest_timeout_that_fits() -> None:
+    """Not even the organism's own robots fit the time limit's trace: the message names the
+    longest --timeout whose run fits (and one second more would not)."""
+    import dataclasses
+
+    gear = compile_file(EXAMPLES / "gear.org")
+    cfg = DamConfig(timeout=3000.0)
+    n = swarm_size(cfg, gear)
+    available = run_bytes(dataclasses.replace(cfg, timeout=1000.0), n, len(gear)) + 5
+    with pytest.raises(OptionError) as err:
+        check_fit(gear, cfg, available=available)
+    text = str(err.value)
+    assert "no swarm of at least the 1148 robots" in text
+    longest = float(text.split("a --timeout of at most ")[1].split()[0])
+    assert longest == 1000.0
+    check_fit(gear, dataclasses.replace(cfg, timeout=longest), available=available)
+    with pytest.raises(OptionError):
+        check_fit(gear, dataclasses.replace(cfg, timeout=longest + 1), available=available)
+
+
+def test_the_estimate_counts_the_organism_maps() -> None:
+    """The members' maps are linear in the modules (shared facts): a module more, a fixed
+    number of bytes more, whatever the organism's size."""
+    cfg = DamConfig(timeout=600.0)
+    per_module = [run_bytes(cfg, 2000, m + 1) - run_bytes(cfg, 2000, m) for m in (10, 1000, 5000)]
+    assert per_module[0] == per_module[1] == per_module[2] == MAP_BYTES > 0

@@ -7,16 +7,20 @@ area (measured here: 0.69-0.72 on 30 x 30 and 60 x 60 arenas), so the rule accep
 ``RANDOM_FILL`` (0.5) of a ``start_clearance``² each. The thesis' lines hold as many robots as
 lines fit between the walls, a pair at a time. Memory: the world, controllers and streams
 take about ``ROBOT_BYTES`` a robot (10 KB measured at 2,000 and 10,000 robots, and the
-streams' blocks of uniforms), and every trace sample about ``SAMPLE_BYTES`` a robot (the
+streams' blocks of uniforms), every trace sample about ``SAMPLE_BYTES`` a robot (the
 samples, 13 bytes: float32 poses and int8 states, and the recording's columns as they are
-written, about 55 bytes measured on a 10,000-robot, 3,000-sample recording), checked against
-the memory the system has available. A swarm that does not fit is refused with the
-reason and the largest swarm that fits (``OptionError``: exit 2, no traceback).
+written, about 55 bytes measured on a 10,000-robot, 3,000-sample recording), and the
+members' organism maps about ``MAP_BYTES`` a module (linear: the organism's facts are
+shared, ``shapec.formers.dam.member_map``), checked against the memory the system has
+available. A swarm that does not fit is refused with the reason and the largest swarm that
+fits, or when not even the organism's own robots fit, the longest ``--timeout`` that does
+(``OptionError``: exit 2, no traceback).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +39,9 @@ RANDOM_FILL = 0.5
 ROBOT_BYTES = 32_000
 #: Memory a robot takes per trace sample at the run's peak (samples, trace, recording).
 SAMPLE_BYTES = 70
+#: Memory a module takes in the members' organism maps: its fact in the organism's shared
+#: table and its member's map (``benchmarks/dam_memory.py``: about 0.8 KB a docked module).
+MAP_BYTES = 1_000
 
 
 def check_fit(
@@ -58,10 +65,13 @@ def check_fit(
     if not why:
         return
     largest = _largest(cfg, need, n, len(org), cells, grid, memory)
-    hint = (
-        f"at most {largest} robots fit" if largest else "no swarm of at least the "
-        f"{need} robots the organism needs fits"
-    )
+    if largest:
+        hint = f"at most {largest} robots fit"
+    else:
+        hint = f"no swarm of at least the {need} robots the organism needs fits"
+        longest = longest_timeout(cfg, n, len(org), memory) if memory is not None else 0.0
+        if longest > 0 and not _misfit(cfg, n, len(org), cells, grid, None):
+            hint += f"; a --timeout of at most {longest:g} s fits these {n}"
     raise OptionError("--robots", f"{n} robots do not fit: {why}; {hint}")
 
 
@@ -148,9 +158,22 @@ def _organism_area(cells: list[Cell]) -> float:
 
 
 def run_bytes(cfg: DamConfig, robots: int, modules: int) -> int:
-    """Peak memory of a run of ``robots`` robots to its time limit, estimated."""
+    """Peak memory of a run of ``robots`` robots to its time limit, estimated: the robots,
+    their trace samples (and the recording's columns) and the members' organism maps."""
     samples = math.ceil(cfg.timeout_for(modules) / cfg.sample_period) + 2
-    return robots * (ROBOT_BYTES + SAMPLE_BYTES * samples)
+    return robots * (ROBOT_BYTES + SAMPLE_BYTES * samples) + modules * MAP_BYTES
+
+
+def longest_timeout(cfg: DamConfig, robots: int, modules: int, memory: int) -> float:
+    """The longest time limit (whole seconds) whose run of ``robots`` robots fits in
+    ``memory`` bytes by ``run_bytes``; 0 if none does."""
+    samples = (memory - robots * ROBOT_BYTES - modules * MAP_BYTES) // (robots * SAMPLE_BYTES)
+    longest = math.floor((samples - 2) * cfg.sample_period)
+    if longest <= 0:
+        return 0.0
+    while longest > 0 and run_bytes(replace(cfg, timeout=float(longest)), robots, modules) > memory:
+        longest -= 1  # the ceiling of the samples: the bound above may be a second long
+    return float(longest)
 
 
 def available_memory() -> int | None:
