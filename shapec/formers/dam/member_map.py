@@ -16,7 +16,6 @@ as the ordered dict it replaces (same items in the same order, the same ``rewrit
 
 from __future__ import annotations
 
-from array import array
 from bisect import bisect_right
 from collections.abc import ItemsView as _ItemsView
 from collections.abc import Iterable, Iterator, Mapping, MutableMapping
@@ -58,8 +57,8 @@ class Known:
 
     __slots__ = ("facts", "n", "runs")
 
-    def __init__(self, facts: Facts, runs: array, n: int) -> None:
-        self.facts, self.runs, self.n = facts, array("l", runs), n
+    def __init__(self, facts: Facts, runs: list[int], n: int) -> None:
+        self.facts, self.runs, self.n = facts, tuple(runs), n
 
     def __iter__(self) -> Iterator[tuple[Cell, int]]:
         cells, orgs, runs = self.facts.cells, self.facts.orgs, self.runs
@@ -110,11 +109,11 @@ class MemberMap(MutableMapping[Cell, int]):
         self.rewrites = 0
         if isinstance(source, (MemberMap, Known)):
             runs = source._runs if isinstance(source, MemberMap) else source.runs
-            self.facts, self._runs, self._n = source.facts, array("l", runs), len(source)
+            self.facts, self._runs, self._n = source.facts, list(runs), len(source)
             self._sort_runs()
             return
         self.facts = facts if facts is not None else Facts()
-        self._runs, self._lo, self._hi, self._n = array("l"), array("l"), array("l"), 0
+        self._runs, self._lo, self._hi, self._n = [], [], [], 0
         pairs = source.items() if isinstance(source, Mapping) else source
         for cell, org in pairs:
             self._put(cell, org)  # a dict built from pairs: a later pair of a cell overwrites
@@ -124,17 +123,18 @@ class MemberMap(MutableMapping[Cell, int]):
         """The runs sorted by their start (for the bisection of a lookup)."""
         runs = self._runs
         pairs = sorted((runs[i], runs[i + 1]) for i in range(0, len(runs), 2))
-        self._lo = array("l", (s for s, _ in pairs))
-        self._hi = array("l", (e for _, e in pairs))
-
-    def _has(self, k: int) -> bool:
-        j = bisect_right(self._lo, k) - 1
-        return j >= 0 and k < self._hi[j]
+        self._lo = [s for s, _ in pairs]
+        self._hi = [e for _, e in pairs]
 
     def _find(self, cell: Cell) -> int:
         """The number of the cell's fact in this map, -1 if the map lacks the cell."""
-        for k in self.facts.by_cell.get(cell, _NONE):
-            if self._has(k):
+        ks = self.facts.by_cell.get(cell)
+        if ks is None:
+            return -1
+        lo, hi = self._lo, self._hi
+        for k in ks:
+            j = bisect_right(lo, k) - 1
+            if j >= 0 and k < hi[j]:
                 return k
         return -1
 
@@ -158,7 +158,7 @@ class MemberMap(MutableMapping[Cell, int]):
             if s <= old < e:
                 mid = (new, new + 1) if new is not None else ()
                 parts = [p for p in ((s, old), mid, (old + 1, e)) if p and p[0] < p[1]]
-                runs[i : i + 2] = array("l", (x for p in parts for x in p))
+                runs[i : i + 2] = [x for p in parts for x in p]
                 self._sort_runs()
                 return
         raise KeyError(old)  # pragma: no cover - callers found the fact first
@@ -170,19 +170,47 @@ class MemberMap(MutableMapping[Cell, int]):
             raise KeyError(cell)
         return self.facts.orgs[k]
 
+    # The lookups and the common change (a JOINED notice of the fact after the last run's)
+    # written out: they are most of the map's work, once per member per module joined.
     def get(self, cell: Cell, default: int | None = None) -> int | None:  # type: ignore[override]
-        k = self._find(cell)
-        return self.facts.orgs[k] if k >= 0 else default
+        ks = self.facts.by_cell.get(cell)
+        if ks is not None:
+            lo = self._lo
+            for k in ks:
+                j = bisect_right(lo, k) - 1
+                if j >= 0 and k < self._hi[j]:
+                    return self.facts.orgs[k]
+        return default
 
     def __contains__(self, cell: object) -> bool:
-        return self._find(cell) >= 0  # type: ignore[arg-type]
+        ks = self.facts.by_cell.get(cell)  # type: ignore[call-overload]
+        if ks is not None:
+            lo = self._lo
+            for k in ks:
+                j = bisect_right(lo, k) - 1
+                if j >= 0 and k < self._hi[j]:
+                    return True
+        return False
 
     def __setitem__(self, cell: Cell, org: int) -> None:
+        facts, runs = self.facts, self._runs
+        k = facts.index.get((cell, org))
+        if k is not None and runs and runs[-1] == k and len(facts.by_cell[cell]) == 1:
+            # The cell's only fact, right after the last run: new here unless a run starts
+            # at it; if none does, the sorted run found is the last run itself.
+            j = bisect_right(self._lo, k) - 1
+            if self._lo[j] != k:
+                runs[-1] = k + 1
+                self._hi[j] = k + 1
+                self._n += 1
+                return
         self._put(cell, org)
 
     def _put(self, cell: Cell, org: int) -> None:
         old = self._find(cell)
-        k = self.facts.number(cell, org)
+        k = self.facts.index.get((cell, org))
+        if k is None:
+            k = self.facts.number(cell, org)
         if old < 0:
             self._append(k)
             self._n += 1
@@ -219,7 +247,7 @@ class MemberMap(MutableMapping[Cell, int]):
 
     def clear(self) -> None:
         self.rewrites += 1
-        self._runs, self._lo, self._hi, self._n = array("l"), array("l"), array("l"), 0
+        self._runs, self._lo, self._hi, self._n = [], [], [], 0
 
     def update(self, *args: object, **kwargs: int) -> None:  # type: ignore[override]
         self.rewrites += 1
