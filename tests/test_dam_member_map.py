@@ -162,6 +162,7 @@ RUNS: list[tuple[str, str | Callable[[], Organism], dict[str, Any]]] = [
     ("cross-sequential", "cross", {"robots": 10}),
     ("block6-parallel", lambda: block(6), {}),
     ("cross-repair", "cross", {"faults": ["drop=2"]}),
+    ("block5-bus-loss", lambda: block(5), {"faults": ["bus_loss=0.3"]}),
     ("tshape-from-cross", "tshape", {"robots": 10, "source": "cross"}),
 ]
 
