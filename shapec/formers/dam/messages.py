@@ -16,6 +16,7 @@ done and joined notices, and disassembly orders.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -103,6 +104,8 @@ class BusMessage:
     branch_offset: int = 0  # its index in the full sequence
     leaving: frozenset[int] = field(default_factory=frozenset)  # LEAVE: organism ids
     renumber: tuple[tuple[int, int], ...] = ()  # LEAVE: kept modules' (old id, target id)
-    cells: tuple[tuple[Cell, int], ...] = ()  # WELCOME: the organism so far (cell, org id)
+    # WELCOME: the organism so far, (cell, org id) pairs in the sender's order (a
+    # ``member_map.Known``: the receiver's map shares the organism's facts)
+    cells: Iterable[tuple[Cell, int]] = ()
     # WELCOME (parallel): the holds of the receiver's subtree, (module id, ((id, cell), ...))
     holds: tuple[tuple[int, tuple[tuple[int, Cell], ...]], ...] = ()
