@@ -40,8 +40,10 @@ ROBOT_BYTES = 32_000
 #: Memory a robot takes per trace sample at the run's peak (samples, trace, recording).
 SAMPLE_BYTES = 70
 #: Memory a module takes in the members' organism maps: its fact in the organism's shared
-#: table and its member's map (``benchmarks/dam_memory.py``: about 0.8 KB a docked module).
-MAP_BYTES = 1_000
+#: table and its member's map, whose runs grow with the organism's depth
+#: (``benchmarks/dam_memory.py``: 0.86 KB a module at 787 docked of block30, 1.0 KB at 1,459
+#: of block50), with room for the deeper organisms.
+MAP_BYTES = 2_000
 
 
 def check_fit(
