@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Iterable
+from copy import copy as shallow_copy
 from pathlib import Path
 from typing import Any
 
@@ -128,6 +129,9 @@ def test_a_map_is_the_dict_it_replaces() -> None:
     assert copy.facts is m.facts and list(copy.items()) == list(m.items())
     copy[(9, 9)] = 9
     assert (9, 9) not in m and len(m) + 1 == len(copy)
+    for other in (m.copy(), shallow_copy(m)):  # independent, as a dict's copies are
+        other[(8, 8)] = 8
+        assert (8, 8) not in m and other.facts is m.facts
     m.clear()
     assert not m and m.get((0, 1), -1) == -1
 

@@ -287,6 +287,12 @@ class MemberMap(MutableMapping[Cell, int]):
             p = 0
         return out
 
+    def copy(self) -> MemberMap:
+        """An independent map of the same items (sharing the facts, as every map does)."""
+        return MemberMap(self)
+
+    __copy__ = copy
+
     def snapshot(self) -> Known:
         """An immutable copy (for a WELCOME: a map made from it shares this map's facts)."""
         return Known(self.facts, self._runs, self._n)
