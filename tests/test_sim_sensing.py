@@ -170,3 +170,56 @@ def test_nearest_kernel_equals_the_tree_pairs(n: int) -> None:
     for g, w in zip(got, want, strict=True):
         assert np.array_equal(g, w)
     assert len(got[0]) > 0
+
+
+def _composed(poses, docked, normals, width, height):
+    """The frame's readings as the separate functions compute them (the reference)."""
+    near_d, near_b, org_d, org_b = sensing.proximity(poses, 2.5, docked, sensing.OrganismIndex())
+    wall_d, wall_b = sensing.wall_distance(poses, width, height)
+    bump_b = (np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2] + math.pi) % (
+        2 * math.pi
+    ) - math.pi
+    return near_d, near_b, org_d, org_b, wall_d, wall_b, bump_b
+
+
+def _swarm(n: int, modules: int, seed: int):
+    """n robots, the first ``modules`` docked on a lattice block (exact ties between them),
+    a few free robots on lattice points and cell edges, some bumped (signed zeros too)."""
+    rng = np.random.default_rng(seed)
+    side = math.sqrt(n / 0.04)
+    poses = np.column_stack(
+        [rng.uniform(0.6, side - 0.6, (n, 2)), rng.uniform(-math.pi, math.pi, n)]
+    )
+    w = max(1, int(math.sqrt(modules)))
+    cells = np.array([(k % w, k // w) for k in range(modules)], dtype=float).reshape(-1, 2)
+    poses[:modules, :2] = cells + side / 2
+    poses[modules : modules + 20, :2] = np.round(poses[modules : modules + 20, :2] / 2.5) * 2.5
+    poses[modules + 20 : modules + 30, :2] = poses[modules : modules + 10, :2] + (1.0, 0.0)
+    poses[-1, :2] = poses[0, :2] + (0.5, -3.0)  # equally far from two modules
+    docked = np.zeros(n, dtype=bool)
+    docked[:modules] = True
+    normals = np.zeros((n, 2))
+    hit = rng.random(n) < 0.1
+    ang = rng.uniform(-math.pi, math.pi, n)
+    normals[hit] = np.column_stack([np.cos(ang), np.sin(ang)])[hit]
+    normals[1:5] = [(-0.0, 0.0), (0.0, -0.0), (-0.0, -0.0), (1.0, 0.0)]
+    return poses, docked, normals, side
+
+
+@pytest.mark.parametrize(
+    ("n", "modules"), [(250, 0), (250, 1), (250, 5), (400, 60), (3000, 400), (1500, 1500)]
+)
+def test_frame_readings_equal_the_separate_sensors_bit_for_bit(n: int, modules: int) -> None:
+    """The fused frame kernel of large swarms (cell lists over the free robots and over the
+    modules, walls and bumps in the same pass) gives the separate functions' floats to the
+    bit: no module, a lone module, the brute-force and the grid paths, every robot docked."""
+    poses, docked, normals, side = _swarm(n, modules, n + modules)
+    grid = sensing.ModuleGrid()
+    for step in range(2):  # the module grid is kept, then rebuilt when a module moves
+        got = sensing.frame_readings(poses, 2.5, docked, (side, side), normals, grid)
+        want = _composed(poses, docked, normals, side, side)
+        for g, w in zip(got, want, strict=True):
+            assert np.array_equal(g.view(np.int64), w.view(np.int64))
+        if modules:
+            poses[modules - 1, :2] = (1.0, side - 1.0)
+        poses[modules:, :2] += 0.3 * step

@@ -81,3 +81,328 @@ def _compile_nearest() -> Any:
         return best, dist
 
     return nearest
+
+
+
+def frame_readings(
+    poses: np.ndarray,
+    free: np.ndarray,
+    radius: float,
+    arena: tuple[float, float],
+    normals: np.ndarray,
+    modules: tuple[Any, ...],
+) -> tuple[np.ndarray, ...]:
+    """A whole sensor frame's picks in one pass (``sensing.frame_readings``): each free
+    robot's nearest free robot within ``radius`` (``free``: their ids, ascending), each
+    robot's nearest module (``modules``: a ``sensing.ModuleGrid``'s arrays) and nearest
+    arena wall, and the offsets (dy, dx) whose ``arctan2`` the bearings need.
+
+    Returns (near_d, near_j, module_d, module_k, wall_d, towards, bumped, y, x): -1 where
+    there is no pick; ``y``/``x`` hold, robot by robot, the offset to its free pick (if
+    any), to its module (if any) and its bump normal (if not (+0, +0), whose angle is +0)."""
+    kernel = _compiled.get("frame")
+    if kernel is None:
+        kernel = _compiled["frame"] = _compile_frame()
+    r = float(radius)
+    return kernel(poses, free, r, r * (1.0 + 1e-9) + 1e-9, float(arena[0]), float(arena[1]),
+                  normals, *modules)  # fmt: skip
+
+
+def frame_bearings(
+    ang: np.ndarray,
+    towards: np.ndarray,
+    phi: np.ndarray,
+    near_j: np.ndarray,
+    module_k: np.ndarray,
+    bumped: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(near, module, bump, wall) bearings from ``frame_readings``' angles (``ang``: the
+    arctan2 of its offsets, in its order): ``lattice.wrap_array(angle - phi)`` to the bit,
+    0 where there is no pick."""
+    kernel = _compiled.get("bearings")
+    if kernel is None:
+        kernel = _compiled["bearings"] = _compile_bearings()
+    return kernel(ang, towards, phi, near_j, module_k, bumped)
+
+
+def module_grid(xy: np.ndarray, cell: float) -> tuple[float, float, int, int, np.ndarray, np.ndarray]:
+    """(x0, y0, nx, ny, start, order): the points ``xy`` bucketed in square cells of side
+    ``cell`` from (x0, y0); cell (cx, cy) holds ``order[start[c]:start[c + 1]]``, c = cx *
+    ny + cy, in ascending order."""
+    kernel = _compiled.get("grid")
+    if kernel is None:
+        kernel = _compiled["grid"] = _compile_grid()
+    return kernel(np.ascontiguousarray(xy, dtype=np.float64), float(cell))
+
+
+def _bucket() -> Any:
+    import numba
+
+    @numba.njit(cache=True, nogil=True)
+    def bucket(
+        x: np.ndarray, y: np.ndarray, cell: float
+    ) -> tuple[float, float, int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        # A counting sort of the points by cell (stable: a cell's points stay ascending).
+        m = x.shape[0]
+        x0 = x.min()
+        y0 = y.min()
+        gx = np.empty(m, dtype=np.intp)
+        gy = np.empty(m, dtype=np.intp)
+        for i in range(m):
+            gx[i] = int((x[i] - x0) / cell)
+            gy[i] = int((y[i] - y0) / cell)
+        nx = gx.max() + 1
+        ny = gy.max() + 1
+        start = np.zeros(nx * ny + 1, dtype=np.intp)
+        for i in range(m):
+            start[gx[i] * ny + gy[i] + 1] += 1
+        for c in range(nx * ny):
+            start[c + 1] += start[c]
+        fill = start[:-1].copy()
+        order = np.empty(m, dtype=np.intp)
+        for i in range(m):
+            c = gx[i] * ny + gy[i]
+            order[fill[c]] = i
+            fill[c] += 1
+        return x0, y0, nx, ny, start, order, gx, gy
+
+    return bucket
+
+
+def _compile_grid() -> Any:
+    import numba
+
+    bucket = _bucket()
+
+    @numba.njit(cache=True, nogil=True)
+    def grid(xy: np.ndarray, cell: float) -> tuple[float, float, int, int, np.ndarray, np.ndarray]:
+        if xy.shape[0] == 0:
+            return 0.0, 0.0, 0, 0, np.zeros(1, dtype=np.intp), np.zeros(0, dtype=np.intp)
+        x0, y0, nx, ny, start, order, _, _ = bucket(xy[:, 0].copy(), xy[:, 1].copy(), cell)
+        return x0, y0, nx, ny, start, order
+
+    return grid
+
+
+def _compile_frame() -> Any:
+    import numba
+
+    bucket = _bucket()
+
+    @numba.njit(cache=True, nogil=True)
+    def near_free(
+        poses: np.ndarray, free: np.ndarray, radius: float, cell: float,
+        near_d: np.ndarray, near_j: np.ndarray,
+    ) -> None:  # fmt: skip
+        # ``nearest_within``'s search on robot ids: the free robots in cells a little larger
+        # than the radius, each measuring the 3 x 3 cells around it.
+        f = free.shape[0]
+        if f < 2:
+            return
+        fx = np.empty(f)
+        fy = np.empty(f)
+        for q in range(f):
+            fx[q] = poses[free[q], 0]
+            fy[q] = poses[free[q], 1]
+        extent = max(fx.max() - fx.min(), fy.max() - fy.min())
+        cell = max(cell, extent / (2.0 * np.sqrt(f)))  # at most about 4 f cells
+        _, _, nx, ny, start, order, gx, gy = bucket(fx, fy, cell)
+        sx = fx[order]  # the points in cell order, for locality
+        sy = fy[order]
+        r2 = radius * radius * (1.0 + 1e-9)  # clearly farther: no square root needed
+        for t in range(f):  # in cell order too
+            q = order[t]
+            xa, ya = sx[t], sy[t]
+            bd = np.inf
+            bb = -1
+            lo = max(gy[q] - 1, 0)
+            hi = min(gy[q] + 1, ny - 1)
+            for cx in range(max(gx[q] - 1, 0), min(gx[q] + 2, nx)):
+                # A row's three cells lie next to each other in cell order.
+                for k in range(start[cx * ny + lo], start[cx * ny + hi + 1]):
+                    if k == t:
+                        continue
+                    dx = sx[k] - xa
+                    dy = sy[k] - ya
+                    d2 = dx * dx + dy * dy
+                    if d2 > r2:
+                        continue
+                    d = np.sqrt(d2)
+                    b = order[k]
+                    if d <= radius and (d < bd or (d == bd and b < bb)):
+                        bd = d
+                        bb = b
+            if bb >= 0:
+                near_d[free[q]] = bd
+                near_j[free[q]] = free[bb]
+
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def consider(
+        poses: np.ndarray, i: int, k: int, best: float, best2: float, bk: int
+    ) -> tuple[float, float, int]:  # fmt: skip
+        # ``_nearest_module``'s comparison: np.hypot's distance, ties to the smaller id. A
+        # squared distance clearly above the best's cannot tie it: hypot only when close.
+        if k == i:
+            return best, best2, bk
+        dx = poses[k, 0] - poses[i, 0]
+        dy = poses[k, 1] - poses[i, 1]
+        d2 = dx * dx + dy * dy
+        if d2 > best2 * (1.0 + 1e-12):
+            return best, best2, bk
+        h = np.hypot(dx, dy)
+        if h < best or (h == best and k < bk):
+            return h, d2, k
+        return best, best2, bk
+
+    @numba.njit(cache=True, nogil=True)
+    def near_module(
+        poses: np.ndarray, i: int, ids: np.ndarray, brute: bool, x0: float, y0: float,
+        cell: float, nx: int, ny: int, start: np.ndarray, order: np.ndarray,
+    ) -> int:  # fmt: skip
+        best = np.inf
+        best2 = np.inf
+        bk = -1
+        if brute:  # the least squared distance first: hypot only for its near-ties
+            for k in ids:
+                if k != i:
+                    dx = poses[k, 0] - poses[i, 0]
+                    dy = poses[k, 1] - poses[i, 1]
+                    best2 = min(best2, dx * dx + dy * dy)
+            cap = best2
+            for k in ids:
+                best, cap, bk = consider(poses, i, k, best, cap, bk)
+            return bk
+        # Rings of cells around the robot's cell, clipped to the grid, nearest first (a
+        # ring r is at least (r - 1) cells away); a cell is opened only if its box could
+        # hold a module as near as the best so far (tol: the cells' rounding).
+        xi, yi = poses[i, 0], poses[i, 1]
+        px = int(np.floor(min(max((xi - x0) / cell, -1e6), 1e6)))
+        py = int(np.floor(min(max((yi - y0) / cell, -1e6), 1e6)))
+        r = max(0, -px, px - (nx - 1), -py, py - (ny - 1))
+        last = max(px, nx - 1 - px, py, ny - 1 - py)
+        tol = 1e-7
+        while r <= last:
+            if bk >= 0 and (r - 1) * cell - tol > best:
+                break
+            for cx in range(max(px - r, 0), min(px + r, nx - 1) + 1):
+                step = 1 if (cx == px - r or cx == px + r) else 2 * r
+                ex = max(x0 + cx * cell - xi, xi - (x0 + (cx + 1) * cell), 0.0)
+                for cy in range(py - r, py + r + 1, step):
+                    if cy < 0 or cy >= ny:
+                        continue
+                    ey = max(y0 + cy * cell - yi, yi - (y0 + (cy + 1) * cell), 0.0)
+                    if np.sqrt(ex * ex + ey * ey) - tol > best:
+                        continue
+                    c = cx * ny + cy
+                    for q in range(start[c], start[c + 1]):
+                        best, best2, bk = consider(poses, i, ids[order[q]], best, best2, bk)
+            r += 1
+        return bk
+
+    @numba.njit(cache=True, nogil=True)
+    def frame(
+        poses: np.ndarray, free: np.ndarray, radius: float, cell: float, width: float,
+        height: float, normals: np.ndarray, ids: np.ndarray, brute: bool, mx0: float,
+        my0: float, mcell: float, mnx: int, mny: int, mstart: np.ndarray, morder: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+               np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        n = poses.shape[0]
+        near_d = np.full(n, np.inf)
+        near_j = np.full(n, -1, dtype=np.intp)
+        module_d = np.full(n, np.inf)
+        module_k = np.full(n, -1, dtype=np.intp)
+        wall_d = np.empty(n)
+        towards = np.empty(n)
+        bumped = np.zeros(n, dtype=np.bool_)
+        y = np.empty(3 * n)
+        x = np.empty(3 * n)
+        near_free(poses, free, radius, cell, near_d, near_j)
+        m = ids.shape[0]
+        e = 0
+        for i in range(n):
+            xi, yi = poses[i, 0], poses[i, 1]
+            j = near_j[i]
+            if j >= 0:
+                y[e] = poses[j, 1] - yi
+                x[e] = poses[j, 0] - xi
+                e += 1
+            if m > 0:
+                k = near_module(poses, i, ids, brute, mx0, my0, mcell, mnx, mny, mstart,
+                                morder)  # fmt: skip
+                if k < 0:  # the only module: none other to sense (its offset to itself)
+                    k = i
+                else:
+                    module_d[i] = np.hypot(poses[k, 0] - xi, poses[k, 1] - yi) - 0.5
+                module_k[i] = k
+                y[e] = poses[k, 1] - yi
+                x[e] = poses[k, 0] - xi
+                e += 1
+            # ``wall_distance``'s expressions.
+            east = width - xi
+            north = height - yi
+            gx = min(xi, east)
+            gy = min(yi, north)
+            if gx <= gy:
+                wall_d[i] = gx
+                towards[i] = 0.0 if east <= xi else np.pi
+            else:
+                wall_d[i] = gy
+                towards[i] = np.pi / 2 if north <= yi else -np.pi / 2
+            ny_, nx_ = normals[i, 1], normals[i, 0]
+            if ny_ != 0.0 or nx_ != 0.0 or np.signbit(ny_) or np.signbit(nx_):
+                bumped[i] = True
+                y[e] = ny_
+                x[e] = nx_
+                e += 1
+        return near_d, near_j, module_d, module_k, wall_d, towards, bumped, y[:e], x[:e]
+
+    return frame
+
+
+def _compile_bearings() -> Any:
+    import numba
+
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def wrap(a: float) -> float:
+        # ``(a + pi) % (2 pi) - pi`` to the bit: the remainder of a value within one turn
+        # of [0, 2 pi) is one exact add or subtract (fmod is exact); else the remainder.
+        two_pi = 2.0 * np.pi
+        v = a + np.pi
+        if v < 0.0:
+            r = v + two_pi if v >= -two_pi else v % two_pi
+        elif v < two_pi:
+            r = v
+        elif v < 2.0 * two_pi:
+            r = v - two_pi
+        else:
+            r = v % two_pi
+        return r - np.pi
+
+    @numba.njit(cache=True, nogil=True)
+    def bearings(
+        ang: np.ndarray, towards: np.ndarray, phi: np.ndarray, near_j: np.ndarray,
+        module_k: np.ndarray, bumped: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        n = phi.shape[0]
+        near = np.zeros(n)
+        module = np.zeros(n)
+        bump = np.empty(n)
+        wall = np.empty(n)
+        e = 0
+        for i in range(n):
+            p = phi[i]
+            if near_j[i] >= 0:
+                near[i] = wrap(ang[e] - p)
+                e += 1
+            if module_k[i] >= 0:
+                module[i] = wrap(ang[e] - p)
+                e += 1
+            if bumped[i]:
+                bump[i] = wrap(ang[e] - p)
+                e += 1
+            else:  # arctan2(+0, +0) is +0
+                bump[i] = wrap(0.0 - p)
+            wall[i] = wrap(towards[i] - p)
+        return near, module, bump, wall
+
+    return bearings

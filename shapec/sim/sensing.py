@@ -422,3 +422,58 @@ def obstacle_distance(
         inside |= inside_polygon(poses[:, 0], poses[:, 1], np.asarray(poly, dtype=float))
     closest = np.stack([cx[rows, k], cy[rows, k]], axis=1)
     return np.where(inside, 0.0, dist), bearing_to(poses, closest)
+
+
+#: Up to this many modules the frame kernel measures every module from every robot.
+_BRUTE_MODULES = 8
+#: The side of the module grid's cells [sizes] (modules sit a size apart: a few a cell).
+_MODULE_CELL = 2.0
+
+
+class ModuleGrid:
+    """The docked modules bucketed in a grid for the frame kernel (``frame_readings``).
+    Docked robots are static: the grid is kept until a module joins, leaves or moves."""
+
+    def __init__(self) -> None:
+        self._key: bytes | None = None
+        self._arrays: tuple[Any, ...] = ()
+
+    def arrays(self, poses: np.ndarray, idx: np.ndarray) -> tuple[Any, ...]:
+        """The kernel's module arguments for the modules ``idx`` (ascending) at ``poses``."""
+        fixed = poses[idx, :2]
+        key = idx.tobytes() + fixed.tobytes()
+        if key != self._key:
+            brute = len(idx) <= _BRUTE_MODULES
+            grid = kernels.module_grid(fixed if not brute else fixed[:0], _MODULE_CELL)
+            self._arrays = (np.ascontiguousarray(idx, dtype=np.intp), brute,
+                            grid[0], grid[1], _MODULE_CELL, *grid[2:])  # fmt: skip
+            self._key = key
+        return self._arrays
+
+
+def frame_readings(
+    poses: np.ndarray,
+    radius: float,
+    docked: np.ndarray,
+    arena: tuple[float, float],
+    normals: np.ndarray,
+    modules: ModuleGrid,
+) -> tuple[np.ndarray, ...]:
+    """The sensor frame's readings of a large swarm (above ``PAIRWISE_MAX`` robots) in one
+    compiled pass over cell lists: ``proximity`` (the nearest free robot by the cell-list
+    kernel's rule, the nearest module by ``organism_distance``'s), ``wall_distance`` and the
+    bump bearing ``wrap(arctan2(normal) - phi)``, the same floats as those functions.
+
+    Returns (near_d, near_b, module_d, module_b, wall_d, wall_b, bump_b), each (N,)."""
+    poses = np.ascontiguousarray(poses, dtype=np.float64)
+    free = np.flatnonzero(~docked)
+    picks = kernels.frame_readings(
+        poses, free, radius, arena, np.ascontiguousarray(normals, dtype=np.float64),
+        modules.arrays(poses, np.flatnonzero(docked)),
+    )  # fmt: skip
+    near_d, near_j, module_d, module_k, wall_d, towards, bumped, y, x = picks
+    # arctan2 stays numpy's (its vector loops need not round as the C library does).
+    near_b, module_b, bump_b, wall_b = kernels.frame_bearings(
+        np.arctan2(y, x), towards, poses[:, 2].copy(), near_j, module_k, bumped
+    )
+    return near_d, near_b, module_d, module_b, wall_d, wall_b, bump_b

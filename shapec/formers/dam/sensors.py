@@ -29,6 +29,7 @@ class Sensors:
     def __init__(self, cfg: DamConfig, world: World) -> None:
         self.cfg, self.world = cfg, world
         self._organism = sensing.OrganismIndex()
+        self._modules = sensing.ModuleGrid()
         # map_knowledge=sensed: the range sensor reports the static obstacles within reach.
         sensed = cfg.map_knowledge == "sensed" and cfg.approach != "pcontrol"
         self._edges = (
@@ -49,16 +50,22 @@ class Sensors:
         docked = world.docked()
         if near is None:
             near = sensing.Neighbourhood(poses[:, :2])
-        near_d, near_b, org_d, org_b = sensing.proximity(
-            poses, self.cfg.reaction_distance, docked, self._organism
-        )
-        wall_d, wall_b = sensing.wall_distance(poses, world.width, world.height)
+        if len(poses) > sensing.PAIRWISE_MAX:  # one compiled pass over cell lists
+            near_d, near_b, org_d, org_b, wall_d, wall_b, bump_b = sensing.frame_readings(
+                poses, self.cfg.reaction_distance, docked, (world.width, world.height),
+                world.bump_normals(), self._modules,
+            )  # fmt: skip
+        else:
+            near_d, near_b, org_d, org_b = sensing.proximity(
+                poses, self.cfg.reaction_distance, docked, self._organism
+            )
+            wall_d, wall_b = sensing.wall_distance(poses, world.width, world.height)
+            normals = world.bump_normals()
+            bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
         if world.obstacles:
             od, ob = sensing.obstacle_distance(poses, world.obstacles)
             closer = od < wall_d
             wall_d, wall_b = np.where(closer, od, wall_d), np.where(closer, ob, wall_b)
-        normals = world.bump_normals()
-        bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
         ranges = sensing.RangeSensor(poses[:, :2], near, docked)
         seen = None
         if self._edges is not None:
