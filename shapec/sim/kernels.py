@@ -83,7 +83,6 @@ def _compile_nearest() -> Any:
     return nearest
 
 
-
 def frame_readings(
     poses: np.ndarray,
     free: np.ndarray,
@@ -125,7 +124,9 @@ def frame_bearings(
     return kernel(ang, towards, phi, near_j, module_k, bumped)
 
 
-def module_grid(xy: np.ndarray, cell: float) -> tuple[float, float, int, int, np.ndarray, np.ndarray]:
+def module_grid(
+    xy: np.ndarray, cell: float
+) -> tuple[float, float, int, int, np.ndarray, np.ndarray]:
     """(x0, y0, nx, ny, start, order): the points ``xy`` bucketed in square cells of side
     ``cell`` from (x0, y0); cell (cx, cy) holds ``order[start[c]:start[c + 1]]``, c = cx *
     ny + cy, in ascending order."""
