@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 
 _compiled: dict[str, Any] = {}
+# The frame kernels' helpers, set by ``_compile_frame_kernels``.
+_nb_bucket = _nb_near_free = _nb_consider = _nb_near_module = _nb_wrap = None
 
 
 def nearest_within(xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -101,7 +103,8 @@ def frame_readings(
     any), to its module (if any) and its bump normal (if not (+0, +0), whose angle is +0)."""
     kernel = _compiled.get("frame")
     if kernel is None:
-        kernel = _compiled["frame"] = _compile_frame()
+        _compile_frame_kernels()
+        kernel = _compiled["frame"]
     r = float(radius)
     return kernel(poses, free, r, r * (1.0 + 1e-9) + 1e-9, float(arena[0]), float(arena[1]),
                   normals, *modules)  # fmt: skip
@@ -120,7 +123,8 @@ def frame_bearings(
     0 where there is no pick."""
     kernel = _compiled.get("bearings")
     if kernel is None:
-        kernel = _compiled["bearings"] = _compile_bearings()
+        _compile_frame_kernels()
+        kernel = _compiled["bearings"]
     return kernel(ang, towards, phi, near_j, module_k, bumped)
 
 
@@ -132,11 +136,17 @@ def module_grid(
     ny + cy, in ascending order."""
     kernel = _compiled.get("grid")
     if kernel is None:
-        kernel = _compiled["grid"] = _compile_grid()
+        _compile_frame_kernels()
+        kernel = _compiled["grid"]
     return kernel(np.ascontiguousarray(xy, dtype=np.float64), float(cell))
 
 
-def _bucket() -> Any:
+def _compile_frame_kernels() -> None:
+    """Compile (or load from the disk cache) the frame's kernels into ``_compiled``. The
+    kernels call their helpers as module globals: numba caches a function that calls
+    another through a global, where one calling it through a closure cell is compiled
+    again in every process."""
+    global _nb_bucket, _nb_near_free, _nb_consider, _nb_near_module, _nb_wrap
     import numba
 
     @numba.njit(cache=True, nogil=True)
@@ -167,28 +177,13 @@ def _bucket() -> Any:
             fill[c] += 1
         return x0, y0, nx, ny, start, order, gx, gy
 
-    return bucket
-
-
-def _compile_grid() -> Any:
-    import numba
-
-    bucket = _bucket()
-
     @numba.njit(cache=True, nogil=True)
     def grid(xy: np.ndarray, cell: float) -> tuple[float, float, int, int, np.ndarray, np.ndarray]:
         if xy.shape[0] == 0:
             return 0.0, 0.0, 0, 0, np.zeros(1, dtype=np.intp), np.zeros(0, dtype=np.intp)
-        x0, y0, nx, ny, start, order, _, _ = bucket(xy[:, 0].copy(), xy[:, 1].copy(), cell)
+        x, y = xy[:, 0].copy(), xy[:, 1].copy()
+        x0, y0, nx, ny, start, order, _, _ = _nb_bucket(x, y, cell)
         return x0, y0, nx, ny, start, order
-
-    return grid
-
-
-def _compile_frame() -> Any:
-    import numba
-
-    bucket = _bucket()
 
     @numba.njit(cache=True, nogil=True)
     def near_free(
@@ -207,7 +202,7 @@ def _compile_frame() -> Any:
             fy[q] = poses[free[q], 1]
         extent = max(fx.max() - fx.min(), fy.max() - fy.min())
         cell = max(cell, extent / (2.0 * np.sqrt(f)))  # at most about 4 f cells
-        _, _, nx, ny, start, order, gx, gy = bucket(fx, fy, cell)
+        _, _, nx, ny, start, order, gx, gy = _nb_bucket(fx, fy, cell)
         sx = fx[order]  # the points in cell order, for locality
         sy = fy[order]
         r2 = radius * radius * (1.0 + 1e-9)  # clearly farther: no square root needed
@@ -271,7 +266,7 @@ def _compile_frame() -> Any:
                     best2 = min(best2, dx * dx + dy * dy)
             cap = best2
             for k in ids:
-                best, cap, bk = consider(poses, i, k, best, cap, bk)
+                best, cap, bk = _nb_consider(poses, i, k, best, cap, bk)
             return bk
         # Rings of cells around the robot's cell, clipped to the grid, nearest first (a
         # ring r is at least (r - 1) cells away); a cell is opened only if its box could
@@ -296,7 +291,8 @@ def _compile_frame() -> Any:
                         continue
                     c = cx * ny + cy
                     for q in range(start[c], start[c + 1]):
-                        best, best2, bk = consider(poses, i, ids[order[q]], best, best2, bk)
+                        k = ids[order[q]]
+                        best, best2, bk = _nb_consider(poses, i, k, best, best2, bk)
             r += 1
         return bk
 
@@ -317,7 +313,7 @@ def _compile_frame() -> Any:
         bumped = np.zeros(n, dtype=np.bool_)
         y = np.empty(3 * n)
         x = np.empty(3 * n)
-        near_free(poses, free, radius, cell, near_d, near_j)
+        _nb_near_free(poses, free, radius, cell, near_d, near_j)
         m = ids.shape[0]
         e = 0
         for i in range(n):
@@ -328,7 +324,7 @@ def _compile_frame() -> Any:
                 x[e] = poses[j, 0] - xi
                 e += 1
             if m > 0:
-                k = near_module(poses, i, ids, brute, mx0, my0, mcell, mnx, mny, mstart,
+                k = _nb_near_module(poses, i, ids, brute, mx0, my0, mcell, mnx, mny, mstart,
                                 morder)  # fmt: skip
                 if k < 0:  # the only module: none other to sense (its offset to itself)
                     k = i
@@ -356,12 +352,6 @@ def _compile_frame() -> Any:
                 x[e] = nx_
                 e += 1
         return near_d, near_j, module_d, module_k, wall_d, towards, bumped, y[:e], x[:e]
-
-    return frame
-
-
-def _compile_bearings() -> Any:
-    import numba
 
     @numba.njit(cache=True, nogil=True, inline="always")
     def wrap(a: float) -> float:
@@ -393,17 +383,19 @@ def _compile_bearings() -> Any:
         for i in range(n):
             p = phi[i]
             if near_j[i] >= 0:
-                near[i] = wrap(ang[e] - p)
+                near[i] = _nb_wrap(ang[e] - p)
                 e += 1
             if module_k[i] >= 0:
-                module[i] = wrap(ang[e] - p)
+                module[i] = _nb_wrap(ang[e] - p)
                 e += 1
             if bumped[i]:
-                bump[i] = wrap(ang[e] - p)
+                bump[i] = _nb_wrap(ang[e] - p)
                 e += 1
             else:  # arctan2(+0, +0) is +0
-                bump[i] = wrap(0.0 - p)
-            wall[i] = wrap(towards[i] - p)
+                bump[i] = _nb_wrap(0.0 - p)
+            wall[i] = _nb_wrap(towards[i] - p)
         return near, module, bump, wall
 
-    return bearings
+    _nb_bucket, _nb_near_free, _nb_consider = bucket, near_free, consider
+    _nb_near_module, _nb_wrap = near_module, wrap
+    _compiled.update(grid=grid, frame=frame, bearings=bearings)
