@@ -15,7 +15,7 @@ import numpy as np
 
 _compiled: dict[str, Any] = {}
 # The frame kernels' helpers, set by ``_compile_frame_kernels``.
-_nb_bucket = _nb_near_free = _nb_consider = _nb_near_module = _nb_wrap = None
+_nb_bucket = _nb_near_free = _nb_consider = _nb_near_module = _nb_wrap = _nb_offsets = None
 
 
 def nearest_within(xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -110,6 +110,22 @@ def frame_readings(
                   normals, *modules)  # fmt: skip
 
 
+def frame_readings_small(
+    poses: np.ndarray,
+    docked: np.ndarray,
+    radius: float,
+    arena: tuple[float, float],
+    normals: np.ndarray,
+) -> tuple[np.ndarray, ...]:
+    """``frame_readings`` of a small swarm by ``sensing.pairwise``'s rule (every pair
+    measured; the least squared distance, the first robot id on ties)."""
+    kernel = _compiled.get("small")
+    if kernel is None:
+        _compile_frame_kernels()
+        kernel = _compiled["small"]
+    return kernel(poses, docked, float(radius), float(arena[0]), float(arena[1]), normals)
+
+
 def frame_bearings(
     ang: np.ndarray,
     towards: np.ndarray,
@@ -141,12 +157,19 @@ def module_grid(
     return kernel(np.ascontiguousarray(xy, dtype=np.float64), float(cell))
 
 
+def load_frame_kernels() -> None:
+    """Import numba and load the frame's kernels (from the disk cache; compiled the first
+    time): a run of a large swarm calls this while it is set up, not in its first tick."""
+    if "frame" not in _compiled:
+        _compile_frame_kernels()
+
+
 def _compile_frame_kernels() -> None:
     """Compile (or load from the disk cache) the frame's kernels into ``_compiled``. The
     kernels call their helpers as module globals: numba caches a function that calls
     another through a global, where one calling it through a closure cell is compiled
     again in every process."""
-    global _nb_bucket, _nb_near_free, _nb_consider, _nb_near_module, _nb_wrap
+    global _nb_bucket, _nb_near_free, _nb_consider, _nb_near_module, _nb_wrap, _nb_offsets
     import numba
 
     @numba.njit(cache=True, nogil=True)
@@ -297,43 +320,25 @@ def _compile_frame_kernels() -> None:
         return bk
 
     @numba.njit(cache=True, nogil=True)
-    def frame(
-        poses: np.ndarray, free: np.ndarray, radius: float, cell: float, width: float,
-        height: float, normals: np.ndarray, ids: np.ndarray, brute: bool, mx0: float,
-        my0: float, mcell: float, mnx: int, mny: int, mstart: np.ndarray, morder: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-               np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    def offsets(
+        poses: np.ndarray, near_j: np.ndarray, module_k: np.ndarray, width: float,
+        height: float, normals: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        # The picks' offsets (dy, dx) for arctan2, robot by robot; the walls and the bumps.
         n = poses.shape[0]
-        near_d = np.full(n, np.inf)
-        near_j = np.full(n, -1, dtype=np.intp)
-        module_d = np.full(n, np.inf)
-        module_k = np.full(n, -1, dtype=np.intp)
         wall_d = np.empty(n)
         towards = np.empty(n)
         bumped = np.zeros(n, dtype=np.bool_)
         y = np.empty(3 * n)
         x = np.empty(3 * n)
-        _nb_near_free(poses, free, radius, cell, near_d, near_j)
-        m = ids.shape[0]
         e = 0
         for i in range(n):
             xi, yi = poses[i, 0], poses[i, 1]
-            j = near_j[i]
-            if j >= 0:
-                y[e] = poses[j, 1] - yi
-                x[e] = poses[j, 0] - xi
-                e += 1
-            if m > 0:
-                k = _nb_near_module(poses, i, ids, brute, mx0, my0, mcell, mnx, mny, mstart,
-                                morder)  # fmt: skip
-                if k < 0:  # the only module: none other to sense (its offset to itself)
-                    k = i
-                else:
-                    module_d[i] = np.hypot(poses[k, 0] - xi, poses[k, 1] - yi) - 0.5
-                module_k[i] = k
-                y[e] = poses[k, 1] - yi
-                x[e] = poses[k, 0] - xi
-                e += 1
+            for j in (near_j[i], module_k[i]):
+                if j >= 0:
+                    y[e] = poses[j, 1] - yi
+                    x[e] = poses[j, 0] - xi
+                    e += 1
             # ``wall_distance``'s expressions.
             east = width - xi
             north = height - yi
@@ -351,7 +356,78 @@ def _compile_frame_kernels() -> None:
                 y[e] = ny_
                 x[e] = nx_
                 e += 1
-        return near_d, near_j, module_d, module_k, wall_d, towards, bumped, y[:e], x[:e]
+        return wall_d, towards, bumped, y[:e], x[:e]
+
+    @numba.njit(cache=True, nogil=True)
+    def frame(
+        poses: np.ndarray, free: np.ndarray, radius: float, cell: float, width: float,
+        height: float, normals: np.ndarray, ids: np.ndarray, brute: bool, mx0: float,
+        my0: float, mcell: float, mnx: int, mny: int, mstart: np.ndarray, morder: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+               np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        n = poses.shape[0]
+        near_d = np.full(n, np.inf)
+        near_j = np.full(n, -1, dtype=np.intp)
+        module_d = np.full(n, np.inf)
+        module_k = np.full(n, -1, dtype=np.intp)
+        _nb_near_free(poses, free, radius, cell, near_d, near_j)
+        if ids.shape[0] > 0:
+            for i in range(n):
+                k = _nb_near_module(poses, i, ids, brute, mx0, my0, mcell, mnx, mny, mstart,
+                                    morder)  # fmt: skip
+                if k < 0:  # the only module: none other to sense (its offset to itself)
+                    k = i
+                else:
+                    module_d[i] = np.hypot(poses[k, 0] - poses[i, 0],
+                                           poses[k, 1] - poses[i, 1]) - 0.5  # fmt: skip
+                module_k[i] = k
+        wall_d, towards, bumped, y, x = _nb_offsets(poses, near_j, module_k, width, height,
+                                                    normals)  # fmt: skip
+        return near_d, near_j, module_d, module_k, wall_d, towards, bumped, y, x
+
+    @numba.njit(cache=True, nogil=True)
+    def small(
+        poses: np.ndarray, docked: np.ndarray, radius: float, width: float, height: float,
+        normals: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+               np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        # ``sensing.pairwise``'s rule: the least squared distance of the row (the first on
+        # ties, as argmin), then its square root; every pair measured.
+        n = poses.shape[0]
+        near_d = np.full(n, np.inf)
+        near_j = np.full(n, -1, dtype=np.intp)
+        module_d = np.full(n, np.inf)
+        module_k = np.full(n, -1, dtype=np.intp)
+        for i in range(n):
+            xi, yi = poses[i, 0], poses[i, 1]
+            bf = np.inf
+            bj = -1
+            bm = np.inf
+            bk = -1
+            for j in range(n):
+                if j == i:
+                    continue
+                dx = poses[j, 0] - xi
+                dy = poses[j, 1] - yi
+                d2 = dx * dx + dy * dy
+                if docked[j]:
+                    if d2 < bm:
+                        bm = d2
+                        bk = j
+                elif d2 < bf:
+                    bf = d2
+                    bj = j
+            if bj >= 0 and not docked[i]:
+                d = np.sqrt(bf)
+                if d <= radius:
+                    near_d[i] = d
+                    near_j[i] = bj
+            if bk >= 0:
+                module_d[i] = np.sqrt(bm) - 0.5
+                module_k[i] = bk
+        wall_d, towards, bumped, y, x = _nb_offsets(poses, near_j, module_k, width, height,
+                                                    normals)  # fmt: skip
+        return near_d, near_j, module_d, module_k, wall_d, towards, bumped, y, x
 
     @numba.njit(cache=True, nogil=True, inline="always")
     def wrap(a: float) -> float:
@@ -397,5 +473,5 @@ def _compile_frame_kernels() -> None:
         return near, module, bump, wall
 
     _nb_bucket, _nb_near_free, _nb_consider = bucket, near_free, consider
-    _nb_near_module, _nb_wrap = near_module, wrap
-    _compiled.update(grid=grid, frame=frame, bearings=bearings)
+    _nb_near_module, _nb_wrap, _nb_offsets = near_module, wrap, offsets
+    _compiled.update(grid=grid, frame=frame, small=small, bearings=bearings)

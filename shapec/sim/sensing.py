@@ -451,6 +451,11 @@ class ModuleGrid:
         return self._arrays
 
 
+def load_frame_kernels() -> None:
+    """Load ``frame_readings``' compiled kernels now (numba's import and disk cache)."""
+    kernels.load_frame_kernels()
+
+
 def frame_readings(
     poses: np.ndarray,
     radius: float,
@@ -459,18 +464,22 @@ def frame_readings(
     normals: np.ndarray,
     modules: ModuleGrid,
 ) -> tuple[np.ndarray, ...]:
-    """The sensor frame's readings of a large swarm (above ``PAIRWISE_MAX`` robots) in one
-    compiled pass over cell lists: ``proximity`` (the nearest free robot by the cell-list
-    kernel's rule, the nearest module by ``organism_distance``'s), ``wall_distance`` and the
-    bump bearing ``wrap(arctan2(normal) - phi)``, the same floats as those functions.
+    """A sensor frame's readings in one compiled pass: ``proximity`` (up to
+    ``PAIRWISE_MAX`` robots by ``pairwise``'s rule, every pair measured; above, over cell
+    lists: the nearest free robot by the cell-list kernel's rule, the nearest module by
+    ``organism_distance``'s through ``modules``), ``wall_distance`` and the bump bearing
+    ``wrap(arctan2(normal) - phi)``: the same floats as those functions.
 
     Returns (near_d, near_b, module_d, module_b, wall_d, wall_b, bump_b), each (N,)."""
     poses = np.ascontiguousarray(poses, dtype=np.float64)
-    free = np.flatnonzero(~docked)
-    picks = kernels.frame_readings(
-        poses, free, radius, arena, np.ascontiguousarray(normals, dtype=np.float64),
-        modules.arrays(poses, np.flatnonzero(docked)),
-    )  # fmt: skip
+    normals = np.ascontiguousarray(normals, dtype=np.float64)
+    if len(poses) <= PAIRWISE_MAX:
+        picks = kernels.frame_readings_small(poses, docked, radius, arena, normals)
+    else:
+        idx = np.flatnonzero(docked)
+        picks = kernels.frame_readings(
+            poses, np.flatnonzero(~docked), radius, arena, normals, modules.arrays(poses, idx)
+        )
     near_d, near_j, module_d, module_k, wall_d, towards, bumped, y, x = picks
     # arctan2 stays numpy's (its vector loops need not round as the C library does).
     near_b, module_b, bump_b, wall_b = kernels.frame_bearings(

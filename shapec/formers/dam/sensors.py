@@ -18,7 +18,6 @@ import numpy as np
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import SensorFrame
 from shapec.formers.dam.faults import Faults
-from shapec.lattice import wrap_array
 from shapec.sim import sensing
 from shapec.sim.world import World
 
@@ -30,6 +29,7 @@ class Sensors:
         self.cfg, self.world = cfg, world
         self._organism = sensing.OrganismIndex()
         self._modules = sensing.ModuleGrid()
+        sensing.load_frame_kernels()  # numba and the compiled frame, while the run is set up
         # map_knowledge=sensed: the range sensor reports the static obstacles within reach.
         sensed = cfg.map_knowledge == "sensed" and cfg.approach != "pcontrol"
         self._edges = (
@@ -50,18 +50,10 @@ class Sensors:
         docked = world.docked()
         if near is None:
             near = sensing.Neighbourhood(poses[:, :2])
-        if len(poses) > sensing.PAIRWISE_MAX:  # one compiled pass over cell lists
-            near_d, near_b, org_d, org_b, wall_d, wall_b, bump_b = sensing.frame_readings(
-                poses, self.cfg.reaction_distance, docked, (world.width, world.height),
-                world.bump_normals(), self._modules,
-            )  # fmt: skip
-        else:
-            near_d, near_b, org_d, org_b = sensing.proximity(
-                poses, self.cfg.reaction_distance, docked, self._organism
-            )
-            wall_d, wall_b = sensing.wall_distance(poses, world.width, world.height)
-            normals = world.bump_normals()
-            bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
+        near_d, near_b, org_d, org_b, wall_d, wall_b, bump_b = sensing.frame_readings(
+            poses, self.cfg.reaction_distance, docked, (world.width, world.height),
+            world.bump_normals(), self._modules,
+        )  # fmt: skip
         if world.obstacles:
             od, ob = sensing.obstacle_distance(poses, world.obstacles)
             closer = od < wall_d
