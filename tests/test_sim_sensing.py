@@ -193,8 +193,10 @@ def _swarm(n: int, modules: int, seed: int):
     w = max(1, int(math.sqrt(modules)))
     cells = np.array([(k % w, k // w) for k in range(modules)], dtype=float).reshape(-1, 2)
     poses[:modules, :2] = cells + side / 2
-    poses[modules : modules + 20, :2] = np.round(poses[modules : modules + 20, :2] / 2.5) * 2.5
-    poses[modules + 20 : modules + 30, :2] = poses[modules : modules + 10, :2] + (1.0, 0.0)
+    a, b = modules, min(n, modules + 20)
+    c = min(n, b + 10)
+    poses[a:b, :2] = np.round(poses[a:b, :2] / 2.5) * 2.5
+    poses[b:c, :2] = poses[a : a + c - b, :2] + (1.0, 0.0)
     poses[-1, :2] = poses[0, :2] + (0.5, -3.0)  # equally far from two modules
     docked = np.zeros(n, dtype=bool)
     docked[:modules] = True
@@ -207,12 +209,15 @@ def _swarm(n: int, modules: int, seed: int):
 
 
 @pytest.mark.parametrize(
-    ("n", "modules"), [(250, 0), (250, 1), (250, 5), (400, 60), (3000, 400), (1500, 1500)]
-)
+    ("n", "modules"),
+    [(30, 0), (30, 1), (40, 9), (40, 40), (250, 0), (250, 1), (250, 5), (400, 60),
+     (3000, 400), (1500, 1500)],
+)  # fmt: skip
 def test_frame_readings_equal_the_separate_sensors_bit_for_bit(n: int, modules: int) -> None:
-    """The fused frame kernel of large swarms (cell lists over the free robots and over the
-    modules, walls and bumps in the same pass) gives the separate functions' floats to the
-    bit: no module, a lone module, the brute-force and the grid paths, every robot docked."""
+    """The compiled frame (small swarms: every pair; large ones: cell lists over the free
+    robots and over the modules; walls and bumps in the same pass) gives the separate
+    functions' floats to the bit: no module, a lone module, lattice ties, the brute-force
+    and the grid paths, every robot docked."""
     poses, docked, normals, side = _swarm(n, modules, n + modules)
     grid = sensing.ModuleGrid()
     for step in range(2):  # the module grid is kept, then rebuilt when a module moves

@@ -1,10 +1,12 @@
-"""Compiled kernels (numba) for the sensing that touches every robot of a large swarm.
+"""Compiled kernels (numba) for the sensing that touches every robot: the sensor frame.
 
 Each kernel computes exactly what the numpy code it replaces computed, float operation for
 float operation (no fast-math: no reassociation, no fused multiply-adds), so a run is the same
-bit for bit; only the way the candidates are found differs. numba is imported and the kernels
-compiled (cached on disk) at their first use, which only swarms above ``sensing.PAIRWISE_MAX``
-robots reach: small runs never pay for it.
+bit for bit; only the way the candidates are found differs. ``frame_readings`` (large swarms:
+cell lists) and ``frame_readings_small`` (every pair, the N x N matrix's rule) pick each
+robot's nearest free robot and nearest module and its wall; the bearings' arctan2 stays
+numpy's, ``frame_bearings`` wraps them. numba is imported and the kernels loaded (cached on
+disk) by ``load_frame_kernels``, once a process, when a run is set up.
 """
 
 from __future__ import annotations
@@ -162,6 +164,16 @@ def load_frame_kernels() -> None:
     time): a run of a large swarm calls this while it is set up, not in its first tick."""
     if "frame" not in _compiled:
         _compile_frame_kernels()
+
+
+def within(grid: tuple[Any, ...], i: int, radius: float) -> np.ndarray:
+    """Ids of the points within ``radius`` of point i (hypot's distance), i itself left out,
+    ascending; ``grid``: ``module_grid``'s buckets of the points, with their x and y."""
+    kernel = _compiled.get("within")
+    if kernel is None:
+        _compile_frame_kernels()
+        kernel = _compiled["within"]
+    return kernel(*grid, int(i), float(radius))
 
 
 def _compile_frame_kernels() -> None:
@@ -472,6 +484,30 @@ def _compile_frame_kernels() -> None:
             wall[i] = _nb_wrap(towards[i] - p)
         return near, module, bump, wall
 
+    @numba.njit(cache=True, nogil=True)
+    def within(
+        x0: float, y0: float, nx: int, ny: int, start: np.ndarray, order: np.ndarray,
+        cell: float, x: np.ndarray, y: np.ndarray, i: int, radius: float,
+    ) -> np.ndarray:  # fmt: skip
+        # The cells a disc a little larger than the radius touches; the exact test decides.
+        xi, yi = x[i], y[i]
+        reach = radius * (1.0 + 1e-9) + 1e-9
+        lo_x = max(int(np.floor((xi - reach - x0) / cell)), 0)
+        hi_x = min(int(np.floor((xi + reach - x0) / cell)), nx - 1)
+        lo_y = max(int(np.floor((yi - reach - y0) / cell)), 0)
+        hi_y = min(int(np.floor((yi + reach - y0) / cell)), ny - 1)
+        got = np.empty(x.shape[0], dtype=np.intp)
+        k = 0
+        for cx in range(lo_x, hi_x + 1):
+            if hi_y < lo_y:
+                break
+            for q in range(start[cx * ny + lo_y], start[cx * ny + hi_y + 1]):
+                j = order[q]
+                if j != i and np.hypot(x[j] - xi, y[j] - yi) <= radius:
+                    got[k] = j
+                    k += 1
+        return np.sort(got[:k])
+
     _nb_bucket, _nb_near_free, _nb_consider = bucket, near_free, consider
     _nb_near_module, _nb_wrap, _nb_offsets = near_module, wrap, offsets
-    _compiled.update(grid=grid, frame=frame, small=small, bearings=bearings)
+    _compiled.update(grid=grid, frame=frame, small=small, bearings=bearings, within=within)

@@ -1,9 +1,11 @@
 """Vectorised sensor models over robot poses: proximity, the recruiting beacon, walls, obstacles.
 
 Pure numpy functions of poses (x, y, phi) so that a controller can be handed exactly what its
-own sensors would see; the DAM harness builds every robot's sensor frame from these
-(``shapec.formers.dam.sensors``). Bearings are in the robot's frame: 0 straight ahead, positive
-to the left (counter-clockwise), in [-pi, pi).
+own sensors would see. The DAM harness builds every robot's sensor frame
+(``shapec.formers.dam.sensors``) with ``frame_readings``: the proximity, wall and bump
+readings of these functions in one compiled pass (``shapec.sim.kernels``), the same floats.
+Bearings are in the robot's frame: 0 straight ahead, positive to the left (counter-clockwise),
+in [-pi, pi).
 """
 
 from __future__ import annotations
@@ -266,13 +268,15 @@ class OrganismIndex:
 
 
 class Neighbourhood:
-    """One tick's k-d tree over every robot centre (built when first asked for), shared by the
-    range sensor and the swarm channel (which ask it for the robots within a radius: the
-    tree's shape does not change the answer, so it is built the quick way)."""
+    """One tick's indexes over every robot centre, each built when first asked for: a k-d
+    tree for the swarm channel (which asks it for the robots within a radius: the tree's
+    shape does not change the answer, so it is built the quick way) and, above
+    ``PAIRWISE_MAX`` robots, the range sensor's cell list (``grid``)."""
 
     def __init__(self, xy: np.ndarray) -> None:
         self.xy = xy
         self._tree: object | None = None
+        self._grid: tuple[Any, ...] | None = None
 
     @property
     def tree(self) -> Any:
@@ -282,14 +286,31 @@ class Neighbourhood:
             self._tree = cKDTree(self.xy, balanced_tree=False, compact_nodes=False)
         return self._tree
 
+    @property
+    def grid(self) -> tuple[Any, ...]:
+        """The robot centres in square cells of ``_SCAN_CELL`` (``kernels.within``'s)."""
+        if self._grid is None:
+            x = np.ascontiguousarray(self.xy[:, 0], dtype=np.float64)
+            y = np.ascontiguousarray(self.xy[:, 1], dtype=np.float64)
+            # At most about 4 cells a robot, however sparse the swarm.
+            extent = max(float(np.ptp(x)), float(np.ptp(y)))
+            cell = max(_SCAN_CELL, extent / (2.0 * math.sqrt(len(x))))
+            x0, y0, nx, ny, start, order = kernels.module_grid(np.column_stack([x, y]), cell)
+            self._grid = (x0, y0, nx, ny, start, order, cell, x, y)
+        return self._grid
+
+
+#: The side of the range sensor's cells [sizes].
+_SCAN_CELL = 2.5
+
 
 class RangeSensor:
     """Every robot's range sensor in one tick: ``scan(i, r)`` is the (k, 2) centres of the
     other robots within r of robot i, in robot id order; ``modules(i, r)`` those of them that
     are docked modules (``docked``: a module answers with its own IR, so the sensor tells it
     from a free robot). Up to ``PAIRWISE_MAX`` robots each scan measures every robot; above, a
-    k-d tree built at the first scan of the tick proposes the robots in range and the same
-    exact distances decide."""
+    cell list built at the first scan of the tick (``Neighbourhood.grid``) proposes the
+    robots in range and the same exact distances decide (compiled, ``kernels.within``)."""
 
     def __init__(
         self, xy: np.ndarray, near: Neighbourhood | None = None, docked: np.ndarray | None = None
@@ -315,12 +336,7 @@ class RangeSensor:
             d = np.hypot(xy[:, 0] - xy[i, 0], xy[:, 1] - xy[i, 1])
             d[i] = np.inf
             return np.flatnonzero(d <= radius)
-        near = self.near.tree.query_ball_point(
-            xy[i], radius * (1.0 + 1e-9) + 1e-9, return_sorted=True
-        )
-        cand = np.asarray(near, dtype=np.intp)
-        d = np.hypot(xy[cand, 0] - xy[i, 0], xy[cand, 1] - xy[i, 1])
-        return cand[(d <= radius) & (cand != i)]
+        return kernels.within(self.near.grid, i, radius)
 
     def scan(self, i: int, radius: float) -> np.ndarray:
         return self.xy[self._within(i, radius)]
@@ -452,8 +468,27 @@ class ModuleGrid:
 
 
 def load_frame_kernels() -> None:
-    """Load ``frame_readings``' compiled kernels now (numba's import and disk cache)."""
+    """Load ``frame_readings``' and the range sensor's compiled kernels now: numba's import
+    and the disk cache, which numba reads at a kernel's first call, so each is called once
+    on a made-up frame with the argument types of a run's."""
+    if _loaded:
+        return
     kernels.load_frame_kernels()
+    poses = np.array([[1.0, 1.0, 0.0], [2.0, 1.0, 0.5], [1.0, 3.0, 1.0]])
+    docked = np.array([False, False, True])
+    normals = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0]])
+    frame_readings(poses, 2.5, docked, (5.0, 5.0), normals, ModuleGrid())
+    for count in (1, _BRUTE_MODULES + 1):  # the modules' brute force and their grid
+        many = np.tile(poses, (count, 1))
+        many[:, 0] += np.arange(len(many))
+        stacked = np.tile(docked, count)
+        _frame_large(many, 2.5, stacked, (50.0, 5.0), np.tile(normals, (count, 1)),
+                     ModuleGrid())  # fmt: skip
+    kernels.within(Neighbourhood(poses[:, :2]).grid, 0, 2.0)
+    _loaded.append(True)
+
+
+_loaded: list[bool] = []
 
 
 def frame_readings(
@@ -471,15 +506,34 @@ def frame_readings(
     ``wrap(arctan2(normal) - phi)``: the same floats as those functions.
 
     Returns (near_d, near_b, module_d, module_b, wall_d, wall_b, bump_b), each (N,)."""
+    if len(poses) > PAIRWISE_MAX:
+        return _frame_large(poses, radius, docked, arena, normals, modules)
     poses = np.ascontiguousarray(poses, dtype=np.float64)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
-    if len(poses) <= PAIRWISE_MAX:
-        picks = kernels.frame_readings_small(poses, docked, radius, arena, normals)
-    else:
-        idx = np.flatnonzero(docked)
-        picks = kernels.frame_readings(
-            poses, np.flatnonzero(~docked), radius, arena, normals, modules.arrays(poses, idx)
-        )
+    picks = kernels.frame_readings_small(poses, docked, radius, arena, normals)
+    return _bearings(poses, picks)
+
+
+def _frame_large(
+    poses: np.ndarray,
+    radius: float,
+    docked: np.ndarray,
+    arena: tuple[float, float],
+    normals: np.ndarray,
+    modules: ModuleGrid,
+) -> tuple[np.ndarray, ...]:
+    """``frame_readings`` over cell lists (whatever the swarm's size)."""
+    poses = np.ascontiguousarray(poses, dtype=np.float64)
+    normals = np.ascontiguousarray(normals, dtype=np.float64)
+    idx = np.flatnonzero(docked)
+    picks = kernels.frame_readings(
+        poses, np.flatnonzero(~docked), radius, arena, normals, modules.arrays(poses, idx)
+    )
+    return _bearings(poses, picks)
+
+
+def _bearings(poses: np.ndarray, picks: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """``frame_readings``' figures from a kernel's picks: the bearings added."""
     near_d, near_j, module_d, module_k, wall_d, towards, bumped, y, x = picks
     # arctan2 stays numpy's (its vector loops need not round as the C library does).
     near_b, module_b, bump_b, wall_b = kernels.frame_bearings(
