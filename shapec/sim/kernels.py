@@ -131,7 +131,7 @@ def frame_readings_small(
 def frame_bearings(
     ang: np.ndarray,
     towards: np.ndarray,
-    phi: np.ndarray,
+    poses: np.ndarray,
     near_j: np.ndarray,
     module_k: np.ndarray,
     bumped: np.ndarray,
@@ -143,7 +143,7 @@ def frame_bearings(
     if kernel is None:
         _compile_frame_kernels()
         kernel = _compiled["bearings"]
-    return kernel(ang, towards, phi, near_j, module_k, bumped)
+    return kernel(ang, towards, poses, near_j, module_k, bumped)
 
 
 def module_grid(
@@ -459,17 +459,17 @@ def _compile_frame_kernels() -> None:
 
     @numba.njit(cache=True, nogil=True)
     def bearings(
-        ang: np.ndarray, towards: np.ndarray, phi: np.ndarray, near_j: np.ndarray,
+        ang: np.ndarray, towards: np.ndarray, poses: np.ndarray, near_j: np.ndarray,
         module_k: np.ndarray, bumped: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-        n = phi.shape[0]
+        n = poses.shape[0]
         near = np.zeros(n)
         module = np.zeros(n)
         bump = np.empty(n)
         wall = np.empty(n)
         e = 0
         for i in range(n):
-            p = phi[i]
+            p = poses[i, 2]
             if near_j[i] >= 0:
                 near[i] = _nb_wrap(ang[e] - p)
                 e += 1

@@ -537,6 +537,6 @@ def _bearings(poses: np.ndarray, picks: tuple[np.ndarray, ...]) -> tuple[np.ndar
     near_d, near_j, module_d, module_k, wall_d, towards, bumped, y, x = picks
     # arctan2 stays numpy's (its vector loops need not round as the C library does).
     near_b, module_b, bump_b, wall_b = kernels.frame_bearings(
-        np.arctan2(y, x), towards, poses[:, 2].copy(), near_j, module_k, bumped
+        np.arctan2(y, x), towards, poses, near_j, module_k, bumped
     )
     return near_d, near_b, module_d, module_b, wall_d, wall_b, bump_b
