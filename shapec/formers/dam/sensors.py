@@ -1,7 +1,8 @@
 """Each robot's sensor frame, read from the world: what a DAM controller is allowed to see.
 
 ``Sensors`` turns the world's poses, contacts and docking units into one ``SensorFrame`` per
-tick with the models of ``shapec.sim.sensing``: the nearest free robot within the reaction
+tick with the models of ``shapec.sim.sensing`` (the proximity, wall and bump readings in one
+compiled pass, ``sensing.frame_readings``): the nearest free robot within the reaction
 distance, the nearest passive surface (arena wall or obstacle), the nearest docked module (a
 module is a robot: it answers the proximity sensor with its own IR, which a passive surface
 does not, so a robot tells the two apart locally), the bump sensor and the range sensor (every
@@ -27,7 +28,6 @@ class Sensors:
 
     def __init__(self, cfg: DamConfig, world: World) -> None:
         self.cfg, self.world = cfg, world
-        self._organism = sensing.OrganismIndex()
         self._modules = sensing.ModuleGrid()
         sensing.load_frame_kernels()  # numba and the compiled frame, while the run is set up
         # map_knowledge=sensed: the range sensor reports the static obstacles within reach.
@@ -44,8 +44,8 @@ class Sensors:
         near: sensing.Neighbourhood | None = None,
     ) -> SensorFrame:
         """The readings at ``poses``; ``bumped``: the last tick's bumps, ``locked``: (N, 4) the
-        docking units locked to a neighbour; ``near``: the tick's tree over the robots, if one
-        is shared."""
+        docking units locked to a neighbour; ``near``: the tick's indexes over the robots, if
+        they are shared."""
         world = self.world
         docked = world.docked()
         if near is None:
