@@ -218,6 +218,7 @@ def test_frame_readings_equal_the_separate_sensors_bit_for_bit(n: int, modules: 
     robots and over the modules; walls and bumps in the same pass) gives the separate
     functions' floats to the bit: no module, a lone module, lattice ties, the brute-force
     and the grid paths, every robot docked."""
+    sensing.load_frame_kernels()  # small swarms use the kernels once they are loaded
     poses, docked, normals, side = _swarm(n, modules, n + modules)
     grid = sensing.ModuleGrid()
     for step in range(2):  # the module grid is kept, then rebuilt when a module moves
@@ -228,3 +229,24 @@ def test_frame_readings_equal_the_separate_sensors_bit_for_bit(n: int, modules: 
         if modules:
             poses[modules - 1, :2] = (1.0, side - 1.0)
         poses[modules:, :2] += 0.3 * step
+
+
+def test_a_small_run_does_not_load_numba() -> None:
+    """Up to PAIRWISE_MAX robots a fresh process keeps the numpy frame: numba's import and
+    first load (about 0.5-1 s of CPU and 100 MB) cost more than a small run's frames save."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from shapec.compiler.ir import build\n"
+        "from shapec.dsl.tree import TreeNode\n"
+        "from shapec.formers.dam.config import DamConfig\n"
+        "from shapec.formers.dam.harness import Harness\n"
+        "org = build('pair', TreeNode((('F', TreeNode()),)))\n"
+        "Harness(org, DamConfig(robots=30, timeout=1.0), 0).run()\n"
+        "print('numba' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)  # fmt: skip
+    assert out.stdout.split() == ["False"]

@@ -470,14 +470,16 @@ class ModuleGrid:
 def load_frame_kernels() -> None:
     """Load ``frame_readings``' and the range sensor's compiled kernels now: numba's import
     and the disk cache, which numba reads at a kernel's first call, so each is called once
-    on a made-up frame with the argument types of a run's."""
+    on a made-up frame with the argument types of a run's (about 0.5-1 s of CPU and 100 MB
+    once a process: a run of more than ``PAIRWISE_MAX`` robots loads them while it is set
+    up; a process of many small runs may, and its small frames then use them too)."""
     if _loaded:
         return
     kernels.load_frame_kernels()
     poses = np.array([[1.0, 1.0, 0.0], [2.0, 1.0, 0.5], [1.0, 3.0, 1.0]])
     docked = np.array([False, False, True])
     normals = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0]])
-    frame_readings(poses, 2.5, docked, (5.0, 5.0), normals, ModuleGrid())
+    _bearings(poses, kernels.frame_readings_small(poses, docked, 2.5, (5.0, 5.0), normals))
     for count in (1, _BRUTE_MODULES + 1):  # the modules' brute force and their grid
         many = np.tile(poses, (count, 1))
         many[:, 0] += np.arange(len(many))
@@ -503,11 +505,18 @@ def frame_readings(
     ``PAIRWISE_MAX`` robots by ``pairwise``'s rule, every pair measured; above, over cell
     lists: the nearest free robot by the cell-list kernel's rule, the nearest module by
     ``organism_distance``'s through ``modules``), ``wall_distance`` and the bump bearing
-    ``wrap(arctan2(normal) - phi)``: the same floats as those functions.
+    ``wrap(arctan2(normal) - phi)``: the same floats as those functions. A small swarm
+    uses the kernels only once they are loaded (``load_frame_kernels``: a large run or a
+    process of many runs loads them), else those numpy functions themselves.
 
     Returns (near_d, near_b, module_d, module_b, wall_d, wall_b, bump_b), each (N,)."""
     if len(poses) > PAIRWISE_MAX:
         return _frame_large(poses, radius, docked, arena, normals, modules)
+    if not _loaded:  # numba's import and first load cost more than a small run saves
+        near_d, near_b, module_d, module_b = pairwise(poses, radius, docked)
+        wall_d, wall_b = wall_distance(poses, arena[0], arena[1])
+        bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
+        return near_d, near_b, module_d, module_b, wall_d, wall_b, bump_b
     poses = np.ascontiguousarray(poses, dtype=np.float64)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
     picks = kernels.frame_readings_small(poses, docked, radius, arena, normals)

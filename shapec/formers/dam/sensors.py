@@ -29,7 +29,8 @@ class Sensors:
     def __init__(self, cfg: DamConfig, world: World) -> None:
         self.cfg, self.world = cfg, world
         self._modules = sensing.ModuleGrid()
-        sensing.load_frame_kernels()  # numba and the compiled frame, while the run is set up
+        if world.n > sensing.PAIRWISE_MAX:  # numba and the compiled frame, while set up
+            sensing.load_frame_kernels()
         # map_knowledge=sensed: the range sensor reports the static obstacles within reach.
         sensed = cfg.map_knowledge == "sensed" and cfg.approach != "pcontrol"
         self._edges = (
