@@ -18,6 +18,7 @@ import numpy as np
 _compiled: dict[str, Any] = {}
 # The frame kernels' helpers, set by ``_compile_frame_kernels``.
 _nb_bucket = _nb_near_free = _nb_consider = _nb_near_module = _nb_wrap = _nb_offsets = None
+_nb_cell = _nb_span = None
 
 
 def nearest_within(xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -182,6 +183,7 @@ def _compile_frame_kernels() -> None:
     another through a global, where one calling it through a closure cell is compiled
     again in every process."""
     global _nb_bucket, _nb_near_free, _nb_consider, _nb_near_module, _nb_wrap, _nb_offsets
+    global _nb_cell, _nb_span
     import numba
 
     @numba.njit(cache=True, nogil=True)
@@ -285,6 +287,36 @@ def _compile_frame_kernels() -> None:
             return h, d2, k
         return best, best2, bk
 
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def span(
+        v: float, v0: float, cell: float, other: float, reach: float, lo: int, hi: int, m: int
+    ) -> tuple[int, int]:  # fmt: skip
+        # The cells lo..hi (of 0..m-1) along one axis whose boxes come within ``reach`` of
+        # v, the other axis' gap to the box being ``other`` (all of them while reach is inf).
+        lo, hi = max(lo, 0), min(hi, m - 1)
+        if other > reach:
+            return 0, -1
+        if reach < np.inf:
+            h = np.sqrt(reach * reach - other * other)
+            lo = max(lo, int(np.floor((v - h - v0) / cell)) - 1)
+            hi = min(hi, int(np.floor((v + h - v0) / cell)) + 1)
+        return lo, hi
+
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def cell_modules(
+        poses: np.ndarray, i: int, ids: np.ndarray, start: np.ndarray, order: np.ndarray,
+        cx: int, cy: int, ny: int, ex: float, yi: float, y0: float, cell: float, tol: float,
+        best: float, best2: float, bk: int,
+    ) -> tuple[float, float, int]:  # fmt: skip
+        # A cell's modules, if its box could hold one as near as the best so far.
+        ey = max(y0 + cy * cell - yi, yi - (y0 + (cy + 1) * cell), 0.0)
+        if ex * ex + ey * ey > (best + tol) * (best + tol):
+            return best, best2, bk
+        c = cx * ny + cy
+        for q in range(start[c], start[c + 1]):
+            best, best2, bk = _nb_consider(poses, i, ids[order[q]], best, best2, bk)
+        return best, best2, bk
+
     @numba.njit(cache=True, nogil=True)
     def near_module(
         poses: np.ndarray, i: int, ids: np.ndarray, brute: bool, x0: float, y0: float,
@@ -315,19 +347,26 @@ def _compile_frame_kernels() -> None:
         while r <= last:
             if bk >= 0 and (r - 1) * cell - tol > best:
                 break
-            for cx in range(max(px - r, 0), min(px + r, nx - 1) + 1):
-                step = 1 if (cx == px - r or cx == px + r) else 2 * r
+            # The ring's two side columns and its bottom and top rows, each cut to the
+            # cells whose boxes come within the best so far.
+            for side in range(2 if r > 0 else 1):
+                cx = px - r if side == 0 else px + r
+                if cx < 0 or cx >= nx:
+                    continue
                 ex = max(x0 + cx * cell - xi, xi - (x0 + (cx + 1) * cell), 0.0)
-                for cy in range(py - r, py + r + 1, step):
-                    if cy < 0 or cy >= ny:
-                        continue
-                    ey = max(y0 + cy * cell - yi, yi - (y0 + (cy + 1) * cell), 0.0)
-                    if np.sqrt(ex * ex + ey * ey) - tol > best:
-                        continue
-                    c = cx * ny + cy
-                    for q in range(start[c], start[c + 1]):
-                        k = ids[order[q]]
-                        best, best2, bk = _nb_consider(poses, i, k, best, best2, bk)
+                lo, hi = _nb_span(yi, y0, cell, ex, best + tol, py - r, py + r, ny)
+                for cy in range(lo, hi + 1):
+                    best, best2, bk = _nb_cell(poses, i, ids, start, order, cx, cy, ny,
+                                               ex, yi, y0, cell, tol, best, best2, bk)
+            for cy in (py - r, py + r):
+                if cy < 0 or cy >= ny or r == 0:  # ring 0 is its one side column
+                    continue
+                ey = max(y0 + cy * cell - yi, yi - (y0 + (cy + 1) * cell), 0.0)
+                lo, hi = _nb_span(xi, x0, cell, ey, best + tol, px - r + 1, px + r - 1, nx)
+                for cx in range(lo, hi + 1):
+                    ex = max(x0 + cx * cell - xi, xi - (x0 + (cx + 1) * cell), 0.0)
+                    best, best2, bk = _nb_cell(poses, i, ids, start, order, cx, cy, ny,
+                                               ex, yi, y0, cell, tol, best, best2, bk)
             r += 1
         return bk
 
@@ -510,4 +549,5 @@ def _compile_frame_kernels() -> None:
 
     _nb_bucket, _nb_near_free, _nb_consider = bucket, near_free, consider
     _nb_near_module, _nb_wrap, _nb_offsets = near_module, wrap, offsets
+    _nb_cell, _nb_span = cell_modules, span
     _compiled.update(grid=grid, frame=frame, small=small, bearings=bearings, within=within)
