@@ -1,7 +1,8 @@
 """Each robot's sensor frame, read from the world: what a DAM controller is allowed to see.
 
 ``Sensors`` turns the world's poses, contacts and docking units into one ``SensorFrame`` per
-tick with the models of ``shapec.sim.sensing``: the nearest free robot within the reaction
+tick with the models of ``shapec.sim.sensing`` (the proximity, wall and bump readings in one
+compiled pass, ``sensing.frame_readings``): the nearest free robot within the reaction
 distance, the nearest passive surface (arena wall or obstacle), the nearest docked module (a
 module is a robot: it answers the proximity sensor with its own IR, which a passive surface
 does not, so a robot tells the two apart locally), the bump sensor and the range sensor (every
@@ -18,7 +19,6 @@ import numpy as np
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.controller import SensorFrame
 from shapec.formers.dam.faults import Faults
-from shapec.lattice import wrap_array
 from shapec.sim import sensing
 from shapec.sim.world import World
 
@@ -28,7 +28,9 @@ class Sensors:
 
     def __init__(self, cfg: DamConfig, world: World) -> None:
         self.cfg, self.world = cfg, world
-        self._organism = sensing.OrganismIndex()
+        self._modules = sensing.ModuleGrid()
+        if world.n > sensing.PAIRWISE_MAX:  # numba and the compiled frame, while set up
+            sensing.load_frame_kernels()
         # map_knowledge=sensed: the range sensor reports the static obstacles within reach.
         sensed = cfg.map_knowledge == "sensed" and cfg.approach != "pcontrol"
         self._edges = (
@@ -43,22 +45,20 @@ class Sensors:
         near: sensing.Neighbourhood | None = None,
     ) -> SensorFrame:
         """The readings at ``poses``; ``bumped``: the last tick's bumps, ``locked``: (N, 4) the
-        docking units locked to a neighbour; ``near``: the tick's tree over the robots, if one
-        is shared."""
+        docking units locked to a neighbour; ``near``: the tick's indexes over the robots, if
+        they are shared."""
         world = self.world
         docked = world.docked()
         if near is None:
             near = sensing.Neighbourhood(poses[:, :2])
-        near_d, near_b, org_d, org_b = sensing.proximity(
-            poses, self.cfg.reaction_distance, docked, self._organism
-        )
-        wall_d, wall_b = sensing.wall_distance(poses, world.width, world.height)
+        near_d, near_b, org_d, org_b, wall_d, wall_b, bump_b = sensing.frame_readings(
+            poses, self.cfg.reaction_distance, docked, (world.width, world.height),
+            world.bump_normals(), self._modules,
+        )  # fmt: skip
         if world.obstacles:
             od, ob = sensing.obstacle_distance(poses, world.obstacles)
             closer = od < wall_d
             wall_d, wall_b = np.where(closer, od, wall_d), np.where(closer, ob, wall_b)
-        normals = world.bump_normals()
-        bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
         ranges = sensing.RangeSensor(poses[:, :2], near, docked)
         seen = None
         if self._edges is not None:
