@@ -9,16 +9,30 @@ stand in a corridor (a chain of cells with no room to pass), and j is better off
 i reverses its candidate order (steps back) and pulls j after it, so two agents can trade
 places through a corridor, e.g. one that has settled on its goal in a dead end.
 
-Arrays: ``nbr`` (V, 4) free 4-neighbours (-1 none), ``deg`` their count, ``dist`` (N, V) each
-agent's distance to its own goal, configurations as int32 cell indices per agent, ``NO`` = -1.
-The random numbers come from an explicit xorshift64 state (``state[0]``): the same seed gives
-the same configurations bit for bit.
+Arrays: ``nbr`` (V, 4) free 4-neighbours (-1 none; the step's ``nbr5`` adds the cell itself as
+column 4), ``deg`` their count, ``dist`` (N, V) each agent's distance to its own goal,
+``grad`` (N, V) the same rows as one byte a cell (``gradient_rows``: which neighbours are
+nearer), configurations as int32 cell indices per agent, ``NO`` = -1. The random numbers come
+from an explicit xorshift64 state (``state[0]``): the same seed gives the same configurations
+bit for bit.
+
+Speed (``benchmarks/astar_scale.py --step-time``): the step's kernels are compiled without
+numba's reference counting (``_nrt=False``: they allocate nothing), whose atomic increments
+and decrements of the arrays passed between the inlined helpers were half the step's time;
+an agent's candidate order is one byte of ``grad`` (prefetched a few agents ahead in priority
+order) and one random draw indexing ``ORDERS``, instead of five distance reads, five draws
+and a sorting network.
 """
 
 from __future__ import annotations
 
+import itertools
+
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 #: No agent / no cell.
 NO = -1
@@ -58,7 +72,7 @@ def bfs_rows(
     return top
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def rand64(state: np.ndarray) -> np.uint64:
     """The next 64 random bits of the xorshift64 state."""
     x = state[0]
@@ -69,7 +83,7 @@ def rand64(state: np.ndarray) -> np.uint64:
     return x
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _swap_required(
     pusher: int, puller: int, v_pusher: int, v_puller: int,
     dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray,
@@ -106,7 +120,7 @@ def _swap_required(
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _swap_possible(
     v_pusher0: int, v_puller0: int, nbr: np.ndarray, deg: np.ndarray, room: np.ndarray,
     goals: np.ndarray, occ_now: np.ndarray,
@@ -135,7 +149,7 @@ def _swap_possible(
     return False
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _swap_agent(
     i: int, q_from: np.ndarray, q_to: np.ndarray, best: int, dist: np.ndarray,
     nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
@@ -168,143 +182,166 @@ def _swap_agent(
     return NO
 
 
-@nb.njit(cache=True, inline="always")
-def _cx(a: np.int64, b: np.int64) -> tuple[np.int64, np.int64]:
-    """A compare-exchange of a sorting network (min, max: no branch to mispredict)."""
-    return min(a, b), max(a, b)
+@intrinsic
+def _prefetch(typingctx, arr, i, j):
+    """Ask the cache for ``arr[i, j]`` (LLVM's prefetch: no load, nothing waits for it)."""
+    sig = types.void(arr, i, j)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        idx = [context.cast(builder, args[1], signature.args[1], types.intp),
+               context.cast(builder, args[2], signature.args[2], types.intp)]  # fmt: skip
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, idx)
+        if str(ptr.type) == "ptr":  # LLVM's opaque pointers (recent llvmlite)
+            name = "llvm.prefetch.p0"
+        else:  # typed pointers (older llvmlite)
+            ptr = builder.bitcast(ptr, ir.IntType(8).as_pointer())
+            name = "llvm.prefetch.p0i8"
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, name)
+        # read, keep in all cache levels, data cache
+        builder.call(fn, [ptr, ir.Constant(i32, 0), ir.Constant(i32, 3), ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return sig, codegen
 
 
-@nb.njit(cache=True, inline="always")
-def _candidates(
-    i: int, here: int, dist: np.ndarray, nbr: np.ndarray, cand: np.ndarray, key: np.ndarray,
-    state: np.ndarray,
-) -> int:  # fmt: skip
-    """Agent i's candidate cells sorted by distance to its goal, ties at random; their count.
+#: Agents ahead in priority order whose ``grad`` byte the step prefetches.
+PREFETCH_AHEAD = 4
 
-    Each candidate's key packs its distance (below 2**24), the top 36 bits of a random number
-    and its slot into one integer, sorted by a five-key sorting network (the float keys and
-    insertion sort this replaced were 70 of a step's 160 us); the random numbers are drawn as
-    before, one per candidate, so the order is the one of distance + a uniform float unless
-    two draws share their top 36 bits. (Ties that prefer free cells or cells that are nobody's
-    goal solved fewer dense goal blocks.) ``key`` is unused, kept for the callers' signature.
-    """
-    big = np.int64(2**62)
-    m = 0
-    k0 = k1 = k2 = k3 = k4 = big
-    for k in range(5):
-        u = here if k == 4 else nbr[here, k]
-        if u < 0:
-            continue
-        tie = np.int64(rand64(state) >> np.uint64(28))
-        kv = (np.int64(dist[i, u]) << 39) | (tie << 3) | k
-        if k == 0:
-            k0 = kv
-        elif k == 1:
-            k1 = kv
-        elif k == 2:
-            k2 = kv
-        elif k == 3:
-            k3 = kv
-        else:
-            k4 = kv
-        m += 1
-    # the optimal 9-comparator network for five keys
-    k0, k1 = _cx(k0, k1)
-    k3, k4 = _cx(k3, k4)
-    k2, k4 = _cx(k2, k4)
-    k2, k3 = _cx(k2, k3)
-    k0, k3 = _cx(k0, k3)
-    k0, k2 = _cx(k0, k2)
-    k1, k4 = _cx(k1, k4)
-    k1, k3 = _cx(k1, k3)
-    k1, k2 = _cx(k1, k2)
+
+@nb.njit(cache=True, _nrt=False)
+def gradient_rows(dist: np.ndarray, nbr: np.ndarray, lo: int, hi: int, out: np.ndarray) -> None:
+    """``out[i, v]`` for i in [lo, hi): bit k set when neighbour k of cell v is nearer agent i's
+    goal than v, bit 4 + k when it is free and not nearer (on a 4-grid, one step farther: the
+    grid is bipartite, so no neighbour is as far)."""
+    v_count = nbr.shape[0]
+    for i in range(lo, hi):
+        for v in range(v_count):
+            dv = dist[i, v]
+            b = 0
+            for k in range(4):
+                u = nbr[v, k]
+                if u >= 0:
+                    b |= (1 << k) if dist[i, u] < dv else (16 << k)
+            out[i, v] = b
+
+
+def order_table() -> np.ndarray:
+    """``ORDERS[g, r]``: the candidate slots (0-3 neighbour k, 4 the cell itself) of a cell whose
+    ``grad`` byte is g, under the r-th of the 24 orders of the four directions: the nearer
+    neighbours, then the cell itself, then the farther ones, each group in that order; packed
+    3 bits a slot, the count from bit 15. A uniform r gives every group a uniform order: the
+    distribution of the sort by distance with random ties it replaced."""
+    out = np.zeros((256, 24), np.int32)
+    for g in range(256):
+        for r, perm in enumerate(itertools.permutations(range(4))):
+            near = [k for k in perm if g >> k & 1]
+            far = [k for k in perm if g >> (k + 4) & 1 and not g >> k & 1]
+            slots = [*near, 4, *far]
+            out[g, r] = sum(s << (3 * a) for a, s in enumerate(slots)) | (len(slots) << 15)
+    return out
+
+
+#: ``order_table()``, passed to the step (``pibt.Generator.arrays``).
+ORDERS = order_table()
+
+
+@nb.njit(cache=True, inline="always", _nrt=False)
+def _order(i: int, here: int, grad: np.ndarray, orders: np.ndarray, state: np.ndarray) -> int:
+    """Agent i's candidate slots on ``here``, nearest its goal first, ties at random (one draw)."""
+    x = rand64(state)
+    r = np.int64(((x >> np.uint64(40)) * np.uint64(24)) >> np.uint64(24))
+    return np.int64(orders[grad[i, here], r])
+
+
+@nb.njit(cache=True, inline="always", _nrt=False)
+def _reversed(pack: int) -> int:
+    """The packed candidate slots in reverse order (the swap's step back)."""
+    m = pack >> 15
+    out = m << 15
     for a in range(m):
-        kv = k0 if a == 0 else k1 if a == 1 else k2 if a == 2 else k3 if a == 3 else k4
-        slot = kv & 7
-        cand[i, a] = here if slot == 4 else nbr[here, slot]
-    return m
+        out |= ((pack >> (3 * a)) & 7) << (3 * (m - 1 - a))
+    return out
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _pibt(
-    i0: int, q_from: np.ndarray, q_to: np.ndarray, dist: np.ndarray, nbr: np.ndarray,
-    deg: np.ndarray, room: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
-    occ_next: np.ndarray,
-    cand: np.ndarray, key: np.ndarray, state: np.ndarray, swap: bool, frames: np.ndarray,
+    i0: int, q_from: np.ndarray, q_to: np.ndarray, dist: np.ndarray, grad: np.ndarray,
+    nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
+    occ_next: np.ndarray, orders: np.ndarray, state: np.ndarray, swap: bool,
+    frames: np.ndarray,
 ) -> bool:  # fmt: skip
     """Agent i0's next cell with priority inheritance; False when it must stay.
 
-    PIBT's recursion unrolled onto ``frames`` (agent, next candidate, candidates, swap
-    partner per level): a chain of pushes can be as long as the swarm.
+    PIBT's recursion unrolled: the current level in locals (agent, cell, packed candidates,
+    next candidate, swap partner), the levels above on ``frames``; a chain of pushes can be
+    as long as the swarm. ``nbr`` is ``nbr5`` (column 4: the cell itself).
     """
     sp = 0
-    frames[0, 0] = i0
-    frames[0, 1] = 0
-    frames[0, 2] = _candidates(i0, q_from[i0], dist, nbr, cand, key, state)
-    frames[0, 3] = NO
-    pending = -1  # the result of the level above: -1 none, 0 failed, 1 moved
-    while True:
-        i = frames[sp, 0]
-        here = q_from[i]
-        if (pending == -1 and frames[sp, 1] == 0 and frames[sp, 3] == NO and swap
-                and room[cand[i, 0]] < 2):  # fmt: skip
-            partner = _swap_agent(i, q_from, q_to, cand[i, 0], dist, nbr, deg, room, goals,
-                                  occ_now)  # fmt: skip
-            if partner != NO:  # step back: the candidates in reverse order
-                m = frames[sp, 2]
-                for a in range(m // 2):
-                    cand[i, a], cand[i, m - 1 - a] = cand[i, m - 1 - a], cand[i, a]
-                frames[sp, 3] = partner
-        moved = False
-        if pending == 1:
-            moved = True
-        else:
-            if pending == 0:
-                frames[sp, 1] += 1
-            descend = False
-            while frames[sp, 1] < frames[sp, 2]:
-                u = cand[i, frames[sp, 1]]
+    i = i0
+    here = q_from[i]
+    pack = _order(i, here, grad, orders, state)
+    t = 0
+    partner = NO
+    while True:  # a new level: agent i on ``here`` with its candidates ``pack``
+        if swap:
+            best = nbr[here, pack & 7]
+            if room[best] < 2:  # elsewhere both swap checks stop at their first cell
+                partner = _swap_agent(i, q_from, q_to, best, dist, nbr, deg, room, goals,
+                                      occ_now)  # fmt: skip
+                if partner != NO:  # step back: the candidates in reverse order
+                    pack = _reversed(pack)
+        m = pack >> 15
+        while True:  # try the candidates from t on
+            descended = moved = False
+            while t < m:
+                u = nbr[here, (pack >> (3 * t)) & 7]
                 j = occ_now[u]
                 if occ_next[u] != NO or (j != NO and q_to[j] == here):
-                    frames[sp, 1] += 1  # taken, or j moves onto our cell (a swap conflict)
+                    t += 1  # taken, or j moves onto our cell (a swap conflict)
                     continue
                 occ_next[u] = i
                 q_to[i] = u
-                if j != NO and u != here and q_to[j] == NO:
-                    sp += 1  # j must leave u: it inherits our priority
-                    frames[sp, 0] = j
-                    frames[sp, 1] = 0
-                    frames[sp, 2] = _candidates(j, q_from[j], dist, nbr, cand, key, state)
-                    frames[sp, 3] = NO
-                    descend = True
+                if j != NO and u != here and q_to[j] == NO:  # j must leave u: it inherits
+                    frames[sp, 0], frames[sp, 1], frames[sp, 2], frames[sp, 3] = i, t, pack, partner
+                    sp += 1
+                    i, here, t, partner = j, u, 0, NO
+                    pack = _order(i, here, grad, orders, state)
+                    descended = True
                     break
                 moved = True
                 break
-            if descend:
-                pending = -1
-                continue
-        if moved:
-            partner = frames[sp, 3]
-            if (partner != NO and frames[sp, 1] == 0 and q_to[partner] == NO
-                    and occ_next[here] == NO):  # fmt: skip
-                occ_next[here] = partner  # pull the partner onto the cell we leave
-                q_to[partner] = here
-            pending = 1
-        else:
-            occ_next[here] = i  # stay; whoever pushed us tries its next candidate
-            q_to[i] = here
-            pending = 0
-        if sp == 0:
-            return pending == 1
-        sp -= 1
+            if descended:
+                break
+            while True:  # the level's result goes up until a level has to try again
+                if moved:
+                    if (partner != NO and t == 0 and q_to[partner] == NO
+                            and occ_next[here] == NO):  # fmt: skip
+                        occ_next[here] = partner  # pull the partner onto the cell we leave
+                        q_to[partner] = here
+                else:
+                    occ_next[here] = i  # stay; whoever pushed us tries its next candidate
+                    q_to[i] = here
+                if sp == 0:
+                    return moved
+                sp -= 1
+                i, t, pack, partner = frames[sp, 0], frames[sp, 1], frames[sp, 2], frames[sp, 3]
+                here = q_from[i]
+                if not moved:
+                    t += 1
+                    break
+            m = pack >> 15
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def pibt_step(
     q_from: np.ndarray, q_to: np.ndarray, order: np.ndarray, dist: np.ndarray,
-    nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray,
-    occ_now: np.ndarray, occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray,
-    state: np.ndarray, swap: bool, frames: np.ndarray,
+    grad: np.ndarray, nbr5: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray,
+    occ_now: np.ndarray, occ_next: np.ndarray, orders: np.ndarray, state: np.ndarray,
+    swap: bool, frames: np.ndarray,
 ) -> bool:  # fmt: skip
     """Fill ``q_to`` (NO where free, else a constraint) with the next configuration.
 
@@ -327,9 +364,12 @@ def pibt_step(
     if ok:
         for k in range(n):
             i = order[k]
+            if k + PREFETCH_AHEAD < n:  # the grad byte's line is rarely in cache: ask early
+                a = order[k + PREFETCH_AHEAD]
+                _prefetch(grad, a, q_from[a])
             if q_to[i] == NO and not _pibt(
-                i, q_from, q_to, dist, nbr, deg, room, goals, occ_now, occ_next, cand, key,
-                state, swap, frames,
+                i, q_from, q_to, dist, grad, nbr5, deg, room, goals, occ_now, occ_next,
+                orders, state, swap, frames,
             ):  # fmt: skip
                 ok = False
                 break
@@ -340,7 +380,7 @@ def pibt_step(
     return ok
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def heuristic(q: np.ndarray, dist: np.ndarray) -> int:
     """The sum of every agent's distance to its goal."""
     total = 0
@@ -349,7 +389,7 @@ def heuristic(q: np.ndarray, dist: np.ndarray) -> int:
     return total
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def edge_cost(q1: np.ndarray, q2: np.ndarray, goals: np.ndarray) -> int:
     """Agents not resting on their goal across the step q1 -> q2 (LaCAM*'s sum-of-costs edge)."""
     c = 0
@@ -359,7 +399,7 @@ def edge_cost(q1: np.ndarray, q2: np.ndarray, goals: np.ndarray) -> int:
     return c
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def on_goal(q: np.ndarray, goals: np.ndarray) -> int:
     c = 0
     for i in range(q.size):
@@ -400,15 +440,16 @@ def permute_rows(a: np.ndarray, perm: np.ndarray) -> None:
 
 @nb.njit(cache=True)
 def target_swaps(
-    q: np.ndarray, order: np.ndarray, dist: np.ndarray, nbr: np.ndarray, goals: np.ndarray,
-    owner: np.ndarray, occ: np.ndarray,
+    q: np.ndarray, order: np.ndarray, dist: np.ndarray, grad: np.ndarray, nbr: np.ndarray,
+    goals: np.ndarray, owner: np.ndarray, occ: np.ndarray,
 ) -> int:  # fmt: skip
     """TSWAP's target exchange for interchangeable robots, before a PIBT step; how many.
 
     A robot whose next cell nearest its goal holds a robot resting on its own goal takes that
     goal, and the other takes the first one's (which it stands nearer): the robot in the way
     goes on instead of being pushed back and forth. The swap exchanges the two distance rows,
-    goals and goal owners in place, so the PIBT step needs no indirection.
+    their ``grad`` rows, goals and goal owners in place, so the PIBT step needs no
+    indirection.
     """
     n = q.size
     for i in range(n):
@@ -431,6 +472,7 @@ def target_swaps(
             continue
         for v in range(dist.shape[1]):
             dist[i, v], dist[j, v] = dist[j, v], dist[i, v]
+            grad[i, v], grad[j, v] = grad[j, v], grad[i, v]
         goals[i], goals[j] = goals[j], goals[i]
         owner[goals[i]] = i
         owner[goals[j]] = j

@@ -57,13 +57,15 @@ class Generator:
         self.deg = (self.nbr >= 0).sum(axis=1).astype(np.int32)
         self.room = room_of(self.nbr, self.deg)
         self.dist = dist
+        # the step reads an agent's candidate order from one byte a cell (``kernels``)
+        self.grad = np.empty((n, cells), dtype=np.uint8)
+        kernels.gradient_rows(dist, self.nbr, 0, n, self.grad)
+        self._nbr5 = np.concatenate([self.nbr, np.arange(cells, dtype=np.int32)[:, None]], axis=1)
         self.swap = swap
         self.owner = np.full(cells, NONE, dtype=np.int32)  # whose goal each cell is
         self.owner[self.goal] = np.arange(n, dtype=np.int32)
         self._now = np.full(cells, NONE, dtype=np.int32)
         self._next = np.full(cells, NONE, dtype=np.int32)
-        self._cand = np.empty((n, 5), dtype=np.int32)
-        self._key = np.empty((n, 5), dtype=np.int64)
         self._frames = np.empty((n + 1, 4), dtype=np.int64)  # PIBT's unrolled recursion
         # xorshift64 must not start at 0; splitmix-style spreading keeps small seeds apart.
         self.state = np.array([(seed * 0x9E3779B97F4A7C15 + 1) % 2**64 or 1], dtype=np.uint64)
@@ -71,15 +73,16 @@ class Generator:
     def step(self, q_from: np.ndarray, order: np.ndarray, q_to: np.ndarray) -> bool:
         """Fill ``q_to`` (NONE where free, a cell where constrained); False when impossible."""
         return bool(kernels.pibt_step(
-            q_from, q_to, order, self.dist, self.nbr, self.deg, self.room, self.goal, self._now,
-            self._next, self._cand, self._key, self.state, self.swap, self._frames,
+            q_from, q_to, order, self.dist, self.grad, self._nbr5, self.deg, self.room,
+            self.goal, self._now, self._next, kernels.ORDERS, self.state, self.swap,
+            self._frames,
         ))  # fmt: skip
 
     def arrays(self) -> tuple:
-        """The map and work arrays of ``kernels.pibt_step`` (for compiled callers:
-        ``space.Space.visit``)."""
-        return (self.nbr, self.deg, self.room, self._now, self._next, self._cand,
-                self._key, self.state, self.swap, self._frames)  # fmt: skip
+        """The map and work arrays of ``kernels.pibt_step`` after the distance rows (for
+        compiled callers: ``space.Space.visit``)."""
+        return (self.grad, self._nbr5, self.deg, self.room, self._now, self._next,
+                kernels.ORDERS, self.state, self.swap, self._frames)  # fmt: skip
 
     def next(self, q_from: np.ndarray, order: np.ndarray) -> np.ndarray:
         """The unconstrained next configuration (PIBT always finds one)."""
@@ -174,8 +177,8 @@ def warm_up() -> tuple[Generator, np.ndarray]:
     next_priorities(gen, prio, q_to)
     gen.cost_to_go(q_to), gen.at_goal(q_to), kernels.edge_cost(q, q_to, gen.goal)
     occ = np.full(dist.shape[1], NONE, dtype=np.int32)
-    kernels.target_swaps(q_to, order_of(prio), dist.copy(), gen.nbr, gen.goal.copy(),
-                         gen.owner.copy(), occ)  # fmt: skip
+    kernels.target_swaps(q_to, order_of(prio), dist.copy(), gen.grad.copy(), gen.nbr,
+                         gen.goal.copy(), gen.owner.copy(), occ)  # fmt: skip
     kernels.permute_rows(dist.copy(), np.array([1, 0], dtype=np.int32))
     kernels.greedy_assignment(dist[:, [0, 2]].T.copy())
     return gen, dist

@@ -452,7 +452,7 @@ def _assigned(
         if stop is not None and time.perf_counter() > stop:
             break
         order = pibt.order_of(prio)
-        kernels.target_swaps(q, order, dist, gen.nbr, gen.goal, gen.owner, occ)
+        kernels.target_swaps(q, order, dist, gen.grad, gen.nbr, gen.goal, gen.owner, occ)
         q = gen.next(q, order)
         configs.append(q)
         prio = pibt.next_priorities(gen, prio, q)

@@ -132,24 +132,24 @@ class Space:
         return self.q[ids[::-1]].astype(np.int32)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _uniform(state: np.ndarray) -> float:
     return float(rand64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _below(state: np.ndarray, m: int) -> int:
     return np.int64((rand64(state) >> np.uint64(1)) % np.uint64(m))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _slot(x: np.uint64, size: int) -> int:
     """The hash table slot of hash x (``size`` a power of two), as a signed integer (numba
     turns uint64 mixed with int64 into float64)."""
     return np.int64(x >> np.uint64(1)) & np.int64(size - 1)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def config_hash(q: np.ndarray) -> np.uint64:
     """A 64-bit hash of a configuration (FNV-1a over the cells, a splitmix64 finish)."""
     x = np.uint64(0xCBF29CE484222325)
@@ -163,7 +163,7 @@ def config_hash(q: np.ndarray) -> np.uint64:
     return x
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _rehash(table: np.ndarray, hv: np.ndarray, nodes: int) -> None:
     for k in range(nodes):
         s = _slot(hv[k], table.size)
@@ -172,7 +172,7 @@ def _rehash(table: np.ndarray, hv: np.ndarray, nodes: int) -> None:
         table[s] = k
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _find(q_to: np.ndarray, x: np.uint64, table: np.ndarray, hv: np.ndarray,
           q: np.ndarray) -> int:  # fmt: skip
     """The node holding configuration ``q_to`` (hash ``x``), or NO."""
@@ -191,7 +191,7 @@ def _find(q_to: np.ndarray, x: np.uint64, table: np.ndarray, hv: np.ndarray,
     return NO
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _link(a: int, b: int, cost: int, e_head: np.ndarray, e_to: np.ndarray,
           e_next: np.ndarray, e_cost: np.ndarray, st: np.ndarray) -> bool:  # fmt: skip
     """Add the edge a -> b of cost ``cost`` (NO: not computed yet) unless known; whether new."""
@@ -209,7 +209,7 @@ def _link(a: int, b: int, cost: int, e_head: np.ndarray, e_to: np.ndarray,
     return True
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _push_low(k: int, par: int, who: int, where: int, depth: int, lows: np.ndarray,
               lo_head: np.ndarray, lo_tail: np.ndarray, st: np.ndarray) -> None:  # fmt: skip
     """Append a low-level node (constraint: agent ``who`` to ``where``) to node k's queue."""
@@ -223,7 +223,7 @@ def _push_low(k: int, par: int, who: int, where: int, depth: int, lows: np.ndarr
     lo_tail[k] = t
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _add(
     q_to: np.ndarray, h: int, root_order: np.ndarray, q: np.ndarray, order: np.ndarray,
     parent: np.ndarray, g: np.ndarray, hh: np.ndarray, hv: np.ndarray, lo_head: np.ndarray,
@@ -283,7 +283,7 @@ def _add(
     return k
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _rewrite(
     frm: int, to: int, q: np.ndarray, parent: np.ndarray, g: np.ndarray, hh: np.ndarray,
     e_head: np.ndarray, e_to: np.ndarray, e_next: np.ndarray, e_cost: np.ndarray,
@@ -318,15 +318,15 @@ def _rewrite(
                     st[OPEN] += 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _visit(
     budget: int, max_nodes: int, q: np.ndarray, order: np.ndarray, parent: np.ndarray,
     g: np.ndarray, hh: np.ndarray, hv: np.ndarray, lo_head: np.ndarray, lo_tail: np.ndarray,
     e_head: np.ndarray, lows: np.ndarray, e_to: np.ndarray, e_next: np.ndarray,
     e_cost: np.ndarray, open_: np.ndarray, table: np.ndarray, queue: np.ndarray,
     q_to: np.ndarray, cands: np.ndarray, st: np.ndarray, rand: np.ndarray, root_order: np.ndarray,
-    goals: np.ndarray, dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray, room: np.ndarray,
-    occ_now: np.ndarray, occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray,
+    goals: np.ndarray, dist: np.ndarray, grad: np.ndarray, nbr: np.ndarray, deg: np.ndarray,
+    room: np.ndarray, occ_now: np.ndarray, occ_next: np.ndarray, orders: np.ndarray,
     pstate: np.ndarray, swap: bool, frames: np.ndarray,
 ) -> int:  # fmt: skip
     """LaCAM*'s node visits (``lacam.plan``'s loop), until ``budget`` is spent or a reason to
@@ -384,8 +384,8 @@ def _visit(
         while lows[t, 3] > 0:
             q_to[lows[t, 1]] = lows[t, 2]
             t = lows[t, 0]
-        if not pibt_step(q[h], q_to, order[h], dist, nbr, deg, room, goals, occ_now, occ_next,
-                         cand, key, pstate, swap, frames):  # fmt: skip
+        if not pibt_step(q[h], q_to, order[h], dist, grad, nbr, deg, room, goals, occ_now,
+                         occ_next, orders, pstate, swap, frames):  # fmt: skip
             continue
         x = config_hash(q_to)
         known = _find(q_to, x, table, hv, q)
