@@ -11,9 +11,10 @@ places through a corridor, e.g. one that has settled on its goal in a dead end.
 
 Arrays: ``nbr`` (V, 4) free 4-neighbours (-1 none; the step's ``nbr5`` adds the cell itself as
 column 4), ``deg`` their count, ``dist`` (N, V) each agent's distance to its own goal,
-``grad`` (N, V) the same rows as one byte a cell (``gradient_rows``: which neighbours are
-nearer), configurations as int32 cell indices per agent, ``NO`` = -1. The random numbers come
-from an explicit xorshift64 state (``state[0]``): the same seed gives the same configurations
+``grad`` (N, V) what the step reads of them, one byte a cell (``gradient_rows``: which
+neighbours are nearer; on a 4-grid that decides every comparison PIBT makes),
+configurations as int32 cell indices per agent, ``NO`` = -1. The random numbers come from an
+explicit xorshift64 state (``state[0]``): the same seed gives the same configurations
 bit for bit.
 
 Speed (``benchmarks/astar_scale.py --step-time``): the step's kernels are compiled without
@@ -21,7 +22,7 @@ numba's reference counting (``_nrt=False``: they allocate nothing), whose atomic
 and decrements of the arrays passed between the inlined helpers were half the step's time;
 an agent's candidate order is one byte of ``grad`` (prefetched a few agents ahead in priority
 order) and one random draw indexing ``ORDERS``, instead of five distance reads, five draws
-and a sorting network.
+and a sorting network; the swap checks read ``grad`` too.
 """
 
 from __future__ import annotations
@@ -83,10 +84,20 @@ def rand64(state: np.ndarray) -> np.uint64:
     return x
 
 
+@nb.njit(cache=True, inline="always", _nrt=False)
+def _nearer(a: int, v: int, u: int, grad: np.ndarray, nbr: np.ndarray) -> bool:
+    """Whether cell u, a neighbour of v, is nearer agent a's goal than v (``grad``: the
+    distance rows' comparison of two neighbours, from the row's one byte at v)."""
+    for k in range(4):
+        if nbr[v, k] == u:
+            return (grad[a, v] >> k) & 1 == 1
+    return False
+
+
 @nb.njit(cache=True, _nrt=False)
 def _swap_required(
     pusher: int, puller: int, v_pusher: int, v_puller: int,
-    dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray,
+    grad: np.ndarray, nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray,
     occ_now: np.ndarray,
 ) -> bool:  # fmt: skip
     """Whether ``pusher`` (on v_pusher) can only pass ``puller`` (on v_puller) by a swap.
@@ -96,7 +107,7 @@ def _swap_required(
     room to pass, so no swap is needed. ``room`` (``pibt.room_of``) answers that at once for
     most cells of an open map.
     """
-    while dist[pusher, v_puller] < dist[pusher, v_pusher]:
+    while _nearer(pusher, v_pusher, v_puller, grad, nbr):
         if room[v_puller] >= 2:
             return False
         n = deg[v_puller]
@@ -115,8 +126,8 @@ def _swap_required(
         if n <= 0:
             break
         v_pusher, v_puller = v_puller, tmp
-    return dist[puller, v_pusher] < dist[puller, v_puller] and (
-        dist[pusher, v_pusher] == 0 or dist[pusher, v_puller] < dist[pusher, v_pusher]
+    return _nearer(puller, v_puller, v_pusher, grad, nbr) and (
+        v_pusher == goals[pusher] or _nearer(pusher, v_pusher, v_puller, grad, nbr)
     )
 
 
@@ -151,7 +162,7 @@ def _swap_possible(
 
 @nb.njit(cache=True, _nrt=False)
 def _swap_agent(
-    i: int, q_from: np.ndarray, q_to: np.ndarray, best: int, dist: np.ndarray,
+    i: int, q_from: np.ndarray, q_to: np.ndarray, best: int, grad: np.ndarray,
     nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
 ) -> int:  # fmt: skip
     """The agent i should swap with (pull behind it), or NO.
@@ -159,14 +170,14 @@ def _swap_agent(
     None when i's best cell ``best`` has room to pass (``room``): both checks below would
     stop at their first corridor cell, ``best`` (it is i's nearest candidate, so the clear
     check's walk ends at once when the agent behind gets no nearer there), and skipping them
-    spares reading the distance rows of i's neighbours.
+    spares reading the ``grad`` rows of i's neighbours.
     """
     if room[best] >= 2:
         return NO
     here = q_from[i]
     j = occ_now[best]
     if (j != NO and j != i and q_to[j] == NO
-            and _swap_required(i, j, here, q_from[j], dist, nbr, deg, room, goals, occ_now)
+            and _swap_required(i, j, here, q_from[j], grad, nbr, deg, room, goals, occ_now)
             and _swap_possible(q_from[j], here, nbr, deg, room, goals, occ_now)):  # fmt: skip
         return j
     if best != here:  # the clear operation (push and swap): an agent behind i is in the way
@@ -176,7 +187,7 @@ def _swap_agent(
                 continue
             a = occ_now[u]
             if (a != NO and best != q_from[a]
-                    and _swap_required(a, i, here, best, dist, nbr, deg, room, goals, occ_now)
+                    and _swap_required(a, i, here, best, grad, nbr, deg, room, goals, occ_now)
                     and _swap_possible(best, here, nbr, deg, room, goals, occ_now)):  # fmt: skip
                 return a
     return NO
@@ -269,7 +280,7 @@ def _reversed(pack: int) -> int:
 
 @nb.njit(cache=True, inline="always", _nrt=False)
 def _pibt(
-    i0: int, q_from: np.ndarray, q_to: np.ndarray, dist: np.ndarray, grad: np.ndarray,
+    i0: int, q_from: np.ndarray, q_to: np.ndarray, grad: np.ndarray,
     nbr: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray, occ_now: np.ndarray,
     occ_next: np.ndarray, orders: np.ndarray, state: np.ndarray, swap: bool,
     frames: np.ndarray,
@@ -290,7 +301,7 @@ def _pibt(
         if swap:
             best = nbr[here, pack & 7]
             if room[best] < 2:  # elsewhere both swap checks stop at their first cell
-                partner = _swap_agent(i, q_from, q_to, best, dist, nbr, deg, room, goals,
+                partner = _swap_agent(i, q_from, q_to, best, grad, nbr, deg, room, goals,
                                       occ_now)  # fmt: skip
                 if partner != NO:  # step back: the candidates in reverse order
                     pack = _reversed(pack)
@@ -338,7 +349,7 @@ def _pibt(
 
 @nb.njit(cache=True, _nrt=False)
 def pibt_step(
-    q_from: np.ndarray, q_to: np.ndarray, order: np.ndarray, dist: np.ndarray,
+    q_from: np.ndarray, q_to: np.ndarray, order: np.ndarray,
     grad: np.ndarray, nbr5: np.ndarray, deg: np.ndarray, room: np.ndarray, goals: np.ndarray,
     occ_now: np.ndarray, occ_next: np.ndarray, orders: np.ndarray, state: np.ndarray,
     swap: bool, frames: np.ndarray,
@@ -368,7 +379,7 @@ def pibt_step(
                 a = order[k + PREFETCH_AHEAD]
                 _prefetch(grad, a, q_from[a])
             if q_to[i] == NO and not _pibt(
-                i, q_from, q_to, dist, grad, nbr5, deg, room, goals, occ_now, occ_next,
+                i, q_from, q_to, grad, nbr5, deg, room, goals, occ_now, occ_next,
                 orders, state, swap, frames,
             ):  # fmt: skip
                 ok = False

@@ -73,7 +73,7 @@ class Generator:
     def step(self, q_from: np.ndarray, order: np.ndarray, q_to: np.ndarray) -> bool:
         """Fill ``q_to`` (NONE where free, a cell where constrained); False when impossible."""
         return bool(kernels.pibt_step(
-            q_from, q_to, order, self.dist, self.grad, self._nbr5, self.deg, self.room,
+            q_from, q_to, order, self.grad, self._nbr5, self.deg, self.room,
             self.goal, self._now, self._next, kernels.ORDERS, self.state, self.swap,
             self._frames,
         ))  # fmt: skip

@@ -151,10 +151,24 @@ def _slot(x: np.uint64, size: int) -> int:
 
 @nb.njit(cache=True, _nrt=False)
 def config_hash(q: np.ndarray) -> np.uint64:
-    """A 64-bit hash of a configuration (FNV-1a over the cells, a splitmix64 finish)."""
-    x = np.uint64(0xCBF29CE484222325)
-    for i in range(q.size):
-        x = (x ^ np.uint64(q[i])) * np.uint64(0x100000001B3)
+    """A 64-bit hash of a configuration (FNV-1a over the cells in four interleaved lanes, so
+    the multiplications overlap, mixed into one with a splitmix64 finish)."""
+    p = np.uint64(0x100000001B3)
+    a = np.uint64(0xCBF29CE484222325)
+    b = np.uint64(0x84222325CBF29CE4)
+    c = np.uint64(0x9E3779B97F4A7C15)
+    d = np.uint64(0x2545F4914F6CDD1D)
+    n = q.size
+    top = n - n % 4
+    for i in range(0, top, 4):
+        a = (a ^ np.uint64(q[i])) * p
+        b = (b ^ np.uint64(q[i + 1])) * p
+        c = (c ^ np.uint64(q[i + 2])) * p
+        d = (d ^ np.uint64(q[i + 3])) * p
+    for i in range(top, n):
+        a = (a ^ np.uint64(q[i])) * p
+    x = (a ^ (b * np.uint64(0xBF58476D1CE4E5B9)) ^ (c * np.uint64(0x94D049BB133111EB))
+         ^ (d * np.uint64(0xD6E8FEB86659FD93)))  # fmt: skip
     x ^= x >> np.uint64(30)
     x *= np.uint64(0xBF58476D1CE4E5B9)
     x ^= x >> np.uint64(27)
@@ -238,11 +252,15 @@ def _add(
     st[NODES] += 1
     at = 0
     cost = 0
+    step = 0  # LaCAM*'s edge cost from h (``kernels.edge_cost``), in the same pass
     for i in range(n):
-        q[k, i] = q_to[i]
-        cost += dist[i, q_to[i]]
-        if q_to[i] == goals[i]:
-            at += 1
+        v = q_to[i]
+        q[k, i] = v
+        cost += dist[i, v]
+        on = v == goals[i]
+        at += on
+        if h != NO:
+            step += (not on) or q[h, i] != v
     hv[k] = x
     s = _slot(x, table.size)
     while table[s] != NO:
@@ -258,18 +276,20 @@ def _add(
         for t in range(n):
             order[k, t] = first_order[t]
     else:
-        g[k] = g[h] + edge_cost(q[h], q_to, goals)
+        g[k] = g[h] + step
+        # without branches (whether an agent is on its goal is a coin toss to the predictor):
+        # each agent is written at the next place, which only a kept one takes
         m = 0
         for t in range(n):  # off the goal: the parent's order (priorities all up by one)
             a = order[h, t]
-            if q_to[a] != goals[a]:
-                order[k, m] = a
-                m += 1
+            order[k, m] = a
+            m += q_to[a] != goals[a]
         for t in range(n):  # on the goal: back to the start fractions, in their order
+            if m == n:
+                break
             a = root_order[t]
-            if q_to[a] == goals[a]:
-                order[k, m] = a
-                m += 1
+            order[k, m] = a
+            m += q_to[a] == goals[a]
         c = g[k] - g[h]
         _link(h, k, c, e_head, e_to, e_next, e_cost, st)
         _link(k, h, c, e_head, e_to, e_next, e_cost, st)
@@ -384,8 +404,8 @@ def _visit(
         while lows[t, 3] > 0:
             q_to[lows[t, 1]] = lows[t, 2]
             t = lows[t, 0]
-        if not pibt_step(q[h], q_to, order[h], dist, grad, nbr, deg, room, goals, occ_now,
-                         occ_next, orders, pstate, swap, frames):  # fmt: skip
+        if not pibt_step(q[h], q_to, order[h], grad, nbr, deg, room, goals, occ_now, occ_next,
+                         orders, pstate, swap, frames):  # fmt: skip
             continue
         x = config_hash(q_to)
         known = _find(q_to, x, table, hv, q)
