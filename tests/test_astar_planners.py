@@ -281,3 +281,27 @@ def test_progress_reports_expansions_open_size_and_best_f(monkeypatch) -> None:
     steps: list[dict] = []
     assert lacam.plan(lab, progress=steps.append).status is Status.SOLVED
     assert steps and "at_goal" in steps[0]
+
+
+def test_the_bottleneck_reports_progress_and_stops_at_its_deadline(monkeypatch) -> None:
+    from shapec.formers.astar import problem as prob
+
+    cost = np.random.default_rng(3).integers(0, 200, size=(60, 60))
+    reports: list[dict] = []
+    monkeypatch.setattr(prob, "BOTTLENECK_PROGRESS_S", -1.0)
+    assert prob.bottleneck(cost, None, reports.append) == prob.bottleneck(cost)
+    assert reports and all(r["phase"] == "bottleneck" and "B in [" in r["message"]
+                           for r in reports)  # fmt: skip
+    with pytest.raises(prob.PlanningStopped) as stop:
+        prob.bottleneck_assignment(cost, time.perf_counter() - 1.0)
+    assert stop.value.status is Status.TIMEOUT and "bottleneck assignment" in stop.value.message
+
+
+def test_joint_reports_progress_inside_one_expansion(monkeypatch) -> None:
+    p = GridProblem(GridMap.empty(8, 8), tuple((x, 0) for x in range(6)),
+                    tuple((x, 7) for x in range(6)))  # fmt: skip
+    reports: list[dict] = []
+    monkeypatch.setattr(joint, "PROGRESS_EVERY_S", -1.0)
+    joint.plan(p, heuristic="assignment", max_expansions=2, progress=reports.append)
+    inside = [r for r in reports if "expanding a state" in r.get("message", "")]
+    assert len(inside) == 6 and inside[-1]["message"].startswith("expanding a state: 5 of 6")

@@ -160,8 +160,17 @@ def plan(
         occupied = set(state)
         g2 = g + 1
         for k, c in enumerate(state):
-            if table is None and deadline is not None and time.perf_counter() > deadline:
-                break  # a per-state heuristic on many robots: one expansion can take seconds
+            if table is None:  # a per-state heuristic on many robots: one expansion can take
+                now = time.perf_counter()  # seconds, so the clock and progress are per robot
+                if deadline is not None and now > deadline:
+                    break
+                if progress is not None and now - last_report >= PROGRESS_EVERY_S:
+                    last_report = now
+                    progress({"phase": "joint", "expansions": expansions, "open": len(heap),
+                              "closed": len(closed), "best_f": round(f, 3),
+                              "elapsed_s": round(now - t0, 2),
+                              "message": f"expanding a state: {k:,} of {len(state):,} robots' "
+                                         "moves"})  # fmt: skip
             rest = state[:k] + state[k + 1 :]
             for nb in nbrs[c]:
                 if nb in occupied:

@@ -10,6 +10,7 @@ the start layouts (the thesis' lines, seeded random cells).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -217,6 +218,8 @@ class PlanningStopped(Exception):
         self.message = message
 
 
+#: Seconds between two progress reports of the bottleneck's bisection.
+BOTTLENECK_PROGRESS_S = 0.25
 #: Largest distance table (goals x cells, 4 bytes an entry) the planners build: 1 GB.
 MAX_DISTANCE_ENTRIES = 250_000_000
 #: BFS sources per batch between two looks at the clock.
@@ -269,12 +272,32 @@ def assignment(cost: np.ndarray) -> tuple[int, np.ndarray]:
     return int(cost[rows, cols].sum()), goal_of
 
 
-def bottleneck(cost: np.ndarray) -> int:
-    """The smallest B such that every robot can take a distinct goal at distance <= B."""
+def bottleneck(
+    cost: np.ndarray, deadline: float | None = None,
+    progress: Callable[[dict], None] | None = None,
+) -> int:  # fmt: skip
+    """The smallest B such that every robot can take a distinct goal at distance <= B.
+
+    A bisection over the distinct distances, one bipartite matching each (about a second
+    each at 3,000 robots): ``deadline`` (a ``time.perf_counter()`` value) is looked at and
+    ``progress`` (phase "bottleneck", B's bracket so far) called between two matchings;
+    PlanningStopped (TIMEOUT) when the deadline passed, saying how far it got.
+    """
     n = cost.shape[0]
     values = np.unique(cost[cost < UNREACHABLE])
     lo, hi = 0, values.size - 1
+    last = time.perf_counter()
+    rounds = 0
     while lo < hi:
+        now = time.perf_counter()
+        bracket = f"B in [{values[lo]}, {values[hi]}] after {rounds} matchings"
+        if deadline is not None and now > deadline:
+            raise PlanningStopped(Status.TIMEOUT, "the planning deadline passed (bottleneck "
+                                  f"assignment of {n:,} robots: {bracket})")  # fmt: skip
+        if progress is not None and now - last > BOTTLENECK_PROGRESS_S:
+            last = now
+            progress({"phase": "bottleneck", "message": bracket})
+        rounds += 1
         mid = (lo + hi) // 2
         ok = sparse.csr_matrix(cost <= values[mid])
         match = maximum_bipartite_matching(ok, perm_type="column")
@@ -285,13 +308,18 @@ def bottleneck(cost: np.ndarray) -> int:
     return int(values[lo]) if values.size else 0
 
 
-def bottleneck_assignment(cost: np.ndarray) -> tuple[int, int, np.ndarray]:
+def bottleneck_assignment(
+    cost: np.ndarray, deadline: float | None = None,
+    progress: Callable[[dict], None] | None = None,
+) -> tuple[int, int, np.ndarray]:  # fmt: skip
     """Min-sum assignment among those with the least possible maximum distance.
 
     Returns (bottleneck B, total distance, goal of each robot): the makespan lower bound is
     met by the assignment, and its sum is the least any such assignment can have.
+    ``deadline``, ``progress``: the bottleneck's (``bottleneck``; the min-sum assignment after
+    it is one call, which the caller sizes against the time left).
     """
-    b = bottleneck(cost)
+    b = bottleneck(cost, deadline, progress)
     cost = cost.astype(np.int64)
     # Any pair beyond B costs more than every allowed assignment together (int64: no overflow).
     capped = np.where(cost <= b, cost, int(cost[cost <= b].sum()) + 1)

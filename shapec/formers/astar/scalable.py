@@ -369,7 +369,11 @@ def plan(
         del cost
         return _assigned(problem, dist, goal_of, total, deadline, progress, t0)
     else:
-        b, total, goal_of = bottleneck_assignment(cost)
+        try:
+            b, total, goal_of = bottleneck_assignment(cost, deadline, progress)
+        except PlanningStopped as stop:
+            return PlanResult(stop.status, "scalable", None, time.perf_counter() - t0,
+                              message=stop.message, distances=dist)  # fmt: skip
     if deadline is not None and time.perf_counter() > deadline:
         return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
                           message="the planning deadline passed (assignment)",
