@@ -194,11 +194,16 @@ def _swap_agent(
 
 
 @intrinsic
-def _prefetch(typingctx, arr, i, j):
-    """Ask the cache for ``arr[i, j]`` (LLVM's prefetch: no load, nothing waits for it)."""
+def _prefetch(
+    typingctx: object, arr: types.Array, i: types.Integer, j: types.Integer
+) -> tuple:  # fmt: skip
+    """Ask the cache for ``arr[i, j]`` (LLVM's prefetch: no load, nothing waits for it).
+
+    numba's intrinsic protocol: called with the argument types, returns the signature and the
+    code generator."""
     sig = types.void(arr, i, j)
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: object, builder: ir.IRBuilder, signature: object, args: tuple) -> object:
         aryty = signature.args[0]
         ary = context.make_array(aryty)(context, builder, args[0])
         idx = [context.cast(builder, args[1], signature.args[1], types.intp),
