@@ -369,7 +369,11 @@ def plan(
         del cost
         return _assigned(problem, dist, goal_of, total, deadline, progress, t0)
     else:
-        b, total, goal_of = bottleneck_assignment(cost)
+        try:
+            b, total, goal_of = bottleneck_assignment(cost, deadline, progress)
+        except PlanningStopped as stop:
+            return PlanResult(stop.status, "scalable", None, time.perf_counter() - t0,
+                              message=stop.message, distances=dist)  # fmt: skip
     if deadline is not None and time.perf_counter() > deadline:
         return PlanResult(Status.TIMEOUT, "scalable", None, time.perf_counter() - t0,
                           message="the planning deadline passed (assignment)",
@@ -452,7 +456,7 @@ def _assigned(
         if stop is not None and time.perf_counter() > stop:
             break
         order = pibt.order_of(prio)
-        kernels.target_swaps(q, order, dist, gen.nbr, gen.goal, gen.owner, occ)
+        kernels.target_swaps(q, order, dist, gen.grad, gen.nbr, gen.goal, gen.owner, occ)
         q = gen.next(q, order)
         configs.append(q)
         prio = pibt.next_priorities(gen, prio, q)

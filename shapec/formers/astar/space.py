@@ -132,29 +132,43 @@ class Space:
         return self.q[ids[::-1]].astype(np.int32)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _uniform(state: np.ndarray) -> float:
     return float(rand64(state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _below(state: np.ndarray, m: int) -> int:
     return np.int64((rand64(state) >> np.uint64(1)) % np.uint64(m))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _slot(x: np.uint64, size: int) -> int:
     """The hash table slot of hash x (``size`` a power of two), as a signed integer (numba
     turns uint64 mixed with int64 into float64)."""
     return np.int64(x >> np.uint64(1)) & np.int64(size - 1)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def config_hash(q: np.ndarray) -> np.uint64:
-    """A 64-bit hash of a configuration (FNV-1a over the cells, a splitmix64 finish)."""
-    x = np.uint64(0xCBF29CE484222325)
-    for i in range(q.size):
-        x = (x ^ np.uint64(q[i])) * np.uint64(0x100000001B3)
+    """A 64-bit hash of a configuration (FNV-1a over the cells in four interleaved lanes, so
+    the multiplications overlap, mixed into one with a splitmix64 finish)."""
+    p = np.uint64(0x100000001B3)
+    a = np.uint64(0xCBF29CE484222325)
+    b = np.uint64(0x84222325CBF29CE4)
+    c = np.uint64(0x9E3779B97F4A7C15)
+    d = np.uint64(0x2545F4914F6CDD1D)
+    n = q.size
+    top = n - n % 4
+    for i in range(0, top, 4):
+        a = (a ^ np.uint64(q[i])) * p
+        b = (b ^ np.uint64(q[i + 1])) * p
+        c = (c ^ np.uint64(q[i + 2])) * p
+        d = (d ^ np.uint64(q[i + 3])) * p
+    for i in range(top, n):
+        a = (a ^ np.uint64(q[i])) * p
+    x = (a ^ (b * np.uint64(0xBF58476D1CE4E5B9)) ^ (c * np.uint64(0x94D049BB133111EB))
+         ^ (d * np.uint64(0xD6E8FEB86659FD93)))  # fmt: skip
     x ^= x >> np.uint64(30)
     x *= np.uint64(0xBF58476D1CE4E5B9)
     x ^= x >> np.uint64(27)
@@ -163,7 +177,7 @@ def config_hash(q: np.ndarray) -> np.uint64:
     return x
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _rehash(table: np.ndarray, hv: np.ndarray, nodes: int) -> None:
     for k in range(nodes):
         s = _slot(hv[k], table.size)
@@ -172,7 +186,7 @@ def _rehash(table: np.ndarray, hv: np.ndarray, nodes: int) -> None:
         table[s] = k
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _find(q_to: np.ndarray, x: np.uint64, table: np.ndarray, hv: np.ndarray,
           q: np.ndarray) -> int:  # fmt: skip
     """The node holding configuration ``q_to`` (hash ``x``), or NO."""
@@ -191,7 +205,7 @@ def _find(q_to: np.ndarray, x: np.uint64, table: np.ndarray, hv: np.ndarray,
     return NO
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _link(a: int, b: int, cost: int, e_head: np.ndarray, e_to: np.ndarray,
           e_next: np.ndarray, e_cost: np.ndarray, st: np.ndarray) -> bool:  # fmt: skip
     """Add the edge a -> b of cost ``cost`` (NO: not computed yet) unless known; whether new."""
@@ -209,7 +223,7 @@ def _link(a: int, b: int, cost: int, e_head: np.ndarray, e_to: np.ndarray,
     return True
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", _nrt=False)
 def _push_low(k: int, par: int, who: int, where: int, depth: int, lows: np.ndarray,
               lo_head: np.ndarray, lo_tail: np.ndarray, st: np.ndarray) -> None:  # fmt: skip
     """Append a low-level node (constraint: agent ``who`` to ``where``) to node k's queue."""
@@ -223,7 +237,7 @@ def _push_low(k: int, par: int, who: int, where: int, depth: int, lows: np.ndarr
     lo_tail[k] = t
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _add(
     q_to: np.ndarray, h: int, root_order: np.ndarray, q: np.ndarray, order: np.ndarray,
     parent: np.ndarray, g: np.ndarray, hh: np.ndarray, hv: np.ndarray, lo_head: np.ndarray,
@@ -238,11 +252,15 @@ def _add(
     st[NODES] += 1
     at = 0
     cost = 0
+    step = 0  # LaCAM*'s edge cost from h (``kernels.edge_cost``), in the same pass
     for i in range(n):
-        q[k, i] = q_to[i]
-        cost += dist[i, q_to[i]]
-        if q_to[i] == goals[i]:
-            at += 1
+        v = q_to[i]
+        q[k, i] = v
+        cost += dist[i, v]
+        on = v == goals[i]
+        at += on
+        if h != NO:
+            step += (not on) or q[h, i] != v
     hv[k] = x
     s = _slot(x, table.size)
     while table[s] != NO:
@@ -258,18 +276,20 @@ def _add(
         for t in range(n):
             order[k, t] = first_order[t]
     else:
-        g[k] = g[h] + edge_cost(q[h], q_to, goals)
+        g[k] = g[h] + step
+        # without branches (whether an agent is on its goal is a coin toss to the predictor):
+        # each agent is written at the next place, which only a kept one takes
         m = 0
         for t in range(n):  # off the goal: the parent's order (priorities all up by one)
             a = order[h, t]
-            if q_to[a] != goals[a]:
-                order[k, m] = a
-                m += 1
+            order[k, m] = a
+            m += q_to[a] != goals[a]
         for t in range(n):  # on the goal: back to the start fractions, in their order
+            if m == n:
+                break
             a = root_order[t]
-            if q_to[a] == goals[a]:
-                order[k, m] = a
-                m += 1
+            order[k, m] = a
+            m += q_to[a] == goals[a]
         c = g[k] - g[h]
         _link(h, k, c, e_head, e_to, e_next, e_cost, st)
         _link(k, h, c, e_head, e_to, e_next, e_cost, st)
@@ -283,7 +303,7 @@ def _add(
     return k
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _rewrite(
     frm: int, to: int, q: np.ndarray, parent: np.ndarray, g: np.ndarray, hh: np.ndarray,
     e_head: np.ndarray, e_to: np.ndarray, e_next: np.ndarray, e_cost: np.ndarray,
@@ -318,15 +338,15 @@ def _rewrite(
                     st[OPEN] += 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _visit(
     budget: int, max_nodes: int, q: np.ndarray, order: np.ndarray, parent: np.ndarray,
     g: np.ndarray, hh: np.ndarray, hv: np.ndarray, lo_head: np.ndarray, lo_tail: np.ndarray,
     e_head: np.ndarray, lows: np.ndarray, e_to: np.ndarray, e_next: np.ndarray,
     e_cost: np.ndarray, open_: np.ndarray, table: np.ndarray, queue: np.ndarray,
     q_to: np.ndarray, cands: np.ndarray, st: np.ndarray, rand: np.ndarray, root_order: np.ndarray,
-    goals: np.ndarray, dist: np.ndarray, nbr: np.ndarray, deg: np.ndarray, room: np.ndarray,
-    occ_now: np.ndarray, occ_next: np.ndarray, cand: np.ndarray, key: np.ndarray,
+    goals: np.ndarray, dist: np.ndarray, grad: np.ndarray, nbr: np.ndarray, deg: np.ndarray,
+    room: np.ndarray, occ_now: np.ndarray, occ_next: np.ndarray, orders: np.ndarray,
     pstate: np.ndarray, swap: bool, frames: np.ndarray,
 ) -> int:  # fmt: skip
     """LaCAM*'s node visits (``lacam.plan``'s loop), until ``budget`` is spent or a reason to
@@ -384,8 +404,8 @@ def _visit(
         while lows[t, 3] > 0:
             q_to[lows[t, 1]] = lows[t, 2]
             t = lows[t, 0]
-        if not pibt_step(q[h], q_to, order[h], dist, nbr, deg, room, goals, occ_now, occ_next,
-                         cand, key, pstate, swap, frames):  # fmt: skip
+        if not pibt_step(q[h], q_to, order[h], grad, nbr, deg, room, goals, occ_now, occ_next,
+                         orders, pstate, swap, frames):  # fmt: skip
             continue
         x = config_hash(q_to)
         known = _find(q_to, x, table, hv, q)
