@@ -17,7 +17,7 @@ from shapec.formers.dam.brain import CALLING, Effects, ModuleBrain
 from shapec.formers.dam.channels import INDEX_ABOVE, SwarmChannel, near_modules
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.messages import Beacon, Kind, SwarmMessage
-from shapec.formers.dam.relay import MIN_DEPTH, mouth
+from shapec.formers.dam.relay import MIN_DEPTH, mouth, mouth_in, outside
 from shapec.lattice import Cell
 
 #: The walls of a one-cell lane six cells deep, closed below (0, 0).
@@ -36,6 +36,47 @@ def test_no_relay_near_open_space_or_from_a_closed_pocket() -> None:
     boxed = LANE | {(0, 7)}
     assert mouth(boxed, (0, 0)) is None  # no way out at all
     assert mouth(LANE, (1, 3)) is None  # a module's own cell
+
+
+def test_cells_added_outside_the_searched_box_leave_the_mouth() -> None:
+    # Random lanes and blobs grown one cell at a time (as JOINED notices grow a map): while
+    # every new cell lies outside the box of the last search, its mouth is the mouth of the
+    # grown map (what a calling side's cached mouth relies on).
+    rng = np.random.default_rng(3)
+    kept = 0
+    for _ in range(40):
+        members: set[Cell] = set(LANE)
+        found, box = mouth_in(members, (0, 0))
+        for _ in range(60):
+            cell = (int(rng.integers(-12, 13)), int(rng.integers(-4, 20)))
+            if cell == (0, 0):
+                continue
+            members.add(cell)
+            if outside([cell], box):
+                kept += 1
+                assert mouth(members, (0, 0)) == found
+            else:
+                found, box = mouth_in(members, (0, 0))
+    assert kept > 100  # the property was exercised
+
+
+def test_a_relayed_side_keeps_its_mouth_until_the_map_changes_near_it() -> None:
+    cfg = DamConfig()
+    brain, _ = _seed_calling(cfg)
+    (sess,) = brain.sessions.values()
+    fx = Effects()
+    brain.tick(cfg.relay_after + 0.1, fx)
+    relayed = [m for m in fx.swarm if m.relayed]
+    assert len(relayed) == 1 and sess.mouth[4] == (0, 9)
+    brain.members[(30, 30)] = 99  # far off: the same mouth, not searched again
+    fx = Effects()
+    brain.tick(cfg.relay_after + 0.2, fx)
+    assert sess.mouth[4] == (0, 9) and sess.mouth[1] == len(brain.members)
+    assert [m.origin for m in fx.swarm if m.relayed] == [relayed[0].origin]
+    brain.members[(0, 8)] = 100  # near the mouth: searched again, it moves out
+    fx = Effects()
+    brain.tick(cfg.relay_after + 0.3, fx)
+    assert sess.mouth[4] == mouth(brain.members, (0, 0)) != (0, 9)
 
 
 def _seed_calling(cfg: DamConfig, walls: set[Cell] = LANE) -> tuple[ModuleBrain, Effects]:

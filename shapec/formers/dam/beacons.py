@@ -10,12 +10,13 @@ session keeps the last one and sends it again while nothing it tells has changed
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.geometry import side_geometry
 from shapec.formers.dam.membership import MemberMap
 from shapec.formers.dam.messages import Beacon, Kind, SwarmMessage
-from shapec.formers.dam.relay import mouth
+from shapec.formers.dam.relay import Box, mouth_in, outside
 from shapec.formers.dam.session import ENGAGED, INVITED, LOCKING, Effects, Session
 from shapec.lattice import Cell, child_pose
 
@@ -108,11 +109,29 @@ class Beacons:
 
     def _new_relay_message(self, sess: Session, beacon: SwarmMessage) -> SwarmMessage | None:
         assert beacon.beacon is not None
-        found = mouth(self.members, beacon.beacon.cell)
+        found = self._mouth(sess, beacon.beacon.cell)
         if found is None:
             return None
         x, y = self.pose[0] + found[0] - self.cell[0], self.pose[1] + found[1] - self.cell[1]
         return dataclasses.replace(beacon, origin=(x, y), relayed=True)
+
+    def _mouth(self, sess: Session, cell: Cell) -> Cell | None:
+        """``relay.mouth`` of the map from ``cell``: the last one found while the map has
+        only gained cells outside the box that search looked at (each JOINED changes the
+        map; few of them land near a pocket)."""
+        members = self.members
+        size, rewrites = len(members), members.rewrites
+        memo = sess.mouth
+        if memo and memo[0] is members and memo[2] == rewrites and memo[3] == cell:
+            old = memo[1]
+            assert isinstance(old, int)
+            box: Box = memo[5]  # type: ignore[assignment]
+            if old == size or outside(itertools.islice(members, old, None), box):
+                sess.mouth = (members, size, rewrites, cell, memo[4], box)
+                return memo[4]  # type: ignore[return-value]
+        found, box = mouth_in(members, cell)
+        sess.mouth = (members, size, rewrites, cell, found, box)
+        return found
 
     def beacon_target(self) -> tuple[float, float] | None:
         """The approach goal of the first engaged session (the thesis' black cross)."""

@@ -39,6 +39,9 @@ class Calling:
     attempts: int
     # self-repair (shapec.formers.dam.repair): a repair session waits for its way to clear
     repair_held: Callable[[Session, float, Effects], bool]
+    #: ``held_quiet`` was true at the last tick and neither the sessions nor the map changed
+    #: since (the member's ticks skip it; ``Organism._module_state`` and a JOINED clear it)
+    asleep: bool = False
 
     def held_quiet(self) -> bool:
         """Every session is held on modules still missing from the organism map (and none is a

@@ -66,13 +66,18 @@ class DockingApproach(RecruitSensing, Steering):
         it), where driving in would push it: bumps are ignored in Docking, and a square
         pushed into a notch sideways can neither turn nor drive out (block 40 x 40, seed 0: a
         recruit drove a robot into the notch it was called to; 60 recruits failed on it)."""
-        others = self._free(scan(along + 1.5), *self._organism(along + 1.5))
-        if not len(others):
+        sensed = scan(along + 1.5)
+        if not len(sensed):
             return False
+        # Only the robots in the slot are told apart from the organism's modules (each
+        # robot's test is its own: the answer is that of testing every robot in range).
         c, s = math.cos(pose[2]), math.sin(pose[2])
-        dx, dy = others[:, 0] - pose[0], others[:, 1] - pose[1]
+        dx, dy = sensed[:, 0] - pose[0], sensed[:, 1] - pose[1]
         fx, fy = dx * c + dy * s, -dx * s + dy * c
-        return bool(np.any((fx > 0.0) & (fx < along + 0.5) & (np.abs(fy) < 0.9)))
+        ahead = (fx > 0.0) & (fx < along + 0.5) & (np.abs(fy) < 0.9)
+        if not ahead.any():
+            return False
+        return bool(len(self._free(sensed[ahead], *self._organism(along + 1.5))))
 
     def _give_way(self, t: float) -> Step:
         """Stand still while a free robot is in the slot ahead; after ``stall_time`` back out

@@ -60,6 +60,8 @@ class Members:
                 if i in self.recruits and m.kind in (BusKind.JOINED, BusKind.LEFT):
                     self.early_bus.setdefault(i, []).append(m)
                 continue
+            if m.kind is BusKind.JOINED and _only_mapped(brain, m):
+                continue
             fx = Effects()
             brain.on_bus(m, t, fx)
             self._apply(i, fx, act)
@@ -102,11 +104,16 @@ class Members:
     def _tick_module(
         self, brain: ModuleBrain, t: float, sensors: SensorFrame, act: Actions
     ) -> None:
+        if brain.asleep:
+            return  # held quiet when last looked at, and nothing in it has changed since
         i = brain.robot
         if i in self.leavers:
             return
         if not brain.leaving and brain.held_quiet():
-            return  # every side held on modules not yet docked: nothing to do
+            # Every side held on modules not yet docked: nothing to do until the map or the
+            # sessions change (``_module_state`` and a JOINED wake it).
+            brain.asleep = True
+            return
         fx = Effects()
         for side, sess in list(brain.sessions.items()):
             # The lock asked for in an earlier tick shows in this tick's docking sensors.
@@ -171,6 +178,18 @@ class Members:
 _TURN_CLEAR = 0.75
 #: How much longer than a plain leaver a dropped module may back along a lane [s].
 _DROP_LATE = 8.0
+
+
+def _only_mapped(brain: ModuleBrain, m: BusMessage) -> bool:
+    """A JOINED notice that only enters the new module in ``brain``'s map (what
+    ``brain.on_bus`` does with it when no repair is under way: no effects, no session or
+    state changes, so nothing after it to apply): entered, True. Every member hears every
+    JOINED, the organism's most frequent bus frame."""
+    if m.cell is None or m.org_id is None or brain.vacancies or brain.regrow:
+        return False
+    brain.members[m.cell] = m.org_id
+    brain.asleep = False  # its held sides look at the map again
+    return True
 
 
 def _way_out_closed(i: int, sensors: SensorFrame) -> bool:

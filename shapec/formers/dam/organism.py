@@ -135,7 +135,8 @@ class Organism:
 
     def _module_state(self, brain: ModuleBrain) -> None:
         # After every call into a member's brain: the states as plain ints (an Enum member
-        # lookup costs a microsecond).
+        # lookup costs a microsecond). The brain may have changed: a held member looks again.
+        brain.asleep = False
         self._mark_busy(brain)
         if brain.robot in self.leavers:
             self.state[brain.robot] = DISASSEMBLY

@@ -34,6 +34,7 @@ class PlannedApproach(RecruitSensing, PathFollowing):
     predock: int
     moved_at: tuple[float, float, float, float] | None
     map_replans: int
+    _open_memo: tuple[object, ...]
 
     def map_changed(self) -> None:
         """Sensed map: the robot has sensed a static obstacle it did not know. A path planned
@@ -108,9 +109,17 @@ class PlannedApproach(RecruitSensing, PathFollowing):
             return False
         if not len(others):
             return False
-        path = self._query(pose, cells, None)
+        # A recruit waiting for robots to move on stands still: its query without them is
+        # the last one again (same pose, same organism cells, same static map) half the time.
+        key = (pose[0], pose[1], pose[2], getattr(self.planner, "known", None))
+        memo = self._open_memo
+        if memo and memo[0] == key and memo[1] is cells:
+            found = bool(memo[2])
+        else:
+            found = self._query(pose, cells, None) is not None
+            self._open_memo = (key, cells, found)
         self.planner.last_status = status  # type: ignore[attr-defined]
-        return path is not None
+        return found
 
     def _follow(self, t: float, pose: Pose, scan: Callable[[float], np.ndarray]) -> Step:
         c = self.cfg

@@ -82,6 +82,8 @@ class RecruitBrain(ThesisApproach, PlannedApproach, DockingApproach):
         default=(None, (), np.zeros((0, 2)), {}), repr=False, compare=False
     )  # the last organism with sensed modules added: (the beacon's tuple, the added offsets,
     # the array, its rows), so the same knowledge is the same array from tick to tick
+    _open_memo: tuple[object, ...] = field(default=(), repr=False, compare=False)
+    # the last query without the sensed robots: (pose and static map, organism cells, found)
     touching: bool = False  # se2: the last tick's bump (a contact that lasts counts once)
     gave_way_at: float = -1.0  # se2/ompl: since when a free robot has stood in the slot ahead
     moved_at: tuple[float, float, float, float] | None = None  # se2: (t, x, y, phi) of the

@@ -88,9 +88,6 @@ class RecruitSensing:
         (a lane flush beside them passes at 1.0, inside path_clearance)."""
         if self.path is None or len(self.path) < 2:
             return False
-        others = self._free(scan(4.0), *self._organism(4.0))
-        if not len(others):
-            return False
         if self._samples[0] is not self.path:  # resampled once per path
             self._samples = (self.path, _resample(self.path, 0.25))
         pts = self._samples[1]
@@ -100,9 +97,17 @@ class RecruitSensing:
         ahead = ahead[np.hypot(ahead[:, 0] - pose[0], ahead[:, 1] - pose[1]) > 0.6]
         if not len(ahead):
             return False
-        d = np.hypot(ahead[:, None, 0] - others[None, :, 0], ahead[:, None, 1] - others[None, :, 1])
-        return bool(d.min() < self.cfg.path_clearance)
-
+        # Only the sensed robots near the path ahead can block it: they alone are told apart
+        # from the organism's modules (each robot's test is its own, so the answer is that
+        # of testing every robot in range).
+        sensed = scan(4.0)
+        if not len(sensed):
+            return False
+        d = np.hypot(ahead[:, None, 0] - sensed[None, :, 0], ahead[:, None, 1] - sensed[None, :, 1])
+        close = d.min(axis=0) < self.cfg.path_clearance
+        if not close.any():
+            return False
+        return bool(len(self._free(sensed[close], *self._organism(4.0))))
 
 
 def _resample(path: np.ndarray, step: float) -> np.ndarray:

@@ -18,7 +18,7 @@ space nearer than ``MIN_DEPTH`` steps is not in a pocket and is not relayed.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Container
+from collections.abc import Container, Iterable
 
 from shapec.lattice import DIRECTIONS, Cell
 
@@ -36,19 +36,34 @@ _AROUND = tuple(
 )
 
 
+#: The cells a search looked at lie in this box: (x0, y0, x1, y1), bounds included.
+Box = tuple[int, int, int, int]
+
+
 def mouth(members: Container[Cell], start: Cell) -> Cell | None:
     """The first open cell (no cell of ``members`` within ``OPEN_RADIUS``) on a shortest path
     of free cells from ``start``, if it lies ``MIN_DEPTH`` to ``MAX_DEPTH`` steps away;
     ties go to the first of the four directions (+y, +x, -y, -x), so the answer is fixed by
     the map alone."""
+    return mouth_in(members, start)[0]
+
+
+def mouth_in(members: Container[Cell], start: Cell) -> tuple[Cell | None, Box]:
+    """``mouth`` and the box of every cell the search asked ``members`` about: cells added
+    to the map outside that box leave the answer as it is."""
     if start in members:
-        return None
+        return None, (start[0], start[1], start[0], start[1])
     seen = {start}
     frontier: deque[tuple[Cell, int]] = deque([(start, 0)])
+    x0 = x1 = start[0]
+    y0 = y1 = start[1]
+    found: Cell | None = None
     while frontier:
         (x, y), depth = frontier.popleft()
+        x0, x1, y0, y1 = min(x0, x), max(x1, x), min(y0, y), max(y1, y)
         if all((x + dx, y + dy) not in members for dx, dy in _AROUND):
-            return (x, y) if depth >= MIN_DEPTH else None
+            found = (x, y) if depth >= MIN_DEPTH else None
+            break
         if depth == MAX_DEPTH:
             continue
         for dx, dy in DIRECTIONS:
@@ -56,4 +71,12 @@ def mouth(members: Container[Cell], start: Cell) -> Cell | None:
             if nxt not in seen and nxt not in members:
                 seen.add(nxt)
                 frontier.append((nxt, depth + 1))
-    return None
+    # Every cell asked about lies within OPEN_RADIUS of a cell taken from the frontier.
+    r = OPEN_RADIUS
+    return found, (x0 - r, y0 - r, x1 + r, y1 + r)
+
+
+def outside(cells: Iterable[Cell], box: Box) -> bool:
+    """Every one of ``cells`` lies outside ``box``."""
+    x0, y0, x1, y1 = box
+    return not any(x0 <= x <= x1 and y0 <= y <= y1 for x, y in cells)

@@ -47,6 +47,9 @@ class Session:
     relayed: bool = False  # called relay_after with no candidate: relayed from then on
     # The relayed beacon and what it was made from (the beacon message, the map's version).
     relay: tuple[object, ...] = field(default=(), repr=False, compare=False)
+    # The mouth last found: (the map, its length and rewrites then, the cell searched from,
+    # the mouth, the box of the cells the search looked at; ``relay.mouth_in``)
+    mouth: tuple[object, ...] = field(default=(), repr=False, compare=False)
     # Called wide_call_after with no candidate: the beacon it was made from and the wide call.
     wide: tuple[object, ...] = field(default=(), repr=False, compare=False)
     # Since when no recruit has been on its way to this side (the session's start, then each
