@@ -188,7 +188,8 @@ def _only_mapped(brain: ModuleBrain, m: BusMessage) -> bool:
     if m.cell is None or m.org_id is None or brain.vacancies or brain.regrow:
         return False
     brain.members[m.cell] = m.org_id
-    brain.asleep = False  # its held sides look at the map again
+    if brain.asleep:
+        brain.asleep = False  # its held sides look at the map again
     return True
 
 

@@ -135,8 +135,10 @@ class Organism:
 
     def _module_state(self, brain: ModuleBrain) -> None:
         # After every call into a member's brain: the states as plain ints (an Enum member
-        # lookup costs a microsecond). The brain may have changed: a held member looks again.
-        brain.asleep = False
+        # lookup costs a microsecond). The brain may have changed: a held member looks again
+        # (read first: every attribute set on a brain goes through Membership.__setattr__).
+        if brain.asleep:
+            brain.asleep = False
         self._mark_busy(brain)
         if brain.robot in self.leavers:
             self.state[brain.robot] = DISASSEMBLY

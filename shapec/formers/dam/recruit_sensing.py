@@ -93,8 +93,7 @@ class RecruitSensing:
         pts = self._samples[1]
         d0 = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
         k = int(np.argmin(d0))
-        ahead = pts[k : k + 12]
-        ahead = ahead[np.hypot(ahead[:, 0] - pose[0], ahead[:, 1] - pose[1]) > 0.6]
+        ahead = pts[k : k + 12][d0[k : k + 12] > 0.6]  # their distances are d0's
         if not len(ahead):
             return False
         # Only the sensed robots near the path ahead can block it: they alone are told apart
