@@ -7,15 +7,18 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from shapec.compiler.dam import sequence
 from shapec.compiler.load import compile_file
 from shapec.formers.dam.brain import CALLING, HELD, INVITED, Effects, ModuleBrain
 from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.controller import Actions, SwarmController
 from shapec.formers.dam.harness import run_dam
 from shapec.formers.dam.holds import runtime_ids, subtree, to_runtime
 from shapec.formers.dam.messages import BusKind, BusMessage, Kind, SwarmMessage
+from shapec.formers.dam.streams import Streams
 
 ROOT = Path(__file__).resolve().parents[1]
 PARALLEL = DamConfig(recruit="parallel")
@@ -208,3 +211,28 @@ def test_a_reconfiguration_with_holds_on_kept_modules_grows_without_waiting():
     assert r.status == "formed" and sorted(r.final_cells) == sorted(tshape.cells())
     kinds = [e.kind for e in r.trace.events]
     assert "undocked" in kinds and "held" not in kinds  # kept modules are in every map
+
+
+def test_a_member_held_on_every_side_sleeps_until_a_joined_wakes_it():
+    """The controller's side of ``held_quiet``: such a member's tick puts it to sleep (later
+    ticks skip it), a JOINED entered in its map wakes it, and once nothing is missing its
+    tick releases the side."""
+    ctrl = SwarmController(8, PARALLEL, Streams(np.random.default_rng(0), 8))
+    seed, _ = held_seed()
+    for side in (0, 1, 2):  # only the held west side is left
+        del seed.sessions[side]
+    ctrl.add_module(seed)
+    act = Actions(v=np.zeros(8), w=np.zeros(8))
+    ctrl._tick_module(seed, 1.0, None, act)  # type: ignore[arg-type]
+    assert seed.asleep and not act.swarm and not act.events
+    joined = BusMessage(BusKind.JOINED, 4, None, org_id=3, cell=(2, 0))
+    ctrl._on_bus(0, [joined], 1.1, None, act)  # type: ignore[arg-type]
+    assert seed.members[(2, 0)] == 3 and not seed.asleep
+    ctrl._tick_module(seed, 1.2, None, act)  # type: ignore[arg-type]
+    assert seed.asleep and not act.events  # one of the two it waits for: asleep again
+    joined = BusMessage(BusKind.JOINED, 5, None, org_id=5, cell=(0, -2))
+    ctrl._on_bus(0, [joined], 1.3, None, act)  # type: ignore[arg-type]
+    ctrl._tick_module(seed, 1.4, None, act)  # type: ignore[arg-type]
+    assert not seed.asleep and seed.sessions[3].phase == CALLING
+    assert [k for _, k, _, _ in act.events] == ["released"]
+    assert 3 in {m.beacon.side for m in act.swarm if m.beacon is not None}
