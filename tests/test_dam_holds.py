@@ -190,7 +190,8 @@ def test_the_prepared_problem_carries_the_schedules_holds_for_parallel_recruitme
     from shapec.formers.dam.options import DamOptions
 
     org = compile_file(ROOT / "examples" / "gear.org")
-    want = to_runtime(org, parallel_schedule(org).holds)
+    sched = parallel_schedule(org, pairs=True)  # the runtime's default: lane pairs
+    want = to_runtime(org, sched.holds, sched.lanes)
     assert want  # gear's schedule holds some sides back
     task = FormTask(organism=org, seed=0)
     problem = FORMER.prepare(task, DamOptions(), np.random.default_rng(0))  # auto: parallel
@@ -198,6 +199,8 @@ def test_the_prepared_problem_carries_the_schedules_holds_for_parallel_recruitme
     off = FORMER.prepare(task, DamOptions(params=("holds=off",)), np.random.default_rng(0))
     assert off.holds == {}
     assert recruit_holds(org, DamConfig(recruit="sequential")) == {}
+    fixed = FORMER.prepare(task, DamOptions(params=("lane_pairs=off",)), np.random.default_rng(0))
+    assert fixed.holds == to_runtime(org, parallel_schedule(org).holds)
     assert recruit_holds(cross(), DamConfig()) == {}  # 7 modules: sequential at auto
 
 

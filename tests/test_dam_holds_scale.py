@@ -18,7 +18,7 @@ from shapec.compiler.formability import Checker
 from shapec.compiler.ir import Organism
 from shapec.compiler.load import compile_text
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.holds import recruit_holds, runtime_ids
+from shapec.formers.dam.holds import HoldEntry, binds, recruit_holds, runtime_ids
 from shapec.lattice import DIRECTIONS, Cell
 
 PARALLEL = DamConfig(recruit="parallel")
@@ -76,12 +76,16 @@ PICKS: dict[str, Callable[[list[int], np.random.Generator], int]] = {
 }
 
 
-def run_by_the_runtime_rule(org: Organism, pick: str, seed: int) -> None:
+def run_by_the_runtime_rule(
+    org: Organism, pick: str, seed: int, cfg: DamConfig = PARALLEL, engaged_most: int = 0
+) -> None:
     """Dock every module by the parallel runtime's rule, in ``pick`` order; assert at each
-    docking what the schedule proves."""
-    holds = recruit_holds(org, PARALLEL)
+    docking what the schedule proves. With ``engaged_most`` a side that may call is engaged
+    first (its recruit on its way: it docks whatever the map shows by then) and up to that
+    many are on their way at once, each docking at a random later step."""
+    holds = recruit_holds(org, cfg)
     rank = runtime_ids(org)
-    waits = [tuple(cell for _, cell in holds.get(rank[m], ())) for m in range(len(org))]
+    waits = [holds.get(rank[m], ()) for m in range(len(org))]
     checker = Checker(org)
     space, is_open = checker.space, checker.static_open.__getitem__
     rng = np.random.default_rng(seed)
@@ -104,14 +108,24 @@ def run_by_the_runtime_rule(org: Organism, pick: str, seed: int) -> None:
         return free(a) and space.search((a, out % 2), free, is_open)[0]
 
     ready = list(org.children[0])  # sides whose parent is docked, in calling order
+    engaged: list[int] = []  # sides whose recruit is on its way
     count = 1
-    while ready:
-        callable_ = [m for m in ready if all(c in docked for c in waits[m])]
-        assert callable_, f"every side held: {sorted(ready)[:8]}"
-        m = PICKS[pick](callable_, rng)
+    while ready or engaged:
+        callable_ = [m for m in ready if not any(binds(w, docked.__contains__) for w in waits[m])]
+        assert callable_ or engaged, f"every side held: {sorted(ready)[:8]}"
+        if callable_ and len(engaged) < engaged_most:
+            m = PICKS[pick](callable_, rng)
+            ready.remove(m)
+            engaged.append(m)
+            if rng.random() < 0.5:
+                continue
+        if engaged_most:
+            m = engaged.pop(int(rng.integers(len(engaged))))
+        else:
+            m = PICKS[pick](callable_, rng)
+            ready.remove(m)
         assert reachable(m), f"module {m} closed in ({pick})"
         assert not channel(org, m, docked), f"module {m}'s approach cell is a channel ({pick})"
-        ready.remove(m)
         docked.add(org.modules[m].cell)
         band.add(space.index[org.modules[m].cell])
         ready.extend(org.children[m])
@@ -127,3 +141,57 @@ def test_a_40_by_40_block_keeps_its_holds_in_any_order(pick: str) -> None:
 @pytest.mark.parametrize("seed, pick", [(0, "random"), (1, "newest"), (2, "oldest")])
 def test_blobs_keep_their_holds_in_any_order(seed: int, pick: str) -> None:
     run_by_the_runtime_rule(blob(500, seed), pick, seed)
+
+
+LANE_PAIRS_OFF = DamConfig(recruit="parallel", lane_pairs=False)
+
+
+@pytest.mark.parametrize("pick", ["random", "newest"])
+def test_the_fixed_lane_holds_keep_theirs_too(pick: str) -> None:
+    run_by_the_runtime_rule(block(40), pick, seed=3, cfg=LANE_PAIRS_OFF)
+
+
+@pytest.mark.parametrize("org_of, pick", [(lambda: block(40), "random"),
+                                          (lambda: blob(500, 4), "newest"),
+                                          (lambda: blob(500, 5), "oldest")])  # fmt: skip
+def test_lane_pairs_hold_with_recruits_on_their_way(
+    org_of: Callable[[], Organism], pick: str
+) -> None:
+    """A side engaged while its lane pair did not bind docks even if the pair binds by then
+    (the runtime never holds an engaged side again): the other side must be the one held."""
+    run_by_the_runtime_rule(org_of(), pick, seed=7, cfg=PARALLEL, engaged_most=40)
+
+
+def kept_out(org: Organism, waits: list[tuple[HoldEntry, ...]], stalled: Cell) -> int:
+    """Modules that never dock when the side of the module at ``stalled`` never gets a recruit
+    and every other side that may call docks (the runtime's rule, ``waits`` by module)."""
+    docked = {org.modules[0].cell}
+    ready = [m for m in org.children[0] if org.modules[m].cell != stalled]
+    while True:
+        go = [m for m in ready if not any(binds(w, docked.__contains__) for w in waits[m])]
+        if not go:
+            return len(org) - len(docked)
+        for m in go:
+            ready.remove(m)
+            docked.add(org.modules[m].cell)
+            ready.extend(k for k in org.children[m] if org.modules[k].cell != stalled)
+
+
+def test_a_stalled_side_holds_back_its_neighbours_not_a_chain() -> None:
+    """A block's lane holds as the schedule fixes them chain each row to the one before it:
+    one side that never gets a recruit holds back a wedge of rows beyond it, besides its own
+    subtree. As lane pairs it holds back fewer, at most one row's length (the block's side)."""
+    org, side = block(30), 30
+    size = [1] * len(org)
+    for m in reversed(range(len(org))):
+        size[m] += sum(size[k] for k in org.children[m])
+    rank = runtime_ids(org)
+    fixed, pairs = (recruit_holds(org, cfg) for cfg in (LANE_PAIRS_OFF, PARALLEL))
+    fixed_waits = [fixed.get(rank[m], ()) for m in range(len(org))]
+    pair_waits = [pairs.get(rank[m], ()) for m in range(len(org))]
+    chained, paired = [], []
+    for mod in org.modules[1::11]:
+        chained.append(kept_out(org, fixed_waits, mod.cell) - size[mod.id])
+        paired.append(kept_out(org, pair_waits, mod.cell) - size[mod.id])
+    assert max(paired) <= side < 2 * side < max(chained)
+    assert sum(paired) * 3 < sum(chained)

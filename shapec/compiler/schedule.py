@@ -23,6 +23,7 @@ from __future__ import annotations
 import heapq
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from graphlib import CycleError, TopologicalSorter
 
 from shapec.compiler.formability import (
     EXPLAINED,
@@ -33,9 +34,9 @@ from shapec.compiler.formability import (
     preorder,
     sweep_of,
 )
-from shapec.compiler.ir import Organism
+from shapec.compiler.ir import Module, Organism
 from shapec.compiler.space import Space, Sweep
-from shapec.lattice import DIRECTIONS
+from shapec.lattice import DIRECTIONS, Cell
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,10 @@ class Schedule:
     #: when no order exists: the modules (a subtree from the seed) left when the peeling
     #: stalled; each of its leaves is closed in by the others
     closed: tuple[int, ...] = ()
+    #: lane pairs (``parallel_schedule(pairs=True)``): ``lanes[a] = ((m, q), ...)``: module
+    #: ``a`` waits for ``m`` only while module ``q`` (the parent of ``m``'s other lane
+    #: neighbour) is docked
+    lanes: dict[int, tuple[tuple[int, int], ...]] = field(default_factory=dict, compare=False)
 
     @property
     def formable(self) -> bool:
@@ -230,7 +235,9 @@ def _reduce(
 
 
 def _critical(org: Organism, order: tuple[int, ...], holds: dict[int, tuple[int, ...]]) -> int:
-    """Dockings on the longest chain: each module after its parent and its holds."""
+    """Dockings on the longest chain: each module after its parent and its holds (lane pairs,
+    which may not bind, are not counted: ``shapec.formers.dam.holds.critical_path`` counts
+    them as binding)."""
     finish = [0] * len(org.modules)
     for m in order[1:]:
         p = org.modules[m].parent
@@ -239,8 +246,12 @@ def _critical(org: Organism, order: tuple[int, ...], holds: dict[int, tuple[int,
     return max(finish)
 
 
-def _lane_waits(org: Organism, order: tuple[int, ...], waits: dict[int, set[int]]) -> None:
-    """Add to ``waits`` the waits that keep approach cells out of one-cell channels.
+def _lane_waits(
+    org: Organism, order: tuple[int, ...], waits: dict[int, set[int]], pairs: bool = False
+) -> dict[int, list[tuple[int, int]]]:
+    """Add to ``waits`` the waits that keep approach cells out of one-cell channels; with
+    ``pairs``, return instead, where it is safe, *lane pairs*: waits that bind only while the
+    other side may dock first.
 
     Module ``m``'s recruit ends its approach in ``m``'s approach cell, driving along the
     docking axis. When the two cells beside that cell (across the axis) are both docked, the
@@ -253,20 +264,69 @@ def _lane_waits(org: Organism, order: tuple[int, ...], waits: dict[int, set[int]
     (Pairing the lanes instead, holding the neighbour at +1 or -1 by the parity of ``m``'s
     coordinate, lets a pair of columns fall behind as a two-wide band: gear, seed 0, stalled
     at 1,136 of 1,148 in one.)
+
+    That fixed choice chains the columns: a column that lags holds the next one back, which
+    holds the one after it back, and so on (a corner of a block is then filled along its
+    diagonal one docking at a time). With ``pairs``, when both neighbours ``a`` and ``b``
+    come after ``m`` in ``order`` (so that a wait of either on ``m`` keeps every wait pointing
+    back in the order: no cycle, whichever binds), each waits for ``m`` only while the other's
+    parent is docked: ``lanes[a]`` gets ``(m, parent of b)`` and ``lanes[b]`` ``(m, parent of
+    a)``. Whichever side may call first calls; the other then finds the first's parent docked
+    and waits for ``m``; a neighbour whose own neighbour lags does not wait on a module that
+    waits itself, so a lag holds back one column, not all the columns after it. A pair in
+    which one neighbour is a child of ``m`` needs no wait (it docks after ``m``).
     """
     pos = {m: p for p, m in enumerate(order)}
     at = {mod.cell: mod.id for mod in org.modules}
-    for mod in org.modules[1:]:
-        out = (mod.heading + 2) % 4  # away from the parent: the approach cell's side
-        ox, oy = DIRECTIONS[out]
-        ax, ay = mod.cell[0] + ox, mod.cell[1] + oy
-        across = (DIRECTIONS[out ^ 1], DIRECTIONS[out ^ 3])
-        sides = [at.get((ax + dx, ay + dy)) for dx, dy in across]
-        if None in sides:
-            continue  # one side stays open: a flush lane, not a channel
-        later = [k for k in sides if k is not None and pos[k] > pos[mod.id]]
+    lanes: dict[int, list[tuple[int, int]]] = {}
+    found = [(mod.id, a, b) for mod in org.modules[1:] for a, b in [_lane_sides(org, mod, at)]
+             if a is not None and b is not None]  # fmt: skip
+    paired = _pairable(org, found, waits) if pairs else (lambda m, a, b: False)
+    for m, a, b in found:
+        pa, pb = org.modules[a].parent, org.modules[b].parent
+        if pairs and m in (pa, pb):
+            continue  # a child of m docks after it
+        if pa is not None and pb is not None and paired(m, a, b):
+            lanes.setdefault(a, []).append((m, pb))
+            lanes.setdefault(b, []).append((m, pa))
+            continue
+        later = [k for k in (a, b) if pos[k] > pos[m]]
         if later:
-            waits.setdefault(max(later, key=pos.__getitem__), set()).add(mod.id)
+            waits.setdefault(max(later, key=pos.__getitem__), set()).add(m)
+    return lanes
+
+
+def _lane_sides(org: Organism, mod: Module, at: dict[Cell, int]) -> tuple[int | None, int | None]:
+    """The modules on the two cells beside ``mod``'s approach cell, across its docking axis."""
+    out = (mod.heading + 2) % 4  # away from the parent: the approach cell's side
+    ox, oy = DIRECTIONS[out]
+    ax, ay = mod.cell[0] + ox, mod.cell[1] + oy
+    (dx1, dy1), (dx2, dy2) = DIRECTIONS[out ^ 1], DIRECTIONS[out ^ 3]
+    return at.get((ax + dx1, ay + dy1)), at.get((ax + dx2, ay + dy2))
+
+
+def _pairable(
+    org: Organism, found: list[tuple[int, int, int]], waits: dict[int, set[int]]
+) -> Callable[[int, int, int], bool]:
+    """Which lanes ``(m, a, b)`` may be lane pairs: all of them when the tree, the waits and
+    both waits of every lane on ``m`` form no cycle (then no choice the runtime makes can wait
+    in a cycle), else those whose two sides come after ``m`` in a topological order of the
+    tree and the waits (every wait then points back in it)."""
+    after: dict[int, set[int]] = {mod.id: set(waits.get(mod.id, ())) for mod in org.modules}
+    for mod in org.modules[1:]:
+        assert mod.parent is not None
+        after[mod.id].add(mod.parent)
+    both = {k: set(v) for k, v in after.items()}
+    for m, a, b in found:
+        both[a].add(m)
+        both[b].add(m)
+    try:
+        TopologicalSorter(both).prepare()
+        return lambda m, a, b: True
+    except CycleError:
+        pass
+    rank = {m: k for k, m in enumerate(TopologicalSorter(after).static_order())}
+    return lambda m, a, b: min(rank[a], rank[b]) > rank[m]
 
 
 def _docked_but(sweep: Sweep, m: int) -> Callable[[int], bool]:
@@ -281,7 +341,11 @@ FIRST: tuple[str, ...] = ("deepest", "fewest")
 
 
 def parallel_schedule(
-    org: Organism, checker: Checker | None = None, first: str = "deepest", lanes: bool = True
+    org: Organism,
+    checker: Checker | None = None,
+    first: str = "deepest",
+    lanes: bool = True,
+    pairs: bool = False,
 ) -> Schedule:
     """An assembly order and holds for parallel recruitment of ``org``'s tree; ``problems``
     names the modules left closed in when no order exists (exact for the lattice model).
@@ -290,7 +354,8 @@ def parallel_schedule(
     last), then the one whose witness makes the fewest later modules wait, then the highest
     id: modules then dock roughly in the order parallel recruitment reaches them anyway, and
     few holds lengthen the critical path. With ``lanes`` (the default) a formable schedule
-    also keeps every approach cell out of one-cell channels (``_lane_waits``).
+    also keeps every approach cell out of one-cell channels (``_lane_waits``); with ``pairs``
+    too, by lane pairs where they are safe (``Schedule.lanes``, the DAM runtime's default).
     """
     checker = checker or Checker(org)
     peel = _Peeler(org, checker)
@@ -367,9 +432,11 @@ def parallel_schedule(
             checker.explain(org, m, _docked_but(sweep, m), peel.ident, brief=k >= EXPLAINED)
             for k, m in enumerate(sorted(stuck))
         )
+    pairs_of: dict[int, list[tuple[int, int]]] = {}
     if lanes and not problems:
-        _lane_waits(org, order, waits)
+        pairs_of = _lane_waits(org, order, waits, pairs)
     holds = _reduce(org, order, waits)
+    lane_pairs = {m: tuple(sorted(set(v))) for m, v in sorted(pairs_of.items())}
     return Schedule(
         order=order,
         holds=holds,
@@ -377,6 +444,7 @@ def parallel_schedule(
         depth=max(depth),
         critical_path=_critical(org, order, holds),
         waits=sum(len(v) for v in waits.values()),
+        lanes=lane_pairs,
         closed=tuple(rest) if problems else (),
     )
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from shapec.formers.dam.config import DamConfig
+from shapec.formers.dam.holds import binds
 from shapec.formers.dam.messages import Kind, SwarmMessage
 from shapec.formers.dam.session import (
     CALLING,
@@ -51,8 +52,13 @@ class Calling:
         return True
 
     def missing(self, sess: Session) -> list[int]:
-        """The modules ``sess`` waits for that are not (or no longer) in the organism map."""
-        return [m for m, cell in sess.waits if self.members.get(cell, -1) < 0]
+        """The modules ``sess`` waits for that are not (or no longer) in the organism map (a
+        lane pair's only while the module at its other cell is on the map)."""
+        on_map = self._on_map
+        return [w[0] for w in sess.waits if binds(w, on_map)]
+
+    def _on_map(self, cell: Cell) -> bool:
+        return self.members.get(cell, -1) >= 0
 
     def _hold(self, sess: Session, t: float, fx: Effects, again: bool = False) -> None:
         """Side ``sess`` stops calling until the modules it waits for are docked."""
@@ -128,7 +134,7 @@ class Calling:
                     if self.missing(sess):
                         continue
                     sess.phase, sess.since = CALLING, t
-                    done = ", ".join(str(m) for m, _ in sess.waits)
+                    done = ", ".join(str(w[0]) for w in sess.waits)
                     fx.events.append(("released", f"side {sess.letter} released: "
                                       f"module{'s' if len(sess.waits) > 1 else ''} {done} docked",
                                       "INFO"))  # fmt: skip

@@ -114,7 +114,7 @@ def growth_order(
         parent = tree[m].parent
         if parent in todo:
             after[m].add(parent)
-        after[m].update(h for h, _ in holds.get(m, ()) if h in todo and h != m)
+        after[m].update(h[0] for h in holds.get(m, ()) if h[0] in todo and h[0] != m)
     waiting: dict[int, list[int]] = {}
     for m, before in after.items():
         for b in before:
@@ -222,7 +222,7 @@ class _Search:
         removed = sorted({m for r in roots for m in below(tree, r) if tree[m].cell in self.at})
         occupied = set(self.cells)
         gone = set(removed)
-        if lost_first and any(h in gone for m in lost for h, _ in self.holds.get(m, ())):
+        if lost_first and any(h[0] in gone for m in lost for h in self.holds.get(m, ())):
             return (-1, -(10**9)), tuple(removed), set()
         if not _leaves_out(tree, occupied, removed):
             return (-1, -(10**9)), tuple(removed), set()

@@ -243,7 +243,7 @@ class Repair(Subtrees):
         return False
 
     def _missing_cells(self, sess: Session) -> bool:
-        return any(self.members.get(c, -1) < 0 for _, c in sess.waits)
+        return any(self.members.get(w[1], -1) < 0 for w in sess.waits)  # lane pairs: as holds
 
     def filled(self, cell: Cell, t: float, fx: Effects) -> None:
         """A module joined at ``cell``: the seed ticks it off and counts a vacancy there as
