@@ -133,12 +133,12 @@ def test_the_run_limit_reads_the_critical_path_of_the_holds() -> None:
     org = compile_text(imported_source(word.read_text(), word), "word.org")
     sched = parallel_schedule(org)
     holds = to_runtime(org, sched.holds)
-    assert holds == recruit_holds(org, dataclasses.replace(par, lane_pairs=False))
+    assert holds == recruit_holds(org, par)
     assert critical_path(org, holds) == sched.critical_path == 27  # holds lengthen it
     assert critical_path(org, {}) == sched.depth == 25
     paired = parallel_schedule(org, pairs=True)  # lane pairs count as if they bound
     holds = to_runtime(org, paired.holds, paired.lanes)
-    assert holds == recruit_holds(org, par)
+    assert holds == recruit_holds(org, dataclasses.replace(par, lane_pairs=True))
     assert critical_path(org, holds) >= 27
 
 

@@ -190,8 +190,7 @@ def test_the_prepared_problem_carries_the_schedules_holds_for_parallel_recruitme
     from shapec.formers.dam.options import DamOptions
 
     org = compile_file(ROOT / "examples" / "gear.org")
-    sched = parallel_schedule(org, pairs=True)  # the runtime's default: lane pairs
-    want = to_runtime(org, sched.holds, sched.lanes)
+    want = to_runtime(org, parallel_schedule(org).holds)
     assert want  # gear's schedule holds some sides back
     task = FormTask(organism=org, seed=0)
     problem = FORMER.prepare(task, DamOptions(), np.random.default_rng(0))  # auto: parallel
@@ -199,8 +198,9 @@ def test_the_prepared_problem_carries_the_schedules_holds_for_parallel_recruitme
     off = FORMER.prepare(task, DamOptions(params=("holds=off",)), np.random.default_rng(0))
     assert off.holds == {}
     assert recruit_holds(org, DamConfig(recruit="sequential")) == {}
-    fixed = FORMER.prepare(task, DamOptions(params=("lane_pairs=off",)), np.random.default_rng(0))
-    assert fixed.holds == to_runtime(org, parallel_schedule(org).holds)
+    pairs = FORMER.prepare(task, DamOptions(params=("lane_pairs=on",)), np.random.default_rng(0))
+    sched = parallel_schedule(org, pairs=True)
+    assert pairs.holds == to_runtime(org, sched.holds, sched.lanes) != want
     assert recruit_holds(cross(), DamConfig()) == {}  # 7 modules: sequential at auto
 
 

@@ -143,12 +143,12 @@ def test_blobs_keep_their_holds_in_any_order(seed: int, pick: str) -> None:
     run_by_the_runtime_rule(blob(500, seed), pick, seed)
 
 
-LANE_PAIRS_OFF = DamConfig(recruit="parallel", lane_pairs=False)
+LANE_PAIRS = DamConfig(recruit="parallel", lane_pairs=True)
 
 
 @pytest.mark.parametrize("pick", ["random", "newest"])
-def test_the_fixed_lane_holds_keep_theirs_too(pick: str) -> None:
-    run_by_the_runtime_rule(block(40), pick, seed=3, cfg=LANE_PAIRS_OFF)
+def test_lane_pairs_keep_theirs_too(pick: str) -> None:
+    run_by_the_runtime_rule(block(40), pick, seed=3, cfg=LANE_PAIRS)
 
 
 @pytest.mark.parametrize("org_of, pick", [(lambda: block(40), "random"),
@@ -159,7 +159,11 @@ def test_lane_pairs_hold_with_recruits_on_their_way(
 ) -> None:
     """A side engaged while its lane pair did not bind docks even if the pair binds by then
     (the runtime never holds an engaged side again): the other side must be the one held."""
-    run_by_the_runtime_rule(org_of(), pick, seed=7, cfg=PARALLEL, engaged_most=40)
+    run_by_the_runtime_rule(org_of(), pick, seed=7, cfg=LANE_PAIRS, engaged_most=40)
+
+
+def test_the_fixed_lane_holds_hold_with_recruits_on_their_way() -> None:
+    run_by_the_runtime_rule(block(40), "random", seed=8, engaged_most=40)
 
 
 def kept_out(org: Organism, waits: list[tuple[HoldEntry, ...]], stalled: Cell) -> int:
@@ -186,7 +190,7 @@ def test_a_stalled_side_holds_back_its_neighbours_not_a_chain() -> None:
     for m in reversed(range(len(org))):
         size[m] += sum(size[k] for k in org.children[m])
     rank = runtime_ids(org)
-    fixed, pairs = (recruit_holds(org, cfg) for cfg in (LANE_PAIRS_OFF, PARALLEL))
+    fixed, pairs = (recruit_holds(org, cfg) for cfg in (PARALLEL, LANE_PAIRS))
     fixed_waits = [fixed.get(rank[m], ()) for m in range(len(org))]
     pair_waits = [pairs.get(rank[m], ()) for m in range(len(org))]
     chained, paired = [], []

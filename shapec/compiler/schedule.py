@@ -355,7 +355,8 @@ def parallel_schedule(
     id: modules then dock roughly in the order parallel recruitment reaches them anyway, and
     few holds lengthen the critical path. With ``lanes`` (the default) a formable schedule
     also keeps every approach cell out of one-cell channels (``_lane_waits``); with ``pairs``
-    too, by lane pairs where they are safe (``Schedule.lanes``, the DAM runtime's default).
+    too, by lane pairs where they are safe (``Schedule.lanes``; the DAM runtime's
+    ``--param lane_pairs=on``).
     """
     checker = checker or Checker(org)
     peel = _Peeler(org, checker)

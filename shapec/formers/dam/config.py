@@ -106,7 +106,7 @@ class DamConfig:
     # first (off: every side calls at once, as Liu and Winfield)
     lane_holds: bool = True  # and the schedule's lane holds: no approach cell between two
     # docked modules (off: only the holds formability needs)
-    lane_pairs: bool = True  # lane holds as lane pairs: a side waits only while the lane's
+    lane_pairs: bool = False  # lane holds as lane pairs: a side waits only while the lane's
     # other side may dock first (off: the schedule's fixed choice, which chains the columns)
     approach: ApproachMode = "se2"  # se2 (lattice) | ompl (OMPL RRTConnect) in SE2 | pcontrol
     lock_avoidance: LockAvoidance = "id"  # candidates asked by ascending ID | priority

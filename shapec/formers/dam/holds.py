@@ -9,7 +9,7 @@ checks a hold by the cell in its organism map (learned from welcome and joined n
 check does not depend on ids that a reconfiguration renumbers. Each module receives the holds
 of its own subtree with its branch: the runtime ids of a subtree are one contiguous range.
 
-A *lane pair* (``lane_pairs``, the default; ``shapec.compiler.schedule._lane_waits``) is an
+A *lane pair* (``--param lane_pairs=on``; ``shapec.compiler.schedule._lane_waits``) is an
 entry ``(runtime id, cell, other cell)``: wait for that module only while a module is docked
 at the other cell (the parent of the lane's other side, which may then dock first).
 """
