@@ -20,11 +20,14 @@ centre) one run a process, seed 0 (looked at while changing the model) and seed 
 unless ``--seeds`` or ``--formation-seeds`` says otherwise, and prints per run: formed?,
 modules docked, simulated time and its limit, wall time, real-time factor, CPU us per robot per
 simulated second and the process's peak memory. ``--blocks 40 50 70`` sets the block sides
-(70 x 70: 4,900 modules).
+(70 x 70: 4,900 modules). ``--phases S`` prints, every S simulated seconds of each formation
+run, the modules docked and the recruitment sides by phase (calling, engaged, held...), and
+how long the held sides' chains are (``held 1:5 2:3``: five held sides wait for a side that
+is not held itself, three for a held side that waits for one that is not).
 
     python benchmarks/dam_scale.py [--rows lizard snowflake imports gear table34 formation]
         [--seeds N] [--jobs 2] [--param NAME=VALUE] [--blocks SIDE ...]
-        [--formation-seeds S ...]
+        [--formation-seeds S ...] [--phases S]
 """
 
 from __future__ import annotations
@@ -33,14 +36,17 @@ import argparse
 import resource
 import statistics
 import time
+from collections import Counter
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from shapec.cli.import_ import imported_source
 from shapec.compiler.load import compile_file, compile_text
 from shapec.formers.dam.config import THESIS_TIMEOUT, DamConfig, apply_params
-from shapec.formers.dam.harness import run_dam
+from shapec.formers.dam.harness import Harness, run_dam
 from shapec.formers.dam.validate import validate
+from shapec.lattice import child_pose
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
@@ -89,17 +95,54 @@ def row(pool, label: str, name: str, cfg: DamConfig, seeds: int, thesis: float |
           f"{time.perf_counter() - t0:6.0f}  {' '.join(short)}", flush=True)  # fmt: skip
 
 
+def phases(harness: Harness, every: float, label: str) -> Callable[[float, int], None]:
+    """A progress callback printing, every ``every`` simulated seconds, the docked count, the
+    sides by phase and the held sides by the length of their chain of holds."""
+    shown = [-1]
+
+    def show(t: float, docked: int) -> None:
+        if int(t // every) == shown[0]:
+            return
+        shown[0] = int(t // every)
+        at = {}
+        for brain in harness.ctrl.modules.values():
+            for sess in brain.sessions.values():
+                at[child_pose(brain.cell, brain.heading, sess.letter)[0]] = (brain, sess)
+        count = Counter(sess.phase for _, sess in at.values())
+        chains: Counter[int] = Counter()
+        for brain, sess in at.values():
+            k, here = 0, (brain, sess)
+            while here is not None and here[1].phase == "held" and k < len(at):
+                k += 1
+                waits = {w[0]: w[1] for w in here[1].waits}
+                miss = here[0].missing(here[1])
+                here = at.get(waits[miss[0]]) if miss else None
+            if k:
+                chains[k] += 1
+        sides = " ".join(f"{p} {c}" for p, c in sorted(count.items()))
+        held = " ".join(f"{k}:{c}" for k, c in sorted(chains.items()))
+        print(f"  {label} {t:8.1f} s {docked:6d} docked  {sides}  (held {held or '-'})",
+              flush=True)  # fmt: skip
+
+    return show
+
+
 def formed_run(
-    job: tuple[str, DamConfig, int],
+    job: tuple[str, DamConfig, int, float],
 ) -> tuple[str, int, int, float, float, float, float, float, float, str]:
     """One formation-table run in its own process: (status, docked, robots, sim s, limit s,
-    wall s, CPU s, peak MB, valid, why not formed)."""
+    wall s, CPU s, peak MB, valid, why not formed); with ``every`` > 0 the sides by phase
+    printed every ``every`` simulated seconds."""
     from shapec.formers.dam.blocked import summary
 
-    name, cfg, seed = job
+    name, cfg, seed, every = job
     org = organism(name)
     t0, c0 = time.perf_counter(), time.process_time()
-    r = run_dam(org, cfg, seed)
+    if every > 0:
+        harness = Harness(org, cfg, seed)
+        r = harness.run(phases(harness, every, f"{name} seed {seed}"))
+    else:
+        r = run_dam(org, cfg, seed)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
     cells = set(org.cells())
@@ -109,14 +152,16 @@ def formed_run(
             summary(list(r.undocked)))  # fmt: skip
 
 
-def formation(names: list[str], cfg: DamConfig, seeds: list[int], jobs: int) -> None:
+def formation(
+    names: list[str], cfg: DamConfig, seeds: list[int], jobs: int, every: float = 0.0
+) -> None:
     """The formation table: one line per organism and seed."""
     print(f"{'organism':<10} {'mods':>5} {'robots':>6} {'seed':>4} {'formed':>6} {'docked':>6} "
           f"{'sim s':>7} {'limit':>6} {'wall s':>7} {'RTF':>6} {'us/r/s':>6} {'peak MB':>7}"
           "  why not")  # fmt: skip
-    todo = [(name, cfg, s) for name in names for s in seeds]
+    todo = [(name, cfg, s, every) for name in names for s in seeds]
     with ProcessPoolExecutor(jobs, max_tasks_per_child=1) as pool:
-        for (name, _, seed), got in zip(todo, pool.map(formed_run, todo), strict=True):
+        for (name, _, seed, _), got in zip(todo, pool.map(formed_run, todo), strict=True):
             status, docked, robots, sim, limit, wall, cpu, peak, valid, why = got
             ok = "yes" if status == "formed" and valid else "no"
             modules = len(organism(name))
@@ -153,6 +198,13 @@ def main() -> None:
         default=None,
         help="formation table: only these organisms (gear, block40, ...)",
     )
+    ap.add_argument(
+        "--phases",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="formation table: print the sides by phase every S simulated seconds",
+    )
     args = ap.parse_args()
     base = apply_params(DamConfig(), args.param)
 
@@ -180,7 +232,7 @@ def main() -> None:
     if "formation" in args.rows:
         names = args.formation_only or ["gear", *(f"block{b}" for b in args.blocks)]
         seeds = args.formation_seeds or list(range(args.seeds or 2))
-        formation(names, base, seeds, args.jobs)
+        formation(names, base, seeds, args.jobs, args.phases)
 
 
 if __name__ == "__main__":
