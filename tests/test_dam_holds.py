@@ -201,6 +201,9 @@ def test_the_prepared_problem_carries_the_schedules_holds_for_parallel_recruitme
     off = FORMER.prepare(task, DamOptions(params=("holds=off",)), np.random.default_rng(0))
     assert off.holds == {}
     assert recruit_holds(org, DamConfig(recruit="sequential")) == {}
+    pairs = FORMER.prepare(task, DamOptions(params=("lane_pairs=on",)), np.random.default_rng(0))
+    sched = parallel_schedule(org, pairs=True)
+    assert pairs.holds == to_runtime(org, sched.holds, sched.lanes) != want
     assert recruit_holds(cross(), DamConfig()) == {}  # 7 modules: sequential at auto
 
 
