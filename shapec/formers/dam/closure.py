@@ -52,17 +52,22 @@ class Decision:
     watch: frozenset[Cell] = frozenset()
 
 
-def search(occupied: set[Cell], cell: Cell, direction: int) -> tuple[bool, set[Cell]]:
+def search(
+    occupied: set[Cell], cell: Cell, direction: int, extent: Iterable[Cell] = ()
+) -> tuple[bool, set[Cell]]:
     """Can a unit square reach ``cell`` by a last straight move in world ``direction`` (the
     module's heading: it faces its parent) with ``occupied`` docked; and the cells it reached
-    (backwards from the docking pose, as ``compiler.formability.approach_path``)."""
+    (backwards from the docking pose, as ``compiler.formability.approach_path``). It is out
+    once past every cell of ``occupied`` and ``extent``: beyond them nothing is docked, so a
+    wider ``extent`` gives the same answer, only a longer way (one that no module docking
+    inside ``extent`` can close without docking on or next to it)."""
     if cell in occupied:
         return False, set()
     dx, dy = DIRECTIONS[direction]
     start = (cell[0] - dx, cell[1] - dy)
     if start in occupied:
         return False, {cell}
-    pts = [*occupied, cell]
+    pts = [*occupied, *extent, cell]
     x0, x1 = min(p[0] for p in pts) - 1, max(p[0] for p in pts) + 1
     y0, y1 = min(p[1] for p in pts) - 1, max(p[1] for p in pts) + 1
     first = (start, direction & 1)
@@ -87,15 +92,15 @@ def search(occupied: set[Cell], cell: Cell, direction: int) -> tuple[bool, set[C
 
 
 def _first_unreachable(
-    tree: dict[int, Node], occupied: set[Cell], order: Iterable[int]
+    tree: dict[int, Node], occupied: set[Cell], order: Iterable[int], extent: tuple[Cell, ...]
 ) -> tuple[int | None, set[Cell]]:
     """Grow ``order`` one module at a time onto ``occupied`` (changed in place): the first
     module that cannot be reached and the cells its search met (None: all docked, and the
-    cells every search met)."""
+    cells every search met, each way in led out past ``extent``)."""
     met: set[Cell] = set()
     for m in order:
         node = tree[m]
-        ok, seen = search(occupied, node.cell, node.heading)
+        ok, seen = search(occupied, node.cell, node.heading, extent)
         if not ok:
             return m, seen
         met |= seen
@@ -211,6 +216,11 @@ class _Search:
     ) -> None:
         self.tree, self.cells, self.at, self.lost = tree, cells, at, lost
         self.protected, self.holds = protected, holds
+        # the ways in found lead out past the whole target (no module docks beyond it): a
+        # module docking later closes one only on or next to it, where the seed watches
+        xs = [n.cell[0] for n in tree.values()]
+        ys = [n.cell[1] for n in tree.values()]
+        self.extent = ((min(xs), min(ys)), (max(xs), max(ys))) if tree else ()
 
     def attempt(
         self, roots: tuple[int, ...], lost_first: bool
@@ -230,7 +240,7 @@ class _Search:
             order = [*lost, *growth_order(tree, removed, self.holds)]
         else:
             order = growth_order(tree, [*lost, *removed], self.holds)
-        bad, seen = _first_unreachable(tree, occupied, order)
+        bad, seen = _first_unreachable(tree, occupied, order, self.extent)
         if bad is None:
             return None, tuple(removed), seen
         k = order.index(bad)
