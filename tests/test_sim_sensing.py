@@ -105,29 +105,6 @@ def test_obstacle_distance() -> None:
     assert np.isinf(d0).all()
 
 
-def test_organism_index_gives_the_full_comparisons_figures() -> None:
-    """The k-d tree over the modules proposes, the exact distances decide: the same floats as
-    the N x M comparison, ties (a module's lattice neighbours) to the smallest robot id."""
-    rng = np.random.default_rng(7)
-    cells = [(x, y) for x in range(8) for y in range(6)]  # 48 modules on a lattice
-    free = rng.uniform(-4.0, 12.0, (300, 2))
-    poses = np.column_stack(
-        [np.vstack([np.array(cells, dtype=float) + 20.0, free + 20.0]), rng.uniform(-3, 3, 348)]
-    )
-    poses[-1, :2] = (23.5, 27.0)  # exactly as far from the modules at (3, 5) and (4, 5)
-    docked = np.zeros(len(poses), dtype=bool)
-    docked[: len(cells)] = True
-    index = sensing.OrganismIndex()
-    want = sensing.organism_distance(poses, docked)
-    got = sensing.organism_distance(poses, docked, index)
-    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
-    # A module moves (left and docked elsewhere): the tree is rebuilt.
-    poses[3, :2] = (40.0, 40.0)
-    want = sensing.organism_distance(poses, docked)
-    got = sensing.organism_distance(poses, docked, index)
-    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
-
-
 def test_range_sensor_tree_equals_measuring_every_robot() -> None:
     rng = np.random.default_rng(11)
     n = sensing.PAIRWISE_MAX + 150
@@ -174,7 +151,7 @@ def test_nearest_kernel_equals_the_tree_pairs(n: int) -> None:
 
 def _composed(poses, docked, normals, width, height):
     """The frame's readings as the separate functions compute them (the reference)."""
-    near_d, near_b, org_d, org_b = sensing.proximity(poses, 2.5, docked, sensing.OrganismIndex())
+    near_d, near_b, org_d, org_b = sensing.proximity(poses, 2.5, docked)
     wall_d, wall_b = sensing.wall_distance(poses, width, height)
     bump_b = (np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2] + math.pi) % (
         2 * math.pi

@@ -33,7 +33,7 @@ def bearing_to(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def proximity(
-    poses: np.ndarray, radius: float, docked: np.ndarray, organism: OrganismIndex | None = None
+    poses: np.ndarray, radius: float, docked: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every robot's two proximity readings: the nearest free robot within ``radius`` (centre
     to centre; inf and bearing 0 if none, and for a docked module, which reacts to no robot)
@@ -42,12 +42,12 @@ def proximity(
 
     Returns (free distance, free bearing, organism distance, organism bearing), each (N,). Up
     to ``PAIRWISE_MAX`` robots one N x N distance matrix serves both; above, a k-d tree finds
-    the nearest free robot and ``organism`` (a k-d tree over the modules, kept while they stay
-    where they are) the nearest module."""
+    the nearest free robot and the N x M comparison the nearest module (the reference of the
+    compiled frame, ``frame_readings``, which runs use)."""
     if len(poses) <= PAIRWISE_MAX:
         return pairwise(poses, radius, docked)
     near_d, near_b = nearest(poses, radius, ~docked)
-    org_d, org_b = organism_distance(poses, docked, organism)
+    org_d, org_b = organism_distance(poses, docked)
     return near_d, near_b, org_d, org_b
 
 
@@ -175,18 +175,13 @@ def _penalties(docked: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return got
 
 
-def organism_distance(
-    poses: np.ndarray, docked: np.ndarray, organism: OrganismIndex | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+def organism_distance(poses: np.ndarray, docked: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distance from each robot centre to the nearest organism module's surface (its centre
-    distance less half a size) and its bearing; inf and 0 without an organism. ``organism``
-    (for many modules) gives the same figures through a k-d tree over the modules."""
+    distance less half a size) and its bearing; inf and 0 without an organism."""
     idx = np.flatnonzero(docked)
     n = len(poses)
     if len(idx) == 0:
         return np.full(n, np.inf), np.zeros(n)
-    if organism is not None and len(idx) > _TREE_MODULES:
-        return organism.distance(poses, idx)
     return _nearest_module(poses, np.arange(n), idx)
 
 
@@ -203,68 +198,6 @@ def _nearest_module(
     r = np.arange(len(rows))
     b = wrap_array(np.arctan2(dy[r, k], dx[r, k]) - poses[rows, 2])
     return d[r, k] - 0.5, b
-
-
-#: Above this many modules ``organism_distance`` asks the k-d tree.
-_TREE_MODULES = 32
-#: Modules the tree proposes for a module's own reading.
-_CANDIDATES = 9
-
-
-class OrganismIndex:
-    """``organism_distance`` through a k-d tree over the module centres. Docked robots are
-    static: the tree and the modules' own readings are kept until a module joins, leaves or
-    moves. A free robot's nearest module is the tree's nearest when the second nearest is
-    clearly farther; the rare near-ties are decided by the full comparison."""
-
-    def __init__(self) -> None:
-        self._key: bytes | None = None
-        self._tree: object | None = None
-        self._modules: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
-
-    def distance(self, poses: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``organism_distance(poses, docked)`` with the modules ``idx`` (ascending)."""
-        from scipy.spatial import cKDTree
-
-        n = len(poses)
-        fixed = np.ascontiguousarray(poses[idx])
-        key = idx.tobytes() + fixed.tobytes()
-        if key != self._key:
-            self._tree, self._key = cKDTree(fixed[:, :2]), key
-            self._modules = self._own(poses, idx)
-        dist, bear = np.empty(n), np.empty(n)
-        dist[idx], bear[idx] = self._modules
-        free = np.ones(n, dtype=bool)
-        free[idx] = False
-        rows = np.flatnonzero(free)
-        if len(rows):
-            far, where = self._tree.query(poses[rows, :2], k=2)  # type: ignore[attr-defined]
-            j = idx[where[:, 0]]
-            dx = poses[j, 0] - poses[rows, 0]
-            dy = poses[j, 1] - poses[rows, 1]
-            dist[rows] = np.hypot(dx, dy) - 0.5
-            bear[rows] = wrap_array(np.arctan2(dy, dx) - poses[rows, 2])
-            # Unless the second nearest is clearly farther, the exact comparison decides.
-            tied = ~(far[:, 1] > far[:, 0] * (1.0 + 1e-9))
-            if tied.any():
-                dist[rows[tied]], bear[rows[tied]] = _nearest_module(poses, rows[tied], idx)
-        return dist, bear
-
-    def _own(self, poses: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The modules' own readings: each module's nearest other module among the tree's
-        nearest few (itself, its four lattice neighbours and four diagonal ones can tie
-        exactly), ties to the smallest robot id as in the full comparison."""
-        k = min(_CANDIDATES, len(idx))
-        _, where = self._tree.query(poses[idx, :2], k=k)  # type: ignore[attr-defined]
-        cand = idx[np.asarray(where).reshape(len(idx), k)]
-        dx = poses[cand, 0] - poses[idx, None, 0]
-        dy = poses[cand, 1] - poses[idx, None, 1]
-        d = np.hypot(dx, dy)
-        d[cand == idx[:, None]] = np.inf
-        best = d.min(axis=1)
-        r = np.arange(len(idx))
-        c = np.argmin(np.where(d == best[:, None], cand, len(poses)), axis=1)
-        return best - 0.5, wrap_array(np.arctan2(dy[r, c], dx[r, c]) - poses[idx, 2])
 
 
 class Neighbourhood:
