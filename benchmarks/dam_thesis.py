@@ -33,6 +33,7 @@ from shapec.formers.dam.config import DamConfig, apply_params
 from shapec.formers.dam.harness import run_dam
 from shapec.formers.dam.metrics import DamResult
 from shapec.formers.dam.validate import validate
+from shapec.sim import compiled
 from shapec.trace import SimTrace
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -156,7 +157,9 @@ def main() -> None:
     head = f"{'shape':8} | {'10 robots, random':33} | {'10 robots, two lines':33} | "
     if "3.3" in tables:
         print(head + f"{'rule Five, random':33} | thesis 3.3 random/lines, 3.2 best")
-    with ProcessPoolExecutor(args.jobs) as pool:
+    # Each worker runs many runs: the compiled kernels (numba) load once a worker and every
+    # run uses them (the same results, bit for bit; shapec.sim.compiled).
+    with ProcessPoolExecutor(args.jobs, initializer=compiled.many_runs) as pool:
         for name in args.shapes if "3.3" in tables else ():
             got = {
                 col: batch(pool, name, dataclasses.replace(base, **COLUMNS[col]), seeds)

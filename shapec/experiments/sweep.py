@@ -34,6 +34,7 @@ from shapec.experiments.spec import RunSpec, SweepSpec, canonical_json, expand
 from shapec.experiments.table import LOST, ResultsTable, table_columns
 from shapec.experiments.worker import Row, crashed_row, execute_run
 from shapec.runs import atomic_write_text, make_folder
+from shapec.sim import compiled
 
 RESULTS_NAME = "results.csv"
 SPEC_NAME = "sweep.json"
@@ -207,16 +208,21 @@ def _backend(
 
         return dask_rows(runs, cluster, lambda r: _record_path(r, record_dir))
     if workers == 0:
+        if len(runs) > 1:  # many runs in this process: the compiled kernels pay once loaded
+            compiled.many_runs()
         return (execute_run(r, _record_path(r, record_dir)) for r in runs)
     n = workers if workers is not None else (os.cpu_count() or 1)
     return local_rows(runs, n, lambda r: _record_path(r, record_dir))
 
 
 def _worker_init(parent: int) -> None:
-    """Set up a worker: ignore Ctrl-C, and die with the parent (see ``die_with_parent``)."""
+    """Set up a worker: ignore Ctrl-C, die with the parent (see ``die_with_parent``), and
+    load the simulator's compiled kernels at the first run that can use them (a worker runs
+    many runs: ``shapec.sim.compiled.many_runs``; the runs' results do not change)."""
     # Ctrl-C reaches the whole process group; only the parent handles it (and stops workers).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent(parent)
+    compiled.many_runs()
 
 
 def die_with_parent(parent: int) -> None:

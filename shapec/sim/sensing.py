@@ -446,10 +446,7 @@ def frame_readings(
     if len(poses) > PAIRWISE_MAX:
         return _frame_large(poses, radius, docked, arena, normals, modules)
     if not _loaded:  # numba's import and first load cost more than a small run saves
-        near_d, near_b, module_d, module_b = pairwise(poses, radius, docked)
-        wall_d, wall_b = wall_distance(poses, arena[0], arena[1])
-        bump_b = wrap_array(np.arctan2(normals[:, 1], normals[:, 0]) - poses[:, 2])
-        return near_d, near_b, module_d, module_b, wall_d, wall_b, bump_b
+        return frame_numpy(poses, radius, docked, arena, normals)
     poses = np.ascontiguousarray(poses, dtype=np.float64)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
     picks = kernels.frame_readings_small(poses, docked, radius, arena, normals)
@@ -482,3 +479,124 @@ def _bearings(poses: np.ndarray, picks: tuple[np.ndarray, ...]) -> tuple[np.ndar
         np.arctan2(y, x), towards, poses, near_j, module_k, bumped
     )
     return near_d, near_b, module_d, module_b, wall_d, wall_b, bump_b
+
+
+def frame_numpy(
+    poses: np.ndarray,
+    radius: float,
+    docked: np.ndarray,
+    arena: tuple[float, float],
+    normals: np.ndarray,
+) -> tuple[np.ndarray, ...]:
+    """``frame_readings`` of a small swarm in numpy: ``pairwise``, ``wall_distance`` and the
+    bump bearing, the same floats, in about half their numpy calls (at 30 robots a call costs
+    more than its arithmetic). The free robots' and the modules' nearest come from one
+    (2, N, N) sum of the distance matrix and the column penalties, one ``argmin`` and one
+    ``take``; the four bearings (near, module, bump, wall) from one ``arctan2`` over the
+    three offsets and one wrap of all four: each element's operations are those of the
+    separate functions, in their order (elementwise, so where an element sits in the array
+    does not change it)."""
+    n = len(poses)
+    b = _buffers(n)
+    x, y, phi = poses[:, 0], poses[:, 1], poses[:, 2]
+    dx, dy, d2 = b.dx, b.dy, b.d2
+    np.subtract(x, x[:, None], out=dx)  # [i, j]: from robot i to robot j
+    np.subtract(y, y[:, None], out=dy)
+    np.multiply(dx, dx, out=d2)
+    d2 += np.multiply(dy, dy, out=b.sq)
+    b.diagonal[...] = np.inf
+    pen = _penalties2(docked)
+    both = np.add(d2, pen[0], out=b.both)  # [0]: the free robots' nearest, [1]: the modules'
+    jk = both.argmin(axis=2).reshape(-1)
+    np.add(b.flat2, jk, out=b.pick)
+    dist = np.sqrt(both.take(np.add(b.pick, b.plane, out=b.pick2)))  # fresh: returned
+    near_d, module_d = dist[:n], dist[n:]
+    module_d -= 0.5
+    ys, xs = b.ys, b.xs  # the offsets to the nearest robot, the nearest module, the bump
+    dy.take(b.pick, out=ys[: 2 * n])
+    dx.take(b.pick, out=xs[: 2 * n])
+    ys[2 * n :] = normals[:, 1]
+    xs[2 * n :] = normals[:, 0]
+    ang = np.empty(4 * n)  # fresh: its rows are returned
+    np.arctan2(ys, xs, out=ang[: 3 * n])
+    # The nearest wall: gx = min(x, width - x), gy likewise; its direction as wall_distance's.
+    xy = poses[:, :2]
+    far = np.subtract(b.arena(arena), xy, out=b.far)
+    g = np.minimum(xy, far, out=b.g)
+    gx, gy = g[:, 0], g[:, 1]
+    use_x = gx <= gy
+    hi = np.less_equal(far, xy, out=b.hi)
+    ang[3 * n :] = np.where(
+        use_x,
+        np.where(hi[:, 0], 0.0, math.pi),
+        np.where(hi[:, 1], math.pi / 2, -math.pi / 2),
+    )
+    wall_d = np.where(use_x, gx, gy)
+    bear = ang.reshape(4, n)
+    bear -= phi
+    bear += math.pi  # wrap_array's (angle + pi) % 2 pi - pi, in place
+    np.remainder(bear, 2.0 * math.pi, out=bear)
+    bear -= math.pi
+    near = near_d <= radius
+    near &= pen[1]  # a module takes no free-robot reading
+    return (
+        np.where(near, near_d, np.inf),
+        np.where(near, bear[0], 0.0),
+        module_d,
+        np.where(module_d < np.inf, bear[1], 0.0),
+        wall_d,
+        bear[3],
+        bear[2],
+    )
+
+
+class _Buffers:
+    """``frame_numpy``'s arrays for one swarm size, kept from tick to tick."""
+
+    def __init__(self, n: int) -> None:
+        self.dx, self.dy = np.empty((n, n)), np.empty((n, n))
+        self.d2, self.sq = np.empty((n, n)), np.empty((n, n))
+        self.diagonal = self.d2.reshape(-1)[:: n + 1]
+        self.both = np.empty((2, n, n))
+        flat = np.arange(n) * n
+        self.flat2 = np.concatenate([flat, flat])  # each row's first entry, twice
+        self.plane = np.concatenate([np.zeros(n, dtype=np.intp), np.full(n, n * n)])
+        self.pick, self.pick2 = np.empty(2 * n, dtype=np.intp), np.empty(2 * n, dtype=np.intp)
+        self.ys, self.xs = np.empty(3 * n), np.empty(3 * n)
+        self.far, self.g = np.empty((n, 2)), np.empty((n, 2))
+        self.hi = np.empty((n, 2), dtype=bool)
+        self._arena: tuple[tuple[float, float], np.ndarray] | None = None
+
+    def arena(self, size: tuple[float, float]) -> np.ndarray:
+        """(width, height) as an array (made once per arena)."""
+        if self._arena is None or self._arena[0] != size:
+            self._arena = (size, np.array(size, dtype=float))
+        return self._arena[1]
+
+
+_BUFFERS: dict[int, _Buffers] = {}
+
+
+def _buffers(n: int) -> _Buffers:
+    got = _BUFFERS.get(n)
+    if got is None:
+        if len(_BUFFERS) > 8:
+            _BUFFERS.clear()
+        got = _BUFFERS[n] = _Buffers(n)
+    return got
+
+
+_PENALTIES2: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _penalties2(docked: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``frame_numpy``'s (2, 1, N) column penalties (the free robots' nearest: infinity on the
+    modules' columns; the modules': on the free robots'), and which robots are free; the last
+    modules'."""
+    key = docked.tobytes()
+    got = _PENALTIES2.get(key)
+    if got is None:
+        _PENALTIES2.clear()
+        pen = np.stack([np.where(docked, np.inf, 0.0), np.where(docked, 0.0, np.inf)])
+        got = _PENALTIES2[key] = (pen[:, None, :], ~docked)
+    return got

@@ -36,6 +36,7 @@ from pymunk._chipmunk import lib as _cp
 
 from shapec.lattice import wrap_array
 from shapec.sim.batch import Batch
+from shapec.sim.compiled import loaded as kernels_loaded
 from shapec.sim.contacts import Contacts
 from shapec.sim.lone import Lone, coast
 from shapec.sim.overlap import Job, worker
@@ -129,7 +130,8 @@ class World:
         ``shapec.sim.lone``): the same motion, a cheaper step in a big sparse swarm, a dearer
         one in a small swarm (numpy calls on a few rows); by default it is on above
         ``LONE_MIN`` robots. With ``compiled`` the step's numpy work runs as compiled kernels
-        (by default above ``KERNEL_MIN`` robots), and with ``overlap`` as well the lone robots'
+        (by default above ``KERNEL_MIN`` robots, or in a process that has loaded them,
+        ``shapec.sim.compiled``), and with ``overlap`` as well the lone robots'
         integration runs in a worker thread during chipmunk's native step and the next step's
         lone check while the caller senses (by default ``OVERLAP``): the same run, bit for bit,
         either way."""
@@ -579,7 +581,7 @@ class World:
         wanted = self._lone_wanted
         self._lone_on = self.n > LONE_MIN if wanted is None else wanted
         compiled = self._compiled_wanted
-        if self.n > KERNEL_MIN if compiled is None else compiled:
+        if self.n > KERNEL_MIN or kernels_loaded() if compiled is None else compiled:
             from shapec.sim.step_kernels import KERNELS  # numba: only big swarms import it
 
             self._kernels = KERNELS

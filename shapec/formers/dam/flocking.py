@@ -19,6 +19,7 @@ from shapec.formers.dam.fsm import FLOCKING, RECOVER, Actions, SensorFrame
 from shapec.formers.dam.streams import Streams
 from shapec.lattice import wrap_array
 from shapec.sim import sensing
+from shapec.sim.compiled import loaded as kernels_loaded
 
 
 class Flocking:
@@ -44,7 +45,7 @@ class Flocking:
 
     def _flock_and_recover(self, t: float, tick: int, sensors: SensorFrame, act: Actions) -> None:
         col = self.streams.column(tick)  # every tick: the blocks are drawn as they always were
-        if self.n <= KERNEL_ABOVE:
+        if self.n <= KERNEL_ABOVE and not kernels_loaded():
             self._flock_numpy(t, tick, col, sensors, act)
             return
         params = self._flock_params
@@ -191,7 +192,8 @@ class Flocking:
 
 #: Above this many robots Flocking and Recover run as one compiled kernel (numba is loaded by
 #: the sensing of those swarms anyway; below, its import and first load, about 0.9 s of CPU,
-#: cost more than a run saves).
+#: cost more than a short run saves), and below too in a process that has loaded the kernels
+#: (``shapec.sim.compiled``).
 KERNEL_ABOVE = sensing.PAIRWISE_MAX
 #: The bearing limit of "ahead" (+-90 degrees).
 HALF_PI = np.pi / 2

@@ -25,6 +25,7 @@ import numpy as np
 
 from shapec.compiler.ir import Organism
 from shapec.errors import InfeasibleError
+from shapec.formers.dam import compiled
 from shapec.formers.dam.arena import Arena, Pose, layout, start_poses, swarm_size
 from shapec.formers.dam.channels import channels_for
 from shapec.formers.dam.config import DamConfig
@@ -99,6 +100,7 @@ class Harness:
                 + ")"
             )
         self.n = n
+        compiled.prepare(n)  # the compiled kernels, if this run repays them
         start_rng, stream_rng, fault_rng, field_rng = _children(rng)
         self.arena = arena = layout(cfg, n, _cells(org, source), grid, field_rng)
         self.width, self.height = arena.width, arena.height

@@ -36,6 +36,7 @@ from shapec.formers.dam.docking import docked_cells
 from shapec.formers.dam.faults import FaultSpec
 from shapec.lattice import Cell, heading_angle
 from shapec.sim import sensing
+from shapec.sim.compiled import loaded as kernels_loaded
 from shapec.sim.world import World
 from shapec.trace import Event, SimTrace
 
@@ -44,7 +45,8 @@ from shapec.trace import Event, SimTrace
 _COUNTED = np.zeros((2, len(STATE_NAMES)), dtype=bool)
 _COUNTED[0, FLOCKING] = True
 _COUNTED[1, LOCATE_BEACON : DOCKING + 1] = True
-#: Above this many robots the counts run as compiled loops (numba is loaded by then).
+#: Above this many robots the counts run as compiled loops (numba is loaded by then), and below
+#: too in a process that has loaded the kernels (``shapec.sim.compiled``).
 KERNEL_ABOVE = sensing.PAIRWISE_MAX
 
 #: Controller states of a robot that is part of the organism.
@@ -134,7 +136,7 @@ class Metrics:
         self.ticks_flock, self.ticks_recruit = self._ticks
         self.dist_flock, self.dist_recruit = self._dist
         self._in = np.zeros((2, n), dtype=bool)  # this tick's states (count_states)
-        self._compiled = n > KERNEL_ABOVE
+        self._compiled = n > KERNEL_ABOVE or kernels_loaded()
         if self._compiled:
             kernels.load()  # in the setup, not in the first tick
         self._last_dist = world.distance_travelled()
