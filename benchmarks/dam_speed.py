@@ -17,13 +17,17 @@ columns are the process' own time (``time.process_time``): on a machine shared w
 work they measure the step, where the wall clock also measures the waiting. Targets (issue
 22): the step within 1.3x the bare step at 1,000 robots and above, 30 robots at least 300x real
 time, 10,000 robots at least 5x with setup within 10 s and at most 4 GB.
-``--parts N`` runs the row of N robots once more with each part of the control tick timed on
-the thread's CPU clock (the world's steps, the sensor frame, the channels, the controllers'
-states (and within Flocking the refills of the robots' random blocks), the metrics):
-microseconds per tick and share of the tick.
+``--compiled`` runs each row as a sweep's worker would: the compiled kernels (numba) load in the
+run's setup (the setup column counts it) and the run uses them at any size (the same run, bit
+for bit); without it a row of at most 200 robots whose time limit does not repay the load
+(``shapec.formers.dam.compiled``) runs the numpy paths. ``--parts N`` runs the row of N
+robots once more with each part of the control tick timed on the thread's CPU clock (the
+world's steps, the sensor frame, the channels, the controllers' states (and within Flocking
+the refills of the robots' random blocks), the metrics): microseconds per tick and share of
+the tick.
 
     python benchmarks/dam_speed.py [--robots 30 300 1000 3000 10000] [--timeout S] [--seed 0]
-        [--gear DEPTH ...] [--gear-timeout 100] [--progress S] [--parts N]
+        [--gear DEPTH ...] [--gear-timeout 100] [--progress S] [--parts N] [--compiled]
 """
 
 from __future__ import annotations
@@ -53,6 +57,7 @@ from shapec.formers.dam.harness import Harness
 from shapec.formers.dam.metrics import Metrics
 from shapec.formers.dam.sensors import Sensors
 from shapec.formers.dam.streams import Streams
+from shapec.sim import compiled
 from shapec.sim import world as sim_world
 from shapec.sim.world import World
 
@@ -226,9 +231,14 @@ def main() -> None:
                     help="time the parts of the control tick at N robots (thread CPU clock)")
     ap.add_argument("--no-overlap", action="store_true",
                     help="no second thread in the world's step (the same run, bit for bit)")
+    ap.add_argument("--compiled", action="store_true",
+                    help="each row's process acts as a sweep worker: it loads the compiled "
+                         "kernels in the run's setup (counted there) and uses them at any size")
     ap.add_argument("--one", type=int, default=0, help=argparse.SUPPRESS)  # a child's row
     args = ap.parse_args()
     sim_world.OVERLAP = not args.no_overlap
+    if args.compiled:
+        compiled.many_runs()
     if args.parts:
         parts_row(args.parts, args.timeout or default_timeout(args.parts), args.seed,
                   args.approach)  # fmt: skip
@@ -241,7 +251,8 @@ def main() -> None:
     for n in args.robots:
         child = [sys.executable, __file__, "--one", str(n), "--seed", str(args.seed),
                  "--approach", args.approach, "--timeout", str(args.timeout),
-                 *(["--no-overlap"] if args.no_overlap else [])]  # fmt: skip
+                 *(["--no-overlap"] if args.no_overlap else []),
+                 *(["--compiled"] if args.compiled else [])]  # fmt: skip
         out = subprocess.run(child, check=True, capture_output=True, text=True).stdout
         print(line(json.loads(out.splitlines()[-1])), flush=True)
     if args.gear:

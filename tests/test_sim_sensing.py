@@ -208,6 +208,19 @@ def test_frame_readings_equal_the_separate_sensors_bit_for_bit(n: int, modules: 
         poses[modules:, :2] += 0.3 * step
 
 
+@pytest.mark.parametrize(("n", "modules"), [(30, 0), (30, 1), (40, 9), (40, 40), (10, 3)])
+def test_the_numpy_frame_equals_the_separate_sensors_bit_for_bit(n: int, modules: int) -> None:
+    """``frame_numpy`` (a small swarm's frame before the kernels are loaded: one (2, N, N) sum,
+    one arctan2 and one wrap) gives the separate functions' floats to the bit."""
+    poses, docked, normals, side = _swarm(n, modules, n + modules)
+    for step in range(2):
+        got = sensing.frame_numpy(poses, 2.5, docked, (side, side), normals)
+        want = _composed(poses, docked, normals, side, side)
+        for g, w in zip(got, want, strict=True):
+            assert np.array_equal(np.ascontiguousarray(g).view(np.int64), w.view(np.int64))
+        poses[modules:, :2] += 0.3 * step
+
+
 def test_a_small_run_does_not_load_numba() -> None:
     """Up to PAIRWISE_MAX robots a fresh process keeps the numpy frame: numba's import and
     first load (about 0.5-1 s of CPU and 100 MB) cost more than a small run's frames save."""

@@ -100,7 +100,7 @@ class Harness:
                 + ")"
             )
         self.n = n
-        compiled.prepare(n)  # the compiled kernels, if this run repays them
+        compiled.prepare(n, cfg.timeout / cfg.control_period)  # the kernels, if repaid
         start_rng, stream_rng, fault_rng, field_rng = _children(rng)
         self.arena = arena = layout(cfg, n, _cells(org, source), grid, field_rng)
         self.width, self.height = arena.width, arena.height
