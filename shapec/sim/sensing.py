@@ -11,6 +11,7 @@ in [-pi, pi).
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -574,15 +575,20 @@ class _Buffers:
         return self._arena[1]
 
 
-_BUFFERS: dict[int, _Buffers] = {}
+#: Each thread's ``_Buffers`` by swarm size (a Dask worker runs its runs in threads: two runs
+#: of one size must not share the arrays they write).
+_LOCAL = threading.local()
 
 
 def _buffers(n: int) -> _Buffers:
-    got = _BUFFERS.get(n)
+    kept: dict[int, _Buffers] | None = getattr(_LOCAL, "buffers", None)
+    if kept is None:
+        kept = _LOCAL.buffers = {}
+    got = kept.get(n)
     if got is None:
-        if len(_BUFFERS) > 8:
-            _BUFFERS.clear()
-        got = _BUFFERS[n] = _Buffers(n)
+        if len(kept) > 8:
+            kept.clear()
+        got = kept[n] = _Buffers(n)
     return got
 
 
