@@ -11,6 +11,8 @@ turning away from a passive wall it may follow it for a while. ``Flocking`` is t
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from shapec.formers.dam import kernels
@@ -181,13 +183,34 @@ class Flocking:
         if not _any(follow):
             return
         follow &= sensors.wall_dist < 2.0 * c.wall_follow_distance
-        if not _any(follow):
+        few = np.flatnonzero(follow)
+        if len(few) == 0:
+            return
+        if len(few) <= _FEW:
+            self._follow_few(few.tolist(), sensors, act)
             return
         side = self.follow_side
         heading_error = wrap_array(sensors.wall_bearing - side * HALF_PI)
         w = c.wall_follow_gain * heading_error
         w = w + side * c.wall_follow_gain_d * (sensors.wall_dist - c.wall_follow_distance)
         np.copyto(act.w, np.minimum(np.maximum(w, -c.max_turn), c.max_turn), where=follow)
+
+    def _follow_few(self, few: list[int], sensors: SensorFrame, act: Actions) -> None:
+        """``_follow_walls``' turn for a few robots, in Python floats: the same IEEE operations
+        in the same order as its numpy expressions (Python's float ``%`` is numpy's
+        ``remainder`` to the bit, and ``min``/``max`` pass a NaN on as ``minimum``/``maximum``
+        do), without a dozen numpy calls over all robots for two or three of them."""
+        c = self.cfg
+        gain, gain_d = c.wall_follow_gain, c.wall_follow_gain_d
+        near, top = c.wall_follow_distance, c.max_turn
+        bearing, dist, sides, out = (sensors.wall_bearing, sensors.wall_dist, self.follow_side,
+                                     act.w)  # fmt: skip
+        for i in few:
+            side = sides.item(i)
+            error = (bearing.item(i) - side * HALF_PI + _PI) % _TWO_PI - _PI  # wrap_array's
+            w = gain * error
+            w = w + side * gain_d * (dist.item(i) - near)
+            out[i] = min(max(w, -top), top)
 
 
 #: Above this many robots Flocking and Recover run as one compiled kernel (numba is loaded by
@@ -199,3 +222,7 @@ KERNEL_ABOVE = sensing.PAIRWISE_MAX
 HALF_PI = np.pi / 2
 #: Whether a mask holds a robot (``count_nonzero``: a quarter of ``ndarray.any``'s cost here).
 _any = np.count_nonzero
+#: Up to this many wall followers their turn is computed in Python floats (``_follow_few``).
+_FEW = 8
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
