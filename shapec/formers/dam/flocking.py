@@ -11,6 +11,8 @@ turning away from a passive wall it may follow it for a while. ``Flocking`` is t
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from shapec.formers.dam import kernels
@@ -19,6 +21,7 @@ from shapec.formers.dam.fsm import FLOCKING, RECOVER, Actions, SensorFrame
 from shapec.formers.dam.streams import Streams
 from shapec.lattice import wrap_array
 from shapec.sim import sensing
+from shapec.sim.compiled import loaded as kernels_loaded
 
 
 class Flocking:
@@ -44,7 +47,7 @@ class Flocking:
 
     def _flock_and_recover(self, t: float, tick: int, sensors: SensorFrame, act: Actions) -> None:
         col = self.streams.column(tick)  # every tick: the blocks are drawn as they always were
-        if self.n <= KERNEL_ABOVE:
+        if self.n <= KERNEL_ABOVE and not kernels_loaded():
             self._flock_numpy(t, tick, col, sensors, act)
             return
         params = self._flock_params
@@ -180,7 +183,11 @@ class Flocking:
         if not _any(follow):
             return
         follow &= sensors.wall_dist < 2.0 * c.wall_follow_distance
-        if not _any(follow):
+        few = np.flatnonzero(follow)
+        if len(few) == 0:
+            return
+        if len(few) <= _FEW:
+            self._follow_few(few.tolist(), sensors, act)
             return
         side = self.follow_side
         heading_error = wrap_array(sensors.wall_bearing - side * HALF_PI)
@@ -188,12 +195,34 @@ class Flocking:
         w = w + side * c.wall_follow_gain_d * (sensors.wall_dist - c.wall_follow_distance)
         np.copyto(act.w, np.minimum(np.maximum(w, -c.max_turn), c.max_turn), where=follow)
 
+    def _follow_few(self, few: list[int], sensors: SensorFrame, act: Actions) -> None:
+        """``_follow_walls``' turn for a few robots, in Python floats: the same IEEE operations
+        in the same order as its numpy expressions (Python's float ``%`` is numpy's
+        ``remainder`` to the bit, and ``min``/``max`` pass a NaN on as ``minimum``/``maximum``
+        do), without a dozen numpy calls over all robots for two or three of them."""
+        c = self.cfg
+        gain, gain_d = c.wall_follow_gain, c.wall_follow_gain_d
+        near, top = c.wall_follow_distance, c.max_turn
+        bearing, dist, sides, out = (sensors.wall_bearing, sensors.wall_dist, self.follow_side,
+                                     act.w)  # fmt: skip
+        for i in few:
+            side = sides.item(i)
+            error = (bearing.item(i) - side * HALF_PI + _PI) % _TWO_PI - _PI  # wrap_array's
+            w = gain * error
+            w = w + side * gain_d * (dist.item(i) - near)
+            out[i] = min(max(w, -top), top)
+
 
 #: Above this many robots Flocking and Recover run as one compiled kernel (numba is loaded by
 #: the sensing of those swarms anyway; below, its import and first load, about 0.9 s of CPU,
-#: cost more than a run saves).
+#: cost more than a short run saves), and below too in a process that has loaded the kernels
+#: (``shapec.sim.compiled``).
 KERNEL_ABOVE = sensing.PAIRWISE_MAX
 #: The bearing limit of "ahead" (+-90 degrees).
 HALF_PI = np.pi / 2
 #: Whether a mask holds a robot (``count_nonzero``: a quarter of ``ndarray.any``'s cost here).
 _any = np.count_nonzero
+#: Up to this many wall followers their turn is computed in Python floats (``_follow_few``).
+_FEW = 8
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
