@@ -14,7 +14,15 @@ from shapec.compiler.load import compile_file
 from shapec.errors import InfeasibleError, OptionError, ShapecError
 from shapec.formers.dam.arena import Arena, line_starts, random_starts, swarm_size
 from shapec.formers.dam.config import DamConfig
-from shapec.formers.dam.fit import MAP_BYTES, check_fit, run_bytes, start_capacity
+from shapec.formers.dam.fit import (
+    MAP_BYTES,
+    RECORD_BYTES,
+    ROBOT_BYTES,
+    TRACE_BYTES,
+    check_fit,
+    run_bytes,
+    start_capacity,
+)
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -94,3 +102,104 @@ def test_the_estimate_counts_the_organism_maps() -> None:
     cfg = DamConfig(timeout=600.0)
     per_module = [run_bytes(cfg, 2000, m + 1) - run_bytes(cfg, 2000, m) for m in (10, 1000, 5000)]
     assert per_module[0] == per_module[1] == per_module[2] == MAP_BYTES > 0
+
+
+def _between(cfg: DamConfig, robots: int, modules: int) -> int:
+    """Memory that holds the run without its recording but not with it."""
+    bare = run_bytes(cfg, robots, modules, record=False)
+    recorded = run_bytes(cfg, robots, modules, record=True)
+    assert bare + RECORD_BYTES * robots <= recorded  # the recording's columns are counted
+    return (bare + recorded) // 2
+
+
+def test_a_run_refused_for_its_recording_fits_without_it() -> None:
+    """The memory rule counts the recording's columns only for a run that records: a memory
+    between the two refuses the recorded run, names --no-record as a way out, and takes the
+    same run without recording."""
+    gear = compile_file(EXAMPLES / "gear.org")
+    cfg = DamConfig(robots=2000, timeout=600.0)
+    available = _between(cfg, 2000, len(gear))
+    with pytest.raises(OptionError) as err:
+        check_fit(gear, cfg, available=available, record=True)
+    text = str(err.value)
+    bare = run_bytes(cfg, 2000, len(gear), record=False)
+    assert text.startswith("error: --robots: 2000 robots do not fit: a 600 s run needs about ")
+    assert "GB of memory with its recording" in text and "a shorter --timeout needs less" in text
+    assert f"with --no-record these 2000 fit (about {bare / 1e9:.1f} GB, no recording)" in text
+    largest = int(text.split("at most ")[1].split()[0])  # fewer robots: the recorded run fits
+    assert run_bytes(cfg, largest, len(gear)) <= available < run_bytes(cfg, largest + 1, len(gear))
+    check_fit(gear, cfg, available=available, record=False)
+
+
+def test_no_record_is_named_only_when_it_alone_fits() -> None:
+    gear = compile_file(EXAMPLES / "gear.org")
+    cfg = DamConfig(robots=2000, timeout=600.0)
+    available = run_bytes(cfg, 2000, len(gear), record=False) - 1
+    for record in (True, False):
+        with pytest.raises(OptionError) as err:
+            check_fit(gear, cfg, available=available, record=record)
+        text = str(err.value)
+        assert "--no-record" not in text and "at most " in text
+        assert ("with its recording" in text) is record
+
+
+def test_the_estimate_without_recording_counts_the_trace_alone() -> None:
+    cfg = DamConfig(timeout=600.0)
+    samples = 600 / cfg.sample_period + 2
+    per_robot = [run_bytes(cfg, 1001, 50, record=r) - run_bytes(cfg, 1000, 50, record=r)
+                 for r in (False, True)]  # fmt: skip
+    assert per_robot == [ROBOT_BYTES + TRACE_BYTES * samples,
+                         ROBOT_BYTES + (TRACE_BYTES + RECORD_BYTES) * samples]  # fmt: skip
+
+
+def test_the_cli_refuses_a_recorded_run_and_starts_it_with_no_record(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``shapec form`` hands --no-record to the rule: with a memory (the rule's, not the
+    machine's) between the two, the recorded run exits 2 with the message and no traceback,
+    and the same run with --no-record starts (and times out at its 1 s limit: exit 1)."""
+    from shapec.cli import main
+    from shapec.formers.dam import fit
+
+    snake = compile_file(EXAMPLES / "snake.org")
+    memory = _between(DamConfig(timeout=1.0), 30, len(snake))
+    monkeypatch.setattr(fit, "available_memory", lambda: memory)
+    argv = ["shapec", "form", str(EXAMPLES / "snake.org"), "--timeout", "1", "--quiet",
+            "--out", str(tmp_path)]  # fmt: skip
+    monkeypatch.setattr("sys.argv", argv)
+    with pytest.raises(SystemExit) as done:
+        main.run()
+    err = capsys.readouterr().err
+    assert done.value.code == 2 and "Traceback" not in err
+    assert err.startswith("error: --robots: 30 robots do not fit: a 1 s run needs about")
+    assert "with its recording" in err and "with --no-record these 30 fit" in err
+    assert not list(tmp_path.iterdir())  # refused before anything ran
+    monkeypatch.setattr("sys.argv", [*argv, "--no-record"])
+    with pytest.raises(SystemExit) as done:
+        main.run()
+    out = capsys.readouterr().out
+    assert done.value.code == 1 and out.startswith("snake: timeout: 1 of 6 docked"), out
+    assert [p.name for p in tmp_path.iterdir()] == ["snake-dam-s0"]
+
+
+def test_a_sweep_checks_memory_as_it_records(tmp_path: Path, monkeypatch) -> None:
+    """A sweep records only with --record: its up-front check counts the recording then."""
+    from shapec.experiments.checks import check_runs
+    from shapec.experiments.spec import expand
+    from shapec.experiments.spec_file import SpecError, parse_spec
+    from shapec.formers.dam import fit
+
+    snake = compile_file(EXAMPLES / "snake.org")
+    monkeypatch.setattr(fit, "available_memory", lambda: _between(DamConfig(), 30, len(snake)))
+    text = f"""
+organisms = [{{ name = "snake" }}]
+seeds = [0]
+[[algorithms]]
+name = "dam"
+options = {{ timeout = 400 }}
+"""
+    runs = list(expand(parse_spec(text, tmp_path / "sweep.toml")))
+    assert check_runs(runs) == 1  # not recorded: fits
+    with pytest.raises(SpecError) as err:
+        check_runs(runs, record=True)
+    assert "with --no-record these 30 fit" in str(err.value)

@@ -62,7 +62,8 @@ def _run(algo: str, options: Any, values: dict[str, Any]) -> int:
             values[key] = resolve_file(values[key], (suffix,))
     task = load_task(files[0], from_file=values["from_file"], map_file=values["map_file"],
                      robots=values["robots"], seed=values["seed"],
-                     order=getattr(options, "order", "written"), also=files[1:])  # fmt: skip
+                     order=getattr(options, "order", "written"), also=files[1:],
+                     record=not values["no_record"])  # fmt: skip
     rng = np.random.default_rng(values["seed"])
     problem = former.prepare(task, options, rng)
     for line in registry.warnings(algo, task, problem, options):

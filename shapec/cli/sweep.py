@@ -145,7 +145,7 @@ def sweep(
     spec = apply_flags(spec, flags, Path.cwd() if spec is None else base)
     out_dir = out if out is not None else DEFAULT_SWEEPS_DIR / spec.name
     if dry_run:
-        _dry_run(spec, out_dir)
+        _dry_run(spec, out_dir, record)
         return
     from shapec.cli.progress import check_mode
 
@@ -194,12 +194,12 @@ def _run(
                          on_row=counter.row)  # fmt: skip
 
 
-def _dry_run(spec: SweepSpec, out_dir: Path) -> None:
+def _dry_run(spec: SweepSpec, out_dir: Path, record: bool) -> None:
     from shapec.experiments.checks import check_runs
     from shapec.experiments.spec import iter_runs
     from shapec.experiments.table import read_rows
 
-    check_runs(iter_runs(spec))  # the same checks as a real sweep: it would refuse these
+    check_runs(iter_runs(spec), record)  # the same checks as a real sweep: it would refuse these
     table = out_dir / "results.csv"
     done = {r["key"] for r in read_rows(table)} if table.is_file() else set()
     total = finished = 0

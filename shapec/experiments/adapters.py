@@ -121,15 +121,16 @@ def run_options(run: RunSpec) -> tuple[Any, dict[str, Any], Path | None]:
     return options, extras, source
 
 
-def check_run(run: RunSpec) -> None:
+def check_run(run: RunSpec, *, record: bool = False) -> None:
     """Build what ``run_former`` builds before forming (options, organisms, the prepared
-    problem), so a sweep refuses a bad run before any runs (``shapec.experiments.checks``)."""
+    problem), so a sweep refuses a bad run before any runs (``shapec.experiments.checks``);
+    ``record``: whether the sweep records its runs."""
     from shapec import ranges
 
     if run.robots is not None:
         ranges.robots("robots", run.robots)
     ranges.seed("seeds", run.seed)
-    _prepare(run)
+    _prepare(run, record)
 
 
 def deadline(run: RunSpec, options: Any, started: float) -> float | None:
@@ -148,7 +149,7 @@ def run_former(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
     """One run of the former ``run.algo``: its statistics as one flat row."""
     started = time.perf_counter()
     former = registry.get(run.algo)
-    options, task, problem, rng = _prepare(run)
+    options, task, problem, rng = _prepare(run, ctx.record_path is not None)
     result = former.form(problem, options, deadline(run, options, started), rng)
     if ctx.record_path is not None and result.trace is not None and result.info is not None:
         from shapec.record import record_run
@@ -159,8 +160,11 @@ def run_former(run: RunSpec, ctx: RunContext) -> dict[str, Any]:
     return row(result, task)
 
 
-def _prepare(run: RunSpec) -> tuple[Any, FormTask, Any, np.random.Generator]:
-    """The run's options, task, prepared problem and generator, ready to form."""
+def _prepare(
+    run: RunSpec, record: bool = False
+) -> tuple[Any, FormTask, Any, np.random.Generator]:
+    """The run's options, task, prepared problem and generator, ready to form (``record``:
+    whether it will be recorded)."""
     from shapec.compiler.load import compile_file
 
     options, extras, source_path = run_options(run)
@@ -172,7 +176,7 @@ def _prepare(run: RunSpec) -> tuple[Any, FormTask, Any, np.random.Generator]:
                           f"(several: {', '.join(registry.several())})")  # fmt: skip
     task = FormTask(
         organism, compile_file(source_path) if source_path else None,
-        robots=run.robots, seed=run.seed, source_file=source_path, extra=also,
+        robots=run.robots, seed=run.seed, source_file=source_path, extra=also, record=record,
     )  # fmt: skip
     rng = np.random.default_rng(run.seed)
     problem = _sweep_problem(run, task, options, extras, rng)

@@ -1,6 +1,7 @@
 """Check every run of a sweep before any of them starts: options, placements, organisms.
 
-Each registered algorithm names a checker (``Algorithm.checker``, ``"module:function"``) that
+Each registered algorithm names a checker (``Algorithm.checker``, ``"module:function"``,
+called as ``check(run, record=...)``: whether the sweep records its runs) that
 builds what its run function would build (configuration, faults, problem) without running,
 so a bad option is one error at ``--dry-run`` or before the first file is written, not a
 ``crashed`` row per run. Runs that differ only in their seed are checked once.
@@ -21,7 +22,7 @@ from shapec.experiments.spec_file import SpecError
 SHOWN = 10
 
 
-def _checker(run: RunSpec) -> Callable[[RunSpec], Any] | None:
+def _checker(run: RunSpec) -> Callable[..., Any] | None:
     algo = lookup(run.algo)
     if algo is None or algo.runner != run.runner or algo.checker is None:
         return None  # a custom runner checks what it likes, when it runs
@@ -29,13 +30,14 @@ def _checker(run: RunSpec) -> Callable[[RunSpec], Any] | None:
     return getattr(importlib.import_module(module), attr)
 
 
-def problem(run: RunSpec) -> str | None:
-    """What is wrong with ``run``'s options (None: nothing)."""
+def problem(run: RunSpec, record: bool = False) -> str | None:
+    """What is wrong with ``run``'s options (None: nothing); ``record``: whether the sweep
+    records its runs (a run's memory check counts the recording only then)."""
     check = _checker(run)
     if check is None:
         return None
     try:
-        check(run)
+        check(run, record=record)
     except ShapecError as err:
         return str(err).splitlines()[0].removeprefix("error: ")
     except (ValueError, TypeError, KeyError, OSError) as err:  # what the run would crash with
@@ -43,8 +45,9 @@ def problem(run: RunSpec) -> str | None:
     return None
 
 
-def check_runs(runs: Iterable[RunSpec]) -> int:
-    """Check the runs (streamed); return how many; raise one ``SpecError`` listing problems."""
+def check_runs(runs: Iterable[RunSpec], record: bool = False) -> int:
+    """Check the runs (streamed; ``record``: the sweep records them); return how many; raise
+    one ``SpecError`` listing problems."""
     seen: set[str] = set()
     problems: dict[str, str] = {}  # message -> first run label
     n = 0
@@ -56,7 +59,7 @@ def check_runs(runs: Iterable[RunSpec]) -> int:
         if key in seen:
             continue
         seen.add(key)
-        message = problem(run)
+        message = problem(run, record)
         if message is not None and message not in problems:
             where = [run.organism_name, run.algo_label]
             where += [f"robots={run.robots}"] if run.robots is not None else []

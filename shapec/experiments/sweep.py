@@ -80,7 +80,7 @@ def run_sweep(
     it is held are ``sweep.json`` (atomically) and the table written.
     """
     runs = expand(spec)
-    check_runs(runs)
+    check_runs(runs, record)
     if cluster is not None:  # a bad address is refused before the folder is touched
         from shapec.experiments.dask_backend import check_cluster
 

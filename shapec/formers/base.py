@@ -84,6 +84,9 @@ class FormTask:
     map_file: Path | None = None
     #: further organisms formed at once from the same swarm (``shapec form A.org B.org``)
     extra: tuple[Organism, ...] = ()
+    #: whether the run will be recorded: a former that checks the run's memory up front
+    #: counts the recording only then (``--no-record``, a sweep without ``--record``)
+    record: bool = True
 
     @property
     def organisms(self) -> tuple[Organism, ...]:

@@ -20,10 +20,11 @@ def load_task(
     seed: int = 0,
     order: str = "written",
     also: Sequence[Path] = (),
+    record: bool = True,
 ) -> FormTask:
     """Compile the sources and read the map (ShapecError with FILE:LINE:COL on bad input);
     ``order="formable"`` re-orders the goal's siblings (``compiler.order``); ``also``: further
-    organisms formed at once (``FormTask.extra``)."""
+    organisms formed at once (``FormTask.extra``); ``record``: whether the run is recorded."""
     from shapec.compiler.load import compile_file
     from shapec.maps import read_map
 
@@ -32,5 +33,5 @@ def load_task(
     grid = read_map(map_file) if map_file is not None else None
     return FormTask(
         organism, source, grid, robots, seed, file=file, source_file=from_file,
-        map_file=map_file, extra=tuple(compile_file(f, order) for f in also),
+        map_file=map_file, extra=tuple(compile_file(f, order) for f in also), record=record,
     )  # fmt: skip

@@ -7,14 +7,15 @@ area (measured here: 0.69-0.72 on 30 x 30 and 60 x 60 arenas), so the rule accep
 ``RANDOM_FILL`` (0.5) of a ``start_clearance``² each. The thesis' lines hold as many robots as
 lines fit between the walls, a pair at a time. Memory: the world, controllers and streams
 take about ``ROBOT_BYTES`` a robot (10 KB measured at 2,000 and 10,000 robots, and the
-streams' blocks of uniforms), every trace sample about ``SAMPLE_BYTES`` a robot (the
-samples, 13 bytes: float32 poses and int8 states, and the recording's columns as they are
-written, about 55 bytes measured on a 10,000-robot, 3,000-sample recording), and the
-members' organism maps about ``MAP_BYTES`` a module (linear: the organism's facts are
-shared, ``shapec.formers.dam.member_map``), checked against the memory the system has
-available. A swarm that does not fit is refused with the reason and the largest swarm that
-fits, or when not even the organism's own robots fit, the longest ``--timeout`` that does
-(``OptionError``: exit 2, no traceback).
+streams' blocks of uniforms), every trace sample ``TRACE_BYTES`` a robot (13 bytes: float32
+poses and int8 states, with the allocator's slack), and a run that is recorded
+``RECORD_BYTES`` a robot a sample more (the recording's columns, made from the trace when
+the run ends, beside it), and the members' organism maps about ``MAP_BYTES`` a module
+(linear: the organism's facts are shared, ``shapec.formers.dam.member_map``), checked against
+the memory the system has available. The figures: ``benchmarks/dam_fit_memory.py``. A swarm
+that does not fit is refused with the reason and the largest swarm that fits, or when not
+even the organism's own robots fit, the longest ``--timeout`` that does, and ``--no-record``
+when the run fits without its recording (``OptionError``: exit 2, no traceback).
 """
 
 from __future__ import annotations
@@ -37,8 +38,12 @@ from shapec.maps import GridMap
 RANDOM_FILL = 0.5
 #: Memory a robot takes besides its trace: pymunk bodies and joints, controller rows, streams.
 ROBOT_BYTES = 32_000
-#: Memory a robot takes per trace sample at the run's peak (samples, trace, recording).
-SAMPLE_BYTES = 70
+#: Memory a robot takes per trace sample: its float32 pose and int8 state (13 bytes) and the
+#: allocator's slack around them.
+TRACE_BYTES = 13
+#: Memory a robot takes per trace sample more when the run is recorded: the recording's
+#: columns, built from the whole trace when the run ends, while the trace is still held.
+RECORD_BYTES = 55
 #: Memory a module takes in the members' organism maps: its fact in the organism's shared
 #: table and its member's map, whose runs grow with the organism's depth
 #: (``benchmarks/dam_memory.py``: 0.86 KB a module at 787 docked of block30, 1.0 KB at 1,459
@@ -54,78 +59,84 @@ def check_fit(
     grid: GridMap | None = None,
     available: int | None = None,
     robots: int | None = None,
+    record: bool = True,
 ) -> None:
     """Refuse (``OptionError`` on ``--robots``) a swarm whose start poses do not fit in its
     arena or whose run does not fit in ``available`` bytes (default: the system's available
     memory), naming the reason and the largest swarm that fits. ``robots``: the swarm when
-    another rule sizes it (several organisms)."""
+    another rule sizes it (several organisms); ``record``: whether the run is recorded (its
+    recording's columns count only then)."""
     n = robots if robots is not None else swarm_size(cfg, org, source)
     cells = list(org.cells()) + (list(source.cells()) if source else [])
     need = max(len(org), len(source) if source else 0)
     memory = available if available is not None else available_memory()
-    why = _misfit(cfg, n, len(org), cells, grid, memory)
+    fit = _Fit(cfg, len(org), cells, grid, memory, record)
+    why = fit.misfit(n)
     if not why:
         return
-    largest = _largest(cfg, need, n, len(org), cells, grid, memory)
+    largest = _largest(fit, need, n)
     if largest:
         hint = f"at most {largest} robots fit"
     else:
         hint = f"no swarm of at least the {need} robots the organism needs fits"
-        longest = longest_timeout(cfg, n, len(org), memory) if memory is not None else 0.0
-        if longest > 0 and not _misfit(cfg, n, len(org), cells, grid, None):
+        longest = longest_timeout(cfg, n, len(org), memory, record=record) if memory else 0.0
+        if longest > 0 and not fit.misfit(n, arena_only=True):
             hint += f"; a --timeout of at most {longest:g} s fits these {n}"
+    if record and not fit.misfit(n, record=False):
+        bare = run_bytes(cfg, n, len(org), record=False)
+        hint += f"; with --no-record these {n} fit (about {bare / 1e9:.1f} GB, no recording)"
     raise OptionError("--robots", f"{n} robots do not fit: {why}; {hint}")
 
 
-def _misfit(
-    cfg: DamConfig,
-    n: int,
-    modules: int,
-    cells: list[Cell],
-    grid: GridMap | None,
-    memory: int | None,
-) -> str:
-    """Why ``n`` robots do not fit ("" when they do)."""
-    width, height = arena_size(cfg, n, cells)
-    free = n - 1  # the seed stands on its cell; every other robot needs a start pose
-    room = start_capacity(cfg, width, height, cells, grid)
-    if free > room:
-        how = "on the start lines" if cfg.start == "lines" else "at random start poses"
-        return (
-            f"the {width:g} x {height:g} arena holds about {room} free robots {how} "
-            f"(start_clearance {cfg.start_clearance:g})"
-        )
-    if memory is not None:
-        bytes_needed = run_bytes(cfg, n, modules)
-        if bytes_needed > memory:
+class _Fit:
+    """One swarm's world and memory, asked whether ``n`` robots of it fit."""
+
+    def __init__(
+        self,
+        cfg: DamConfig,
+        modules: int,
+        cells: list[Cell],
+        grid: GridMap | None,
+        memory: int | None,
+        record: bool,
+    ) -> None:
+        self.cfg, self.modules, self.cells, self.grid = cfg, modules, cells, grid
+        self.memory, self.record = memory, record
+
+    def misfit(self, n: int, *, arena_only: bool = False, record: bool | None = None) -> str:
+        """Why ``n`` robots do not fit ("" when they do); ``arena_only``: their start poses
+        alone; ``record``: as if the run were (or were not) recorded."""
+        cfg = self.cfg
+        width, height = arena_size(cfg, n, self.cells)
+        free = n - 1  # the seed stands on its cell; every other robot needs a start pose
+        room = start_capacity(cfg, width, height, self.cells, self.grid)
+        if free > room:
+            how = "on the start lines" if cfg.start == "lines" else "at random start poses"
             return (
-                f"a {cfg.timeout_for(modules):g} s run needs about "
-                f"{bytes_needed / 1e9:.1f} GB of memory, {memory / 1e9:.1f} GB are available "
-                "(a shorter --timeout needs less)"
+                f"the {width:g} x {height:g} arena holds about {room} free robots {how} "
+                f"(start_clearance {cfg.start_clearance:g})"
             )
-    return ""
+        if arena_only or self.memory is None:
+            return ""
+        recorded = self.record if record is None else record
+        bytes_needed = run_bytes(cfg, n, self.modules, record=recorded)
+        if bytes_needed <= self.memory:
+            return ""
+        return (
+            f"a {cfg.timeout_for(self.modules):g} s run needs about {bytes_needed / 1e9:.1f} GB "
+            f"of memory{' with its recording' if recorded else ''}, "
+            f"{self.memory / 1e9:.1f} GB are available (a shorter --timeout needs less)"
+        )
 
 
-def _largest(
-    cfg: DamConfig,
-    need: int,
-    n: int,
-    modules: int,
-    cells: list[Cell],
-    grid: GridMap | None,
-    memory: int | None,
-) -> int:
+def _largest(fit: _Fit, need: int, n: int) -> int:
     """The largest swarm from ``need`` up to ``n`` robots that fits (0 if none does)."""
-
-    def fits(k: int) -> bool:
-        return not _misfit(cfg, k, modules, cells, grid, memory)
-
-    if not fits(need):
+    if fit.misfit(need):
         return 0
     lo, hi = need, n  # fits(lo), not fits(hi)
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        lo, hi = (mid, hi) if not fit.misfit(mid) else (lo, mid)
     return lo
 
 
@@ -159,21 +170,33 @@ def _organism_area(cells: list[Cell]) -> float:
     return float(ndimage.binary_dilation(img, np.ones((5, 5), dtype=bool)).sum())
 
 
-def run_bytes(cfg: DamConfig, robots: int, modules: int) -> int:
+def sample_bytes(record: bool = True) -> int:
+    """Memory a robot takes per trace sample: the trace's, and the recording's if recorded."""
+    return TRACE_BYTES + (RECORD_BYTES if record else 0)
+
+
+def run_bytes(cfg: DamConfig, robots: int, modules: int, *, record: bool = True) -> int:
     """Peak memory of a run of ``robots`` robots to its time limit, estimated: the robots,
-    their trace samples (and the recording's columns) and the members' organism maps."""
+    their trace samples (and, ``record``, the recording's columns) and the members'
+    organism maps."""
     samples = math.ceil(cfg.timeout_for(modules) / cfg.sample_period) + 2
-    return robots * (ROBOT_BYTES + SAMPLE_BYTES * samples) + modules * MAP_BYTES
+    return robots * (ROBOT_BYTES + sample_bytes(record) * samples) + modules * MAP_BYTES
 
 
-def longest_timeout(cfg: DamConfig, robots: int, modules: int, memory: int) -> float:
+def longest_timeout(
+    cfg: DamConfig, robots: int, modules: int, memory: int, *, record: bool = True
+) -> float:
     """The longest time limit (whole seconds) whose run of ``robots`` robots fits in
     ``memory`` bytes by ``run_bytes``; 0 if none does."""
-    samples = (memory - robots * ROBOT_BYTES - modules * MAP_BYTES) // (robots * SAMPLE_BYTES)
+    per_sample = robots * sample_bytes(record)
+    samples = (memory - robots * ROBOT_BYTES - modules * MAP_BYTES) // per_sample
     longest = math.floor((samples - 2) * cfg.sample_period)
     if longest <= 0:
         return 0.0
-    while longest > 0 and run_bytes(replace(cfg, timeout=float(longest)), robots, modules) > memory:
+    while (
+        longest > 0
+        and run_bytes(replace(cfg, timeout=float(longest)), robots, modules, record=record) > memory
+    ):
         longest -= 1  # the ceiling of the samples: the bound above may be a second long
     return float(longest)
 

@@ -102,7 +102,7 @@ class DamFormer:
             raise OptionError("--seed-at", "several seed places need several organisms")
         cfg = build_config(task, options)
         check_robots(task, cfg)
-        check_fit(task.organism, cfg, source=task.source, grid=task.grid)
+        check_fit(task.organism, cfg, source=task.source, grid=task.grid, record=task.record)
         holds = recruit_holds(task.organism, cfg)
         return DamProblem(task.organism, cfg, faults, task.source, task.grid, task.seed, holds)
 
@@ -119,7 +119,8 @@ class DamFormer:
         first = places.split(";")[0].strip() if places else options.seed_at
         cfg = build_config(task, dataclasses.replace(options, seed_at=first))
         group = group_of(task.organisms, cfg, places)
-        check_fit(group.combined, cfg, grid=task.grid, robots=group_size(cfg, group))
+        check_fit(group.combined, cfg, grid=task.grid, robots=group_size(cfg, group),
+                  record=task.record)  # fmt: skip
         return DamProblem(group.combined, cfg, faults, None, task.grid, task.seed, {}, group)
 
     def form(
