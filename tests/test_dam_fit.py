@@ -191,12 +191,12 @@ def test_a_sweep_checks_memory_as_it_records(tmp_path: Path, monkeypatch) -> Non
 
     snake = compile_file(EXAMPLES / "snake.org")
     monkeypatch.setattr(fit, "available_memory", lambda: _between(DamConfig(), 30, len(snake)))
-    text = f"""
-organisms = [{{ name = "snake" }}]
+    text = """
+organisms = [{ name = "snake" }]
 seeds = [0]
 [[algorithms]]
 name = "dam"
-options = {{ timeout = 400 }}
+options = { timeout = 400 }
 """
     runs = list(expand(parse_spec(text, tmp_path / "sweep.toml")))
     assert check_runs(runs) == 1  # not recorded: fits
