@@ -3,14 +3,17 @@
 Runs ``shapec form ORGANISM --robots N --timeout S --json --quiet`` as a child process, once
 with ``--no-record`` and once recording, for every case, and prints each child's peak resident
 memory (``ru_maxrss`` of that child alone, from ``os.wait4``), the samples its trace took and
-what ``shapec.formers.dam.fit.run_bytes`` estimates for it. Then, per swarm size, the trace's
-bytes a robot a sample (the growth of the ``--no-record`` peak between the shortest and the
-longest limit, over the samples added) and the recording's (the peak with recording minus the
-peak without, at the longest limit, over its samples): the figures behind ``TRACE_BYTES`` and
-``RECORD_BYTES``. A case runs to its limit only if it does not form first: the default gear
-with thousands of robots forms after 1,600 s at the earliest.
+what ``shapec.formers.dam.fit.run_bytes`` estimates for it. First the process alone (snake's
+30 robots for 1 s, both ways: ``BASE_BYTES``, and the recording's fixed cost,
+``RECORD_BASE_BYTES``); then per swarm size the trace's bytes a robot a sample (the growth of
+the unrecorded peak between the shortest and the longest limit over the samples added:
+``TRACE_BYTES``), the recording's (the growth of the peak with recording minus without:
+``RECORD_BYTES``) and the recording's cost all told at the longest limit. A case runs to its
+limit only if it does not form first (gear with thousands of robots forms after 1,600 s at
+the earliest). The runs sample every control tick (``--param sample_period=0.1``), so that
+the trace outgrows the noise of the process' other peaks in short runs.
 
-    python benchmarks/dam_fit_memory.py [--organism gear] [--case ROBOTS:S[,S...] ...]
+    python benchmarks/dam_fit_memory.py [--organism gear] [--case ROBOTS:S,S ...]
         [--seed 0] [--param NAME=VALUE ...]
 """
 
@@ -25,10 +28,8 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from shapec.compiler.load import compile_file
 from shapec.formers.dam.config import DamConfig, apply_params
-from shapec.formers.dam.fit import run_bytes
-from shapec.shipped import resolve_file
+from shapec.formers.dam.fit import run_bytes, sample_period
 
 
 def peak_run(args: list[str], out: Path) -> tuple[float, dict]:
@@ -48,52 +49,72 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--organism", default="gear")
     ap.add_argument("--case", nargs="+", default=["2000:200,800", "10000:20,60"],
-                    help="ROBOTS:LIMIT[,LIMIT...] (simulated s)")  # fmt: skip
+                    help="ROBOTS:LIMIT,LIMIT (simulated s)")  # fmt: skip
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--param", action="append", default=["sample_period=0.05"],
-                    help="NAME=VALUE for every run (default sample_period=0.05: the dt, so "
-                    "that the trace outgrows the process' own noise in short runs)")  # fmt: skip
+    ap.add_argument("--param", action="append", default=["sample_period=0.1"],
+                    help="NAME=VALUE for every run (default sample_period=0.1: a sample every "
+                    "control tick, so that the trace outgrows the process' noise in short "
+                    "runs)")  # fmt: skip
     args = ap.parse_args()
-    modules = len(compile_file(resolve_file(Path(args.organism), (".org",))))
     cfg = apply_params(DamConfig(), args.param)
-    params = [x for p in args.param for x in ("--param", p)]
-    print(f"{args.organism} ({modules} modules), seed {args.seed}, sample_period "
-          f"{cfg.sample_period:g} s, params {' '.join(args.param)}")  # fmt: skip
+    print(f"{args.organism}, seed {args.seed}, a sample every {sample_period(cfg):g} s "
+          f"({' '.join(args.param)})")  # fmt: skip
     print(f"{'robots':>7} {'limit_s':>8} {'sim_s':>8} {'samples':>8} {'record':>6} "
           f"{'peak_MB':>8} {'rule_MB':>8}")  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
+        base = {r: _row("snake", 0, 1.0, r, [], DamConfig(), Path(tmp))[0] for r in (False, True)}
+        fixed = (base[True] - base[False]) / 1e6
+        print(f"process alone (snake, 30 robots, 1 s): {base[False] / 1e6:.0f} MB, recorded "
+              f"{base[True] / 1e6:.0f} MB: the recording's fixed cost {fixed:.0f} MB")  # fmt: skip
         for case in args.case:
             robots_text, _, limits = case.partition(":")
             robots = int(robots_text)
-            peaks: dict[tuple[float, bool], tuple[float, int]] = {}
-            for limit in (float(s) for s in limits.split(",")):
-                for record in (False, True):
-                    flags = [args.organism, "--algo", "dam", "--robots", str(robots),
-                             "--timeout", f"{limit:g}", "--seed", str(args.seed), *params,
-                             *([] if record else ["--no-record"])]  # fmt: skip
-                    peak, stats = peak_run(flags, Path(tmp))
-                    sim = float(stats["sim_time_s"])
-                    samples = round(sim / cfg.sample_period) + 1
-                    peaks[(limit, record)] = (peak, samples)
-                    rule = run_bytes(replace(cfg, timeout=limit), robots, modules, record=record)
-                    print(f"{robots:>7} {limit:>8g} {sim:>8.1f} {samples:>8} "
-                          f"{'yes' if record else 'no':>6} {peak / 1e6:>8.0f} "
-                          f"{rule / 1e6:>8.0f}", flush=True)  # fmt: skip
+            peaks = {
+                (limit, record): _row(
+                    args.organism, robots, limit, record, args.param, cfg, Path(tmp), args.seed
+                )
+                for limit in sorted(float(s) for s in limits.split(","))
+                for record in (False, True)
+            }
             _slopes(robots, peaks)
 
 
+def _row(
+    organism: str,
+    robots: int,
+    limit: float,
+    record: bool,
+    params: list[str],
+    cfg: DamConfig,
+    out: Path,
+    seed: int = 0,
+) -> tuple[float, int]:
+    """One run's peak [bytes] and samples, printed with the rule's estimate beside them."""
+    flags = [organism, "--algo", "dam", "--robots", str(robots), "--timeout", f"{limit:g}",
+             "--seed", str(seed), *(x for p in params for x in ("--param", p)),
+             *([] if record else ["--no-record"])]  # fmt: skip
+    peak, stats = peak_run(flags, out)
+    sim = float(stats["sim_time_s"])
+    samples = round(sim / sample_period(cfg)) + 1
+    modules = int(stats["modules_docked"]) + len(stats["undocked"])
+    n = int(stats["robots"])
+    rule = run_bytes(replace(cfg, timeout=limit), n, modules, record=record)
+    print(f"{n:>7} {limit:>8g} {sim:>8.1f} {samples:>8} {'yes' if record else 'no':>6} "
+          f"{peak / 1e6:>8.0f} {rule / 1e6:>8.0f}", flush=True)  # fmt: skip
+    return peak, samples
+
+
 def _slopes(robots: int, peaks: dict[tuple[float, bool], tuple[float, int]]) -> None:
-    """The trace's and the recording's bytes a robot a sample, from one swarm's peaks."""
-    limits = sorted({limit for limit, _ in peaks})
-    (short, s0), (long, s1) = peaks[(limits[0], False)], peaks[(limits[-1], False)]
-    if s1 > s0:
-        trace = (long - short) / (robots * (s1 - s0))
-        print(f"{robots:>7} robots: trace {trace:.1f} bytes a robot a sample "
-              f"(no-record peak {limits[0]:g} -> {limits[-1]:g} s)")  # fmt: skip
-    recorded, samples = peaks[(limits[-1], True)]
-    print(f"{robots:>7} robots: recording {(recorded - long) / (robots * samples):.1f} bytes "
-          f"a robot a sample (peak with minus without, {limits[-1]:g} s); no-record peak "
-          f"{long / robots / 1e3:.1f} KB a robot at {limits[-1]:g} s")  # fmt: skip
+    """The trace's and the recording's bytes a robot a sample, between one swarm's shortest
+    and longest limit, and what the recording costs at the longest all told."""
+    short, long = min(limit for limit, _ in peaks), max(limit for limit, _ in peaks)
+    (bare0, s0), (bare1, s1) = peaks[(short, False)], peaks[(long, False)]
+    (rec0, _), (rec1, _) = peaks[(short, True)], peaks[(long, True)]
+    added = robots * (s1 - s0)
+    print(f"{robots:>7} robots, {short:g} -> {long:g} s: trace {(bare1 - bare0) / added:.1f} "
+          f"bytes a robot a sample, recording {((rec1 - bare1) - (rec0 - bare0)) / added:.1f} "
+          f"more; at {long:g} s the recording all told {(rec1 - bare1) / (robots * s1):.1f}, "
+          f"the run without it {bare1 / robots / 1e3:.1f} KB a robot")  # fmt: skip
 
 
 if __name__ == "__main__":

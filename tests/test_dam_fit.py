@@ -117,15 +117,15 @@ def test_a_run_refused_for_its_recording_fits_without_it() -> None:
     between the two refuses the recorded run, names --no-record as a way out, and takes the
     same run without recording."""
     gear = compile_file(EXAMPLES / "gear.org")
-    cfg = DamConfig(robots=2000, timeout=600.0)
-    available = _between(cfg, 2000, len(gear))
+    cfg = DamConfig(robots=6000, timeout=600.0)
+    available = _between(cfg, 6000, len(gear))
     with pytest.raises(OptionError) as err:
         check_fit(gear, cfg, available=available, record=True)
     text = str(err.value)
-    bare = run_bytes(cfg, 2000, len(gear), record=False)
-    assert text.startswith("error: --robots: 2000 robots do not fit: a 600 s run needs about ")
+    bare = run_bytes(cfg, 6000, len(gear), record=False)
+    assert text.startswith("error: --robots: 6000 robots do not fit: a 600 s run needs about ")
     assert "GB of memory with its recording" in text and "a shorter --timeout needs less" in text
-    assert f"with --no-record these 2000 fit (about {bare / 1e9:.1f} GB, no recording)" in text
+    assert f"with --no-record these 6000 fit (about {bare / 1e9:.1f} GB, no recording)" in text
     largest = int(text.split("at most ")[1].split()[0])  # fewer robots: the recorded run fits
     assert run_bytes(cfg, largest, len(gear)) <= available < run_bytes(cfg, largest + 1, len(gear))
     check_fit(gear, cfg, available=available, record=False)
@@ -133,8 +133,8 @@ def test_a_run_refused_for_its_recording_fits_without_it() -> None:
 
 def test_no_record_is_named_only_when_it_alone_fits() -> None:
     gear = compile_file(EXAMPLES / "gear.org")
-    cfg = DamConfig(robots=2000, timeout=600.0)
-    available = run_bytes(cfg, 2000, len(gear), record=False) - 1
+    cfg = DamConfig(robots=6000, timeout=600.0)
+    available = run_bytes(cfg, 6000, len(gear), record=False) - 1
     for record in (True, False):
         with pytest.raises(OptionError) as err:
             check_fit(gear, cfg, available=available, record=record)

@@ -5,14 +5,15 @@ Random starts are drawn one by one, ``start_clearance`` apart, 2 sizes from the 
 inside a 1-size margin: such a sampler jams near 0.7 robots per ``start_clearance``² of free
 area (measured here: 0.69-0.72 on 30 x 30 and 60 x 60 arenas), so the rule accepts at most
 ``RANDOM_FILL`` (0.5) of a ``start_clearance``² each. The thesis' lines hold as many robots as
-lines fit between the walls, a pair at a time. Memory: the world, controllers and streams
-take about ``ROBOT_BYTES`` a robot (10 KB measured at 2,000 and 10,000 robots, and the
-streams' blocks of uniforms), every trace sample ``TRACE_BYTES`` a robot (13 bytes: float32
-poses and int8 states, with the allocator's slack), and a run that is recorded
-``RECORD_BYTES`` a robot a sample more (the recording's columns, made from the trace when
-the run ends, beside it), and the members' organism maps about ``MAP_BYTES`` a module
-(linear: the organism's facts are shared, ``shapec.formers.dam.member_map``), checked against
-the memory the system has available. The figures: ``benchmarks/dam_fit_memory.py``. A swarm
+lines fit between the walls, a pair at a time. Memory: the process itself ``BASE_BYTES``;
+the world, controllers and streams about ``ROBOT_BYTES`` a robot (10 KB measured at 2,000
+and 10,000 robots, and the streams' blocks of uniforms); every trace sample ``TRACE_BYTES``
+a robot (13 bytes: float32 poses and int8 states, and the allocator's slack); the members'
+organism maps about ``MAP_BYTES`` a module (linear: the organism's facts are shared,
+``shapec.formers.dam.member_map``); and a run that is recorded ``RECORD_BASE_BYTES`` more
+(rerun) and ``RECORD_BYTES`` a robot a sample more (the recording's columns, made from the
+whole trace when the run ends, while the trace is still held). The sum is checked against
+the memory the system has available; the figures are ``benchmarks/dam_fit_memory.py``'s. A swarm
 that does not fit is refused with the reason and the largest swarm that fits, or when not
 even the organism's own robots fit, the longest ``--timeout`` that does, and ``--no-record``
 when the run fits without its recording (``OptionError``: exit 2, no traceback).
@@ -36,14 +37,22 @@ from shapec.maps import GridMap
 
 #: Random starts: robots accepted per start_clearance² of free area (the sampler jams near 0.7).
 RANDOM_FILL = 0.5
+#: Memory of the process itself: the interpreter, numpy, scipy, pymunk, OMPL, the compiler
+#: (``benchmarks/dam_fit_memory.py``: 89 MB peak for snake's 30 robots, unrecorded).
+BASE_BYTES = 100_000_000
 #: Memory a robot takes besides its trace: pymunk bodies and joints, controller rows, streams.
 ROBOT_BYTES = 32_000
 #: Memory a robot takes per trace sample: its float32 pose and int8 state (13 bytes) and the
-#: allocator's slack around them.
-TRACE_BYTES = 13
+#: allocator's slack (``benchmarks/dam_fit_memory.py``: 13.9 and 13.8 bytes at 2,000 and
+#: 10,000 robots, the growth of the unrecorded peak between two time limits).
+TRACE_BYTES = 14
+#: Memory a recorded run takes more, once: rerun's library and its recording stream
+#: (``benchmarks/dam_fit_memory.py``: 114 MB more for snake's 30 robots recorded).
+RECORD_BASE_BYTES = 120_000_000
 #: Memory a robot takes per trace sample more when the run is recorded: the recording's
-#: columns, built from the whole trace when the run ends, while the trace is still held.
-RECORD_BYTES = 55
+#: columns, built from the whole trace when the run ends, while the trace is still held
+#: (``benchmarks/dam_fit_memory.py``: 57 and 61 bytes at 2,000 and 10,000 robots).
+RECORD_BYTES = 64
 #: Memory a module takes in the members' organism maps: its fact in the organism's shared
 #: table and its member's map, whose runs grow with the organism's depth
 #: (``benchmarks/dam_memory.py``: 0.86 KB a module at 787 docked of block30, 1.0 KB at 1,459
@@ -170,6 +179,17 @@ def _organism_area(cells: list[Cell]) -> float:
     return float(ndimage.binary_dilation(img, np.ones((5, 5), dtype=bool)).sum())
 
 
+def sample_period(cfg: DamConfig) -> float:
+    """The trace's sampling period as the harness takes it: every ``sample_period`` rounded
+    to whole control ticks, at least one."""
+    return cfg.control_period * max(1, round(cfg.sample_period / cfg.control_period))
+
+
+def fixed_bytes(record: bool = True) -> int:
+    """Memory a run takes whatever its size: the process, and rerun's when recorded."""
+    return BASE_BYTES + (RECORD_BASE_BYTES if record else 0)
+
+
 def sample_bytes(record: bool = True) -> int:
     """Memory a robot takes per trace sample: the trace's, and the recording's if recorded."""
     return TRACE_BYTES + (RECORD_BYTES if record else 0)
@@ -179,8 +199,9 @@ def run_bytes(cfg: DamConfig, robots: int, modules: int, *, record: bool = True)
     """Peak memory of a run of ``robots`` robots to its time limit, estimated: the robots,
     their trace samples (and, ``record``, the recording's columns) and the members'
     organism maps."""
-    samples = math.ceil(cfg.timeout_for(modules) / cfg.sample_period) + 2
-    return robots * (ROBOT_BYTES + sample_bytes(record) * samples) + modules * MAP_BYTES
+    samples = math.ceil(cfg.timeout_for(modules) / sample_period(cfg)) + 2
+    per_robot = ROBOT_BYTES + sample_bytes(record) * samples
+    return fixed_bytes(record) + robots * per_robot + modules * MAP_BYTES
 
 
 def longest_timeout(
@@ -189,8 +210,8 @@ def longest_timeout(
     """The longest time limit (whole seconds) whose run of ``robots`` robots fits in
     ``memory`` bytes by ``run_bytes``; 0 if none does."""
     per_sample = robots * sample_bytes(record)
-    samples = (memory - robots * ROBOT_BYTES - modules * MAP_BYTES) // per_sample
-    longest = math.floor((samples - 2) * cfg.sample_period)
+    rest = memory - fixed_bytes(record) - robots * ROBOT_BYTES - modules * MAP_BYTES
+    longest = math.floor((rest // per_sample - 2) * sample_period(cfg))
     if longest <= 0:
         return 0.0
     while (
