@@ -203,3 +203,20 @@ options = { timeout = 400 }
     with pytest.raises(SpecError) as err:
         check_runs(runs, record=True)
     assert "with --no-record these 30 fit" in str(err.value)
+
+
+def test_the_rule_counts_the_samples_the_harness_takes() -> None:
+    """The trace samples at whole control ticks: a sample_period below the control period
+    samples every tick, not more often, and the rule counts as many (at most two more)."""
+    import math
+
+    from shapec.formers.dam.fit import sample_period
+    from shapec.formers.dam.harness import Harness
+
+    snake = compile_file(EXAMPLES / "snake.org")
+    for period in (0.05, 0.25):
+        cfg = DamConfig(timeout=1.5, sample_period=period)
+        taken = len(Harness(snake, cfg, 0).run().trace.times)
+        counted = math.ceil(1.5 / sample_period(cfg)) + 2
+        assert counted - 2 <= taken <= counted, (period, taken, counted)
+    assert sample_period(DamConfig(sample_period=0.05)) == DamConfig().control_period
