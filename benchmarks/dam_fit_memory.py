@@ -1,17 +1,18 @@
 """What the memory rule's figures measure: peak memory of DAM runs with and without recording.
 
 Runs ``shapec form ORGANISM --robots N --timeout S --json --quiet`` as a child process, once
-with ``--no-record`` and once recording, for every case, and prints each child's peak resident
-memory (``ru_maxrss`` of that child alone, from ``os.wait4``), the samples its trace took and
-what ``shapec.formers.dam.fit.run_bytes`` estimates for it. First the process alone (snake's
-30 robots for 1 s, both ways: ``BASE_BYTES``, and the recording's fixed cost,
-``RECORD_BASE_BYTES``); then per swarm size the trace's bytes a robot a sample (the growth of
-the unrecorded peak between the shortest and the longest limit over the samples added:
-``TRACE_BYTES``), the recording's (the growth of the peak with recording minus without:
-``RECORD_BYTES``) and the recording's cost all told at the longest limit. A case runs to its
-limit only if it does not form first (gear with thousands of robots forms after 1,600 s at
-the earliest). The runs sample every control tick (``--param sample_period=0.1``), so that
-the trace outgrows the noise of the process' other peaks in short runs.
+with ``--no-record`` and once recording, for every case, and prints each child's peak
+resident memory (``ru_maxrss`` of that child alone, from ``os.wait4``), the samples its trace
+took and what ``shapec.formers.dam.fit.run_bytes`` estimates for it. First the process alone
+(snake's 30 robots for 1 s both ways, and the organism's default swarm for 1 s:
+``BASE_BYTES``, and the recording's fixed cost, ``RECORD_BASE_BYTES``). Then per swarm size
+the trace's bytes a robot a sample (the growth of the unrecorded peak between the shortest
+and the longest limit over the samples added: ``TRACE_BYTES``), the recording's (the growth
+of the peak with recording minus without: ``RECORD_BYTES``) and the recording's cost all
+told at the longest limit. A case runs to its limit only if it does not form first (gear
+with thousands of robots forms after 1,600 s at the earliest). The runs sample every control
+tick (``--param sample_period=0.1``), so that the trace outgrows the noise of the process'
+other peaks in short runs.
 
     python benchmarks/dam_fit_memory.py [--organism gear] [--case ROBOTS:S,S ...]
         [--seed 0] [--param NAME=VALUE ...]
@@ -48,8 +49,8 @@ def peak_run(args: list[str], out: Path) -> tuple[float, dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--organism", default="gear")
-    ap.add_argument("--case", nargs="+", default=["2000:200,800", "10000:20,60"],
-                    help="ROBOTS:LIMIT,LIMIT (simulated s)")  # fmt: skip
+    ap.add_argument("--case", nargs="*", default=["2000:200,800", "10000:20,60"],
+                    help="ROBOTS:LIMIT,LIMIT (simulated s); none: the process alone")  # fmt: skip
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--param", action="append", default=["sample_period=0.1"],
                     help="NAME=VALUE for every run (default sample_period=0.1: a sample every "
@@ -66,6 +67,8 @@ def main() -> None:
         fixed = (base[True] - base[False]) / 1e6
         print(f"process alone (snake, 30 robots, 1 s): {base[False] / 1e6:.0f} MB, recorded "
               f"{base[True] / 1e6:.0f} MB: the recording's fixed cost {fixed:.0f} MB")  # fmt: skip
+        own = _row(args.organism, 0, 1.0, False, args.param, cfg, Path(tmp), args.seed)[0]
+        print(f"process alone ({args.organism}, its default swarm, 1 s): {own / 1e6:.0f} MB")
         for case in args.case:
             robots_text, _, limits = case.partition(":")
             robots = int(robots_text)

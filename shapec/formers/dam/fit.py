@@ -37,9 +37,11 @@ from shapec.maps import GridMap
 
 #: Random starts: robots accepted per start_clearance² of free area (the sampler jams near 0.7).
 RANDOM_FILL = 0.5
-#: Memory of the process itself: the interpreter, numpy, scipy, pymunk, OMPL, the compiler
-#: (``benchmarks/dam_fit_memory.py``: 89 MB peak for snake's 30 robots, unrecorded).
-BASE_BYTES = 100_000_000
+#: Memory of the process itself: the interpreter, numpy, scipy, pymunk, OMPL, the compiler,
+#: parallel recruitment's tables (``benchmarks/dam_fit_memory.py``: 92 MB peak for snake's
+#: 30 robots for 1 s, unrecorded, 235 MB for gear's 1,448, of which 46 MB are the robots'
+#: ``ROBOT_BYTES``; block30 with 900 robots: 219 MB).
+BASE_BYTES = 200_000_000
 #: Memory a robot takes besides its trace: pymunk bodies and joints, controller rows, streams.
 ROBOT_BYTES = 32_000
 #: Memory a robot takes per trace sample: its float32 pose and int8 state (13 bytes) and the
