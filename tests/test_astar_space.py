@@ -29,7 +29,7 @@ def _search(p: GridProblem, visits: int, seed: int) -> tuple[space.Space, pibt.G
     s = space.Space(p.n, dist.shape[1], 10**6, seed)
     q0 = np.array([p.index(c) for c in p.starts], dtype=np.int32)
     order = pibt.order_of(pibt.initial_priorities(gen, q0))
-    s.add_root(q0, order, gen.goal, dist)
+    s.add_root(q0, order, gen.goal, dist, gen.arrays())
     while int(s.st[space.VISITS]) < visits:
         why = s.visit(64, order, gen.goal, dist, gen.arrays())
         if why == space.GROW:
@@ -107,3 +107,14 @@ def test_the_nearest_goal_bound_is_the_cost_matrix_minimum() -> None:
     p = GridProblem(grid, starts, goals)
     want = cost_matrix(p, goal_distances(p)).min(axis=1)
     assert np.array_equal(nearest_goal(p), want)
+
+
+def test_a_node_h_is_the_sum_of_its_distances() -> None:
+    # h is kept incrementally (the parent's, one up or down per moved agent, from the
+    # gradient bytes): it must stay the sum of every agent's distance to its goal.
+    p = _problem(10, 30, 3)
+    s, gen = _search(p, 2000, 3)
+    k = s.nodes
+    rows = np.arange(p.n)
+    want = np.array([int(gen.dist[rows, s.q[j].astype(np.int64)].sum()) for j in range(k)])
+    assert k > 500 and np.array_equal(s.h[:k], want)

@@ -122,8 +122,8 @@ def plan(
     s = space.Space(problem.n, dist.shape[1], max_nodes, int(rng.integers(2**63)))
     q0 = np.array([problem.index(c) for c in problem.starts], dtype=np.int32)
     root_order = order_of(initial_priorities(gen, q0))
-    s.add_root(q0, root_order, gen.goal, dist)
     pibt_arrays = gen.arrays()
+    s.add_root(q0, root_order, gen.goal, dist, pibt_arrays)
     first: tuple[float, int] | None = None  # seconds, sum of costs of the first plan
     refiner: lns.Refiner | None = None
     slice_end, best_g = 0.0, 2**62
@@ -260,8 +260,8 @@ def _warm_search(gen: Generator, dist: np.ndarray, dtype: type) -> None:
     s = space.Space(gen.n, dist.shape[1], 100, 1, dtype)
     q0 = np.array([0, 2], dtype=np.int32)
     order = order_of(initial_priorities(gen, q0))
-    s.add_root(q0, order, gen.goal, dist)
     arrays = gen.arrays()
+    s.add_root(q0, order, gen.goal, dist, arrays)
     why = space.GROW
     while why in (space.GROW, space.BUDGET):
         if why == space.GROW:

@@ -16,6 +16,7 @@ fixed: LaCAM's low-level search); ``plan`` runs PIBT alone to the goals or a ste
 
 from __future__ import annotations
 
+import mmap
 import time
 from collections.abc import Callable
 
@@ -41,6 +42,10 @@ PROGRESS_EVERY_S = 0.25
 #: (x, y) paths: 0.36 s wall for 10,000 agents x 478 steps (7.5e-8 a cell) on the loaded
 #: machine (``benchmarks/astar_scale.py --big uniform,10000,256``); 2.7 x that is kept.
 FINISH_S_PER_CELL = 2e-7
+#: Arrays of at least this size that the step reads at random (``Generator.grad``) are put in
+#: 2 MB pages (``huge_empty``).
+HUGE_MIN_BYTES = 1 << 20
+HUGE_PAGE = 2 << 20
 
 
 class Generator:
@@ -58,7 +63,7 @@ class Generator:
         self.room = room_of(self.nbr, self.deg)
         self.dist = dist
         # the step reads an agent's candidate order from one byte a cell (``kernels``)
-        self.grad = np.empty((n, cells), dtype=np.uint8)
+        self.grad = huge_empty((n, cells), np.uint8)
         kernels.gradient_rows(dist, self.nbr, 0, n, self.grad)
         self._nbr5 = np.concatenate([self.nbr, np.arange(cells, dtype=np.int32)[:, None]], axis=1)
         self.swap = swap
@@ -96,6 +101,26 @@ class Generator:
 
     def at_goal(self, q: np.ndarray) -> int:
         return int(kernels.on_goal(q, self.goal))
+
+
+def huge_empty(shape: tuple[int, ...], dtype: type) -> np.ndarray:
+    """An uninitialised array in 2 MB pages where the system gives them (Linux's transparent
+    huge pages, asked for with madvise), else ``np.empty``.
+
+    The step reads one byte of ``grad`` per agent, each in its own row (4 KB apart on a
+    64 x 64 map): in 4 KB pages that is a page-table walk per agent (numpy asks for huge
+    pages itself only from 4 MiB, and 1,000 rows of 4,096 cells are 4,096,000 bytes). 44 us
+    a LaCAM visit instead of 59 on the 1,000-agent uniform row, the same nodes
+    (docs/astar.md, "Node rate").
+    """
+    nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    if nbytes < HUGE_MIN_BYTES or not hasattr(mmap, "MADV_HUGEPAGE"):
+        return np.empty(shape, dtype)
+    buf = mmap.mmap(-1, nbytes + HUGE_PAGE)  # anonymous, page-aligned: align to 2 MB in it
+    raw = np.frombuffer(buf, np.uint8)
+    off = -raw.ctypes.data % HUGE_PAGE
+    buf.madvise(mmap.MADV_HUGEPAGE, off, nbytes + (-nbytes % mmap.PAGESIZE))
+    return raw[off : off + nbytes].view(dtype).reshape(shape)
 
 
 def room_of(nbr: np.ndarray, deg: np.ndarray) -> np.ndarray:

@@ -56,8 +56,10 @@ class Space:
             dtype = dtype_for(n, cells)
         self.dtype = dtype
         cap = min(max_nodes, 1024)
-        self.q = np.empty((cap, n), self.dtype)
-        self.order = np.empty((cap, n), self.dtype)
+        # The configurations are reserved at the node limit at once: only the pages written
+        # are backed by memory, and doubling never copies them (9% of a visit's time).
+        self.q = np.empty((max_nodes, n), self.dtype)
+        self.order = np.empty((max_nodes, n), self.dtype)
         self.parent = np.empty(cap, np.int32)
         self.g = np.empty(cap, np.int64)
         self.h = np.empty(cap, np.int64)
@@ -86,9 +88,9 @@ class Space:
     def grow(self) -> None:
         """Double every array that is (nearly) full: ``visit`` returned GROW."""
         nodes = self.nodes
-        if nodes + 1 > self.q.shape[0]:
-            cap = min(self.max_nodes, 2 * self.q.shape[0])
-            for name in ("q", "order", "parent", "g", "h", "hv", "lo_head", "lo_tail", "e_head"):
+        if nodes + 1 > self.parent.shape[0]:
+            cap = min(self.max_nodes, 2 * self.parent.shape[0])
+            for name in ("parent", "g", "h", "hv", "lo_head", "lo_tail", "e_head"):
                 old = getattr(self, name)
                 new = np.empty((cap, *old.shape[1:]), old.dtype)
                 new[:nodes] = old[:nodes]
@@ -105,13 +107,13 @@ class Space:
             _rehash(self.table, self.hv, nodes)
 
     def add_root(self, q: np.ndarray, order: np.ndarray, goals: np.ndarray,
-                 dist: np.ndarray) -> None:  # fmt: skip
+                 dist: np.ndarray, gen_arrays: tuple) -> None:  # fmt: skip
         """The initial configuration, with its priority order (the start fractions')."""
         self.q_to[:] = q
         _add(self.q_to, NO, order, self.q, self.order, self.parent, self.g, self.h, self.hv,
              self.lo_head, self.lo_tail, self.e_head, self.lows, self.e_to, self.e_next,
-             self.e_cost, self.open, self.table, self.st, goals, dist, order,
-             np.uint64(config_hash(self.q_to)))  # fmt: skip
+             self.e_cost, self.open, self.table, self.st, goals, dist, gen_arrays[0],
+             gen_arrays[1], order, np.uint64(config_hash(self.q_to)))  # fmt: skip
 
     def visit(self, budget: int, root_order: np.ndarray, goals: np.ndarray, dist: np.ndarray,
               gen_arrays: tuple) -> int:  # fmt: skip
@@ -243,24 +245,43 @@ def _add(
     parent: np.ndarray, g: np.ndarray, hh: np.ndarray, hv: np.ndarray, lo_head: np.ndarray,
     lo_tail: np.ndarray, e_head: np.ndarray, lows: np.ndarray, e_to: np.ndarray,
     e_next: np.ndarray, e_cost: np.ndarray, open_: np.ndarray, table: np.ndarray,
-    st: np.ndarray, goals: np.ndarray, dist: np.ndarray, first_order: np.ndarray, x: np.uint64,
+    st: np.ndarray, goals: np.ndarray, dist: np.ndarray, grad: np.ndarray, nbr: np.ndarray,
+    first_order: np.ndarray, x: np.uint64,
 ) -> int:  # fmt: skip
     """Store ``q_to`` (hash ``x``) as a new node, child of h (NO: the root, whose order is
-    ``first_order``)."""
+    ``first_order``).
+
+    h, the sum of the distances, is the parent's plus one for each agent that moved away
+    from its goal, minus one for each that moved nearer: on a 4-grid a step changes a
+    distance by exactly one (the grid is bipartite), and which neighbours are nearer is the
+    ``grad`` byte the PIBT step has just read (still in cache) where the distance rows are
+    a cache miss an agent (54 -> 44 us a visit on the 1,000-agent uniform row).
+    """
     n = q_to.size
     k = st[NODES]
     st[NODES] += 1
     at = 0
     cost = 0
     step = 0  # LaCAM*'s edge cost from h (``kernels.edge_cost``), in the same pass
-    for i in range(n):
-        v = q_to[i]
-        q[k, i] = v
-        cost += dist[i, v]
-        on = v == goals[i]
-        at += on
-        if h != NO:
-            step += (not on) or q[h, i] != v
+    if h == NO:
+        for i in range(n):
+            v = q_to[i]
+            q[k, i] = v
+            cost += dist[i, v]
+            at += v == goals[i]
+    else:
+        cost = hh[h]
+        for i in range(n):
+            v = q_to[i]
+            u = q[h, i]
+            q[k, i] = v
+            on = v == goals[i]
+            at += on
+            step += (not on) or u != v
+            # without branches: the slot of v among u's neighbours (0 when v == u, unread)
+            slot = (nbr[u, 1] == v) * 1 + (nbr[u, 2] == v) * 2 + (nbr[u, 3] == v) * 3
+            nearer = np.int64((grad[i, u] >> slot) & 1)
+            cost += (u != v) * (1 - 2 * nearer)
     hv[k] = x
     s = _slot(x, table.size)
     while table[s] != NO:
@@ -359,7 +380,7 @@ def _visit(
             return EMPTY
         if nodes >= max_nodes:
             return LIMIT
-        if (nodes + 1 > q.shape[0] or st[LOWS] + 8 > lows.shape[0] or st[EDGES] + 4 > e_to.size
+        if (nodes + 1 > parent.shape[0] or st[LOWS] + 8 > lows.shape[0] or st[EDGES] + 4 > e_to.size
                 or top + 4 > open_.size or 2 * (nodes + 1) > table.size):  # fmt: skip
             return GROW
         h = open_[top - 1]
@@ -416,6 +437,6 @@ def _visit(
             st[OPEN] += 1
         else:
             _add(q_to, h, root_order, q, order, parent, g, hh, hv, lo_head, lo_tail, e_head,
-                 lows, e_to, e_next, e_cost, open_, table, st, goals, dist, root_order,
-                 x)  # fmt: skip
+                 lows, e_to, e_next, e_cost, open_, table, st, goals, dist, grad, nbr,
+                 root_order, x)  # fmt: skip
     return BUDGET
