@@ -59,16 +59,17 @@ def test_a_child_order_is_the_order_of_its_priorities() -> None:
     # start fraction (floats round frac + k - k, and ties of equal fractions then flip).
     p = _problem(10, 30, 1)
     s, gen = _search(p, 25, 1)
-    frac = pibt.initial_priorities(gen, s.q[0].astype(np.int32))
+    frac = pibt.initial_priorities(gen, s.config(0))
+    order = pibt.order_of(frac)
     steps = np.zeros(p.n, dtype=np.int64)
     checked = 0
     for k in range(1, s.nodes):
         if int(s.parent[k]) != k - 1:
             break
-        off = s.q[k].astype(np.int32) != gen.goal
+        off = s.config(k) != gen.goal
         steps = np.where(off, steps + 1, 0)
         want = np.lexsort((np.arange(p.n), -frac, -steps))
-        assert np.array_equal(s.order[k].astype(np.int32), want), k
+        assert np.array_equal(s.order_of(k, order, gen.goal), want), k
         checked += 1
     assert checked >= 10
 
@@ -116,5 +117,5 @@ def test_a_node_h_is_the_sum_of_its_distances() -> None:
     s, gen = _search(p, 2000, 3)
     k = s.nodes
     rows = np.arange(p.n)
-    want = np.array([int(gen.dist[rows, s.q[j].astype(np.int64)].sum()) for j in range(k)])
+    want = np.array([int(gen.dist[rows, s.config(j)].sum()) for j in range(k)])
     assert k > 500 and np.array_equal(s.h[:k], want)

@@ -57,9 +57,10 @@ from shapec.formers.astar.problem import (
 )
 from shapec.trace import Event
 
-#: Memory for the explored configurations (``space.Space``: cells and priority order, 4 bytes
-#: a robot a node up to 65,536 cells and robots, else 8): 1,000 robots stop at 150,000 nodes
-#: ("node limit"), 10,000 at 15,000.
+#: Memory for the explored configurations (``space.Space``: the cells packed, 12 bits a robot
+#: on 64 x 64, 16 on 256 x 256, and a checkpoint's share of a priority order,
+#: ``space.node_bytes``): 1,000 robots on 64 x 64 stop at 360,902 nodes ("node limit"),
+#: 10,000 on 256 x 256 at 29,090.
 MAX_NODE_BYTES = 600_000_000
 #: Seconds of node visits per compiled call (``space.Space.visit``) between looks at the clock.
 VISIT_CALL_S = 0.01
@@ -117,8 +118,8 @@ def plan(
         return started
     gen, dist = started
     if max_nodes is None:
-        size = 2 * np.dtype(space.dtype_for(problem.n, dist.shape[1])).itemsize
-        max_nodes = max(1000, MAX_NODE_BYTES // (size * max(problem.n, 1)))
+        size = space.node_bytes(max(problem.n, 1), dist.shape[1])
+        max_nodes = max(1000, int(MAX_NODE_BYTES // size))
     s = space.Space(problem.n, dist.shape[1], max_nodes, int(rng.integers(2**63)))
     q0 = np.array([problem.index(c) for c in problem.starts], dtype=np.int32)
     root_order = order_of(initial_priorities(gen, q0))
