@@ -4,6 +4,8 @@ Run: python benchmarks/astar_scale.py [--seeds 5] [--held-out 2] [--only labelle
      python benchmarks/astar_scale.py --big uniform,10000,256 --timeout 120   (one large case)
      python benchmarks/astar_scale.py --step-time 1000          (one compiled PIBT step)
      python benchmarks/astar_scale.py --node-rate 1000 --timeout 30   (LaCAM's search rate)
+     python benchmarks/astar_scale.py --node-rate 1000 --cpu-budget 10 --timeout 120
+                                                  (its visits in 10 s of one core)
      python benchmarks/astar_scale.py --sweep [--sizes 10,100,1000] [--seeds 3]
 
 Instances (seeded generators, as issue 12 asks): a square map of side max(10, ceil(2 sqrt(N)))
@@ -263,15 +265,27 @@ def step_time(n: int, steps: int = 2000) -> None:
         print(f"PIBT step, {n:,} agents, swap {'on' if swap else 'off'}: {us:.0f} us CPU")
 
 
-def node_rate(n: int, timeout: float) -> None:
+class _CpuSpent(Exception):
+    """Raised from the progress callback once the CPU budget is spent (``node_rate``)."""
+
+
+def node_rate(n: int, timeout: float, cpu_budget: float | None = None) -> None:
     """LaCAM* alone (forward, no reversed seed, no LNS) for ``timeout`` seconds: node visits
     (low-level constraint sets tried, one PIBT call each) and configurations generated (new
-    high-level nodes) per CPU second, beside the CPU time of one PIBT step on the instance."""
+    high-level nodes) per CPU second, beside the CPU time of one PIBT step on the instance.
+
+    ``cpu_budget``: instead, the visits and configurations when the run (distances and set-up
+    included) has spent that much CPU time, read from its progress reports (every 0.25 s of
+    wall time), the wall limit ``timeout`` only a cap: "in 10 s of one core" on a loaded
+    machine."""
     from shapec.formers.astar import lacam, pibt
 
     for goal in ("uniform", "block"):
         p = labelled_instance(n, 0, goal)
         t0, c0 = time.perf_counter(), time.process_time()
+        if cpu_budget is not None:
+            _visits_in_cpu(p, goal, timeout, cpu_budget)
+            continue
         r = lacam.plan(p, deadline=t0 + timeout, rng=np.random.default_rng(0), reverse=False,
                        refine=False)  # fmt: skip
         cpu, wall = time.process_time() - c0, time.perf_counter() - t0
@@ -288,6 +302,31 @@ def node_rate(n: int, timeout: float) -> None:
               f"configurations and {r.expansions / cpu:,.0f} visits a CPU s, "
               f"{1e6 * cpu / max(r.expansions, 1):.0f} us CPU a visit; one PIBT step from the "
               f"starts {1e6 * step:.0f} us", flush=True)  # fmt: skip
+
+
+def _visits_in_cpu(p: GridProblem, goal: str, timeout: float, budget: float) -> None:
+    """``node_rate``'s run until ``budget`` CPU seconds are spent (or the wall ``timeout``)."""
+    from shapec.formers.astar import lacam
+
+    seen: list[dict] = []
+    t0, c0 = time.perf_counter(), time.process_time()
+
+    def report(fields: dict) -> None:
+        if "visits" in fields:
+            seen.append({**fields, "cpu": time.process_time() - c0})
+            if seen[-1]["cpu"] >= budget:
+                raise _CpuSpent
+
+    try:
+        r = lacam.plan(p, deadline=t0 + timeout, rng=np.random.default_rng(0), reverse=False,
+                       refine=False, progress=report)  # fmt: skip
+        end = f"ended first: {r.status}, {r.message[:60]}"
+    except _CpuSpent:
+        end = "budget spent"
+    last = seen[-1]
+    print(f"{goal} goals, {p.n:,} agents, {last['cpu']:.2f} CPU s ({budget:g} asked, "
+          f"{time.perf_counter() - t0:.1f} wall, {end}): {last['visits']:,} visits, "
+          f"{last['nodes']:,} configurations", flush=True)  # fmt: skip
 
 
 def lower_bounds_soc(cost: np.ndarray) -> int:
@@ -356,12 +395,15 @@ def main() -> None:
     ap.add_argument("--node-rate", type=int, metavar="N", default=None,
                     help="LaCAM's search alone at N agents: visits per CPU second "
                          "(--timeout applies)")
+    ap.add_argument("--cpu-budget", type=float, metavar="S", default=None,
+                    help="with --node-rate: the visits once the run has spent S CPU seconds "
+                         "(--timeout: the wall cap)")
     args = ap.parse_args()
     if args.step_time:
         step_time(args.step_time)
         return
     if args.node_rate:
-        node_rate(args.node_rate, args.timeout)
+        node_rate(args.node_rate, args.timeout, args.cpu_budget)
         return
     if args.big:
         kind, n, side = args.big.split(",")
