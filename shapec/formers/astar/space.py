@@ -1,22 +1,31 @@
 """LaCAM*'s explored configurations in flat arrays, and its node visits compiled (numba).
 
 ``Space`` holds every high-level node (a configuration: each agent's cell) in preallocated
-arrays grown by doubling: the cells ``q`` and the agents in priority order ``order`` (uint16
-up to 65,536 cells and agents, else int32: 4 or 8 bytes an agent a node), the
-parent, the cost g and the heuristic h, a 64-bit hash, the known edges (linked lists for
-LaCAM*'s Dijkstra), and each node's queue of low-level constraint nodes (a pool of small
-records: parent, agent, cell, depth; a constraint set is the chain to the root). A hash table
-(open addressing over the node ids, collisions checked on the whole configuration) finds a
-configuration already seen. ``visit`` runs up to ``budget`` node visits of ``lacam.plan``'s
-search in one compiled call, PIBT with swap (``kernels.pibt_step``) generating each successor,
-and returns why it stopped; the caller looks at the clock, reports progress and runs the LNS
-between calls. Nothing is allocated per visit.
+arrays: the cells ``q``, packed ``64 // bits`` to a 64-bit word (``bits_for``: 12 bits on
+64 x 64, so 1,600 bytes for 1,000 agents where uint16 cells took 2,000), reserved at the node
+limit at once (only the pages written are backed by memory, and nothing is copied as the
+search grows); the parent, the parent it was made from (``born``, which Dijkstra never
+rewrites) and its depth along those, the cost g and the heuristic h, a 64-bit hash, the known
+edges (linked lists for LaCAM*'s Dijkstra), and each node's queue of low-level constraint
+nodes (a pool of small records: parent, agent, cell, depth; a constraint set is the chain to
+the root), these grown by doubling. A hash table (open addressing over the node ids,
+collisions checked on the whole configuration) finds a configuration already seen.
+``visit`` runs up to ``budget`` node visits of ``lacam.plan``'s search in one compiled call,
+PIBT with swap (``kernels.pibt_step``) generating each successor, and returns why it
+stopped; the caller looks at the clock, reports progress and runs the LNS between calls.
+Nothing is allocated per visit.
 
 A node's priority order is derived from its parent's in one pass instead of sorting priorities:
 PIBT's priority of an agent grows by one off its goal and drops to its start fraction on it
 (below one), so the child's order is the parent's order of the agents off their goals followed
 by the agents on their goals in start order: the order of sorting the priorities, without
-the float rounding of ``frac + k - k`` that flipped agents of equal start fractions.
+the float rounding of ``frac + k - k`` that flipped agents of equal start fractions. So an
+order is a function of the order of the node it was made from and its own cells, and is not
+stored per node: the latest ``RING`` nodes' orders are kept in a ring, the nodes at every
+``CHECK_EVERY``-th depth keep theirs, and any other node's is rebuilt from its nearest such
+ancestor along ``born`` (``_load_order``; one pass in 6-11 visits on the 1,000-agent
+rows). The visited node's cells and order are unpacked once into work arrays, kept while
+the same node is tried again and taken over from a new child, the usual next visit.
 """
 
 from __future__ import annotations
