@@ -38,6 +38,11 @@ from pathlib import Path
 
 import numpy as np
 
+try:
+    import resource  # Unix only: the peak memory of ``--cpu-budget`` runs
+except ImportError:
+    resource = None
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
@@ -324,9 +329,11 @@ def _visits_in_cpu(p: GridProblem, goal: str, timeout: float, budget: float) -> 
     except _CpuSpent:
         end = "budget spent"
     last = seen[-1]
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 if resource else float("nan")
     print(f"{goal} goals, {p.n:,} agents, {last['cpu']:.2f} CPU s ({budget:g} asked, "
           f"{time.perf_counter() - t0:.1f} wall, {end}): {last['visits']:,} visits, "
-          f"{last['nodes']:,} configurations", flush=True)  # fmt: skip
+          f"{last['nodes']:,} configurations; the process's peak RSS so far {peak:,.0f} MB",
+          flush=True)  # fmt: skip
 
 
 def lower_bounds_soc(cost: np.ndarray) -> int:
