@@ -29,7 +29,7 @@ def _search(p: GridProblem, visits: int, seed: int) -> tuple[space.Space, pibt.G
     s = space.Space(p.n, dist.shape[1], 10**6, seed)
     q0 = np.array([p.index(c) for c in p.starts], dtype=np.int32)
     order = pibt.order_of(pibt.initial_priorities(gen, q0))
-    s.add_root(q0, order, gen.goal, dist)
+    s.add_root(q0, order, gen.goal, dist, gen.arrays())
     while int(s.st[space.VISITS]) < visits:
         why = s.visit(64, order, gen.goal, dist, gen.arrays())
         if why == space.GROW:
@@ -59,16 +59,17 @@ def test_a_child_order_is_the_order_of_its_priorities() -> None:
     # start fraction (floats round frac + k - k, and ties of equal fractions then flip).
     p = _problem(10, 30, 1)
     s, gen = _search(p, 25, 1)
-    frac = pibt.initial_priorities(gen, s.q[0].astype(np.int32))
+    frac = pibt.initial_priorities(gen, s.config(0))
+    order = pibt.order_of(frac)
     steps = np.zeros(p.n, dtype=np.int64)
     checked = 0
     for k in range(1, s.nodes):
         if int(s.parent[k]) != k - 1:
             break
-        off = s.q[k].astype(np.int32) != gen.goal
+        off = s.config(k) != gen.goal
         steps = np.where(off, steps + 1, 0)
         want = np.lexsort((np.arange(p.n), -frac, -steps))
-        assert np.array_equal(s.order[k].astype(np.int32), want), k
+        assert np.array_equal(s.order_of(k, order, gen.goal), want), k
         checked += 1
     assert checked >= 10
 
@@ -107,3 +108,14 @@ def test_the_nearest_goal_bound_is_the_cost_matrix_minimum() -> None:
     p = GridProblem(grid, starts, goals)
     want = cost_matrix(p, goal_distances(p)).min(axis=1)
     assert np.array_equal(nearest_goal(p), want)
+
+
+def test_a_node_h_is_the_sum_of_its_distances() -> None:
+    # h is kept incrementally (the parent's, one up or down per moved agent, from the
+    # gradient bytes): it must stay the sum of every agent's distance to its goal.
+    p = _problem(10, 30, 3)
+    s, gen = _search(p, 2000, 3)
+    k = s.nodes
+    rows = np.arange(p.n)
+    want = np.array([int(gen.dist[rows, s.config(j)].sum()) for j in range(k)])
+    assert k > 500 and np.array_equal(s.h[:k], want)
