@@ -227,3 +227,39 @@ def test_a_small_run_does_not_load_numba() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)  # fmt: skip
     assert out.stdout.split() == ["False"]
+
+
+@pytest.mark.parametrize(("n", "modules"), [(2500, 0), (2500, 5), (3000, 400), (2100, 2000)])
+def test_large_frame_is_the_same_on_one_thread_or_two(n: int, modules: int) -> None:
+    """The large frame's chunks write only their own rows: with the world's worker thread
+    taking chunks or without it, the readings are the same to the bit."""
+    sensing.load_frame_kernels()
+    poses, docked, normals, side = _swarm(n, modules, 7 * n + modules)
+    one = sensing._frame_large(poses, 2.5, docked, (side, side), normals, sensing.ModuleGrid(),
+                               threads=False)  # fmt: skip
+    for _ in range(3):
+        two = sensing._frame_large(poses, 2.5, docked, (side, side), normals,
+                                   sensing.ModuleGrid(), threads=True)  # fmt: skip
+        for a, b in zip(one, two, strict=True):
+            assert np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+def test_module_table_grows_as_modules_join_and_is_rebuilt_when_one_leaves() -> None:
+    """Modules joining one by one only add to the candidate table; a module leaving builds
+    it again: either way each frame equals the separate sensors to the bit, robots far
+    from the organism (whose ring search is long) and near it, the table's overflow too."""
+    sensing.load_frame_kernels()
+    n, modules = 1500, 300
+    poses, _, normals, side = _swarm(n, modules, 11)
+    grid = sensing.ModuleGrid()
+    sensing._TABLE_CAP, cap = 4, sensing._TABLE_CAP  # some cells overflow: ring search
+    try:
+        for count in (1, 2, 9, 10, 150, 300, 120):
+            part = np.zeros(n, dtype=bool)
+            part[:count] = True
+            got = sensing.frame_readings(poses, 2.5, part, (side, side), normals, grid)
+            want = _composed(poses, part, normals, side, side)
+            for g, w in zip(got, want, strict=True):
+                assert np.array_equal(g.view(np.int64), w.view(np.int64))
+    finally:
+        sensing._TABLE_CAP = cap

@@ -2,11 +2,12 @@
 
 Each kernel computes exactly what the numpy code it replaces computed, float operation for
 float operation (no fast-math: no reassociation, no fused multiply-adds), so a run is the same
-bit for bit; only the way the candidates are found differs. ``frame_readings`` (large swarms:
-cell lists) and ``frame_readings_small`` (every pair, the N x N matrix's rule) pick each
-robot's nearest free robot and nearest module and its wall; the bearings' arctan2 stays
-numpy's, ``frame_bearings`` wraps them. numba is imported and the kernels loaded (cached on
-disk) by ``load_frame_kernels``, once a process, when a run is set up.
+bit for bit; only the way the candidates are found differs. ``frame_chunk`` (large swarms:
+cell lists and a table of each cell's candidate modules, a chunk of robots at a time) and
+``frame_readings_small`` (every pair, the N x N matrix's rule) pick each robot's nearest free
+robot and nearest module and its wall; the bearings' arctan2 stays numpy's,
+``frame_bearings`` and ``chunk_bearings`` wrap them. numba is imported and the kernels loaded
+(cached on disk) by ``load_frame_kernels``, once a process, when a run is set up.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ import numpy as np
 
 _compiled: dict[str, Any] = {}
 # The frame kernels' helpers, set by ``_compile_frame_kernels``.
-_nb_bucket = _nb_near_free = _nb_consider = _nb_near_module = _nb_wrap = _nb_offsets = None
-_nb_cell = _nb_span = None
+_nb_bucket = _nb_consider = _nb_near_module = _nb_wrap = _nb_offsets = None
+_nb_cell = _nb_span = _nb_candidates = None
 
 
 def nearest_within(xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -88,29 +89,90 @@ def _compile_nearest() -> Any:
     return nearest
 
 
-def frame_readings(
+def frame_prep(
+    poses: np.ndarray, free: np.ndarray, bounds: np.ndarray, radius: float
+) -> tuple[Any, ...]:
+    """The free robots' cell list of a large frame (``free``: their ids, ascending) and, for
+    each chunk (``bounds``: chunk k is the robots bounds[k]..bounds[k+1]-1), the order its
+    free robots are visited in: the arguments of ``frame_chunk`` every chunk shares."""
+    kernel = _compiled.get("prep")
+    if kernel is None:
+        _compile_frame_kernels()
+        kernel = _compiled["prep"]
+    r = float(radius)
+    return kernel(poses, free, bounds, r * (1.0 + 1e-9) + 1e-9)
+
+
+def frame_chunk(
+    k: int,
+    bounds: np.ndarray,
     poses: np.ndarray,
-    free: np.ndarray,
     radius: float,
+    prep: tuple[Any, ...],
+    free: np.ndarray,
+    docked: np.ndarray,
     arena: tuple[float, float],
     normals: np.ndarray,
     modules: tuple[Any, ...],
-) -> tuple[np.ndarray, ...]:
-    """A whole sensor frame's picks in one pass (``sensing.frame_readings``): each free
-    robot's nearest free robot within ``radius`` (``free``: their ids, ascending), each
-    robot's nearest module (``modules``: a ``sensing.ModuleGrid``'s arrays) and nearest
-    arena wall, and the offsets (dy, dx) whose ``arctan2`` the bearings need.
-
-    Returns (near_d, near_j, module_d, module_k, wall_d, towards, bumped, y, x): -1 where
-    there is no pick; ``y``/``x`` hold, robot by robot, the offset to its free pick (if
-    any), to its module (if any) and its bump normal (if not (+0, +0), whose angle is +0)."""
-    kernel = _compiled.get("frame")
+    out: tuple[np.ndarray, ...],
+) -> int:
+    """The picks of chunk k of a large frame (the robots lo..hi-1, lo = bounds[k], hi =
+    bounds[k + 1]) into their rows of ``out`` (near_d, near_j, module_d, module_k, wall_d,
+    towards, bumped, y, x): each free robot's nearest free robot within ``radius``
+    (``prep``: ``frame_prep``'s cell list), each robot's nearest module (``modules``: a
+    ``sensing.ModuleGrid``'s arrays) and nearest arena wall, and from y[3 lo], x[3 lo] on
+    the offsets (dy, dx) whose ``arctan2`` the bearings need: to its free pick (if any), to
+    its module (if any) and its bump normal (if not (+0, +0), whose angle is +0). Returns
+    how many offsets. Writes only those rows (numba ``nogil``): chunks may run in two
+    threads at once."""
+    kernel = _compiled.get("chunk")
     if kernel is None:
         _compile_frame_kernels()
-        kernel = _compiled["frame"]
-    r = float(radius)
-    return kernel(poses, free, r, r * (1.0 + 1e-9) + 1e-9, float(arena[0]), float(arena[1]),
-                  normals, *modules)  # fmt: skip
+        kernel = _compiled["chunk"]
+    return kernel(k, bounds[k], bounds[k + 1], poses, float(radius), *prep, free, docked,
+                  float(arena[0]), float(arena[1]), normals, *modules, *out)  # fmt: skip
+
+
+def chunk_bearings(
+    lo: int,
+    hi: int,
+    ang: np.ndarray,
+    poses: np.ndarray,
+    out: tuple[np.ndarray, ...],
+    bearings: tuple[np.ndarray, ...],
+) -> None:
+    """``frame_bearings`` of the rows lo..hi-1 into their rows of ``bearings`` (near,
+    module, bump, wall): ``ang`` the arctan2 of ``frame_chunk``'s offsets, from ang[3 lo]."""
+    kernel = _compiled.get("bearings_chunk")
+    if kernel is None:
+        _compile_frame_kernels()
+        kernel = _compiled["bearings_chunk"]
+    _, near_j, _, module_k, _, towards, bumped, _, _ = out
+    kernel(lo, hi, ang, towards, poses, near_j, module_k, bumped, *bearings)
+
+
+def modules_add(poses: np.ndarray, old: np.ndarray, adds: np.ndarray,
+                table: tuple[Any, ...]) -> None:  # fmt: skip
+    """Add the modules ``adds`` (``old``: those already in) to a ``sensing.ModuleGrid``'s
+    candidate table (x0, y0, cell, nx, ny, bound, count, lists, over) and the modules' own
+    nearest (dock_d, dock_k)."""
+    kernel = _compiled.get("modules_add")
+    if kernel is None:
+        _compile_frame_kernels()
+        kernel = _compiled["modules_add"]
+    kernel(poses, old, adds, *table, 1e-7)
+
+
+def table_pack(
+    count: np.ndarray, lists: np.ndarray, over: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(cstart, clist): a candidate table's lists end to end, cell c's in
+    clist[cstart[c]:cstart[c + 1]]; an overflowed cell's empty."""
+    kernel = _compiled.get("pack")
+    if kernel is None:
+        _compile_frame_kernels()
+        kernel = _compiled["pack"]
+    return kernel(count, lists, over)
 
 
 def frame_readings_small(
@@ -163,7 +225,7 @@ def module_grid(
 def load_frame_kernels() -> None:
     """Import numba and load the frame's kernels (from the disk cache; compiled the first
     time): a run of a large swarm calls this while it is set up, not in its first tick."""
-    if "frame" not in _compiled:
+    if "chunk" not in _compiled:
         _compile_frame_kernels()
 
 
@@ -182,8 +244,8 @@ def _compile_frame_kernels() -> None:
     kernels call their helpers as module globals: numba caches a function that calls
     another through a global, where one calling it through a closure cell is compiled
     again in every process."""
-    global _nb_bucket, _nb_near_free, _nb_consider, _nb_near_module, _nb_wrap, _nb_offsets
-    global _nb_cell, _nb_span
+    global _nb_bucket, _nb_consider, _nb_near_module, _nb_wrap, _nb_offsets
+    global _nb_cell, _nb_span, _nb_candidates
     import numba
 
     @numba.njit(cache=True, nogil=True)
@@ -221,53 +283,6 @@ def _compile_frame_kernels() -> None:
         x, y = xy[:, 0].copy(), xy[:, 1].copy()
         x0, y0, nx, ny, start, order, _, _ = _nb_bucket(x, y, cell)
         return x0, y0, nx, ny, start, order
-
-    @numba.njit(cache=True, nogil=True)
-    def near_free(
-        poses: np.ndarray, free: np.ndarray, radius: float, cell: float,
-        near_d: np.ndarray, near_j: np.ndarray,
-    ) -> None:  # fmt: skip
-        # ``nearest_within``'s search on robot ids: the free robots in cells a little larger
-        # than the radius, each measuring the 3 x 3 cells around it.
-        f = free.shape[0]
-        if f < 2:
-            return
-        fx = np.empty(f)
-        fy = np.empty(f)
-        for q in range(f):
-            fx[q] = poses[free[q], 0]
-            fy[q] = poses[free[q], 1]
-        extent = max(fx.max() - fx.min(), fy.max() - fy.min())
-        cell = max(cell, extent / (2.0 * np.sqrt(f)))  # at most about 4 f cells
-        _, _, nx, ny, start, order, gx, gy = _nb_bucket(fx, fy, cell)
-        sx = fx[order]  # the points in cell order, for locality
-        sy = fy[order]
-        r2 = radius * radius * (1.0 + 1e-9)  # clearly farther: no square root needed
-        for t in range(f):  # in cell order too
-            q = order[t]
-            xa, ya = sx[t], sy[t]
-            bd = np.inf
-            bb = -1
-            lo = max(gy[q] - 1, 0)
-            hi = min(gy[q] + 1, ny - 1)
-            for cx in range(max(gx[q] - 1, 0), min(gx[q] + 2, nx)):
-                # A row's three cells lie next to each other in cell order.
-                for k in range(start[cx * ny + lo], start[cx * ny + hi + 1]):
-                    if k == t:
-                        continue
-                    dx = sx[k] - xa
-                    dy = sy[k] - ya
-                    d2 = dx * dx + dy * dy
-                    if d2 > r2:
-                        continue
-                    d = np.sqrt(d2)
-                    b = order[k]
-                    if d <= radius and (d < bd or (d == bd and b < bb)):
-                        bd = d
-                        bb = b
-            if bb >= 0:
-                near_d[free[q]] = bd
-                near_j[free[q]] = free[bb]
 
     @numba.njit(cache=True, nogil=True, inline="always")
     def consider(
@@ -321,7 +336,8 @@ def _compile_frame_kernels() -> None:
     def near_module(
         poses: np.ndarray, i: int, ids: np.ndarray, brute: bool, x0: float, y0: float,
         cell: float, nx: int, ny: int, start: np.ndarray, order: np.ndarray,
-    ) -> int:  # fmt: skip
+    ) -> tuple[int, float]:  # fmt: skip
+        # The nearest module other than i (-1: none) and its np.hypot distance.
         best = np.inf
         best2 = np.inf
         bk = -1
@@ -334,7 +350,7 @@ def _compile_frame_kernels() -> None:
             cap = best2
             for k in ids:
                 best, cap, bk = _nb_consider(poses, i, k, best, cap, bk)
-            return bk
+            return bk, best
         # Rings of cells around the robot's cell, clipped to the grid, nearest first (a
         # ring r is at least (r - 1) cells away); a cell is opened only if its box could
         # hold a module as near as the best so far (tol: the cells' rounding).
@@ -368,7 +384,7 @@ def _compile_frame_kernels() -> None:
                     best, best2, bk = _nb_cell(poses, i, ids, start, order, cx, cy, ny,
                                                ex, yi, y0, cell, tol, best, best2, bk)
             r += 1
-        return bk
+        return bk, best
 
     @numba.njit(cache=True, nogil=True)
     def offsets(
@@ -410,31 +426,286 @@ def _compile_frame_kernels() -> None:
         return wall_d, towards, bumped, y[:e], x[:e]
 
     @numba.njit(cache=True, nogil=True)
-    def frame(
-        poses: np.ndarray, free: np.ndarray, radius: float, cell: float, width: float,
-        height: float, normals: np.ndarray, ids: np.ndarray, brute: bool, mx0: float,
-        my0: float, mcell: float, mnx: int, mny: int, mstart: np.ndarray, morder: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    def prep(
+        poses: np.ndarray, free: np.ndarray, bounds: np.ndarray, cell: float
+    ) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-        n = poses.shape[0]
-        near_d = np.full(n, np.inf)
-        near_j = np.full(n, -1, dtype=np.intp)
-        module_d = np.full(n, np.inf)
-        module_k = np.full(n, -1, dtype=np.intp)
-        _nb_near_free(poses, free, radius, cell, near_d, near_j)
-        if ids.shape[0] > 0:
-            for i in range(n):
-                k = _nb_near_module(poses, i, ids, brute, mx0, my0, mcell, mnx, mny, mstart,
-                                    morder)  # fmt: skip
-                if k < 0:  # the only module: none other to sense (its offset to itself)
-                    k = i
+        # The free robots' cell list (``nearest``'s) and, chunk by chunk (robots
+        # bounds[k]..bounds[k+1]-1), its free robots' places in cell order (``fseq``
+        # from ``fstart[k]``): a chunk visits them in that order, nearby robots' data close
+        # in memory.
+        f = free.shape[0]
+        chunks = bounds.shape[0] - 1
+        fstart = np.zeros(chunks + 1, dtype=np.intp)
+        fseq = np.empty(f, dtype=np.intp)
+        if f == 0:
+            z = np.zeros(1, dtype=np.intp)
+            e = np.zeros(0)
+            return 0, 0, z, z, z, z, e, e, fseq, fstart
+        fx = np.empty(f)
+        fy = np.empty(f)
+        for q in range(f):
+            fx[q] = poses[free[q], 0]
+            fy[q] = poses[free[q], 1]
+        extent = max(fx.max() - fx.min(), fy.max() - fy.min())
+        cell = max(cell, extent / (2.0 * np.sqrt(f)))  # at most about 4 f cells
+        _, _, nx, ny, start, order, gx, gy = _nb_bucket(fx, fy, cell)
+        which = np.empty(f, dtype=np.intp)  # each free robot's chunk (free is ascending)
+        k = 0
+        for q in range(f):
+            while free[q] >= bounds[k + 1]:
+                k += 1
+            which[q] = k
+            fstart[k + 1] += 1
+        for k in range(chunks):
+            fstart[k + 1] += fstart[k]
+        fill = fstart[:-1].copy()
+        for t in range(f):
+            k = which[order[t]]
+            fseq[fill[k]] = t
+            fill[k] += 1
+        return nx, ny, start, order, gx, gy, fx[order], fy[order], fseq, fstart
+
+    @numba.njit(cache=True, nogil=True)
+    def chunk(
+        k: int, lo: int, hi: int, poses: np.ndarray, radius: float, nx: int, ny: int,
+        start: np.ndarray, order: np.ndarray, gx: np.ndarray, gy: np.ndarray, sx: np.ndarray,
+        sy: np.ndarray, fseq: np.ndarray, fstart: np.ndarray, free: np.ndarray,
+        docked: np.ndarray, width: float, height: float, normals: np.ndarray,
+        ids: np.ndarray, brute: bool, mx0: float, my0: float, mcell: float, mnx: int,
+        mny: int, mstart: np.ndarray, morder: np.ndarray, cand: tuple, dock_d: np.ndarray,
+        dock_k: np.ndarray, near_d: np.ndarray, near_j: np.ndarray, module_d: np.ndarray,
+        module_k: np.ndarray, wall_d: np.ndarray, towards: np.ndarray, bumped: np.ndarray,
+        y: np.ndarray, x: np.ndarray,
+    ) -> int:  # fmt: skip
+        # Chunk k of a frame, the robots lo..hi-1: first its free robots in cell order,
+        # each one's nearest free robot (the cell list of ``prep``, ``nearest``'s rule)
+        # and nearest module (from its cell's candidates, else the ring search); then all
+        # its robots in id order: a module's nearest module (from the modules' own
+        # table), the wall, and the offsets (dy, dx) for arctan2 from y[3 lo], x[3 lo] on;
+        # returns how many. Writes only those rows and that stretch of y and x: chunks
+        # can run in two threads at once.
+        r2 = radius * radius * (1.0 + 1e-9)  # clearly farther: no square root needed
+        cx0, cy0, cc, cnx, cny, cstart, clist = cand
+        pairs = free.shape[0] >= 2
+        have = ids.shape[0] > 0
+        for p in range(fstart[k], fstart[k + 1]):
+            t = fseq[p]
+            q = order[t]
+            i = free[q]
+            near_d[i] = np.inf
+            near_j[i] = -1
+            if pairs:
+                xa, ya = sx[t], sy[t]
+                bd = np.inf
+                bb = -1
+                ylo = max(gy[q] - 1, 0)
+                yhi = min(gy[q] + 1, ny - 1)
+                for cx in range(max(gx[q] - 1, 0), min(gx[q] + 2, nx)):
+                    # A row's three cells lie next to each other in cell order.
+                    for c in range(start[cx * ny + ylo], start[cx * ny + yhi + 1]):
+                        if c == t:
+                            continue
+                        dx = sx[c] - xa
+                        dy = sy[c] - ya
+                        d2 = dx * dx + dy * dy
+                        if d2 > r2:
+                            continue
+                        d = np.sqrt(d2)
+                        b = order[c]
+                        if d <= radius and (d < bd or (d == bd and b < bb)):
+                            bd = d
+                            bb = b
+                if bb >= 0:
+                    near_d[i] = bd
+                    near_j[i] = free[bb]
+            module_d[i] = np.inf
+            module_k[i] = -1
+            if have and not brute:  # np.hypot(poses[m] - poses[i]) is the distance
+                m, h = _nb_candidates(poses, i, cx0, cy0, cc, cnx, cny, cstart, clist)
+                if m == -2:
+                    m, h = _nb_near_module(poses, i, ids, brute, mx0, my0, mcell, mnx, mny,
+                                           mstart, morder)  # fmt: skip
+                module_k[i] = m
+                module_d[i] = h - 0.5
+        e = 3 * lo
+        for i in range(lo, hi):
+            if have and brute and not docked[i]:  # a few modules: all measured, in id order
+                m, h = _nb_near_module(poses, i, ids, brute, mx0, my0, mcell, mnx, mny,
+                                       mstart, morder)  # fmt: skip
+                module_k[i] = m
+                module_d[i] = h - 0.5
+            if docked[i]:
+                near_d[i] = np.inf
+                near_j[i] = -1
+                m = dock_k[i]  # a module's nearest other module: fixed with the modules
+                if m < 0:  # the only module: none other to sense (its offset to itself)
+                    module_k[i] = i
+                    module_d[i] = np.inf
                 else:
-                    module_d[i] = np.hypot(poses[k, 0] - poses[i, 0],
-                                           poses[k, 1] - poses[i, 1]) - 0.5  # fmt: skip
-                module_k[i] = k
-        wall_d, towards, bumped, y, x = _nb_offsets(poses, near_j, module_k, width, height,
-                                                    normals)  # fmt: skip
-        return near_d, near_j, module_d, module_k, wall_d, towards, bumped, y, x
+                    module_k[i] = m
+                    module_d[i] = dock_d[i] - 0.5
+            xi, yi = poses[i, 0], poses[i, 1]
+            for j in (near_j[i], module_k[i]):
+                if j >= 0:
+                    y[e] = poses[j, 1] - yi
+                    x[e] = poses[j, 0] - xi
+                    e += 1
+            # ``wall_distance``'s expressions.
+            east = width - xi
+            north = height - yi
+            wx = min(xi, east)
+            wy = min(yi, north)
+            if wx <= wy:
+                wall_d[i] = wx
+                towards[i] = 0.0 if east <= xi else np.pi
+            else:
+                wall_d[i] = wy
+                towards[i] = np.pi / 2 if north <= yi else -np.pi / 2
+            ny_, nx_ = normals[i, 1], normals[i, 0]
+            bumped[i] = False
+            if ny_ != 0.0 or nx_ != 0.0 or np.signbit(ny_) or np.signbit(nx_):
+                bumped[i] = True
+                y[e] = ny_
+                x[e] = nx_
+                e += 1
+        return e - 3 * lo
+
+    @numba.njit(cache=True, nogil=True)
+    def candidates(
+        poses: np.ndarray, i: int, x0: float, y0: float, cc: float, nx: int, ny: int,
+        cstart: np.ndarray, clist: np.ndarray,
+    ) -> tuple[int, float]:  # fmt: skip
+        # A free robot's nearest module (and its distance) among its cell's candidates
+        # (every module that could be the nearest of a point in the cell: ``modules_add``);
+        # -2 where there is no table (nx 0), the robot is outside it or its cell's list
+        # overflowed (empty: with a module in, every cell has a candidate): the ring
+        # search decides.
+        if nx == 0:
+            return -2, np.inf
+        fx = np.floor((poses[i, 0] - x0) / cc)
+        fy = np.floor((poses[i, 1] - y0) / cc)
+        if not (0.0 <= fx < nx and 0.0 <= fy < ny):
+            return -2, np.inf
+        c = int(fx) * ny + int(fy)
+        if cstart[c] == cstart[c + 1]:
+            return -2, np.inf
+        best = np.inf
+        best2 = np.inf
+        bk = -1
+        for q in range(cstart[c], cstart[c + 1]):
+            best, best2, bk = _nb_consider(poses, i, clist[q], best, best2, bk)
+        return bk, best
+
+    @numba.njit(cache=True, nogil=True)
+    def pack(count: np.ndarray, lists: np.ndarray, over: np.ndarray) -> tuple[np.ndarray,
+                                                                             np.ndarray]:
+        # The table's lists end to end (int32: the frame reads a cell's few entries), an
+        # overflowed cell's empty.
+        cells = count.shape[0]
+        cstart = np.zeros(cells + 1, dtype=np.int32)
+        for c in range(cells):
+            cstart[c + 1] = cstart[c] + (0 if over[c] else count[c])
+        clist = np.empty(cstart[cells], dtype=np.int32)
+        for c in range(cells):
+            if not over[c]:
+                for q in range(count[c]):
+                    clist[cstart[c] + q] = lists[c, q]
+        return cstart, clist
+
+    @numba.njit(cache=True, nogil=True)
+    def modules_add(
+        poses: np.ndarray, old: np.ndarray, adds: np.ndarray, x0: float, y0: float,
+        cc: float, nx: int, ny: int, bound: np.ndarray, count: np.ndarray,
+        lists: np.ndarray, over: np.ndarray, dock_d: np.ndarray, dock_k: np.ndarray,
+        tol: float,
+    ) -> None:  # fmt: skip
+        # Add the modules ``adds`` to the candidate table and to the modules' own nearest
+        # (``old``: the modules already in). A cell's bound is the least, over its modules,
+        # of the farthest point of its box from the module: no point of the box is farther
+        # from its nearest module. A module whose box distance is within the bound (and
+        # the cells' rounding, tol) may be some point's nearest: it is a candidate; those
+        # beyond a lowered bound are dropped. The nearest of a module: np.hypot's least,
+        # ties to the smaller id, as ``consider``'s.
+        m_old = old.shape[0]
+        mods = np.empty(m_old + adds.shape[0], dtype=np.intp)
+        mods[:m_old] = old
+        total = m_old
+        cap = lists.shape[1]
+        for a in range(adds.shape[0]):
+            m = adds[a]
+            mx, my = poses[m, 0], poses[m, 1]
+            dock_d[m] = np.inf
+            dock_k[m] = -1
+            for q in range(total):
+                j = mods[q]
+                h = np.hypot(poses[j, 0] - mx, poses[j, 1] - my)
+                if h < dock_d[m] or (h == dock_d[m] and j < dock_k[m]):
+                    dock_d[m] = h
+                    dock_k[m] = j
+                h = np.hypot(mx - poses[j, 0], my - poses[j, 1])
+                if h < dock_d[j] or (h == dock_d[j] and m < dock_k[j]):
+                    dock_d[j] = h
+                    dock_k[j] = m
+            mods[total] = m
+            total += 1
+            for cx in range(nx):
+                bx0 = x0 + cx * cc
+                bx1 = x0 + (cx + 1) * cc
+                ex = max(bx0 - mx, mx - bx1, 0.0)
+                fx = max(mx - bx0, bx1 - mx)
+                for cy in range(ny):
+                    c = cx * ny + cy
+                    by0 = y0 + cy * cc
+                    by1 = y0 + (cy + 1) * cc
+                    ey = max(by0 - my, my - by1, 0.0)
+                    u = bound[c] + tol
+                    if ex * ex + ey * ey > u * u:
+                        continue
+                    fy = max(my - by0, by1 - my)
+                    far = np.sqrt(fx * fx + fy * fy)
+                    if far < bound[c]:
+                        bound[c] = far
+                        u = far + tol
+                        keep = 0
+                        for q in range(count[c]):
+                            j = lists[c, q]
+                            jx = max(bx0 - poses[j, 0], poses[j, 0] - bx1, 0.0)
+                            jy = max(by0 - poses[j, 1], poses[j, 1] - by1, 0.0)
+                            if jx * jx + jy * jy <= u * u:
+                                lists[c, keep] = j
+                                keep += 1
+                        count[c] = keep
+                    if count[c] < cap:
+                        lists[c, count[c]] = m
+                        count[c] += 1
+                    else:
+                        over[c] = True
+
+    @numba.njit(cache=True, nogil=True)
+    def bearings_chunk(
+        lo: int, hi: int, ang: np.ndarray, towards: np.ndarray, poses: np.ndarray,
+        near_j: np.ndarray, module_k: np.ndarray, bumped: np.ndarray, near: np.ndarray,
+        module: np.ndarray, bump: np.ndarray, wall: np.ndarray,
+    ) -> None:  # fmt: skip
+        # ``bearings`` of the rows lo..hi-1, their angles from ang[3 lo] on.
+        e = 3 * lo
+        for i in range(lo, hi):
+            p = poses[i, 2]
+            near[i] = 0.0
+            module[i] = 0.0
+            if near_j[i] >= 0:
+                near[i] = _nb_wrap(ang[e] - p)
+                e += 1
+            if module_k[i] >= 0:
+                module[i] = _nb_wrap(ang[e] - p)
+                e += 1
+            if bumped[i]:
+                bump[i] = _nb_wrap(ang[e] - p)
+                e += 1
+            else:  # arctan2(+0, +0) is +0
+                bump[i] = _nb_wrap(0.0 - p)
+            wall[i] = _nb_wrap(towards[i] - p)
 
     @numba.njit(cache=True, nogil=True)
     def small(
@@ -547,7 +818,9 @@ def _compile_frame_kernels() -> None:
                     k += 1
         return np.sort(got[:k])
 
-    _nb_bucket, _nb_near_free, _nb_consider = bucket, near_free, consider
+    _nb_bucket, _nb_consider = bucket, consider
     _nb_near_module, _nb_wrap, _nb_offsets = near_module, wrap, offsets
-    _nb_cell, _nb_span = cell_modules, span
-    _compiled.update(grid=grid, frame=frame, small=small, bearings=bearings, within=within)
+    _nb_cell, _nb_span, _nb_candidates = cell_modules, span, candidates
+    _compiled.update(grid=grid, prep=prep, chunk=chunk, small=small, bearings=bearings,
+                     bearings_chunk=bearings_chunk, modules_add=modules_add, pack=pack,
+                     within=within)

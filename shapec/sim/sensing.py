@@ -10,14 +10,17 @@ in [-pi, pi).
 
 from __future__ import annotations
 
+import itertools
 import math
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
 from shapec.lattice import inside_polygon, nearest_on_segments, wrap_array
 from shapec.sim import kernels
+from shapec.sim.overlap import worker
 
 #: Pairwise distances are cheaper than a k-d tree below this many robots.
 PAIRWISE_MAX = 200
@@ -373,31 +376,85 @@ def obstacle_distance(
     return np.where(inside, 0.0, dist), bearing_to(poses, closest)
 
 
-#: Up to this many modules the frame kernel measures every module from every robot.
+#: Up to this many modules the ring search measures every module from every robot.
 _BRUTE_MODULES = 8
 #: The side of the module grid's cells [sizes] (modules sit a size apart: a few a cell).
 _MODULE_CELL = 2.0
+#: The candidate table's cells: at most about this many over the arena (then larger than 1).
+_TABLE_CELLS = 40_000
+#: The most candidates a table cell keeps (a cell with more asks the ring search).
+_TABLE_CAP = 32
 
 
 class ModuleGrid:
-    """The docked modules bucketed in a grid for the frame kernel (``frame_readings``).
-    Docked robots are static: the grid is kept until a module joins, leaves or moves."""
+    """The docked modules for the frame kernel (``frame_readings``): a grid of them (the
+    ring search's), a table over the arena of each cell's candidates (every module that
+    can be the nearest of some point in the cell: a free robot measures only those) and
+    each module's own nearest other module. Docked robots are static: all of it is kept
+    until a module joins, leaves or moves; a join only adds to the table, anything else
+    builds it again."""
 
     def __init__(self) -> None:
         self._key: bytes | None = None
         self._arrays: tuple[Any, ...] = ()
+        self._idx = np.zeros(0, dtype=np.intp)
+        self._fixed = b""
+        self._table: tuple[Any, ...] = ()
+        self._shape: tuple[int, float, float] = (0, 0.0, 0.0)
 
-    def arrays(self, poses: np.ndarray, idx: np.ndarray) -> tuple[Any, ...]:
+    def arrays(
+        self, poses: np.ndarray, idx: np.ndarray, arena: tuple[float, float]
+    ) -> tuple[Any, ...]:
         """The kernel's module arguments for the modules ``idx`` (ascending) at ``poses``."""
         fixed = poses[idx, :2]
         key = idx.tobytes() + fixed.tobytes()
         if key != self._key:
             brute = len(idx) <= _BRUTE_MODULES
             grid = kernels.module_grid(fixed if not brute else fixed[:0], _MODULE_CELL)
-            self._arrays = (np.ascontiguousarray(idx, dtype=np.intp), brute,
-                            grid[0], grid[1], _MODULE_CELL, *grid[2:])  # fmt: skip
+            ids = np.ascontiguousarray(idx, dtype=np.intp)
+            t = self._update(poses, ids, fixed, arena)
+            # Up to _BRUTE_MODULES modules every free robot measures them all (a few
+            # entries, where its table cell would be a read from memory): no table.
+            cand = (t[0], t[1], t[2], 0 if brute else t[3], t[4],
+                    *kernels.table_pack(t[6], t[7], t[8]))  # fmt: skip
+            self._arrays = (ids, brute, grid[0], grid[1], _MODULE_CELL, *grid[2:], cand,
+                            t[9], t[10])  # fmt: skip
             self._key = key
         return self._arrays
+
+    def _update(
+        self, poses: np.ndarray, idx: np.ndarray, fixed: np.ndarray, arena: tuple[float, float]
+    ) -> tuple[Any, ...]:
+        """The table with the modules ``idx``: the last one with the new modules added if
+        no module left or moved (and the swarm and arena are the same), else a new one."""
+        old, shape = self._idx, (len(poses), float(arena[0]), float(arena[1]))
+        at = np.searchsorted(idx, old)
+        kept = (
+            shape == self._shape
+            and bool(self._table)
+            and bool(np.all(at < len(idx)))
+            and bool(np.array_equal(idx[np.minimum(at, len(idx) - 1)], old))
+            and fixed[at].tobytes() == self._fixed
+        )
+        if not kept:
+            self._table, self._shape, old = _new_table(*shape), shape, idx[:0]
+        adds = np.setdiff1d(idx, old, assume_unique=True).astype(np.intp)
+        if len(adds):
+            kernels.modules_add(poses, old, adds, self._table)
+        self._idx, self._fixed = idx, fixed.tobytes()
+        return self._table
+
+
+def _new_table(n: int, width: float, height: float) -> tuple[Any, ...]:
+    """An empty candidate table over the arena (a cell's margin around it) for n robots:
+    (x0, y0, cell, nx, ny, bound, count, lists, over, dock_d, dock_k)."""
+    cell = max(1.0, math.sqrt((width + 2.0) * (height + 2.0) / _TABLE_CELLS))
+    nx = math.ceil((width + 2.0) / cell)
+    ny = math.ceil((height + 2.0) / cell)
+    return (-1.0, -1.0, cell, nx, ny, np.full(nx * ny, np.inf),
+            np.zeros(nx * ny, dtype=np.intp), np.empty((nx * ny, _TABLE_CAP), dtype=np.intp),
+            np.zeros(nx * ny, dtype=np.bool_), np.full(n, np.inf),
+            np.full(n, -1, dtype=np.intp))  # fmt: skip
 
 
 def load_frame_kernels() -> None:
@@ -456,6 +513,19 @@ def frame_readings(
     return _bearings(poses, picks)
 
 
+#: Robots a chunk of a large frame holds, about (the chunks follow from the swarm's size
+#: alone: the same chunks, so the same floats, on one thread or two).
+_CHUNK = 1024
+#: Whether a large frame hands chunks to the world's worker thread (``shapec.sim.overlap``).
+FRAME_THREADS = True
+
+
+def frame_chunks(n: int) -> np.ndarray:
+    """The chunks' bounds of a large frame of n robots: chunk k is rows b[k]..b[k+1]-1."""
+    count = max(2, round(n / _CHUNK))
+    return np.arange(count + 1, dtype=np.intp) * n // count
+
+
 def _frame_large(
     poses: np.ndarray,
     radius: float,
@@ -463,15 +533,71 @@ def _frame_large(
     arena: tuple[float, float],
     normals: np.ndarray,
     modules: ModuleGrid,
+    threads: bool | None = None,
 ) -> tuple[np.ndarray, ...]:
-    """``frame_readings`` over cell lists (whatever the swarm's size)."""
+    """``frame_readings`` over cell lists (whatever the swarm's size), chunk by chunk: each
+    chunk's picks, its offsets' arctan2 and its bearings, rows no other chunk writes; with
+    ``threads`` (default ``FRAME_THREADS``) the world's worker thread takes chunks too."""
     poses = np.ascontiguousarray(poses, dtype=np.float64)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
-    idx = np.flatnonzero(docked)
-    picks = kernels.frame_readings(
-        poses, np.flatnonzero(~docked), radius, arena, normals, modules.arrays(poses, idx)
-    )
-    return _bearings(poses, picks)
+    n = len(poses)
+    free = np.flatnonzero(~docked)
+    mods = modules.arrays(poses, np.flatnonzero(docked), arena)
+    bounds = frame_chunks(n)
+    prep = kernels.frame_prep(poses, free, bounds, radius)
+    f, i = np.empty(n), np.empty(n, dtype=np.intp)
+    out = (f, i, np.empty(n), np.empty(n, dtype=np.intp), np.empty(n), np.empty(n),
+           np.empty(n, dtype=np.bool_), np.empty(3 * n), np.empty(3 * n))  # fmt: skip
+    ang = np.empty(3 * n)
+    bear = (np.empty(n), np.empty(n), np.empty(n), np.empty(n))
+    y, x = out[7], out[8]
+
+    def run(k: int) -> None:
+        lo, hi = int(bounds[k]), int(bounds[k + 1])
+        e = kernels.frame_chunk(k, bounds, poses, radius, prep, free, docked, arena, normals,
+                                mods, out)  # fmt: skip
+        a = slice(3 * lo, 3 * lo + e)
+        # arctan2 stays numpy's (its vector loops need not round as the C library does).
+        np.arctan2(y[a], x[a], out=ang[a])
+        kernels.chunk_bearings(lo, hi, ang, poses, out, bear)
+
+    _run_chunks(run, len(bounds) - 1, FRAME_THREADS if threads is None else threads)
+    near_b, module_b, bump_b, wall_b = bear
+    return out[0], near_b, out[2], module_b, out[4], wall_b, bump_b
+
+
+def _run_chunks(run: Callable[[int], None], count: int, threads: bool) -> None:
+    """``run(k)`` for every chunk k; with ``threads`` the world's worker thread claims
+    chunks as well (whichever thread is free takes the next; a worker still busy with the
+    world's job finds none left): each chunk writes only its own rows, so who runs it does
+    not change the result. Returns once every chunk is done."""
+    if not threads:
+        for k in range(count):
+            run(k)
+        return
+    claims = itertools.count()  # next() is atomic: each chunk is claimed once
+    done = [threading.Lock() for _ in range(count)]
+    for lock in done:
+        lock.acquire()
+    errors: list[BaseException] = []
+
+    def serve() -> None:
+        for k in claims:
+            if k >= count:
+                return
+            try:
+                run(k)
+            except BaseException as error:  # raised in the calling thread below
+                errors.append(error)
+            finally:
+                done[k].release()
+
+    worker().start(serve)
+    serve()
+    for lock in done:  # the chunks the worker claimed
+        lock.acquire()
+    if errors:
+        raise errors[0]
 
 
 def _bearings(poses: np.ndarray, picks: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
