@@ -53,6 +53,7 @@ from shapec.formers.dam.harness import Harness
 from shapec.formers.dam.metrics import Metrics
 from shapec.formers.dam.sensors import Sensors
 from shapec.formers.dam.streams import Streams
+from shapec.sim import sensing
 from shapec.sim import world as sim_world
 from shapec.sim.world import World
 
@@ -225,10 +226,14 @@ def main() -> None:
     ap.add_argument("--parts", type=int, default=0, metavar="N",
                     help="time the parts of the control tick at N robots (thread CPU clock)")
     ap.add_argument("--no-overlap", action="store_true",
-                    help="no second thread in the world's step (the same run, bit for bit)")
+                    help="no second thread in the world's step nor in the sensor frame (the "
+                         "same run, bit for bit)")
+    ap.add_argument("--no-frame-threads", action="store_true",
+                    help="no second thread in the sensor frame only")
     ap.add_argument("--one", type=int, default=0, help=argparse.SUPPRESS)  # a child's row
     args = ap.parse_args()
     sim_world.OVERLAP = not args.no_overlap
+    sensing.FRAME_THREADS = not (args.no_overlap or args.no_frame_threads)
     if args.parts:
         parts_row(args.parts, args.timeout or default_timeout(args.parts), args.seed,
                   args.approach)  # fmt: skip
@@ -241,7 +246,8 @@ def main() -> None:
     for n in args.robots:
         child = [sys.executable, __file__, "--one", str(n), "--seed", str(args.seed),
                  "--approach", args.approach, "--timeout", str(args.timeout),
-                 *(["--no-overlap"] if args.no_overlap else [])]  # fmt: skip
+                 *(["--no-overlap"] if args.no_overlap else []),
+                 *(["--no-frame-threads"] if args.no_frame_threads else [])]  # fmt: skip
         out = subprocess.run(child, check=True, capture_output=True, text=True).stdout
         print(line(json.loads(out.splitlines()[-1])), flush=True)
     if args.gear:

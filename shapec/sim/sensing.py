@@ -515,7 +515,7 @@ def frame_readings(
 
 #: Robots a chunk of a large frame holds, about (the chunks follow from the swarm's size
 #: alone: the same chunks, so the same floats, on one thread or two).
-_CHUNK = 1024
+_CHUNK = 2500
 #: Whether a large frame hands chunks to the world's worker thread (``shapec.sim.overlap``).
 FRAME_THREADS = True
 
