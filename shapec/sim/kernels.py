@@ -163,18 +163,6 @@ def modules_add(poses: np.ndarray, old: np.ndarray, adds: np.ndarray,
     kernel(poses, old, adds, *table, 1e-7)
 
 
-def table_pack(
-    count: np.ndarray, lists: np.ndarray, over: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """(cstart, clist): a candidate table's lists end to end, cell c's in
-    clist[cstart[c]:cstart[c + 1]]; an overflowed cell's empty."""
-    kernel = _compiled.get("pack")
-    if kernel is None:
-        _compile_frame_kernels()
-        kernel = _compiled["pack"]
-    return kernel(count, lists, over)
-
-
 def frame_readings_small(
     poses: np.ndarray,
     docked: np.ndarray,
@@ -486,7 +474,7 @@ def _compile_frame_kernels() -> None:
         # returns how many. Writes only those rows and that stretch of y and x: chunks
         # can run in two threads at once.
         r2 = radius * radius * (1.0 + 1e-9)  # clearly farther: no square root needed
-        cx0, cy0, cc, cnx, cny, cstart, clist = cand
+        cx0, cy0, cc, cnx, cny, count, lists, over = cand
         pairs = free.shape[0] >= 2
         have = ids.shape[0] > 0
         for p in range(fstart[k], fstart[k + 1]):
@@ -522,7 +510,7 @@ def _compile_frame_kernels() -> None:
             module_d[i] = np.inf
             module_k[i] = -1
             if have and not brute:  # np.hypot(poses[m] - poses[i]) is the distance
-                m, h = _nb_candidates(poses, i, cx0, cy0, cc, cnx, cny, cstart, clist)
+                m, h = _nb_candidates(poses, i, cx0, cy0, cc, cnx, cny, count, lists, over)
                 if m == -2:
                     m, h = _nb_near_module(poses, i, ids, brute, mx0, my0, mcell, mnx, mny,
                                            mstart, morder)  # fmt: skip
@@ -574,13 +562,12 @@ def _compile_frame_kernels() -> None:
     @numba.njit(cache=True, nogil=True)
     def candidates(
         poses: np.ndarray, i: int, x0: float, y0: float, cc: float, nx: int, ny: int,
-        cstart: np.ndarray, clist: np.ndarray,
+        count: np.ndarray, lists: np.ndarray, over: np.ndarray,
     ) -> tuple[int, float]:  # fmt: skip
         # A free robot's nearest module (and its distance) among its cell's candidates
         # (every module that could be the nearest of a point in the cell: ``modules_add``);
         # -2 where there is no table (nx 0), the robot is outside it or its cell's list
-        # overflowed (empty: with a module in, every cell has a candidate): the ring
-        # search decides.
+        # overflowed: the ring search decides.
         if nx == 0:
             return -2, np.inf
         fx = np.floor((poses[i, 0] - x0) / cc)
@@ -588,30 +575,14 @@ def _compile_frame_kernels() -> None:
         if not (0.0 <= fx < nx and 0.0 <= fy < ny):
             return -2, np.inf
         c = int(fx) * ny + int(fy)
-        if cstart[c] == cstart[c + 1]:
+        if over[c]:
             return -2, np.inf
         best = np.inf
         best2 = np.inf
         bk = -1
-        for q in range(cstart[c], cstart[c + 1]):
-            best, best2, bk = _nb_consider(poses, i, clist[q], best, best2, bk)
+        for q in range(count[c]):
+            best, best2, bk = _nb_consider(poses, i, lists[c, q], best, best2, bk)
         return bk, best
-
-    @numba.njit(cache=True, nogil=True)
-    def pack(count: np.ndarray, lists: np.ndarray, over: np.ndarray) -> tuple[np.ndarray,
-                                                                             np.ndarray]:
-        # The table's lists end to end (int32: the frame reads a cell's few entries), an
-        # overflowed cell's empty.
-        cells = count.shape[0]
-        cstart = np.zeros(cells + 1, dtype=np.int32)
-        for c in range(cells):
-            cstart[c + 1] = cstart[c] + (0 if over[c] else count[c])
-        clist = np.empty(cstart[cells], dtype=np.int32)
-        for c in range(cells):
-            if not over[c]:
-                for q in range(count[c]):
-                    clist[cstart[c] + q] = lists[c, q]
-        return cstart, clist
 
     @numba.njit(cache=True, nogil=True)
     def modules_add(
@@ -822,5 +793,4 @@ def _compile_frame_kernels() -> None:
     _nb_near_module, _nb_wrap, _nb_offsets = near_module, wrap, offsets
     _nb_cell, _nb_span, _nb_candidates = cell_modules, span, candidates
     _compiled.update(grid=grid, prep=prep, chunk=chunk, small=small, bearings=bearings,
-                     bearings_chunk=bearings_chunk, modules_add=modules_add, pack=pack,
-                     within=within)
+                     bearings_chunk=bearings_chunk, modules_add=modules_add, within=within)

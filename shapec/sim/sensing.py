@@ -415,8 +415,7 @@ class ModuleGrid:
             t = self._update(poses, ids, fixed, arena)
             # Up to _BRUTE_MODULES modules every free robot measures them all (a few
             # entries, where its table cell would be a read from memory): no table.
-            cand = (t[0], t[1], t[2], 0 if brute else t[3], t[4],
-                    *kernels.table_pack(t[6], t[7], t[8]))  # fmt: skip
+            cand = (t[0], t[1], t[2], 0 if brute else t[3], t[4], t[6], t[7], t[8])
             self._arrays = (ids, brute, grid[0], grid[1], _MODULE_CELL, *grid[2:], cand,
                             t[9], t[10])  # fmt: skip
             self._key = key
@@ -452,7 +451,7 @@ def _new_table(n: int, width: float, height: float) -> tuple[Any, ...]:
     nx = math.ceil((width + 2.0) / cell)
     ny = math.ceil((height + 2.0) / cell)
     return (-1.0, -1.0, cell, nx, ny, np.full(nx * ny, np.inf),
-            np.zeros(nx * ny, dtype=np.intp), np.empty((nx * ny, _TABLE_CAP), dtype=np.intp),
+            np.zeros(nx * ny, dtype=np.intp), np.empty((nx * ny, _TABLE_CAP), dtype=np.int32),
             np.zeros(nx * ny, dtype=np.bool_), np.full(n, np.inf),
             np.full(n, -1, dtype=np.intp))  # fmt: skip
 
