@@ -263,3 +263,28 @@ def test_module_table_grows_as_modules_join_and_is_rebuilt_when_one_leaves() -> 
                 assert np.array_equal(g.view(np.int64), w.view(np.int64))
     finally:
         sensing._TABLE_CAP = cap
+
+
+def test_a_large_run_is_the_same_with_the_frame_on_one_thread_or_two() -> None:
+    """A DAM run above ``PAIRWISE_MAX`` robots (the compiled frame, its chunks shared with
+    the world's worker thread or not) gives the same poses and events to the bit."""
+    from shapec.compiler.ir import build
+    from shapec.dsl.tree import TreeNode
+    from shapec.formers.dam.config import DamConfig
+    from shapec.formers.dam.harness import Harness
+
+    org = build("line", TreeNode((("F", TreeNode((("M", TreeNode()),))),)))
+    runs = []
+    saved = sensing.FRAME_THREADS
+    try:
+        for threads in (False, True):
+            sensing.FRAME_THREADS = threads
+            h = Harness(org, DamConfig(robots=260, timeout=30.0), 3)
+            result = h.run()
+            runs.append((h.world.poses(), [(e.time, e.kind, e.robot) for e in h.events],
+                         result.status))  # fmt: skip
+    finally:
+        sensing.FRAME_THREADS = saved
+    (p1, e1, s1), (p2, e2, s2) = runs
+    assert np.array_equal(p1.view(np.int64), p2.view(np.int64))
+    assert e1 == e2 and s1 == s2
