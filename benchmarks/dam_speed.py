@@ -57,7 +57,7 @@ from shapec.formers.dam.harness import Harness
 from shapec.formers.dam.metrics import Metrics
 from shapec.formers.dam.sensors import Sensors
 from shapec.formers.dam.streams import Streams
-from shapec.sim import compiled
+from shapec.sim import compiled, sensing
 from shapec.sim import world as sim_world
 from shapec.sim.world import World
 
@@ -230,13 +230,17 @@ def main() -> None:
     ap.add_argument("--parts", type=int, default=0, metavar="N",
                     help="time the parts of the control tick at N robots (thread CPU clock)")
     ap.add_argument("--no-overlap", action="store_true",
-                    help="no second thread in the world's step (the same run, bit for bit)")
+                    help="no second thread in the world's step nor in the sensor frame (the "
+                         "same run, bit for bit)")
+    ap.add_argument("--no-frame-threads", action="store_true",
+                    help="no second thread in the sensor frame only")
     ap.add_argument("--compiled", action="store_true",
                     help="each row's process acts as a sweep worker: it loads the compiled "
                          "kernels in the run's setup (counted there) and uses them at any size")
     ap.add_argument("--one", type=int, default=0, help=argparse.SUPPRESS)  # a child's row
     args = ap.parse_args()
     sim_world.OVERLAP = not args.no_overlap
+    sensing.FRAME_THREADS = not (args.no_overlap or args.no_frame_threads)
     if args.compiled:
         compiled.many_runs()
     if args.parts:
@@ -252,6 +256,7 @@ def main() -> None:
         child = [sys.executable, __file__, "--one", str(n), "--seed", str(args.seed),
                  "--approach", args.approach, "--timeout", str(args.timeout),
                  *(["--no-overlap"] if args.no_overlap else []),
+                 *(["--no-frame-threads"] if args.no_frame_threads else []),
                  *(["--compiled"] if args.compiled else [])]  # fmt: skip
         out = subprocess.run(child, check=True, capture_output=True, text=True).stdout
         print(line(json.loads(out.splitlines()[-1])), flush=True)
