@@ -41,7 +41,7 @@ BUDGET, FOUND, EMPTY, GROW, LIMIT = 0, 1, 2, 3, 4
 NODES, VISITS, OPEN, LOWS, EDGES, BEST, GOAL, TOP, BOUND, FIRST, CHECKS, LOADED, REBUILT = range(13)
 #: LaCAM*'s restarts (after LaCAM3): on a revisit, push the initial node instead.
 RESTART_PROB = 0.1
-#: After the first goal, visit a random open node instead of the top one.
+#: After the first goal, visit a random open node instead of the top one (pushed on top again).
 RANDOM_VISIT_PROB = 0.01
 #: Relaxations per Dijkstra (``_rewrite``; each costs one pass over the agents): beyond it the
 #: costs are left unpropagated, which only delays an improvement.
@@ -544,9 +544,13 @@ def _visit(
                 or top + 4 > open_.size or 2 * (nodes + 1) > table.size
                 or st[CHECKS] + 1 > checks.shape[0]):  # fmt: skip
             return GROW
-        h = open_[top - 1]
         if st[FIRST] != 0 and _uniform(rand) < RANDOM_VISIT_PROB:
-            h = open_[_below(rand, top)]
+            # The random node goes on top as a second entry (LaCAM3 pushes a node again), so
+            # that popping it below pops it, not the top node, which stays open.
+            open_[top] = open_[_below(rand, top)]
+            top += 1
+            st[OPEN] = top
+        h = open_[top - 1]
         bound, best = st[BOUND], st[BEST]
         if best != NO and g[best] < bound:
             bound = g[best]
