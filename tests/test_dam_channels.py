@@ -1,5 +1,5 @@
-"""Swarm channel delivery: the k-d tree path for many robots delivers exactly what testing
-every message against every robot delivers."""
+"""Swarm channel delivery: the compiled path for many robots (``channel_kernels.heard``)
+delivers exactly what testing every message against every robot delivers."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def _messages(rng: np.random.Generator, n: int, side: float) -> list[SwarmMessag
     return msgs
 
 
-def test_tree_delivery_equals_per_message_delivery() -> None:
+def test_compiled_delivery_equals_per_message_delivery() -> None:
     rng = np.random.default_rng(3)
     n = INDEX_ABOVE + 300
     side = math.sqrt(n / 0.04)
@@ -45,3 +45,34 @@ def test_tree_delivery_equals_per_message_delivery() -> None:
     assert [g.tolist() for g in got] == [w.tolist() for w in want]
     assert 0 in got[-2] and 0 in got[-1]  # exactly at the range
     assert sum(len(g) for g in got) > 100
+
+
+def test_compiled_delivery_of_one_message_a_sparse_swarm_and_lattice_ties() -> None:
+    # One message (the compiled path too), no message, a swarm spread so wide its cells grow
+    # past the least side, and robots on lattice points: distances exactly at the range.
+    rng = np.random.default_rng(11)
+    n = INDEX_ABOVE + 50
+    xy = np.round(rng.uniform(0, 2000, (n, 2)))
+    xy[1:40] = xy[0] + np.round(rng.uniform(-12, 12, (39, 2)))
+    xy[40] = xy[0] + (7.0, 0.0)  # on the beacon's range, on its axis
+    xy[41] = xy[0] + (0.0, 12.0)  # on the message's range
+    docked = rng.random(n) < 0.3
+    docked[[0, 40, 41]] = False
+    channel = SwarmChannel(DamConfig())
+    x0, y0 = float(xy[0, 0]), float(xy[0, 1])
+    beacon = Beacon(0, 0, (x0, y0), 0.0, (x0, y0, 0.0), (x0, y0, 0.0), (0, 0), 0)
+    msgs = [
+        SwarmMessage(Kind.RECRUITMENT, 0, (x0, y0), 7.0, beacon=beacon),
+        SwarmMessage(Kind.IN_RANGE, 0, (x0, y0), 12.0),
+        SwarmMessage(Kind.RECRUITMENT, 0, (x0, y0), 12.0, relayed=True),
+    ]
+    assert channel.receivers_all([], xy, docked) == []
+    for m in msgs:
+        (one,) = channel.receivers_all([m], xy, docked)
+        assert one.tolist() == channel.receivers(m, xy, docked).tolist()
+        assert 0 not in one.tolist()  # the sender never hears itself
+    got = [g.tolist() for g in channel.receivers_all(msgs, xy, docked)]
+    assert got == [channel.receivers(m, xy, docked).tolist() for m in msgs]
+    assert 40 in got[0] and 41 in got[1] and 41 in got[2]
+    assert not docked[got[0]].any() and docked[got[1]].any() and not docked[got[2]].any()
+    assert all(g == sorted(g) for g in got)

@@ -17,12 +17,12 @@ through it: ``LossySwarm`` drops each broadcast delivery with the fault's probab
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from shapec.formers.dam import channel_kernels
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.faults import Faults
 from shapec.formers.dam.messages import BusMessage, Kind, SwarmMessage
@@ -32,7 +32,7 @@ SwarmInbox = dict[int, list[SwarmMessage]]
 BusInbox = dict[int, list[BusMessage]]
 
 
-#: Above this many robots the broadcasts of a tick are delivered through one k-d tree.
+#: Above this many robots the broadcasts of a tick are delivered by one compiled pass.
 INDEX_ABOVE = 200
 
 
@@ -78,30 +78,29 @@ class SwarmChannel:
         docked: np.ndarray,
         near: sensing.Neighbourhood | None = None,
     ) -> list[np.ndarray]:
-        """``receivers`` of each broadcast in ``msgs``: for many robots, one k-d tree over them
-        (``near``'s, when the tick shares one) proposes who is in range of each message and the
-        same exact tests decide."""
-        if len(xy) <= INDEX_ABOVE or len(msgs) < 2:
+        """``receivers`` of each broadcast in ``msgs``: for many robots, one compiled pass
+        (``channel_kernels.heard``) buckets the robots in cells and measures for each message
+        only the robots in the cells its disc touches, with the same exact tests."""
+        if len(xy) <= INDEX_ABOVE:
             if len(msgs) < 2:
                 return [self._receivers(m, xy, docked, None) for m in msgs]
             free = ~docked
             return [self._receivers(m, xy, docked, free) for m in msgs]
-        if any(m.wide for m in msgs):  # the organism's calls apart, the rest through the tree
+        if any(m.wide for m in msgs):  # the organism's calls apart, the rest compiled
             narrow = iter(self.receivers_all([m for m in msgs if not m.wide], xy, docked, near))
             wide: dict[float, np.ndarray] = {}
             for m in msgs:
                 if m.wide and m.range not in wide:
                     wide[m.range] = np.flatnonzero(near_modules(xy, docked, m.range))
             return [wide[m.range] if m.wide else next(narrow) for m in msgs]
-        if near is None:
-            near = sensing.Neighbourhood(xy)
+        if not msgs:
+            return []
         k = len(msgs)
         cx, cy, rng = np.empty(k), np.empty(k), np.empty(k)
         cos_n, sin_n = np.zeros(k), np.zeros(k)
         beacon = np.zeros(k, dtype=bool)
         relayed = np.zeros(k, dtype=bool)
         sender = np.empty(k, dtype=np.intp)
-        cos_half = self._cos_half
         for q, m in enumerate(msgs):
             if m.kind == Kind.RECRUITMENT and m.beacon is not None and not m.relayed:
                 cx[q], cy[q] = m.beacon.point
@@ -111,24 +110,14 @@ class SwarmChannel:
                 cx[q], cy[q] = m.origin
                 relayed[q] = m.relayed
             rng[q], sender[q] = m.range, m.sender
-        found = near.tree.query_ball_point(
-            np.column_stack([cx, cy]), rng * (1.0 + 1e-9) + 1e-9, return_sorted=True
-        )
-        counts = np.fromiter(map(len, found), dtype=np.intp, count=k)
-        cand = np.fromiter(itertools.chain.from_iterable(found), dtype=np.intp,
-                           count=int(counts.sum()))  # fmt: skip
-        owner = np.repeat(np.arange(k), counts)
-        # Exactly the expressions of ``receivers`` (and ``sensing.in_beacon_sector``).
-        dx = xy[cand, 0] - cx[owner]
-        dy = xy[cand, 1] - cy[owner]
-        dist = np.hypot(dx, dy)
-        along = dx * cos_n[owner] + dy * sin_n[owner]
-        sector = (along >= dist * cos_half - 1e-12) & ~docked[cand]
-        hit = (dist <= rng[owner]) & np.where(beacon[owner], sector, True)
-        hit &= cand != sender[owner]
-        hit &= ~(relayed[owner] & docked[cand])
-        got = np.bincount(owner[hit], minlength=k)
-        return np.split(cand[hit], np.cumsum(got)[:-1])
+        x = np.ascontiguousarray(xy[:, 0], dtype=np.float64)
+        y = np.ascontiguousarray(xy[:, 1], dtype=np.float64)
+        got, counts = channel_kernels.heard(
+            x, y, np.ascontiguousarray(docked, dtype=bool),
+            (cx, cy, rng, cos_n, sin_n, beacon, relayed, sender), self._cos_half,
+        )  # fmt: skip
+        ends = np.cumsum(counts).tolist()
+        return [got[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
 
     def deliver(
         self,
@@ -317,8 +306,11 @@ class Channels:
 _NOTHING: tuple[list[SwarmMessage], list[BusMessage]] = ([], [])
 
 
-def channels_for(cfg: DamConfig, faults: Faults | None) -> Channels:
-    """The run's channels: reliable, or decorated with the injected message loss."""
+def channels_for(cfg: DamConfig, faults: Faults | None, robots: int = 0) -> Channels:
+    """The run's channels: reliable, or decorated with the injected message loss; for more
+    than ``INDEX_ABOVE`` ``robots`` the swarm channel's kernel is loaded now, in the setup."""
+    if robots > INDEX_ABOVE:
+        channel_kernels.load()
     swarm = SwarmChannel(cfg)
     bus: Bus = Bus()
     if faults is not None and faults.spec.swarm_loss > 0:

@@ -129,7 +129,7 @@ class Harness:
             self.sensors = FaultySensors(self.sensors, self.faults)
             self.latch = FaultyLatch(self.world, self.links, arena, self.events, self.faults)
             self.wheels = FaultyWheels(self.world, self.faults, org, cfg, arena)
-        self.channels = channels_for(cfg, self.faults)
+        self.channels = channels_for(cfg, self.faults, n)
         self.reason = ""
         self.formed_at: dict[int, float] = {}  # seed robot -> when its organism was complete
         # organism -> (its own limit's time, its modules docked then): not formed by it
