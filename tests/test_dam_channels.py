@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from shapec.formers.dam import channel_kernels
 from shapec.formers.dam.channels import INDEX_ABOVE, SwarmChannel
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.messages import Beacon, Kind, SwarmMessage
@@ -76,3 +77,22 @@ def test_compiled_delivery_of_one_message_a_sparse_swarm_and_lattice_ties() -> N
     assert 40 in got[0] and 41 in got[1] and 41 in got[2]
     assert not docked[got[0]].any() and docked[got[1]].any() and not docked[got[2]].any()
     assert all(g == sorted(g) for g in got)
+
+
+def test_cells_and_the_scan_of_every_robot_hear_the_same() -> None:
+    # A few broadcasts test every robot, more go through the cells: the same answer either way.
+    rng = np.random.default_rng(13)
+    n = 800
+    poses = np.column_stack([np.round(rng.uniform(0, 60, (n, 2)), 1), np.zeros(n)])
+    docked = rng.random(n) < 0.3
+    k = 3 * channel_kernels.SCAN_MAX
+    normal = rng.choice([0.0, math.pi / 2, math.pi, -math.pi / 2], k)
+    msgs = (rng.uniform(0, 60, k), rng.uniform(0, 60, k), rng.choice([7.0, 12.0], k),
+            np.cos(normal), np.sin(normal), rng.random(k) < 0.5, rng.random(k) < 0.2,
+            rng.integers(n, size=k))  # fmt: skip
+    for cut in (1, channel_kernels.SCAN_MAX, k):
+        part = tuple(a[:cut] for a in msgs)
+        scan = channel_kernels.heard(poses[:, :2], docked, part, 0.0, scan_max=cut)
+        cells = channel_kernels.heard(poses[:, :2], docked, part, 0.0, scan_max=0)
+        assert scan[0].tolist() == cells[0].tolist() and scan[1].tolist() == cells[1].tolist()
+        assert scan[1].sum() > 0

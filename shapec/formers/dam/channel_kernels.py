@@ -1,11 +1,13 @@
 """The swarm channel's compiled kernel (numba): who hears each broadcast of a tick.
 
 ``heard`` buckets the robot centres in square cells (a counting sort, linear in the robots)
-and, for each broadcast, measures only the robots in the cells its disc touches, with the
-exact tests of ``SwarmChannel.receivers`` on the same floats in the same order (``hypot``; the
-beacon's ``dx cos + dy sin`` as a product, a product and a sum: no fast-math, so no fused
-multiply-adds): the same receivers, ascending, as the per-message numpy expressions. numba is
-imported and the kernel compiled (cached on disk, next to this module) at its first use.
+and, for each broadcast, measures only the robots in the cells its disc touches (up to
+``SCAN_MAX`` broadcasts, no cells: each looks at every robot's offset, cheaper than the
+sort), with the exact tests of ``SwarmChannel.receivers`` on the same floats in the same
+order (``hypot``; the beacon's ``dx cos + dy sin`` as a product, a product and a sum: no
+fast-math, so no fused multiply-adds): the same receivers, ascending, as the per-message
+numpy expressions. numba is imported and the kernel compiled (cached on disk, next to this
+module) at its first use.
 """
 
 from __future__ import annotations
@@ -21,32 +23,39 @@ _compiled: dict[str, Any] = {}
 #: robot), so bucketing stays linear in the robots however large the arena.
 CELL = 2.5
 
+#: Up to this many broadcasts a tick each tests every robot's box instead (no cells).
+SCAN_MAX = 6
+
 
 def load() -> None:
     """Compile (or load from the disk cache) the kernel now: a run of a large swarm pays
     numba's start-up in its setup, not in its first tick."""
     f, b, i = np.zeros(2), np.zeros(2, dtype=bool), np.zeros(2, dtype=np.intp)
-    _kernel()(f, f, b, f, f, f, f, f, b, b, i, 0.0)
+    # numba loads a kernel's code at its first call for the argument types: the centres as
+    # a run passes them (a view of the (N, 3) poses) and as a contiguous (N, 2) array.
+    for xy in (np.zeros((2, 3))[:, :2], np.zeros((2, 2))):
+        _kernel()(xy, b, f, f, f, f, f, b, b, i, 0.0, SCAN_MAX)
 
 
 def heard(
-    x: np.ndarray,
-    y: np.ndarray,
+    xy: np.ndarray,
     docked: np.ndarray,
     msgs: tuple[np.ndarray, ...],
     cos_half: float,
+    scan_max: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(receivers, counts): the ids of the robots that hear each broadcast, the first
     ``counts[0]`` for the first broadcast and so on, each broadcast's ascending.
 
-    ``x``, ``y``: the robot centres (contiguous float64); ``docked``: bool per robot;
+    ``xy``: (N, 2) float64 robot centres (a view will do); ``docked``: bool per robot;
     ``msgs``: per broadcast (cx, cy, range, cos_n, sin_n, beacon, relayed, sender): where it
     is heard from (the beacon's face centre, else the sender's position), its range, the
     beacon's normal (cos, sin), whether it is a (not relayed) beacon, a relayed one, and the
     sender (who never hears itself). A beacon reaches the free robots in its half disc
     (``cos_half``: the cosine of its half angle), a relayed one the free robots in range, any
     other broadcast every robot in range."""
-    return _kernel()(x, y, docked, *msgs, float(cos_half))  # type: ignore[no-any-return]
+    scan = SCAN_MAX if scan_max is None else scan_max
+    return _kernel()(xy, docked, *msgs, float(cos_half), scan)  # type: ignore[no-any-return]
 
 
 def _kernel() -> Any:
@@ -61,40 +70,48 @@ def _compile() -> Any:
 
     @numba.njit(cache=True, nogil=True)
     def heard(
-        x: np.ndarray, y: np.ndarray, docked: np.ndarray, cx: np.ndarray, cy: np.ndarray,
+        xy: np.ndarray, docked: np.ndarray, cx: np.ndarray, cy: np.ndarray,
         rng: np.ndarray, cos_n: np.ndarray, sin_n: np.ndarray, beacon: np.ndarray,
-        relayed: np.ndarray, sender: np.ndarray, cos_half: float,
+        relayed: np.ndarray, sender: np.ndarray, cos_half: float, scan_max: int,
     ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        n, k = x.shape[0], cx.shape[0]
+        n, k = xy.shape[0], cx.shape[0]
         counts = np.zeros(k, dtype=np.intp)
         got = np.empty(max(n, 16), dtype=np.intp)
         if n == 0 or k == 0:
             return got[:0], counts
-        # A counting sort of the robots by cell (stable: a cell's robots stay ascending).
+        x, y = xy[:, 0], xy[:, 1]
         x0, y0 = x.min(), y.min()
-        extent = max(x.max() - x0, y.max() - y0)
-        cell = max(CELL, extent / (2.0 * math.sqrt(n)))
-        gx = np.empty(n, dtype=np.intp)
-        gy = np.empty(n, dtype=np.intp)
-        for i in range(n):
-            gx[i] = int((x[i] - x0) / cell)
-            gy[i] = int((y[i] - y0) / cell)
-        nx, ny = gx.max() + 1, gy.max() + 1
-        start = np.zeros(nx * ny + 1, dtype=np.intp)
-        for i in range(n):
-            start[gx[i] * ny + gy[i] + 1] += 1
-        for c in range(nx * ny):
-            start[c + 1] += start[c]
-        fill = start[:-1].copy()
-        order = np.empty(n, dtype=np.intp)
-        for i in range(n):
-            c = gx[i] * ny + gy[i]
-            order[fill[c]] = i
-            fill[c] += 1
+        if k <= scan_max:
+            # A few broadcasts: each tests every robot (its box first), cheaper than cells.
+            cell, nx, ny = np.inf, 1, 1
+            start = np.array([0, n])
+            order = np.arange(n)
+        else:
+            # A counting sort of the robots by cell (stable: a cell's robots stay ascending).
+            extent = max(x.max() - x0, y.max() - y0)
+            cell = max(CELL, extent / (2.0 * math.sqrt(n)))
+            gx = np.empty(n, dtype=np.intp)
+            gy = np.empty(n, dtype=np.intp)
+            for i in range(n):
+                gx[i] = int((x[i] - x0) / cell)
+                gy[i] = int((y[i] - y0) / cell)
+            nx, ny = gx.max() + 1, gy.max() + 1
+            start = np.zeros(nx * ny + 1, dtype=np.intp)
+            for i in range(n):
+                start[gx[i] * ny + gy[i] + 1] += 1
+            for c in range(nx * ny):
+                start[c + 1] += start[c]
+            fill = start[:-1].copy()
+            order = np.empty(n, dtype=np.intp)
+            for i in range(n):
+                c = gx[i] * ny + gy[i]
+                order[fill[c]] = i
+                fill[c] += 1
         m = 0
         for q in range(k):
             px, py, r, s = cx[q], cy[q], rng[q], sender[q]
-            # The cells a disc a little larger than the range touches; the exact tests decide.
+            # The cells (and the box) of a disc a little larger than the range; the exact
+            # tests decide (a robot within the range is well inside the box).
             reach = r * (1.0 + 1e-9) + 1e-9
             lo_x = max(int(np.floor((px - reach - x0) / cell)), 0)
             hi_x = min(int(np.floor((px + reach - x0) / cell)), nx - 1)
@@ -105,10 +122,10 @@ def _compile() -> Any:
                 for c in range(lo_x, hi_x + 1):
                     for p in range(start[c * ny + lo_y], start[c * ny + hi_y + 1]):
                         j = order[p]
-                        if j == s:
-                            continue
                         dx = x[j] - px
                         dy = y[j] - py
+                        if abs(dx) > reach or abs(dy) > reach or j == s:
+                            continue
                         dist = np.hypot(dx, dy)
                         if not dist <= r:
                             continue
@@ -127,7 +144,8 @@ def _compile() -> Any:
                             got = grown
                         got[m] = j
                         m += 1
-            got[first:m] = np.sort(got[first:m])
+            if nx * ny > 1:
+                got[first:m] = np.sort(got[first:m])
             counts[q] = m - first
         return got[:m], counts
 

@@ -110,10 +110,8 @@ class SwarmChannel:
                 cx[q], cy[q] = m.origin
                 relayed[q] = m.relayed
             rng[q], sender[q] = m.range, m.sender
-        x = np.ascontiguousarray(xy[:, 0], dtype=np.float64)
-        y = np.ascontiguousarray(xy[:, 1], dtype=np.float64)
         got, counts = channel_kernels.heard(
-            x, y, np.ascontiguousarray(docked, dtype=bool),
+            np.asarray(xy, dtype=np.float64), np.ascontiguousarray(docked, dtype=bool),
             (cx, cy, rng, cos_n, sin_n, beacon, relayed, sender), self._cos_half,
         )  # fmt: skip
         ends = np.cumsum(counts).tolist()
