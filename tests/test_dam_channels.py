@@ -87,11 +87,12 @@ def test_cells_and_the_scan_of_every_robot_hear_the_same() -> None:
     docked = rng.random(n) < 0.3
     k = 3 * channel_kernels.SCAN_MAX
     normal = rng.choice([0.0, math.pi / 2, math.pi, -math.pi / 2], k)
-    msgs = (rng.uniform(0, 60, k), rng.uniform(0, 60, k), rng.choice([7.0, 12.0], k),
-            np.cos(normal), np.sin(normal), rng.random(k) < 0.5, rng.random(k) < 0.2,
-            rng.integers(n, size=k))  # fmt: skip
+    msgs = np.column_stack([rng.uniform(0, 60, k), rng.uniform(0, 60, k),
+                            rng.choice([7.0, 12.0], k), np.cos(normal), np.sin(normal),
+                            rng.random(k) < 0.5, rng.random(k) < 0.2,
+                            rng.integers(n, size=k)]).astype(float)  # fmt: skip
     for cut in (1, channel_kernels.SCAN_MAX, k):
-        part = tuple(a[:cut] for a in msgs)
+        part = msgs[:cut]
         scan = channel_kernels.heard(poses[:, :2], docked, part, 0.0, scan_max=cut)
         cells = channel_kernels.heard(poses[:, :2], docked, part, 0.0, scan_max=0)
         assert scan[0].tolist() == cells[0].tolist() and scan[1].tolist() == cells[1].tolist()

@@ -23,6 +23,9 @@ _compiled: dict[str, Any] = {}
 #: robot), so bucketing stays linear in the robots however large the arena.
 CELL = 2.5
 
+#: The columns of ``heard``'s table of broadcasts, a row each.
+COLUMNS = ("x", "y", "range", "cos_normal", "sin_normal", "beacon", "relayed", "sender")
+
 #: Up to this many broadcasts a tick each tests every robot's box instead (no cells).
 SCAN_MAX = 6
 
@@ -30,17 +33,17 @@ SCAN_MAX = 6
 def load() -> None:
     """Compile (or load from the disk cache) the kernel now: a run of a large swarm pays
     numba's start-up in its setup, not in its first tick."""
-    f, b, i = np.zeros(2), np.zeros(2, dtype=bool), np.zeros(2, dtype=np.intp)
+    docked, table = np.zeros(2, dtype=bool), np.zeros((2, len(COLUMNS)))
     # numba loads a kernel's code at its first call for the argument types: the centres as
     # a run passes them (a view of the (N, 3) poses) and as a contiguous (N, 2) array.
     for xy in (np.zeros((2, 3))[:, :2], np.zeros((2, 2))):
-        _kernel()(xy, b, f, f, f, f, f, b, b, i, 0.0, SCAN_MAX)
+        _kernel()(xy, docked, table, 0.0, SCAN_MAX)
 
 
 def heard(
     xy: np.ndarray,
     docked: np.ndarray,
-    msgs: tuple[np.ndarray, ...],
+    msgs: np.ndarray,
     cos_half: float,
     scan_max: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -48,14 +51,14 @@ def heard(
     ``counts[0]`` for the first broadcast and so on, each broadcast's ascending.
 
     ``xy``: (N, 2) float64 robot centres (a view will do); ``docked``: bool per robot;
-    ``msgs``: per broadcast (cx, cy, range, cos_n, sin_n, beacon, relayed, sender): where it
-    is heard from (the beacon's face centre, else the sender's position), its range, the
-    beacon's normal (cos, sin), whether it is a (not relayed) beacon, a relayed one, and the
-    sender (who never hears itself). A beacon reaches the free robots in its half disc
+    ``msgs``: (k, 8) float64, a row per broadcast (``COLUMNS``): where it is heard from (the
+    beacon's face centre, else the sender's position), its range, the beacon's normal (cos,
+    sin), 1.0 for a (not relayed) beacon, 1.0 for a relayed one, and the sender (who never
+    hears itself). A beacon reaches the free robots in its half disc
     (``cos_half``: the cosine of its half angle), a relayed one the free robots in range, any
     other broadcast every robot in range."""
     scan = SCAN_MAX if scan_max is None else scan_max
-    return _kernel()(xy, docked, *msgs, float(cos_half), scan)  # type: ignore[no-any-return]
+    return _kernel()(xy, docked, msgs, float(cos_half), scan)  # type: ignore[no-any-return]
 
 
 def _kernel() -> Any:
@@ -70,11 +73,9 @@ def _compile() -> Any:
 
     @numba.njit(cache=True, nogil=True)
     def heard(
-        xy: np.ndarray, docked: np.ndarray, cx: np.ndarray, cy: np.ndarray,
-        rng: np.ndarray, cos_n: np.ndarray, sin_n: np.ndarray, beacon: np.ndarray,
-        relayed: np.ndarray, sender: np.ndarray, cos_half: float, scan_max: int,
-    ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        n, k = xy.shape[0], cx.shape[0]
+        xy: np.ndarray, docked: np.ndarray, msgs: np.ndarray, cos_half: float, scan_max: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        n, k = xy.shape[0], msgs.shape[0]
         counts = np.zeros(k, dtype=np.intp)
         got = np.empty(max(n, 16), dtype=np.intp)
         if n == 0 or k == 0:
@@ -109,7 +110,8 @@ def _compile() -> Any:
                 fill[c] += 1
         m = 0
         for q in range(k):
-            px, py, r, s = cx[q], cy[q], rng[q], sender[q]
+            px, py, r, cos_n, sin_n = msgs[q, 0], msgs[q, 1], msgs[q, 2], msgs[q, 3], msgs[q, 4]
+            beacon, relayed, s = msgs[q, 5] != 0.0, msgs[q, 6] != 0.0, int(msgs[q, 7])
             # The cells (and the box) of a disc a little larger than the range; the exact
             # tests decide (a robot within the range is well inside the box).
             reach = r * (1.0 + 1e-9) + 1e-9
@@ -129,14 +131,14 @@ def _compile() -> Any:
                         dist = np.hypot(dx, dy)
                         if not dist <= r:
                             continue
-                        if beacon[q]:
+                        if beacon:
                             # the IR beacon shines outward; members sit behind it
                             if docked[j]:
                                 continue
-                            along = dx * cos_n[q] + dy * sin_n[q]
+                            along = dx * cos_n + dy * sin_n
                             if not along >= dist * cos_half - 1e-12:
                                 continue
-                        elif relayed[q] and docked[j]:
+                        elif relayed and docked[j]:
                             continue
                         if m == got.shape[0]:
                             grown = np.empty(2 * m, dtype=np.intp)

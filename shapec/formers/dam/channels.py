@@ -95,24 +95,17 @@ class SwarmChannel:
             return [wide[m.range] if m.wide else next(narrow) for m in msgs]
         if not msgs:
             return []
-        k = len(msgs)
-        cx, cy, rng = np.empty(k), np.empty(k), np.empty(k)
-        cos_n, sin_n = np.zeros(k), np.zeros(k)
-        beacon = np.zeros(k, dtype=bool)
-        relayed = np.zeros(k, dtype=bool)
-        sender = np.empty(k, dtype=np.intp)
-        for q, m in enumerate(msgs):
+        rows = []
+        for m in msgs:  # channel_kernels.COLUMNS
             if m.kind == Kind.RECRUITMENT and m.beacon is not None and not m.relayed:
-                cx[q], cy[q] = m.beacon.point
-                cos_n[q], sin_n[q] = math.cos(m.beacon.normal), math.sin(m.beacon.normal)
-                beacon[q] = True
+                bc = m.beacon
+                rows.append((*bc.point, m.range, math.cos(bc.normal), math.sin(bc.normal), 1.0,
+                             0.0, m.sender))  # fmt: skip
             else:
-                cx[q], cy[q] = m.origin
-                relayed[q] = m.relayed
-            rng[q], sender[q] = m.range, m.sender
+                rows.append((*m.origin, m.range, 0.0, 0.0, 0.0, float(m.relayed), m.sender))
         got, counts = channel_kernels.heard(
             np.asarray(xy, dtype=np.float64), np.ascontiguousarray(docked, dtype=bool),
-            (cx, cy, rng, cos_n, sin_n, beacon, relayed, sender), self._cos_half,
+            np.array(rows, dtype=np.float64), self._cos_half,
         )  # fmt: skip
         ends = np.cumsum(counts).tolist()
         return [got[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
