@@ -205,8 +205,9 @@ def _nearest_module(
 
 class Neighbourhood:
     """One tick's indexes over every robot centre, each built when first asked for: a k-d
-    tree for the swarm channel (which asks it for the robots within a radius: the tree's
-    shape does not change the answer, so it is built the quick way) and, above
+    tree for the swarm channel in a small swarm and for its relay check (which ask it for the
+    robots within a radius: the tree's shape does not change the answer, so it is built the
+    quick way) and, above
     ``PAIRWISE_MAX`` robots, the range sensor's cell list (``grid``)."""
 
     def __init__(self, xy: np.ndarray) -> None:
