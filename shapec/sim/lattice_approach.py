@@ -76,14 +76,17 @@ class LatticePlanner(SquareFootprint):
         max_expansions: int = 200_000,
         enclosed_states: int = 20_000,
         early_exit: bool = True,
+        compiled: bool = True,
     ) -> None:
         """``res``: node spacing (a divisor of the lattice's 1); ``margin``: how far beyond the
         box of start and goal the first search window reaches; ``turn_cost``: a quarter turn
         costs as much as driving this far; ``enclosed_states``: the bound on the forward fill
         that proves a start enclosed; ``early_exit=False`` searches every window to exhaustion
         instead (the reference the early exits are tested against: same paths, same
-        outcomes); ``seed`` is accepted for the planner protocol (the search draws no random
-        numbers)."""
+        outcomes); ``compiled``: an arena without static polygons is searched by the compiled
+        kernel (``shapec.sim.lattice_kernels``, the same answer bit for bit; False: this
+        module's Python, the reference it is tested against); ``seed`` is accepted for the
+        planner protocol (the search draws no random numbers)."""
         if not (0.0 < res <= 1.0) or abs(1.0 / res - round(1.0 / res)) > 1e-9:
             raise ValueError(f"res must divide 1, got {res}")
         super().__init__(
@@ -106,6 +109,8 @@ class LatticePlanner(SquareFootprint):
         self.join_reach = 2.5  # the start joins lattice nodes within this distance
         self.enclosed_states = int(enclosed_states)
         self.early_exit = bool(early_exit)
+        self.compiled = bool(compiled) and not self.polygons
+        self._kernel: tuple | None = None  # (plan_query, its fixed arguments), on first use
 
     # ------------------------------------------------------------------ geometry
     def _static_nodes(self, ox: float, oy: float) -> np.ndarray:
@@ -156,6 +161,8 @@ class LatticePlanner(SquareFootprint):
         hg = axis_heading(gphi)
         if hg is None or axis_heading(cell_angle) is None:
             raise ValueError("the lattice planner needs an axis-aligned goal and organism")
+        if self.compiled:
+            return self._solve_compiled(sx, sy, sphi, gx, gy, hg, cells, rob)
         q = ApproachPlan()
         start_xy = np.array([sx, sy])
         first = start_xy
@@ -167,6 +174,43 @@ class LatticePlanner(SquareFootprint):
             path = np.vstack([start_xy[None, :], path])
         q.path = path
         return q
+
+    def _solve_compiled(
+        self, sx: float, sy: float, sphi: float, gx: float, gy: float, hg: int,
+        cells: np.ndarray, rob: np.ndarray,
+    ) -> ApproachPlan:  # fmt: skip
+        """``solve`` by the compiled kernel (no static polygons): the same outcome."""
+        if self._kernel is None:
+            self._kernel = self._load_kernel()
+        plan_query, params, axis, block_free, block_turn = self._kernel
+        code, path, prx, pry, effort, leaked = plan_query(
+            sx, sy, sphi, gx, gy, hg, np.ascontiguousarray(cells), np.ascontiguousarray(rob),
+            params, axis, block_free, block_turn, self.max_expansions, self.enclosed_states,
+            self.early_exit,
+        )
+        if code < 0:
+            raise ValueError("organism cells must lie on the planner's lattice")
+        q = ApproachPlan(status=_STATUS_OF_CODE[code], effort=int(effort), leaked=bool(leaked))
+        if len(path):
+            q.path = path
+            q.predock = (float(prx), float(pry))
+        return q
+
+    def _load_kernel(self) -> tuple:
+        """The kernel and its fixed arguments: the float parameters (computed here, as the
+        Python computes them) and the organism cells' stamps."""
+        from shapec.sim import lattice_kernels as lk  # numba: loaded on the first query
+
+        p = np.zeros(lk.N_FLOATS)
+        tr, r, res = self.turn_radius, self.robot_obstacle_radius, self.res
+        p[lk.F_WIDTH], p[lk.F_HEIGHT], p[lk.F_WM] = self.width, self.height, self.wall_margin
+        p[lk.F_SLACK], p[lk.F_TR], p[lk.F_R], p[lk.F_RES] = self.organism_slack, tr, r, res
+        p[lk.F_MARGIN], p[lk.F_TC], p[lk.F_REACH] = self.margin, self.turn_cost, self.join_reach
+        p[lk.F_TURN_R] = tr + r  # turn_free's disc against a robot
+        p[lk.F_RT2] = (r + tr) ** 2  # _Grid's turn test (Python's pow, not a product)
+        p[lk.F_REACH_GRID] = r + tr + res
+        block_free, block_turn = _cell_stamps(res, self.organism_slack, tr)
+        return lk.plan_query, p, np.array(AXIS_ANGLES), block_free, block_turn
 
     def _windows(self, s: np.ndarray, g: np.ndarray, cells: np.ndarray) -> list[tuple]:
         boxes = []
@@ -451,6 +495,24 @@ def _quarter_turns(a: float, b: float) -> float:
     return angle_gap(b, a) / (math.pi / 2)
 
 
+def _cell_stamps(res: float, slack: float, tr: float) -> tuple[np.ndarray, np.ndarray]:
+    """The nodes around an organism cell (offsets -k..k nodes, k = ceil((0.5 + tr) / res) + 1)
+    that the cell blocks for the square (beyond the slack) and for its turning disc."""
+    k = math.ceil((0.5 + tr) / res) + 1
+    off = np.arange(-k, k + 1) * res
+    DX, DY = np.meshgrid(off, off)
+    block_free = (np.abs(DX) < 1.0 - slack) & (np.abs(DY) < 1.0 - slack)
+    qx, qy = np.maximum(np.abs(DX) - 0.5, 0.0), np.maximum(np.abs(DY) - 0.5, 0.0)
+    return block_free, qx * qx + qy * qy < tr * tr
+
+
+#: ``lattice_kernels.plan_query``'s outcome codes.
+_STATUS_OF_CODE = {
+    0: PlanStatus.EXACT, 1: PlanStatus.GOAL_BLOCKED, 2: PlanStatus.UNREACHABLE,
+    3: PlanStatus.TIMEOUT,
+}  # fmt: skip
+
+
 class _Grid:
     """One search window: node positions and the free / turn masks (lists of lists)."""
 
@@ -513,13 +575,9 @@ class _Grid:
     ) -> None:
         """Block nodes whose square overlaps an organism cell (beyond the slack) or whose
         turning disc reaches into one."""
-        res, s, tr = self.res, planner.organism_slack, planner.turn_radius
+        res, tr = self.res, planner.turn_radius
         k = math.ceil((0.5 + tr) / res) + 1
-        off = np.arange(-k, k + 1) * res
-        DX, DY = np.meshgrid(off, off)
-        block_free = (np.abs(DX) < 1.0 - s) & (np.abs(DY) < 1.0 - s)
-        qx, qy = np.maximum(np.abs(DX) - 0.5, 0.0), np.maximum(np.abs(DY) - 0.5, 0.0)
-        block_turn = qx * qx + qy * qy < tr * tr
+        block_free, block_turn = _cell_stamps(res, planner.organism_slack, tr)
         fi = (cells[:, 0] - self.ox) / res
         fj = (cells[:, 1] - self.oy) / res
         ci, cj = np.round(fi).astype(int), np.round(fj).astype(int)
