@@ -51,8 +51,8 @@ def _instances(seed: int, n: int, side: int):
         robots = rng.uniform(2, side - 2, (int(rng.integers(0, 12)), 2))
         robots = np.vstack([robots, rng.normal((cx, cy), 2.0, (int(rng.integers(0, 4)), 2))])
         gx, gy = rng.integers(-4, 5, 2)
-        goal = (cx + int(gx) + OFF[0], cy + int(gy) + OFF[1],
-                float(rng.integers(0, 4)) * math.pi / 2 - (math.pi if rng.random() < 0.2 else 0))  # fmt: skip
+        heading = float(rng.integers(0, 4)) * math.pi / 2 - (math.pi if rng.random() < 0.2 else 0)
+        goal = (cx + int(gx) + OFF[0], cy + int(gy) + OFF[1], heading)
         kind = rng.random()
         if kind < 0.4:
             sx, sy = rng.integers(-5, 6, 2)
@@ -80,8 +80,12 @@ def test_the_compiled_query_is_the_python_query(early_exit: bool) -> None:
         b = ref.solve(start, goal, blocked_cells=cells, robots=robots)
         assert _same(a, b), (start, goal)
         seen.add(a.status)
-        moved += a.path is not None and len(a.path) > 1 and not ref.turn_free(
-            np.array(start[:2]), np.asarray(cells), ref.drop_touching(robots, start[:2])
+        moved += (
+            a.path is not None
+            and len(a.path) > 1
+            and not ref.turn_free(
+                np.array(start[:2]), np.asarray(cells), ref.drop_touching(robots, start[:2])
+            )
         )
     assert {PlanStatus.EXACT, PlanStatus.UNREACHABLE, PlanStatus.GOAL_BLOCKED} <= seen
     assert moved > 0  # cramped starts that drove out first were among them

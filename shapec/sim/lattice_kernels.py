@@ -216,7 +216,7 @@ def turn_free(x: float, y: float, cells: np.ndarray, robots: np.ndarray, p: np.n
         if qx * qx + qy * qy < tt:
             return False
     r = p[F_TURN_R]
-    for k in range(robots.shape[0]):
+    for k in range(robots.shape[0]):  # noqa: SIM110 (numba compiles no generators)
         if math.hypot(robots[k, 0] - x, robots[k, 1] - y) < r:
             return False
     return True
@@ -508,8 +508,10 @@ def _search(
                     ang = math.atan2(py - sy, px - sx)
                     aligned = abs(wrap(ang - axis[hd])) < 0.05
                     if aligned or turn[j, i]:
-                        total = gc + dist + tc * (
-                            quarter_turns(sphi, ang) + quarter_turns(ang, axis[hd])
+                        total = (
+                            gc
+                            + dist
+                            + tc * (quarter_turns(sphi, ang) + quarter_turns(ang, axis[hd]))
                         )
                     else:
                         total = math.inf
@@ -727,8 +729,12 @@ def plan_query(
         if not (0 <= gi < nx and 0 <= gj < ny) or not free[gj, gi]:
             return GOAL_BLOCKED, no_path, nan, nan, effort, leaked
         goal = (gj * nx + gi) * 4 + hg
-        if w > 0 and early_exit and _start_enclosed(
-            ox, oy, nx, ny, free, turn, fx, fy, goal, cells, robots, p, axis, enclosed_states
+        if (
+            w > 0
+            and early_exit
+            and _start_enclosed(
+                ox, oy, nx, ny, free, turn, fx, fy, goal, cells, robots, p, axis, enclosed_states
+            )
         ):
             return UNREACHABLE, no_path, nan, nan, effort, leaked
         seq, effort, leaked = _search(ox, oy, nx, ny, free, turn, fx, fy, sphi, goal, cells,

@@ -42,7 +42,7 @@ from shapec.formers.dam.wheels import FaultyWheels, Wheels
 from shapec.lattice import SIDE_INDEX, Cell, wrap_array
 from shapec.maps import GridMap
 from shapec.sim import sensing
-from shapec.sim.world import World
+from shapec.sim.world import KERNEL_MIN, World
 from shapec.trace import Event
 
 
@@ -109,7 +109,8 @@ class Harness:
             max_turn=cfg.max_turn, obstacles=arena.obstacles, body=cfg.body,
         )  # fmt: skip
         bank = planner_bank(
-            cfg, arena.width, arena.height, self.seed, arena.obstacles, planner_factory
+            cfg, arena.width, arena.height, self.seed, arena.obstacles, planner_factory,
+            compiled=n > KERNEL_MIN,  # the compiled lattice query: numba loads in big swarms
         )
         self.ctrl = SwarmController(n, cfg, Streams(stream_rng, n), bank)
         self.links = Links(n)

@@ -67,14 +67,18 @@ def approach_planner(
     seed: int,
     obstacles: list[np.ndarray],
     factory: Callable[..., StaticPlanner] | None = None,
+    compiled: bool = False,
 ) -> StaticPlanner | None:
     """One static planner over the arena and ``obstacles``: none for ``pcontrol``, the SE2
-    lattice planner for ``se2``, the OMPL SE2 planner for ``ompl``, or
+    lattice planner for ``se2`` (``compiled``: its query as the compiled kernel, the same
+    answers; worth numba's load time in big swarms), the OMPL SE2 planner for ``ompl``, or
     ``factory(width, height, seed, obstacles)`` when given."""
     if cfg.approach == "pcontrol":
         return None
     if factory is None:
-        factory = _lattice_planner if cfg.approach == "se2" else _ompl_planner
+        if cfg.approach == "se2":
+            return _lattice_planner(width, height, seed, obstacles, compiled=compiled)
+        factory = _ompl_planner
     return factory(width, height, seed, obstacles)
 
 
@@ -115,11 +119,13 @@ def planner_bank(
     seed: int,
     obstacles: list[np.ndarray],
     factory: Callable[..., StaticPlanner] | None = None,
+    compiled: bool = False,
 ) -> PlannerBank | None:
-    """The run's ``PlannerBank``: none for ``pcontrol``."""
+    """The run's ``PlannerBank``: none for ``pcontrol`` (``compiled``: see ``approach_planner``)."""
     if cfg.approach == "pcontrol":
         return None
-    return PlannerBank(lambda obs: approach_planner(cfg, width, height, seed, obs, factory),  # type: ignore[arg-type,return-value]
+    return PlannerBank(lambda obs: approach_planner(cfg, width, height, seed, obs, factory,  # type: ignore[arg-type,return-value]
+                                                    compiled),
                        obstacles)  # fmt: skip
 
 
@@ -170,8 +176,15 @@ def _ompl_planner(
 
 
 def _lattice_planner(
-    width: float, height: float, seed: int, obstacles: list[np.ndarray] | None = None
+    width: float,
+    height: float,
+    seed: int,
+    obstacles: list[np.ndarray] | None = None,
+    *,
+    compiled: bool = False,
 ) -> StaticPlanner:
     from shapec.sim.lattice_approach import LatticePlanner
 
-    return LatticePlanner(width, height, seed=seed, static_obstacles=obstacles or ())
+    return LatticePlanner(
+        width, height, seed=seed, static_obstacles=obstacles or (), compiled=compiled
+    )
