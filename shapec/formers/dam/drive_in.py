@@ -71,11 +71,16 @@ class DockingApproach(RecruitSensing, Steering):
             return False
         # Only the robots in the slot are told apart from the organism's modules (each
         # robot's test is its own: the answer is that of testing every robot in range).
+        # A handful of robots: Python floats, numpy's element-wise operations one by one.
         c, s = math.cos(pose[2]), math.sin(pose[2])
-        dx, dy = sensed[:, 0] - pose[0], sensed[:, 1] - pose[1]
-        fx, fy = dx * c + dy * s, -dx * s + dy * c
-        ahead = (fx > 0.0) & (fx < along + 0.5) & (np.abs(fy) < 0.9)
-        if not ahead.any():
+        x, y, reach = float(pose[0]), float(pose[1]), along + 0.5
+        ahead = []
+        for k, (rx, ry) in enumerate(sensed.tolist()):
+            dx, dy = rx - x, ry - y
+            fx, fy = dx * c + dy * s, -dx * s + dy * c
+            if fx > 0.0 and fx < reach and abs(fy) < 0.9:
+                ahead.append(k)
+        if not ahead:
             return False
         return bool(len(self._free(sensed[ahead], *self._organism(along + 1.5))))
 

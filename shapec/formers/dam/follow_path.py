@@ -23,6 +23,14 @@ class PathFollowing(Steering):
     path: np.ndarray | None
     vertex: int
     predock: int
+    _listed: tuple[np.ndarray | None, list[list[float]]]
+
+    def _vertices(self) -> list[list[float]]:
+        """The path's vertices as Python floats (listed once per path)."""
+        if self._listed[0] is not self.path:
+            assert self.path is not None
+            self._listed = (self.path, self.path.tolist())
+        return self._listed[1]
 
     def _start_vertices(self) -> None:
         """Drive to vertex 1 first; the pre-dock vertex is where the last segment (along
@@ -53,22 +61,25 @@ class PathFollowing(Steering):
         if self.vertex > self.predock or len(self.path) < 2:
             self._goto("face", t)
             return self._face(t, pose, scan)
-        a, b = self.path[self.vertex - 1], self.path[self.vertex]
-        seg = b - a
-        length = float(math.hypot(seg[0], seg[1]))
-        p = np.array(pose[:2])
+        # Python floats, the numpy expressions' operations one by one (the 2-vector dot is
+        # numpy's plain x * u0 + y * u1): a tick's handful of numbers costs no array calls.
+        (ax, ay), (bx, by) = self._vertices()[self.vertex - 1 : self.vertex + 1]
+        sx, sy = bx - ax, by - ay
+        length = math.hypot(sx, sy)
+        px, py = float(pose[0]), float(pose[1])
         if length < 1e-9:
             self.vertex += 1
             return Step(0.0, 0.0)
-        u = seg / length
-        along = float((p - a) @ u)
+        ux, uy = sx / length, sy / length
+        along = (px - ax) * ux + (py - ay) * uy
         remaining = length - along
-        if remaining < c.vertex_tolerance or math.hypot(*(b - p)) < c.vertex_tolerance:
+        if remaining < c.vertex_tolerance or math.hypot(bx - px, by - py) < c.vertex_tolerance:
             self.vertex += 1
             return Step(0.0, 0.0)
         # Aim at a point a little ahead on the segment: it pulls the robot back onto the line.
-        carrot = a + u * min(length, max(along, 0.0) + c.carrot_ahead)
-        fx, fy = to_robot_frame(pose, float(carrot[0]), float(carrot[1]))
+        reach = min(length, max(along, 0.0) + c.carrot_ahead)
+        carrot = (ax + ux * reach, ay + uy * reach)
+        fx, fy = to_robot_frame(pose, carrot[0], carrot[1])
         bearing = math.atan2(fy, fx)
         if self.vertex == 1 and abs(wrap(bearing + math.pi)) < c.drive_heading_tolerance:
             # The first segment straight behind: a start too cramped to turn backs out.

@@ -72,6 +72,9 @@ class RecruitBrain(ThesisApproach, PlannedApproach, DockingApproach):
     _samples: tuple[np.ndarray | None, np.ndarray] = field(
         default=(None, np.zeros((0, 2))), repr=False, compare=False
     )  # the path and its points every 0.25 (what _blocked_ahead checks)
+    _listed: tuple[np.ndarray | None, list[list[float]]] = field(
+        default=(None, []), repr=False, compare=False
+    )  # the path and its vertices as Python floats (what _drive_vertices follows)
     sensed_modules: Callable[[float], np.ndarray] | None = field(
         default=None, repr=False, compare=False
     )  # this tick's range sensor for docked modules (see tick)
