@@ -88,9 +88,13 @@ class PlannerBank:
     ``known`` (a sorted tuple)."""
 
     def __init__(
-        self, build: Callable[[list[np.ndarray]], StaticPlanner], obstacles: list[np.ndarray]
+        self,
+        build: Callable[[list[np.ndarray]], StaticPlanner],
+        obstacles: list[np.ndarray],
+        compiled: bool = False,
     ) -> None:
         self.build, self.obstacles = build, obstacles
+        self.compiled = compiled  # the run's compiled kernels (big swarms): see planner_bank
         self._all: StaticPlanner | None = None
         self._sensed: OrderedDict[tuple[int, ...], StaticPlanner] = OrderedDict()
         self.built = 0  # sensed-map planners built (a measure of the sensed map's cost)
@@ -121,12 +125,14 @@ def planner_bank(
     factory: Callable[..., StaticPlanner] | None = None,
     compiled: bool = False,
 ) -> PlannerBank | None:
-    """The run's ``PlannerBank``: none for ``pcontrol`` (``compiled``: see ``approach_planner``)."""
+    """The run's ``PlannerBank``: none for ``pcontrol``. ``compiled``: the lattice query
+    (``approach_planner``) and the recruits' path checks (``recruit_kernels``) run compiled,
+    the same answers; worth numba's load time in big swarms."""
     if cfg.approach == "pcontrol":
         return None
     return PlannerBank(lambda obs: approach_planner(cfg, width, height, seed, obs, factory,  # type: ignore[arg-type,return-value]
                                                     compiled),
-                       obstacles)  # fmt: skip
+                       obstacles, compiled)  # fmt: skip
 
 
 class RobotPlanner:
@@ -136,6 +142,7 @@ class RobotPlanner:
 
     def __init__(self, bank: PlannerBank, sensed: bool) -> None:
         self.bank = bank
+        self.compiled = bank.compiled
         self.known: tuple[int, ...] | None = () if sensed else None
         self.last_status: Any = None
         self.queries = 0

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from types import ModuleType
 
 import numpy as np
 
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.messages import Beacon
+from shapec.formers.dam.planners import Planner
 from shapec.lattice import Pose
 
 #: Rows of an organism's cell array by lattice offset from its first cell.
@@ -26,6 +28,7 @@ class RecruitSensing:
 
     cfg: DamConfig
     beacon: Beacon
+    planner: Planner | None  # ``compiled``: the run's kernels are loaded (big swarms)
     path: np.ndarray | None
     sensed_modules: Callable[[float], np.ndarray] | None
     _known: tuple[object, np.ndarray, Rows]
@@ -91,9 +94,13 @@ class RecruitSensing:
         if self._samples[0] is not self.path:  # resampled once per path
             self._samples = (self.path, _resample(self.path, 0.25))
         pts = self._samples[1]
-        d0 = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
-        k = int(np.argmin(d0))
-        ahead = pts[k : k + 12][d0[k : k + 12] > 0.6]  # their distances are d0's
+        kernels = _kernels() if getattr(self.planner, "compiled", False) else None
+        if kernels is not None:  # big swarms: the same arithmetic, compiled
+            ahead = kernels.path_ahead(pts, float(pose[0]), float(pose[1]))
+        else:
+            d0 = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
+            k = int(np.argmin(d0))
+            ahead = pts[k : k + 12][d0[k : k + 12] > 0.6]  # their distances are d0's
         if not len(ahead):
             return False
         # Only the sensed robots near the path ahead can block it: they alone are told apart
@@ -102,11 +109,29 @@ class RecruitSensing:
         sensed = scan(4.0)
         if not len(sensed):
             return False
-        d = np.hypot(ahead[:, None, 0] - sensed[None, :, 0], ahead[:, None, 1] - sensed[None, :, 1])
-        close = d.min(axis=0) < self.cfg.path_clearance
+        if kernels is not None:
+            close = kernels.near_path(ahead, sensed, self.cfg.path_clearance)
+        else:
+            d = np.hypot(ahead[:, None, 0] - sensed[None, :, 0],
+                         ahead[:, None, 1] - sensed[None, :, 1])  # fmt: skip
+            close = d.min(axis=0) < self.cfg.path_clearance
         if not close.any():
             return False
         return bool(len(self._free(sensed[close], *self._organism(4.0))))
+
+
+def _kernels() -> ModuleType:
+    """``shapec.formers.dam.recruit_kernels`` (numba: imported where the planners are
+    compiled, big swarms; once a process)."""
+    global _KERNELS
+    if _KERNELS is None:
+        from shapec.formers.dam import recruit_kernels
+
+        _KERNELS = recruit_kernels
+    return _KERNELS
+
+
+_KERNELS: ModuleType | None = None
 
 
 def _resample(path: np.ndarray, step: float) -> np.ndarray:

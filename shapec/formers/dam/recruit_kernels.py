@@ -1,0 +1,62 @@
+"""Compiled (numba) checks of a recruit's path ahead, bit for bit ``RecruitSensing``'s numpy.
+
+``path_ahead`` is the part of the path a recruit checks for robots (the next dozen of the
+points 0.25 apart from the one nearest the recruit, without those within 0.6 of it) and
+``near_path`` which sensed robots come within the clearance of it. Each computes what the
+numpy expressions compute: the same ``hypot`` (the C library's, which is numpy's and numba's
+``math.hypot``), the first of equal minima as ``argmin`` takes it, and a minimum below the
+clearance exactly when some distance is (no fast-math). What they save is the dozen numpy
+calls on arrays of a dozen rows a following recruit made every tick. Importing this module
+imports numba and loads the kernels from numba's on-disk cache (compiling them once per
+install); recruits use them only where the run's planners are compiled (big swarms).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+_jit = numba.njit(cache=True, nogil=True)
+
+#: Points of the path checked ahead of the nearest one, and the nearest ones skipped [sizes].
+AHEAD_POINTS = 12
+SKIP_NEAR = 0.6
+
+
+@_jit
+def path_ahead(pts: np.ndarray, x: float, y: float) -> np.ndarray:
+    """The rows of ``pts`` from the one nearest (x, y) on (at most ``AHEAD_POINTS``) that lie
+    farther than ``SKIP_NEAR`` from it: ``pts[k : k + 12][d0[k : k + 12] > 0.6]``."""
+    m = pts.shape[0]
+    best = math.inf
+    k = 0
+    for i in range(m):
+        d = math.hypot(pts[i, 0] - x, pts[i, 1] - y)
+        if d < best:  # the first of equal minima, as argmin
+            best, k = d, i
+    end = min(k + AHEAD_POINTS, m)
+    out = np.empty((end - k, 2))
+    n = 0
+    for i in range(k, end):
+        if math.hypot(pts[i, 0] - x, pts[i, 1] - y) > SKIP_NEAR:
+            out[n, 0], out[n, 1] = pts[i, 0], pts[i, 1]
+            n += 1
+    return out[:n]
+
+
+@_jit
+def near_path(ahead: np.ndarray, sensed: np.ndarray, clearance: float) -> np.ndarray:
+    """Which sensed robots lie within ``clearance`` of a point of ``ahead`` (the minimum over
+    the points of their distances below it)."""
+    out = np.zeros(sensed.shape[0], dtype=np.bool_)
+    for j in range(sensed.shape[0]):
+        for i in range(ahead.shape[0]):
+            if math.hypot(ahead[i, 0] - sensed[j, 0], ahead[i, 1] - sensed[j, 1]) < clearance:
+                out[j] = True
+                break
+    return out
+
+
+__all__ = ["AHEAD_POINTS", "SKIP_NEAR", "near_path", "path_ahead"]
