@@ -33,6 +33,6 @@ def test_the_compiled_path_checks_are_the_numpy_ones() -> None:
             dx = want[:, None, 0] - sensed[None, :, 0]
             d = np.hypot(dx, want[:, None, 1] - sensed[None, :, 1])
             close = d.min(axis=0) < 1.1
-            assert np.array_equal(near_path(want, sensed, 1.1), close)
+            assert np.array_equal(near_path(want, sensed, 1.1), np.flatnonzero(close))
             hits += int(close.any())
     assert hits > 20  # robots near the path among them

@@ -110,7 +110,9 @@ class LatticePlanner(SquareFootprint):
         self.enclosed_states = int(enclosed_states)
         self.early_exit = bool(early_exit)
         self.compiled = bool(compiled) and not self.polygons
-        self._kernel: tuple | None = None  # (plan_query, its fixed arguments), on first use
+        self._kernel: tuple | None = None  # (plan_query, its fixed arguments)
+        if self.compiled:  # numba's start-up when the planner is built, not at a query
+            self._kernel = self._load_kernel()
 
     # ------------------------------------------------------------------ geometry
     def _static_nodes(self, ox: float, oy: float) -> np.ndarray:
@@ -210,7 +212,9 @@ class LatticePlanner(SquareFootprint):
         p[lk.F_RT2] = (r + tr) ** 2  # _Grid's turn test (Python's pow, not a product)
         p[lk.F_REACH_GRID] = r + tr + res
         block_free, block_turn = _cell_stamps(res, self.organism_slack, tr)
-        return lk.plan_query, p, np.array(AXIS_ANGLES), block_free, block_turn
+        kernel = (lk.plan_query, p, np.array(AXIS_ANGLES), block_free, block_turn)
+        lk.warm(kernel)
+        return kernel
 
     def _windows(self, s: np.ndarray, g: np.ndarray, cells: np.ndarray) -> list[tuple]:
         boxes = []

@@ -756,4 +756,14 @@ def plan_query(
     return status, no_path, nan, nan, effort, leaked
 
 
-__all__ = ["N_FLOATS", "plan_query", "py_hypot"]
+def warm(planner_kernel: tuple) -> None:
+    """Load ``plan_query`` now (numba's start-up in a run's setup, not in its first query),
+    for the argument types the planner passes: ``planner_kernel`` is what
+    ``LatticePlanner._load_kernel`` returns."""
+    plan_query_, params, axis, block_free, block_turn = planner_kernel
+    none = np.zeros((0, 2))
+    plan_query_(1.0, 1.0, 0.0, 2.0, 1.0, 0, none, none, params, axis, block_free, block_turn,
+                10, 10, True)  # fmt: skip
+
+
+__all__ = ["N_FLOATS", "plan_query", "py_hypot", "warm"]

@@ -98,6 +98,11 @@ class PlannerBank:
         self._all: StaticPlanner | None = None
         self._sensed: OrderedDict[tuple[int, ...], StaticPlanner] = OrderedDict()
         self.built = 0  # sensed-map planners built (a measure of the sensed map's cost)
+        if compiled:  # numba's start-up in the run's setup, not in its first recruit's tick
+            from shapec.formers.dam import recruit_kernels
+
+            recruit_kernels.warm()
+            self.for_obstacles(None)  # the planner over every obstacle loads its kernel
 
     def for_obstacles(self, known: tuple[int, ...] | None) -> StaticPlanner:
         if known is None:

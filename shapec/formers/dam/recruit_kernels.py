@@ -48,15 +48,24 @@ def path_ahead(pts: np.ndarray, x: float, y: float) -> np.ndarray:
 
 @_jit
 def near_path(ahead: np.ndarray, sensed: np.ndarray, clearance: float) -> np.ndarray:
-    """Which sensed robots lie within ``clearance`` of a point of ``ahead`` (the minimum over
-    the points of their distances below it)."""
-    out = np.zeros(sensed.shape[0], dtype=np.bool_)
+    """The indices (ascending) of the sensed robots within ``clearance`` of a point of
+    ``ahead``: ``flatnonzero(min over the points of their distances < clearance)``."""
+    out = np.empty(sensed.shape[0], dtype=np.int64)
+    n = 0
     for j in range(sensed.shape[0]):
         for i in range(ahead.shape[0]):
             if math.hypot(ahead[i, 0] - sensed[j, 0], ahead[i, 1] - sensed[j, 1]) < clearance:
-                out[j] = True
+                out[n] = j
+                n += 1
                 break
-    return out
+    return out[:n]
 
 
-__all__ = ["AHEAD_POINTS", "SKIP_NEAR", "near_path", "path_ahead"]
+def warm() -> None:
+    """Load both kernels now (numba's start-up in a run's setup, not in its first tick),
+    for the argument types a run passes."""
+    pts = np.zeros((2, 2))
+    near_path(path_ahead(pts, 0.0, 0.0), pts, 1.0)
+
+
+__all__ = ["AHEAD_POINTS", "SKIP_NEAR", "near_path", "path_ahead", "warm"]

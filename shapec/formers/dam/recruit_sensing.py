@@ -109,14 +109,16 @@ class RecruitSensing:
         sensed = scan(4.0)
         if not len(sensed):
             return False
-        if kernels is not None:
+        if kernels is not None:  # the close robots' indices: the same rows
             close = kernels.near_path(ahead, sensed, self.cfg.path_clearance)
+            if not len(close):
+                return False
         else:
             d = np.hypot(ahead[:, None, 0] - sensed[None, :, 0],
                          ahead[:, None, 1] - sensed[None, :, 1])  # fmt: skip
             close = d.min(axis=0) < self.cfg.path_clearance
-        if not close.any():
-            return False
+            if not close.any():
+                return False
         return bool(len(self._free(sensed[close], *self._organism(4.0))))
 
 
