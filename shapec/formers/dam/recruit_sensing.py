@@ -3,7 +3,9 @@
 It knows the organism's module centres from the beacon (the recruiter's map when it called);
 its range sensor adds docked modules it sees that joined since (they answer with their own
 IR, on the lattice of the beacon's cells), and reports the free robots, which it tells apart
-from modules by their place. ``RecruitSensing`` is that part of ``RecruitBrain``.
+from modules by their place. ``RecruitSensing`` is that part of ``RecruitBrain``. Where the
+run's planners are compiled (big swarms) the path-ahead check's array steps run as the
+compiled kernels of ``shapec.formers.dam.recruit_kernels`` (the same answers).
 """
 
 from __future__ import annotations
