@@ -67,14 +67,18 @@ def approach_planner(
     seed: int,
     obstacles: list[np.ndarray],
     factory: Callable[..., StaticPlanner] | None = None,
+    compiled: bool = False,
 ) -> StaticPlanner | None:
     """One static planner over the arena and ``obstacles``: none for ``pcontrol``, the SE2
-    lattice planner for ``se2``, the OMPL SE2 planner for ``ompl``, or
+    lattice planner for ``se2`` (``compiled``: its query as the compiled kernel, the same
+    answers; worth numba's load time in big swarms), the OMPL SE2 planner for ``ompl``, or
     ``factory(width, height, seed, obstacles)`` when given."""
     if cfg.approach == "pcontrol":
         return None
     if factory is None:
-        factory = _lattice_planner if cfg.approach == "se2" else _ompl_planner
+        if cfg.approach == "se2":
+            return _lattice_planner(width, height, seed, obstacles, compiled=compiled)
+        factory = _ompl_planner
     return factory(width, height, seed, obstacles)
 
 
@@ -84,12 +88,21 @@ class PlannerBank:
     ``known`` (a sorted tuple)."""
 
     def __init__(
-        self, build: Callable[[list[np.ndarray]], StaticPlanner], obstacles: list[np.ndarray]
+        self,
+        build: Callable[[list[np.ndarray]], StaticPlanner],
+        obstacles: list[np.ndarray],
+        compiled: bool = False,
     ) -> None:
         self.build, self.obstacles = build, obstacles
+        self.compiled = compiled  # the run's compiled kernels (big swarms): see planner_bank
         self._all: StaticPlanner | None = None
         self._sensed: OrderedDict[tuple[int, ...], StaticPlanner] = OrderedDict()
         self.built = 0  # sensed-map planners built (a measure of the sensed map's cost)
+        if compiled:  # numba's start-up in the run's setup, not in its first recruit's tick
+            from shapec.formers.dam import recruit_kernels
+
+            recruit_kernels.warm()
+            self.for_obstacles(None)  # the planner over every obstacle loads its kernel
 
     def for_obstacles(self, known: tuple[int, ...] | None) -> StaticPlanner:
         if known is None:
@@ -115,12 +128,16 @@ def planner_bank(
     seed: int,
     obstacles: list[np.ndarray],
     factory: Callable[..., StaticPlanner] | None = None,
+    compiled: bool = False,
 ) -> PlannerBank | None:
-    """The run's ``PlannerBank``: none for ``pcontrol``."""
+    """The run's ``PlannerBank``: none for ``pcontrol``. ``compiled``: the lattice query
+    (``approach_planner``) and the recruits' path checks (``recruit_kernels``) run compiled,
+    the same answers; worth numba's load time in big swarms."""
     if cfg.approach == "pcontrol":
         return None
-    return PlannerBank(lambda obs: approach_planner(cfg, width, height, seed, obs, factory),  # type: ignore[arg-type,return-value]
-                       obstacles)  # fmt: skip
+    return PlannerBank(lambda obs: approach_planner(cfg, width, height, seed, obs, factory,  # type: ignore[arg-type,return-value]
+                                                    compiled),
+                       obstacles, compiled)  # fmt: skip
 
 
 class RobotPlanner:
@@ -130,6 +147,7 @@ class RobotPlanner:
 
     def __init__(self, bank: PlannerBank, sensed: bool) -> None:
         self.bank = bank
+        self.compiled = bank.compiled
         self.known: tuple[int, ...] | None = () if sensed else None
         self.last_status: Any = None
         self.queries = 0
@@ -170,8 +188,15 @@ def _ompl_planner(
 
 
 def _lattice_planner(
-    width: float, height: float, seed: int, obstacles: list[np.ndarray] | None = None
+    width: float,
+    height: float,
+    seed: int,
+    obstacles: list[np.ndarray] | None = None,
+    *,
+    compiled: bool = False,
 ) -> StaticPlanner:
     from shapec.sim.lattice_approach import LatticePlanner
 
-    return LatticePlanner(width, height, seed=seed, static_obstacles=obstacles or ())
+    return LatticePlanner(
+        width, height, seed=seed, static_obstacles=obstacles or (), compiled=compiled
+    )
