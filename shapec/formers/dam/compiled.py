@@ -56,6 +56,13 @@ def load() -> None:
     kernels.load()
 
 
+def kernels_loaded() -> bool:
+    """Whether this process has the kernels (``load`` ran in it): then a small run's lattice
+    queries run compiled too (``shapec.sim.lattice_kernels``, loaded with the run's planners,
+    about 0.5 s more once a process)."""
+    return compiled.loaded()
+
+
 def prepare(n: int, ticks: float) -> None:
     """The setup's part: load the kernels if this run wants them (``wanted``)."""
     if wanted(n, ticks):

@@ -112,7 +112,8 @@ class Harness:
         )  # fmt: skip
         bank = planner_bank(
             cfg, arena.width, arena.height, self.seed, arena.obstacles, planner_factory,
-            compiled=n > KERNEL_MIN,  # the compiled lattice query: numba loads in big swarms
+            # The compiled lattice query: in big swarms, or where the process has the kernels.
+            compiled=n > KERNEL_MIN or compiled.kernels_loaded(),
         )
         self.ctrl = SwarmController(n, cfg, Streams(stream_rng, n), bank)
         self.links = Links(n)
