@@ -10,7 +10,6 @@ session keeps the last one and sends it again while nothing it tells has changed
 from __future__ import annotations
 
 import dataclasses
-import itertools
 
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.geometry import side_geometry
@@ -126,7 +125,7 @@ class Beacons:
             old = memo[1]
             assert isinstance(old, int)
             box: Box = memo[5]  # type: ignore[assignment]
-            if old == size or outside(itertools.islice(members, old, None), box):
+            if old == size or outside(members.cells_from(old), box):
                 sess.mouth = (members, size, rewrites, cell, memo[4], box)
                 return memo[4]  # type: ignore[return-value]
         found, box = mouth_in(members, cell)

@@ -8,6 +8,7 @@ MSG-InRange, MSG-Restart, MSG-DockingReady) and puts the beacon on
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from shapec.formers.dam.config import DamConfig
@@ -43,6 +44,9 @@ class Calling:
     #: ``held_quiet`` was true at the last tick and neither the sessions nor the map changed
     #: since (the member's ticks skip it; ``Organism._module_state`` and a JOINED clear it)
     asleep: bool = False
+    #: What a tick sends while nothing changes: (the time until which it stays so, the swarm
+    #: messages of the last tick; ``steady_until``). None: the next tick runs in full.
+    repeat: tuple[float, list[SwarmMessage]] | None = None
 
     def held_quiet(self) -> bool:
         """Every session is held on modules still missing from the organism map (and none is a
@@ -166,6 +170,40 @@ class Calling:
                 self._relay(sess, t, fx)
                 self._call_wide(sess, t, fx)
 
+    def steady_until(self) -> float:
+        """Until when a tick would repeat the last one's swarm messages and change nothing,
+        the sessions as the last tick left them (and the map, the candidates, the docking
+        units as they were): the first time one of ``tick``'s clocks may run out (a wait, an
+        invitation, an approach, the relay, the wide call), less a margin (from then on a
+        tick runs in full and compares exactly). -inf when the next tick may change
+        something at any time (candidates to invite, a lock to confirm, a self-repair
+        session). Every clock ``tick`` reads must be here."""
+        c = self.cfg
+        until = math.inf
+        wide = c.wide_call_after > 0 and c.recruit == "sequential" and c.approach != "pcontrol"
+        for sess in self.sessions.values():
+            phase = sess.phase
+            if sess.repair or phase == LOCKING:
+                return -math.inf
+            if phase == HELD:
+                continue  # on modules missing from the map (else released): a JOINED wakes it
+            if phase == WAITING:
+                end = sess.since + c.recruit_wait
+            elif phase == INVITED:
+                end = sess.since + c.invite_timeout
+            elif phase == ENGAGED:
+                end = sess.since + c.approach_timeout + 2.0
+            else:  # calling
+                if sess.candidates:
+                    return -math.inf
+                end = math.inf
+                if not sess.relayed and c.relay_after > 0:
+                    end = sess.since + c.relay_after
+                if not sess.wide and wide:
+                    end = min(end, sess.since + c.wide_call_after)
+            until = min(until, end)
+        return until - _CLOCK_MARGIN
+
     def _chosen(self, sess: Session, t: float) -> bool:
         """Time to invite: at once by ID. By priority at once too when a candidate has the top
         priority (0: it never collided); else the recruiter gathers candidates for
@@ -183,3 +221,8 @@ class Calling:
         if self.cfg.lock_avoidance == "priority":
             return min(sess.candidates, key=lambda r: (-sess.priority.get(r, 0.0), r))
         return min(sess.candidates)
+
+
+#: A tick this close before one of the sessions' clocks runs out runs in full [s] (ticks are
+#: a control period apart; the clocks compare sums of such times).
+_CLOCK_MARGIN = 1e-6

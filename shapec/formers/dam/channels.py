@@ -217,11 +217,39 @@ class LossySwarm(SwarmChannel):
         return [g[self.faults.keep_swarm(len(g))] for g in got]
 
 
+class SharedFrames(dict[int, list[BusMessage]]):
+    """A tick's frames on the one organism's reliable bus: the dict holds each docked robot's
+    addressed frames, and the broadcasts are held once (``shared``), for every robot in
+    ``hearers`` (the docked ones) but their sender, instead of a copy in each member's list.
+    ``frames_for`` gives a robot the list a per-robot delivery gives it (``expanded``: all)."""
+
+    def __init__(self, msgs: list[BusMessage], docked: np.ndarray) -> None:
+        super().__init__()
+        self.msgs, self.docked = msgs, docked
+        self.shared = [m for m in msgs if m.to is None]
+        self.hearers = np.flatnonzero(docked) if self.shared else np.zeros(0, dtype=np.intp)
+        for m in msgs:
+            if m.to is not None and docked[m.to]:
+                self.setdefault(m.to, []).append(m)
+
+    def frames_for(self, i: int) -> list[BusMessage]:
+        """Docked robot ``i``'s frames in the order sent."""
+        return [m for m in self.msgs if (m.to == i if m.to is not None else m.sender != i)]
+
+    def expanded(self) -> BusInbox:
+        """Every robot's frames, as ``Bus.deliver`` gives them with ``wiring`` set."""
+        robots = {*self, *self.hearers.tolist()}
+        inbox = {i: self.frames_for(i) for i in sorted(robots)}
+        return {i: got for i, got in inbox.items() if got}
+
+
 class Bus:
     """The organism bus: reliable, every member (or the addressed one) gets each frame.
 
-    With several organisms (``wiring`` set: each robot's organism, -1 none) a broadcast
-    reaches only the members wired into the sender's organism: each organism has its own bus."""
+    One organism's bus hands its broadcasts over once (``SharedFrames``). With several
+    organisms (``wiring`` set: each robot's organism, -1 none) a broadcast reaches only the
+    members wired into the sender's organism: each organism has its own bus, and each robot
+    gets its frames in a list of its own."""
 
     wiring: np.ndarray | None = None
 
@@ -236,6 +264,8 @@ class Bus:
         return np.flatnonzero(docked & (self.wiring == self.wiring[sender]))
 
     def deliver(self, msgs: list[BusMessage], docked: np.ndarray) -> BusInbox:
+        if self.wiring is None:
+            return SharedFrames(msgs, docked)
         inbox: BusInbox = {}
         members: list[int] | None = None
         for m in msgs:
@@ -243,8 +273,7 @@ class Bus:
                 if docked[m.to]:
                     inbox.setdefault(m.to, []).append(m)
                 continue
-            if members is None or self.wiring is not None:
-                members = self.members(docked, m.sender).tolist()
+            members = self.members(docked, m.sender).tolist()
             for r in members:
                 if r != m.sender:
                     inbox.setdefault(r, []).append(m)

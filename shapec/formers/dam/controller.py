@@ -56,6 +56,7 @@ from shapec.formers.dam.fsm import (
     SensorFrame,
     State,
 )
+from shapec.formers.dam.member_map import Feed
 from shapec.formers.dam.members import Members
 from shapec.formers.dam.messages import BusMessage, SwarmMessage
 from shapec.formers.dam.organism import Organism
@@ -105,6 +106,10 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
         # Bus frames that reached a robot docked in the world before its WELCOME made it a
         # member (another module's JOINED in the same tick): read once the brain exists.
         self.early_bus: dict[int, list[BusMessage]] = {}
+        # The organism bus's JOINED notices, once for all the members' maps that follow it,
+        # and which robots' maps do (``members._members_bus``)
+        self.feed = Feed()
+        self.fed = np.zeros(n, dtype=bool)
         self.formed = False
         # Several organisms (shapec.formers.dam.group): the run is formed when every seed has
         # announced its organism complete; ``finished`` holds the seeds that have.
@@ -146,8 +151,7 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
             self.watch_units(sensors, t, act)
         for i in sorted(swarm_inbox):
             self._on_swarm(i, swarm_inbox[i], t, sensors, act)
-        for i in sorted(bus_inbox):
-            self._on_bus(i, bus_inbox[i], t, sensors, act)
+        self._members_bus(bus_inbox, t, sensors, act)
         # Idle members have nothing to do; a member's tick changes no other member.
         for i in sorted(self._busy):
             self._tick_module(self.modules[i], t, sensors, act)

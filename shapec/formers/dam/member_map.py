@@ -12,6 +12,11 @@ each order difference costs a run (a few per member). Lookups go through the tab
 a cell and a bisection over the member's runs sorted by their start. The map behaves exactly
 as the ordered dict it replaces (same items in the same order, the same ``rewrites`` count);
 ``tests/test_dam_member_map.py`` checks it against a plain dict at every change along runs.
+
+The organism's most frequent change, a JOINED notice that every member hears, reaches a map
+through the organism's ``Feed`` (one list of the bus's JOINED notices, in order): a map that
+follows the feed enters the notices it has not yet seen when it is next used, so the members
+that do nothing (most of an organism) never pay for the modules that join.
 """
 
 from __future__ import annotations
@@ -49,6 +54,11 @@ class Facts:
             self.orgs.append(org)
             self.by_cell[cell] = (*self.by_cell.get(cell, _NONE), k)
         return k
+
+
+class Feed(list[tuple[Cell, int, int]]):
+    """The JOINED notices of one organism's bus as (cell, org id, sender robot), in the order
+    the bus delivered them: delivered once, for every member map that follows it."""
 
 
 class Known:
@@ -90,6 +100,8 @@ class _Items(_ItemsView[Cell, int]):
 
     def __iter__(self) -> Iterator[tuple[Cell, int]]:
         m = self._mapping
+        if m._feed is not None:
+            m._catch_up()
         return iter(Known(m.facts, m._runs, m._n))
 
 
@@ -99,7 +111,8 @@ class MemberMap(MutableMapping[Cell, int]):
     ever go to the end, so what is derived from the cells in order (the beacon's organism
     points) can be extended instead of computed again (``cells_from``)."""
 
-    __slots__ = ("_hi", "_lo", "_n", "_runs", "facts", "rewrites")
+    __slots__ = ("_feed", "_hi", "_holes", "_lo", "_n", "_owner", "_runs", "_seen", "facts",
+                 "rewrites")  # fmt: skip
 
     def __init__(
         self,
@@ -107,6 +120,11 @@ class MemberMap(MutableMapping[Cell, int]):
         facts: Facts | None = None,
     ) -> None:
         self.rewrites = 0
+        self._feed: Feed | None = None
+        self._seen = self._owner = 0
+        self._holes: list[tuple[int, int]] = []  # feed notices it had another way
+        if isinstance(source, MemberMap) and source._feed is not None:
+            source._catch_up()
         if isinstance(source, (MemberMap, Known)):
             runs = source._runs if isinstance(source, MemberMap) else source.runs
             self.facts, self._runs, self._n = source.facts, list(runs), len(source)
@@ -117,6 +135,51 @@ class MemberMap(MutableMapping[Cell, int]):
         pairs = source.items() if isinstance(source, Mapping) else source
         for cell, org in pairs:
             self._put(cell, org)  # a dict built from pairs: a later pair of a cell overwrites
+
+    # -- the feed ------------------------------------------------------------------------
+    def follow(self, feed: Feed, owner: int) -> None:
+        """From now on enter the notices ``feed`` gets (not those robot ``owner``, whose map
+        this is, sent: a member does not hear its own)."""
+        self._feed, self._seen, self._owner = feed, len(feed), owner
+        self._holes = []
+
+    def skip(self, start: int, end: int) -> None:
+        """The feed's notices ``start`` to ``end`` (the last ones) reached this map another
+        way (a frame list of its own): never enter them."""
+        if self._seen == start:
+            self._seen = end
+        else:
+            self._holes.append((start, end))
+
+    def unfollow(self) -> None:
+        """Enter what the feed has so far and follow it no longer."""
+        if self._feed is not None:
+            self._catch_up()
+            self._feed = None
+
+    def following(self) -> Feed | None:
+        """The feed this map follows, if any."""
+        return self._feed
+
+    def _catch_up(self) -> None:
+        """Enter the feed's notices not yet seen, in order (each as ``map[cell] = org``)."""
+        feed = self._feed
+        assert feed is not None
+        k = self._seen
+        if k == len(feed):
+            return
+        end = self._seen = len(feed)
+        holes, self._holes = self._holes, []
+        self._feed = None  # the writes below use the map
+        try:
+            owner = self._owner
+            for a, b in [*holes, (end, end)]:
+                for cell, org, sender in feed[k:a]:
+                    if sender != owner:
+                        self[cell] = org
+                k = b
+        finally:
+            self._feed = feed
 
     # -- the runs ------------------------------------------------------------------------
     def _sort_runs(self) -> None:
@@ -165,6 +228,8 @@ class MemberMap(MutableMapping[Cell, int]):
 
     # -- the mapping ---------------------------------------------------------------------
     def __getitem__(self, cell: Cell) -> int:
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         k = self._find(cell)
         if k < 0:
             raise KeyError(cell)
@@ -173,6 +238,8 @@ class MemberMap(MutableMapping[Cell, int]):
     # The lookups and the common change (a JOINED notice of the fact after the last run's)
     # written out: they are most of the map's work, once per member per module joined.
     def get(self, cell: Cell, default: int | None = None) -> int | None:  # type: ignore[override]
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         ks = self.facts.by_cell.get(cell)
         if ks is not None:
             lo = self._lo
@@ -183,6 +250,8 @@ class MemberMap(MutableMapping[Cell, int]):
         return default
 
     def __contains__(self, cell: object) -> bool:
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         ks = self.facts.by_cell.get(cell)  # type: ignore[call-overload]
         if ks is not None:
             lo = self._lo
@@ -193,6 +262,8 @@ class MemberMap(MutableMapping[Cell, int]):
         return False
 
     def __setitem__(self, cell: Cell, org: int) -> None:
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         facts, runs = self.facts, self._runs
         k = facts.index.get((cell, org))
         if k is not None and runs and runs[-1] == k and len(facts.by_cell[cell]) == 1:
@@ -218,6 +289,8 @@ class MemberMap(MutableMapping[Cell, int]):
             self._swap(old, k)
 
     def __delitem__(self, cell: Cell) -> None:
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         self.rewrites += 1
         old = self._find(cell)
         if old < 0:
@@ -226,6 +299,8 @@ class MemberMap(MutableMapping[Cell, int]):
         self._n -= 1
 
     def pop(self, cell: Cell, *default: int | None) -> int | None:  # type: ignore[override]
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         self.rewrites += 1
         old = self._find(cell)
         if old < 0:
@@ -237,6 +312,8 @@ class MemberMap(MutableMapping[Cell, int]):
         return self.facts.orgs[old]
 
     def popitem(self) -> tuple[Cell, int]:
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         self.rewrites += 1
         if not self._n:
             raise KeyError("popitem(): map is empty")
@@ -246,24 +323,34 @@ class MemberMap(MutableMapping[Cell, int]):
         return self.facts.cells[k], self.facts.orgs[k]
 
     def clear(self) -> None:
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         self.rewrites += 1
         self._runs, self._lo, self._hi, self._n = [], [], [], 0
 
     def update(self, *args: object, **kwargs: int) -> None:  # type: ignore[override]
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         self.rewrites += 1
         for cell, org in dict(*args, **kwargs).items():  # type: ignore[call-overload]
             self._put(cell, org)
 
     def __ior__(self, other: object) -> MemberMap:  # type: ignore[override]
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         self.rewrites += 1
         for cell, org in dict(other).items():  # type: ignore[call-overload]
             self._put(cell, org)
         return self
 
     def __len__(self) -> int:
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         return self._n
 
     def __iter__(self) -> Iterator[Cell]:
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         cells, runs = self.facts.cells, self._runs
         for i in range(0, len(runs), 2):
             yield from cells[runs[i] : runs[i + 1]]
@@ -272,11 +359,15 @@ class MemberMap(MutableMapping[Cell, int]):
         return _Items(self)
 
     def __repr__(self) -> str:
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         return f"MemberMap({dict(self.items())!r})"
 
     # -- beyond a dict -------------------------------------------------------------------
     def cells_from(self, p: int) -> list[Cell]:
         """The cells after the first ``p``, in order (what joined since ``p`` were known)."""
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         cells, runs, out = self.facts.cells, self._runs, []
         for i in range(0, len(runs), 2):
             s, e = runs[i], runs[i + 1]
@@ -295,8 +386,12 @@ class MemberMap(MutableMapping[Cell, int]):
 
     def snapshot(self) -> Known:
         """An immutable copy (for a WELCOME: a map made from it shares this map's facts)."""
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         return Known(self.facts, self._runs, self._n)
 
     def runs(self) -> int:
         """How many runs of consecutive facts the order takes (a measure of its cost)."""
+        if self._feed is not None and self._seen != len(self._feed):
+            self._catch_up()
         return len(self._runs) // 2

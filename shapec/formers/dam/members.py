@@ -15,8 +15,10 @@ from collections import Counter
 import numpy as np
 
 from shapec.formers.dam.brain import Effects, ModuleBrain
+from shapec.formers.dam.channels import BusInbox, SharedFrames
 from shapec.formers.dam.config import DamConfig
 from shapec.formers.dam.fsm import Actions, Leaver, SensorFrame, State
+from shapec.formers.dam.member_map import Feed
 from shapec.formers.dam.messages import BusKind, BusMessage, Kind, SwarmMessage
 from shapec.formers.dam.recruit import RecruitBrain
 
@@ -34,6 +36,9 @@ class Members:
     formed: bool
     no_units: set[int]
     repair_left: Counter[str]
+    watch: bool
+    feed: Feed
+    fed: np.ndarray
 
     def _module_heard(self, i: int, msgs: list[SwarmMessage], t: float, act: Actions) -> None:
         """Member i's swarm messages (recruits' answers, a former child's MSG-UnDocked)."""
@@ -43,6 +48,64 @@ class Members:
             brain.on_swarm(m, t, fx)
         self._apply(i, fx, act)
         self._module_state(brain)
+
+    def _members_bus(
+        self, inbox: BusInbox, t: float, sensors: SensorFrame, act: Actions
+    ) -> None:
+        """This tick's bus frames, robot by robot in id order (each robot's brain is its own:
+        the order only fixes the order of what they send)."""
+        if isinstance(inbox, SharedFrames) and not self.watch:
+            self._shared_bus(inbox, t, sensors, act)
+            return
+        if isinstance(inbox, SharedFrames):
+            inbox = inbox.expanded()
+        for i in sorted(inbox):
+            self._on_bus(i, inbox[i], t, sensors, act)
+
+    def _shared_bus(
+        self, frames: SharedFrames, t: float, sensors: SensorFrame, act: Actions
+    ) -> None:
+        """The one organism's frames, its JOINED notices once for all the members' maps.
+
+        A member whose map follows the organism's feed and that gets nothing but JOINED
+        notices in a tick would only enter them in its map (``_only_mapped``): they go to the
+        feed, which its map reads when next used. The other robots that hear a frame (a
+        frame to them, a broadcast of another kind, a map not following the feed: a new or
+        docked robot) get their frames as a per-robot bus gives them, before the notices
+        enter the feed (their maps skip them there). Members that a JOINED wakes (asleep,
+        or repeating their last tick) are woken as ``_only_mapped`` would."""
+        feed, fed, modules = self.feed, self.fed, self.modules
+        for i in np.flatnonzero(fed & ~frames.docked).tolist():  # off the bus: units open
+            brain = modules.get(i)
+            if brain is not None:
+                brain.members.unfollow()
+            fed[i] = False
+        hearers = frames.hearers
+        joined = all(m.kind is BusKind.JOINED and m.cell is not None and m.org_id is not None
+                     for m in frames.shared)  # fmt: skip
+        eager = sorted({*frames, *(hearers[~fed[hearers]] if joined else hearers).tolist()})
+        for i in eager:
+            msgs = frames.frames_for(i)
+            if msgs:
+                self._on_bus(i, msgs, t, sensors, act)
+        start = len(feed)
+        if joined and frames.shared:
+            feed.extend((m.cell, m.org_id, m.sender) for m in frames.shared)  # type: ignore[misc]
+            for i in self._busy:  # woken as by _only_mapped (a member woken needlessly runs
+                brain = modules[i]  # a full tick, to the same outcome)
+                if brain.asleep:
+                    brain.asleep = False
+                if brain.repeat is not None:
+                    brain.repeat = None
+        for i in eager:
+            brain = modules.get(i)
+            if brain is None:
+                continue  # a docked recruit: its frames wait for its WELCOME (early_bus)
+            if fed[i]:
+                brain.members.skip(start, len(feed))
+            else:
+                brain.members.follow(feed, i)
+                fed[i] = True
 
     def _on_bus(
         self, i: int, msgs: list[BusMessage], t: float, sensors: SensorFrame, act: Actions
@@ -106,6 +169,12 @@ class Members:
     ) -> None:
         if brain.asleep:
             return  # held quiet when last looked at, and nothing in it has changed since
+        again = brain.repeat
+        if again is not None and t < again[0]:
+            # Nothing the last tick read has changed and none of its clocks has run out: the
+            # same beacons, nothing else (``_module_state`` and a JOINED clear it).
+            act.swarm.extend(again[1])
+            return
         i = brain.robot
         if i in self.leavers:
             return
@@ -132,6 +201,8 @@ class Members:
             brain.tick(t, fx)
         self._apply(i, fx, act)
         self._module_state(brain)
+        if not brain.leaving:
+            brain.repeat = (brain.steady_until(), fx.swarm)
 
     def _tick_leaver(self, i: int, t: float, sensors: SensorFrame, act: Actions) -> None:
         c = self.cfg
@@ -153,6 +224,7 @@ class Members:
             del self.leavers[i]
             brain = self.modules.pop(i)
             self._busy.discard(i)
+            self.fed[i] = False
             act.swarm.append(
                 SwarmMessage(
                     Kind.UNDOCKED,
@@ -190,6 +262,8 @@ def _only_mapped(brain: ModuleBrain, m: BusMessage) -> bool:
     brain.members[m.cell] = m.org_id
     if brain.asleep:
         brain.asleep = False  # its held sides look at the map again
+    if brain.repeat is not None:
+        brain.repeat = None  # its beacons carry the map
     return True
 
 

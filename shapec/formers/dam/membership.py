@@ -38,6 +38,10 @@ class Membership:
             old = self.__dict__.get("members")
             facts = old.facts if isinstance(old, MemberMap) else None
             value = MemberMap(value, facts)  # type: ignore[arg-type]
+            feed = old.following() if isinstance(old, MemberMap) else None
+            if feed is not None:  # the bus's later JOINED notices reach the new map
+                old.unfollow()
+                value.follow(feed, self.robot)
         object.__setattr__(self, name, value)
 
     def organism_points(self) -> tuple[tuple[float, float], ...]:

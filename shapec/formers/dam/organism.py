@@ -41,6 +41,7 @@ class Organism:
     organisms: int
     finished: set[int]
     no_units: set[int]
+    fed: np.ndarray
 
     def _finish(self, seed: int) -> None:
         """The seed robot ``seed`` announced its organism complete."""
@@ -81,6 +82,7 @@ class Organism:
 
     def add_module(self, brain: ModuleBrain) -> None:
         self.modules[brain.robot] = brain
+        self.fed[brain.robot] = False  # its map follows the bus's feed from its first frames
         self.state[brain.robot] = State.IN_ORGANISM
         self._mark_busy(brain)
 
@@ -139,6 +141,8 @@ class Organism:
         # (read first: every attribute set on a brain goes through Membership.__setattr__).
         if brain.asleep:
             brain.asleep = False
+        if brain.repeat is not None:
+            brain.repeat = None
         self._mark_busy(brain)
         if brain.robot in self.leavers:
             self.state[brain.robot] = DISASSEMBLY
