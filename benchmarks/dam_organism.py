@@ -56,7 +56,7 @@ PARTS: tuple[tuple[str, type, str], ...] = (
     ("    without robots", PlannedApproach, "_robots_in_the_way"),
     ("  members' ticks", SwarmController, "_tick_module"),
     ("    sessions", ModuleBrain, "tick"),
-    ("  members' bus", SwarmController, "_on_bus"),
+    ("  members' bus", SwarmController, "_members_bus"),
     ("metrics", Metrics, "count_states"),
     ("metrics distance", Metrics, "count_distance"),
     ("metrics sample", Metrics, "sample"),
