@@ -54,7 +54,7 @@ PARTS: tuple[tuple[str, type, str], ...] = (
     ("    path ahead", RecruitSensing, "_blocked_ahead"),
     ("    docking slot", DockingApproach, "_robot_in_slot"),
     ("    without robots", PlannedApproach, "_robots_in_the_way"),
-    ("  members' ticks", SwarmController, "_tick_module"),
+    ("  members' ticks", SwarmController, "_tick_members"),
     ("    sessions", ModuleBrain, "tick"),
     ("  members' bus", SwarmController, "_members_bus"),
     ("metrics", Metrics, "count_states"),

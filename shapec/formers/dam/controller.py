@@ -152,9 +152,7 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
         for i in sorted(swarm_inbox):
             self._on_swarm(i, swarm_inbox[i], t, sensors, act)
         self._members_bus(bus_inbox, t, sensors, act)
-        # Idle members have nothing to do; a member's tick changes no other member.
-        for i in sorted(self._busy):
-            self._tick_module(self.modules[i], t, sensors, act)
+        self._tick_members(t, sensors, act)
         for i in sorted(self.recruits):
             self._tick_recruit(i, t, sensors, act)
         for i in sorted(self.leavers):

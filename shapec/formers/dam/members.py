@@ -49,9 +49,7 @@ class Members:
         self._apply(i, fx, act)
         self._module_state(brain)
 
-    def _members_bus(
-        self, inbox: BusInbox, t: float, sensors: SensorFrame, act: Actions
-    ) -> None:
+    def _members_bus(self, inbox: BusInbox, t: float, sensors: SensorFrame, act: Actions) -> None:
         """This tick's bus frames, robot by robot in id order (each robot's brain is its own:
         the order only fixes the order of what they send)."""
         if isinstance(inbox, SharedFrames) and not self.watch:
@@ -163,6 +161,20 @@ class Members:
             if kind == "finished":
                 self._finish(i)
             act.events.append((i, kind, text, level))
+
+    def _tick_members(self, t: float, sensors: SensorFrame, act: Actions) -> None:
+        """The busy members' ticks, by robot id (idle members have nothing to do; a member's
+        tick changes no other member). Most repeat their last tick (``_tick_module``)."""
+        modules = self.modules
+        for i in sorted(self._busy):
+            brain = modules[i]
+            if brain.asleep:
+                continue
+            again = brain.repeat
+            if again is not None and t < again[0]:
+                act.swarm.extend(again[1])
+                continue
+            self._tick_module(brain, t, sensors, act)
 
     def _tick_module(
         self, brain: ModuleBrain, t: float, sensors: SensorFrame, act: Actions
