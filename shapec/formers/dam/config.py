@@ -120,6 +120,9 @@ class DamConfig:
     wide_call_after: float = 60.0  # sequential, se2/ompl: a side calling this long with no
     # candidate is called from the whole organism from then on (every free robot within
     # recruit_range of a module hears it) [s]; 0 = never
+    home_range: float = 0.0  # a Flocking robot farther than this from the organism's box as
+    # it knows it (sensed or heard in a beacon) turns back to it (shapec.formers.dam.homing)
+    # [sizes]; 0 = never
     invite_timeout: float = 0.5  # an invited robot that does not answer is dropped [s]
     # a recruit gives up after this long, or after the time to drive once around the
     # organism if that is longer (approach_timeout_for) [s]
@@ -277,7 +280,7 @@ _UNITS: dict[str, tuple[str, float]] = {
                      "wall_reaction", "comm_range", "expel_range", "sense_range", "approach_gap",
                      "nav_switch_distance", "align_tolerance", "dock_tolerance",
                      "path_clearance", "obstacle_cell", "leave_distance",
-                     "overlap_tolerance"), ("sizes", _SIDE)),
+                     "overlap_tolerance", "home_range"), ("sizes", _SIDE)),
     **dict.fromkeys(("timeout", "timeout_per_module", "flock_turn_change", "recover_min",
                      "recover_max", "wall_follow", "recover_backoff", "recover_grace",
                      "candidate_window", "recruit_wait", "relay_after", "wide_call_after",
@@ -378,7 +381,8 @@ def validate(cfg: DamConfig, option: str = "--param") -> DamConfig:
                  "wall_reaction", "expel_range", "recruit_wait", "max_replans", "replan_interval",
                  "path_clearance", "dock_retries", "priority_drop",
                  "candidate_window", "swarm_spare", "parallel_above", "beacon_filter",
-                 "robot_wait", "relay_after", "wide_call_after", "timeout"):  # fmt: skip
+                 "robot_wait", "relay_after", "wide_call_after", "home_range",
+                 "timeout"):  # fmt: skip
         if getattr(cfg, name) < 0:
             raise OptionError(option, f"{name} must not be negative, got {getattr(cfg, name)}")
     if not 0.0 <= cfg.graze_angle_deg <= 90.0:

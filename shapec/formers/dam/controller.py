@@ -56,6 +56,7 @@ from shapec.formers.dam.fsm import (
     SensorFrame,
     State,
 )
+from shapec.formers.dam.homing import Homing
 from shapec.formers.dam.members import Members
 from shapec.formers.dam.messages import BusMessage, SwarmMessage
 from shapec.formers.dam.organism import Organism
@@ -72,7 +73,7 @@ __all__ = [
 ]  # fmt: skip
 
 
-class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
+class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism, Homing):
     """The N robots' controllers, their common states vectorised."""
 
     def __init__(
@@ -123,6 +124,7 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
         # Recruits that gave up, by the cell they were called to and their reason (what a
         # time-out reports, shapec.formers.dam.blocked).
         self.give_ups: dict[Cell, Counter[str]] = {}
+        self._init_homing()  # --param home_range: free robots keep near the organism
 
     # ------------------------------------------------------------------ one tick
     def step(
@@ -156,6 +158,8 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
         for i in sorted(self.leavers):
             self._tick_leaver(i, t, sensors, act)
         self._flock_and_recover(t, tick, sensors, act)
+        if self.home is not None:
+            self._homing(t, tick, sensors, swarm_inbox, act)
         return act
 
     def _wheel_faults(self, t: float, locked: np.ndarray, act: Actions) -> None:
