@@ -17,8 +17,9 @@ nearest point at up to ``max_turn``, instead of its random turn, and drives on a
 fewer free robots within ``sense_range`` than half what ``arena_density`` would put there (the
 count taken once a second): the edge of a crowd senses half a disc of it, so the free robots
 gather near the organism at about the arena's density, not in a jam. Inside that band it
-flocks as before. Robots that have learned nothing flock as before. ``Homing`` is that part of
-``SwarmController``; with ``home_range`` 0 none of it runs.
+flocks as before. Robots that have learned nothing flock as before. Only in parallel
+recruitment: a sequential organism (every thesis shape) is not changed by it. ``Homing`` is
+that part of ``SwarmController``; with ``home_range`` 0 none of it runs.
 """
 
 from __future__ import annotations
@@ -67,7 +68,9 @@ class Homing:
     _lonely: np.ndarray
 
     def _init_homing(self) -> None:
-        if self.cfg.home_range > 0:
+        # Parallel recruitment only: a sequential organism (every thesis shape) calls one side
+        # at a time in a small arena, and its wide calls already reach the robots near it.
+        if self.cfg.home_range > 0 and self.cfg.recruit == "parallel":
             self.home = np.full((self.n, 4), np.nan)
             self._home_boxes = {}
             self._share_every = max(1, round(SHARE_PERIOD / self.cfg.control_period))
