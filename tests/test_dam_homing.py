@@ -94,3 +94,36 @@ def test_a_crowded_robot_does_not_turn_back():
     flocking = ctrl.state == State.FLOCKING
     assert flocking.any()
     assert np.all(np.abs(act.w[flocking]) <= ON.flock_turn + 1e-12)
+
+
+def _block(side: int):
+    from pathlib import Path
+
+    from shapec.cli.import_ import imported_source
+    from shapec.compiler.load import compile_text
+
+    text = ("#" * side + "\n") * side
+    return compile_text(imported_source(text, Path("block.txt")), "block.org")
+
+
+def test_sequential_runs_are_the_same_with_it_on(example):
+    from shapec.formers.dam.harness import run_dam
+
+    org = example("cross")
+    a = run_dam(org, DamConfig(), 0)
+    b = run_dam(org, DamConfig(home_range=7.0), 0)
+    assert (a.status, a.sim_time, a.final_cells) == (b.status, b.sim_time, b.final_cells)
+
+
+def test_a_parallel_run_with_it_on_is_the_same_run_for_the_same_seed():
+    from shapec.formers.dam.harness import Harness
+
+    org = _block(4)  # 16 modules: parallel
+    cfg = DamConfig(home_range=7.0, timeout=25.0)
+    runs = []
+    for _ in range(2):
+        h = Harness(org, cfg, 3)
+        r = h.run()
+        runs.append((r.status, r.sim_time, r.final_cells, h.ctrl.home.tobytes()))
+    assert runs[0] == runs[1]
+    assert not np.isnan(np.frombuffer(runs[0][3])).all()  # some robots learned the organism
