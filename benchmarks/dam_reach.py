@@ -192,6 +192,16 @@ def run(args: argparse.Namespace) -> None:
         inner(t, k, substeps)
 
     h._tick = tick  # type: ignore[method-assign]
+    spent = [0.0]
+    if h.ctrl.home is not None:  # what homing costs (its own CPU time)
+        homing = h.ctrl._homing
+
+        def timed(*a) -> None:
+            c = time.process_time()
+            homing(*a)
+            spent[0] += time.process_time() - c
+
+        h.ctrl._homing = timed  # type: ignore[method-assign]
     r = h.run()
     end = r.sim_time
     for key in list(watch.open):
@@ -200,7 +210,8 @@ def run(args: argparse.Namespace) -> None:
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     print(f"{args.organism} seed {args.seed}: {r.status} at {end:.1f} s, "
           f"{int(h.world.docked().sum())}/{len(org)} docked, {h.n} robots, arena "
-          f"{h.width:.0f} x {h.height:.0f}, {wall:.0f} s wall, {cpu:.0f} s CPU")  # fmt: skip
+          f"{h.width:.0f} x {h.height:.0f}, {wall:.0f} s wall, {cpu:.0f} s CPU"
+          + (f" ({spent[0]:.1f} s of it homing)" if h.ctrl.home is not None else ""))  # fmt: skip
     print("\n  sim s  docked  calling  on its way  held")
     for t, d, c, e, held in watch.timeline:
         print(f"{t:7.0f} {d:7d} {c:8d} {e:11d} {held:5d}")
