@@ -19,6 +19,10 @@ arena wall, following a wall, hearing any call). It prints
 
     python benchmarks/dam_reach.py [--organism gear|blockN|FILE.org] [--seed 0]
         [--late 900] [--every 100] [--stop S] [--param NAME=VALUE ...]
+    python benchmarks/dam_reach.py --thesis-same 5 --param NAME=VALUE
+
+``--thesis-same N`` runs the thesis' 7-module shapes, seeds 0..N-1, at the defaults and with
+the ``--param`` values instead, and says whether each pair is the same run.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ from shapec.cli.import_ import imported_source
 from shapec.compiler.load import compile_file, compile_text
 from shapec.formers.dam.config import DamConfig, apply_params
 from shapec.formers.dam.fsm import FLOCKING, RECOVER, STATE_NAMES
-from shapec.formers.dam.harness import Harness
+from shapec.formers.dam.harness import Harness, run_dam
 from shapec.formers.dam.session import ENGAGED, HELD, LOCKING
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -282,6 +286,25 @@ def report_recruits(h: Harness, late: float) -> None:
               f"median {statistics.median(took):.1f} s, max {max(took):.1f} s")
 
 
+def same_with(params: list[str], seeds: int) -> None:
+    """The thesis' 7-module shapes, seeds 0..seeds-1, at the defaults and with ``params``:
+    the same runs (status, time, cells, statistics)?"""
+    same = 0
+    shapes = ("tshape", "hshape", "ishape", "snake", "cross")
+    for shape in shapes:
+        org = organism(shape)
+        for seed in range(seeds):
+            a = run_dam(org, DamConfig(), seed)
+            b = run_dam(org, apply_params(DamConfig(), params), seed)
+            ok = (a.status, a.sim_time, a.final_cells, a.organism_stats) == (
+                b.status, b.sim_time, b.final_cells, b.organism_stats)  # fmt: skip
+            same += ok
+            print(f"{shape} seed {seed}: {a.status} {a.sim_time:.1f} s, with "
+                  f"{' '.join(params)}: {b.status} {b.sim_time:.1f} s "
+                  f"{'same' if ok else 'DIFFERENT'}", flush=True)  # fmt: skip
+    print(f"{same}/{len(shapes) * seeds} the same")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--organism", default="gear")
@@ -290,7 +313,13 @@ def main() -> None:
     ap.add_argument("--every", type=float, default=100.0, help="sample every S simulated s")
     ap.add_argument("--stop", type=float, default=0.0, help="stop the run here (s; 0: its limit)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
-    run(ap.parse_args())
+    ap.add_argument("--thesis-same", type=int, default=0, metavar="SEEDS",
+                    help="instead: are the thesis' shapes the same runs with --param?")
+    args = ap.parse_args()
+    if args.thesis_same:
+        same_with(args.param, args.thesis_same)
+    else:
+        run(args)
 
 
 if __name__ == "__main__":
