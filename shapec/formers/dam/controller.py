@@ -56,6 +56,7 @@ from shapec.formers.dam.fsm import (
     SensorFrame,
     State,
 )
+from shapec.formers.dam.homing import Homing
 from shapec.formers.dam.member_map import Feed
 from shapec.formers.dam.members import Members
 from shapec.formers.dam.messages import BusMessage, SwarmMessage
@@ -73,7 +74,7 @@ __all__ = [
 ]  # fmt: skip
 
 
-class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
+class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism, Homing):
     """The N robots' controllers, their common states vectorised."""
 
     def __init__(
@@ -128,6 +129,7 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
         # Recruits that gave up, by the cell they were called to and their reason (what a
         # time-out reports, shapec.formers.dam.blocked).
         self.give_ups: dict[Cell, Counter[str]] = {}
+        self._init_homing()  # --param home_range: free robots keep near the organism
 
     # ------------------------------------------------------------------ one tick
     def step(
@@ -158,6 +160,8 @@ class SwarmController(Flocking, FreeRobots, Recruiting, Members, Organism):
         for i in sorted(self.leavers):
             self._tick_leaver(i, t, sensors, act)
         self._flock_and_recover(t, tick, sensors, act)
+        if self.home is not None:
+            self._homing(t, tick, sensors, swarm_inbox, act)
         return act
 
     def _wheel_faults(self, t: float, locked: np.ndarray, act: Actions) -> None:
