@@ -111,8 +111,9 @@ def _norm(ax: float, ay: float, mx: float) -> float:
 
 
 @_jit
-def wrap(a: float) -> float:
-    """``shapec.lattice.wrap``: Python's float ``%`` (fmod, then the divisor's sign)."""
+def _nb_wrap(a: float) -> float:
+    """``shapec.lattice.wrap`` compiled (its one home stays ``shapec.lattice``): Python's
+    float ``%`` (fmod, then the divisor's sign)."""
     x = a + _PI
     mod = np.fmod(x, _TWO_PI)
     if mod != 0.0:
@@ -125,7 +126,7 @@ def wrap(a: float) -> float:
 
 @_jit
 def quarter_turns(a: float, b: float) -> float:
-    return abs(wrap(b - a)) / _HALF_PI
+    return abs(_nb_wrap(b - a)) / _HALF_PI
 
 
 @_jit
@@ -364,7 +365,7 @@ def _joins(
                 continue
             ang = math.atan2(py - sy, px - sx)
             for hd in range(4):
-                if abs(wrap(ang - axis[hd])) < 0.05:
+                if abs(_nb_wrap(ang - axis[hd])) < 0.05:
                     out.append(base + hd)
     return out
 
@@ -506,7 +507,7 @@ def _search(
                     total = gc + tc * quarter_turns(sphi, axis[hd])
                 else:
                     ang = math.atan2(py - sy, px - sx)
-                    aligned = abs(wrap(ang - axis[hd])) < 0.05
+                    aligned = abs(_nb_wrap(ang - axis[hd])) < 0.05
                     if aligned or turn[j, i]:
                         total = (
                             gc
