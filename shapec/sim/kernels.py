@@ -18,7 +18,7 @@ import numpy as np
 
 _compiled: dict[str, Any] = {}
 # The frame kernels' helpers, set by ``_compile_frame_kernels``.
-_nb_bucket = _nb_consider = _nb_near_module = _nb_wrap = _nb_offsets = None
+_nb_bucket = _nb_consider = _nb_near_module = _nb_wrap = _nb_offsets = _nb_readings = None
 _nb_cell = _nb_span = _nb_candidates = None
 
 
@@ -233,7 +233,7 @@ def _compile_frame_kernels() -> None:
     another through a global, where one calling it through a closure cell is compiled
     again in every process."""
     global _nb_bucket, _nb_consider, _nb_near_module, _nb_wrap, _nb_offsets
-    global _nb_cell, _nb_span, _nb_candidates
+    global _nb_cell, _nb_span, _nb_candidates, _nb_readings
     import numba
 
     @numba.njit(cache=True, nogil=True)
@@ -374,6 +374,39 @@ def _compile_frame_kernels() -> None:
             r += 1
         return bk, best
 
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def readings(
+        poses: np.ndarray, i: int, near_j: np.ndarray, module_k: np.ndarray, width: float,
+        height: float, normals: np.ndarray, wall_d: np.ndarray, towards: np.ndarray,
+        bumped: np.ndarray, y: np.ndarray, x: np.ndarray, e: int,
+    ) -> int:  # fmt: skip
+        # Robot i's offsets (dy, dx) for arctan2 from y[e], x[e] on (its picks', its bump's),
+        # its wall and its bump flag (set only when bumped); returns the next free slot.
+        xi, yi = poses[i, 0], poses[i, 1]
+        for j in (near_j[i], module_k[i]):
+            if j >= 0:
+                y[e] = poses[j, 1] - yi
+                x[e] = poses[j, 0] - xi
+                e += 1
+        # ``wall_distance``'s expressions.
+        east = width - xi
+        north = height - yi
+        gx = min(xi, east)
+        gy = min(yi, north)
+        if gx <= gy:
+            wall_d[i] = gx
+            towards[i] = 0.0 if east <= xi else np.pi
+        else:
+            wall_d[i] = gy
+            towards[i] = np.pi / 2 if north <= yi else -np.pi / 2
+        ny_, nx_ = normals[i, 1], normals[i, 0]
+        if ny_ != 0.0 or nx_ != 0.0 or np.signbit(ny_) or np.signbit(nx_):
+            bumped[i] = True
+            y[e] = ny_
+            x[e] = nx_
+            e += 1
+        return e
+
     @numba.njit(cache=True, nogil=True)
     def offsets(
         poses: np.ndarray, near_j: np.ndarray, module_k: np.ndarray, width: float,
@@ -388,29 +421,8 @@ def _compile_frame_kernels() -> None:
         x = np.empty(3 * n)
         e = 0
         for i in range(n):
-            xi, yi = poses[i, 0], poses[i, 1]
-            for j in (near_j[i], module_k[i]):
-                if j >= 0:
-                    y[e] = poses[j, 1] - yi
-                    x[e] = poses[j, 0] - xi
-                    e += 1
-            # ``wall_distance``'s expressions.
-            east = width - xi
-            north = height - yi
-            gx = min(xi, east)
-            gy = min(yi, north)
-            if gx <= gy:
-                wall_d[i] = gx
-                towards[i] = 0.0 if east <= xi else np.pi
-            else:
-                wall_d[i] = gy
-                towards[i] = np.pi / 2 if north <= yi else -np.pi / 2
-            ny_, nx_ = normals[i, 1], normals[i, 0]
-            if ny_ != 0.0 or nx_ != 0.0 or np.signbit(ny_) or np.signbit(nx_):
-                bumped[i] = True
-                y[e] = ny_
-                x[e] = nx_
-                e += 1
+            e = _nb_readings(poses, i, near_j, module_k, width, height, normals, wall_d,
+                             towards, bumped, y, x, e)  # fmt: skip
         return wall_d, towards, bumped, y[:e], x[:e]
 
     @numba.njit(cache=True, nogil=True)
@@ -533,30 +545,9 @@ def _compile_frame_kernels() -> None:
                 else:
                     module_k[i] = m
                     module_d[i] = dock_d[i] - 0.5
-            xi, yi = poses[i, 0], poses[i, 1]
-            for j in (near_j[i], module_k[i]):
-                if j >= 0:
-                    y[e] = poses[j, 1] - yi
-                    x[e] = poses[j, 0] - xi
-                    e += 1
-            # ``wall_distance``'s expressions.
-            east = width - xi
-            north = height - yi
-            wx = min(xi, east)
-            wy = min(yi, north)
-            if wx <= wy:
-                wall_d[i] = wx
-                towards[i] = 0.0 if east <= xi else np.pi
-            else:
-                wall_d[i] = wy
-                towards[i] = np.pi / 2 if north <= yi else -np.pi / 2
-            ny_, nx_ = normals[i, 1], normals[i, 0]
             bumped[i] = False
-            if ny_ != 0.0 or nx_ != 0.0 or np.signbit(ny_) or np.signbit(nx_):
-                bumped[i] = True
-                y[e] = ny_
-                x[e] = nx_
-                e += 1
+            e = _nb_readings(poses, i, near_j, module_k, width, height, normals, wall_d,
+                             towards, bumped, y, x, e)  # fmt: skip
         return e - 3 * lo
 
     @numba.njit(cache=True, nogil=True)
@@ -792,5 +783,6 @@ def _compile_frame_kernels() -> None:
     _nb_bucket, _nb_consider = bucket, consider
     _nb_near_module, _nb_wrap, _nb_offsets = near_module, wrap, offsets
     _nb_cell, _nb_span, _nb_candidates = cell_modules, span, candidates
+    _nb_readings = readings
     _compiled.update(grid=grid, prep=prep, chunk=chunk, small=small, bearings=bearings,
                      bearings_chunk=bearings_chunk, modules_add=modules_add, within=within)
