@@ -19,7 +19,7 @@ import numpy as np
 _compiled: dict[str, Any] = {}
 # The frame kernels' helpers, set by ``_compile_frame_kernels``.
 _nb_bucket = _nb_consider = _nb_near_module = _nb_wrap = _nb_offsets = _nb_readings = None
-_nb_cell = _nb_span = _nb_candidates = None
+_nb_cell = _nb_span = _nb_candidates = _nb_bearings_row = None
 
 
 def nearest_within(xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -233,7 +233,7 @@ def _compile_frame_kernels() -> None:
     another through a global, where one calling it through a closure cell is compiled
     again in every process."""
     global _nb_bucket, _nb_consider, _nb_near_module, _nb_wrap, _nb_offsets
-    global _nb_cell, _nb_span, _nb_candidates, _nb_readings
+    global _nb_cell, _nb_span, _nb_candidates, _nb_readings, _nb_bearings_row
     import numba
 
     @numba.njit(cache=True, nogil=True)
@@ -644,6 +644,30 @@ def _compile_frame_kernels() -> None:
                     else:
                         over[c] = True
 
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def bearings_row(
+        poses: np.ndarray, i: int, near_j: np.ndarray, module_k: np.ndarray,
+        bumped: np.ndarray, towards: np.ndarray, ang: np.ndarray, e: int, near: np.ndarray,
+        module: np.ndarray, bump: np.ndarray, wall: np.ndarray,
+    ) -> int:  # fmt: skip
+        # Robot i's bearings from the arctan2 of its offsets from ang[e] on (its picks', its
+        # bump's) and its wall direction; returns the next offset's index. A robot without a
+        # pick keeps that row as it was.
+        p = poses[i, 2]
+        if near_j[i] >= 0:
+            near[i] = _nb_wrap(ang[e] - p)
+            e += 1
+        if module_k[i] >= 0:
+            module[i] = _nb_wrap(ang[e] - p)
+            e += 1
+        if bumped[i]:
+            bump[i] = _nb_wrap(ang[e] - p)
+            e += 1
+        else:  # arctan2(+0, +0) is +0
+            bump[i] = _nb_wrap(0.0 - p)
+        wall[i] = _nb_wrap(towards[i] - p)
+        return e
+
     @numba.njit(cache=True, nogil=True)
     def bearings_chunk(
         lo: int, hi: int, ang: np.ndarray, towards: np.ndarray, poses: np.ndarray,
@@ -653,21 +677,10 @@ def _compile_frame_kernels() -> None:
         # ``bearings`` of the rows lo..hi-1, their angles from ang[3 lo] on.
         e = 3 * lo
         for i in range(lo, hi):
-            p = poses[i, 2]
             near[i] = 0.0
             module[i] = 0.0
-            if near_j[i] >= 0:
-                near[i] = _nb_wrap(ang[e] - p)
-                e += 1
-            if module_k[i] >= 0:
-                module[i] = _nb_wrap(ang[e] - p)
-                e += 1
-            if bumped[i]:
-                bump[i] = _nb_wrap(ang[e] - p)
-                e += 1
-            else:  # arctan2(+0, +0) is +0
-                bump[i] = _nb_wrap(0.0 - p)
-            wall[i] = _nb_wrap(towards[i] - p)
+            e = _nb_bearings_row(poses, i, near_j, module_k, bumped, towards, ang, e, near,
+                                 module, bump, wall)  # fmt: skip
 
     @numba.njit(cache=True, nogil=True)
     def small(
@@ -741,19 +754,8 @@ def _compile_frame_kernels() -> None:
         wall = np.empty(n)
         e = 0
         for i in range(n):
-            p = poses[i, 2]
-            if near_j[i] >= 0:
-                near[i] = _nb_wrap(ang[e] - p)
-                e += 1
-            if module_k[i] >= 0:
-                module[i] = _nb_wrap(ang[e] - p)
-                e += 1
-            if bumped[i]:
-                bump[i] = _nb_wrap(ang[e] - p)
-                e += 1
-            else:  # arctan2(+0, +0) is +0
-                bump[i] = _nb_wrap(0.0 - p)
-            wall[i] = _nb_wrap(towards[i] - p)
+            e = _nb_bearings_row(poses, i, near_j, module_k, bumped, towards, ang, e, near,
+                                 module, bump, wall)  # fmt: skip
         return near, module, bump, wall
 
     @numba.njit(cache=True, nogil=True)
@@ -783,6 +785,6 @@ def _compile_frame_kernels() -> None:
     _nb_bucket, _nb_consider = bucket, consider
     _nb_near_module, _nb_wrap, _nb_offsets = near_module, wrap, offsets
     _nb_cell, _nb_span, _nb_candidates = cell_modules, span, candidates
-    _nb_readings = readings
+    _nb_readings, _nb_bearings_row = readings, bearings_row
     _compiled.update(grid=grid, prep=prep, chunk=chunk, small=small, bearings=bearings,
                      bearings_chunk=bearings_chunk, modules_add=modules_add, within=within)
