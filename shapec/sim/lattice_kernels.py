@@ -432,6 +432,17 @@ def _heap_less(f: np.ndarray, c: np.ndarray, a: int, b: int) -> bool:
 
 
 @_jit
+def _heap_swap(
+    hf: np.ndarray, hc: np.ndarray, hg: np.ndarray, hs: np.ndarray, a: int, b: int
+) -> None:
+    # The open heap's four arrays swap entries a and b together.
+    hf[a], hf[b] = hf[b], hf[a]
+    hc[a], hc[b] = hc[b], hc[a]
+    hg[a], hg[b] = hg[b], hg[a]
+    hs[a], hs[b] = hs[b], hs[a]
+
+
+@_jit
 def _search(
     ox: float, oy: float, nx: int, ny: int, free: np.ndarray, turn: np.ndarray,
     sx: float, sy: float, sphi: float, goal: int, cells: np.ndarray, robots: np.ndarray,
@@ -481,10 +492,7 @@ def _search(
                     small = left + 1
                 if not _heap_less(hf, hc, small, k):
                     break
-                hf[k], hf[small] = hf[small], hf[k]
-                hc[k], hc[small] = hc[small], hc[k]
-                hg[k], hg[small] = hg[small], hg[k]
-                hs[k], hs[small] = hs[small], hs[k]
+                _heap_swap(hf, hc, hg, hs, k, small)
                 k = small
         if best_state >= 0 and f >= best_total:
             break
@@ -561,10 +569,7 @@ def _search(
                     parent = (k - 1) // 2
                     if not _heap_less(hf, hc, k, parent):
                         break
-                    hf[k], hf[parent] = hf[parent], hf[k]
-                    hc[k], hc[parent] = hc[parent], hc[k]
-                    hg[k], hg[parent] = hg[parent], hg[k]
-                    hs[k], hs[parent] = hs[parent], hs[k]
+                    _heap_swap(hf, hc, hg, hs, k, parent)
                     k = parent
     if best_state < 0:
         return np.empty(0, dtype=np.int64), expansions, leaked
